@@ -23,7 +23,8 @@ __all__ = ["ChainKernel", "make_work"]
 _jit = nb.njit(cache=True, fastmath=False, nogil=True)
 
 
-def make_work(n: int) -> tuple[np.ndarray, ...]:
+@_jit
+def make_work(n):
     """Scratch arrays for an n-joint chain: (R, p, z, com_w, I_w, w, wd, a_c, D, b)."""
     return (
         np.zeros((n + 1, 3, 3)),  # R: rotation of frame i in base
@@ -261,11 +262,7 @@ def link_energies_into(q, qd, dh, mass, com, inertia, gravity, work, K, P):
 def terms_batch(Y, tau, dh, mass, com, inertia, gravity, out_qdd, out_h, out_c, out_K, out_P):
     """For each row of Y = [q, q̇] and τ: q̈, h (Coriolis/centrifugal), c (gravity), K_i, P_i."""
     n = Y.shape[1] // 2
-    work = (
-        np.zeros((n + 1, 3, 3)), np.zeros((n + 1, 3)), np.zeros((n, 3)), np.zeros((n, 3)),
-        np.zeros((n, 3, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)),
-        np.zeros((n, n)), np.zeros(n),
-    )
+    work = make_work(n)
     zeros = np.zeros(n)
     g0 = np.zeros(3)
     for k in range(Y.shape[0]):

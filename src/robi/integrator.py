@@ -1,0 +1,359 @@
+"""A compiled explicit Runge–Kutta integrator for chain dynamics (RK23, RK45, DOP853).
+
+It does what :func:`scipy.integrate.solve_ivp` does for these methods — the same Butcher
+tableaux (read from SciPy at import), the same error norms, step-size control (safety 0.9,
+factors 0.2–10), initial-step heuristic (Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.4) and
+continuous extensions for output at ``t_eval`` — so ``rtol``/``atol`` mean the same thing, but the
+whole loop and the right-hand side run in numba with no Python call per step.
+
+It also locates one terminal event: |q[fall_index]| reaching ``fall_angle`` (rad), found by
+bisection on the continuous extension.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+from scipy.integrate._ivp import dop853_coefficients as _dop
+from scipy.integrate._ivp.rk import RK23 as _RK23
+from scipy.integrate._ivp.rk import RK45 as _RK45
+
+from robi.inputs import STACK_SIZE, eval_program
+from robi.kernels import forward_dynamics_into, make_work
+
+__all__ = ["COMPILED_METHODS", "Tableau", "integrate", "rhs_into"]
+
+SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
+
+
+@dataclass(frozen=True)
+class Tableau:
+    """Coefficients of one embedded RK pair and its continuous extension (from SciPy)."""
+
+    kind: int  # 0: RK23/RK45 polynomial P interpolant; 1: DOP853
+    n_stages: int
+    error_order: int
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    E: np.ndarray  # RK23/RK45 error weights (n_stages + 1); DOP853: E5
+    E3: np.ndarray  # DOP853 only (else zeros)
+    P: np.ndarray  # RK23/RK45 interpolant (n_stages + 1, order); DOP853: the D matrix
+
+
+def _tableau(method: str) -> Tableau:
+    if method == "DOP853":
+        s = _dop.N_STAGES
+        A = np.zeros((_dop.N_STAGES_EXTENDED, _dop.N_STAGES_EXTENDED))
+        A[:, :] = _dop.A
+        return Tableau(1, s, 7, A, _dop.B.copy(), _dop.C.copy(), _dop.E5.copy(),
+                       _dop.E3.copy(), _dop.D.copy())
+    cls = {"RK23": _RK23, "RK45": _RK45}[method]
+    s = cls.n_stages
+    return Tableau(0, s, cls.error_estimator_order, np.array(cls.A, float), np.array(cls.B, float),
+                   np.array(cls.C, float), np.array(cls.E, float), np.zeros(s + 1),
+                   np.array(cls.P, float))
+
+
+COMPILED_METHODS = ("RK23", "RK45", "DOP853")
+TABLEAUX = {m: _tableau(m) for m in COMPILED_METHODS}
+
+
+@nb.njit(cache=True, nogil=True)
+def rhs_into(t, y, f, chain, prog, work, zeros, tau, stack):
+    """f = [q̇, q̈(t, q, q̇, τ(t, q, q̇))] for y = [q, q̇]."""
+    dh, mass, com, inertia, gravity = chain
+    ops, args, starts, pool = prog
+    n = mass.shape[0]
+    q = y[:n]
+    qd = y[n:]
+    for i in range(n):
+        tau[i] = eval_program(ops, args, starts[i], starts[i + 1], pool, t, q, qd, stack)
+    for i in range(n):
+        f[i] = qd[i]
+    forward_dynamics_into(q, qd, tau, dh, mass, com, inertia, gravity, work, zeros, f[n:])
+
+
+@nb.njit(cache=True, nogil=True)
+def _rms(v, scale):
+    s = 0.0
+    for i in range(v.shape[0]):
+        x = v[i] / scale[i]
+        s += x * x
+    return np.sqrt(s / v.shape[0])
+
+
+@nb.njit(cache=True, nogil=True)
+def _dense(kind, x, h, y_old, K, P, F, out):
+    """Continuous extension at fraction x of the last step into ``out``."""
+    N = y_old.shape[0]
+    if kind == 0:
+        ns, order = P.shape[0], P.shape[1]
+        for i in range(N):
+            acc = 0.0
+            for s in range(ns):
+                xp = x
+                w = 0.0
+                for j in range(order):
+                    w += P[s, j] * xp
+                    xp *= x
+                acc += K[s, i] * w
+            out[i] = y_old[i] + h * acc
+    else:
+        m = F.shape[0]
+        for i in range(N):
+            acc = 0.0
+            for r in range(m):  # F rows taken in reverse, alternating x and (1 − x)
+                acc += F[m - 1 - r, i]
+                acc *= x if r % 2 == 0 else 1.0 - x
+            out[i] = y_old[i] + acc
+
+
+@nb.njit(cache=True, nogil=True)
+def integrate(  # noqa: C901
+    y0, t0, t_end, t_eval, rtol, atol, max_step, first_step, fall_angle, fall_index,
+    tab_kind, n_stages, error_order, A, B, C, E, E3, P, chain, prog, max_steps,
+):
+    """Integrate y' = f(t, y) from t0 to t_end.
+
+    Returns (status, t_out, Y_out, n_out, F_out, t_event, nfev, naccept, nreject): samples at
+    every t_eval ≤ the end, then (if the fall event fired) the event time and state. F_out
+    holds y' at each sample. status: 0 reached t_end, 1 fall event, −1 step size too small or
+    too many steps or non-finite state.
+    """
+    N = y0.shape[0]
+    n = N // 2
+    work = make_work(n)
+    zeros = np.zeros(n)
+    tau = np.zeros(n)
+    stack = np.zeros(STACK_SIZE)
+    n_ext = K_rows = n_stages + 1
+    if tab_kind == 1:
+        K_rows = A.shape[0]
+    K = np.zeros((K_rows, N))
+    F = np.zeros((7 if tab_kind == 1 else 1, N))
+    y = y0.copy()
+    y_new = np.zeros(N)
+    f = np.zeros(N)
+    f_new = np.zeros(N)
+    ytmp = np.zeros(N)
+    err = np.zeros(N)
+    err3 = np.zeros(N)
+    scale = np.zeros(N)
+    n_eval = t_eval.shape[0]
+    t_out = np.zeros(n_eval + 1)
+    Y_out = np.zeros((n_eval + 1, N))
+    F_out = np.zeros((n_eval + 1, N))
+    n_out = 0
+    k_eval = 0
+    nfev = 0
+    t_event = np.nan
+    status = 0
+
+    t = t0
+    rhs_into(t, y, f, chain, prog, work, zeros, tau, stack)
+    nfev += 1
+    # samples at t0
+    while k_eval < n_eval and t_eval[k_eval] <= t0:
+        t_out[n_out] = t_eval[k_eval]
+        Y_out[n_out, :] = y
+        F_out[n_out, :] = f
+        n_out += 1
+        k_eval += 1
+    exponent = -1.0 / (error_order + 1)
+    # --- initial step
+    interval = t_end - t0
+    if first_step > 0:
+        h_abs = first_step
+    else:
+        for i in range(N):
+            scale[i] = atol + abs(y[i]) * rtol
+        d0 = _rms(y, scale)
+        d1 = _rms(f, scale)
+        h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+        h0 = min(h0, interval)
+        for i in range(N):
+            ytmp[i] = y[i] + h0 * f[i]
+        rhs_into(t + h0, ytmp, f_new, chain, prog, work, zeros, tau, stack)
+        nfev += 1
+        for i in range(N):
+            err[i] = f_new[i] - f[i]
+        d2 = _rms(err, scale) / h0
+        if d1 <= 1e-15 and d2 <= 1e-15:
+            h1 = max(1e-6, h0 * 1e-3)
+        else:
+            h1 = (0.01 / max(d1, d2)) ** (1.0 / (error_order + 1))
+        h_abs = min(100 * h0, h1, interval, max_step)
+    naccept = 0
+    nreject = 0
+    h = 0.0
+    while t < t_end:
+        if naccept + nreject >= max_steps:
+            status = -1
+            break
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        h_abs = min(h_abs, max_step)
+        if h_abs < min_step:
+            h_abs = min_step
+        step_rejected = False
+        failed = False
+        while True:
+            if h_abs < min_step:
+                failed = True
+                break
+            h = h_abs
+            t_new = t + h
+            if t_new > t_end:
+                t_new = t_end
+            h = t_new - t
+            h_abs = abs(h)
+            # stages
+            for i in range(N):
+                K[0, i] = f[i]
+            for s in range(1, n_stages):
+                for i in range(N):
+                    acc = 0.0
+                    for j in range(s):
+                        acc += A[s, j] * K[j, i]
+                    ytmp[i] = y[i] + h * acc
+                rhs_into(t + C[s] * h, ytmp, K[s], chain, prog, work, zeros, tau, stack)
+            for i in range(N):
+                acc = 0.0
+                for j in range(n_stages):
+                    acc += B[j] * K[j, i]
+                y_new[i] = y[i] + h * acc
+            finite = True
+            for i in range(N):
+                if not np.isfinite(y_new[i]):
+                    finite = False
+            if finite:
+                rhs_into(t + h, y_new, f_new, chain, prog, work, zeros, tau, stack)
+                nfev += n_stages
+                for i in range(N):
+                    K[n_stages, i] = f_new[i]
+                    scale[i] = atol + max(abs(y[i]), abs(y_new[i])) * rtol
+                if tab_kind == 0:
+                    for i in range(N):
+                        acc = 0.0
+                        for j in range(n_ext):
+                            acc += E[j] * K[j, i]
+                        err[i] = h * acc
+                    error_norm = _rms(err, scale)
+                else:
+                    e5 = 0.0
+                    e3 = 0.0
+                    for i in range(N):
+                        a5 = 0.0
+                        a3 = 0.0
+                        for j in range(n_ext):
+                            a5 += E[j] * K[j, i]
+                            a3 += E3[j] * K[j, i]
+                        err[i] = a5 / scale[i]
+                        err3[i] = a3 / scale[i]
+                        e5 += err[i] * err[i]
+                        e3 += err3[i] * err3[i]
+                    if e5 == 0.0 and e3 == 0.0:
+                        error_norm = 0.0
+                    else:
+                        error_norm = h_abs * e5 / np.sqrt((e5 + 0.01 * e3) * N)
+                if not np.isfinite(error_norm):
+                    finite = False
+            if finite and error_norm < 1.0:
+                if error_norm == 0.0:
+                    factor = MAX_FACTOR
+                else:
+                    factor = min(MAX_FACTOR, SAFETY * error_norm**exponent)
+                if step_rejected:
+                    factor = min(1.0, factor)
+                h_abs *= factor
+                break
+            if finite:
+                h_abs *= max(MIN_FACTOR, SAFETY * error_norm**exponent)
+            else:
+                h_abs *= 0.5
+            step_rejected = True
+            nreject += 1
+        if failed:
+            status = -1
+            break
+        naccept += 1
+        t_old = t
+        # continuous extension for this step
+        if tab_kind == 1:
+            for s in range(n_stages + 1, K_rows):
+                for i in range(N):
+                    acc = 0.0
+                    for j in range(s):
+                        acc += A[s, j] * K[j, i]
+                    ytmp[i] = y[i] + h * acc
+                rhs_into(t_old + C[s] * h, ytmp, K[s], chain, prog, work, zeros, tau, stack)
+                nfev += 1
+            for i in range(N):
+                dy = y_new[i] - y[i]
+                F[0, i] = dy
+                F[1, i] = h * K[0, i] - dy
+                F[2, i] = 2 * dy - h * (f_new[i] + K[0, i])
+                for r in range(P.shape[0]):
+                    acc = 0.0
+                    for j in range(K_rows):
+                        acc += P[r, j] * K[j, i]
+                    F[3 + r, i] = h * acc
+        # fall event: |q_k| reaches fall_angle
+        fell = False
+        if fall_index >= 0:
+            g_old = abs(y[fall_index]) - fall_angle
+            g_new = abs(y_new[fall_index]) - fall_angle
+            if g_old < 0.0 and g_new >= 0.0:
+                lo, hi = 0.0, 1.0
+                for _ in range(60):
+                    mid = 0.5 * (lo + hi)
+                    _dense(tab_kind, mid, h, y, K, P, F, ytmp)
+                    if abs(ytmp[fall_index]) - fall_angle >= 0.0:
+                        hi = mid
+                    else:
+                        lo = mid
+                    if (hi - lo) * h_abs < 1e-14 * max(1.0, abs(t_old)):
+                        break
+                fell = True
+                t_event = t_old + hi * h
+        t_stop = t_event if fell else t_new
+        while k_eval < n_eval and t_eval[k_eval] <= t_stop:
+            te = t_eval[k_eval]
+            if te == t_new and not fell:
+                for i in range(N):
+                    ytmp[i] = y_new[i]
+            else:
+                _dense(tab_kind, (te - t_old) / h, h, y, K, P, F, ytmp)
+            t_out[n_out] = te
+            Y_out[n_out, :] = ytmp
+            rhs_into(te, ytmp, F_out[n_out], chain, prog, work, zeros, tau, stack)
+            n_out += 1
+            k_eval += 1
+        if fell:
+            _dense(tab_kind, hi, h, y, K, P, F, ytmp)
+            if n_out == 0 or t_out[n_out - 1] < t_event:
+                t_out[n_out] = t_event
+                Y_out[n_out, :] = ytmp
+                rhs_into(t_event, ytmp, F_out[n_out], chain, prog, work, zeros, tau, stack)
+                n_out += 1
+            status = 1
+            break
+        t = t_new
+        for i in range(N):
+            y[i] = y_new[i]
+            f[i] = f_new[i]
+    return status, t_out, Y_out, n_out, F_out, t_event, nfev, naccept, nreject
+
+
+@nb.njit(cache=True, nogil=True)
+def torques_batch(T, Y, prog, out):
+    """τ at each sample (T[k], Y[k] = [q, q̇]) into out (N m)."""
+    ops, args, starts, pool = prog
+    n = Y.shape[1] // 2
+    stack = np.zeros(STACK_SIZE)
+    for k in range(T.shape[0]):
+        for i in range(n):
+            out[k, i] = eval_program(ops, args, starts[i], starts[i + 1], pool, T[k],
+                                     Y[k, :n], Y[k, n:], stack)

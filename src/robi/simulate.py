@@ -1,0 +1,319 @@
+"""Simulate a ROBI bicycle: initial conditions and torque inputs in, an ``xarray.Dataset`` out.
+
+:func:`simulate` mirrors :func:`scipy.integrate.solve_ivp`: method names, ``rtol``/``atol``, a
+terminal event (the fall), ``status`` and ``message``. RK23, RK45 and DOP853 run in the compiled
+integrator (:mod:`robi.integrator`); Radau and LSODA use SciPy with the compiled right-hand side.
+``engine="reference"`` integrates the textbook Lagrange–Euler equations with SciPy instead (slow;
+for checks and benchmarks).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from importlib.metadata import PackageNotFoundError, version
+
+import numpy as np
+import xarray as xr
+from scipy.integrate import solve_ivp
+
+from robi import integrator
+from robi.inputs import InputProgram, compile_inputs
+from robi.kernels import make_work, terms_batch
+from robi.robi_model import JOINTS, LINKS, RobiModel
+
+__all__ = ["METHODS", "SimulationError", "simulate", "to_csv", "to_netcdf"]
+
+METHODS = ("RK45", "RK23", "DOP853", "Radau", "LSODA")
+ENGINES = ("auto", "compiled", "scipy", "reference")
+MAX_OUTPUT_POINTS = 2_000_000
+MESSAGES = {
+    0: "The solver successfully reached the end of the integration interval.",
+    1: "A termination event occurred: the bicycle fell (|lean| reached fall_angle).",
+    -1: "Integration step failed.",
+}
+
+try:
+    __version__ = version("robi")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0+unknown"
+
+
+class SimulationError(ValueError):
+    """A simulation request that cannot be run; the message names the field, value and rule."""
+
+
+def _finite(name: str, value: object, lo: float = -math.inf, hi: float = math.inf,
+            lo_open: bool = False, unit: str = "") -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise SimulationError(f"{name} = {value!r}: must be a number{unit}")
+    v = float(value)
+    ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and v <= hi
+    if not ok:
+        left = "(" if lo_open else "["
+        raise SimulationError(f"{name} = {value!r}: allowed: a finite number in {left}{lo}, {hi}]"
+                              f"{unit}")
+    return v
+
+
+def simulate(
+    model: RobiModel,
+    t_end: float,
+    omega0: float,
+    lean0: float = 0.0,
+    steer0: float = 0.0,
+    lean_rate0: float = 0.0,
+    steer_rate0: float = 0.0,
+    torques: Mapping[str, object] | Sequence[object] | None = None,
+    method: str = "RK45",
+    rtol: float = 1e-6,
+    atol: float = 1e-9,
+    fall_angle: float = math.pi / 2,
+    t_eval: Sequence[float] | np.ndarray | None = None,
+    output_dt: float = 0.01,
+    max_step: float = math.inf,
+    engine: str = "auto",
+    max_steps: int = 10_000_000,
+) -> xr.Dataset:
+    """Integrate the ROBI bicycle from an initial state.
+
+    Args:
+        model: the bicycle model.
+        t_end: end time (s), > 0.
+        omega0: initial front-wheel angular velocity θ̇(0) (rad/s); linear speed is R·θ̇.
+        lean0, steer0: initial lean χ and steer ψ (rad).
+        lean_rate0, steer_rate0: their rates (rad/s).
+        torques: inputs on the joints — None (all zero), a mapping ``{"lean": ..., "steer": ...,
+            "wheel": ...}`` or a 3-sequence; each a number (N m), a :mod:`robi.inputs` input, or
+            text for :func:`robi.inputs.parse_input`.
+        method: "RK45", "RK23" (the thesis' ode45/ode23), "DOP853", "Radau" or "LSODA".
+        rtol, atol: tolerances as in :func:`scipy.integrate.solve_ivp`.
+        fall_angle: terminal event when |lean| reaches it (rad), in (0, π]; default π/2.
+        t_eval: output times (s); default every ``output_dt`` s from 0 to ``t_end``.
+        max_step: largest step (s).
+        engine: "auto" (compiled for RK methods, SciPy otherwise), "compiled", "scipy" or
+            "reference" (SciPy on the textbook L-E equations).
+
+    Returns:
+        A Dataset over ``time`` (s) with every output of spec §3; see the README.
+
+    >>> from robi import load, RobiModel
+    >>> ds = simulate(RobiModel(load("thesis-2006")), t_end=1.0, omega0=40.0)
+    >>> float(ds.speed[0])
+    14.2
+    """
+    if not isinstance(model, RobiModel):
+        raise SimulationError(f"model = {type(model).__name__}: must be a RobiModel")
+    t_end = _finite("t_end", t_end, 0.0, 1e6, lo_open=True, unit=" s")
+    omega0 = _finite("omega0", omega0, -1e5, 1e5, unit=" rad/s")
+    init = [_finite(k, v, -1e3, 1e3) for k, v in (
+        ("lean0", lean0), ("steer0", steer0))]
+    rates = [_finite(k, v, -1e5, 1e5) for k, v in (
+        ("lean_rate0", lean_rate0), ("steer_rate0", steer_rate0))]
+    rtol = _finite("rtol", rtol, 0.0, 1.0, lo_open=True)
+    rtol = max(rtol, 100 * np.finfo(float).eps)
+    atol = _finite("atol", atol, 0.0, 1e3, lo_open=True)
+    fall_angle = _finite("fall_angle", fall_angle, 0.0, math.pi, lo_open=True, unit=" rad")
+    max_step = float(max_step)
+    if not max_step > 0:
+        raise SimulationError(f"max_step = {max_step!r}: must be > 0 s")
+    if method not in METHODS:
+        raise SimulationError(f"method = {method!r}: allowed: {', '.join(METHODS)}")
+    if engine not in ENGINES:
+        raise SimulationError(f"engine = {engine!r}: allowed: {', '.join(ENGINES)}")
+    if engine == "auto":
+        engine = "compiled" if method in integrator.COMPILED_METHODS else "scipy"
+    if engine == "compiled" and method not in integrator.COMPILED_METHODS:
+        raise SimulationError(
+            f"method = {method!r}: the compiled engine runs "
+            f"{', '.join(integrator.COMPILED_METHODS)}; use engine='scipy'"
+        )
+    times = _output_times(t_end, t_eval, output_dt)
+    try:
+        prog = compile_inputs(torques, n=3)
+    except ValueError as exc:
+        raise SimulationError(str(exc)) from None
+    y0 = np.array([init[0], init[1], 0.0, rates[0], rates[1], omega0])
+
+    if engine == "compiled":
+        tab = integrator.TABLEAUX[method]
+        status, t_out, Y_out, n_out, _, t_event, nfev, nacc, nrej = integrator.integrate(
+            y0, 0.0, t_end, times, rtol, atol, max_step, 0.0, fall_angle, 0,
+            tab.kind, tab.n_stages, tab.error_order, tab.A, tab.B, tab.C, tab.E, tab.E3, tab.P,
+            model.kernel.args, _prog_tuple(prog), max_steps,
+        )
+        T, Y = t_out[:n_out].copy(), Y_out[:n_out].copy()
+        stats = {"nfev": int(nfev), "n_steps": int(nacc), "n_rejected": int(nrej)}
+    else:
+        T, Y, status, t_event, stats = _solve_scipy(
+            model, y0, t_end, times, method, rtol, atol, max_step, fall_angle, prog,
+            reference=(engine == "reference"),
+        )
+    run = {
+        "method": method, "engine": engine, "rtol": rtol, "atol": atol, "fall_angle": fall_angle,
+        "t_end": t_end, "status": int(status), "message": MESSAGES[int(status)],
+        "t_event": float(t_event), **stats,
+        "lean0": init[0], "steer0": init[1], "lean_rate0": rates[0], "steer_rate0": rates[1],
+        "omega0": omega0,
+    }
+    return build_dataset(model, T, Y, prog, run)
+
+
+def _prog_tuple(prog: InputProgram) -> tuple[np.ndarray, ...]:
+    return (prog.ops, prog.args, prog.starts, prog.pool)
+
+
+def _output_times(t_end: float, t_eval, output_dt: float) -> np.ndarray:
+    if t_eval is not None:
+        times = np.asarray(t_eval, dtype=float)
+        if times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times)):
+            raise SimulationError("t_eval: allowed: a non-empty 1-D list of finite times (s)")
+        if np.any(np.diff(times) <= 0) or times[0] < 0 or times[-1] > t_end:
+            raise SimulationError(f"t_eval: allowed: strictly increasing times in [0, {t_end}] s")
+    else:
+        dt = _finite("output_dt", output_dt, 0.0, t_end, lo_open=True, unit=" s")
+        n = int(math.floor(t_end / dt + 1e-9))
+        if n + 2 > MAX_OUTPUT_POINTS:
+            raise SimulationError(
+                f"output_dt = {dt}: gives {n + 1} points; allowed: at most {MAX_OUTPUT_POINTS}"
+            )
+        times = np.minimum(np.arange(n + 1) * dt, t_end)
+        if t_end - times[-1] > 1e-9 * t_end:
+            times = np.append(times, t_end)
+    if times.size > MAX_OUTPUT_POINTS:
+        raise SimulationError(f"t_eval: {times.size} points; allowed: at most {MAX_OUTPUT_POINTS}")
+    return np.ascontiguousarray(times)
+
+
+def _solve_scipy(model, y0, t_end, times, method, rtol, atol, max_step, fall_angle, prog,
+                 reference: bool):
+    n = 3
+    if reference:
+        chain = model.reference
+
+        def fun(t, y):
+            tau = prog.evaluate(t, y[:n], y[n:])
+            return np.concatenate([y[n:], chain.forward_dynamics(y[:n], y[n:], tau)])
+    else:
+        work, zeros, tau, stack = make_work(n), np.zeros(n), np.zeros(n), np.zeros(64)
+        args, ptuple = model.kernel.args, _prog_tuple(prog)
+
+        def fun(t, y):
+            f = np.empty(2 * n)
+            integrator.rhs_into(t, y, f, args, ptuple, work, zeros, tau, stack)
+            return f
+
+    def fall(t, y):
+        return abs(y[0]) - fall_angle
+
+    fall.terminal = True
+    fall.direction = 1
+    sol = solve_ivp(fun, (0.0, t_end), y0, method=method, t_eval=times, rtol=rtol, atol=atol,
+                    max_step=max_step, events=fall, dense_output=False)
+    T, Y = sol.t, sol.y.T
+    t_event = np.nan
+    if sol.status == 1 and len(sol.t_events[0]):
+        t_event = float(sol.t_events[0][0])
+        if T.size == 0 or T[-1] < t_event:
+            T = np.append(T, t_event)
+            Y = np.vstack([Y, sol.y_events[0][0]])
+    stats = {"nfev": int(sol.nfev), "n_steps": -1, "n_rejected": -1}
+    return np.ascontiguousarray(T), np.ascontiguousarray(Y), sol.status, t_event, stats
+
+
+_VARS = {
+    # name: (long_name, units)
+    "lean": ("lean angle χ (positive: leaning right)", "rad"),
+    "steer": ("steer angle ψ (positive: front turns left)", "rad"),
+    "wheel_angle": ("front-wheel rotation angle θ", "rad"),
+    "lean_rate": ("lean rate dχ/dt", "rad/s"),
+    "steer_rate": ("steer rate dψ/dt", "rad/s"),
+    "wheel_rate": ("front-wheel angular velocity ω = dθ/dt", "rad/s"),
+    "lean_acceleration": ("lean acceleration", "rad/s^2"),
+    "steer_acceleration": ("steer acceleration", "rad/s^2"),
+    "wheel_acceleration": ("front-wheel angular acceleration", "rad/s^2"),
+    "speed": ("linear speed R·ω", "m/s"),
+    "torque": ("applied joint torque τ (lean, steer, speed torque)", "N m"),
+    "inertial": ("inertial term Σ_k D_ik q̈_k per joint", "N m"),
+    "gravity": ("gravity term c_i per joint", "N m"),
+    "coriolis": ("Coriolis and centrifugal term h_i per joint", "N m"),
+    "kinetic_energy": ("kinetic energy K_i per link", "J"),
+    "potential_energy": ("potential energy P_i per link (above the ground)", "J"),
+    "kinetic_energy_total": ("total kinetic energy", "J"),
+    "potential_energy_total": ("total potential energy", "J"),
+    "total_energy": ("total energy K + P", "J"),
+}
+
+
+def build_dataset(model: RobiModel, T: np.ndarray, Y: np.ndarray, prog: InputProgram,
+                  run: dict) -> xr.Dataset:
+    """Every output of spec §3 over ``time`` from sampled states Y = [q, q̇] at times T."""
+    m = T.shape[0]
+    tau = np.zeros((m, 3))
+    integrator.torques_batch(T, Y, _prog_tuple(prog), tau)
+    qdd, h, c = np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3))
+    K, P = np.zeros((m, 3)), np.zeros((m, 3))
+    terms_batch(Y, tau, *model.kernel.args, qdd, h, c, K, P)
+    inertial = tau - h - c  # = D q̈
+    data = {
+        "lean": ("time", Y[:, 0]), "steer": ("time", Y[:, 1]), "wheel_angle": ("time", Y[:, 2]),
+        "lean_rate": ("time", Y[:, 3]), "steer_rate": ("time", Y[:, 4]),
+        "wheel_rate": ("time", Y[:, 5]),
+        "lean_acceleration": ("time", qdd[:, 0]), "steer_acceleration": ("time", qdd[:, 1]),
+        "wheel_acceleration": ("time", qdd[:, 2]),
+        "speed": ("time", model.wheel_radius * Y[:, 5]),
+        "torque": (("time", "joint"), tau), "inertial": (("time", "joint"), inertial),
+        "gravity": (("time", "joint"), c), "coriolis": (("time", "joint"), h),
+        "kinetic_energy": (("time", "link"), K), "potential_energy": (("time", "link"), P),
+        "kinetic_energy_total": ("time", K.sum(1)), "potential_energy_total": ("time", P.sum(1)),
+        "total_energy": ("time", K.sum(1) + P.sum(1)),
+    }
+    ds = xr.Dataset(
+        {k: xr.Variable(dims, v, {"long_name": _VARS[k][0], "units": _VARS[k][1]})
+         for k, (dims, v) in data.items()},
+        coords={
+            "time": ("time", T, {"long_name": "time", "units": "s"}),
+            "joint": ("joint", list(JOINTS), {"long_name": "joint (lean χ, steer ψ, wheel θ)"}),
+            "link": ("link", list(LINKS), {"long_name": "rigid link"}),
+        },
+    )
+    ds.attrs.update({
+        "title": f"ROBI simulation of bicycle {model.bicycle.name!r}",
+        "bicycle_name": model.bicycle.name, "bicycle_toml": model.bicycle.to_toml(),
+        "torque_lean": prog.descriptions[0], "torque_steer": prog.descriptions[1],
+        "torque_wheel": prog.descriptions[2], "robi_version": __version__,
+        "wheel_radius_m": model.wheel_radius, "units": "SI; angles in rad",
+        **{k: (float(v) if isinstance(v, float) else v) for k, v in run.items()},
+    })
+    return ds
+
+
+def to_netcdf(ds: xr.Dataset, path) -> None:
+    """Write a run to NetCDF-4 (h5netcdf engine), atomically."""
+    from pathlib import Path
+
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    ds.to_netcdf(tmp, engine="h5netcdf")
+    tmp.replace(path)
+
+
+def to_csv(ds: xr.Dataset, path) -> None:
+    """Write a run to CSV: one row per time, one column per output (units in the header)."""
+    from pathlib import Path
+
+    cols: dict[str, np.ndarray] = {"time [s]": ds.time.values}
+    for name, var in ds.data_vars.items():
+        unit = var.attrs.get("units", "")
+        if var.dims == ("time",):
+            cols[f"{name} [{unit}]"] = var.values
+        else:
+            other = var.dims[1]
+            for j, label in enumerate(ds[other].values):
+                cols[f"{name}_{label} [{unit}]"] = var.values[:, j]
+    header = ",".join(cols)
+    table = np.column_stack(list(cols.values()))
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    np.savetxt(tmp, table, delimiter=",", header=header, comments="", fmt="%.12g")
+    tmp.replace(path)
