@@ -70,7 +70,11 @@ def rhs_into(t, y, f, chain, prog, work, zeros, tau, stack):
     q = y[:n]
     qd = y[n:]
     for i in range(n):
-        tau[i] = eval_program(ops, args, starts[i], starts[i + 1], pool, t, q, qd, stack)
+        a = starts[i]
+        if starts[i + 1] == a + 1 and ops[a] == 0:  # a constant: skip the stack machine
+            tau[i] = args[a]
+        else:
+            tau[i] = eval_program(ops, args, a, starts[i + 1], pool, t, q, qd, stack)
     for i in range(n):
         f[i] = qd[i]
     forward_dynamics_into(q, qd, tau, dh, mass, com, inertia, gravity, work, zeros, f[n:])
@@ -118,9 +122,8 @@ def integrate(  # noqa: C901
 ):
     """Integrate y' = f(t, y) from t0 to t_end.
 
-    Returns (status, t_out, Y_out, n_out, F_out, t_event, nfev, naccept, nreject): samples at
-    every t_eval ≤ the end, then (if the fall event fired) the event time and state. F_out
-    holds y' at each sample. status: 0 reached t_end, 1 fall event, −1 step size too small or
+    Returns (status, t_out, Y_out, n_out, t_event, nfev, naccept, nreject): samples at
+    every t_eval ≤ the end, then (if the fall event fired) the event time and state. status: 0 reached t_end, 1 fall event, −1 step size too small or
     too many steps or non-finite state.
     """
     N = y0.shape[0]
@@ -145,7 +148,6 @@ def integrate(  # noqa: C901
     n_eval = t_eval.shape[0]
     t_out = np.zeros(n_eval + 1)
     Y_out = np.zeros((n_eval + 1, N))
-    F_out = np.zeros((n_eval + 1, N))
     n_out = 0
     k_eval = 0
     nfev = 0
@@ -159,7 +161,6 @@ def integrate(  # noqa: C901
     while k_eval < n_eval and t_eval[k_eval] <= t0:
         t_out[n_out] = t_eval[k_eval]
         Y_out[n_out, :] = y
-        F_out[n_out, :] = f
         n_out += 1
         k_eval += 1
     exponent = -1.0 / (error_order + 1)
@@ -328,7 +329,6 @@ def integrate(  # noqa: C901
                 _dense(tab_kind, (te - t_old) / h, h, y, K, P, F, ytmp)
             t_out[n_out] = te
             Y_out[n_out, :] = ytmp
-            rhs_into(te, ytmp, F_out[n_out], chain, prog, work, zeros, tau, stack)
             n_out += 1
             k_eval += 1
         if fell:
@@ -336,7 +336,6 @@ def integrate(  # noqa: C901
             if n_out == 0 or t_out[n_out - 1] < t_event:
                 t_out[n_out] = t_event
                 Y_out[n_out, :] = ytmp
-                rhs_into(t_event, ytmp, F_out[n_out], chain, prog, work, zeros, tau, stack)
                 n_out += 1
             status = 1
             break
@@ -344,7 +343,7 @@ def integrate(  # noqa: C901
         for i in range(N):
             y[i] = y_new[i]
             f[i] = f_new[i]
-    return status, t_out, Y_out, n_out, F_out, t_event, nfev, naccept, nreject
+    return status, t_out, Y_out, n_out, t_event, nfev, naccept, nreject
 
 
 @nb.njit(cache=True, nogil=True)

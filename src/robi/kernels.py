@@ -20,7 +20,10 @@ import numpy as np
 
 __all__ = ["ChainKernel", "make_work"]
 
-_jit = nb.njit(cache=True, fastmath=False, nogil=True)
+_jit = nb.njit(cache=True, nogil=True)
+# small hot kernels are inlined into their callers: a call that passes the whole workspace
+# costs more than the arithmetic of a 3-link chain
+_inline = nb.njit(cache=True, nogil=True, inline="always")
 
 
 @_jit
@@ -40,14 +43,17 @@ def make_work(n):
     )
 
 
-@_jit
+@_inline
 def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
-@_jit
+@_inline
 def kinematics(q, dh, com, inertia, work):
-    """Fill R, p, z, com_w and I_w of ``work`` for joint angles q (rad)."""
+    """Fill R, p, z, com_w and I_w of ``work`` for joint angles q (rad).
+
+    ``dh`` rows are (theta_offset, d, a, alpha, cos alpha, sin alpha): see ``ChainKernel``.
+    """
     R, p, z, cw, Iw = work[0], work[1], work[2], work[3], work[4]
     n = q.shape[0]
     for a in range(3):
@@ -56,8 +62,8 @@ def kinematics(q, dh, com, inertia, work):
         p[0, a] = 0.0
     for i in range(n):
         th = q[i] + dh[i, 0]
-        d, al_a, al = dh[i, 1], dh[i, 2], dh[i, 3]
-        ct, st, ca, sa = np.cos(th), np.sin(th), np.cos(al), np.sin(al)
+        d, al_a = dh[i, 1], dh[i, 2]
+        ct, st, ca, sa = np.cos(th), np.sin(th), dh[i, 4], dh[i, 5]
         # local rotation rows of Rz(th)·Rx(al) and translation (a ct, a st, d)
         L00, L01, L02 = ct, -st * ca, st * sa
         L10, L11, L12 = st, ct * ca, -ct * sa
@@ -89,7 +95,7 @@ def kinematics(q, dh, com, inertia, work):
                 Iw[i, r, s] = acc
 
 
-@_jit
+@_inline
 def rnea(qd, qdd, mass, gravity, work, tau):
     """Inverse dynamics τ = D q̈ + h + c into ``tau`` (N m); ``kinematics`` must have run.
 
@@ -145,7 +151,7 @@ def rnea(qd, qdd, mass, gravity, work, tau):
         tau[i] = m0 * z[i, 0] + m1 * z[i, 1] + m2 * z[i, 2]
 
 
-@_jit
+@_inline
 def crba(mass, work):
     """Joint-space inertia D(q) (kg m²) into work's D; ``kinematics`` must have run.
 
@@ -188,7 +194,7 @@ def crba(mass, work):
             D[i, k] = val
 
 
-@_jit
+@_inline
 def cholesky_solve(D, b):
     """Solve D x = b in place (D overwritten by its Cholesky factor, b by x)."""
     n = b.shape[0]
@@ -217,7 +223,7 @@ def cholesky_solve(D, b):
         b[i] = s / D[i, i]
 
 
-@_jit
+@_inline
 def forward_dynamics_into(q, qd, tau, dh, mass, com, inertia, gravity, work, zeros, qdd):
     """q̈ = D⁻¹(τ − h − c) into ``qdd`` (rad/s²); ``zeros`` is an n-vector of zeros."""
     kinematics(q, dh, com, inertia, work)
@@ -231,12 +237,11 @@ def forward_dynamics_into(q, qd, tau, dh, mass, com, inertia, gravity, work, zer
         qdd[i] = b[i]
 
 
-@_jit
-def link_energies_into(q, qd, dh, mass, com, inertia, gravity, work, K, P):
+@_inline
+def energies_after_kinematics(qd, mass, gravity, work, K, P):
     """Per-link kinetic K_i = ½ m v_c² + ½ ωᵀ I ω and potential P_i = −m g·c_i (J)."""
-    kinematics(q, dh, com, inertia, work)
     p, z, cw, Iw = work[1], work[2], work[3], work[4]
-    n = q.shape[0]
+    n = qd.shape[0]
     w0 = w1 = w2 = 0.0
     v0 = v1 = v2 = 0.0  # velocity of the origin of frame i
     for i in range(n):
@@ -259,26 +264,42 @@ def link_energies_into(q, qd, dh, mass, com, inertia, gravity, work, K, P):
 
 
 @_jit
+def link_energies_into(q, qd, dh, mass, com, inertia, gravity, work, K, P):
+    """Per-link kinetic and potential energies (J) into K and P."""
+    kinematics(q, dh, com, inertia, work)
+    energies_after_kinematics(qd, mass, gravity, work, K, P)
+
+
+@_jit
 def terms_batch(Y, tau, dh, mass, com, inertia, gravity, out_qdd, out_h, out_c, out_K, out_P):
     """For each row of Y = [q, q̇] and τ: q̈, h (Coriolis/centrifugal), c (gravity), K_i, P_i."""
     n = Y.shape[1] // 2
     work = make_work(n)
     zeros = np.zeros(n)
     g0 = np.zeros(3)
+    D, b = work[8], work[9]
     for k in range(Y.shape[0]):
         q = Y[k, :n]
         qd = Y[k, n:]
         kinematics(q, dh, com, inertia, work)
         rnea(qd, zeros, mass, g0, work, out_h[k])
         rnea(zeros, zeros, mass, gravity, work, out_c[k])
-        forward_dynamics_into(q, qd, tau[k], dh, mass, com, inertia, gravity, work, zeros,
-                              out_qdd[k])
-        link_energies_into(q, qd, dh, mass, com, inertia, gravity, work, out_K[k], out_P[k])
+        energies_after_kinematics(qd, mass, gravity, work, out_K[k], out_P[k])
+        crba(mass, work)
+        for i in range(n):
+            b[i] = tau[k, i] - out_h[k, i] - out_c[k, i]
+        cholesky_solve(D, b)
+        for i in range(n):
+            out_qdd[k, i] = b[i]
 
 
 @dataclass(frozen=True)
 class ChainKernel:
-    """Constants of a DH chain laid out for the compiled kernels, with convenience wrappers."""
+    """Constants of a DH chain laid out for the compiled kernels, with convenience wrappers.
+
+    ``dh`` has rows (theta_offset, d, a, alpha, cos alpha, sin alpha): the twist's cosine and
+    sine are constants, so they are computed once here rather than at every evaluation.
+    """
 
     dh: np.ndarray
     mass: np.ndarray
@@ -290,8 +311,10 @@ class ChainKernel:
     def from_chain(cls, chain) -> ChainKernel:
         """From a :class:`robi.chain.DHChain`."""
         arr = np.ascontiguousarray
+        dh = np.asarray(chain.dh, float)
+        dh6 = np.column_stack([dh, np.cos(dh[:, 3]), np.sin(dh[:, 3])])
         return cls(
-            arr(chain.dh, float), arr(chain.link_mass, float), arr(chain.link_com, float),
+            arr(dh6), arr(chain.link_mass, float), arr(chain.link_com, float),
             arr(chain.link_inertia, float), arr(chain.gravity, float),
         )
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -87,6 +88,11 @@ class RobiModel:
         chain = DHChain(**values)
         object.__setattr__(self, "reference", chain)
         object.__setattr__(self, "kernel", kernels.ChainKernel.from_chain(chain))
+
+    @cached_property
+    def bicycle_toml(self) -> str:
+        """The bicycle as TOML text (stored in every result's metadata)."""
+        return self.bicycle.to_toml()
 
     @property
     def n(self) -> int:

@@ -137,7 +137,7 @@ def simulate(
 
     if engine == "compiled":
         tab = integrator.TABLEAUX[method]
-        status, t_out, Y_out, n_out, _, t_event, nfev, nacc, nrej = integrator.integrate(
+        status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = integrator.integrate(
             y0, 0.0, t_end, times, rtol, atol, max_step, 0.0, fall_angle, 0,
             tab.kind, tab.n_stages, tab.error_order, tab.A, tab.B, tab.C, tab.E, tab.E3, tab.P,
             model.kernel.args, _prog_tuple(prog), max_steps,
@@ -279,7 +279,7 @@ def build_dataset(model: RobiModel, T: np.ndarray, Y: np.ndarray, prog: InputPro
     )
     ds.attrs.update({
         "title": f"ROBI simulation of bicycle {model.bicycle.name!r}",
-        "bicycle_name": model.bicycle.name, "bicycle_toml": model.bicycle.to_toml(),
+        "bicycle_name": model.bicycle.name, "bicycle_toml": model.bicycle_toml,
         "torque_lean": prog.descriptions[0], "torque_steer": prog.descriptions[1],
         "torque_wheel": prog.descriptions[2], "robi_version": __version__,
         "wheel_radius_m": model.wheel_radius, "units": "SI; angles in rad",
