@@ -1,0 +1,178 @@
+"""The ``robi`` command line. Bad input exits with status 2 and a one-paragraph message."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+app = typer.Typer(
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    no_args_is_help=True,
+    help="ROBI: bicycle dynamics as a 3-link Lagrange–Euler robot arm. SI units, radians.",
+)
+
+
+def _fail(exc: Exception) -> None:
+    typer.echo(f"error: {exc}", err=True)
+    raise typer.Exit(2)
+
+
+def _model(bicycle: str):
+    from robi.bicycle import load
+    from robi.robi_model import RobiModel
+
+    return RobiModel(load(bicycle))
+
+
+BicycleOpt = Annotated[
+    str, typer.Option("--bicycle", "-b", help="preset name (see 'robi presets') or TOML path")
+]
+
+
+@app.command()
+def simulate(
+    bicycle: BicycleOpt = "thesis-2006",
+    t_end: Annotated[float, typer.Option(help="end time (s)")] = 10.0,
+    omega0: Annotated[float, typer.Option(help="initial front-wheel angular velocity (rad/s)")] = 40.0,
+    lean0: Annotated[float, typer.Option(help="initial lean (rad)")] = 0.0,
+    steer0: Annotated[float, typer.Option(help="initial steer (rad)")] = 0.0,
+    lean_rate0: Annotated[float, typer.Option(help="initial lean rate (rad/s)")] = 0.0,
+    steer_rate0: Annotated[float, typer.Option(help="initial steer rate (rad/s)")] = 0.0,
+    lean_torque: Annotated[str, typer.Option(help="lean torque input (N m), see below")] = "0",
+    steer_torque: Annotated[str, typer.Option(help="steer torque input (N m)")] = "0",
+    wheel_torque: Annotated[str, typer.Option(help="wheel (speed) torque input (N m)")] = "0",
+    method: Annotated[str, typer.Option(help="RK45, RK23, DOP853, Radau or LSODA")] = "RK45",
+    rtol: Annotated[float, typer.Option(help="relative tolerance")] = 1e-6,
+    atol: Annotated[float, typer.Option(help="absolute tolerance")] = 1e-9,
+    fall_angle: Annotated[float, typer.Option(help="stop when |lean| reaches this (rad)")] = math.pi
+    / 2,
+    output_dt: Annotated[float, typer.Option(help="output sample interval (s)")] = 0.01,
+    engine: Annotated[str, typer.Option(help="auto, compiled, scipy or reference")] = "auto",
+    out: Annotated[Path, typer.Option("--out", "-o", help="output .nc or .csv file")] = Path(
+        "robi-run.nc"
+    ),
+    png: Annotated[Path | None, typer.Option(help="figure (default: beside --out)")] = None,
+    no_plot: Annotated[bool, typer.Option("--no-plot", help="write no figure")] = False,
+) -> None:
+    """Simulate one run; write NetCDF (.nc) or CSV (.csv) and a PNG of lean, steer, ω, energies.
+
+    A torque input is a number, 'const:V', 'step:time=T,value=V[,initial=V0]',
+    'ramp:start=T,slope=S[,end=T1]', 'sine:amplitude=A,frequency=HZ[,phase=RAD,offset=V]',
+    'pulse:amplitude=A,period=P,width=W[,start=T]', 'table:T0=V0;T1=V1;...' or an expression of
+    t, lean, steer, wheel, lean_rate, steer_rate, wheel_rate, e.g. '-30*lean - 5*lean_rate'.
+    """
+    from robi.simulate import simulate as run_sim
+    from robi.simulate import to_csv, to_netcdf
+
+    if out.suffix not in (".nc", ".csv"):
+        _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
+    try:
+        model = _model(bicycle)
+        torques = {"lean": _torque_text(lean_torque), "steer": _torque_text(steer_torque),
+                   "wheel": _torque_text(wheel_torque)}
+        ds = run_sim(model, t_end, omega0, lean0, steer0, lean_rate0, steer_rate0, torques=torques,
+                     method=method, rtol=rtol, atol=atol, fall_angle=fall_angle,
+                     output_dt=output_dt, engine=engine)
+    except ValueError as exc:
+        _fail(exc)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        (to_csv if out.suffix == ".csv" else to_netcdf)(ds, out)
+        written = [out]
+        if not no_plot:
+            from robi.plots import plot_run
+
+            written.append(plot_run(ds, png or out.with_suffix(".png")))
+    except OSError as exc:
+        _fail(ValueError(f"cannot write output: {exc}"))
+    a = ds.attrs
+    fell = f", fell at t = {a['t_event']:.4f} s" if a["status"] == 1 else ""
+    typer.echo(f"{a['message']} ({len(ds.time)} samples to t = {float(ds.time[-1]):.4f} s{fell})")
+    typer.echo("wrote " + ", ".join(str(p) for p in written))
+
+
+def _torque_text(text: str) -> str | float:
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+@app.command()
+def model(bicycle: BicycleOpt = "thesis-2006") -> None:
+    """Print the DH table, link masses, COMs, inertias, and D and c at upright."""
+    try:
+        typer.echo(_model(bicycle).describe())
+    except ValueError as exc:
+        _fail(exc)
+
+
+@app.command()
+def presets() -> None:
+    """List the bicycles that ship with ROBI."""
+    from robi.bicycle import list_presets, load
+
+    for name in list_presets():
+        typer.echo(f"{name:<16} {load(name).description}")
+
+
+@app.command()
+def schema() -> None:
+    """Print the JSON Schema of a bicycle description."""
+    from robi.bicycle import bicycle_json_schema
+
+    typer.echo(json.dumps(bicycle_json_schema(), indent=2, ensure_ascii=False))
+
+
+@app.command()
+def demo(
+    bicycle: BicycleOpt = "thesis-2006",
+    omega0: Annotated[str, typer.Option(help="comma-separated wheel rates (rad/s)")] = "10,20,40,60",
+    t_end: Annotated[float, typer.Option(help="end time (s)")] = 15.0,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path("out"),
+) -> None:
+    """Simulate a bicycle from upright at a few speeds; write NetCDF runs and figures."""
+    from robi.plots import plot_run, plot_runs
+    from robi.simulate import simulate as run_sim
+    from robi.simulate import to_netcdf
+
+    try:
+        speeds = [float(s) for s in omega0.split(",") if s.strip()]
+    except ValueError:
+        _fail(ValueError(f"--omega0 = {omega0!r}: allowed: comma-separated numbers (rad/s)"))
+    try:
+        model = _model(bicycle)
+        runs = [run_sim(model, t_end, w, method="DOP853", rtol=1e-9, atol=1e-9) for w in speeds]
+    except ValueError as exc:
+        _fail(exc)
+    out.mkdir(parents=True, exist_ok=True)
+    for w, ds in zip(speeds, runs, strict=True):
+        stem = out / f"{model.bicycle.name}-omega{w:g}"
+        to_netcdf(ds, stem.with_suffix(".nc"))
+        plot_run(ds, stem.with_suffix(".png"))
+        a = ds.attrs
+        fall = f"falls at {a['t_event']:.3f} s" if a["status"] == 1 else "still up"
+        e = ds.total_energy.values
+        typer.echo(f"ω0 = {w:6g} rad/s ({model.wheel_radius * w:6.2f} m/s): {fall}; "
+                   f"energy drift {abs(e - e[0]).max():.2e} J")
+    overview = plot_runs(runs, out / f"{model.bicycle.name}-speeds.png",
+                         title=f"{model.bicycle.name}: from upright at several wheel rates")
+    typer.echo(f"wrote {len(runs)} runs and figures to {out}/ (overview: {overview})")
+
+
+def main() -> None:
+    """Entry point of the ``robi`` script."""
+    try:
+        app()
+    except KeyboardInterrupt:  # pragma: no cover
+        sys.exit(130)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
