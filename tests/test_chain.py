@@ -8,6 +8,7 @@ from conftest import random_chain
 
 from robi.chain import Q, dh_transform, pseudo_inertia
 from robi.kernels import ChainKernel
+from robi.pinocchio_bridge import to_pinocchio
 
 pin = pytest.importorskip("pinocchio")
 
@@ -24,22 +25,6 @@ def _close(a, b, rtol=RTOL):
 
 def _state(rng, n):
     return rng.uniform(-np.pi, np.pi, n), rng.normal(0, 3, n), rng.normal(0, 10, n)
-
-
-def to_pinocchio(chain):
-    """The same chain as a Pinocchio model: joint i turns about z of DH frame i−1."""
-    model = pin.Model()
-    model.gravity.linear = chain.gravity
-    parent, placement = 0, pin.SE3.Identity()
-    for i in range(chain.n):
-        jid = model.addJoint(parent, pin.JointModelRZ(), placement, f"j{i}")
-        B = dh_transform(0.0, *chain.dh[i])  # joint frame → DH frame i
-        Rb, pb = B[:3, :3], B[:3, 3]
-        inertia = pin.Inertia(chain.link_mass[i], Rb @ chain.link_com[i] + pb,
-                              Rb @ chain.link_inertia[i] @ Rb.T)
-        model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
-        parent, placement = jid, pin.SE3(Rb, pb)
-    return model
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 6, 8])

@@ -18,6 +18,19 @@ app = typer.Typer(
 )
 
 
+def _number(text: str) -> float:
+    """Parse a number option; the message names the value (typer's own does not)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise typer.BadParameter(f"{text!r} is not a number; allowed: a number") from None
+    return value
+
+
+def _num(help_text: str, *names: str):
+    return typer.Option(*names, help=help_text, parser=_number)
+
+
 def _fail(exc: Exception) -> None:
     typer.echo(f"error: {exc}", err=True)
     raise typer.Exit(2)
@@ -38,21 +51,21 @@ BicycleOpt = Annotated[
 @app.command()
 def simulate(
     bicycle: BicycleOpt = "thesis-2006",
-    t_end: Annotated[float, typer.Option(help="end time (s)")] = 10.0,
-    omega0: Annotated[float, typer.Option(help="initial front-wheel angular velocity (rad/s)")] = 40.0,
-    lean0: Annotated[float, typer.Option(help="initial lean (rad)")] = 0.0,
-    steer0: Annotated[float, typer.Option(help="initial steer (rad)")] = 0.0,
-    lean_rate0: Annotated[float, typer.Option(help="initial lean rate (rad/s)")] = 0.0,
-    steer_rate0: Annotated[float, typer.Option(help="initial steer rate (rad/s)")] = 0.0,
+    t_end: Annotated[float, _num("end time (s)")] = 10.0,
+    omega0: Annotated[float, _num("initial front-wheel angular velocity (rad/s)")] = 40.0,
+    lean0: Annotated[float, _num("initial lean (rad)")] = 0.0,
+    steer0: Annotated[float, _num("initial steer (rad)")] = 0.0,
+    lean_rate0: Annotated[float, _num("initial lean rate (rad/s)")] = 0.0,
+    steer_rate0: Annotated[float, _num("initial steer rate (rad/s)")] = 0.0,
     lean_torque: Annotated[str, typer.Option(help="lean torque input (N m), see below")] = "0",
     steer_torque: Annotated[str, typer.Option(help="steer torque input (N m)")] = "0",
     wheel_torque: Annotated[str, typer.Option(help="wheel (speed) torque input (N m)")] = "0",
     method: Annotated[str, typer.Option(help="RK45, RK23, DOP853, Radau or LSODA")] = "RK45",
-    rtol: Annotated[float, typer.Option(help="relative tolerance")] = 1e-6,
-    atol: Annotated[float, typer.Option(help="absolute tolerance")] = 1e-9,
-    fall_angle: Annotated[float, typer.Option(help="stop when |lean| reaches this (rad)")] = math.pi
+    rtol: Annotated[float, _num("relative tolerance")] = 1e-6,
+    atol: Annotated[float, _num("absolute tolerance")] = 1e-9,
+    fall_angle: Annotated[float, _num("stop when |lean| reaches this (rad)")] = math.pi
     / 2,
-    output_dt: Annotated[float, typer.Option(help="output sample interval (s)")] = 0.01,
+    output_dt: Annotated[float, _num("output sample interval (s)")] = 0.01,
     engine: Annotated[str, typer.Option(help="auto, compiled, scipy or reference")] = "auto",
     out: Annotated[Path, typer.Option("--out", "-o", help="output .nc or .csv file")] = Path(
         "robi-run.nc"
@@ -134,7 +147,7 @@ def schema() -> None:
 def demo(
     bicycle: BicycleOpt = "thesis-2006",
     omega0: Annotated[str, typer.Option(help="comma-separated wheel rates (rad/s)")] = "10,20,40,60",
-    t_end: Annotated[float, typer.Option(help="end time (s)")] = 15.0,
+    t_end: Annotated[float, _num("end time (s)")] = 15.0,
     out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path("out"),
 ) -> None:
     """Simulate a bicycle from upright at a few speeds; write NetCDF runs and figures."""

@@ -69,7 +69,7 @@ _TERNARY_FUNCS = {"where": OP["where"], "clip": OP["clip"]}
 STACK_SIZE = 64
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def eval_program(ops, args, start, stop, pool, t, q, qd, stack):  # noqa: C901
     """Evaluate the postfix program ops[start:stop] at time t (s) and state (q, q̇)."""
     sp = 0
@@ -222,7 +222,7 @@ class Input:
 
     def evaluate(self, t: float, q: Sequence[float], qd: Sequence[float]) -> float:
         """The torque (N m) at time t (s) and state (q rad, q̇ rad/s)."""
-        prog = compile_inputs([self], n=len(q))
+        prog = compile_inputs([self, *[None] * (len(q) - 1)], n=len(q))
         return float(eval_program(prog.ops, prog.args, prog.starts[0], prog.starts[1], prog.pool,
                                   float(t), np.asarray(q, float), np.asarray(qd, float),
                                   np.zeros(STACK_SIZE)))

@@ -21,7 +21,7 @@ from scipy.integrate._ivp.rk import RK23 as _RK23
 from scipy.integrate._ivp.rk import RK45 as _RK45
 
 from robi.inputs import STACK_SIZE, eval_program
-from robi.kernels import forward_dynamics_into, make_work
+from robi.kernels import cholesky_solve, crba, kinematics, make_work, rnea
 
 __all__ = ["COMPILED_METHODS", "Tableau", "integrate", "rhs_into"]
 
@@ -61,7 +61,7 @@ COMPILED_METHODS = ("RK23", "RK45", "DOP853")
 TABLEAUX = {m: _tableau(m) for m in COMPILED_METHODS}
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def rhs_into(t, y, f, chain, prog, work, zeros, tau, stack):
     """f = [q̇, q̈(t, q, q̇, τ(t, q, q̇))] for y = [q, q̇]."""
     dh, mass, com, inertia, gravity = chain
@@ -75,12 +75,18 @@ def rhs_into(t, y, f, chain, prog, work, zeros, tau, stack):
             tau[i] = args[a]
         else:
             tau[i] = eval_program(ops, args, a, starts[i + 1], pool, t, q, qd, stack)
+    acc = f[n:]
+    # the steps of kernels.forward_dynamics_into, spelled out: this measured 2x faster here
+    kinematics(q, dh, com, inertia, work)
+    rnea(qd, zeros, mass, gravity, work, acc)
     for i in range(n):
+        acc[i] = tau[i] - acc[i]
         f[i] = qd[i]
-    forward_dynamics_into(q, qd, tau, dh, mass, com, inertia, gravity, work, zeros, f[n:])
+    crba(mass, work)
+    cholesky_solve(work[8], acc)
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _rms(v, scale):
     s = 0.0
     for i in range(v.shape[0]):
@@ -89,7 +95,7 @@ def _rms(v, scale):
     return np.sqrt(s / v.shape[0])
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _dense(kind, x, h, y_old, K, P, F, out):
     """Continuous extension at fraction x of the last step into ``out``."""
     N = y_old.shape[0]
@@ -115,7 +121,7 @@ def _dense(kind, x, h, y_old, K, P, F, out):
             out[i] = y_old[i] + acc
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def integrate(  # noqa: C901
     y0, t0, t_end, t_eval, rtol, atol, max_step, first_step, fall_angle, fall_index,
     tab_kind, n_stages, error_order, A, B, C, E, E3, P, chain, prog, max_steps,
@@ -346,7 +352,7 @@ def integrate(  # noqa: C901
     return status, t_out, Y_out, n_out, t_event, nfev, naccept, nreject
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def torques_batch(T, Y, prog, out):
     """τ at each sample (T[k], Y[k] = [q, q̇]) into out (N m)."""
     ops, args, starts, pool = prog

@@ -20,10 +20,10 @@ import numpy as np
 
 __all__ = ["ChainKernel", "make_work"]
 
-_jit = nb.njit(cache=True, nogil=True)
+_jit = nb.njit(cache=True, nogil=True, error_model="numpy")
 # small hot kernels are inlined into their callers: a call that passes the whole workspace
 # costs more than the arithmetic of a 3-link chain
-_inline = nb.njit(cache=True, nogil=True, inline="always")
+_inline = nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 
 @_jit
@@ -83,16 +83,18 @@ def kinematics(q, dh, com, inertia, work):
                 + R[i + 1, r, 1] * com[i, 1]
                 + R[i + 1, r, 2] * com[i, 2]
             )
-        # I_w = R I Rᵀ
+        # I_w = (R I) Rᵀ, symmetric: the upper triangle, mirrored
         for r in range(3):
-            for s in range(3):
-                acc = 0.0
-                for u in range(3):
-                    Ru = R[i + 1, r, u]
-                    if Ru != 0.0:
-                        for v in range(3):
-                            acc += Ru * inertia[i, u, v] * R[i + 1, s, v]
-                Iw[i, r, s] = acc
+            M0 = R[i + 1, r, 0] * inertia[i, 0, 0] + R[i + 1, r, 1] * inertia[i, 1, 0] \
+                + R[i + 1, r, 2] * inertia[i, 2, 0]
+            M1 = R[i + 1, r, 0] * inertia[i, 0, 1] + R[i + 1, r, 1] * inertia[i, 1, 1] \
+                + R[i + 1, r, 2] * inertia[i, 2, 1]
+            M2 = R[i + 1, r, 0] * inertia[i, 0, 2] + R[i + 1, r, 1] * inertia[i, 1, 2] \
+                + R[i + 1, r, 2] * inertia[i, 2, 2]
+            for c in range(r, 3):
+                v = M0 * R[i + 1, c, 0] + M1 * R[i + 1, c, 1] + M2 * R[i + 1, c, 2]
+                Iw[i, r, c] = v
+                Iw[i, c, r] = v
 
 
 @_inline

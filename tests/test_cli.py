@@ -1,0 +1,91 @@
+"""The command line: outputs, and bad input exits 2 with a message and no traceback."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+
+import pytest
+import xarray as xr
+from typer.testing import CliRunner
+
+from robi.cli import app
+
+runner = CliRunner(env={"COLUMNS": "200", "NO_COLOR": "1"})
+
+
+def _ok(args):
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    return result.output
+
+
+def _refused(args, message):
+    result = runner.invoke(app, args)
+    assert result.exit_code == 2, result.output
+    assert message in result.output
+    assert "Traceback" not in result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+
+
+def test_presets_and_model():
+    assert "thesis-2006" in _ok(["presets"])
+    out = _ok(["model"])
+    assert "10.19073" in out and "-1.12339" in out and "DH table" in out
+    assert '"LinkInertia"' in _ok(["schema"])
+
+
+def test_simulate_writes_netcdf_and_png(tmp_path):
+    out = _ok(["simulate", "--omega0", "40", "--t-end", "2", "-o", str(tmp_path / "a.nc"),
+               "--steer-torque", "sine:amplitude=0.1,frequency=1"])
+    assert "wrote" in out
+    ds = xr.open_dataset(tmp_path / "a.nc", engine="h5netcdf")
+    assert ds.attrs["omega0"] == 40.0 and "Sine" in ds.attrs["torque_steer"]
+    assert (tmp_path / "a.png").stat().st_size > 10_000
+
+
+def test_simulate_writes_csv(tmp_path):
+    _ok(["simulate", "--t-end", "0.5", "--no-plot", "-o", str(tmp_path / "a.csv"),
+         "--lean-torque", "-3*lean_rate", "--method", "RK23"])
+    assert (tmp_path / "a.csv").read_text().startswith("time [s],lean [rad]")
+    assert not (tmp_path / "a.png").exists()
+
+
+def test_demo_writes_runs_and_overview(tmp_path):
+    out = _ok(["demo", "--omega0", "10,40", "--t-end", "3", "-o", str(tmp_path)])
+    assert "falls at" in out
+    assert (tmp_path / "thesis-2006-speeds.png").exists()
+    assert (tmp_path / "thesis-2006-omega40.nc").exists()
+
+
+def test_bad_bicycle_file_exits_2(tmp_path, bicycle):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(bicycle.to_toml().replace("mass = 2.548", "mass = -2.548"), encoding="utf-8")
+    _refused(["model", "-b", str(bad)], "front_part.mass = -2.548")
+    _refused(["simulate", "-b", str(bad), "-o", str(tmp_path / "x.nc")], "front_part.mass")
+    assert not (tmp_path / "x.nc").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [(["simulate", "--method", "Euler"], "method = 'Euler'"),
+     (["simulate", "--t-end", "-2"], "t_end = -2.0"),
+     (["simulate", "--lean-torque", "__import__('os')"], "is not allowed"),
+     (["simulate", "--wheel-torque", "step:when=1"], "allowed keys"),
+     (["simulate", "-o", "run.txt"], "allowed: a file name ending in .nc or .csv"),
+     (["simulate", "--omega0", "fast"], "fast"),
+     (["model", "-b", "no-such-bike"], "no such preset or file"),
+     (["demo", "--omega0", "10,x"], "comma-separated")],
+)
+def test_bad_input_exits_2_without_traceback(args, message, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _refused(args, message)
+
+
+def test_installed_entry_point_exits_2(tmp_path):
+    exe = shutil.which("robi") or str(__import__("pathlib").Path(sys.executable).with_name("robi"))
+    proc = subprocess.run([exe, "simulate", "--rtol", "-1", "-o", str(tmp_path / "r.nc")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert "rtol = -1.0" in proc.stderr and "Traceback" not in proc.stderr
