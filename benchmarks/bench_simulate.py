@@ -61,7 +61,7 @@ def main() -> None:
     def fast_integrate():
         return integrator.integrate(
             Y0, 0.0, T_END, times, TOL, TOL, np.inf, 0.0, np.pi / 2, 0, tab.kind, tab.n_stages,
-            tab.error_order, tab.A, tab.B, tab.C, tab.E, tab.E3, tab.P, model.kernel.args,
+            tab.error_order, tab.A, tab.B, tab.C, tab.E, tab.E3, tab.P, model.kernel.dynamics,
             ptuple, 10**7)
 
     def fast_simulate():
@@ -99,8 +99,10 @@ def main() -> None:
           f" falls at t = {ds.attrs['t_event']:.4f} s ({ds.attrs['nfev']} RHS evaluations)")
     print(f"  (a) robi fast path, integration        {t_int * 1e3:9.3f} ms  (median of 51)")
     print(f"  (a) robi.simulate incl. Dataset         {t_sim * 1e3:9.3f} ms  (median of 31)")
-    print(f"  (b) textbook L-E + solve_ivp            {t_ref * 1e3:9.1f} ms  ({sol_ref.nfev} evals)")
-    print(f"  (c) Pinocchio ABA + solve_ivp           {t_pin * 1e3:9.1f} ms  ({sol_pin.nfev} evals)")
+    print(f"  (b) textbook L-E + solve_ivp            {t_ref * 1e3:9.1f} ms  "
+          f"({sol_ref.nfev} evals)")
+    print(f"  (c) Pinocchio ABA + solve_ivp           {t_pin * 1e3:9.1f} ms  "
+          f"({sol_pin.nfev} evals)")
     print(f"  ratio (c)/(a): {t_pin / t_int:7.1f}x  integration, {t_pin / t_sim:6.1f}x  simulate")
     print(f"  ratio (b)/(a): {t_ref / t_int:7.0f}x  integration, {t_ref / t_sim:6.0f}x  simulate")
 
@@ -113,7 +115,7 @@ def main() -> None:
             t0 = time.perf_counter()
             subprocess.run(cmd, check=True, capture_output=True)
             walls.append(time.perf_counter() - t0)
-    print(f"  robi simulate CLI (NetCDF + PNG), calls 2-4 wall: "
+    print("  robi simulate CLI (NetCDF + PNG), calls 2-4 wall: "
           + ", ".join(f"{w:.2f} s" for w in walls[1:]) + f"  (first: {walls[0]:.2f} s)")
     del r_int
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import random_chain
 
+from conftest import random_chain
 from robi.chain import Q, dh_transform, pseudo_inertia
 from robi.kernels import ChainKernel
 from robi.pinocchio_bridge import to_pinocchio
@@ -83,7 +83,8 @@ def test_pseudo_inertia_is_second_moment_of_a_point_cloud(rng):
     m = rng.uniform(0.1, 1.0, 500)
     com = (m[:, None] * pts).sum(0) / m.sum()
     r = pts - com
-    inertia = sum(mi * (ri @ ri * np.eye(3) - np.outer(ri, ri)) for mi, ri in zip(m, r, strict=True))
+    inertia = sum(mi * (ri @ ri * np.eye(3) - np.outer(ri, ri))
+                  for mi, ri in zip(m, r, strict=True))
     J = pseudo_inertia(m.sum(), com, inertia)
     h = np.column_stack([pts, np.ones(len(pts))])
     np.testing.assert_allclose(J, (m[:, None, None] * h[:, :, None] * h[:, None, :]).sum(0),

@@ -146,7 +146,8 @@ def schema() -> None:
 @app.command()
 def demo(
     bicycle: BicycleOpt = "thesis-2006",
-    omega0: Annotated[str, typer.Option(help="comma-separated wheel rates (rad/s)")] = "10,20,40,60",
+    omega0: Annotated[str, typer.Option(help="comma-separated wheel rates (rad/s)")] = (
+        "10,20,40,60"),
     t_end: Annotated[float, _num("end time (s)")] = 15.0,
     out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path("out"),
 ) -> None:

@@ -101,7 +101,7 @@ def eval_program(ops, args, start, stop, pool, t, q, qd, stack):  # noqa: C901
             elif op == 12:
                 stack[sp - 1] = a * b
             elif op == 13:
-                stack[sp - 1] = a / b if b != 0.0 else (np.inf if a > 0 else (-np.inf if a < 0 else np.nan))
+                stack[sp - 1] = a / b  # ±inf or nan at b = 0 (numpy error model)
             elif op == 14:
                 stack[sp - 1] = a**b
             else:

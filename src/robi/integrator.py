@@ -16,12 +16,14 @@ from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
+from numba.extending import overload
 from scipy.integrate._ivp import dop853_coefficients as _dop
 from scipy.integrate._ivp.rk import RK23 as _RK23
 from scipy.integrate._ivp.rk import RK45 as _RK45
 
+from robi._robi_kernel import robi_forward_dynamics
 from robi.inputs import STACK_SIZE, eval_program
-from robi.kernels import cholesky_solve, crba, kinematics, make_work, rnea
+from robi.kernels import forward_dynamics_into, make_work
 
 __all__ = ["COMPILED_METHODS", "Tableau", "integrate", "rhs_into"]
 
@@ -61,12 +63,34 @@ COMPILED_METHODS = ("RK23", "RK45", "DOP853")
 TABLEAUX = {m: _tableau(m) for m in COMPILED_METHODS}
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _accelerations(dynamics, q, qd, tau, work, zeros, acc):  # pragma: no cover - see overload
+    """q̈ into ``acc``, by the kernel that ``dynamics`` (ChainKernel.dynamics) selects."""
+    raise NotImplementedError
+
+
+@overload(_accelerations, inline="always")
+def _accelerations_impl(dynamics, q, qd, tau, work, zeros, acc):
+    # Chosen when numba compiles, from the tuple's length, so the unused kernel is not even in the
+    # code: (P,) is the generated closed-form ROBI kernel, (dh, mass, com, inertia, gravity) the
+    # RNEA/CRBA kernels for any chain.
+    if len(dynamics.types) == 1:
+        def closed_form(dynamics, q, qd, tau, work, zeros, acc):
+            robi_forward_dynamics(q, qd, tau, dynamics[0], acc)
+
+        return closed_form
+
+    def generic(dynamics, q, qd, tau, work, zeros, acc):
+        dh, mass, com, inertia, gravity = dynamics
+        forward_dynamics_into(q, qd, tau, dh, mass, com, inertia, gravity, work, zeros, acc)
+
+    return generic
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def rhs_into(t, y, f, chain, prog, work, zeros, tau, stack):
-    """f = [q̇, q̈(t, q, q̇, τ(t, q, q̇))] for y = [q, q̇]."""
-    dh, mass, com, inertia, gravity = chain
+    """f = [q̇, q̈(t, q, q̇, τ(t, q, q̇))] for y = [q, q̇]; ``chain`` is ChainKernel.dynamics."""
     ops, args, starts, pool = prog
-    n = mass.shape[0]
+    n = work[9].shape[0]
     q = y[:n]
     qd = y[n:]
     for i in range(n):
@@ -75,15 +99,21 @@ def rhs_into(t, y, f, chain, prog, work, zeros, tau, stack):
             tau[i] = args[a]
         else:
             tau[i] = eval_program(ops, args, a, starts[i + 1], pool, t, q, qd, stack)
-    acc = f[n:]
-    # the steps of kernels.forward_dynamics_into, spelled out: this measured 2x faster here
-    kinematics(q, dh, com, inertia, work)
-    rnea(qd, zeros, mass, gravity, work, acc)
     for i in range(n):
-        acc[i] = tau[i] - acc[i]
         f[i] = qd[i]
-    crba(mass, work)
-    cholesky_solve(work[8], acc)
+    _accelerations(chain, q, qd, tau, work, zeros, f[n:])
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _combine(w, K, rows, out):
+    """out = Σ_{j<rows} w[j]·K[j] (stage-weighted sum), skipping zero weights."""
+    for i in range(out.shape[0]):
+        out[i] = 0.0
+    for j in range(rows):
+        a = w[j]
+        if a != 0.0:
+            for i in range(out.shape[0]):
+                out[i] += a * K[j, i]
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -129,7 +159,8 @@ def integrate(  # noqa: C901
     """Integrate y' = f(t, y) from t0 to t_end.
 
     Returns (status, t_out, Y_out, n_out, t_event, nfev, naccept, nreject): samples at
-    every t_eval ≤ the end, then (if the fall event fired) the event time and state. status: 0 reached t_end, 1 fall event, −1 step size too small or
+    every t_eval ≤ the end, then (if the fall event fired) the event time and state.
+    status: 0 reached t_end, 1 fall event, −1 step size too small or
     too many steps or non-finite state.
     """
     N = y0.shape[0]
@@ -220,17 +251,13 @@ def integrate(  # noqa: C901
             for i in range(N):
                 K[0, i] = f[i]
             for s in range(1, n_stages):
+                _combine(A[s], K, s, ytmp)
                 for i in range(N):
-                    acc = 0.0
-                    for j in range(s):
-                        acc += A[s, j] * K[j, i]
-                    ytmp[i] = y[i] + h * acc
+                    ytmp[i] = y[i] + h * ytmp[i]
                 rhs_into(t + C[s] * h, ytmp, K[s], chain, prog, work, zeros, tau, stack)
+            _combine(B, K, n_stages, y_new)
             for i in range(N):
-                acc = 0.0
-                for j in range(n_stages):
-                    acc += B[j] * K[j, i]
-                y_new[i] = y[i] + h * acc
+                y_new[i] = y[i] + h * y_new[i]
             finite = True
             for i in range(N):
                 if not np.isfinite(y_new[i]):
@@ -241,24 +268,18 @@ def integrate(  # noqa: C901
                 for i in range(N):
                     K[n_stages, i] = f_new[i]
                     scale[i] = atol + max(abs(y[i]), abs(y_new[i])) * rtol
+                _combine(E, K, n_ext, err)
                 if tab_kind == 0:
                     for i in range(N):
-                        acc = 0.0
-                        for j in range(n_ext):
-                            acc += E[j] * K[j, i]
-                        err[i] = h * acc
+                        err[i] *= h
                     error_norm = _rms(err, scale)
                 else:
+                    _combine(E3, K, n_ext, err3)
                     e5 = 0.0
                     e3 = 0.0
                     for i in range(N):
-                        a5 = 0.0
-                        a3 = 0.0
-                        for j in range(n_ext):
-                            a5 += E[j] * K[j, i]
-                            a3 += E3[j] * K[j, i]
-                        err[i] = a5 / scale[i]
-                        err3[i] = a3 / scale[i]
+                        err[i] /= scale[i]
+                        err3[i] /= scale[i]
                         e5 += err[i] * err[i]
                         e3 += err3[i] * err3[i]
                     if e5 == 0.0 and e3 == 0.0:
@@ -290,23 +311,20 @@ def integrate(  # noqa: C901
         # continuous extension for this step
         if tab_kind == 1:
             for s in range(n_stages + 1, K_rows):
+                _combine(A[s], K, s, ytmp)
                 for i in range(N):
-                    acc = 0.0
-                    for j in range(s):
-                        acc += A[s, j] * K[j, i]
-                    ytmp[i] = y[i] + h * acc
+                    ytmp[i] = y[i] + h * ytmp[i]
                 rhs_into(t_old + C[s] * h, ytmp, K[s], chain, prog, work, zeros, tau, stack)
                 nfev += 1
+            for r in range(P.shape[0]):
+                _combine(P[r], K, K_rows, F[3 + r])
             for i in range(N):
                 dy = y_new[i] - y[i]
                 F[0, i] = dy
                 F[1, i] = h * K[0, i] - dy
                 F[2, i] = 2 * dy - h * (f_new[i] + K[0, i])
                 for r in range(P.shape[0]):
-                    acc = 0.0
-                    for j in range(K_rows):
-                        acc += P[r, j] * K[j, i]
-                    F[3 + r, i] = h * acc
+                    F[3 + r, i] *= h
         # fall event: |q_k| reaches fall_angle
         fell = False
         if fall_index >= 0:

@@ -13,7 +13,7 @@ allocates nothing. Units: SI and radians; base-frame vectors.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba as nb
 import numpy as np
@@ -225,18 +225,15 @@ def cholesky_solve(D, b):
         b[i] = s / D[i, i]
 
 
-@_inline
+@_jit
 def forward_dynamics_into(q, qd, tau, dh, mass, com, inertia, gravity, work, zeros, qdd):
     """q̈ = D⁻¹(τ − h − c) into ``qdd`` (rad/s²); ``zeros`` is an n-vector of zeros."""
     kinematics(q, dh, com, inertia, work)
-    b = work[9]
-    rnea(qd, zeros, mass, gravity, work, b)
-    for i in range(b.shape[0]):
-        b[i] = tau[i] - b[i]
+    rnea(qd, zeros, mass, gravity, work, qdd)
+    for i in range(qdd.shape[0]):
+        qdd[i] = tau[i] - qdd[i]
     crba(mass, work)
-    cholesky_solve(work[8], b)
-    for i in range(b.shape[0]):
-        qdd[i] = b[i]
+    cholesky_solve(work[8], qdd)
 
 
 @_inline
@@ -308,16 +305,20 @@ class ChainKernel:
     com: np.ndarray
     inertia: np.ndarray
     gravity: np.ndarray
+    #: parameter vector of a generated closed-form kernel (``robi._robi_kernel``), or empty
+    closed_form: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @classmethod
-    def from_chain(cls, chain) -> ChainKernel:
-        """From a :class:`robi.chain.DHChain`."""
+    def from_chain(cls, chain, closed_form: np.ndarray | None = None) -> ChainKernel:
+        """From a :class:`robi.chain.DHChain`; ``closed_form`` is the parameter vector of the
+        generated ROBI kernel when the chain has the ROBI structure."""
         arr = np.ascontiguousarray
         dh = np.asarray(chain.dh, float)
         dh6 = np.column_stack([dh, np.cos(dh[:, 3]), np.sin(dh[:, 3])])
         return cls(
             arr(dh6), arr(chain.link_mass, float), arr(chain.link_com, float),
             arr(chain.link_inertia, float), arr(chain.gravity, float),
+            np.zeros(0) if closed_form is None else arr(closed_form, float),
         )
 
     @property
@@ -329,6 +330,12 @@ class ChainKernel:
     def args(self) -> tuple[np.ndarray, ...]:
         """(dh, mass, com, inertia, gravity), the order the kernels take them."""
         return (self.dh, self.mass, self.com, self.inertia, self.gravity)
+
+    @property
+    def dynamics(self) -> tuple:
+        """What the integrator's right-hand side takes: ``(P,)`` for the generated closed-form
+        kernel (when this chain has one), else ``args`` for the RNEA/CRBA kernels."""
+        return (self.closed_form,) if self.closed_form.size else self.args
 
     def _q(self, x) -> np.ndarray:
         x = np.ascontiguousarray(x, dtype=float)

@@ -22,7 +22,7 @@ from functools import cached_property
 
 import numpy as np
 
-from robi import kernels
+from robi import _robi_kernel, kernels
 from robi.bicycle import Bicycle
 from robi.chain import DHChain
 
@@ -48,6 +48,29 @@ def robi_dh_table(wheel_radius: float, wheelbase: float, steer_axis_tilt: float)
             [0.0, 0.0, 0.0, 0.0],
         ]
     )
+
+
+def closed_form_parameters(chain: DHChain) -> np.ndarray:
+    """The parameter vector of the generated ROBI kernel (names: ``_robi_kernel.PARAMETERS``).
+
+    Raises ValueError if the chain lacks the ROBI structure the kernel was derived for.
+    """
+    dh = chain.dh
+    structure = np.array([[-math.pi / 2, 0.0], [math.pi / 2, 0.0], [0.0, 0.0]])
+    if (chain.n != 3 or not np.allclose(dh[:, [0, 2]], structure, atol=1e-15)
+            or not np.isclose(dh[1, 3], math.pi / 2) or dh[2, 1] != 0 or dh[2, 3] != 0):
+        raise ValueError("not a ROBI-structured chain; use the RNEA/CRBA kernels")
+    values = {"d1": dh[0, 1], "d2": dh[1, 1], "cos_alpha1": math.cos(dh[0, 3]),
+              "sin_alpha1": math.sin(dh[0, 3]), "gx": chain.gravity[0], "gy": chain.gravity[1],
+              "gz": chain.gravity[2]}
+    for i in range(3):
+        values[f"m{i + 1}"] = chain.link_mass[i]
+        for k, a in enumerate("xyz"):
+            values[f"c{i + 1}{a}"] = chain.link_com[i, k]
+        for ab, (r, c) in {"xx": (0, 0), "xy": (0, 1), "xz": (0, 2), "yy": (1, 1),
+                           "yz": (1, 2), "zz": (2, 2)}.items():
+            values[f"I{i + 1}{ab}"] = chain.link_inertia[i, r, c]
+    return np.array([values[name] for name in _robi_kernel.PARAMETERS])
 
 
 @dataclass(frozen=True)
@@ -87,7 +110,8 @@ class RobiModel:
             object.__setattr__(self, k, v)
         chain = DHChain(**values)
         object.__setattr__(self, "reference", chain)
-        object.__setattr__(self, "kernel", kernels.ChainKernel.from_chain(chain))
+        object.__setattr__(self, "kernel", kernels.ChainKernel.from_chain(
+            chain, closed_form=closed_form_parameters(chain)))
 
     @cached_property
     def bicycle_toml(self) -> str:
@@ -117,8 +141,12 @@ class RobiModel:
         return self.kernel.gravity_torque(q)
 
     def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """q̈ = D⁻¹(τ − h − c) (rad/s²)."""
-        return self.kernel.forward_dynamics(q, qd, tau)
+        """q̈ = D⁻¹(τ − h − c) (rad/s²), by the generated closed-form kernel the integrator
+        uses (``robi._robi_kernel``)."""
+        out = np.zeros(3)
+        _robi_kernel.robi_forward_dynamics(*(self.kernel._q(v) for v in (q, qd, tau)),
+                                           self.kernel.closed_form, out)
+        return out
 
     def energies(self, q: np.ndarray, qd: np.ndarray) -> dict[str, np.ndarray | float]:
         """Kinetic and potential energy per link and in total (J).
@@ -139,7 +167,8 @@ class RobiModel:
     def describe(self) -> str:
         """A text report: DH table, link masses, COMs, inertias, D and c at upright."""
         lines = [f"ROBI model of bicycle {self.bicycle.name!r}", "", "DH table (standard DH):"]
-        lines.append(f"  {'joint':<6} {'theta_offset/rad':>16} {'d/m':>10} {'a/m':>8} {'alpha/rad':>10}")
+        lines.append(f"  {'joint':<6} {'theta_offset/rad':>16} {'d/m':>10} {'a/m':>8} "
+                     f"{'alpha/rad':>10}")
         for name, row in zip(JOINTS, self.dh, strict=True):
             lines.append(f"  {name:<6} {row[0]:16.6f} {row[1]:10.6f} {row[2]:8.4f} {row[3]:10.6f}")
         lines += ["", "Links (COM in own DH frame; inertia about COM in DH axes):"]

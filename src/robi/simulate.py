@@ -140,7 +140,7 @@ def simulate(
         status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = integrator.integrate(
             y0, 0.0, t_end, times, rtol, atol, max_step, 0.0, fall_angle, 0,
             tab.kind, tab.n_stages, tab.error_order, tab.A, tab.B, tab.C, tab.E, tab.E3, tab.P,
-            model.kernel.args, _prog_tuple(prog), max_steps,
+            model.kernel.dynamics, _prog_tuple(prog), max_steps,
         )
         T, Y = t_out[:n_out].copy(), Y_out[:n_out].copy()
         stats = {"nfev": int(nfev), "n_steps": int(nacc), "n_rejected": int(nrej)}
@@ -196,7 +196,7 @@ def _solve_scipy(model, y0, t_end, times, method, rtol, atol, max_step, fall_ang
             return np.concatenate([y[n:], chain.forward_dynamics(y[:n], y[n:], tau)])
     else:
         work, zeros, tau, stack = make_work(n), np.zeros(n), np.zeros(n), np.zeros(64)
-        args, ptuple = model.kernel.args, _prog_tuple(prog)
+        args, ptuple = model.kernel.dynamics, _prog_tuple(prog)
 
         def fun(t, y):
             f = np.empty(2 * n)

@@ -1,0 +1,55 @@
+"""The generated closed-form ROBI kernel: equal to RNEA/CRBA and to the textbook L-E terms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import random_box_inertia
+from robi import _robi_kernel
+from robi.chain import DHChain
+from robi.kernels import ChainKernel
+from robi.robi_model import closed_form_parameters, robi_dh_table
+
+
+def random_robi_chain(rng) -> DHChain:
+    dh = robi_dh_table(rng.uniform(0.2, 0.5), rng.uniform(0.8, 1.5), rng.uniform(-1.2, 1.2))
+    mass = rng.uniform(1.0, 80.0, 3)
+    com = rng.uniform(-0.8, 0.8, (3, 3))
+    inertia = np.array([random_box_inertia(rng, m) for m in mass])
+    return DHChain(dh, mass, com, inertia, np.array([-9.81, 0.0, 0.0]))
+
+
+def test_closed_form_matches_rnea_crba_and_lagrange_euler(rng):
+    for _ in range(40):
+        chain = random_robi_chain(rng)
+        P = closed_form_parameters(chain)
+        generic = ChainKernel.from_chain(chain)
+        for _ in range(5):
+            q, qd, tau = rng.uniform(-3, 3, 3), rng.normal(0, 20, 3), rng.normal(0, 10, 3)
+            out = np.zeros(3)
+            _robi_kernel.robi_forward_dynamics(q, qd, tau, P, out)
+            expected = generic.forward_dynamics(q, qd, tau)
+            np.testing.assert_allclose(out, expected, rtol=1e-10, atol=1e-10 * np.abs(
+                expected).max())
+            np.testing.assert_allclose(out, chain.forward_dynamics(q, qd, tau), rtol=1e-9,
+                                       atol=1e-9 * np.abs(expected).max())
+
+
+def test_model_uses_the_closed_form_kernel(model):
+    assert model.kernel.closed_form.size == len(_robi_kernel.PARAMETERS)
+    assert len(model.kernel.dynamics) == 1
+
+
+def test_other_chains_are_refused(rng):
+    from conftest import random_chain
+
+    with pytest.raises(ValueError, match="not a ROBI-structured chain"):
+        closed_form_parameters(random_chain(rng, 3))
+
+
+def test_committed_kernel_is_what_the_generator_writes():
+    from robi.codegen import OUTPUT, generate_source
+
+    assert OUTPUT.read_text(encoding="utf-8") == generate_source(), (
+        "src/robi/_robi_kernel.py is stale: run `python -m robi.codegen`")
