@@ -27,8 +27,9 @@ def test_closed_form_matches_rnea_crba_and_lagrange_euler(rng):
         generic = ChainKernel.from_chain(chain)
         for _ in range(5):
             q, qd, tau = rng.uniform(-3, 3, 3), rng.normal(0, 20, 3), rng.normal(0, 10, 3)
-            out = np.zeros(3)
-            _robi_kernel.robi_forward_dynamics(q, qd, tau, P, out)
+            out2 = np.zeros((2, 6))
+            _robi_kernel.robi_forward_dynamics(np.concatenate([q, qd]), tau, P, out2, 1)
+            out = out2[1, 3:]
             expected = generic.forward_dynamics(q, qd, tau)
             np.testing.assert_allclose(out, expected, rtol=1e-10, atol=1e-10 * np.abs(
                 expected).max())
@@ -38,7 +39,7 @@ def test_closed_form_matches_rnea_crba_and_lagrange_euler(rng):
 
 def test_model_uses_the_closed_form_kernel(model):
     assert model.kernel.closed_form.size == len(_robi_kernel.PARAMETERS)
-    assert len(model.kernel.dynamics) == 1
+    assert model.kernel.dynamics is model.kernel.closed_form
 
 
 def test_other_chains_are_refused(rng):

@@ -10,14 +10,14 @@ N_OPERATIONS = 1043
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def robi_forward_dynamics(q, qd, tau, P, qdd):  # noqa: C901
-    """q̈ = D⁻¹(τ − h − c) into ``qdd`` for the ROBI chain with parameters P."""
-    q0 = q[0]
-    qd0 = qd[0]
-    q1 = q[1]
-    qd1 = qd[1]
-    q2 = q[2]
-    qd2 = qd[2]
+def robi_forward_dynamics(y, tau, P, out, row):  # noqa: C901
+    """q̈ = D⁻¹(τ − h − c) into out[row, 3:6] for y = [q, q̇] and parameters P."""
+    q0 = y[0]
+    qd0 = y[3]
+    q1 = y[1]
+    qd1 = y[4]
+    q2 = y[2]
+    qd2 = y[5]
     d1 = P[0]
     d2 = P[1]
     cos_alpha1 = P[2]
@@ -317,9 +317,11 @@ def robi_forward_dynamics(q, qd, tau, P, qdd):  # noqa: C901
     l11 = math.sqrt(D11 - l10 * l10)
     l21 = (D12 - l20 * l10) / l11
     l22 = math.sqrt(D22 - l20 * l20 - l21 * l21)
-    y0 = r0 / l00
-    y1 = (r1 - l10 * y0) / l11
-    y2 = (r2 - l20 * y0 - l21 * y1) / l22
-    qdd[2] = y2 / l22
-    qdd[1] = (y1 - l21 * qdd[2]) / l11
-    qdd[0] = (y0 - l10 * qdd[1] - l20 * qdd[2]) / l00
+    s0 = r0 / l00
+    s1 = (r1 - l10 * s0) / l11
+    s2 = (r2 - l20 * s0 - l21 * s1) / l22
+    a2 = s2 / l22
+    a1 = (s1 - l21 * a2) / l11
+    out[row, 3] = (s0 - l10 * a1 - l20 * a2) / l00
+    out[row, 4] = a1
+    out[row, 5] = a2

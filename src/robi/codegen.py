@@ -123,12 +123,12 @@ def generate_source() -> str:
         "",
         "",
         '@nb.njit(cache=True, nogil=True, error_model="numpy")',
-        "def robi_forward_dynamics(q, qd, tau, P, qdd):  # noqa: C901",
-        '    """q̈ = D⁻¹(τ − h − c) into ``qdd`` for the ROBI chain with parameters P."""',
+        "def robi_forward_dynamics(y, tau, P, out, row):  # noqa: C901",
+        '    """q̈ = D⁻¹(τ − h − c) into out[row, 3:6] for y = [q, q̇] and parameters P."""',
     ]
     for i in range(N):
-        lines.append(f"    q{i} = q[{i}]")
-        lines.append(f"    qd{i} = qd[{i}]")
+        lines.append(f"    q{i} = y[{i}]")
+        lines.append(f"    qd{i} = y[{N + i}]")
     for k, name in enumerate(PARAMETERS):
         lines.append(f"    {name} = P[{k}]")
     for sym, expr in replacements:
@@ -147,12 +147,14 @@ def generate_source() -> str:
         "    l11 = math.sqrt(D11 - l10 * l10)",
         "    l21 = (D12 - l20 * l10) / l11",
         "    l22 = math.sqrt(D22 - l20 * l20 - l21 * l21)",
-        "    y0 = r0 / l00",
-        "    y1 = (r1 - l10 * y0) / l11",
-        "    y2 = (r2 - l20 * y0 - l21 * y1) / l22",
-        "    qdd[2] = y2 / l22",
-        "    qdd[1] = (y1 - l21 * qdd[2]) / l11",
-        "    qdd[0] = (y0 - l10 * qdd[1] - l20 * qdd[2]) / l00",
+        "    s0 = r0 / l00",
+        "    s1 = (r1 - l10 * s0) / l11",
+        "    s2 = (r2 - l20 * s0 - l21 * s1) / l22",
+        "    a2 = s2 / l22",
+        "    a1 = (s1 - l21 * a2) / l11",
+        "    out[row, 3] = (s0 - l10 * a1 - l20 * a2) / l00",
+        "    out[row, 4] = a1",
+        "    out[row, 5] = a2",
         "",
     ]
     return "\n".join(lines)

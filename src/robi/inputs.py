@@ -70,8 +70,9 @@ STACK_SIZE = 64
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def eval_program(ops, args, start, stop, pool, t, q, qd, stack):  # noqa: C901
-    """Evaluate the postfix program ops[start:stop] at time t (s) and state (q, q̇)."""
+def eval_program(ops, args, start, stop, pool, t, y, n, stack):  # noqa: C901
+    """Evaluate the postfix program ops[start:stop] at time t (s) and state y = [q, q̇] (n
+    joints)."""
     sp = 0
     for k in range(start, stop):
         op = ops[k]
@@ -82,10 +83,10 @@ def eval_program(ops, args, start, stop, pool, t, q, qd, stack):  # noqa: C901
             stack[sp] = t
             sp += 1
         elif op == 2:
-            stack[sp] = q[int(args[k])]
+            stack[sp] = y[int(args[k])]
             sp += 1
         elif op == 3:
-            stack[sp] = qd[int(args[k])]
+            stack[sp] = y[n + int(args[k])]
             sp += 1
         elif op < 20:
             b = stack[sp - 1]
@@ -223,9 +224,9 @@ class Input:
     def evaluate(self, t: float, q: Sequence[float], qd: Sequence[float]) -> float:
         """The torque (N m) at time t (s) and state (q rad, q̇ rad/s)."""
         prog = compile_inputs([self, *[None] * (len(q) - 1)], n=len(q))
+        y = np.concatenate([np.asarray(q, float), np.asarray(qd, float)])
         return float(eval_program(prog.ops, prog.args, prog.starts[0], prog.starts[1], prog.pool,
-                                  float(t), np.asarray(q, float), np.asarray(qd, float),
-                                  np.zeros(STACK_SIZE)))
+                                  float(t), y, len(q), np.zeros(STACK_SIZE)))
 
 
 def _finite(name: str, value: float) -> float:
@@ -520,9 +521,10 @@ class InputProgram:
         """Torques (N m) of every joint at t (s) and state (q, q̇)."""
         stack = np.zeros(STACK_SIZE)
         n = len(self.starts) - 1
+        y = np.concatenate([np.asarray(q, float), np.asarray(qd, float)])
         return np.array([
             eval_program(self.ops, self.args, self.starts[i], self.starts[i + 1], self.pool,
-                         float(t), q, qd, stack) for i in range(n)
+                         float(t), y, n, stack) for i in range(n)
         ])
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
+from numba import types
 from numba.extending import overload
 from scipy.integrate._ivp import dop853_coefficients as _dop
 from scipy.integrate._ivp.rk import RK23 as _RK23
@@ -63,45 +64,49 @@ COMPILED_METHODS = ("RK23", "RK45", "DOP853")
 TABLEAUX = {m: _tableau(m) for m in COMPILED_METHODS}
 
 
-def _accelerations(dynamics, q, qd, tau, work, zeros, acc):  # pragma: no cover - see overload
-    """q̈ into ``acc``, by the kernel that ``dynamics`` (ChainKernel.dynamics) selects."""
+def _accelerations(dynamics, y, tau, work, zeros, out, row):  # pragma: no cover - overload
+    """q̈ into out[row, n:], by the kernel that ``dynamics`` (ChainKernel.dynamics) selects."""
     raise NotImplementedError
 
 
 @overload(_accelerations, inline="always")
-def _accelerations_impl(dynamics, q, qd, tau, work, zeros, acc):
-    # Chosen when numba compiles, from the tuple's length, so the unused kernel is not even in the
-    # code: (P,) is the generated closed-form ROBI kernel, (dh, mass, com, inertia, gravity) the
-    # RNEA/CRBA kernels for any chain.
-    if len(dynamics.types) == 1:
-        def closed_form(dynamics, q, qd, tau, work, zeros, acc):
-            robi_forward_dynamics(q, qd, tau, dynamics[0], acc)
+def _accelerations_impl(dynamics, y, tau, work, zeros, out, row):
+    # Chosen when numba compiles, from the argument's type, so the unused kernel is not even in
+    # the code: an array P is the generated closed-form ROBI kernel's parameter vector, a tuple
+    # (dh, mass, com, inertia, gravity) the RNEA/CRBA kernels' constants for any chain.
+    if isinstance(dynamics, types.Array):
+        def closed_form(dynamics, y, tau, work, zeros, out, row):
+            robi_forward_dynamics(y, tau, dynamics, out, row)
 
         return closed_form
 
-    def generic(dynamics, q, qd, tau, work, zeros, acc):
+    def generic(dynamics, y, tau, work, zeros, out, row):
         dh, mass, com, inertia, gravity = dynamics
-        forward_dynamics_into(q, qd, tau, dh, mass, com, inertia, gravity, work, zeros, acc)
+        n = mass.shape[0]
+        forward_dynamics_into(y[:n], y[n:], tau, dh, mass, com, inertia, gravity, work, zeros,
+                              out[row, n:])
 
     return generic
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def rhs_into(t, y, f, chain, prog, work, zeros, tau, stack):
-    """f = [q̇, q̈(t, q, q̇, τ(t, q, q̇))] for y = [q, q̇]; ``chain`` is ChainKernel.dynamics."""
-    ops, args, starts, pool = prog
-    n = work[9].shape[0]
-    q = y[:n]
-    qd = y[n:]
+def rhs_into(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack):
+    """out[row] = [q̇, q̈(t, q, q̇, τ(t, q, q̇))] for y = [q, q̇]; ``chain`` is
+    ChainKernel.dynamics.
+
+    The hot path indexes rather than slices: every array view costs two atomic reference-count
+    updates, which measured more than the arithmetic of a step here.
+    """
+    n = tau.shape[0]
     for i in range(n):
         a = starts[i]
         if starts[i + 1] == a + 1 and ops[a] == 0:  # a constant: skip the stack machine
             tau[i] = args[a]
         else:
-            tau[i] = eval_program(ops, args, a, starts[i + 1], pool, t, q, qd, stack)
+            tau[i] = eval_program(ops, args, a, starts[i + 1], pool, t, y, n, stack)
     for i in range(n):
-        f[i] = qd[i]
-    _accelerations(chain, q, qd, tau, work, zeros, f[n:])
+        out[row, i] = y[n + i]
+    _accelerations(chain, y, tau, work, zeros, out, row)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -114,6 +119,20 @@ def _combine(w, K, rows, out):
         if a != 0.0:
             for i in range(out.shape[0]):
                 out[i] += a * K[j, i]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _stage_state(W, s, K, rows, y, h, out):
+    """out = y + h·Σ_{j<rows} W[s, j]·K[j] (the state at which stage s is evaluated)."""
+    for i in range(out.shape[0]):
+        out[i] = 0.0
+    for j in range(rows):
+        a = W[s, j]
+        if a != 0.0:
+            for i in range(out.shape[0]):
+                out[i] += a * K[j, i]
+    for i in range(out.shape[0]):
+        out[i] = y[i] + h * out[i]
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -165,6 +184,7 @@ def integrate(  # noqa: C901
     """
     N = y0.shape[0]
     n = N // 2
+    ops, args, starts, pool = prog
     work = make_work(n)
     zeros = np.zeros(n)
     tau = np.zeros(n)
@@ -177,7 +197,6 @@ def integrate(  # noqa: C901
     y = y0.copy()
     y_new = np.zeros(N)
     f = np.zeros(N)
-    f_new = np.zeros(N)
     ytmp = np.zeros(N)
     err = np.zeros(N)
     err3 = np.zeros(N)
@@ -192,7 +211,9 @@ def integrate(  # noqa: C901
     status = 0
 
     t = t0
-    rhs_into(t, y, f, chain, prog, work, zeros, tau, stack)
+    rhs_into(t, y, K, 0, chain, ops, args, starts, pool, work, zeros, tau, stack)
+    for i in range(N):
+        f[i] = K[0, i]
     nfev += 1
     # samples at t0
     while k_eval < n_eval and t_eval[k_eval] <= t0:
@@ -214,10 +235,10 @@ def integrate(  # noqa: C901
         h0 = min(h0, interval)
         for i in range(N):
             ytmp[i] = y[i] + h0 * f[i]
-        rhs_into(t + h0, ytmp, f_new, chain, prog, work, zeros, tau, stack)
+        rhs_into(t + h0, ytmp, K, 1, chain, ops, args, starts, pool, work, zeros, tau, stack)
         nfev += 1
         for i in range(N):
-            err[i] = f_new[i] - f[i]
+            err[i] = K[1, i] - f[i]
         d2 = _rms(err, scale) / h0
         if d1 <= 1e-15 and d2 <= 1e-15:
             h1 = max(1e-6, h0 * 1e-3)
@@ -251,10 +272,9 @@ def integrate(  # noqa: C901
             for i in range(N):
                 K[0, i] = f[i]
             for s in range(1, n_stages):
-                _combine(A[s], K, s, ytmp)
-                for i in range(N):
-                    ytmp[i] = y[i] + h * ytmp[i]
-                rhs_into(t + C[s] * h, ytmp, K[s], chain, prog, work, zeros, tau, stack)
+                _stage_state(A, s, K, s, y, h, ytmp)
+                rhs_into(t + C[s] * h, ytmp, K, s, chain,
+                    ops, args, starts, pool, work, zeros, tau, stack)
             _combine(B, K, n_stages, y_new)
             for i in range(N):
                 y_new[i] = y[i] + h * y_new[i]
@@ -263,10 +283,10 @@ def integrate(  # noqa: C901
                 if not np.isfinite(y_new[i]):
                     finite = False
             if finite:
-                rhs_into(t + h, y_new, f_new, chain, prog, work, zeros, tau, stack)
+                rhs_into(t + h, y_new, K, n_stages, chain,
+                    ops, args, starts, pool, work, zeros, tau, stack)
                 nfev += n_stages
                 for i in range(N):
-                    K[n_stages, i] = f_new[i]
                     scale[i] = atol + max(abs(y[i]), abs(y_new[i])) * rtol
                 _combine(E, K, n_ext, err)
                 if tab_kind == 0:
@@ -311,20 +331,20 @@ def integrate(  # noqa: C901
         # continuous extension for this step
         if tab_kind == 1:
             for s in range(n_stages + 1, K_rows):
-                _combine(A[s], K, s, ytmp)
-                for i in range(N):
-                    ytmp[i] = y[i] + h * ytmp[i]
-                rhs_into(t_old + C[s] * h, ytmp, K[s], chain, prog, work, zeros, tau, stack)
+                _stage_state(A, s, K, s, y, h, ytmp)
+                rhs_into(t_old + C[s] * h, ytmp, K, s, chain,
+                    ops, args, starts, pool, work, zeros, tau, stack)
                 nfev += 1
-            for r in range(P.shape[0]):
-                _combine(P[r], K, K_rows, F[3 + r])
             for i in range(N):
                 dy = y_new[i] - y[i]
                 F[0, i] = dy
                 F[1, i] = h * K[0, i] - dy
-                F[2, i] = 2 * dy - h * (f_new[i] + K[0, i])
+                F[2, i] = 2 * dy - h * (K[n_stages, i] + K[0, i])
                 for r in range(P.shape[0]):
-                    F[3 + r, i] *= h
+                    acc = 0.0
+                    for j in range(K_rows):
+                        acc += P[r, j] * K[j, i]
+                    F[3 + r, i] = h * acc
         # fall event: |q_k| reaches fall_angle
         fell = False
         if fall_index >= 0:
@@ -366,7 +386,7 @@ def integrate(  # noqa: C901
         t = t_new
         for i in range(N):
             y[i] = y_new[i]
-            f[i] = f_new[i]
+            f[i] = K[n_stages, i]
     return status, t_out, Y_out, n_out, t_event, nfev, naccept, nreject
 
 
@@ -378,5 +398,5 @@ def torques_batch(T, Y, prog, out):
     stack = np.zeros(STACK_SIZE)
     for k in range(T.shape[0]):
         for i in range(n):
-            out[k, i] = eval_program(ops, args, starts[i], starts[i + 1], pool, T[k],
-                                     Y[k, :n], Y[k, n:], stack)
+            out[k, i] = eval_program(ops, args, starts[i], starts[i + 1], pool, T[k], Y[k], n,
+                                     stack)

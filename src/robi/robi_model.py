@@ -143,10 +143,10 @@ class RobiModel:
     def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """q̈ = D⁻¹(τ − h − c) (rad/s²), by the generated closed-form kernel the integrator
         uses (``robi._robi_kernel``)."""
-        out = np.zeros(3)
-        _robi_kernel.robi_forward_dynamics(*(self.kernel._q(v) for v in (q, qd, tau)),
-                                           self.kernel.closed_form, out)
-        return out
+        out = np.zeros((1, 6))
+        y = np.concatenate([self.kernel._q(q), self.kernel._q(qd)])
+        _robi_kernel.robi_forward_dynamics(y, self.kernel._q(tau), self.kernel.closed_form, out, 0)
+        return out[0, 3:]
 
     def energies(self, q: np.ndarray, qd: np.ndarray) -> dict[str, np.ndarray | float]:
         """Kinetic and potential energy per link and in total (J).

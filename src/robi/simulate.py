@@ -199,9 +199,9 @@ def _solve_scipy(model, y0, t_end, times, method, rtol, atol, max_step, fall_ang
         args, ptuple = model.kernel.dynamics, _prog_tuple(prog)
 
         def fun(t, y):
-            f = np.empty(2 * n)
-            integrator.rhs_into(t, y, f, args, ptuple, work, zeros, tau, stack)
-            return f
+            f = np.empty((1, 2 * n))
+            integrator.rhs_into(t, y, f, 0, args, *ptuple, work, zeros, tau, stack)
+            return f[0]
 
     def fall(t, y):
         return abs(y[0]) - fall_angle
