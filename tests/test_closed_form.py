@@ -54,3 +54,13 @@ def test_committed_kernel_is_what_the_generator_writes():
 
     assert OUTPUT.read_text(encoding="utf-8") == generate_source(), (
         "src/robi/_robi_kernel.py is stale: run `python -m robi.codegen`")
+
+
+def test_tableaux_are_scipys():
+    from robi import integrator
+    from robi.codegen import scipy_tableaux
+
+    for name, data in scipy_tableaux().items():
+        tab = integrator.TABLEAUX[name]
+        for key, value in data.items():
+            np.testing.assert_array_equal(getattr(tab, key), value, err_msg=f"{name}.{key}")

@@ -1,7 +1,7 @@
 """A compiled explicit Runge–Kutta integrator for chain dynamics (RK23, RK45, DOP853).
 
 It does what :func:`scipy.integrate.solve_ivp` does for these methods — the same Butcher
-tableaux (read from SciPy at import), the same error norms, step-size control (safety 0.9,
+tableaux (SciPy's, see ``TABLEAUX``), the same error norms, step-size control (safety 0.9,
 factors 0.2–10), initial-step heuristic (Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.4) and
 continuous extensions for output at ``t_eval`` — so ``rtol``/``atol`` mean the same thing, but the
 whole loop and the right-hand side run in numba with no Python call per step.
@@ -18,10 +18,8 @@ import numba as nb
 import numpy as np
 from numba import types
 from numba.extending import overload
-from scipy.integrate._ivp import dop853_coefficients as _dop
-from scipy.integrate._ivp.rk import RK23 as _RK23
-from scipy.integrate._ivp.rk import RK45 as _RK45
 
+from robi import _tableaux
 from robi._robi_kernel import robi_forward_dynamics
 from robi.inputs import STACK_SIZE, eval_program
 from robi.kernels import forward_dynamics_into, make_work
@@ -46,22 +44,15 @@ class Tableau:
     P: np.ndarray  # RK23/RK45 interpolant (n_stages + 1, order); DOP853: the D matrix
 
 
-def _tableau(method: str) -> Tableau:
-    if method == "DOP853":
-        s = _dop.N_STAGES
-        A = np.zeros((_dop.N_STAGES_EXTENDED, _dop.N_STAGES_EXTENDED))
-        A[:, :] = _dop.A
-        return Tableau(1, s, 7, A, _dop.B.copy(), _dop.C.copy(), _dop.E5.copy(),
-                       _dop.E3.copy(), _dop.D.copy())
-    cls = {"RK23": _RK23, "RK45": _RK45}[method]
-    s = cls.n_stages
-    return Tableau(0, s, cls.error_estimator_order, np.array(cls.A, float), np.array(cls.B, float),
-                   np.array(cls.C, float), np.array(cls.E, float), np.zeros(s + 1),
-                   np.array(cls.P, float))
+def _tableau(data: dict) -> Tableau:
+    return Tableau(**{k: (np.array(v, dtype=float) if isinstance(v, list) else v)
+                      for k, v in data.items()})
 
 
 COMPILED_METHODS = ("RK23", "RK45", "DOP853")
-TABLEAUX = {m: _tableau(m) for m in COMPILED_METHODS}
+#: SciPy's tableaux, copied into ``_tableaux.py`` by ``python -m robi.codegen`` so that a run does
+#: not import scipy.integrate (a quarter of a second); a test holds the copy equal to SciPy's.
+TABLEAUX = {m: _tableau(_tableaux.TABLEAUX[m]) for m in COMPILED_METHODS}
 
 
 def _accelerations(dynamics, y, tau, work, zeros, out, row):  # pragma: no cover - overload

@@ -15,7 +15,6 @@ from importlib.metadata import PackageNotFoundError, version
 
 import numpy as np
 import xarray as xr
-from scipy.integrate import solve_ivp
 
 from robi import integrator
 from robi.inputs import InputProgram, compile_inputs
@@ -187,6 +186,8 @@ def _output_times(t_end: float, t_eval, output_dt: float) -> np.ndarray:
 
 def _solve_scipy(model, y0, t_end, times, method, rtol, atol, max_step, fall_angle, prog,
                  reference: bool):
+    from scipy.integrate import solve_ivp  # only here: importing it costs a quarter second
+
     n = 3
     if reference:
         chain = model.reference
