@@ -5,11 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import xarray as xr  # noqa: E402
+import xarray as xr
+from matplotlib.figure import Figure  # no pyplot: no GUI backend, and a faster import
 
 __all__ = ["plot_run", "plot_runs"]
 
@@ -23,7 +20,8 @@ def plot_runs(runs: Sequence[xr.Dataset], path: str | Path, title: str | None = 
 
     Returns the path of the PNG written.
     """
-    fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True)
+    fig = Figure(figsize=(11, 9))
+    axes = fig.subplots(3, 2, sharex=True)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.94, hspace=0.12, wspace=0.22)
     ax = axes.ravel()
     for ds in runs:
@@ -52,7 +50,6 @@ def plot_runs(runs: Sequence[xr.Dataset], path: str | Path, title: str | None = 
                  f"{first.attrs.get('method', '')}")
     path = Path(path)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 
