@@ -13,7 +13,8 @@ from robi.robi_model import closed_form_parameters, robi_dh_table
 
 
 def random_robi_chain(rng) -> DHChain:
-    dh = robi_dh_table(rng.uniform(0.2, 0.5), rng.uniform(0.8, 1.5), rng.uniform(-1.2, 1.2))
+    dh = robi_dh_table(rng.uniform(0.2, 0.5), rng.uniform(0.8, 1.5), rng.uniform(-1.2, 1.2),
+                       fork_offset=rng.uniform(-0.1, 0.1))
     mass = rng.uniform(1.0, 80.0, 3)
     com = rng.uniform(-0.8, 0.8, (3, 3))
     inertia = np.array([random_box_inertia(rng, m) for m in mass])

@@ -41,6 +41,28 @@ def test_front_wheel_centre_is_at_wheel_height_one_wheelbase_ahead(model):
     np.testing.assert_allclose(T[3][:3, 3], [0.355, 0.0, 1.02], atol=1e-12)
 
 
+@pytest.mark.parametrize(("alpha", "offset"), [(0.35, 0.0), (0.3, 0.045), (0.25, -0.03)])
+def test_fork_offset_keeps_the_axle_in_place_and_sets_the_trail(alpha, offset):
+    from robi.chain import DHChain
+
+    R, w = 0.34, 1.05
+    dh = robi_dh_table(R, w, alpha, fork_offset=offset)
+    chain = DHChain(dh, np.ones(3), np.zeros((3, 3)), np.tile(np.eye(3), (3, 1, 1)),
+                    np.array([-9.81, 0, 0]))
+    T = chain.transforms(np.zeros(3))
+    np.testing.assert_allclose(T[3][:3, 3], [R, 0.0, w], atol=1e-12)  # (up, right, forward)
+    steer_ground = T[1][:3, 3]
+    trail = steer_ground[2] - w
+    assert trail == pytest.approx((R * math.sin(alpha) - offset) / math.cos(alpha), abs=1e-12)
+    # the axle lies `offset` ahead of the steer axis, perpendicular to it
+    axis = T[1][:3, 2]
+    rel = T[3][:3, 3] - steer_ground
+    perp = rel - (rel @ axis) * axis
+    assert np.linalg.norm(perp) == pytest.approx(abs(offset), abs=1e-12)
+    if offset:
+        assert np.sign(perp[2]) == np.sign(offset)  # ahead (z0 is forward)
+
+
 @pytest.mark.parametrize("path", ["fast", "reference"])
 def test_check_values_at_upright(model, path):
     m = model if path == "fast" else model.reference

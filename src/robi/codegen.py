@@ -1,9 +1,10 @@
 """Generate the closed-form ROBI forward-dynamics kernel with sympy (``robi._robi_kernel``).
 
-The ROBI chain always has the same structure (spec §4.2): a_i = 0, θ offsets (−π/2, +π/2, 0),
-twists (−(π/2 + α), +π/2, 0), d_3 = 0. What varies between bicycles — d_1, d_2, the tilt α, the
-three links' masses, centres of mass and full inertia tensors, gravity — stays symbolic and is
-read from a parameter vector, so one compiled kernel serves every ROBI bicycle (rider included).
+The ROBI chain always has the same structure (spec §4.2): a_1 = a_3 = 0, θ offsets (−π/2, +π/2,
+0), twists (−(π/2 + α), +π/2, 0), d_3 = 0. What varies between bicycles — d_1, d_2, a_2 (minus
+the fork offset; zero in the spec), the tilt α, the three links' masses, centres of mass and full
+inertia tensors, gravity — stays symbolic and is read from a parameter vector, so one compiled
+kernel serves every ROBI bicycle (rider included).
 
 The derivation runs the same base-frame Newton–Euler (for h + c) and composite-rigid-body (for
 D) recursions as :mod:`robi.kernels`, on sympy expressions; common subexpressions are then
@@ -25,7 +26,7 @@ __all__ = ["PARAMETERS", "generate_source", "generate_tableaux_source", "scipy_t
 N = 3
 #: Names of the parameter vector entries, in order.
 PARAMETERS = (
-    ["d1", "d2", "cos_alpha1", "sin_alpha1"]
+    ["d1", "d2", "a2", "cos_alpha1", "sin_alpha1"]
     + [f"m{i}" for i in range(1, N + 1)]
     + [f"c{i}{a}" for i in range(1, N + 1) for a in "xyz"]
     + [f"I{i}{ab}" for i in range(1, N + 1) for ab in ("xx", "xy", "xz", "yy", "yz", "zz")]
@@ -42,11 +43,12 @@ def _derive():
     P = {name: sp.Symbol(name, real=True) for name in PARAMETERS}
     q = sp.symbols("q0:3", real=True)
     qd = sp.symbols("qd0:3", real=True)
-    # local rotations and translations: Rz(q + θ)·Tz(d)·Rx(α), with a = 0
+    # local rotations and translations: Rz(q + θ)·Tz(d)·Tx(a)·Rx(α), with a_1 = a_3 = 0
     ca, sa = P["cos_alpha1"], P["sin_alpha1"]
     twists = [(ca, sa), (sp.Integer(0), sp.Integer(1)), (sp.Integer(1), sp.Integer(0))]
     offsets = [-sp.pi / 2, sp.pi / 2, 0]
     ds = [P["d1"], P["d2"], sp.Integer(0)]
+    as_ = [sp.Integer(0), P["a2"], sp.Integer(0)]
     R = [sp.eye(3)]
     p = [sp.zeros(3, 1)]
     for i in range(N):
@@ -55,7 +57,7 @@ def _derive():
         c, s = twists[i]
         L = sp.Matrix([[ct, -st * c, st * s], [st, ct * c, -ct * s], [0, s, c]])
         R.append(R[i] * L)
-        p.append(p[i] + R[i] * sp.Matrix([0, 0, ds[i]]))
+        p.append(p[i] + R[i] * sp.Matrix([as_[i] * ct, as_[i] * st, ds[i]]))
     z = [R[i][:, 2] for i in range(N)]
     mass = [P[f"m{i + 1}"] for i in range(N)]
     com_w, I_w = [], []

@@ -34,17 +34,24 @@ JOINTS = ("lean", "steer", "wheel")
 LINKS = ("rear_part", "front_part", "front_wheel")
 
 
-def robi_dh_table(wheel_radius: float, wheelbase: float, steer_axis_tilt: float) -> np.ndarray:
+def robi_dh_table(wheel_radius: float, wheelbase: float, steer_axis_tilt: float,
+                  fork_offset: float = 0.0) -> np.ndarray:
     """The 3×4 DH table (theta_offset rad, d m, a m, alpha rad) of spec §4.2.
+
+    With the spec's zero fork offset e, d_1 = w + R·tan α and d_2 = R / cos α. ROBI adds a fork
+    offset e (m, the axle ahead of the steer axis, perpendicular to it): the wheel centre is then
+    d_2 = (R − e·sin α)/cos α up the axis and e forward of it, so a_2 = −e (x_2 points back-down
+    at ψ = 0), and the trail becomes (R·sin α − e)/cos α.
 
     >>> robi_dh_table(0.355, 1.02, 0.0)[1].round(3).tolist()
     [1.571, 0.355, 0.0, 1.571]
     """
-    R, w, alpha = wheel_radius, wheelbase, steer_axis_tilt
+    R, w, alpha, e = wheel_radius, wheelbase, steer_axis_tilt, fork_offset
+    trail = (R * math.sin(alpha) - e) / math.cos(alpha)
     return np.array(
         [
-            [-math.pi / 2, w + R * math.tan(alpha), 0.0, -(math.pi / 2 + alpha)],
-            [math.pi / 2, R / math.cos(alpha), 0.0, math.pi / 2],
+            [-math.pi / 2, w + trail, 0.0, -(math.pi / 2 + alpha)],
+            [math.pi / 2, (R - e * math.sin(alpha)) / math.cos(alpha), -e, math.pi / 2],
             [0.0, 0.0, 0.0, 0.0],
         ]
     )
@@ -56,11 +63,12 @@ def closed_form_parameters(chain: DHChain) -> np.ndarray:
     Raises ValueError if the chain lacks the ROBI structure the kernel was derived for.
     """
     dh = chain.dh
-    structure = np.array([[-math.pi / 2, 0.0], [math.pi / 2, 0.0], [0.0, 0.0]])
-    if (chain.n != 3 or not np.allclose(dh[:, [0, 2]], structure, atol=1e-15)
+    structure = np.array([[-math.pi / 2], [math.pi / 2], [0.0]])
+    if (chain.n != 3 or not np.allclose(dh[:, [0]], structure, atol=1e-15)
+            or dh[0, 2] != 0 or dh[2, 2] != 0
             or not np.isclose(dh[1, 3], math.pi / 2) or dh[2, 1] != 0 or dh[2, 3] != 0):
         raise ValueError("not a ROBI-structured chain; use the RNEA/CRBA kernels")
-    values = {"d1": dh[0, 1], "d2": dh[1, 1], "cos_alpha1": math.cos(dh[0, 3]),
+    values = {"d1": dh[0, 1], "d2": dh[1, 1], "a2": dh[1, 2], "cos_alpha1": math.cos(dh[0, 3]),
               "sin_alpha1": math.sin(dh[0, 3]), "gx": chain.gravity[0], "gy": chain.gravity[1],
               "gz": chain.gravity[2]}
     for i in range(3):
