@@ -165,6 +165,12 @@ def test_netcdf_and_csv_round_trip(model, tmp_path):
     np.testing.assert_allclose(table[:, header.index("steer [rad]")], ds.steer, rtol=1e-11)
 
 
+@pytest.mark.parametrize("method", ["RK45", "DOP853"])
+def test_a_nan_torque_fails_the_run_instead_of_hanging(model, method):
+    ds = robi.simulate(model, 1.0, 40.0, torques={"lean": "sqrt(-1 - t)"}, method=method)
+    assert ds.attrs["status"] == -1 and ds.attrs["message"] == "Integration step failed."
+
+
 def test_t_eval_is_respected(model):
     ds = robi.simulate(model, 1.0, 40.0, t_eval=[0.0, 0.25, 0.5, 1.0])
     np.testing.assert_array_equal(ds.time, [0.0, 0.25, 0.5, 1.0])

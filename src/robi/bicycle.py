@@ -19,28 +19,43 @@ from __future__ import annotations
 
 import math
 import tomllib
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
 import numpy as np
 import tomli_w
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, Field, ValidationError, model_validator
+
+from robi.bodies import MATERIALS, Body, MassProperties, Material, ShapeError, combine
+from robi.components import (
+    BuildError,
+    Components,
+    FrameGeometry,
+    PlacedPart,
+    Rider,
+    build_parts,
+    link_mass_properties,
+    rider_body,
+)
+from robi.geometry import STRICT, Geometry, dh_frames_at_rest, to_frame
 
 __all__ = [
     "Bicycle",
     "BicycleError",
+    "Components",
+    "FrameGeometry",
     "Geometry",
     "LinkInertia",
+    "Rider",
     "bicycle_json_schema",
     "list_presets",
     "load",
     "save",
 ]
 
-_STRICT = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
-
-Length = Annotated[float, Field(gt=0.0, description="metres")]
+_STRICT = STRICT
 
 
 class BicycleError(ValueError):
@@ -108,25 +123,23 @@ class LinkInertia(BaseModel):
             )
         return self
 
+    def mass_properties(self) -> MassProperties:
+        """Mass, COM and inertia about the COM, in the link's DH frame."""
+        return MassProperties(self.mass, np.array(self.com, float), self.inertia_about_com())
 
-class Geometry(BaseModel):
-    """The geometry that the dynamics and the drawing need (m, rad)."""
-
-    model_config = _STRICT
-
-    wheel_radius: Length = Field(description="outer wheel radius R (m)")
-    wheelbase: Length = Field(
-        description="distance between the wheel contact points (m); no effect on the dynamics"
-    )
-    steer_axis_tilt: float = Field(
-        gt=-math.pi / 2,
-        lt=math.pi / 2,
-        description="steer-axis tilt α from the vertical (rad), in (−π/2, π/2)",
-    )
+    @classmethod
+    def from_mass_properties(cls, props: MassProperties) -> LinkInertia:
+        """Table 2's form (moments about the origin, positive-integral products)."""
+        inertia_o = props.inertia_about(np.zeros(3))
+        return cls(mass=float(props.mass), com=tuple(float(v) for v in props.com),
+                   Ixx=float(inertia_o[0, 0]), Iyy=float(inertia_o[1, 1]),
+                   Izz=float(inertia_o[2, 2]), Ixy=float(-inertia_o[0, 1]),
+                   Iyz=float(-inertia_o[1, 2]), Izx=float(-inertia_o[0, 2]))
 
 
 class Bicycle(BaseModel):
-    """A ROBI bicycle: geometry, gravity and the three links (rear part, front part, wheel)."""
+    """A ROBI bicycle: geometry, gravity, the three links — given directly (as the thesis' Table
+    2) or built from components — and an optional rigid rider on the rear part."""
 
     model_config = _STRICT
 
@@ -134,18 +147,91 @@ class Bicycle(BaseModel):
     description: str = Field("", description="free text")
     gravity: float = Field(9.81, gt=0.0, description="gravitational acceleration g (m/s²)")
     geometry: Geometry
-    rear_part: LinkInertia = Field(description="link 1, in DH frame 1")
-    front_part: LinkInertia = Field(description="link 2, in DH frame 2")
-    front_wheel: LinkInertia = Field(description="link 3, in DH frame 3")
+    rear_part: LinkInertia | None = Field(None, description="link 1, in DH frame 1")
+    front_part: LinkInertia | None = Field(None, description="link 2, in DH frame 2")
+    front_wheel: LinkInertia | None = Field(None, description="link 3, in DH frame 3")
+    frame: FrameGeometry | None = Field(None, description="where the components go")
+    components: Components | None = Field(None, description="Table 1's parts")
+    materials: dict[str, float] = Field(
+        default_factory=dict, description="extra or overriding materials: name -> kg/m³")
+    rider: Rider | None = Field(None, description="a rigid rider fixed to the rear part")
 
-    @property
+    @model_validator(mode="after")
+    def _links_or_components(self) -> Bicycle:
+        given = [k for k in ("rear_part", "front_part", "front_wheel") if getattr(self, k)]
+        built = self.components is not None or self.frame is not None
+        if built and given:
+            raise ValueError(f"give either the links or frame + components, not both ({given[0]} "
+                             "is given beside components)")
+        if not built and len(given) < 3:
+            missing = sorted({"rear_part", "front_part", "front_wheel"} - set(given))
+            raise ValueError(f"{', '.join(missing)}: missing; give all three links, or frame and "
+                             "components")
+        if built and (self.components is None or self.frame is None):
+            raise ValueError("frame and components: give both")
+        for name, density in self.materials.items():
+            if not (math.isfinite(density) and density > 0):
+                raise ValueError(f"materials.{name} = {density!r}: must be a density > 0 kg/m³")
+        try:
+            self.links  # noqa: B018  (build now, so errors show at load)
+        except (BuildError, ShapeError) as exc:
+            raise ValueError(str(exc)) from None
+        return self
+
+    def material_table(self) -> dict[str, Material]:
+        """Built-in materials with this bicycle's own added or overridden."""
+        return {**MATERIALS, **{k: Material(k, v) for k, v in self.materials.items()}}
+
+    def parts(self) -> list[PlacedPart]:
+        """The placed components at rest, in the design frame (empty for a links-only file)."""
+        if self.components is None or self.frame is None:
+            return []
+        return build_parts(self.geometry, self.frame, self.components, self.material_table())
+
+    def rider_body(self) -> Body | None:
+        """The rider's block in the design frame, if there is a rider."""
+        if self.rider is None:
+            return None
+        return rider_body(self.rider, self.geometry, self.frame, self.components)
+
+    @cached_property
     def links(self) -> tuple[LinkInertia, LinkInertia, LinkInertia]:
-        """The three links in chain order (rear part, front part, front wheel)."""
-        return (self.rear_part, self.front_part, self.front_wheel)
+        """The three links in chain order (rear part with the rider, front part, front wheel),
+        each in its own DH frame."""
+        if self.components is not None and self.frame is not None:
+            props = link_mass_properties(self.geometry, self.parts())
+        else:
+            props = [link.mass_properties() for link in
+                     (self.rear_part, self.front_part, self.front_wheel)]
+        body = self.rider_body()
+        if body is not None:
+            origin, axes = dh_frames_at_rest(self.geometry)[0]
+            rider = body.mass_properties()
+            rider = MassProperties(rider.mass, to_frame(origin, axes, rider.com),
+                                   axes.T @ rider.inertia @ axes)
+            props[0] = combine([props[0], rider])
+        return tuple(LinkInertia.from_mass_properties(p) for p in props)
+
+    def with_rider(self, rider: Rider | None = None, **fields: Any) -> Bicycle:
+        """A new description with a rider (``Rider(**fields)`` unless one is given).
+
+        >>> load("thesis-2006").with_rider(mass=60.0).links[0].mass
+        82.9029
+        """
+        rider = rider if rider is not None else Rider(**fields)
+        data = self.model_dump(mode="python", exclude_none=True)
+        data["rider"] = rider.model_dump(mode="python", exclude_none=True)
+        return Bicycle.from_dict(data, source=self.name)
+
+    def without_rider(self) -> Bicycle:
+        """A new description with no rider."""
+        data = self.model_dump(mode="python", exclude_none=True)
+        data.pop("rider", None)
+        return Bicycle.from_dict(data, source=self.name)
 
     def to_toml(self) -> str:
         """This bicycle as TOML text."""
-        return tomli_w.dumps(self.model_dump(mode="json"))
+        return tomli_w.dumps(self.model_dump(mode="json", exclude_none=True))
 
     @classmethod
     def from_toml(cls, text: str, source: str = "<string>") -> Bicycle:
@@ -182,10 +268,13 @@ def format_validation_error(exc: ValidationError, source: str) -> str:
     """One line per problem: ``field = value: message``."""
     lines = [f"{source}: invalid bicycle description"]
     for err in exc.errors(include_url=False):
-        loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
+        loc = ".".join(str(p) for p in err["loc"])
         msg = err["msg"]
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, ") :]
+        if not loc:  # a rule across fields: its message names them
+            lines.append(f"  {msg}")
+            continue
         if err["type"] == "missing":
             lines.append(f"  {loc}: missing; this field is required")
             continue

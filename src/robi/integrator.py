@@ -250,7 +250,7 @@ def integrate(  # noqa: C901
         step_rejected = False
         failed = False
         while True:
-            if h_abs < min_step:
+            if not h_abs >= min_step:  # also catches a NaN step size
                 failed = True
                 break
             h = h_abs

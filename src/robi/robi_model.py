@@ -51,7 +51,7 @@ def robi_dh_table(wheel_radius: float, wheelbase: float, steer_axis_tilt: float,
     return np.array(
         [
             [-math.pi / 2, w + trail, 0.0, -(math.pi / 2 + alpha)],
-            [math.pi / 2, (R - e * math.sin(alpha)) / math.cos(alpha), -e, math.pi / 2],
+            [math.pi / 2, (R - e * math.sin(alpha)) / math.cos(alpha), 0.0 - e, math.pi / 2],
             [0.0, 0.0, 0.0, 0.0],
         ]
     )
@@ -107,7 +107,8 @@ class RobiModel:
     def __post_init__(self) -> None:
         b, geo = self.bicycle, self.bicycle.geometry
         values = {
-            "dh": robi_dh_table(geo.wheel_radius, geo.wheelbase, geo.steer_axis_tilt),
+            "dh": robi_dh_table(geo.wheel_radius, geo.wheelbase, geo.steer_axis_tilt,
+                                geo.fork_offset),
             "link_mass": np.array([link.mass for link in b.links]),
             "link_com": np.array([link.com for link in b.links]),
             "link_inertia": np.array([link.inertia_about_com() for link in b.links]),
