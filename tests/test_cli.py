@@ -89,3 +89,31 @@ def test_installed_entry_point_exits_2(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert "rtol = -1.0" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_bicycle_show_prints_parts_and_links(tmp_path):
+    out = _ok(["bicycle", "show", "robi-components", "--rider", "--png", str(tmp_path / "b.png")])
+    assert "pedal disk" in out and "wheel hold centre" in out and "rider: 50.50 kg" in out
+    assert "rear_part" in out and "front_wheel" in out
+    assert (tmp_path / "b.png").stat().st_size > 20_000
+    assert "mass   22.9029 kg" in _ok(["bicycle", "show", "thesis-2006"])
+
+
+def test_bicycle_new_writes_an_editable_file(tmp_path):
+    path = tmp_path / "mine.toml"
+    _ok(["bicycle", "new", "mine", "-o", str(path)])
+    text = path.read_text(encoding="utf-8")
+    assert 'name = "mine"' in text and "[components.pedal_disk]" in text
+    edited = text.replace("bottom_bracket_height = 0.2376", "bottom_bracket_height = 0.25")
+    path.write_text(edited, encoding="utf-8")
+    assert "mine" in _ok(["bicycle", "show", str(path)])
+    _refused(["bicycle", "new", "mine", "-o", str(path)], "exists")
+    assert path.read_text(encoding="utf-8") == edited  # nothing saved is lost
+
+
+def test_bicycle_show_refuses_a_bad_file(tmp_path):
+    bad = tmp_path / "bad.toml"
+    text = (__import__("robi").load("robi-components")).to_toml()
+    bad.write_text(text.replace("fork_crown_height = 0.715", "fork_crown_height = 0.4"),
+                   encoding="utf-8")
+    _refused(["bicycle", "show", str(bad)], "the crown must clear the front tyre")

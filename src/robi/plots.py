@@ -5,10 +5,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure  # no pyplot: no GUI backend, and a faster import
 
-__all__ = ["plot_run", "plot_runs"]
+__all__ = ["draw_bicycle", "plot_run", "plot_runs"]
 
 
 def _label(ds: xr.Dataset) -> str:
@@ -56,3 +57,96 @@ def plot_runs(runs: Sequence[xr.Dataset], path: str | Path, title: str | None = 
 def plot_run(ds: xr.Dataset, path: str | Path) -> Path:
     """The standard figure of one run (see :func:`plot_runs`)."""
     return plot_runs([ds], path)
+
+
+def _ellipse_points(S: np.ndarray, centre: np.ndarray, n: int = 60) -> np.ndarray:
+    """Boundary of {c + x : xᵀ S⁻¹ x = 1} for a 2×2 positive semi-definite S."""
+    vals, vecs = np.linalg.eigh(S)
+    phi = np.linspace(0, 2 * np.pi, n)
+    circle = np.stack([np.cos(phi), np.sin(phi)])
+    return (vecs @ (np.sqrt(np.maximum(vals, 0))[:, None] * circle)).T + centre
+
+
+def draw_bicycle(bicycle, path: str | Path) -> Path:
+    """Side view (x forward, z up) and top view (x forward, y left) of a bicycle at rest: its
+    parts, the steer axis, each link's centre of mass and its ellipse of gyration.
+
+    The ellipse of gyration of a link has the semi-axes of its radii of gyration: the projection
+    of {x : xᵀ S⁻¹ x = 1}, S = (½ tr I − I)/m (second moments about the COM per unit mass).
+    """
+    from robi.geometry import dh_frames_at_rest
+
+    fig = Figure(figsize=(12, 8.5))
+    side, top = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [1.4, 1]})
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.93, hspace=0.08)
+    geo = bicycle.geometry
+    R, w = geo.wheel_radius, geo.wheelbase
+    colours = ["tab:blue", "tab:orange", "tab:green"]
+    parts = bicycle.parts()
+    for part in parts:
+        c = colours[part.link]
+        if part.start is not None:
+            lw = max(1.0, 120 * part.body.shape.outer_radius)
+            for ax, (i, j) in ((side, (0, 2)), (top, (0, 1))):
+                ax.plot([part.start[i], part.end[i]], [part.start[j], part.end[j]], color=c,
+                        lw=lw, solid_capstyle="round")
+        else:
+            centre = part.body.placement.position
+            shape = part.body.shape
+            if hasattr(shape, "outer_radius"):  # wheels: circles side-on, bars from above
+                r = shape.outer_radius
+                phi = np.linspace(0, 2 * np.pi, 90)
+                side.plot(centre[0] + r * np.cos(phi), centre[2] + r * np.sin(phi), color=c)
+                top.plot([centre[0] - r, centre[0] + r], [centre[1], centre[1]], color=c,
+                         lw=max(1.0, 200 * shape.length))
+            elif hasattr(shape, "radius"):  # hub, pedal disk
+                r = shape.radius
+                phi = np.linspace(0, 2 * np.pi, 60)
+                side.fill(centre[0] + r * np.cos(phi), centre[2] + r * np.sin(phi), color=c,
+                          alpha=0.5)
+            else:  # the seat block
+                side.add_patch(_rect(centre[0], centre[2], shape.lx, shape.lz, c))
+                top.add_patch(_rect(centre[0], centre[1], shape.lx, shape.ly, c))
+    if not parts:  # a links-only bicycle: wheels as circles
+        phi = np.linspace(0, 2 * np.pi, 90)
+        for x in (0.0, w):
+            side.plot(x + R * np.cos(phi), R + R * np.sin(phi), color="0.5")
+    rider = bicycle.rider_body()
+    if rider is not None:
+        p, s = rider.placement.position, rider.shape
+        side.add_patch(_rect(p[0], p[2], s.lx, s.lz, "tab:purple", alpha=0.25))
+        top.add_patch(_rect(p[0], p[1], s.lx, s.ly, "tab:purple", alpha=0.25))
+    # steer axis
+    a, b = geo.steer_axis_point(0.0), geo.steer_axis_point(1.25)
+    side.plot([a[0], b[0]], [a[2], b[2]], "k--", lw=0.8, label="steer axis")
+    names = ("rear part", "front part", "front wheel")
+    for k, ((origin, axes), link) in enumerate(zip(dh_frames_at_rest(geo), bicycle.links,
+                                                     strict=True)):
+        com = origin + axes @ np.array(link.com)
+        inertia = axes @ link.inertia_about_com() @ axes.T
+        S = (0.5 * np.trace(inertia) * np.eye(3) - inertia) / link.mass
+        for ax, idx in ((side, [0, 2]), (top, [0, 1])):
+            pts = _ellipse_points(S[np.ix_(idx, idx)], com[idx])
+            ax.plot(pts[:, 0], pts[:, 1], color=colours[k], lw=1.2, alpha=0.9)
+            ax.plot(*com[idx], "o", color=colours[k], mec="k", ms=8,
+                    label=f"{names[k]}: {link.mass:.2f} kg" if ax is side else None)
+    side.plot([-R - 0.1, w + R + 0.3], [0, 0], color="0.3", lw=1)
+    side.set_ylabel("z (up) / m")
+    top.set_ylabel("y (left) / m")
+    top.set_xlabel("x (forward from the rear contact) / m")
+    for ax in (side, top):
+        ax.set_aspect("equal")
+        ax.grid(True, alpha=0.3)
+    side.legend(loc="upper right", fontsize=8)
+    side.set_title("side view")
+    top.set_title("top view")
+    fig.suptitle(f"bicycle {bicycle.name!r}: parts, link centres of mass and ellipses of gyration")
+    path = Path(path)
+    fig.savefig(path, dpi=100)
+    return path
+
+
+def _rect(cx: float, cy: float, wx: float, wy: float, colour: str, alpha: float = 0.6):
+    from matplotlib.patches import Rectangle
+
+    return Rectangle((cx - wx / 2, cy - wy / 2), wx, wy, color=colour, alpha=alpha)
