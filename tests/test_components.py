@@ -155,3 +155,19 @@ def test_links_and_components_together_are_refused(built, bicycle):
     del data["front_wheel"]
     with pytest.raises(BicycleError, match="front_wheel: missing"):
         Bicycle.from_dict(data)
+
+
+def test_geometry_takes_head_angle_and_trail():
+    import math
+
+    from robi.geometry import Geometry
+
+    g = Geometry(wheel_radius=0.34, wheelbase=1.0, head_angle=math.radians(72), trail=0.06)
+    assert g.steer_axis_tilt == pytest.approx(math.radians(18))
+    assert g.trail == pytest.approx(0.06)
+    assert g.fork_offset == pytest.approx(0.34 * math.sin(g.steer_axis_tilt)
+                                          - 0.06 * math.cos(g.steer_axis_tilt))
+    with pytest.raises(ValueError, match="head_angle = 4.0"):
+        Geometry(wheel_radius=0.34, wheelbase=1.0, head_angle=4.0)
+    with pytest.raises(ValueError, match="give one of them"):
+        Geometry(wheel_radius=0.34, wheelbase=1.0, head_angle=1.2, steer_axis_tilt=0.3)

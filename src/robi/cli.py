@@ -177,7 +177,11 @@ def demo(
                    f"energy drift {abs(e - e[0]).max():.2e} J")
     overview = plot_runs(runs, out / f"{model.bicycle.name}-speeds.png",
                          title=f"{model.bicycle.name}: from upright at several wheel rates")
-    typer.echo(f"wrote {len(runs)} runs and figures to {out}/ (overview: {overview})")
+    from robi.plots import draw_bicycle
+
+    drawing = draw_bicycle(model.bicycle, out / f"{model.bicycle.name}-bicycle.png")
+    typer.echo(f"wrote {len(runs)} runs and figures to {out}/ (overview: {overview}; "
+               f"drawing: {drawing})")
 
 
 bicycle_app = typer.Typer(no_args_is_help=True, help="Look at and write bicycle files.")

@@ -18,7 +18,7 @@ import math
 from typing import Annotated
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 __all__ = ["Geometry", "dh_frames_at_rest", "to_frame"]
 
@@ -46,6 +46,33 @@ class Geometry(BaseModel):
         description="fork offset e (m): the front axle ahead of the steer axis, perpendicular to "
         "it; the spec (and the thesis) have e = 0",
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_head_angle_or_trail(cls, data):
+        """Accept ``head_angle`` (rad) for the tilt and ``trail`` (m) for the fork offset."""
+        if not isinstance(data, dict):
+            return data
+        data = dict(data)
+        if "head_angle" in data:
+            if "steer_axis_tilt" in data:
+                raise ValueError("head_angle and steer_axis_tilt: give one of them")
+            head = data.pop("head_angle")
+            if isinstance(head, bool) or not isinstance(head, int | float) or not (
+                    0 < head < math.pi):
+                raise ValueError(f"head_angle = {head!r}: allowed: a number in (0, π) rad")
+            data["steer_axis_tilt"] = math.pi / 2 - head
+        if "trail" in data:
+            if "fork_offset" in data:
+                raise ValueError("trail and fork_offset: give one of them")
+            trail, tilt, R = data.pop("trail"), data.get("steer_axis_tilt"), data.get(
+                "wheel_radius")
+            if not all(isinstance(v, int | float) and not isinstance(v, bool)
+                       for v in (trail, tilt, R)):
+                raise ValueError(f"trail = {trail!r}: allowed: a number (m), with wheel_radius "
+                                 "and the tilt given as numbers")
+            data["fork_offset"] = R * math.sin(tilt) - trail * math.cos(tilt)
+        return data
 
     @property
     def trail(self) -> float:
