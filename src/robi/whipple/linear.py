@@ -1,0 +1,194 @@
+"""Linearised Whipple bicycle: Meijaard, Papadopoulos, Ruina & Schwab (2007), Appendix A.
+
+M q̈ + v C1 q̇ + (g K0 + v² K2) q = f, with q = (φ rear-frame roll, δ steer) in rad, f = (roll
+torque, steer torque) in N m, v the forward speed (m/s). The 25 benchmark parameters use the
+paper's names and frame (x forward, y right, z down; origin at the rear contact; inertias about
+each body's mass centre in those axes, products as printed). Everything here is vectorised over
+speed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+from pydantic import BaseModel, Field
+from scipy.optimize import brentq
+
+from robi.geometry import STRICT
+
+__all__ = ["BenchmarkParameters", "LinearWhipple", "benchmark_parameters", "eigenvalues",
+           "label_modes"]
+
+Pos = Field(gt=0.0)
+
+
+class BenchmarkParameters(BaseModel):
+    """The 25 parameters of Meijaard et al. (2007), Table 1 (SI units, rad)."""
+
+    model_config = STRICT
+    w: float = Field(gt=0.0, description="wheelbase (m)")
+    c: float = Field(description="trail (m)")
+    lam: float = Field(gt=-math.pi / 2, lt=math.pi / 2, description="steer axis tilt λ (rad)")
+    g: float = Field(gt=0.0, description="gravity (N/kg)")
+    rR: float = Field(gt=0.0, description="rear wheel radius (m)")
+    mR: float = Field(gt=0.0, description="rear wheel mass (kg)")
+    IRxx: float = Field(gt=0.0, description="rear wheel diametral inertia (kg m²)")
+    IRyy: float = Field(gt=0.0, description="rear wheel axial inertia (kg m²)")
+    xB: float = Field(description="rear body mass centre x (m)")
+    zB: float = Field(description="rear body mass centre z, down (m)")
+    mB: float = Field(gt=0.0, description="rear body and frame mass (kg)")
+    IBxx: float = Field(gt=0.0)
+    IByy: float = Field(gt=0.0)
+    IBzz: float = Field(gt=0.0)
+    IBxz: float = 0.0
+    xH: float = Field(description="front frame mass centre x (m)")
+    zH: float = Field(description="front frame mass centre z, down (m)")
+    mH: float = Field(gt=0.0, description="front frame mass (kg)")
+    IHxx: float = Field(gt=0.0)
+    IHyy: float = Field(gt=0.0)
+    IHzz: float = Field(gt=0.0)
+    IHxz: float = 0.0
+    rF: float = Field(gt=0.0, description="front wheel radius (m)")
+    mF: float = Field(gt=0.0, description="front wheel mass (kg)")
+    IFxx: float = Field(gt=0.0, description="front wheel diametral inertia (kg m²)")
+    IFyy: float = Field(gt=0.0, description="front wheel axial inertia (kg m²)")
+
+
+def benchmark_parameters() -> BenchmarkParameters:
+    """The benchmark bicycle's published (exact) parameters (Meijaard et al. 2007, Table 1)."""
+    path = Path(__file__).with_name("meijaard2007.json")
+    return BenchmarkParameters(**json.loads(path.read_text(encoding="utf-8")))
+
+
+@dataclass(frozen=True)
+class LinearWhipple:
+    """M, C1, K0, K2 of the linearised Whipple bicycle from the benchmark parameters.
+
+    >>> bike = LinearWhipple(benchmark_parameters())
+    >>> round(bike.weave_speed, 6), round(bike.capsize_speed, 6)
+    (4.292383, 6.024262)
+    """
+
+    p: BenchmarkParameters
+
+    @cached_property
+    def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(M, C1, K0, K2), each 2×2, Appendix A of the paper."""
+        p = self.p
+        sl, cl = math.sin(p.lam), math.cos(p.lam)
+        mT = p.mR + p.mB + p.mH + p.mF
+        xT = (p.xB * p.mB + p.xH * p.mH + p.w * p.mF) / mT
+        zT = (-p.rR * p.mR + p.zB * p.mB + p.zH * p.mH - p.rF * p.mF) / mT
+        ITxx = (p.IRxx + p.IBxx + p.IHxx + p.IFxx + p.mR * p.rR**2 + p.mB * p.zB**2
+                + p.mH * p.zH**2 + p.mF * p.rF**2)
+        ITxz = p.IBxz + p.IHxz - p.mB * p.xB * p.zB - p.mH * p.xH * p.zH + p.mF * p.w * p.rF
+        IRzz, IFzz = p.IRxx, p.IFxx  # axisymmetric wheels
+        ITzz = IRzz + p.IBzz + p.IHzz + IFzz + p.mB * p.xB**2 + p.mH * p.xH**2 + p.mF * p.w**2
+        mA = p.mH + p.mF
+        xA = (p.xH * p.mH + p.w * p.mF) / mA
+        zA = (p.zH * p.mH - p.rF * p.mF) / mA
+        IAxx = p.IHxx + p.IFxx + p.mH * (p.zH - zA) ** 2 + p.mF * (p.rF + zA) ** 2
+        IAxz = p.IHxz - p.mH * (p.xH - xA) * (p.zH - zA) + p.mF * (p.w - xA) * (p.rF + zA)
+        IAzz = p.IHzz + IFzz + p.mH * (p.xH - xA) ** 2 + p.mF * (p.w - xA) ** 2
+        uA = (xA - p.w - p.c) * cl - zA * sl
+        IAll = mA * uA**2 + IAxx * sl**2 + 2 * IAxz * sl * cl + IAzz * cl**2
+        IAlx = -mA * uA * zA + IAxx * sl + IAxz * cl
+        IAlz = mA * uA * xA + IAxz * sl + IAzz * cl
+        mu = p.c / p.w * cl
+        SR, SF = p.IRyy / p.rR, p.IFyy / p.rF
+        ST = SR + SF
+        SA = mA * uA + mu * mT * xT
+        M = np.array([[ITxx, IAlx + mu * ITxz], [IAlx + mu * ITxz, IAll + 2 * mu * IAlz
+                                                  + mu**2 * ITzz]])
+        K0 = np.array([[mT * zT, -SA], [-SA, -SA * sl]])
+        K2 = np.array([[0.0, (ST - mT * zT) / p.w * cl], [0.0, (SA + SF * sl) / p.w * cl]])
+        C1 = np.array([[0.0, mu * ST + SF * cl + ITxz / p.w * cl - mu * mT * zT],
+                       [-(mu * ST + SF * cl), IAlz / p.w * cl + mu * (SA + ITzz / p.w * cl)]])
+        return M, C1, K0, K2
+
+    def state_matrix(self, v: np.ndarray | float) -> np.ndarray:
+        """A(v) for x = (φ, δ, φ̇, δ̇): shape (..., 4, 4) for speeds of shape (...) (m/s)."""
+        M, C1, K0, K2 = self.matrices
+        v = np.asarray(v, float)
+        Minv = np.linalg.inv(M)
+        K = self.p.g * K0 + v[..., None, None] ** 2 * K2
+        A = np.zeros((*v.shape, 4, 4))
+        A[..., 0, 2] = A[..., 1, 3] = 1.0
+        A[..., 2:, :2] = -Minv @ K
+        A[..., 2:, 2:] = -(v[..., None, None] * (Minv @ C1))
+        return A
+
+    def eigenvalues(self, v: np.ndarray | float) -> np.ndarray:
+        """Eigenvalues (1/s) of A(v), shape (..., 4), sorted by real part then imaginary part."""
+        ev = np.linalg.eigvals(self.state_matrix(v))
+        order = np.lexsort((ev.imag, ev.real), axis=-1)
+        return np.take_along_axis(ev, order, axis=-1)
+
+    def _weave_real(self, v: float) -> float:
+        ev = np.linalg.eigvals(self.state_matrix(v))
+        cplx = ev[np.abs(ev.imag) > 1e-9]
+        return float(cplx.real.max()) if cplx.size else math.nan
+
+    def _capsize_real(self, v: float) -> float:
+        ev = np.linalg.eigvals(self.state_matrix(v))
+        real = ev[np.abs(ev.imag) <= 1e-9].real
+        return float(real.max()) if real.size else math.nan
+
+    def _crossing(self, fun, grid: np.ndarray, falling: bool) -> float:
+        vals = np.array([fun(v) for v in grid])
+        for k in range(len(grid) - 1):
+            a, b = vals[k], vals[k + 1]
+            if np.isfinite(a) and np.isfinite(b) and (a > 0 >= b if falling else a < 0 <= b):
+                return float(brentq(fun, grid[k], grid[k + 1], xtol=1e-15, rtol=1e-15,
+                                    maxiter=200))
+        return math.nan
+
+    @cached_property
+    def weave_speed(self) -> float:
+        """Speed (m/s) above which the weave mode is stable (NaN if none in 0.01–50 m/s)."""
+        return self._crossing(self._weave_real, np.linspace(0.01, 50, 2000), falling=True)
+
+    @cached_property
+    def capsize_speed(self) -> float:
+        """Speed (m/s) above which the capsize mode is unstable (NaN if none)."""
+        start = self.weave_speed if math.isfinite(self.weave_speed) else 0.01
+        return self._crossing(self._capsize_real, np.linspace(start, 50, 2000), falling=False)
+
+    @property
+    def stable_speed_range(self) -> tuple[float, float]:
+        """(weave speed, capsize speed): self-stable in between (m/s)."""
+        return self.weave_speed, self.capsize_speed
+
+
+def eigenvalues(p: BenchmarkParameters, v: np.ndarray | float) -> np.ndarray:
+    """Eigenvalues (1/s) of the benchmark bicycle at speeds v (m/s), shape (..., 4)."""
+    return LinearWhipple(p).eigenvalues(v)
+
+
+def label_modes(ev: np.ndarray) -> list[dict[str, complex]]:
+    """Name the modes of each row of eigenvalues (sorted as :meth:`LinearWhipple.eigenvalues`).
+
+    Where a complex pair exists it is the weave; of the two real eigenvalues the most negative is
+    castering and the other capsize. Where all four are real (low speed) the most negative is
+    castering, the largest is the inverted-pendulum-like capsize, and the middle two are the
+    real-valued weave.
+    """
+    rows = np.atleast_2d(ev)
+    out = []
+    for row in rows:
+        cplx = row[np.abs(row.imag) > 1e-9]
+        real = np.sort(row[np.abs(row.imag) <= 1e-9].real)
+        if cplx.size == 2:
+            out.append({"weave": complex(cplx[np.argmax(cplx.imag)]),
+                        "castering": complex(real[0]), "capsize": complex(real[-1])})
+        elif real.size == 4:
+            out.append({"castering": complex(real[0]), "weave": complex(real[2]),
+                        "weave_2": complex(real[1]), "capsize": complex(real[3])})
+        else:
+            out.append({f"mode_{i}": complex(x) for i, x in enumerate(row)})
+    return out
