@@ -24,7 +24,9 @@ lint: setup
 	$(BIN)/ruff check src tests benchmarks
 
 bench: setup
+	$(BIN)/pip install --quiet -e '.[test,bench]'
 	$(BIN)/python benchmarks/bench_simulate.py
+	$(BIN)/python benchmarks/bench_whipple_linear.py
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache
