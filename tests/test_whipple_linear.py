@@ -10,12 +10,15 @@ import pytest
 
 from robi.whipple import BenchmarkParameters, LinearWhipple, benchmark_parameters, label_modes
 
-REF = json.loads((Path(__file__).parents[2] / "shared" / "reference" /
-                  "meijaard2007-benchmark.json").read_text(encoding="utf-8")) if (
-    Path(__file__).parents[2] / "shared" / "reference" / "meijaard2007-benchmark.json").exists(
-) else None
+# a copy of ../shared/reference/meijaard2007-benchmark.json (the published numbers)
+DATA = Path(__file__).with_name("data") / "meijaard2007-benchmark.json"
+REF = json.loads(DATA.read_text(encoding="utf-8"))
+SHARED = Path(__file__).parents[2] / "shared" / "reference" / "meijaard2007-benchmark.json"
 
-pytestmark = pytest.mark.skipif(REF is None, reason="../shared/reference not present")
+
+@pytest.mark.skipif(not SHARED.exists(), reason="../shared/reference not beside the checkout")
+def test_copy_of_the_reference_is_current():
+    assert json.loads(SHARED.read_text(encoding="utf-8")) == REF
 
 
 @pytest.fixture(scope="module")
