@@ -117,3 +117,22 @@ def test_bicycle_show_refuses_a_bad_file(tmp_path):
     bad.write_text(text.replace("fork_crown_height = 0.715", "fork_crown_height = 0.4"),
                    encoding="utf-8")
     _refused(["bicycle", "show", str(bad)], "the crown must clear the front tyre")
+
+
+def test_stability_writes_eigenvalues_with_and_without_rider(tmp_path):
+    out = _ok(["stability", "--points", "30", "-o", str(tmp_path / "s")])
+    assert "never stable: True" in out and "rider 50.5 kg" in out
+    import numpy as np
+
+    table = np.loadtxt(tmp_path / "s.csv", delimiter=",", skiprows=1)
+    assert table.shape == (30, 2 + 2 * 8)
+    assert (tmp_path / "s.png").stat().st_size > 20_000
+    _refused(["stability", "--omega-max", "-5"], "--omega-max = -5.0")
+
+
+def test_simulate_with_a_rider(tmp_path):
+    _ok(["simulate", "--rider-mass", "50.5", "--t-end", "1", "--no-plot", "-o",
+         str(tmp_path / "r.nc")])
+    ds = xr.open_dataset(tmp_path / "r.nc", engine="h5netcdf")
+    assert "[rider]" in ds.attrs["bicycle_toml"]
+    _refused(["simulate", "--rider-mass", "-3", "-o", str(tmp_path / "x.nc")], "--rider-mass")

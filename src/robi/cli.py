@@ -36,11 +36,20 @@ def _fail(exc: Exception) -> None:
     raise typer.Exit(2)
 
 
-def _model(bicycle: str):
+def _model(bicycle: str, rider_mass: float = 0.0):
     from robi.bicycle import load
     from robi.robi_model import RobiModel
 
-    return RobiModel(load(bicycle))
+    bike = load(bicycle)
+    if rider_mass < 0 or not math.isfinite(rider_mass):
+        raise ValueError(f"--rider-mass = {rider_mass!r}: allowed: 0 (no rider) or a mass > 0 kg")
+    if rider_mass > 0:
+        bike = bike.with_rider(mass=rider_mass)
+    return RobiModel(bike)
+
+
+RiderOpt = Annotated[float, typer.Option(
+    help="add a rigid rider of this mass (kg) on the saddle; 0: none", parser=_number)]
 
 
 BicycleOpt = Annotated[
@@ -51,6 +60,7 @@ BicycleOpt = Annotated[
 @app.command()
 def simulate(
     bicycle: BicycleOpt = "thesis-2006",
+    rider_mass: RiderOpt = 0.0,
     t_end: Annotated[float, _num("end time (s)")] = 10.0,
     omega0: Annotated[float, _num("initial front-wheel angular velocity (rad/s)")] = 40.0,
     lean0: Annotated[float, _num("initial lean (rad)")] = 0.0,
@@ -86,7 +96,7 @@ def simulate(
     if out.suffix not in (".nc", ".csv"):
         _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
     try:
-        model = _model(bicycle)
+        model = _model(bicycle, rider_mass)
         torques = {"lean": _torque_text(lean_torque), "steer": _torque_text(steer_torque),
                    "wheel": _torque_text(wheel_torque)}
         ds = run_sim(model, t_end, omega0, lean0, steer0, lean_rate0, steer_rate0, torques=torques,
@@ -182,6 +192,51 @@ def demo(
     drawing = draw_bicycle(model.bicycle, out / f"{model.bicycle.name}-bicycle.png")
     typer.echo(f"wrote {len(runs)} runs and figures to {out}/ (overview: {overview}; "
                f"drawing: {drawing})")
+
+
+@app.command()
+def stability(
+    bicycle: BicycleOpt = "thesis-2006",
+    rider_mass: Annotated[float, typer.Option(
+        help="also with a rider of this mass (kg); 0: without only", parser=_number)] = 50.5,
+    omega_max: Annotated[float, _num("highest wheel rate (rad/s)")] = 120.0,
+    points: Annotated[int, typer.Option(help="number of wheel rates", min=2, max=100_000)] = 300,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output stem (.png, .csv)")] = Path(
+        "robi-stability"),
+) -> None:
+    """Eigenvalues of ROBI linearised about upright against wheel rate, rider off and on."""
+    import numpy as np
+
+    from robi.plots import plot_eigenvalues
+    from robi.stability import lean_steer_eigenvalues
+
+    if not (math.isfinite(omega_max) and omega_max > 0):
+        _fail(ValueError(f"--omega-max = {omega_max!r}: allowed: a wheel rate > 0 rad/s"))
+    try:
+        cases = {"no rider": _model(bicycle)}
+        if rider_mass > 0:
+            cases[f"rider {rider_mass:g} kg"] = _model(bicycle, rider_mass)
+    except ValueError as exc:
+        _fail(exc)
+    omega = np.linspace(omega_max / points, omega_max, points)
+    results = {k: lean_steer_eigenvalues(m, omega) for k, m in cases.items()}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    radius = cases["no rider"].wheel_radius
+    header, cols = ["wheel_rate [rad/s]", "speed [m/s]"], [omega, omega * radius]
+    for k, ev in results.items():
+        tag = k.replace(" ", "_")
+        for j in range(4):
+            header += [f"{tag}_re{j} [1/s]", f"{tag}_im{j} [1/s]"]
+            cols += [ev[:, j].real, ev[:, j].imag]
+    np.savetxt(out.with_suffix(".csv"), np.column_stack(cols), delimiter=",",
+               header=",".join(header), comments="", fmt="%.10g")
+    png = plot_eigenvalues(omega, results, out.with_suffix(".png"),
+                           title=f"ROBI {cases['no rider'].bicycle.name}: linearised about upright")
+    for k, ev in results.items():
+        b = ev.real.max(axis=1)
+        typer.echo(f"{k}: largest real part {b.min():.4f}–{b.max():.4f} 1/s over "
+                   f"{omega[0]:.3g}–{omega[-1]:.3g} rad/s (never stable: {bool((b > 0).all())})")
+    typer.echo(f"wrote {out.with_suffix('.csv')}, {png}")
 
 
 bicycle_app = typer.Typer(no_args_is_help=True, help="Look at and write bicycle files.")

@@ -9,7 +9,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure  # no pyplot: no GUI backend, and a faster import
 
-__all__ = ["draw_bicycle", "plot_run", "plot_runs"]
+__all__ = ["draw_bicycle", "plot_eigenvalues", "plot_run", "plot_runs"]
 
 
 def _label(ds: xr.Dataset) -> str:
@@ -150,3 +150,28 @@ def _rect(cx: float, cy: float, wx: float, wy: float, colour: str, alpha: float 
     from matplotlib.patches import Rectangle
 
     return Rectangle((cx - wx / 2, cy - wy / 2), wx, wy, color=colour, alpha=alpha)
+
+
+def plot_eigenvalues(omega: np.ndarray, results: dict[str, np.ndarray], path: str | Path,
+                     title: str = "") -> Path:
+    """Real and imaginary parts of eigenvalues (1/s) against wheel rate ω0 (rad/s), one colour
+    per case (e.g. rider off and on)."""
+    fig = Figure(figsize=(10, 7))
+    re, im = fig.subplots(2, 1, sharex=True)
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.08, top=0.93, hspace=0.08)
+    for k, (name, ev) in enumerate(results.items()):
+        c = f"C{k}"
+        for j in range(ev.shape[1]):
+            re.plot(omega, ev[:, j].real, ".", ms=2, color=c, label=name if j == 0 else None)
+            im.plot(omega, ev[:, j].imag, ".", ms=2, color=c)
+    re.axhline(0, color="k", lw=0.8)
+    re.set_ylabel("real part / (1/s)")
+    im.set_ylabel("imaginary part / (rad/s)")
+    im.set_xlabel("front-wheel rate ω0 / (rad/s)")
+    for ax in (re, im):
+        ax.grid(True, alpha=0.3)
+    re.legend(markerscale=5)
+    fig.suptitle(title)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    return path
