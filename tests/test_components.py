@@ -171,3 +171,37 @@ def test_geometry_takes_head_angle_and_trail():
         Geometry(wheel_radius=0.34, wheelbase=1.0, head_angle=4.0)
     with pytest.raises(ValueError, match="give one of them"):
         Geometry(wheel_radius=0.34, wheelbase=1.0, head_angle=1.2, steer_axis_tilt=0.3)
+
+
+YEADON_FILE = str(__import__("pathlib").Path(__file__).with_name("data") / "yeadon-synthetic.txt")
+
+
+def test_a_yeadon_rider_is_lumped_into_the_rear_part(built):
+    yeadon = pytest.importorskip("yeadon")
+    import contextlib
+    import io
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        human = yeadon.Human(YEADON_FILE)  # standing: the mass does not depend on the posture
+    ridden = built.with_rider(Rider(yeadon_measurements=YEADON_FILE))
+    assert ridden.links[0].mass == pytest.approx(built.links[0].mass + human.mass, rel=1e-12)
+    props = ridden.rider_mass_properties()
+    seat = next(p for p in built.parts() if p.name == "seat")
+    saddle_x = seat.body.placement.position[0]
+    assert abs(props.com[1]) < 1e-9  # symmetric human on the mid-plane
+    assert props.com[0] > saddle_x  # seated: the thighs reach forward of the hips
+    assert props.com[2] > 1.0  # above the saddle
+    # inertia turned into the design frame: the largest moment is about a horizontal axis
+    eig = np.linalg.eigvalsh(props.inertia)
+    assert np.all(eig > 0)
+    scaled = built.with_rider(Rider(yeadon_measurements=YEADON_FILE, mass=70.0))
+    assert scaled.links[0].mass == pytest.approx(built.links[0].mass + 70.0, rel=1e-12)
+
+
+def test_a_missing_yeadon_file_is_refused(built, tmp_path):
+    with pytest.raises(BicycleError, match="rider.yeadon_measurements = .*no such file"):
+        built.with_rider(Rider(yeadon_measurements=str(tmp_path / "nobody.txt")))
+    bad = tmp_path / "bad.txt"
+    bad.write_text("Ls1L: 0.1\nmeasurementconversionfactor: 1\n", encoding="utf-8")
+    with pytest.raises(BicycleError, match="yeadon refused it"):
+        built.with_rider(Rider(yeadon_measurements=str(bad)))

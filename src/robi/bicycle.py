@@ -38,6 +38,7 @@ from robi.components import (
     build_parts,
     link_mass_properties,
     rider_body,
+    rider_mass_properties,
 )
 from robi.geometry import STRICT, Geometry, dh_frames_at_rest, to_frame
 
@@ -189,10 +190,16 @@ class Bicycle(BaseModel):
         return build_parts(self.geometry, self.frame, self.components, self.material_table())
 
     def rider_body(self) -> Body | None:
-        """The rider's block in the design frame, if there is a rider."""
+        """The cuboid rider's block in the design frame (None without one)."""
         if self.rider is None:
             return None
         return rider_body(self.rider, self.geometry, self.frame, self.components)
+
+    def rider_mass_properties(self) -> MassProperties | None:
+        """The rider's mass, COM and inertia about it, design frame (None without a rider)."""
+        if self.rider is None:
+            return None
+        return rider_mass_properties(self.rider, self.geometry, self.frame, self.components)
 
     @cached_property
     def links(self) -> tuple[LinkInertia, LinkInertia, LinkInertia]:
@@ -203,10 +210,9 @@ class Bicycle(BaseModel):
         else:
             props = [link.mass_properties() for link in
                      (self.rear_part, self.front_part, self.front_wheel)]
-        body = self.rider_body()
-        if body is not None:
+        rider = self.rider_mass_properties()
+        if rider is not None:
             origin, axes = dh_frames_at_rest(self.geometry)[0]
-            rider = body.mass_properties()
             rider = MassProperties(rider.mass, to_frame(origin, axes, rider.com),
                                    axes.T @ rider.inertia @ axes)
             props[0] = combine([props[0], rider])

@@ -36,16 +36,24 @@ def _fail(exc: Exception) -> None:
     raise typer.Exit(2)
 
 
-def _model(bicycle: str, rider_mass: float = 0.0):
+def _model(bicycle: str, rider_mass: float = 0.0, rider_yeadon: Path | None = None):
     from robi.bicycle import load
     from robi.robi_model import RobiModel
 
     bike = load(bicycle)
     if rider_mass < 0 or not math.isfinite(rider_mass):
         raise ValueError(f"--rider-mass = {rider_mass!r}: allowed: 0 (no rider) or a mass > 0 kg")
-    if rider_mass > 0:
+    if rider_yeadon is not None:
+        bike = bike.with_rider(yeadon_measurements=str(rider_yeadon),
+                               mass=rider_mass if rider_mass > 0 else None)
+    elif rider_mass > 0:
         bike = bike.with_rider(mass=rider_mass)
     return RobiModel(bike)
+
+
+YeadonOpt = Annotated[Path | None, typer.Option(
+    help="a Yeadon measurement file: the rider is that human, seated (mass: --rider-mass "
+    "if given)")]
 
 
 RiderOpt = Annotated[float, typer.Option(
@@ -61,6 +69,7 @@ BicycleOpt = Annotated[
 def simulate(
     bicycle: BicycleOpt = "thesis-2006",
     rider_mass: RiderOpt = 0.0,
+    rider_yeadon: YeadonOpt = None,
     t_end: Annotated[float, _num("end time (s)")] = 10.0,
     omega0: Annotated[float, _num("initial front-wheel angular velocity (rad/s)")] = 40.0,
     lean0: Annotated[float, _num("initial lean (rad)")] = 0.0,
@@ -96,7 +105,7 @@ def simulate(
     if out.suffix not in (".nc", ".csv"):
         _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
     try:
-        model = _model(bicycle, rider_mass)
+        model = _model(bicycle, rider_mass, rider_yeadon)
         torques = {"lean": _torque_text(lean_torque), "steer": _torque_text(steer_torque),
                    "wheel": _torque_text(wheel_torque)}
         ds = run_sim(model, t_end, omega0, lean0, steer0, lean_rate0, steer_rate0, torques=torques,
@@ -287,12 +296,16 @@ def describe_bicycle(bike) -> str:
             lines.append(f"{p.name:<28} {names[p.link]:<12} {p.body.material.name:<18} "
                          f"{pr.mass:8.4f}  ({com})")
         lines.append(f"{'total':<60} {sum(p.properties.mass for p in parts):8.4f}")
-    body = bike.rider_body()
+    body, props = bike.rider_body(), bike.rider_mass_properties()
     if body is not None:
         lx, ly, lz = body.shape.lx, body.shape.ly, body.shape.lz
         pos = ", ".join(f"{v:.3f}" for v in body.placement.position)
         lines += ["", f"rider: {body.mass():.2f} kg block {lx:.3f} × {ly:.3f} × {lz:.3f} m, "
                       f"centre ({pos}) m, on the rear part"]
+    elif props is not None:
+        pos = ", ".join(f"{v:.3f}" for v in props.com)
+        lines += ["", f"rider: Yeadon human of {props.mass:.2f} kg from "
+                      f"{bike.rider.yeadon_measurements}, COM ({pos}) m, on the rear part"]
     lines += ["", "links (each in its own DH frame; moments about the frame origin, products as "
                   "∫xy dm):"]
     for name, link in zip(("rear_part", "front_part", "front_wheel"), bike.links, strict=True):

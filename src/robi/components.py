@@ -51,7 +51,7 @@ from robi.bodies import (
 from robi.geometry import STRICT, Geometry, dh_frames_at_rest, to_frame
 
 __all__ = ["BuildError", "Components", "FrameGeometry", "PlacedPart", "Rider", "build_parts",
-           "link_mass_properties", "rider_body"]
+           "link_mass_properties", "rider_body", "rider_mass_properties", "yeadon_human"]
 
 Length = Annotated[float, Field(gt=0.0, description="m")]
 X, Y, Z = np.eye(3)
@@ -178,21 +178,37 @@ class FrameGeometry(BaseModel):
 
 
 class Rider(BaseModel):
-    """A rigid rider: a cuboid of human density fixed to the rear part (spec §6).
+    """A rigid rider fixed to the rear part: the thesis' cuboid of human density (spec §6), or a
+    Yeadon human from a measurement file.
 
-    The size is ``size`` (fore-aft, lateral, height; m) if given, else the block with these
-    ``proportions`` whose volume is mass/density. The centre is ``position`` (design frame, m) if
-    given, else seated on the saddle of a component bicycle, else the spec's test rider position
-    (0.30 m ahead of the rear contact, 1.15 m up).
+    Cuboid: the size is ``size`` (fore-aft, lateral, height; m) if given, else the block with
+    these ``proportions`` whose volume is mass/density; the mass is 50.5 kg unless given. The
+    centre is ``position`` (design frame, m) if given, else seated on the saddle of a component
+    bicycle, else the spec's test rider position (0.30 m ahead of the rear contact, 1.15 m up).
+
+    Yeadon (PyPI ``yeadon``): ``yeadon_measurements`` is the path of a Yeadon measurement file;
+    ``yeadon_configuration`` a Yeadon joint-angle file (default: seated, hips and knees bent
+    90°, arms down). The mass is the file's unless ``mass`` is given (the densities are then
+    scaled). ``position`` is then the hip-joint centre (Yeadon's origin), by default
+    ``hip_height`` above the saddle top (component bicycles) or 0.91 m up, 0.30 m ahead of the
+    rear contact.
     """
 
     model_config = STRICT
-    mass: float = Field(50.5, gt=0.0, description="kg")
+    mass: float | None = Field(None, gt=0.0, description="kg (cuboid default 50.5)")
     density: float = Field(1000.0, gt=0.0, description="kg/m³ (human body)")
     proportions: tuple[float, float, float] = Field(
         (0.30, 0.35, 0.48), description="fore-aft : lateral : height")
     size: tuple[float, float, float] | None = Field(None, description="(m)")
     position: tuple[float, float, float] | None = Field(None, description="centre (m)")
+    yeadon_measurements: str | None = Field(None, description="Yeadon measurement file")
+    yeadon_configuration: str | None = Field(None, description="Yeadon joint-angle file")
+    hip_height: float = Field(0.10, ge=0.0, description="hip joint above the saddle top (m)")
+
+    @property
+    def cuboid_mass(self) -> float:
+        """The cuboid rider's mass (kg)."""
+        return 50.5 if self.mass is None else self.mass
 
     def dimensions(self) -> tuple[float, float, float]:
         """The block's edges (m)."""
@@ -203,7 +219,7 @@ class Rider(BaseModel):
         if min(self.proportions) <= 0:
             raise BuildError(f"rider.proportions = {self.proportions!r}: must all be > 0")
         p = np.array(self.proportions, float)
-        k = (self.mass / self.density / p.prod()) ** (1 / 3)
+        k = (self.cuboid_mass / self.density / p.prod()) ** (1 / 3)
         return tuple(float(v) for v in k * p)
 
 
@@ -347,20 +363,78 @@ def build_parts(geometry: Geometry, frame: FrameGeometry, parts: Components,
     return b.parts
 
 
+def _saddle_top(geometry: Geometry, frame: FrameGeometry) -> np.ndarray:
+    drop = geometry.wheel_radius - frame.bottom_bracket_height
+    bb_x = math.sqrt(max(frame.chainstay_length**2 - drop**2, 0.0))
+    return np.array([bb_x - frame.seat_setback, 0.0, frame.seat_height])
+
+
 def rider_body(rider: Rider, geometry: Geometry, frame: FrameGeometry | None,
-               parts: Components | None) -> Body:
-    """The rider's block placed in the design frame."""
+               parts: Components | None) -> Body | None:
+    """The cuboid rider's block placed in the design frame (None for a Yeadon rider)."""
+    if rider.yeadon_measurements is not None:
+        return None
     lx, ly, lz = rider.dimensions()
     if rider.position is not None:
         centre = np.array(rider.position, float)
     elif frame is not None and parts is not None:
-        drop = geometry.wheel_radius - frame.bottom_bracket_height
-        bb_x = math.sqrt(max(frame.chainstay_length**2 - drop**2, 0.0))
-        centre = np.array([bb_x - frame.seat_setback, 0.0, frame.seat_height + lz / 2])
+        centre = _saddle_top(geometry, frame) + lz / 2 * Z
     else:
         centre = np.array(SPEC_RIDER_POSITION)
-    density = rider.mass / (lx * ly * lz)
+    density = rider.cuboid_mass / (lx * ly * lz)
     return Body(Cuboid(lx, ly, lz), Material("rider", density), Placement(centre), "rider")
+
+
+#: Yeadon's global frame (x left, y backward, z up the spine) in the design frame's axes
+YEADON_TO_DESIGN = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+SEATED = {"PJ1extension": -math.pi / 2, "PK1extension": -math.pi / 2,
+          "J1J2flexion": math.pi / 2, "K1K2flexion": math.pi / 2}
+
+
+def rider_mass_properties(rider: Rider, geometry: Geometry, frame: FrameGeometry | None,
+                          parts: Components | None) -> MassProperties:
+    """The rider's mass, COM and inertia about the COM in the design frame."""
+    if rider.yeadon_measurements is None:
+        return rider_body(rider, geometry, frame, parts).mass_properties()
+    human = yeadon_human(rider)
+    if rider.position is not None:
+        hip = np.array(rider.position, float)
+    elif frame is not None and parts is not None:
+        hip = _saddle_top(geometry, frame) + rider.hip_height * Z
+    else:
+        hip = np.array([0.30, 0.0, 0.91])
+    R = YEADON_TO_DESIGN
+    com = np.asarray(human.center_of_mass, float).ravel()
+    return MassProperties(float(human.mass), R @ com + hip,
+                          R @ np.asarray(human.inertia, float) @ R.T)
+
+
+def yeadon_human(rider: Rider):
+    """A ``yeadon.Human`` from the rider's files (its printed notes are kept off the terminal)."""
+    import contextlib
+    import io
+    import warnings
+    from pathlib import Path
+
+    try:
+        import yeadon
+    except ImportError:  # pragma: no cover - yeadon is a dependency
+        raise BuildError("rider.yeadon_measurements: needs the yeadon package") from None
+    for name in ("yeadon_measurements", "yeadon_configuration"):
+        path = getattr(rider, name)
+        if path is not None and not Path(path).is_file():
+            raise BuildError(f"rider.{name} = {path!r}: no such file")
+    cfg = rider.yeadon_configuration or {**dict.fromkeys(yeadon.Human.CFGnames, 0.0), **SEATED}
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            human = yeadon.Human(rider.yeadon_measurements, CFG=cfg)
+            if rider.mass is not None:
+                human.scale_human_by_mass(rider.mass)
+    except Exception as exc:  # yeadon raises bare Exceptions for bad files
+        raise BuildError(f"rider.yeadon_measurements = {rider.yeadon_measurements!r}: "
+                         f"yeadon refused it: {exc}") from None
+    return human
 
 
 def link_mass_properties(geometry: Geometry, parts: list[PlacedPart]) -> list[MassProperties]:

@@ -116,6 +116,10 @@ def draw_bicycle(bicycle, path: str | Path) -> Path:
         p, s = rider.placement.position, rider.shape
         side.add_patch(_rect(p[0], p[2], s.lx, s.lz, "tab:purple", alpha=0.25))
         top.add_patch(_rect(p[0], p[1], s.lx, s.ly, "tab:purple", alpha=0.25))
+    elif bicycle.rider is not None:  # a Yeadon human: its centre of mass
+        c = bicycle.rider_mass_properties().com
+        side.plot(c[0], c[2], "P", color="tab:purple", ms=12, label="rider (Yeadon) COM")
+        top.plot(c[0], c[1], "P", color="tab:purple", ms=12)
     # steer axis
     a, b = geo.steer_axis_point(0.0), geo.steer_axis_point(1.25)
     side.plot([a[0], b[0]], [a[2], b[2]], "k--", lw=0.8, label="steer axis")
