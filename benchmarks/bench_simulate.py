@@ -29,19 +29,10 @@ from robi import integrator
 from robi.inputs import compile_inputs
 from robi.pinocchio_bridge import to_pinocchio
 from robi.simulate import _output_times
+from timing import median_time
 
 T_END, OMEGA0, TOL = 10.0, 60.0, 1e-9
 Y0 = np.array([0, 0, 0, 0, 0, OMEGA0], float)
-
-
-def median_time(fn, repeat: int) -> tuple[float, object]:
-    fn()  # warm-up (and compilation)
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times)), out
 
 
 def fall(t, y):

@@ -9,23 +9,12 @@ Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_whipple_linear.py``.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from robi.whipple import LinearWhipple, benchmark_parameters
+from timing import median_time
 
 SPEEDS = np.linspace(0.0, 10.0, 10_000)
-
-
-def median_time(fn, repeat: int) -> tuple[float, object]:
-    fn()
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times)), out
 
 
 def main() -> None:
