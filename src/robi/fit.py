@@ -1,0 +1,151 @@
+"""The thesis' simplified lean and steer model (its §4.2; spec §10), and fitting it to runs.
+
+    χ(v0, t) = A(v0)·sin(ω(v0)·t) + a(v0)·(e^{b(v0)·t} − 1)        (rad; the same form for ψ)
+
+with v0 the initial *linear* speed (m/s, spec §10), t in s, ω and b in 1/s. The coefficient
+functions of v0 take MATLAB cftool's forms: ``exp2`` (p0·e^{p1 v} + p2·e^{p3 v}), ``poly1``
+(p0·v + p1) and ``gauss3`` (Σ p_{3k}·exp(−((v − p_{3k+1})/p_{3k+2})²)).
+:data:`THESIS_2006` holds the thesis' published coefficients as decoded in the spec.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import curve_fit
+
+__all__ = ["THESIS_2006", "CoefficientFunction", "SimplifiedModel", "fit_coefficient",
+           "fit_run", "simplified_form"]
+
+KINDS = {"exp2": 4, "poly1": 2, "gauss3": 9}
+
+
+def _evaluate(kind: str, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+    if kind == "exp2":
+        return p[0] * np.exp(p[1] * v) + p[2] * np.exp(p[3] * v)
+    if kind == "poly1":
+        return p[0] * v + p[1]
+    return sum(p[3 * k] * np.exp(-(((v - p[3 * k + 1]) / p[3 * k + 2]) ** 2)) for k in range(3))
+
+
+@dataclass(frozen=True)
+class CoefficientFunction:
+    """One coefficient as a function of the initial linear speed v0 (m/s)."""
+
+    kind: str
+    params: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"kind = {self.kind!r}: allowed: {', '.join(KINDS)}")
+        if len(self.params) != KINDS[self.kind]:
+            raise ValueError(f"params: {self.kind} takes {KINDS[self.kind]} numbers, "
+                             f"got {len(self.params)}")
+
+    def __call__(self, v0: np.ndarray | float) -> np.ndarray:
+        return _evaluate(self.kind, np.asarray(self.params, float), np.asarray(v0, float))
+
+
+def simplified_form(t: np.ndarray, A: float, omega: float, a: float, b: float) -> np.ndarray:
+    """A·sin(ω t) + a·(e^{b t} − 1) (rad) at times t (s)."""
+    return A * np.sin(omega * t) + a * np.expm1(b * t)
+
+
+@dataclass(frozen=True)
+class SimplifiedModel:
+    """Lean and steer, each with coefficient functions A, omega, a, b of v0 (m/s)."""
+
+    lean: dict[str, CoefficientFunction]
+    steer: dict[str, CoefficientFunction]
+
+    def coefficients(self, angle: str, v0: float) -> dict[str, float]:
+        """A (rad), omega (rad/s), a (rad), b (1/s) of ``angle`` ("lean" or "steer") at v0."""
+        if angle not in ("lean", "steer"):
+            raise ValueError(f"angle = {angle!r}: allowed: lean, steer")
+        return {k: float(f(v0)) for k, f in getattr(self, angle).items()}
+
+    def evaluate(self, v0: float, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(lean, steer) in rad at times t (s), for initial linear speed v0 (m/s).
+
+        >>> lean, steer = THESIS_2006.evaluate(14.2, np.array([0.0, 1.0]))
+        >>> float(lean[0]), float(steer[0])
+        (0.0, 0.0)
+        """
+        t = np.asarray(t, float)
+        return tuple(simplified_form(t, **self.coefficients(angle, v0))
+                     for angle in ("lean", "steer"))
+
+
+def _cf(kind: str, *params: float) -> CoefficientFunction:
+    return CoefficientFunction(kind, tuple(params))
+
+
+#: The thesis' published coefficients (spec §10; v0 in m/s).
+THESIS_2006 = SimplifiedModel(
+    lean={
+        "A": _cf("exp2", 0.00445, -0.1719, 0.001828, -0.0365),
+        "omega": _cf("poly1", 0.5270, -0.8403),
+        "a": _cf("exp2", -4.928e-5, 0.0331, 0.002616, -0.2865),
+        "b": _cf("exp2", 4.594, -0.2206, 0.8408, -0.0348),
+    },
+    steer={
+        "A": _cf("gauss3", 0.074, 9.5779, 0.8804, 0.007863, 23.8951, 13.4723, 0.01106, 14.6402,
+                 3.7097),
+        "omega": _cf("poly1", 0.5769, -2.52),
+        "a": _cf("exp2", -0.002464, 0.0321, 0.3815, -0.3730),
+        "b": _cf("exp2", 5.218, -0.1612, 0.1096, 0.0214),
+    },
+)
+
+
+def fit_run(t: np.ndarray, x: np.ndarray, b0: float = 1.0, omega0: float = 1.0
+            ) -> dict[str, float]:
+    """Fit A·sin(ω t) + a·(e^{b t} − 1) to one angle's time series (t s, x rad).
+
+    ``b0`` and ``omega0`` are starting guesses (1/s), e.g. the linearised model's growth rate
+    and frequency. Returns A, omega, a, b and the fit's rmse (rad).
+    """
+    t, x = np.asarray(t, float), np.asarray(x, float)
+    if t.shape != x.shape or t.size < 6:
+        raise ValueError("t and x: allowed: two 1-D arrays of the same length, at least 6")
+    scale = max(float(np.max(np.abs(x))), 1e-12)
+    best = None
+    for a_guess in (scale / max(math.expm1(b0 * t[-1]), 1e-12), -scale / max(
+            math.expm1(b0 * t[-1]), 1e-12)):
+        try:
+            p, _ = curve_fit(simplified_form, t, x, p0=[0.1 * scale, omega0, a_guess, b0],
+                             maxfev=20000)
+        except RuntimeError:
+            continue
+        r = float(np.sqrt(np.mean((simplified_form(t, *p) - x) ** 2)))
+        if best is None or r < best[1]:
+            best = (p, r)
+    if best is None:
+        raise ValueError("fit_run: the fit did not converge")
+    (A, omega, a, b), rmse = best
+    if omega < 0:  # A sin(−ω t) = −A sin(ω t)
+        A, omega = -A, -omega
+    return {"A": float(A), "omega": float(omega), "a": float(a), "b": float(b), "rmse": rmse}
+
+
+def fit_coefficient(kind: str, v0: np.ndarray, values: np.ndarray,
+                    p0: tuple[float, ...] | None = None) -> CoefficientFunction:
+    """Fit a coefficient function of ``kind`` (exp2, poly1, gauss3) to values against v0."""
+    if kind not in KINDS:
+        raise ValueError(f"kind = {kind!r}: allowed: {', '.join(KINDS)}")
+    v0, values = np.asarray(v0, float), np.asarray(values, float)
+    if kind == "poly1":
+        slope, intercept = np.polyfit(v0, values, 1)
+        return CoefficientFunction(kind, (float(slope), float(intercept)))
+    if p0 is None:
+        if kind == "exp2":
+            p0 = (values[0], -0.1, values[-1], -0.01)
+        else:
+            order = np.argsort(values)[::-1]
+            span = float(np.ptp(v0)) or 1.0
+            p0 = tuple(x for k in order[:3] for x in (values[k], v0[k], span / 4))
+    p, _ = curve_fit(lambda v, *q: _evaluate(kind, np.asarray(q), v), v0, values, p0=p0,
+                     maxfev=50000)
+    return CoefficientFunction(kind, tuple(float(x) for x in p))
