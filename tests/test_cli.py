@@ -136,3 +136,11 @@ def test_simulate_with_a_rider(tmp_path):
     ds = xr.open_dataset(tmp_path / "r.nc", engine="h5netcdf")
     assert "[rider]" in ds.attrs["bicycle_toml"]
     _refused(["simulate", "--rider-mass", "-3", "-o", str(tmp_path / "x.nc")], "--rider-mass")
+
+
+def test_compare_writes_both_models(tmp_path):
+    out = _ok(["compare", "--points", "40", "-o", str(tmp_path / "c")])
+    assert "self-stable from the weave speed" in out and "ROBI: never stable" in out
+    assert (tmp_path / "c.png").stat().st_size > 20_000
+    header = (tmp_path / "c.csv").read_text(encoding="utf-8").splitlines()[0]
+    assert "whipple_re0 [1/s]" in header and "robi_im3 [1/s]" in header

@@ -248,6 +248,49 @@ def stability(
     typer.echo(f"wrote {out.with_suffix('.csv')}, {png}")
 
 
+@app.command()
+def compare(
+    bicycle: BicycleOpt = "robi-components",
+    rider_mass: RiderOpt = 0.0,
+    v_max: Annotated[float, _num("highest forward speed (m/s)")] = 10.0,
+    points: Annotated[int, typer.Option(help="number of speeds", min=2, max=100_000)] = 400,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output stem (.png, .csv)")] = Path(
+        "robi-compare"),
+) -> None:
+    """Eigenvalues against speed of ROBI and the Whipple bicycle on the same bicycle."""
+    import numpy as np
+
+    from robi.compare import compare as run_compare
+    from robi.plots import plot_comparison
+
+    if not (math.isfinite(v_max) and v_max > 0):
+        _fail(ValueError(f"--v-max = {v_max!r}: allowed: a speed > 0 m/s"))
+    try:
+        bike = _model(bicycle, rider_mass).bicycle
+        ds = run_compare(bike, np.linspace(v_max / points, v_max, points))
+    except ValueError as exc:
+        _fail(exc)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cols, header = [ds.speed.values], ["speed [m/s]"]
+    for name in ("robi", "whipple"):
+        for j in range(4):
+            cols += [ds[f"{name}_real"].values[:, j], ds[f"{name}_imag"].values[:, j]]
+            header += [f"{name}_re{j} [1/s]", f"{name}_im{j} [1/s]"]
+    np.savetxt(out.with_suffix(".csv"), np.column_stack(cols), delimiter=",",
+               header=",".join(header), comments="", fmt="%.10g")
+    png = plot_comparison(ds, out.with_suffix(".png"))
+    a = ds.attrs
+    typer.echo(f"Whipple: self-stable from the weave speed {a['weave_speed']:.4f} m/s to the "
+               f"capsize speed {a['capsize_speed']:.4f} m/s (rear wheel: {a['rear_wheel']}; "
+               f"dropped off-mid-plane terms up to {a['dropped_com_y_m']:.4f} m and "
+               f"{a['dropped_products_kg_m2']:.4f} kg m²).")
+    robi_max = ds.robi_real.max("mode")
+    typer.echo(f"ROBI: never stable; its largest real part stays between "
+               f"{float(robi_max.min()):.4f} and {float(robi_max.max()):.4f} 1/s.")
+    typer.echo(a["explanation"])
+    typer.echo(f"wrote {out.with_suffix('.csv')}, {png}")
+
+
 bicycle_app = typer.Typer(no_args_is_help=True, help="Look at and write bicycle files.")
 app.add_typer(bicycle_app, name="bicycle")
 

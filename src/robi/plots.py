@@ -9,7 +9,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure  # no pyplot: no GUI backend, and a faster import
 
-__all__ = ["draw_bicycle", "plot_eigenvalues", "plot_run", "plot_runs"]
+__all__ = ["draw_bicycle", "plot_comparison", "plot_eigenvalues", "plot_run", "plot_runs"]
 
 
 def _label(ds: xr.Dataset) -> str:
@@ -176,6 +176,38 @@ def plot_eigenvalues(omega: np.ndarray, results: dict[str, np.ndarray], path: st
         ax.grid(True, alpha=0.3)
     re.legend(markerscale=5)
     fig.suptitle(title)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def plot_comparison(ds: xr.Dataset, path: str | Path) -> Path:
+    """ROBI's and the Whipple model's eigenvalues against speed (a :func:`robi.compare.compare`
+    Dataset), the Whipple bicycle's self-stable speed range shaded."""
+    fig = Figure(figsize=(10, 7))
+    re, im = fig.subplots(2, 1, sharex=True)
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.08, top=0.92, hspace=0.08)
+    v = ds.speed.values
+    for name, colour in (("robi", "C3"), ("whipple", "C0")):
+        for j in range(ds.sizes["mode"]):
+            label = ("ROBI (thesis, no ground contact)" if name == "robi" else
+                     "Whipple (rolling contact)") if j == 0 else None
+            re.plot(v, ds[f"{name}_real"][:, j], ".", ms=2, color=colour, label=label)
+            im.plot(v, ds[f"{name}_imag"][:, j], ".", ms=2, color=colour)
+    lo, hi = ds.attrs["weave_speed"], ds.attrs["capsize_speed"]
+    if np.isfinite(lo) and np.isfinite(hi):
+        for ax in (re, im):
+            ax.axvspan(lo, hi, color="C2", alpha=0.15,
+                       label=f"Whipple self-stable {lo:.2f}–{hi:.2f} m/s" if ax is re else None)
+    re.axhline(0, color="k", lw=0.8)
+    re.set_ylim(-12, 12)
+    re.set_ylabel("real part / (1/s)")
+    im.set_ylabel("imaginary part / (rad/s)")
+    im.set_xlabel("forward speed v / (m/s)  (ROBI: wheel rate v/R)")
+    for ax in (re, im):
+        ax.grid(True, alpha=0.3)
+    re.legend(markerscale=5, fontsize=8)
+    fig.suptitle(f"{ds.attrs.get('bicycle_name', '')}: ROBI and Whipple eigenvalues")
     path = Path(path)
     fig.savefig(path, dpi=110)
     return path
