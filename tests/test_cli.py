@@ -144,3 +144,12 @@ def test_compare_writes_both_models(tmp_path):
     assert (tmp_path / "c.png").stat().st_size > 20_000
     header = (tmp_path / "c.csv").read_text(encoding="utf-8").splitlines()[0]
     assert "whipple_re0 [1/s]" in header and "robi_im3 [1/s]" in header
+
+
+def test_study_command_writes_report(tmp_path):
+    out = _ok(["study", "--t-end", "8", "--omegas", "10,40", "--omegas-rider", "40",
+               "-o", str(tmp_path)])
+    assert "onset of oscillation" in out
+    assert (tmp_path / "report.html").exists() and (tmp_path / "study.nc").exists()
+    _refused(["study", "--rider-mass", "0"], "--rider-mass = 0.0")
+    _refused(["study", "--omegas", "10,x"], "--omegas = '10,x'")

@@ -291,6 +291,50 @@ def compare(
     typer.echo(f"wrote {out.with_suffix('.csv')}, {png}")
 
 
+def _speeds(name: str, text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(s) for s in text.split(",") if s.strip())
+    except ValueError:
+        values = ()
+    if not values or not all(math.isfinite(v) and v > 0 for v in values):
+        _fail(ValueError(f"{name} = {text!r}: allowed: comma-separated wheel rates > 0 rad/s"))
+    return values
+
+
+@app.command()
+def study(
+    bicycle: BicycleOpt = "thesis-2006",
+    rider_mass: Annotated[float, typer.Option(help="the rider's mass (kg)", parser=_number)] = 50.5,
+    t_end: Annotated[float, _num("end time of each run (s)")] = 30.0,
+    omegas: Annotated[str, typer.Option(help="wheel rates without the rider (rad/s)")] = (
+        "10,20,30,40,50,60,70,80,90,100"),
+    omegas_rider: Annotated[str, typer.Option(help="wheel rates with the rider (rad/s)")] = (
+        "10,20,30,40,50,60,70,80,90,100,110,120"),
+    out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path("study"),
+) -> None:
+    """The thesis' study: velocity sweeps without and with a rider, regimes, onset, linear
+    growth rates, the simplified model fitted to each run; writes report.html and study.nc."""
+    from robi.components import Rider
+    from robi.study import StudyOptions, run_study, write_report
+
+    if not (math.isfinite(rider_mass) and rider_mass > 0):
+        _fail(ValueError(f"--rider-mass = {rider_mass!r}: allowed: a mass > 0 kg"))
+    speeds = {name: _speeds(name, text) for name, text in (("--omegas", omegas),
+                                                             ("--omegas-rider", omegas_rider))}
+    try:
+        bike = _model(bicycle).bicycle
+        res, runs = run_study(bike, StudyOptions(
+            rider=Rider(mass=rider_mass), t_end=t_end, omegas=speeds["--omegas"],
+            omegas_rider=speeds["--omegas-rider"]))
+    except ValueError as exc:
+        _fail(exc)
+    report = write_report(res, runs, out)
+    a = res.attrs
+    typer.echo(f"onset of oscillation: {a['onset_off_rad_s']:g} rad/s without the rider, "
+               f"{a['onset_on_rad_s']:g} rad/s with it")
+    typer.echo(f"wrote {report} and {out / 'study.nc'}")
+
+
 bicycle_app = typer.Typer(no_args_is_help=True, help="Look at and write bicycle files.")
 app.add_typer(bicycle_app, name="bicycle")
 

@@ -1,0 +1,53 @@
+"""The thesis' study: sweeps, regimes, onset, report and data."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from robi.components import Rider
+from robi.study import StudyOptions, run_study, write_report
+
+
+@pytest.fixture(scope="module")
+def study(bicycle):
+    opt = StudyOptions(omegas=(10, 20, 40, 60), omegas_rider=(20, 40, 100), t_end=15.0,
+                       rider=Rider(mass=50.5))
+    return run_study(bicycle, opt)
+
+
+def test_regimes_and_onset(study):
+    res, _ = study
+    off = res.sel(rider="off")
+    np.testing.assert_array_equal(off.sel(omega0=[10, 20, 40, 60]).oscillatory, [0, 0, 1, 1])
+    assert res.attrs["onset_off_rad_s"] == 40.0
+    on = res.sel(rider="on")
+    np.testing.assert_array_equal(on.sel(omega0=[20, 40, 100]).oscillatory, [0, 0, 1])
+    assert res.attrs["onset_on_rad_s"] == 100.0  # the rider moves the onset up (thesis)
+    assert math.isnan(float(on.sel(omega0=10).time_to_fall))  # not run with the rider
+
+
+def test_per_speed_numbers(study):
+    res, runs = study
+    off = res.sel(rider="off")
+    assert float(off.sel(omega0=60).time_to_fall) == pytest.approx(6.500, abs=0.002)
+    assert int(off.sel(omega0=60).sign_changes) == 12
+    assert float(off.sel(omega0=40).growth_rate) > 0 and float(off.sel(omega0=60).frequency) > 9
+    assert len(runs["off"]) == 4 and len(runs["on"]) == 3
+    # the rider makes it fall sooner at the same speed (thesis: "highly unstable")
+    assert float(res.sel(rider="on", omega0=40).time_to_fall) < float(off.sel(omega0=40)
+                                                                      .time_to_fall)
+
+
+def test_report_and_data(study, tmp_path):
+    res, runs = study
+    report = write_report(res, runs, tmp_path)
+    text = report.read_text(encoding="utf-8")
+    assert text.count("data:image/png;base64,") == 4
+    assert "Onset of the oscillatory regime" in text and "non-oscillatory" in text
+    assert "[rear_part]" in text  # the parameters used
+    back = xr.open_dataset(tmp_path / "study.nc", engine="h5netcdf")
+    xr.testing.assert_allclose(back.load().time_to_fall, res.time_to_fall)
