@@ -153,3 +153,14 @@ def test_study_command_writes_report(tmp_path):
     assert (tmp_path / "report.html").exists() and (tmp_path / "study.nc").exists()
     _refused(["study", "--rider-mass", "0"], "--rider-mass = 0.0")
     _refused(["study", "--omegas", "10,x"], "--omegas = '10,x'")
+
+
+def test_sweep_command_writes_and_resumes(tmp_path):
+    args = ["sweep", "--grid", "omega0=10:60:25", "--grid", "rider_mass=0,50.5", "--t-end", "8",
+            "--store", str(tmp_path / "store"), "-o", str(tmp_path / "s.nc")]
+    assert "6 runs in 2 chunks (2 computed, 0 reused)" in _ok(args)
+    assert "(0 computed, 2 reused)" in _ok(args)
+    ds = xr.open_dataset(tmp_path / "s.nc", engine="h5netcdf")
+    assert ds.time_to_fall.dims == ("omega0", "rider_mass")
+    _refused(["sweep", "--grid", "omega0=abc"], "--grid = 'omega0=abc'")
+    _refused(["sweep", "--grid", "colour=1,2"], "'colour' is not a field")

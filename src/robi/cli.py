@@ -335,6 +335,62 @@ def study(
     typer.echo(f"wrote {report} and {out / 'study.nc'}")
 
 
+def _grid(specs: list[str]) -> dict[str, list[float]]:
+    grid: dict[str, list[float]] = {}
+    for spec in specs:
+        name, sep, body = spec.partition("=")
+        try:
+            if not sep or not name.strip():
+                raise ValueError
+            if ":" in body:
+                start, stop, step = (float(x) for x in body.split(":"))
+                if not step > 0 or stop < start:
+                    raise ValueError
+                n = int(math.floor((stop - start) / step + 1e-9)) + 1
+                values = [start + k * step for k in range(n)]
+            else:
+                values = [float(x) for x in body.split(",") if x.strip()]
+            if not values:
+                raise ValueError
+        except ValueError:
+            _fail(ValueError(f"--grid = {spec!r}: allowed: NAME=V1,V2,... or NAME=START:STOP:STEP"))
+        grid[name.strip()] = values
+    return grid
+
+
+@app.command()
+def sweep(
+    grid: Annotated[list[str], typer.Option(help="a swept parameter, e.g. omega0=10:100:10 or "
+                                                 "rider_mass=0,50.5 (repeat the option)")],
+    bicycle: BicycleOpt = "thesis-2006",
+    t_end: Annotated[float, _num("end time of each run (s)")] = 10.0,
+    scheduler: Annotated[str | None, typer.Option(
+        help="'local' for a Dask cluster on this machine, or a Dask scheduler address")] = None,
+    store: Annotated[Path | None, typer.Option(help="folder for finished chunks (resume)")] = None,
+    chunk_size: Annotated[int, typer.Option(help="runs per task", min=1)] = 256,
+    series: Annotated[bool, typer.Option("--series", help="also stream full series to --store")
+                      ] = False,
+    out: Annotated[Path, typer.Option("--out", "-o", help="summary NetCDF file")] = Path(
+        "robi-sweep.nc"),
+) -> None:
+    """Run every combination of a parameter grid; write the summaries (one dimension per
+    parameter) as NetCDF."""
+    from robi.simulate import to_netcdf
+    from robi.sweep import sweep as run_sweep
+
+    try:
+        bike = _model(bicycle).bicycle
+        ds = run_sweep(bike, _grid(grid), t_end=t_end, scheduler=scheduler, store=store,
+                       chunk_size=chunk_size, keep_series=series, progress=True)
+    except (ValueError, OSError) as exc:
+        _fail(exc)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    to_netcdf(ds, out)
+    a = ds.attrs
+    typer.echo(f"{ds.time_to_fall.size} runs in {a['chunks']} chunks "
+               f"({a['chunks_computed']} computed, {a['chunks_reused']} reused); wrote {out}")
+
+
 bicycle_app = typer.Typer(no_args_is_help=True, help="Look at and write bicycle files.")
 app.add_typer(bicycle_app, name="bicycle")
 
