@@ -51,3 +51,18 @@ def test_report_and_data(study, tmp_path):
     assert "[rear_part]" in text  # the parameters used
     back = xr.open_dataset(tmp_path / "study.nc", engine="h5netcdf")
     xr.testing.assert_allclose(back.load().time_to_fall, res.time_to_fall)
+
+
+def test_simplified_models_are_scored_against_the_runs(study):
+    res, _ = study
+    thesis = res.rmse_thesis_model.sel(rider="off", omega0=60)
+    assert np.isfinite(thesis) and 0 < float(thesis) < 0.1  # rad
+    # four speeds are too few for the five-speed coefficient fit: reported as missing
+    assert np.isnan(res.rmse_fitted_model.sel(rider="off")).all()
+
+
+def test_a_full_study_fits_coefficient_functions(bicycle):
+    opt = StudyOptions(omegas=(10, 20, 30, 40, 50, 60, 70), omegas_rider=(40,), t_end=12.0)
+    res, _ = run_study(bicycle, opt)
+    fitted = res.rmse_fitted_model.sel(rider="off")
+    assert np.isfinite(fitted).all() and float(fitted.max()) < 0.1

@@ -11,10 +11,11 @@ functions of v0 take MATLAB cftool's forms: ``exp2`` (p0·e^{p1 v} + p2·e^{p3 v
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import curve_fit
+from scipy.optimize import OptimizeWarning, curve_fit
 
 __all__ = ["THESIS_2006", "CoefficientFunction", "SimplifiedModel", "fit_coefficient",
            "fit_run", "simplified_form"]
@@ -146,6 +147,10 @@ def fit_coefficient(kind: str, v0: np.ndarray, values: np.ndarray,
             order = np.argsort(values)[::-1]
             span = float(np.ptp(v0)) or 1.0
             p0 = tuple(x for k in order[:3] for x in (values[k], v0[k], span / 4))
-    p, _ = curve_fit(lambda v, *q: _evaluate(kind, np.asarray(q), v), v0, values, p0=p0,
-                     maxfev=50000)
+    # relative weights: coefficients span orders of magnitude across speeds
+    sigma = np.abs(values) + 1e-3 * float(np.max(np.abs(values)))
+    with np.errstate(over="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", OptimizeWarning)
+        p, _ = curve_fit(lambda v, *q: _evaluate(kind, np.asarray(q), v), v0, values, p0=p0,
+                         sigma=sigma, maxfev=50000)
     return CoefficientFunction(kind, tuple(float(x) for x in p))

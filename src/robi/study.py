@@ -12,7 +12,10 @@ Definitions used in the report (and here):
 * **growth rate b and frequency ω**: of the model linearised about upright
   (:mod:`robi.stability`);
 * **fit**: A·sin(ωt) + a(e^{bt} − 1) fitted to lean over the part of the run with |lean| < 0.2
-  rad (:mod:`robi.fit`), with its RMSE.
+  rad (:mod:`robi.fit`), with its RMSE;
+* **fitted simplified model**: the per-run coefficients fitted across speeds in the thesis'
+  forms (A, a, b: exp2; ω: poly1), for rider off and on; its RMSE and that of the thesis'
+  published model (:data:`robi.fit.THESIS_2006`) against each run over the same window.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ import xarray as xr
 
 from robi.bicycle import Bicycle
 from robi.components import Rider
-from robi.fit import THESIS_2006, fit_run
+from robi.fit import THESIS_2006, SimplifiedModel, fit_coefficient, fit_run
 from robi.robi_model import RobiModel
 from robi.simulate import simulate
 from robi.stability import growth_rate_and_frequency, lean_steer_eigenvalues
@@ -125,6 +128,24 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None
     )
     out["oscillatory"] = (("rider", "omega0"), osc.astype(np.int8),
                           {"long_name": "regime: 1 oscillatory, 0 non-oscillatory"})
+    models = {}
+    for r, case in enumerate(("off", "on")):
+        models[case] = _fit_model(R * omegas, {k: table[f"fit_{k}"][r] for k in
+                                                ("A", "omega", "a", "b")})
+    rmse = {"fitted": np.full((2, omegas.size), np.nan), "thesis": np.full((2, omegas.size),
+                                                                           np.nan)}
+    for r, case in enumerate(("off", "on")):
+        for ds in runs[case]:
+            k = int(np.argmin(np.abs(omegas - ds.attrs["omega0"])))
+            keep = np.abs(ds.lean.values) < opt.fit_window
+            t, x = ds.time.values[keep], ds.lean.values[keep]
+            for name, model in (("fitted", models[case]), ("thesis", THESIS_2006)):
+                if model is not None:
+                    pred = model.evaluate(R * omegas[k], t)[0]
+                    rmse[name][r, k] = float(np.sqrt(np.mean((pred - x) ** 2)))
+    for name, arr in rmse.items():
+        out[f"rmse_{name}_model"] = (("rider", "omega0"), arr, {
+            "units": "rad", "long_name": f"RMSE of the {name} simplified model against the run"})
     out.attrs.update({"bicycle_name": bicycle.name,
                       "bicycle_toml": bicycle.without_rider().to_toml(),
                       "rider": opt.rider.model_dump_json(exclude_none=True),
@@ -132,6 +153,19 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None
                       "t_end_s": opt.t_end, "fall_angle_rad": opt.fall_angle,
                       "lean0_rad": opt.lean0, "method": opt.method, "tolerance": opt.tolerance})
     return out, runs
+
+
+def _fit_model(v0: np.ndarray, coeffs: dict[str, np.ndarray]) -> SimplifiedModel | None:
+    """Coefficient functions of v0 (thesis forms) through the per-run fits; None if too few."""
+    ok = np.all([np.isfinite(c) for c in coeffs.values()], axis=0)
+    if ok.sum() < 5:
+        return None
+    forms = {"A": "exp2", "omega": "poly1", "a": "exp2", "b": "exp2"}
+    try:
+        lean = {k: fit_coefficient(forms[k], v0[ok], coeffs[k][ok]) for k in forms}
+    except (RuntimeError, ValueError):
+        return None
+    return SimplifiedModel(lean=lean, steer=THESIS_2006.steer)
 
 
 def _png(fig) -> str:
@@ -190,10 +224,15 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> dict[str, st
         a.legend(fontsize=7)
     figs["growth rate and frequency"] = _png(fig)
 
-    fig = Figure(figsize=(6, 4.5))
+    fig = Figure(figsize=(8, 4.5))
     ax = fig.subplots()
-    for case, marker in (("off", "o-"), ("on", "s-")):
-        ax.plot(v, res.sel(rider=case).fit_rmse, marker, label=f"rider {case}")
+    for case, marker in (("off", "o"), ("on", "s")):
+        sel = res.sel(rider=case)
+        ax.semilogy(v, sel.fit_rmse, marker + "-", label=f"per-run fit, rider {case}")
+        ax.semilogy(v, sel.rmse_fitted_model, marker + "--", mfc="none",
+                    label=f"fitted coefficient model, rider {case}")
+        ax.semilogy(v, sel.rmse_thesis_model, marker + ":", mfc="none",
+                    label=f"thesis' published model, rider {case}")
     ax.set_xlabel("initial speed v0 / (m/s)")
     ax.set_ylabel("RMSE of the simplified model / rad")
     ax.grid(True, alpha=0.3)
@@ -206,7 +245,8 @@ def _table(res: xr.Dataset, case: str) -> str:
     sel = res.sel(rider=case)
     head = ("<tr><th>ω0 (rad/s)</th><th>v0 (m/s)</th><th>time to fall (s)</th>"
             "<th>sign changes</th><th>regime</th><th>b linear (1/s)</th><th>ω linear (rad/s)</th>"
-            "<th>b fit (1/s)</th><th>ω fit (rad/s)</th><th>fit RMSE (rad)</th></tr>")
+            "<th>b fit (1/s)</th><th>ω fit (rad/s)</th><th>fit RMSE (rad)</th>"
+            "<th>fitted model RMSE (rad)</th><th>thesis model RMSE (rad)</th></tr>")
     rows = []
     for k, w in enumerate(res.omega0.values):
         if np.isnan(sel.growth_rate.values[k]):
@@ -216,7 +256,8 @@ def _table(res: xr.Dataset, case: str) -> str:
                 f"{int(sel.sign_changes.values[k])}", regime,
                 f"{sel.growth_rate.values[k]:.3f}", f"{sel.frequency.values[k]:.2f}",
                 f"{sel.fit_b.values[k]:.3f}", f"{sel.fit_omega.values[k]:.2f}",
-                f"{sel.fit_rmse.values[k]:.4f}"]
+                f"{sel.fit_rmse.values[k]:.4f}", f"{sel.rmse_fitted_model.values[k]:.4f}",
+                f"{sel.rmse_thesis_model.values[k]:.4f}"]
         rows.append("<tr>" + "".join(f"<td>{x}</td>" for x in vals) + "</tr>")
     return f"<table>{head}{''.join(rows)}</table>"
 
