@@ -203,6 +203,20 @@ def demo(
                f"drawing: {drawing})")
 
 
+def _eigen_csv(path: Path, axes: dict, eigenvalues: dict) -> None:
+    """A CSV of eigenvalue tables: the axis columns, then re/im of each case's eigenvalues."""
+    import numpy as np
+
+    header, cols = list(axes), list(axes.values())
+    for tag, ev in eigenvalues.items():
+        for j in range(ev.shape[1]):
+            header += [f"{tag}_re{j} [1/s]", f"{tag}_im{j} [1/s]"]
+            cols += [ev[:, j].real, ev[:, j].imag]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savetxt(path, np.column_stack(cols), delimiter=",", header=",".join(header), comments="",
+               fmt="%.10g")
+
+
 @app.command()
 def stability(
     bicycle: BicycleOpt = "thesis-2006",
@@ -229,16 +243,10 @@ def stability(
         _fail(exc)
     omega = np.linspace(omega_max / points, omega_max, points)
     results = {k: lean_steer_eigenvalues(m, omega) for k, m in cases.items()}
-    out.parent.mkdir(parents=True, exist_ok=True)
     radius = cases["no rider"].wheel_radius
-    header, cols = ["wheel_rate [rad/s]", "speed [m/s]"], [omega, omega * radius]
-    for k, ev in results.items():
-        tag = k.replace(" ", "_")
-        for j in range(4):
-            header += [f"{tag}_re{j} [1/s]", f"{tag}_im{j} [1/s]"]
-            cols += [ev[:, j].real, ev[:, j].imag]
-    np.savetxt(out.with_suffix(".csv"), np.column_stack(cols), delimiter=",",
-               header=",".join(header), comments="", fmt="%.10g")
+    _eigen_csv(out.with_suffix(".csv"),
+               {"wheel_rate [rad/s]": omega, "speed [m/s]": omega * radius},
+               {k.replace(" ", "_"): ev for k, ev in results.items()})
     png = plot_eigenvalues(omega, results, out.with_suffix(".png"),
                            title=f"ROBI {cases['no rider'].bicycle.name}: linearised about upright")
     for k, ev in results.items():
@@ -270,14 +278,9 @@ def compare(
         ds = run_compare(bike, np.linspace(v_max / points, v_max, points))
     except ValueError as exc:
         _fail(exc)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    cols, header = [ds.speed.values], ["speed [m/s]"]
-    for name in ("robi", "whipple"):
-        for j in range(4):
-            cols += [ds[f"{name}_real"].values[:, j], ds[f"{name}_imag"].values[:, j]]
-            header += [f"{name}_re{j} [1/s]", f"{name}_im{j} [1/s]"]
-    np.savetxt(out.with_suffix(".csv"), np.column_stack(cols), delimiter=",",
-               header=",".join(header), comments="", fmt="%.10g")
+    _eigen_csv(out.with_suffix(".csv"), {"speed [m/s]": ds.speed.values},
+               {name: ds[f"{name}_real"].values + 1j * ds[f"{name}_imag"].values
+                for name in ("robi", "whipple")})
     png = plot_comparison(ds, out.with_suffix(".png"))
     a = ds.attrs
     typer.echo(f"Whipple: self-stable from the weave speed {a['weave_speed']:.4f} m/s to the "
