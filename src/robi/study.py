@@ -32,7 +32,7 @@ import xarray as xr
 
 from robi.bicycle import Bicycle
 from robi.components import Rider
-from robi.fit import THESIS_2006, SimplifiedModel, fit_coefficient, fit_run
+from robi.fit import THESIS_2006, CoefficientFunction, fit_coefficient, fit_run, simplified_form
 from robi.robi_model import RobiModel
 from robi.simulate import simulate
 from robi.stability import growth_rate_and_frequency, lean_steer_eigenvalues
@@ -70,12 +70,13 @@ def _one(model: RobiModel, omega0: float, opt: StudyOptions) -> tuple[dict, xr.D
     row = {"time_to_fall": ds.attrs["t_event"] if ds.attrs["status"] == 1 else math.nan,
            "sign_changes": _sign_changes(ds.lean_rate.values),
            "growth_rate": float(b[0]), "frequency": float(w[0])}
-    try:
-        fit = fit_run(ds.time.values[keep], ds.lean.values[keep], b0=row["growth_rate"],
-                      omega0=max(row["frequency"], 0.1))
-    except ValueError:
-        fit = dict.fromkeys(("A", "omega", "a", "b", "rmse"), math.nan)
-    row.update({f"fit_{k}": v for k, v in fit.items()})
+    for angle, prefix in (("lean", "fit_"), ("steer", "steer_fit_")):
+        try:
+            fit = fit_run(ds.time.values[keep], ds[angle].values[keep], b0=row["growth_rate"],
+                          omega0=max(row["frequency"], 0.1))
+        except ValueError:
+            fit = dict.fromkeys(("A", "omega", "a", "b", "rmse"), math.nan)
+        row.update({f"{prefix}{k}": v for k, v in fit.items()})
     row["oscillatory"] = row["sign_changes"] >= 2
     return row, ds
 
@@ -95,8 +96,9 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None
     cases = {"off": bicycle.without_rider(),
              "on": bicycle.without_rider().with_rider(opt.rider)}
     omegas = np.array(sorted(set(opt.omegas) | set(opt.omegas_rider)), float)
-    names = ["time_to_fall", "sign_changes", "growth_rate", "frequency", "fit_A", "fit_omega",
-             "fit_a", "fit_b", "fit_rmse"]
+    coeffs = ("A", "omega", "a", "b", "rmse")
+    names = ["time_to_fall", "sign_changes", "growth_rate", "frequency",
+             *[f"fit_{k}" for k in coeffs], *[f"steer_fit_{k}" for k in coeffs]]
     table = {k: np.full((2, omegas.size), np.nan) for k in names}
     osc = np.zeros((2, omegas.size), bool)
     runs: dict[str, list[xr.Dataset]] = {"off": [], "on": []}
@@ -115,8 +117,10 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None
         mask = np.array([w in wanted for w in omegas])
         onset[case] = _onset(omegas[mask], osc[r, mask])
     units = {"time_to_fall": "s", "sign_changes": "1", "growth_rate": "1/s",
-             "frequency": "rad/s", "fit_A": "rad", "fit_omega": "rad/s", "fit_a": "rad",
-             "fit_b": "1/s", "fit_rmse": "rad"}
+             "frequency": "rad/s"}
+    for prefix in ("fit_", "steer_fit_"):
+        units.update({f"{prefix}A": "rad", f"{prefix}omega": "rad/s", f"{prefix}a": "rad",
+                      f"{prefix}b": "1/s", f"{prefix}rmse": "rad"})
     R = bicycle.geometry.wheel_radius
     out = xr.Dataset(
         {n: (("rider", "omega0"), table[n], {"units": units[n], "long_name": n.replace("_", " ")})
@@ -128,24 +132,25 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None
     )
     out["oscillatory"] = (("rider", "omega0"), osc.astype(np.int8),
                           {"long_name": "regime: 1 oscillatory, 0 non-oscillatory"})
-    models = {}
-    for r, case in enumerate(("off", "on")):
-        models[case] = _fit_model(R * omegas, {k: table[f"fit_{k}"][r] for k in
-                                                ("A", "omega", "a", "b")})
-    rmse = {"fitted": np.full((2, omegas.size), np.nan), "thesis": np.full((2, omegas.size),
-                                                                           np.nan)}
-    for r, case in enumerate(("off", "on")):
-        for ds in runs[case]:
-            k = int(np.argmin(np.abs(omegas - ds.attrs["omega0"])))
-            keep = np.abs(ds.lean.values) < opt.fit_window
-            t, x = ds.time.values[keep], ds.lean.values[keep]
-            for name, model in (("fitted", models[case]), ("thesis", THESIS_2006)):
-                if model is not None:
-                    pred = model.evaluate(R * omegas[k], t)[0]
-                    rmse[name][r, k] = float(np.sqrt(np.mean((pred - x) ** 2)))
-    for name, arr in rmse.items():
-        out[f"rmse_{name}_model"] = (("rider", "omega0"), arr, {
-            "units": "rad", "long_name": f"RMSE of the {name} simplified model against the run"})
+    for angle, prefix in (("lean", ""), ("steer", "steer_")):
+        rmse = {"fitted": np.full((2, omegas.size), np.nan),
+                "thesis": np.full((2, omegas.size), np.nan)}
+        for r, case in enumerate(("off", "on")):
+            fitted = _fit_coefficients(R * omegas, {k: table[f"{prefix}fit_{k}"][r] for k in
+                                                    ("A", "omega", "a", "b")}, angle)
+            for ds in runs[case]:
+                k = int(np.argmin(np.abs(omegas - ds.attrs["omega0"])))
+                keep = np.abs(ds.lean.values) < opt.fit_window
+                t, x = ds.time.values[keep], ds[angle].values[keep]
+                v0 = R * omegas[k]
+                for name, funcs in (("fitted", fitted), ("thesis", getattr(THESIS_2006, angle))):
+                    if funcs is not None:
+                        pred = simplified_form(t, **{c: float(f(v0)) for c, f in funcs.items()})
+                        rmse[name][r, k] = float(np.sqrt(np.mean((pred - x) ** 2)))
+        for name, arr in rmse.items():
+            out[f"{prefix}rmse_{name}_model"] = (("rider", "omega0"), arr, {
+                "units": "rad",
+                "long_name": f"RMSE of the {name} simplified {angle} model against the run"})
     out.attrs.update({"bicycle_name": bicycle.name,
                       "bicycle_toml": bicycle.without_rider().to_toml(),
                       "rider": opt.rider.model_dump_json(exclude_none=True),
@@ -155,17 +160,20 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None
     return out, runs
 
 
-def _fit_model(v0: np.ndarray, coeffs: dict[str, np.ndarray]) -> SimplifiedModel | None:
-    """Coefficient functions of v0 (thesis forms) through the per-run fits; None if too few."""
+def _fit_coefficients(v0: np.ndarray, coeffs: dict[str, np.ndarray], angle: str
+                      ) -> dict[str, CoefficientFunction] | None:
+    """Coefficient functions of v0 in the thesis' forms (steer A: three Gaussians, which needs
+    ten speeds) through the per-run fits; None if there are too few or a fit fails."""
     ok = np.all([np.isfinite(c) for c in coeffs.values()], axis=0)
-    if ok.sum() < 5:
-        return None
     forms = {"A": "exp2", "omega": "poly1", "a": "exp2", "b": "exp2"}
+    if angle == "steer":
+        forms["A"] = "gauss3"
+    if ok.sum() < (10 if angle == "steer" else 5):
+        return None
     try:
-        lean = {k: fit_coefficient(forms[k], v0[ok], coeffs[k][ok]) for k in forms}
+        return {k: fit_coefficient(forms[k], v0[ok], coeffs[k][ok]) for k in forms}
     except (RuntimeError, ValueError):
         return None
-    return SimplifiedModel(lean=lean, steer=THESIS_2006.steer)
 
 
 def _png(fig) -> str:
@@ -224,20 +232,24 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> dict[str, st
         a.legend(fontsize=7)
     figs["growth rate and frequency"] = _png(fig)
 
-    fig = Figure(figsize=(8, 4.5))
-    ax = fig.subplots()
-    for case, marker in (("off", "o"), ("on", "s")):
-        sel = res.sel(rider=case)
-        ax.semilogy(v, sel.fit_rmse, marker + "-", label=f"per-run fit, rider {case}")
-        ax.semilogy(v, sel.rmse_fitted_model, marker + "--", mfc="none",
-                    label=f"fitted coefficient model, rider {case}")
-        ax.semilogy(v, sel.rmse_thesis_model, marker + ":", mfc="none",
-                    label=f"thesis' published model, rider {case}")
-    ax.set_xlabel("initial speed v0 / (m/s)")
-    ax.set_ylabel("RMSE of the simplified model / rad")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    figs["RMSE of the simplified lean model against v0 (cf. thesis Figures 16-17)"] = _png(fig)
+    fig = Figure(figsize=(12, 4.8))
+    axes = fig.subplots(1, 2, sharey=True)
+    for ax, (angle, prefix) in zip(axes, (("lean", ""), ("steer", "steer_")), strict=True):
+        for case, marker in (("off", "o"), ("on", "s")):
+            sel = res.sel(rider=case)
+            ax.semilogy(v, sel[f"{prefix}fit_rmse"], marker + "-",
+                        label=f"per-run fit, rider {case}")
+            ax.semilogy(v, sel[f"{prefix}rmse_fitted_model"], marker + "--", mfc="none",
+                        label=f"fitted coefficient model, rider {case}")
+            ax.semilogy(v, sel[f"{prefix}rmse_thesis_model"], marker + ":", mfc="none",
+                        label=f"thesis' published model, rider {case}")
+        ax.set_title(angle)
+        ax.set_xlabel("initial speed v0 / (m/s)")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("RMSE of the simplified model / rad")
+    axes[1].legend(fontsize=7)
+    figs["RMSE of the simplified lean and steer models against v0 (cf. thesis Figures 16-17)"] = (
+        _png(fig))
     return figs
 
 
