@@ -49,6 +49,31 @@ def test_never_stable_and_the_spec_asymptotes(model):
     assert w[-1] / 1000.0 == pytest.approx(0.185, rel=0.02)
 
 
+@pytest.mark.parametrize("omega0", [5.0, 40.0, 120.0])
+def test_analytic_and_numeric_linearisations_agree(model, omega0):
+    A = linearise(model, omega0)
+    N = linearise(model, omega0, method="numeric")
+    np.testing.assert_allclose(A, N, atol=1e-8 * np.abs(A).max())
+
+
+def test_analytic_linearisation_of_random_chains_at_general_states(rng):
+    from conftest import random_chain
+
+    for n in (2, 3, 4):
+        chain = random_chain(rng, n)
+        q, qd, tau = rng.normal(size=n), rng.normal(size=n), rng.normal(size=n)
+        A = chain.linearisation(q, qd, tau)
+        y0 = np.concatenate([q, qd])
+
+        def f(y, chain=chain, tau=tau, n=n):
+            return np.concatenate([y[n:], chain.forward_dynamics(y[:n], y[n:], tau)])
+
+        h = 1e-4
+        N = np.column_stack([(8 * (f(y0 + h * e) - f(y0 - h * e)) - (f(y0 + 2 * h * e)
+                              - f(y0 - 2 * h * e))) / (12 * h) for e in np.eye(2 * n)])
+        np.testing.assert_allclose(A, N, atol=1e-8 * np.abs(A).max())
+
+
 def test_linearisation_matches_the_model_terms(model):
     """The Jacobian's stiffness and gyroscopic blocks are −D⁻¹K and −D⁻¹G from the L-E terms."""
     omega0 = 40.0

@@ -144,6 +144,65 @@ class DHChain:
                     )
         return out
 
+    def U3(self, q: np.ndarray) -> np.ndarray:
+        """U[i, j, k, l] = ∂³⁰A_i/∂q_j∂q_k∂q_l, shape (n, n, n, n, 4, 4).
+
+        For revolute joints each derivative inserts Q before its joint's transform (twice, Q², for
+        a repeated joint), the pattern of Fu's U_ijk carried one order further.
+        """
+        n, local = self.n, self.local_transforms(q)
+        out = np.zeros((n, n, n, n, 4, 4))
+        for i in range(n):
+            for j in range(i + 1):
+                for k in range(i + 1):
+                    for m in range(i + 1):
+                        a, b, c = sorted((j, k, m))
+                        out[i, j, k, m] = (
+                            self._between(local, 0, a) @ Q @ self._between(local, a, b) @ Q
+                            @ self._between(local, b, c) @ Q @ self._between(local, c, i + 1)
+                        )
+        return out
+
+    def linearisation(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """The exact Jacobian ∂(q̇, q̈)/∂(q, q̇) (2n × 2n) of the L-E equations at a state, from
+        U, U2 and U3 (no differencing):
+
+        ∂q̈/∂q_l = −D⁻¹(∂D/∂q_l q̈ + ∂h/∂q_l + ∂c/∂q_l),   ∂q̈/∂q̇ = −D⁻¹ ∂h/∂q̇.
+        """
+        n = self.n
+        U, U2, U3 = self.U(q), self.U2(q), self.U3(q)
+        J, g = self.J, np.append(self.gravity, 0.0)
+        D = self.mass_matrix(q)
+        qdd = np.linalg.solve(D, np.asarray(tau, float) - self.bias(q, qd)
+                              - self.gravity_torque(q))
+        dD = np.zeros((n, n, n))  # dD[l, i, k]
+        dh = np.zeros((n, n))  # dh[i, l] = ∂h_i/∂q_l
+        dc = np.zeros((n, n))
+        for i in range(n):
+            for j in range(i, n):
+                r = np.append(self.link_com[j], 1.0)
+                for m in range(n):
+                    dc[i, m] -= self.link_mass[j] * g @ U2[j, i, m] @ r
+        for j in range(n):
+            for i in range(n):
+                for k in range(n):
+                    for m in range(n):
+                        dD[m, i, k] += np.trace(U2[j, k, m] @ J[j] @ U[j, i].T) + np.trace(
+                            U[j, k] @ J[j] @ U2[j, i, m].T)
+            V2 = np.einsum("kmab,k,m->ab", U2[j], qd, qd)  # Σ U_jkm q̇_k q̇_m
+            for i in range(n):
+                for m in range(n):
+                    V3 = np.einsum("kpab,k,p->ab", U3[j, :, :, m], qd, qd)
+                    dh[i, m] += np.trace(V3 @ J[j] @ U[j, i].T) + np.trace(
+                        V2 @ J[j] @ U2[j, i, m].T)
+        hc = self.coriolis_coefficients(q)
+        dh_dqd = np.einsum("ikm,k->im", hc + hc.transpose(0, 2, 1), qd)
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -np.linalg.solve(D, np.einsum("lik,k->il", dD, qdd) + dh + dc)
+        A[n:, n:] = -np.linalg.solve(D, dh_dqd)
+        return A
+
     # ----- Lagrange–Euler terms ----------------------------------------------------------
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """D(q) (n×n): D_ik = Σ_{j ≥ max(i,k)} Tr(U_jk J_j U_jiᵀ) (kg m²)."""

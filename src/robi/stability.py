@@ -1,10 +1,12 @@
 """Linear stability of ROBI about upright, straight running at a wheel rate ω0.
 
 The state is y = (χ, ψ, θ, χ̇, ψ̇, θ̇) (rad, rad/s). :func:`linearise` gives the Jacobian of
-y' = f(y) at y* = (0, 0, 0, 0, 0, ω0) by fourth-order central differences of the compiled
-right-hand side (Richardson: error O(h⁴), about 1e-10 relative here). θ is cyclic and θ̇ does not
-enter the lean/steer equations at first order, so the lean/steer eigenvalues are those of the 4×4
-block on (χ, ψ, χ̇, ψ̇) (spec §9): one real root stays positive at every speed.
+y' = f(y) at y* = (0, 0, 0, 0, 0, ω0) analytically, from the Lagrange–Euler terms and their
+derivatives (:meth:`robi.chain.DHChain.linearisation`: U, U_ijk and third derivatives), or, as a
+check, by fourth-order central differences of the compiled right-hand side; the two agree to
+about 1e-11. θ is cyclic and θ̇ does not enter the lean/steer equations at first order, so the
+lean/steer eigenvalues are those of the 4×4 block on (χ, ψ, χ̇, ψ̇) (spec §9): one real root
+stays positive at every speed.
 
 Upright is an equilibrium only for a laterally symmetric bicycle (Table 2's rear x̄ = −0.005 m
 tips it); the linearisation is about upright regardless, as in spec §10.
@@ -21,10 +23,16 @@ __all__ = ["growth_rate_and_frequency", "lean_steer_eigenvalues", "linearise"]
 _LEAN_STEER = [0, 1, 3, 4]
 
 
-def linearise(model: RobiModel, omega0: float, step: float = 1e-4) -> np.ndarray:
-    """The 6×6 Jacobian ∂f/∂y at upright with θ̇ = ω0 (rad/s), zero torques (1/s, 1/s²)."""
+def linearise(model: RobiModel, omega0: float, method: str = "analytic",
+              step: float = 1e-4) -> np.ndarray:
+    """The 6×6 Jacobian ∂f/∂y at upright with θ̇ = ω0 (rad/s), zero torques (1/s, 1/s²);
+    ``method`` "analytic" (default) or "numeric" (central differences with ``step``)."""
     y0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, float(omega0)])
     tau = np.zeros(3)
+    if method == "analytic":
+        return model.reference.linearisation(y0[:3], y0[3:], tau)
+    if method != "numeric":
+        raise ValueError(f"method = {method!r}: allowed: analytic, numeric")
 
     def f(y: np.ndarray) -> np.ndarray:
         return np.concatenate([y[3:], model.forward_dynamics(y[:3], y[3:], tau)])
