@@ -164,3 +164,12 @@ def test_sweep_command_writes_and_resumes(tmp_path):
     assert ds.time_to_fall.dims == ("omega0", "rider_mass")
     _refused(["sweep", "--grid", "omega0=abc"], "--grid = 'omega0=abc'")
     _refused(["sweep", "--grid", "colour=1,2"], "'colour' is not a field")
+
+
+def test_whipple_command(tmp_path):
+    out = _ok(["whipple", "-o", str(tmp_path / "w")])
+    assert "weave speed 4.292383 m/s, capsize speed 6.024262 m/s" in out
+    assert "Browser" in _ok(["whipple", "--list"])
+    assert "robi-components: weave speed" in _ok(["whipple", "-b", "robi-components", "-o",
+                                                  str(tmp_path / "r")])
+    _refused(["whipple", "-b", "Nope"], "measured bicycles: Benchmark")

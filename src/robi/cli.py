@@ -338,6 +338,48 @@ def study(
     typer.echo(f"wrote {report} and {out / 'study.nc'}")
 
 
+@app.command()
+def whipple(
+    bicycle: Annotated[str, typer.Option("--bicycle", "-b", help="a measured bicycle (see "
+                                         "--list) or a ROBI bicycle (preset or TOML)")] = (
+        "Benchmark"),
+    v_max: Annotated[float, _num("highest forward speed (m/s)")] = 10.0,
+    points: Annotated[int, typer.Option(help="number of speeds", min=2, max=100_000)] = 500,
+    list_: Annotated[bool, typer.Option("--list", help="list the measured bicycles")] = False,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output stem (.png, .csv)")] = Path(
+        "robi-whipple"),
+) -> None:
+    """The linear Whipple bicycle: weave and capsize speeds, eigenvalues against speed."""
+    import numpy as np
+
+    from robi.plots import plot_eigenvalues
+    from robi.whipple import LinearWhipple
+    from robi.whipple.convert import benchmark_from_bicycle
+    from robi.whipple.presets import measured_bicycles, measured_parameters
+
+    if list_:
+        typer.echo("\n".join(measured_bicycles()))
+        return
+    if not (math.isfinite(v_max) and v_max > 0):
+        _fail(ValueError(f"--v-max = {v_max!r}: allowed: a speed > 0 m/s"))
+    try:
+        if bicycle in measured_bicycles():
+            params = measured_parameters(bicycle)[0]
+        else:
+            params = benchmark_from_bicycle(_model(bicycle).bicycle).parameters
+    except ValueError as exc:
+        _fail(ValueError(f"{exc}; measured bicycles: {', '.join(measured_bicycles())}"))
+    bike = LinearWhipple(params)
+    v = np.linspace(0.0, v_max, points)
+    ev = bike.eigenvalues(v)
+    _eigen_csv(out.with_suffix(".csv"), {"speed [m/s]": v}, {"whipple": ev})
+    png = plot_eigenvalues(v, {bicycle: ev}, out.with_suffix(".png"),
+                           title=f"Whipple bicycle {bicycle}", xlabel="forward speed v / (m/s)")
+    typer.echo(f"{bicycle}: weave speed {bike.weave_speed:.6f} m/s, capsize speed "
+               f"{bike.capsize_speed:.6f} m/s")
+    typer.echo(f"wrote {out.with_suffix('.csv')}, {png}")
+
+
 def _grid(specs: list[str]) -> dict[str, list[float]]:
     grid: dict[str, list[float]] = {}
     for spec in specs:

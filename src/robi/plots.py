@@ -157,9 +157,9 @@ def _rect(cx: float, cy: float, wx: float, wy: float, colour: str, alpha: float 
 
 
 def plot_eigenvalues(omega: np.ndarray, results: dict[str, np.ndarray], path: str | Path,
-                     title: str = "") -> Path:
-    """Real and imaginary parts of eigenvalues (1/s) against wheel rate ω0 (rad/s), one colour
-    per case (e.g. rider off and on)."""
+                     title: str = "", xlabel: str = "front-wheel rate ω0 / (rad/s)") -> Path:
+    """Real and imaginary parts of eigenvalues (1/s) against wheel rate ω0 (rad/s) or another
+    abscissa, one colour per case (e.g. rider off and on)."""
     fig = Figure(figsize=(10, 7))
     re, im = fig.subplots(2, 1, sharex=True)
     fig.subplots_adjust(left=0.09, right=0.98, bottom=0.08, top=0.93, hspace=0.08)
@@ -171,7 +171,7 @@ def plot_eigenvalues(omega: np.ndarray, results: dict[str, np.ndarray], path: st
     re.axhline(0, color="k", lw=0.8)
     re.set_ylabel("real part / (1/s)")
     im.set_ylabel("imaginary part / (rad/s)")
-    im.set_xlabel("front-wheel rate ω0 / (rad/s)")
+    im.set_xlabel(xlabel)
     for ax in (re, im):
         ax.grid(True, alpha=0.3)
     re.legend(markerscale=5)
