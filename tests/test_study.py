@@ -42,11 +42,12 @@ def test_per_speed_numbers(study):
                                                                       .time_to_fall)
 
 
-def test_report_and_data(study, tmp_path):
+def test_report_and_data(study, tmp_path, bicycle):
     res, runs = study
-    report = write_report(res, runs, tmp_path)
+    report = write_report(res, runs, tmp_path, bicycle=bicycle)
     text = report.read_text(encoding="utf-8")
-    assert text.count("data:image/png;base64,") == 4
+    assert text.count("data:image/png;base64,") == 5
+    assert "ROBI and the Whipple bicycle" in text and "capsize speed 4.630 m/s" in text
     assert "Onset of the oscillatory regime" in text and "non-oscillatory" in text
     assert "[rear_part]" in text  # the parameters used
     back = xr.open_dataset(tmp_path / "study.nc", engine="h5netcdf")

@@ -331,7 +331,7 @@ def study(
             omegas_rider=speeds["--omegas-rider"]))
     except ValueError as exc:
         _fail(exc)
-    report = write_report(res, runs, out)
+    report = write_report(res, runs, out, bicycle=bike)
     a = res.attrs
     typer.echo(f"onset of oscillation: {a['onset_off_rad_s']:g} rad/s without the rider, "
                f"{a['onset_on_rad_s']:g} rad/s with it")

@@ -274,9 +274,26 @@ def _table(res: xr.Dataset, case: str) -> str:
     return f"<table>{head}{''.join(rows)}</table>"
 
 
-def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str | Path) -> Path:
+def _comparison_section(bicycle: Bicycle, v_max: float, folder: Path) -> list[str]:
+    from robi.compare import compare
+    from robi.plots import plot_comparison
+
+    ds = compare(bicycle.without_rider(), np.linspace(v_max / 300, v_max, 300))
+    png = plot_comparison(ds, folder / "compare.png")
+    data = base64.b64encode(png.read_bytes()).decode("ascii")
+    a = ds.attrs
+    return ["<h2>ROBI and the Whipple bicycle</h2>",
+            f"<p>The same bicycle as a Whipple bicycle (rolling contact; rear wheel: "
+            f"{html.escape(a['rear_wheel'])}) is self-stable from its weave speed "
+            f"{a['weave_speed']:.3f} m/s to its capsize speed {a['capsize_speed']:.3f} m/s. "
+            f"{html.escape(a['explanation'])}</p>",
+            f"<img alt='ROBI and Whipple eigenvalues' src='data:image/png;base64,{data}'>"]
+
+
+def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str | Path,
+                 bicycle: Bicycle | None = None) -> Path:
     """Write ``report.html`` (self-contained: figures embedded) and ``study.nc``; returns the
-    report's path."""
+    report's path. With ``bicycle``, a section compares ROBI with the Whipple model of it."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     res.to_netcdf(folder / "study.nc", engine="h5netcdf")
@@ -307,6 +324,8 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
     for title, data in figs.items():
         parts.append(f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' "
                      f"src='data:image/png;base64,{data}'>")
+    if bicycle is not None:
+        parts += _comparison_section(bicycle, float(np.nanmax(res.speed.values)), folder)
     parts += ["<h2>Parameters used</h2>",
               f"<p>method {a['method']}, rtol = atol = {a['tolerance']:g}, fall angle "
               f"{a['fall_angle_rad']:.4f} rad, t_end {a['t_end_s']:g} s, initial lean "
