@@ -290,13 +290,8 @@ def build_parts(geometry: Geometry, frame: FrameGeometry, parts: Components,
     rear_axle, front_axle = np.array([0.0, 0, R]), np.array([w, 0.0, R])
     hw = frame.hub_width / 2
     # --- key points of the frame
-    drop = R - frame.bottom_bracket_height
-    if frame.chainstay_length <= abs(drop):
-        raise BuildError(f"frame.chainstay_length = {frame.chainstay_length!r}: must exceed the "
-                         f"bottom bracket's drop below the axle, {abs(drop):.4g} m")
-    bb = np.array([math.sqrt(frame.chainstay_length**2 - drop**2), 0.0,
-                   frame.bottom_bracket_height])
-    saddle_top = np.array([bb[0] - frame.seat_setback, 0.0, frame.seat_height])
+    bb = _bottom_bracket(geometry, frame)
+    saddle_top = _saddle_top(geometry, frame)
     saddle_bottom = saddle_top - parts.seat.thickness * Z
     seat_line = saddle_bottom - bb
     if frame.seat_tube_length >= np.linalg.norm(seat_line):
@@ -363,10 +358,20 @@ def build_parts(geometry: Geometry, frame: FrameGeometry, parts: Components,
     return b.parts
 
 
-def _saddle_top(geometry: Geometry, frame: FrameGeometry) -> np.ndarray:
+def _bottom_bracket(geometry: Geometry, frame: FrameGeometry) -> np.ndarray:
+    """The bottom bracket, a chain stay from the rear axle at its height (design frame, m)."""
     drop = geometry.wheel_radius - frame.bottom_bracket_height
-    bb_x = math.sqrt(max(frame.chainstay_length**2 - drop**2, 0.0))
-    return np.array([bb_x - frame.seat_setback, 0.0, frame.seat_height])
+    if frame.chainstay_length <= abs(drop):
+        raise BuildError(f"frame.chainstay_length = {frame.chainstay_length!r}: must exceed the "
+                         f"bottom bracket's drop below the axle, {abs(drop):.4g} m")
+    return np.array([math.sqrt(frame.chainstay_length**2 - drop**2), 0.0,
+                     frame.bottom_bracket_height])
+
+
+def _saddle_top(geometry: Geometry, frame: FrameGeometry) -> np.ndarray:
+    """The top centre of the saddle (design frame, m)."""
+    bb = _bottom_bracket(geometry, frame)
+    return np.array([bb[0] - frame.seat_setback, 0.0, frame.seat_height])
 
 
 def rider_body(rider: Rider, geometry: Geometry, frame: FrameGeometry | None,
