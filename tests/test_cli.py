@@ -173,3 +173,13 @@ def test_whipple_command(tmp_path):
     assert "robi-components: weave speed" in _ok(["whipple", "-b", "robi-components", "-o",
                                                   str(tmp_path / "r")])
     _refused(["whipple", "-b", "Nope"], "measured bicycles: Benchmark")
+
+
+def test_unwritable_output_exits_2(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x", encoding="utf-8")
+    exe = shutil.which("robi") or str(__import__("pathlib").Path(sys.executable).with_name("robi"))
+    proc = subprocess.run([exe, "demo", "--omega0", "10", "--t-end", "1", "-o",
+                           str(blocker / "sub")], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2, proc.stderr
+    assert "error: cannot write" in proc.stderr and "Traceback" not in proc.stderr
