@@ -186,7 +186,9 @@ def test_t_eval_is_respected(model):
      ({"torques": {"lean": "import os"}}, "torques.lean: expression"),
      ({"output_dt": 1e-9}, "at most"),
      ({"t_eval": [0.5, 0.2]}, "strictly increasing"),
-     ({"method": "Radau", "engine": "compiled"}, "use engine='scipy'")],
+     ({"method": "Radau", "engine": "compiled"}, "use engine='scipy'"),
+     ({"max_step": "big"}, "max_step = 'big'"), ({"max_step": -1.0}, "max_step = -1.0"),
+     ({"max_steps": 0}, "max_steps = 0")],
 )
 def test_bad_requests_are_refused_by_name(model, kwargs, message):
     args = {"t_end": 1.0, "omega0": 10.0, **kwargs}

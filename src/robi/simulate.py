@@ -113,9 +113,11 @@ def simulate(
     rtol = max(rtol, 100 * np.finfo(float).eps)
     atol = _finite("atol", atol, 0.0, 1e3, lo_open=True)
     fall_angle = _finite("fall_angle", fall_angle, 0.0, math.pi, lo_open=True, unit=" rad")
+    if isinstance(max_step, bool) or not isinstance(max_step, int | float) or not max_step > 0:
+        raise SimulationError(f"max_step = {max_step!r}: allowed: a number > 0 s (inf: none)")
     max_step = float(max_step)
-    if not max_step > 0:
-        raise SimulationError(f"max_step = {max_step!r}: must be > 0 s")
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+        raise SimulationError(f"max_steps = {max_steps!r}: allowed: a whole number ≥ 1")
     if method not in METHODS:
         raise SimulationError(f"method = {method!r}: allowed: {', '.join(METHODS)}")
     if engine not in ENGINES:
