@@ -194,3 +194,35 @@ def test_bad_requests_are_refused_by_name(model, kwargs, message):
     args = {"t_end": 1.0, "omega0": 10.0, **kwargs}
     with pytest.raises(SimulationError, match=message.replace("(", "\\(")):
         robi.simulate(model, **args)
+
+
+@pytest.mark.parametrize("method", ["RK23", "RK45", "DOP853"])
+def test_dense_output_and_fall_time_equal_scipys(model, method):
+    """Same steps as solve_ivp, so the samples at t_eval (its continuous extension) and the
+    located fall time agree to round-off."""
+    from scipy.integrate import solve_ivp
+
+    times = np.linspace(0.0, 3.0, 301)
+    ds = robi.simulate(model, 3.0, 30.0, lean0=0.01, method=method, rtol=1e-8, atol=1e-8,
+                       t_eval=times, fall_angle=0.5)
+
+    def f(t, y):
+        return np.concatenate([y[3:], model.forward_dynamics(y[:3], y[3:], np.zeros(3))])
+
+    def fall(t, y):
+        return abs(y[0]) - 0.5
+
+    fall.terminal = True
+    sol = solve_ivp(f, (0, 3.0), [0.01, 0, 0, 0, 0, 30.0], method=method, rtol=1e-8, atol=1e-8,
+                    t_eval=times, events=fall)
+    assert ds.attrs["status"] == sol.status == 1
+    assert ds.attrs["t_event"] == pytest.approx(sol.t_events[0][0], abs=1e-9)
+    n = sol.t.size
+    np.testing.assert_allclose(ds.time.values[:n], sol.t)
+    np.testing.assert_allclose(ds.lean.values[:n], sol.y[0], atol=1e-10)
+    np.testing.assert_allclose(ds.steer_rate.values[:n], sol.y[4], atol=1e-9)
+
+
+def test_too_many_steps_fail_the_run(model):
+    ds = robi.simulate(model, 10.0, 40.0, max_steps=5)
+    assert ds.attrs["status"] == -1
