@@ -226,3 +226,17 @@ def test_dense_output_and_fall_time_equal_scipys(model, method):
 def test_too_many_steps_fail_the_run(model):
     ds = robi.simulate(model, 10.0, 40.0, max_steps=5)
     assert ds.attrs["status"] == -1
+
+
+def test_run_data_and_dataset_write_the_same_files(model, tmp_path):
+    arrays = robi.simulate(model, 1.0, 40.0, torques={"lean": 0.2}, as_arrays=True)
+    ds = arrays.to_dataset()
+    xr.testing.assert_identical(ds, robi.simulate(model, 1.0, 40.0, torques={"lean": 0.2}))
+    robi.to_netcdf(arrays, tmp_path / "a.nc")
+    robi.to_netcdf(ds, tmp_path / "b.nc")
+    a = xr.open_dataset(tmp_path / "a.nc", engine="h5netcdf").load()
+    b = xr.open_dataset(tmp_path / "b.nc", engine="h5netcdf").load()
+    xr.testing.assert_identical(a, b)
+    robi.to_csv(arrays, tmp_path / "a.csv")
+    robi.to_csv(ds, tmp_path / "b.csv")
+    assert (tmp_path / "a.csv").read_text() == (tmp_path / "b.csv").read_text()

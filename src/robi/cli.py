@@ -110,7 +110,7 @@ def simulate(
                    "wheel": _torque_text(wheel_torque)}
         ds = run_sim(model, t_end, omega0, lean0, steer0, lean_rate0, steer_rate0, torques=torques,
                      method=method, rtol=rtol, atol=atol, fall_angle=fall_angle,
-                     output_dt=output_dt, engine=engine)
+                     output_dt=output_dt, engine=engine, as_arrays=True)
     except ValueError as exc:
         _fail(exc)
     try:
@@ -125,7 +125,8 @@ def simulate(
         _fail(ValueError(f"cannot write output: {exc}"))
     a = ds.attrs
     fell = f", fell at t = {a['t_event']:.4f} s" if a["status"] == 1 else ""
-    typer.echo(f"{a['message']} ({len(ds.time)} samples to t = {float(ds.time[-1]):.4f} s{fell})")
+    time = ds["time"]
+    typer.echo(f"{a['message']} ({len(time)} samples to t = {float(time[-1]):.4f} s{fell})")
     typer.echo("wrote " + ", ".join(str(p) for p in written))
 
 

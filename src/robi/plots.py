@@ -4,22 +4,24 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 from matplotlib.figure import Figure  # no pyplot: no GUI backend, and a faster import
+
+if TYPE_CHECKING:  # runs are Datasets or robi.simulate.RunData; xarray is not needed here
+    import xarray as xr
 
 __all__ = ["draw_bicycle", "plot_comparison", "plot_eigenvalues", "plot_run", "plot_runs"]
 
 
-def _label(ds: xr.Dataset) -> str:
-    return f"ω0 = {ds.attrs.get('omega0', float(ds.wheel_rate[0])):g} rad/s"
+def _label(ds) -> str:
+    return f"ω0 = {ds.attrs.get('omega0', float(np.asarray(ds['wheel_rate'])[0])):g} rad/s"
 
 
-def plot_runs(runs: Sequence[xr.Dataset], path: str | Path, title: str | None = None) -> Path:
-    """Lean, steer, wheel rate, lean/steer rates and energies of one or more runs, overlaid.
-
-    Returns the path of the PNG written.
+def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Path:
+    """Lean, steer, wheel rate, lean/steer rates and energies of one or more runs (Datasets or
+    :class:`robi.simulate.RunData`), overlaid. Returns the path of the PNG written.
     """
     fig = Figure(figsize=(11, 9))
     axes = fig.subplots(3, 2, sharex=True)
@@ -27,16 +29,18 @@ def plot_runs(runs: Sequence[xr.Dataset], path: str | Path, title: str | None = 
     ax = axes.ravel()
     for ds in runs:
         lab = _label(ds)
-        t = ds.time.values
-        ax[0].plot(t, ds.lean, label=lab)
-        ax[1].plot(t, ds.steer, label=lab)
-        ax[2].plot(t, ds.wheel_rate, label=lab)
-        ax[3].plot(t, ds.lean_rate, label=lab)
-        ax[4].plot(t, ds.steer_rate, label=lab)
-        line, = ax[5].plot(t, ds.total_energy, label=f"{lab}: total")
+
+        def get(name, ds=ds):
+            return np.asarray(ds[name])
+
+        t = get("time")
+        for a, name in zip(ax[:5], ("lean", "steer", "wheel_rate", "lean_rate", "steer_rate"),
+                           strict=True):
+            a.plot(t, get(name), label=lab)
+        ax[5].plot(t, get("total_energy"), label=f"{lab}: total")
         if len(runs) == 1:
-            ax[5].plot(t, ds.kinetic_energy_total, "--", label="kinetic")
-            ax[5].plot(t, ds.potential_energy_total, ":", label="potential")
+            ax[5].plot(t, get("kinetic_energy_total"), "--", label="kinetic")
+            ax[5].plot(t, get("potential_energy_total"), ":", label="potential")
     labels = ["lean χ / rad", "steer ψ / rad", "wheel rate ω / (rad/s)",
               "lean rate / (rad/s)", "steer rate / (rad/s)", "energy / J"]
     for a, lab in zip(ax, labels, strict=True):
@@ -54,7 +58,7 @@ def plot_runs(runs: Sequence[xr.Dataset], path: str | Path, title: str | None = 
     return path
 
 
-def plot_run(ds: xr.Dataset, path: str | Path) -> Path:
+def plot_run(ds, path: str | Path) -> Path:
     """The standard figure of one run (see :func:`plot_runs`)."""
     return plot_runs([ds], path)
 

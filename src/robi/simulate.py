@@ -14,14 +14,14 @@ from collections.abc import Mapping, Sequence
 from importlib.metadata import PackageNotFoundError, version
 
 import numpy as np
-import xarray as xr
 
 from robi import integrator
 from robi.inputs import InputProgram, compile_inputs
 from robi.kernels import make_work, terms_batch
 from robi.robi_model import JOINTS, LINKS, RobiModel
 
-__all__ = ["METHODS", "SimulationError", "simulate", "to_csv", "to_netcdf"]
+__all__ = ["METHODS", "RunData", "SimulationError", "run_data", "simulate", "to_csv",
+           "to_netcdf"]
 
 METHODS = ("RK45", "RK23", "DOP853", "Radau", "LSODA")
 ENGINES = ("auto", "compiled", "scipy", "reference")
@@ -73,7 +73,8 @@ def simulate(
     max_step: float = math.inf,
     engine: str = "auto",
     max_steps: int = 10_000_000,
-) -> xr.Dataset:
+    as_arrays: bool = False,
+):
     """Integrate the ROBI bicycle from an initial state.
 
     Args:
@@ -92,9 +93,10 @@ def simulate(
         max_step: largest step (s).
         engine: "auto" (compiled for RK methods, SciPy otherwise), "compiled", "scipy" or
             "reference" (SciPy on the textbook L-E equations).
+        as_arrays: return the plain-array :class:`RunData` instead of the Dataset.
 
     Returns:
-        A Dataset over ``time`` (s) with every output of spec §3; see the README.
+        An ``xarray.Dataset`` over ``time`` (s) with every output of spec §3; see the README.
 
     >>> from robi import load, RobiModel
     >>> ds = simulate(RobiModel(load("thesis-2006")), t_end=1.0, omega0=40.0)
@@ -157,7 +159,8 @@ def simulate(
         "lean0": init[0], "steer0": init[1], "lean_rate0": rates[0], "steer_rate0": rates[1],
         "omega0": omega0,
     }
-    return build_dataset(model, T, Y, prog, run)
+    data = run_data(model, T, Y, prog, run)
+    return data if as_arrays else data.to_dataset()
 
 
 def _prog_tuple(prog: InputProgram) -> tuple[np.ndarray, ...]:
@@ -248,8 +251,49 @@ _VARS = {
 }
 
 
-def build_dataset(model: RobiModel, T: np.ndarray, Y: np.ndarray, prog: InputProgram,
-                  run: dict) -> xr.Dataset:
+class RunData:
+    """The outputs of a run as plain arrays, before (or instead of) an ``xarray.Dataset``.
+
+    ``variables`` and ``coords`` map names to (dims, array, attrs); ``attrs`` is the metadata.
+    ``run[name]`` gives the array; :meth:`to_dataset` the Dataset. The CLI writes files from
+    it directly: building a first Dataset in a process costs xarray's import and its search for
+    dask, about half a second.
+    """
+
+    def __init__(self, variables: dict, coords: dict, attrs: dict) -> None:
+        self.variables, self.coords, self.attrs = variables, coords, attrs
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return ({**self.coords, **self.variables})[name][1]
+
+    @property
+    def sizes(self) -> dict[str, int]:
+        """Dimension lengths."""
+        return {name: len(values) for name, (_, values, _) in self.coords.items()}
+
+    def to_dataset(self):
+        """The ``xarray.Dataset``."""
+        import xarray as xr
+
+        ds = xr.Dataset(
+            {k: xr.Variable(dims, v, attrs) for k, (dims, v, attrs) in self.variables.items()},
+            coords={k: (dims, v, attrs) for k, (dims, v, attrs) in self.coords.items()},
+        )
+        ds.attrs.update(self.attrs)
+        return ds
+
+    @classmethod
+    def from_dataset(cls, ds) -> RunData:
+        """The arrays of an in-memory Dataset."""
+        def triple(var):
+            return (var.dims, var.values, dict(var.attrs))
+
+        return cls({k: triple(v) for k, v in ds.data_vars.items()},
+                   {k: triple(v) for k, v in ds.coords.items()}, dict(ds.attrs))
+
+
+def run_data(model: RobiModel, T: np.ndarray, Y: np.ndarray, prog: InputProgram,
+             run: dict) -> RunData:
     """Every output of spec §3 over ``time`` from sampled states Y = [q, q̇] at times T."""
     m = T.shape[0]
     tau = np.zeros((m, 3))
@@ -271,49 +315,79 @@ def build_dataset(model: RobiModel, T: np.ndarray, Y: np.ndarray, prog: InputPro
         "kinetic_energy_total": ("time", K.sum(1)), "potential_energy_total": ("time", P.sum(1)),
         "total_energy": ("time", K.sum(1) + P.sum(1)),
     }
-    ds = xr.Dataset(
-        {k: xr.Variable(dims, v, {"long_name": _VARS[k][0], "units": _VARS[k][1]})
-         for k, (dims, v) in data.items()},
-        coords={
-            "time": ("time", T, {"long_name": "time", "units": "s"}),
-            "joint": ("joint", list(JOINTS), {"long_name": "joint (lean χ, steer ψ, wheel θ)"}),
-            "link": ("link", list(LINKS), {"long_name": "rigid link"}),
-        },
-    )
-    ds.attrs.update({
+    variables = {k: ((dims,) if isinstance(dims, str) else dims, np.ascontiguousarray(v),
+                     {"long_name": _VARS[k][0], "units": _VARS[k][1]})
+                 for k, (dims, v) in data.items()}
+    coords = {
+        "time": (("time",), T, {"long_name": "time", "units": "s"}),
+        "joint": (("joint",), np.array(JOINTS), {"long_name": "joint (lean χ, steer ψ, wheel θ)"}),
+        "link": (("link",), np.array(LINKS), {"long_name": "rigid link"}),
+    }
+    attrs = {
         "title": f"ROBI simulation of bicycle {model.bicycle.name!r}",
         "bicycle_name": model.bicycle.name, "bicycle_toml": model.bicycle_toml,
         "torque_lean": prog.descriptions[0], "torque_steer": prog.descriptions[1],
         "torque_wheel": prog.descriptions[2], "robi_version": __version__,
         "wheel_radius_m": model.wheel_radius, "units": "SI; angles in rad",
         **{k: (float(v) if isinstance(v, float) else v) for k, v in run.items()},
-    })
-    return ds
+    }
+    return RunData(variables, coords, attrs)
 
 
-def to_netcdf(ds: xr.Dataset, path) -> None:
-    """Write a run to NetCDF-4 (h5netcdf engine), atomically."""
+def build_dataset(model: RobiModel, T: np.ndarray, Y: np.ndarray, prog: InputProgram,
+                  run: dict):
+    """:func:`run_data` as an ``xarray.Dataset``."""
+    return run_data(model, T, Y, prog, run).to_dataset()
+
+
+def _as_run_data(data) -> RunData:
+    return data if isinstance(data, RunData) else RunData.from_dataset(data)
+
+
+def to_netcdf(data, path) -> None:
+    """Write a run (a Dataset or :class:`RunData`) to NetCDF-4, atomically.
+
+    It writes through h5netcdf directly, which needs neither xarray's writer nor its search for
+    a Dask scheduler; the file reads back with ``xarray.open_dataset``.
+    """
     from pathlib import Path
 
+    import h5netcdf
+    import h5py
+
+    run = _as_run_data(data)
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    ds.to_netcdf(tmp, engine="h5netcdf")
+    with h5netcdf.File(tmp, "w") as f:
+        f.dimensions = run.sizes
+        for name, (dims, values, attrs) in {**run.coords, **run.variables}.items():
+            values = np.asarray(values)
+            if values.dtype.kind in "UO":
+                out = f.create_variable(str(name), dims, dtype=h5py.string_dtype())
+                out[...] = values.astype(object)
+            else:
+                out = f.create_variable(str(name), dims, data=values)
+            for key, value in attrs.items():
+                out.attrs[key] = value
+        for key, value in run.attrs.items():
+            f.attrs[key] = value
     tmp.replace(path)
 
 
-def to_csv(ds: xr.Dataset, path) -> None:
-    """Write a run to CSV: one row per time, one column per output (units in the header)."""
+def to_csv(data, path) -> None:
+    """Write a run (a Dataset or :class:`RunData`) to CSV: one row per time, one column per
+    output (units in the header)."""
     from pathlib import Path
 
-    cols: dict[str, np.ndarray] = {"time [s]": ds.time.values}
-    for name, var in ds.data_vars.items():
-        unit = var.attrs.get("units", "")
-        if var.dims == ("time",):
-            cols[f"{name} [{unit}]"] = var.values
+    run = _as_run_data(data)
+    cols: dict[str, np.ndarray] = {"time [s]": run["time"]}
+    for name, (dims, values, attrs) in run.variables.items():
+        unit = attrs.get("units", "")
+        if tuple(dims) == ("time",):
+            cols[f"{name} [{unit}]"] = values
         else:
-            other = var.dims[1]
-            for j, label in enumerate(ds[other].values):
-                cols[f"{name}_{label} [{unit}]"] = var.values[:, j]
+            for j, label in enumerate(run[dims[1]]):
+                cols[f"{name}_{label} [{unit}]"] = values[:, j]
     header = ",".join(cols)
     table = np.column_stack(list(cols.values()))
     path = Path(path)
