@@ -334,12 +334,6 @@ def run_data(model: RobiModel, T: np.ndarray, Y: np.ndarray, prog: InputProgram,
     return RunData(variables, coords, attrs)
 
 
-def build_dataset(model: RobiModel, T: np.ndarray, Y: np.ndarray, prog: InputProgram,
-                  run: dict):
-    """:func:`run_data` as an ``xarray.Dataset``."""
-    return run_data(model, T, Y, prog, run).to_dataset()
-
-
 def _as_run_data(data) -> RunData:
     return data if isinstance(data, RunData) else RunData.from_dataset(data)
 
