@@ -204,6 +204,12 @@ class _Builder:
         self.ops.append(OP[name])
         self.args.append(float(arg))
 
+    def since(self, t0: float) -> None:
+        """Push t − t0."""
+        self.emit("t")
+        self.emit("const", t0)
+        self.emit("sub")
+
     def table(self, xs: Sequence[float], ys: Sequence[float]) -> int:
         off = len(self.pool)
         self.pool += [float(len(xs)), *map(float, xs), *map(float, ys)]
@@ -263,9 +269,7 @@ class Step(Input):
     def emit(self, b: _Builder) -> None:
         b.emit("const", self.initial)
         b.emit("const", self.value - self.initial)
-        b.emit("t")
-        b.emit("const", self.time)
-        b.emit("sub")
+        b.since(self.time)
         b.emit("heaviside")
         b.emit("mul")
         b.emit("add")
@@ -290,9 +294,7 @@ class Ramp(Input):
     def emit(self, b: _Builder) -> None:
         b.emit("const", self.initial)
         b.emit("const", self.slope)
-        b.emit("t")
-        b.emit("const", self.start)
-        b.emit("sub")
+        b.since(self.start)
         b.emit("const", 0.0)
         b.emit("const", min(self.end - self.start, 1e300))
         b.emit("clip")
@@ -349,14 +351,10 @@ class PulseTrain(Input):
         # base + (amplitude − base)·H(t − start)·[mod(t − start, period) < width]
         b.emit("const", self.base)
         b.emit("const", self.amplitude - self.base)
-        b.emit("t")
-        b.emit("const", self.start)
-        b.emit("sub")
+        b.since(self.start)
         b.emit("heaviside")
         b.emit("mul")
-        b.emit("t")
-        b.emit("const", self.start)
-        b.emit("sub")
+        b.since(self.start)
         b.emit("const", self.period)
         b.emit("mod")
         b.emit("const", self.width)
