@@ -37,8 +37,14 @@ def _fail(exc: Exception) -> None:
 
 
 def _model(bicycle: str, rider_mass: float = 0.0, rider_yeadon: Path | None = None):
-    from robi.bicycle import load
     from robi.robi_model import RobiModel
+
+    return RobiModel(_bicycle(bicycle, rider_mass, rider_yeadon))
+
+
+def _bicycle(bicycle: str, rider_mass: float = 0.0, rider_yeadon: Path | None = None):
+    """The bicycle named on the command line, with the rider the options ask for."""
+    from robi.bicycle import load
 
     bike = load(bicycle)
     if rider_mass < 0 or not math.isfinite(rider_mass):
@@ -48,7 +54,7 @@ def _model(bicycle: str, rider_mass: float = 0.0, rider_yeadon: Path | None = No
                                mass=rider_mass if rider_mass > 0 else None)
     elif rider_mass > 0:
         bike = bike.with_rider(mass=rider_mass)
-    return RobiModel(bike)
+    return bike
 
 
 YeadonOpt = Annotated[Path | None, typer.Option(
@@ -275,7 +281,7 @@ def compare(
     if not (math.isfinite(v_max) and v_max > 0):
         _fail(ValueError(f"--v-max = {v_max!r}: allowed: a speed > 0 m/s"))
     try:
-        bike = _model(bicycle, rider_mass).bicycle
+        bike = _bicycle(bicycle, rider_mass)
         ds = run_compare(bike, np.linspace(v_max / points, v_max, points))
     except ValueError as exc:
         _fail(exc)
@@ -326,7 +332,7 @@ def study(
     speeds = {name: _speeds(name, text) for name, text in (("--omegas", omegas),
                                                              ("--omegas-rider", omegas_rider))}
     try:
-        bike = _model(bicycle).bicycle
+        bike = _bicycle(bicycle)
         res, runs = run_study(bike, StudyOptions(
             rider=Rider(mass=rider_mass), t_end=t_end, omegas=speeds["--omegas"],
             omegas_rider=speeds["--omegas-rider"]))
@@ -367,7 +373,7 @@ def whipple(
         if bicycle in measured_bicycles():
             params = measured_parameters(bicycle)[0]
         else:
-            params = benchmark_from_bicycle(_model(bicycle).bicycle).parameters
+            params = benchmark_from_bicycle(_bicycle(bicycle)).parameters
     except ValueError as exc:
         _fail(ValueError(f"{exc}; measured bicycles: {', '.join(measured_bicycles())}"))
     bike = LinearWhipple(params)
@@ -425,7 +431,7 @@ def sweep(
     from robi.sweep import sweep as run_sweep
 
     try:
-        bike = _model(bicycle).bicycle
+        bike = _bicycle(bicycle)
         ds = run_sweep(bike, _grid(grid), t_end=t_end, scheduler=scheduler, store=store,
                        chunk_size=chunk_size, keep_series=series, progress=True)
     except (ValueError, OSError) as exc:
