@@ -6,8 +6,8 @@ factors 0.2–10), initial-step heuristic (Hairer, Nørsett & Wanner, *Solving O
 continuous extensions for output at ``t_eval`` — so ``rtol``/``atol`` mean the same thing, but the
 whole loop and the right-hand side run in numba with no Python call per step.
 
-It also locates one terminal event: |q[fall_index]| reaching ``fall_angle`` (rad), found by
-bisection on the continuous extension.
+It also locates terminal events: |y[event_index[e]]| reaching ``event_limit[e]`` (a fall: the
+lean reaching the fall angle), found by bisection on the continuous extension.
 """
 
 from __future__ import annotations
@@ -23,6 +23,8 @@ from robi import _tableaux
 from robi._robi_kernel import robi_forward_dynamics
 from robi.inputs import STACK_SIZE, eval_program
 from robi.kernels import forward_dynamics_into, make_work
+from robi.whipple.nonlinear import make_workspace as whipple_workspace
+from robi.whipple.nonlinear import whipple_rhs_into
 
 __all__ = ["COMPILED_METHODS", "Tableau", "integrate", "rhs_into"]
 
@@ -80,14 +82,8 @@ def _accelerations_impl(dynamics, y, tau, work, zeros, out, row):
     return generic
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def rhs_into(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack):
-    """out[row] = [q̇, q̈(t, q, q̇, τ(t, q, q̇))] for y = [q, q̇]; ``chain`` is
-    ChainKernel.dynamics.
-
-    The hot path indexes rather than slices: every array view costs two atomic reference-count
-    updates, which measured more than the arithmetic of a step here.
-    """
+def _chain_rhs(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack):
+    """out[row] = [q̇, q̈(t, q, q̇, τ(t, q, q̇))] for y = [q, q̇] (a DH chain)."""
     n = tau.shape[0]
     for i in range(n):
         a = starts[i]
@@ -98,6 +94,57 @@ def rhs_into(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, s
     for i in range(n):
         out[row, i] = y[n + i]
     _accelerations(chain, y, tau, work, zeros, out, row)
+
+
+def _is_whipple(dynamics) -> bool:
+    """The Whipple model's dynamics: (P, nominal pitch); a chain's are an array or a 5-tuple."""
+    return isinstance(dynamics, types.BaseTuple) and len(dynamics) == 2
+
+
+def _rhs(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau,
+         stack):  # pragma: no cover - overload
+    """The right-hand side that the type of ``chain`` selects, when numba compiles."""
+    raise NotImplementedError
+
+
+@overload(_rhs, inline="always")
+def _rhs_into_impl(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack):
+    if _is_whipple(chain):
+        def whipple(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack):
+            whipple_rhs_into(t, y, out, row, chain, ops, args, starts, pool, work, tau, stack)
+
+        return whipple
+
+    def dh_chain(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack):
+        _chain_rhs(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack)
+
+    return dh_chain
+
+
+_chain_rhs = nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")(_chain_rhs)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def rhs_into(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack):
+    """out[row] = y'(t, y) for the model that ``chain`` selects (a DH chain's
+    ChainKernel.dynamics, or the Whipple bicycle's (P, nominal pitch)).
+
+    The hot path indexes rather than slices: every array view costs two atomic reference-count
+    updates, which measured more than the arithmetic of a step here.
+    """
+    _rhs(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack)
+
+
+def _workspace(chain, n):  # pragma: no cover - overload
+    """Scratch memory for one integration of the model that ``chain`` selects."""
+    raise NotImplementedError
+
+
+@overload(_workspace)
+def _workspace_impl(chain, n):
+    if _is_whipple(chain):
+        return lambda chain, n: whipple_workspace()
+    return lambda chain, n: make_work(n)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -163,22 +210,22 @@ def _dense(kind, x, h, y_old, K, P, F, out):
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def integrate(  # noqa: C901
-    y0, t0, t_end, t_eval, rtol, atol, max_step, first_step, fall_angle, fall_index,
+    y0, t0, t_end, t_eval, rtol, atol, max_step, first_step, event_limit, event_index,
     tab_kind, n_stages, error_order, A, B, C, E, E3, P, chain, prog, max_steps,
 ):
     """Integrate y' = f(t, y) from t0 to t_end.
 
     Returns (status, t_out, Y_out, n_out, t_event, nfev, naccept, nreject): samples at
-    every t_eval ≤ the end, then (if the fall event fired) the event time and state.
-    status: 0 reached t_end, 1 fall event, −1 step size too small or
-    too many steps or non-finite state.
+    every t_eval ≤ the end, then (if a terminal event fired) the event time and state.
+    status: 0 reached t_end, 1 + e terminal event e (|y[event_index[e]]| reached
+    event_limit[e]), −1 step size too small or too many steps or non-finite state.
     """
     N = y0.shape[0]
     n = N // 2
     ops, args, starts, pool = prog
-    work = make_work(n)
+    work = _workspace(chain, n)
     zeros = np.zeros(n)
-    tau = np.zeros(n)
+    tau = np.zeros(starts.shape[0] - 1)
     stack = np.zeros(STACK_SIZE)
     n_ext = K_rows = n_stages + 1
     if tab_kind == 1:
@@ -336,24 +383,29 @@ def integrate(  # noqa: C901
                     for j in range(K_rows):
                         acc += P[r, j] * K[j, i]
                     F[3 + r, i] = h * acc
-        # fall event: |q_k| reaches fall_angle
+        # terminal events: |y[event_index[e]]| reaches event_limit[e]; the earliest one wins
         fell = False
-        if fall_index >= 0:
-            g_old = abs(y[fall_index]) - fall_angle
-            g_new = abs(y_new[fall_index]) - fall_angle
-            if g_old < 0.0 and g_new >= 0.0:
-                lo, hi = 0.0, 1.0
+        hi = 1.0
+        for e in range(event_index.shape[0]):
+            k = event_index[e]
+            limit = event_limit[e]
+            if abs(y[k]) - limit < 0.0 and abs(y_new[k]) - limit >= 0.0:
+                lo, up = 0.0, 1.0
                 for _ in range(60):
-                    mid = 0.5 * (lo + hi)
+                    mid = 0.5 * (lo + up)
                     _dense(tab_kind, mid, h, y, K, P, F, ytmp)
-                    if abs(ytmp[fall_index]) - fall_angle >= 0.0:
-                        hi = mid
+                    if abs(ytmp[k]) - limit >= 0.0:
+                        up = mid
                     else:
                         lo = mid
-                    if (hi - lo) * h_abs < 1e-14 * max(1.0, abs(t_old)):
+                    if (up - lo) * h_abs < 1e-14 * max(1.0, abs(t_old)):
                         break
+                if not fell or up < hi:
+                    hi = up
+                    status = 1 + e
                 fell = True
-                t_event = t_old + hi * h
+        if fell:
+            t_event = t_old + hi * h
         t_stop = t_event if fell else t_new
         while k_eval < n_eval and t_eval[k_eval] <= t_stop:
             te = t_eval[k_eval]
@@ -372,7 +424,6 @@ def integrate(  # noqa: C901
                 t_out[n_out] = t_event
                 Y_out[n_out, :] = ytmp
                 n_out += 1
-            status = 1
             break
         t = t_new
         for i in range(N):

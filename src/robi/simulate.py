@@ -26,6 +26,8 @@ __all__ = ["METHODS", "RunData", "SimulationError", "run_data", "simulate", "to_
 METHODS = ("RK45", "RK23", "DOP853", "Radau", "LSODA")
 ENGINES = ("auto", "compiled", "scipy", "reference")
 MAX_OUTPUT_POINTS = 2_000_000
+#: the lean is state 0: the fall event watches it
+_LEAN = np.array([0], dtype=np.int64)
 MESSAGES = {
     0: "The solver successfully reached the end of the integration interval.",
     1: "A termination event occurred: the bicycle fell (|lean| reached fall_angle).",
@@ -141,7 +143,7 @@ def simulate(
     if engine == "compiled":
         tab = integrator.TABLEAUX[method]
         status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = integrator.integrate(
-            y0, 0.0, t_end, times, rtol, atol, max_step, 0.0, fall_angle, 0,
+            y0, 0.0, t_end, times, rtol, atol, max_step, 0.0, np.array([fall_angle]), _LEAN,
             tab.kind, tab.n_stages, tab.error_order, tab.A, tab.B, tab.C, tab.E, tab.E3, tab.P,
             model.kernel.dynamics, _prog_tuple(prog), max_steps,
         )

@@ -17,7 +17,6 @@ from pathlib import Path
 
 import numpy as np
 from pydantic import BaseModel, Field
-from scipy.optimize import brentq
 
 from robi.geometry import STRICT
 
@@ -140,6 +139,8 @@ class LinearWhipple:
         return float(real.max()) if real.size else math.nan
 
     def _crossing(self, fun, grid: np.ndarray, falling: bool) -> float:
+        from scipy.optimize import brentq  # a quarter second to import: only when needed
+
         vals = np.array([fun(v) for v in grid])
         for k in range(len(grid) - 1):
             a, b = vals[k], vals[k + 1]
