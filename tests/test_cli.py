@@ -175,6 +175,25 @@ def test_whipple_command(tmp_path):
     _refused(["whipple", "-b", "Nope"], "measured bicycles: Benchmark")
 
 
+def test_whipple_run_command(tmp_path):
+    import xarray as xr
+
+    out = _ok(["whipple-run", "--speed", "5", "--roll0", "0.05", "-o", str(tmp_path / "w.nc")])
+    assert "reached the end" in out
+    with xr.open_dataset(tmp_path / "w.nc") as ds:
+        assert ds.lean.attrs["units"] == "rad" and abs(float(ds.lean[-1])) < 0.01
+        assert ds.x_front.attrs["units"] == "m"
+    assert (tmp_path / "w.png").stat().st_size > 10_000
+    out = _ok(["whipple-run", "-b", "Browser", "--speed", "2", "--t-end", "5", "--no-plot",
+               "-o", str(tmp_path / "b.csv")])
+    assert "termination event" in out  # it falls over at 2 m/s
+    header = (tmp_path / "b.csv").read_text(encoding="utf-8").splitlines()[0]
+    assert "x_front [m]" in header and "torque_drive [N m]" in header
+    _refused(["whipple-run", "--roll-torque", "import os"], "torques.roll")
+    _refused(["whipple-run", "--roll0", "2"], "roll0 = 2.0")
+    _refused(["whipple-run", "-b", "Nope"], "measured bicycles: Benchmark")
+
+
 def test_unwritable_output_exits_2(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x", encoding="utf-8")

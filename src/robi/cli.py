@@ -361,8 +361,7 @@ def whipple(
 
     from robi.plots import plot_eigenvalues
     from robi.whipple import LinearWhipple
-    from robi.whipple.convert import benchmark_from_bicycle
-    from robi.whipple.presets import measured_bicycles, measured_parameters
+    from robi.whipple.presets import measured_bicycles
 
     if list_:
         typer.echo("\n".join(measured_bicycles()))
@@ -370,12 +369,9 @@ def whipple(
     if not (math.isfinite(v_max) and v_max > 0):
         _fail(ValueError(f"--v-max = {v_max!r}: allowed: a speed > 0 m/s"))
     try:
-        if bicycle in measured_bicycles():
-            params = measured_parameters(bicycle)[0]
-        else:
-            params = benchmark_from_bicycle(_bicycle(bicycle)).parameters
+        params = _benchmark_params(bicycle)
     except ValueError as exc:
-        _fail(ValueError(f"{exc}; measured bicycles: {', '.join(measured_bicycles())}"))
+        _fail(exc)
     bike = LinearWhipple(params)
     v = np.linspace(0.0, v_max, points)
     ev = bike.eigenvalues(v)
@@ -385,6 +381,83 @@ def whipple(
     typer.echo(f"{bicycle}: weave speed {bike.weave_speed:.6f} m/s, capsize speed "
                f"{bike.capsize_speed:.6f} m/s")
     typer.echo(f"wrote {out.with_suffix('.csv')}, {png}")
+
+
+def _benchmark_params(bicycle: str):
+    """Benchmark parameters of a measured bicycle or of a ROBI bicycle (preset or TOML)."""
+    from robi.whipple.convert import benchmark_from_bicycle
+    from robi.whipple.presets import measured_bicycles, measured_parameters
+
+    try:
+        if bicycle in measured_bicycles():
+            return measured_parameters(bicycle)[0]
+        return benchmark_from_bicycle(_bicycle(bicycle)).parameters
+    except ValueError as exc:
+        raise ValueError(f"{exc}; measured bicycles: {', '.join(measured_bicycles())}") from None
+
+
+@app.command("whipple-run")
+def whipple_run(
+    bicycle: Annotated[str, typer.Option("--bicycle", "-b", help="a measured bicycle (see "
+                                         "'robi whipple --list') or a ROBI bicycle")] = (
+        "Benchmark"),
+    t_end: Annotated[float, _num("end time (s)")] = 10.0,
+    speed: Annotated[float, _num("initial forward speed (m/s)")] = 5.0,
+    roll0: Annotated[float, _num("initial roll (lean) angle, positive right (rad)")] = 0.05,
+    steer0: Annotated[float, _num("initial steer angle, positive right (rad)")] = 0.0,
+    roll_rate0: Annotated[float, _num("initial roll rate (rad/s)")] = 0.0,
+    steer_rate0: Annotated[float, _num("initial steer rate (rad/s)")] = 0.0,
+    roll_torque: Annotated[str, typer.Option(help="roll torque input (N m)")] = "0",
+    steer_torque: Annotated[str, typer.Option(help="steer torque input (N m)")] = "0",
+    drive_torque: Annotated[str, typer.Option(help="rear wheel drive torque input (N m)")] = "0",
+    method: Annotated[str, typer.Option(help="RK45, RK23 or DOP853")] = "DOP853",
+    rtol: Annotated[float, _num("relative tolerance")] = 1e-9,
+    atol: Annotated[float, _num("absolute tolerance")] = 1e-9,
+    fall_angle: Annotated[float, _num("stop when |roll| reaches this (rad)")] = 1.0,
+    steer_limit: Annotated[float, _num("stop when |steer| reaches this (rad)")] = 1.4,
+    output_dt: Annotated[float, _num("output sample interval (s)")] = 0.01,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output .nc or .csv file")] = Path(
+        "robi-whipple-run.nc"),
+    png: Annotated[Path | None, typer.Option(help="figure (default: beside --out)")] = None,
+    no_plot: Annotated[bool, typer.Option("--no-plot", help="write no figure")] = False,
+) -> None:
+    """Simulate the nonlinear Whipple bicycle (rolling wheels); write .nc or .csv and a PNG.
+
+    Torque inputs take the forms of 'robi simulate'; expressions read lean (roll), steer,
+    wheel (rear wheel angle) and their rates, e.g. '-50*lean - 5*lean_rate'.
+    """
+    from robi.simulate import to_csv, to_netcdf
+    from robi.whipple.nonlinear import WhippleBicycle
+    from robi.whipple.simulate import simulate_whipple
+
+    if out.suffix not in (".nc", ".csv"):
+        _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
+    try:
+        model = WhippleBicycle(_benchmark_params(bicycle))
+        torques = {"roll": _torque_text(roll_torque), "steer": _torque_text(steer_torque),
+                   "drive": _torque_text(drive_torque)}
+        ds = simulate_whipple(model, t_end, speed, roll0, steer0, roll_rate0, steer_rate0,
+                              torques=torques, method=method, rtol=rtol, atol=atol,
+                              fall_angle=fall_angle, steer_limit=steer_limit,
+                              output_dt=output_dt, as_arrays=True)
+    except ValueError as exc:
+        _fail(exc)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        (to_csv if out.suffix == ".csv" else to_netcdf)(ds, out)
+        written = [out]
+        if not no_plot:
+            from robi.plots import plot_whipple_run
+
+            written.append(plot_whipple_run(ds, png or out.with_suffix(".png"),
+                                            title=f"Whipple bicycle {bicycle}"))
+    except OSError as exc:
+        _fail(ValueError(f"cannot write output: {exc}"))
+    a = ds.attrs
+    time = ds["time"]
+    typer.echo(f"{a['message']} ({len(time)} samples to t = {float(time[-1]):.4f} s; final roll "
+               f"{float(ds['lean'][-1]):.4g} rad, speed {float(ds['speed'][-1]):.4g} m/s)")
+    typer.echo("wrote " + ", ".join(str(p) for p in written))
 
 
 def _grid(specs: list[str]) -> dict[str, list[float]]:

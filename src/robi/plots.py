@@ -12,7 +12,8 @@ from matplotlib.figure import Figure  # no pyplot: no GUI backend, and a faster 
 if TYPE_CHECKING:  # runs are Datasets or robi.simulate.RunData; xarray is not needed here
     import xarray as xr
 
-__all__ = ["draw_bicycle", "plot_comparison", "plot_eigenvalues", "plot_run", "plot_runs"]
+__all__ = ["draw_bicycle", "plot_comparison", "plot_eigenvalues", "plot_run", "plot_runs",
+           "plot_whipple_run"]
 
 
 def _label(ds) -> str:
@@ -61,6 +62,41 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Pat
 def plot_run(ds, path: str | Path) -> Path:
     """The standard figure of one run (see :func:`plot_runs`)."""
     return plot_runs([ds], path)
+
+
+def plot_whipple_run(ds, path: str | Path, title: str | None = None) -> Path:
+    """Roll, steer, speed, rates, energy and the contact paths (top view) of one nonlinear
+    Whipple run (a Dataset or :class:`robi.simulate.RunData`). Returns the PNG's path."""
+    def get(name):
+        return np.asarray(ds[name])
+
+    fig = Figure(figsize=(11, 9))
+    grid = fig.add_gridspec(3, 2)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.94, hspace=0.3, wspace=0.22)
+    t = get("time")
+    panels = [("lean", "roll φ / rad"), ("steer", "steer δ / rad"), ("speed", "speed v / (m/s)"),
+              ("total_energy", "total energy / J")]
+    for k, (name, label) in enumerate(panels):
+        a = fig.add_subplot(grid[k // 2, k % 2])
+        a.plot(t, get(name))
+        a.set_ylabel(label)
+        a.set_xlabel("time t / s")
+        a.grid(True, alpha=0.3)
+    a = fig.add_subplot(grid[2, :])
+    # ground axes: x forward, y right; drawn with y to the right of the direction of travel
+    a.plot(get("x_rear"), -get("y_rear"), label="rear contact")
+    a.plot(get("x_front"), -get("y_front"), label="front contact")
+    a.set_xlabel("x / m")
+    a.set_ylabel("−y (left) / m")
+    a.set_aspect("equal", adjustable="datalim")
+    a.legend(fontsize=8)
+    a.grid(True, alpha=0.3)
+    at = ds.attrs
+    fig.suptitle(title or f"nonlinear Whipple bicycle, v0 = {at.get('speed0', 0):g} m/s, "
+                 f"{at.get('message', '')}", fontsize=10)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    return path
 
 
 def _ellipse_points(S: np.ndarray, centre: np.ndarray, n: int = 60) -> np.ndarray:

@@ -289,8 +289,9 @@ def kinetic_energy(u, M):
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def samples(Y, T, P, pitch_guess, out_q, out_u, out_ud, out_energy, out_points):
-    """Per sample k of the state rows Y[k] and torques T[k]: q, u, u̇ (8 each), (kinetic,
-    potential) energy (J) and the ground positions of :func:`_whipple_kernel.points`."""
+    """Per sample k of the state rows Y[k] and torques T[k]: q, u, u̇ (8 each), (kinetic
+    energy J, potential energy J, front contact height below the ground m) and the ground
+    positions of :func:`_whipple_kernel.points`."""
     W = make_workspace()
     q = np.zeros(8)
     ui = np.zeros(3)
@@ -303,9 +304,9 @@ def samples(Y, T, P, pitch_guess, out_q, out_u, out_ud, out_energy, out_points):
         out_q[k, :] = q
         out_u[k, :] = W[0]
         out_ud[k, :] = W[1]
-        K.mass_forcing(q, W[0], T[k], P, W[3], W[4])
-        out_energy[k, 0] = kinetic_energy(W[0], W[3])
+        out_energy[k, 0] = kinetic_energy(W[0], W[3])  # W[3]: the M that u̇ was solved with
         out_energy[k, 1] = K.potential_energy(q, P)
+        out_energy[k, 2] = K.pitch_residual(q, P)[0]
         K.points(q, P, out_points[k])
 
 

@@ -188,9 +188,8 @@ def whipple_run_data(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, prog, 
     integrator.torques_batch(T, slots, _prog_tuple(prog), tau)  # (lean, steer, wheel) slots
     kernel_T = np.ascontiguousarray(tau[:, [0, 2, 1]])  # (T4, T6, T7)
     q, u, ud = np.zeros((m, 8)), np.zeros((m, 8)), np.zeros((m, 8))
-    energy, points = np.zeros((m, 2)), np.zeros((m, 5, 3))
+    energy, points = np.zeros((m, 3)), np.zeros((m, 5, 3))
     samples(Y, kernel_T, model.P, model.nominal_pitch, q, u, ud, energy, points)
-    h = np.array([model.constraint_residuals(q[k], u[k])[0] for k in range(m)]) if m else q[:, 0]
     data = {
         "x_rear": q[:, 0], "y_rear": q[:, 1], "x_front": points[:, 0, 0],
         "y_front": points[:, 0, 1], "yaw": q[:, 2], "lean": q[:, 3], "pitch": q[:, 4],
@@ -200,7 +199,7 @@ def whipple_run_data(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, prog, 
         "lean_acceleration": ud[:, 3], "steer_acceleration": ud[:, 6],
         "speed": u[:, 0] * np.cos(q[:, 2]) + u[:, 1] * np.sin(q[:, 2]),
         "kinetic_energy": energy[:, 0], "potential_energy": energy[:, 1],
-        "total_energy": energy.sum(1), "pitch_residual": -h,
+        "total_energy": energy[:, 0] + energy[:, 1], "pitch_residual": -energy[:, 2],
     }
     variables = {k: (("time",), np.ascontiguousarray(v),
                      {"long_name": _VARS[k][0], "units": _VARS[k][1]}) for k, v in data.items()}
