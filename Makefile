@@ -27,6 +27,7 @@ bench: setup
 	$(BIN)/pip install --quiet -e '.[test,bench]'
 	$(BIN)/python benchmarks/bench_simulate.py
 	$(BIN)/python benchmarks/bench_whipple_linear.py
+	$(BIN)/python benchmarks/bench_whipple_nonlinear.py
 	$(BIN)/python benchmarks/bench_sweep.py
 
 clean:
