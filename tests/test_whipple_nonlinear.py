@@ -160,6 +160,28 @@ def test_linearisation_equals_the_linear_benchmark_model(bike, speed):
     assert np.allclose(ours, ref, rtol=1e-7, atol=1e-7)
 
 
+@pytest.mark.parametrize("name", ["Browser", "Pista", "robi-components", "thesis-2006+rider"])
+def test_the_same_bicycle_in_both_whipple_models(name):
+    """Measured bicycles and ROBI bicycles (components, rider) converted to benchmark parameters:
+    the nonlinear model linearises to the linear model's eigenvalues at every speed tried."""
+    from robi import load
+    from robi.whipple.convert import benchmark_from_bicycle
+    from robi.whipple.presets import measured_parameters
+
+    if name in ("Browser", "Pista"):
+        params = measured_parameters(name)[0]
+    else:
+        bicycle = load(name.split("+")[0])
+        if name.endswith("+rider"):
+            bicycle = bicycle.with_rider(mass=50.5)
+        params = benchmark_from_bicycle(bicycle).parameters
+    nonlinear, linear = WhippleBicycle(params), LinearWhipple(params)
+    for speed in (2.0, 5.0, 8.0):
+        ours = np.sort_complex(np.linalg.eigvals(nonlinear.state_matrix(speed)))
+        ref = np.sort_complex(linear.eigenvalues(speed))
+        assert np.allclose(ours, ref, rtol=1e-6, atol=1e-6), (name, speed)
+
+
 @pytest.mark.parametrize("speed, mode", [(3.0, "weave"), (4.6, "weave"), (6.0, "weave"),
                                          (8.0, "capsize"), (2.0, "capsize")])
 def test_small_perturbations_grow_at_the_linear_eigenvalues(bike, speed, mode):
