@@ -240,3 +240,20 @@ def test_run_data_and_dataset_write_the_same_files(model, tmp_path):
     robi.to_csv(arrays, tmp_path / "a.csv")
     robi.to_csv(ds, tmp_path / "b.csv")
     assert (tmp_path / "a.csv").read_text() == (tmp_path / "b.csv").read_text()
+
+
+def test_progress_reports_and_cancels():
+    from robi import RobiModel, load, simulate
+
+    model = RobiModel(load("thesis-2006"))
+    whole = simulate(model, 10.0, 60.0, method="DOP853", rtol=1e-10, atol=1e-10, as_arrays=True)
+    seen: list[float] = []
+    pieces = simulate(model, 10.0, 60.0, method="DOP853", rtol=1e-10, atol=1e-10,
+                      as_arrays=True, progress=seen.append)
+    assert seen == sorted(seen) and 0 < seen[0] < seen[-1] < whole.attrs["t_event"]
+    assert np.array_equal(pieces["time"][:-1], whole["time"][:-1])
+    assert pieces.attrs["t_event"] == pytest.approx(whole.attrs["t_event"], abs=1e-7)
+    assert np.max(np.abs(pieces["lean"][:-1] - whole["lean"][:-1])) < 1e-7
+    cancelled = simulate(model, 10.0, 60.0, as_arrays=True, progress=lambda t: t < 2.0)
+    assert cancelled.attrs["status"] == -2 and cancelled.attrs["message"] == "Cancelled."
+    assert cancelled["time"][-1] == pytest.approx(2.0)

@@ -442,3 +442,60 @@ def torques_batch(T, Y, prog, out):
         for i in range(n):
             out[k, i] = eval_program(ops, args, starts[i], starts[i + 1], pool, T[k], Y[k], n,
                                      stack)
+
+
+def run(y0, t_end, times, rtol, atol, max_step, event_limit, event_index, method, dynamics,
+        prog, max_steps, progress=None, chunks: int = 20):
+    """Integrate with :func:`integrate` from t = 0 (Python entry point).
+
+    Returns (status, T, Y, t_event, stats). With ``progress`` (a callable taking the time
+    reached, s, and returning False to cancel) the interval is integrated in ``chunks`` pieces,
+    each restarting the step-size control from the state reached, and ``progress`` is called
+    after each; a cancelled run ends with status −2 and the samples so far.
+    """
+    tab = TABLEAUX[method]
+
+    def piece(y, t0, t1, sample_times, steps_left):
+        return integrate(y, t0, t1, sample_times, rtol, atol, max_step, 0.0, event_limit,
+                         event_index, tab.kind, tab.n_stages, tab.error_order, tab.A, tab.B,
+                         tab.C, tab.E, tab.E3, tab.P, dynamics, prog, steps_left)
+
+    if progress is None:
+        status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = piece(y0, 0.0, t_end, times,
+                                                                       max_steps)
+        stats = {"nfev": int(nfev), "n_steps": int(nacc), "n_rejected": int(nrej)}
+        return int(status), t_out[:n_out].copy(), Y_out[:n_out].copy(), float(t_event), stats
+    edges = np.linspace(0.0, t_end, chunks + 1)
+    Ts, Ys = [], []
+    y = np.asarray(y0, dtype=float).copy()
+    stats = {"nfev": 0, "n_steps": 0, "n_rejected": 0}
+    status, t_event = 0, np.nan
+    for k in range(chunks):
+        t0, t1 = edges[k], edges[k + 1]
+        lo = 0 if k == 0 else np.searchsorted(times, t0, side="right")
+        hi = np.searchsorted(times, t1, side="right")
+        # the piece's end state is always sampled (appended below if not an output time)
+        sample = np.ascontiguousarray(np.append(times[lo:hi], t1) if (hi == 0 or times[hi - 1]
+                                                                        < t1) else times[lo:hi])
+        steps_left = max(1, max_steps - stats["n_steps"] - stats["n_rejected"])
+        status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = piece(y, t0, t1, sample,
+                                                                       steps_left)
+        stats["nfev"] += int(nfev)
+        stats["n_steps"] += int(nacc)
+        stats["n_rejected"] += int(nrej)
+        T, Y = t_out[:n_out], Y_out[:n_out]
+        if n_out:
+            y = Y[-1].copy()
+        keep = np.isin(T, times) | (status != 0)
+        if status != 0 and n_out:  # the event (or failure) sample is kept as it is
+            keep[:-1] = np.isin(T[:-1], times)
+        Ts.append(T[keep])
+        Ys.append(Y[keep])
+        if status != 0:
+            break
+        if progress(float(t1)) is False:
+            status = -2
+            break
+    T = np.concatenate(Ts) if Ts else np.zeros(0)
+    Y = np.concatenate(Ys) if Ys else np.zeros((0, len(y0)))
+    return int(status), T, Y, float(t_event), stats

@@ -32,6 +32,7 @@ MESSAGES = {
     0: "The solver successfully reached the end of the integration interval.",
     1: "A termination event occurred: the bicycle fell (|lean| reached fall_angle).",
     -1: "Integration step failed.",
+    -2: "Cancelled.",
 }
 
 try:
@@ -76,6 +77,7 @@ def simulate(
     engine: str = "auto",
     max_steps: int = 10_000_000,
     as_arrays: bool = False,
+    progress=None,
 ):
     """Integrate the ROBI bicycle from an initial state.
 
@@ -96,6 +98,9 @@ def simulate(
         engine: "auto" (compiled for RK methods, SciPy otherwise), "compiled", "scipy" or
             "reference" (SciPy on the textbook L-E equations).
         as_arrays: return the plain-array :class:`RunData` instead of the Dataset.
+        progress: a callable given the time reached (s) about 20 times during a compiled run;
+            returning False cancels it (status −2). The run is then integrated in 20 pieces,
+            each restarting the step-size control (results agree to the tolerances).
 
     Returns:
         An ``xarray.Dataset`` over ``time`` (s) with every output of spec §3; see the README.
@@ -141,14 +146,9 @@ def simulate(
     y0 = np.array([init[0], init[1], 0.0, rates[0], rates[1], omega0])
 
     if engine == "compiled":
-        tab = integrator.TABLEAUX[method]
-        status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = integrator.integrate(
-            y0, 0.0, t_end, times, rtol, atol, max_step, 0.0, np.array([fall_angle]), _LEAN,
-            tab.kind, tab.n_stages, tab.error_order, tab.A, tab.B, tab.C, tab.E, tab.E3, tab.P,
-            model.kernel.dynamics, _prog_tuple(prog), max_steps,
-        )
-        T, Y = t_out[:n_out].copy(), Y_out[:n_out].copy()
-        stats = {"nfev": int(nfev), "n_steps": int(nacc), "n_rejected": int(nrej)}
+        status, T, Y, t_event, stats = integrator.run(
+            y0, t_end, times, rtol, atol, max_step, np.array([fall_angle]), _LEAN, method,
+            model.kernel.dynamics, _prog_tuple(prog), max_steps, progress=progress)
     else:
         T, Y, status, t_event, stats = _solve_scipy(
             model, y0, t_end, times, method, rtol, atol, max_step, fall_angle, prog,

@@ -87,6 +87,7 @@ def simulate_whipple(
     max_step: float = math.inf,
     max_steps: int = 10_000_000,
     as_arrays: bool = False,
+    progress=None,
 ):
     """Integrate the nonlinear Whipple bicycle from an initial state.
 
@@ -110,6 +111,7 @@ def simulate_whipple(
             others from them, and no real fork turns that far.
         t_eval, output_dt: output times (s), as in :func:`robi.simulate`.
         as_arrays: return the plain-array :class:`~robi.simulate.RunData`.
+        progress: as in :func:`robi.simulate` (called with the time reached; False cancels).
 
     Returns:
         An ``xarray.Dataset`` over ``time`` (s): coordinates q1…q8, rates, speed, the rear and
@@ -159,18 +161,14 @@ def simulate_whipple(
     except ValueError as exc:
         raise SimulationError(f"roll0, steer0 = {roll0!r}, {steer0!r}: {exc}") from None
     y0 = np.array([q[0], q[1], q[2], q[3], q[5], q[6], q[7], u[3], u[5], u[6]])
-    tab = integrator.TABLEAUX[method]
-    status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = integrator.integrate(
-        y0, 0.0, t_end, times, rtol, atol, float(max_step), 0.0,
-        np.array([fall_angle, steer_limit]), _EVENTS,
-        tab.kind, tab.n_stages, tab.error_order, tab.A, tab.B, tab.C, tab.E, tab.E3, tab.P,
-        (model.P, model.nominal_pitch), _prog_tuple(prog), max_steps,
-    )
-    T, Y = t_out[:n_out].copy(), Y_out[:n_out].copy()
+    status, T, Y, t_event, stats = integrator.run(
+        y0, t_end, times, rtol, atol, float(max_step), np.array([fall_angle, steer_limit]),
+        _EVENTS, method, (model.P, model.nominal_pitch), _prog_tuple(prog), max_steps,
+        progress=progress)
     run = {"method": method, "rtol": rtol, "atol": atol, "fall_angle": fall_angle,
            "steer_limit": steer_limit, "t_end": t_end, "status": int(status),
-           "message": WHIPPLE_MESSAGES[int(status)], "t_event": float(t_event), "nfev": int(nfev),
-           "n_steps": int(nacc), "n_rejected": int(nrej), "speed0": speed, "roll0": roll0,
+           "message": WHIPPLE_MESSAGES[int(status)], "t_event": float(t_event), **stats,
+           "speed0": speed, "roll0": roll0,
            "steer0": steer0, "roll_rate0": roll_rate0, "steer_rate0": steer_rate0}
     data = whipple_run_data(model, T, Y, prog, run)
     return data if as_arrays else data.to_dataset()
