@@ -460,6 +460,32 @@ def whipple_run(
     typer.echo("wrote " + ", ".join(str(p) for p in written))
 
 
+@app.command()
+def serve(
+    host: Annotated[str, typer.Option(help="address to bind (loopback by default)")] = (
+        "127.0.0.1"),
+    port: Annotated[int, typer.Option(help="TCP port", min=1, max=65535)] = 8000,
+    data_dir: Annotated[Path, typer.Option(help="where runs are kept (SQLite index + NetCDF)")] = (
+        Path("robi-data")),
+    workers: Annotated[int, typer.Option(help="simulation threads (0: one per core, ≥ 2)",
+                                         min=0, max=64)] = 0,
+) -> None:
+    """The web GUI and its JSON API (OpenAPI at /docs), at http://HOST:PORT/."""
+    import uvicorn
+
+    from robi.web.app import STATIC, create_app
+
+    try:
+        app_ = create_app(data_dir, workers or None)
+    except OSError as exc:
+        _fail(ValueError(f"--data-dir = {str(data_dir)!r}: {exc}"))
+    if not (STATIC / "index.html").exists():
+        typer.echo("note: the front end is not built (make run builds it); serving the API only",
+                   err=True)
+    typer.echo(f"ROBI at http://{host}:{port}/ (runs in {data_dir})")
+    uvicorn.run(app_, host=host, port=port, log_level="warning")
+
+
 def _grid(specs: list[str]) -> dict[str, list[float]]:
     grid: dict[str, list[float]] = {}
     for spec in specs:

@@ -20,8 +20,8 @@ from robi.inputs import InputProgram, compile_inputs
 from robi.kernels import make_work, terms_batch
 from robi.robi_model import JOINTS, LINKS, RobiModel
 
-__all__ = ["METHODS", "RunData", "SimulationError", "run_data", "simulate", "to_csv",
-           "to_netcdf"]
+__all__ = ["METHODS", "RunData", "SimulationError", "read_netcdf", "run_data", "simulate",
+           "to_csv", "to_netcdf"]
 
 METHODS = ("RK45", "RK23", "DOP853", "Radau", "LSODA")
 ENGINES = ("auto", "compiled", "scipy", "reference")
@@ -368,6 +368,29 @@ def to_netcdf(data, path) -> None:
         for key, value in run.attrs.items():
             f.attrs[key] = value
     tmp.replace(path)
+
+
+def read_netcdf(path) -> RunData:
+    """A run written by :func:`to_netcdf` (or xarray), read back as :class:`RunData` with
+    h5netcdf (no xarray import)."""
+    import h5netcdf
+
+    def value(v):
+        return v.item() if hasattr(v, "item") else v
+
+    with h5netcdf.File(path, "r") as f:
+        dims = set(f.dimensions)
+        coords, variables = {}, {}
+        for name, var in f.variables.items():
+            values = var[...]
+            if values.dtype.kind in "OS":
+                values = np.array([v.decode() if isinstance(v, bytes) else str(v)
+                                   for v in values])
+            attrs = {k: value(v) for k, v in var.attrs.items() if not k.startswith("_")}
+            entry = (tuple(var.dimensions), np.asarray(values), attrs)
+            (coords if name in dims else variables)[name] = entry
+        attrs = {k: value(v) for k, v in f.attrs.items() if not k.startswith("_")}
+    return RunData(variables, coords, attrs)
 
 
 def to_csv(data, path) -> None:
