@@ -476,7 +476,7 @@ def serve(
     from robi.web.app import STATIC, create_app
 
     try:
-        app_ = create_app(data_dir, workers or None)
+        app_ = create_app(data_dir, workers or None, warm_up=True)
     except OSError as exc:
         _fail(ValueError(f"--data-dir = {str(data_dir)!r}: {exc}"))
     if not (STATIC / "index.html").exists():

@@ -8,6 +8,7 @@ the size limit 413; a full run queue 429. Simulations run on a thread pool
 
 from __future__ import annotations
 
+import asyncio
 import math
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -114,13 +115,16 @@ def _bicycle_summary(bike) -> dict:
                       "x forward, y left, z up)", "inertia": "kg m² about the COM, DH-frame axes"}}
 
 
-def create_app(data_dir: str | Path, workers: int | None = None) -> FastAPI:
-    """The app, keeping its runs in ``data_dir``."""
+def create_app(data_dir: str | Path, workers: int | None = None,
+               warm_up: bool = False) -> FastAPI:
+    """The app, keeping its runs in ``data_dir``; ``warm_up`` loads the compiled code at start."""
     store = RunStore(data_dir)
     jobs = Jobs(store, workers)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
+        if warm_up:
+            jobs.warm_up()
         yield
         jobs.shutdown()
         store.close()
@@ -197,8 +201,12 @@ def create_app(data_dir: str | Path, workers: int | None = None) -> FastAPI:
         return out
 
     @app.get("/api/runs/{run_id}", tags=["runs"])
-    def run(run_id: RunId) -> dict:
-        """A run's status, progress (0–1), request and summary."""
+    async def run(run_id: RunId, wait: Annotated[float, Query(ge=0.0, le=2.0)] = 0.0) -> dict:
+        """A run's status, progress (0–1), request and summary. With ``wait`` (s), answers as
+        soon as the run finishes or after that long (long polling)."""
+        deadline = asyncio.get_running_loop().time() + wait
+        while jobs.progress(run_id) is not None and asyncio.get_running_loop().time() < deadline:
+            await asyncio.sleep(0.002)
         return _live(_row(run_id))
 
     @app.post("/api/runs/{run_id}/cancel", tags=["runs"])
@@ -263,7 +271,9 @@ def create_app(data_dir: str | Path, workers: int | None = None) -> FastAPI:
         """The run as NetCDF, CSV or a PNG figure."""
         row = _row(run_id)
         path = store.path(run_id)
-        if not path.exists():
+        with jobs.file_lock(run_id):  # written just after the run is marked done
+            exists = path.exists()
+        if not exists:
             raise HTTPException(404, f"run {run_id} has no results ({row['status']})")
         stem = _safe_name(row["name"]) or run_id
         if fmt == "nc":

@@ -45,7 +45,13 @@ class Jobs:
                                        thread_name_prefix="robi-run")
         self.active: dict[str, _Job] = {}
         self.results: OrderedDict[str, object] = OrderedDict()  # recent runs' RunData
+        self._file_locks: dict[str, threading.Lock] = {}
         self._lock = threading.Lock()
+
+    def file_lock(self, run_id: str) -> threading.Lock:
+        """The lock held while a run's results file is written."""
+        with self._lock:
+            return self._file_locks.setdefault(run_id, threading.Lock())
 
     def remember(self, run_id: str, data, keep: int = 32) -> None:
         """Keep a run's results in memory (the ``keep`` most recent)."""
@@ -68,6 +74,18 @@ class Jobs:
         self.store.add(run_id, name, request.model, request.model_dump(mode="json"))
         self.pool.submit(self._run, job)
         return run_id
+
+    def warm_up(self) -> None:
+        """Load the compiled code (numba's cache) on a pool thread, so the first run is quick."""
+        def warm() -> None:
+            from robi.bicycle import load
+            from robi.robi_model import RobiModel
+            from robi.simulate import simulate
+
+            simulate(RobiModel(load("thesis-2006")), 0.05, 10.0, method="DOP853",
+                     as_arrays=True, progress=lambda t: True)
+
+        self.pool.submit(warm)
 
     def progress(self, run_id: str) -> tuple[str, float] | None:
         """(status, fraction done) of an active run, or None."""
@@ -113,10 +131,14 @@ class Jobs:
             message = (f"Stopped: ran longer than the {LIMITS['run_wall_s']:g} s wall-time "
                        "limit." if timed_out else data.attrs["message"])
             summary = _summary(data, wall)
-            to_netcdf(data, self.store.path(job.id))  # atomic: the file, then the index
             self.remember(job.id, data)
             state = "cancelled" if status == -2 else "done"
-            self._finish(job, state, message, summary)
+            # the results are served from memory at once; the file follows (atomically). A
+            # server stopped in between leaves a run marked done without its file, which the
+            # next start marks interrupted (RunStore).
+            with self.file_lock(job.id):
+                self._finish(job, state, message, summary)
+                to_netcdf(data, self.store.path(job.id))
         except Exception as exc:  # noqa: BLE001 - any failure is reported on the run
             self._finish(job, "failed", f"{type(exc).__name__}: {exc}", {})
 

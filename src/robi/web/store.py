@@ -48,6 +48,12 @@ class RunStore:
             self._db.execute(
                 "UPDATE runs SET status = 'interrupted', message = 'the server stopped before "
                 "this run finished' WHERE status IN (?, ?)", UNFINISHED)
+            done = self._db.execute("SELECT id FROM runs WHERE status IN ('done', 'cancelled')")
+            for (run_id,) in done.fetchall():
+                if not self.path(run_id).exists():
+                    self._db.execute(
+                        "UPDATE runs SET status = 'interrupted', message = 'the server stopped "
+                        "before this run's results were saved' WHERE id = ?", (run_id,))
 
     def path(self, run_id: str) -> Path:
         """The results file of a run."""

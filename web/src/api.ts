@@ -1,0 +1,43 @@
+// The JSON API of robi.web.app. Every call resolves to the parsed body or throws ApiError.
+
+export interface FieldError { loc: (string | number)[]; msg: string; type?: string }
+
+export class ApiError extends Error {
+  constructor(public status: number, public detail: unknown) {
+    super(typeof detail === "string" ? detail : JSON.stringify(detail));
+  }
+  /** Field-level errors of a 422 answer (loc without the leading "body"). */
+  fields(): FieldError[] {
+    if (!Array.isArray(this.detail)) return [];
+    return (this.detail as FieldError[]).map((e) => ({ ...e, loc: e.loc[0] === "body" ? e.loc.slice(1) : e.loc }));
+  }
+}
+
+export async function api<T>(path: string, body?: unknown, method?: string): Promise<T> {
+  const init: RequestInit = { method: method ?? (body === undefined ? "GET" : "POST") };
+  if (body !== undefined) {
+    init.headers = { "content-type": "application/json" };
+    init.body = JSON.stringify(body);
+  }
+  const res = await fetch(path, init);
+  const text = await res.text();
+  let parsed: unknown = text;
+  try { parsed = text ? JSON.parse(text) : null; } catch { /* not JSON */ }
+  if (!res.ok) {
+    const detail = parsed && typeof parsed === "object" && "detail" in (parsed as object) ? (parsed as { detail: unknown }).detail : parsed;
+    throw new ApiError(res.status, detail);
+  }
+  return parsed as T;
+}
+
+export interface Link { name: string; mass: number; com: number[]; com_design: number[]; inertia: number[][] }
+export interface ScenePart {
+  name: string; link: number; kind: string; colour: string; pose: number[];
+  radius?: number; length?: number; outer_radius?: number; inner_radius?: number; size?: number[]; radii?: number[];
+}
+export interface Properties { name: string; links: Link[]; total_mass: number; rider_mass: number | null; scene: ScenePart[] }
+export interface RunRow { id: string; name: string; model: string; status: string; message: string; progress: number; created: number; summary: Record<string, unknown>; request?: Record<string, unknown> }
+export interface Variable { dims: string[]; units: string; long_name: string; values: (number | null)[] | (number | null)[][] }
+export interface RunDataJson { id: string; time: number[]; labels: Record<string, string[]>; variables: Record<string, Variable>; attrs: Record<string, unknown>; samples: number }
+export interface SceneJson { time: number[]; parts: ScenePart[]; motions: number[][][] }
+export interface StabilityJson { speed: number[]; robi_real: number[][]; robi_imag: number[][]; whipple_real: number[][]; whipple_imag: number[][]; weave_speed: number | null; capsize_speed: number | null; explanation: string }

@@ -1,0 +1,196 @@
+// A form generated from the bicycle's JSON Schema (pydantic's): objects become fieldsets,
+// numbers and strings inputs, tuples rows of inputs, optional parts a check box. The values
+// live in one object; the library checks them (422 messages land beside their fields).
+
+type Schema = Record<string, any>;
+type Json = any;
+
+const HIDDEN = new Set(["yeadon_measurements", "yeadon_configuration", "materials"]);
+
+export class SchemaForm {
+  value: Json = {};
+  private defs: Record<string, Schema>;
+  constructor(private root: HTMLElement, private schema: Schema, private onChange: () => void) {
+    this.defs = schema.$defs ?? {};
+  }
+
+  set(value: Json): void {
+    this.value = structuredClone(value);
+    this.root.replaceChildren(this.object(this.schema, this.value, [], "bicycle", true));
+  }
+
+  /** Put the library's messages beside their fields; returns those with no field shown. */
+  showErrors(errors: { loc: (string | number)[]; msg: string }[]): string[] {
+    this.root.querySelectorAll(".field-error").forEach((e) => e.remove());
+    this.root.querySelectorAll(".invalid").forEach((e) => e.classList.remove("invalid"));
+    const unplaced: string[] = [];
+    for (const err of errors) {
+      const loc = err.loc[0] === "bicycle" ? err.loc.slice(1) : err.loc;
+      const path = loc.filter((p) => typeof p === "string" || typeof p === "number").join(".");
+      let el: Element | null = null;
+      for (let n = loc.length; n > 0 && !el; n--) {
+        el = this.root.querySelector(`[data-path="${loc.slice(0, n).join(".")}"]`);
+      }
+      const msg = err.msg.replace(/^Value error, /, "");
+      if (!el) { unplaced.push(path ? `${path}: ${msg}` : msg); continue; }
+      el.classList.add("invalid");
+      const span = document.createElement("span");
+      span.className = "field-error";
+      span.textContent = msg;
+      (el.closest(".field") ?? el).appendChild(span);
+    }
+    return unplaced;
+  }
+
+  private resolve(s: Schema): Schema {
+    if (s.$ref) return this.resolve(this.defs[s.$ref.split("/").pop()!]);
+    return s;
+  }
+
+  private optional(s: Schema): Schema | null {
+    const opts = s.anyOf as Schema[] | undefined;
+    if (!opts || opts.length !== 2) return null;
+    const other = opts.find((o) => o.type !== "null");
+    return opts.some((o) => o.type === "null") && other ? other : null;
+  }
+
+  private object(s: Schema, value: Json, path: (string | number)[], title: string, open: boolean): HTMLElement {
+    s = this.resolve(s);
+    const fs = document.createElement("fieldset");
+    fs.dataset.path = path.join(".");
+    const legend = document.createElement("legend");
+    legend.textContent = title;
+    legend.addEventListener("click", () => fs.classList.toggle("collapsed"));
+    fs.appendChild(legend);
+    if (!open) fs.classList.add("collapsed");
+    for (const [key, raw] of Object.entries<Schema>(s.properties ?? {})) {
+      if (HIDDEN.has(key)) continue;
+      const sub = [...path, key];
+      const opt = this.optional(raw);
+      if (opt) {
+        fs.appendChild(this.optionalField(key, raw, opt, value, sub));
+      } else {
+        fs.appendChild(this.field(key, raw, value, sub));
+      }
+    }
+    return fs;
+  }
+
+  private optionalField(key: string, raw: Schema, inner: Schema, parent: Json, path: (string | number)[]): HTMLElement {
+    const resolved = this.resolve(inner);
+    if (resolved.type === "object" || resolved.properties) {
+      const wrap = document.createElement("div");
+      const label = document.createElement("label");
+      const box = document.createElement("input");
+      box.type = "checkbox";
+      box.dataset.toggle = path.join(".");
+      box.checked = parent[key] !== undefined && parent[key] !== null;
+      label.append(box, ` ${raw.title ?? key}${raw.description ? ` — ${raw.description}` : ""}`);
+      wrap.appendChild(label);
+      const body = document.createElement("div");
+      wrap.appendChild(body);
+      const draw = () => {
+        body.replaceChildren();
+        if (box.checked) {
+          if (parent[key] == null) parent[key] = this.defaults(resolved);
+          body.appendChild(this.object(resolved, parent[key], path, key, key === "rider"));
+        }
+      };
+      box.addEventListener("change", () => {
+        if (!box.checked) delete parent[key];
+        draw();
+        this.onChange();
+      });
+      draw();
+      return wrap;
+    }
+    return this.field(key, inner, parent, path, raw, true);
+  }
+
+  private defaults(s: Schema): Json {
+    const out: Json = {};
+    for (const [k, p] of Object.entries<Schema>(s.properties ?? {})) {
+      if (p.default !== undefined && p.default !== null) out[k] = structuredClone(p.default);
+    }
+    return out;
+  }
+
+  private field(key: string, raw: Schema, parent: Json, path: (string | number)[], outer?: Schema, nullable = false): HTMLElement {
+    const s = this.resolve(raw);
+    if (s.type === "object" && s.properties) {
+      if (parent[key] == null) parent[key] = this.defaults(s);
+      return this.object(s, parent[key], path, key, false);
+    }
+    const row = document.createElement("div");
+    row.className = "field";
+    const label = document.createElement("span");
+    const desc = (outer ?? raw).description ?? s.description;
+    label.textContent = key.replaceAll("_", " ");
+    if (desc) label.title = desc;
+    row.appendChild(label);
+    if (s.type === "array" && s.prefixItems) {
+      const tuple = document.createElement("div");
+      tuple.className = "tuple";
+      tuple.dataset.path = path.join(".");
+      const n = s.prefixItems.length;
+      const current: Json[] = Array.isArray(parent[key]) ? parent[key] : [];
+      const inputs: HTMLInputElement[] = [];
+      for (let i = 0; i < n; i++) {
+        const inp = this.input(current[i] ?? "");
+        inputs.push(inp);
+        inp.addEventListener("input", () => {
+          const vals = inputs.map((x) => x.value.trim());
+          if (nullable && vals.every((v) => v === "")) delete parent[key];
+          else parent[key] = vals.map(parseValue);
+          this.onChange();
+        });
+        tuple.appendChild(inp);
+      }
+      row.appendChild(tuple);
+      return row;
+    }
+    if (s.enum) {
+      const sel = document.createElement("select");
+      sel.dataset.path = path.join(".");
+      for (const opt of s.enum) sel.add(new Option(String(opt), String(opt)));
+      sel.value = String(parent[key] ?? s.enum[0]);
+      sel.addEventListener("change", () => { parent[key] = sel.value; this.onChange(); });
+      row.appendChild(sel);
+      return row;
+    }
+    if (s.type === "boolean") {
+      const box = document.createElement("input");
+      box.type = "checkbox";
+      box.dataset.path = path.join(".");
+      box.checked = Boolean(parent[key]);
+      box.addEventListener("change", () => { parent[key] = box.checked; this.onChange(); });
+      row.appendChild(box);
+      return row;
+    }
+    const isNumber = s.type === "number" || s.type === "integer";
+    const inp = this.input(parent[key] ?? "");
+    inp.dataset.path = path.join(".");
+    inp.addEventListener("input", () => {
+      const text = inp.value.trim();
+      if (text === "" && nullable) delete parent[key];
+      else parent[key] = isNumber ? parseValue(text) : inp.value;
+      this.onChange();
+    });
+    row.appendChild(inp);
+    return row;
+  }
+
+  private input(v: Json): HTMLInputElement {
+    const inp = document.createElement("input");
+    inp.value = v === null || v === undefined ? "" : String(v);
+    inp.spellcheck = false;
+    return inp;
+  }
+}
+
+/** A number when the text is one; the text itself otherwise (so the library names the error). */
+export function parseValue(text: string): number | string {
+  const t = text.trim();
+  if (t !== "" && /^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$/.test(t)) return Number(t);
+  return text;
+}

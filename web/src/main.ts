@@ -1,0 +1,290 @@
+// ROBI's page: edit a bicycle, run it, see the plots and the bicycle move.
+import "./style.css";
+import { api, ApiError, type Properties, type RunDataJson, type RunRow, type SceneJson, type StabilityJson } from "./api";
+import { parseValue, SchemaForm } from "./form";
+import { Plots, plotStability, type PlotRun } from "./plots";
+import { View3D } from "./view3d";
+
+const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
+
+const state = {
+  active: null as string | null,
+  overlay: new Set<string>(),
+  data: new Map<string, RunDataJson>(),
+  runs: [] as RunRow[],
+  running: null as string | null,
+  playing: false,
+  showingRun: false,
+  plotted: 0,
+};
+
+const view = new View3D($("view3d"));
+const plots = new Plots($("plots"));
+let form: SchemaForm;
+(window as unknown as { robi: unknown }).robi = { state, view };
+
+function debounce(fn: () => void, ms: number): () => void {
+  let t: number | undefined;
+  return () => { clearTimeout(t); t = window.setTimeout(fn, ms); };
+}
+
+// ------------------------------------------------------------------ bicycle ----------------
+async function refreshProperties(): Promise<void> {
+  const err = $("bicycle-error");
+  try {
+    const p = await api<Properties>("/api/bicycle/properties", { bicycle: form.value });
+    form.showErrors([]);
+    err.textContent = "";
+    const body = $("links").querySelector("tbody")!;
+    body.replaceChildren(...p.links.map((l) => {
+      const tr = document.createElement("tr");
+      const I = l.inertia;
+      tr.innerHTML = `<td>${l.name.replace("_", " ")}</td><td data-mass="${l.name}">${l.mass.toFixed(3)}</td>` +
+        `<td>${l.com_design.map((v) => v.toFixed(3)).join(", ")}</td><td>${[I[0][0], I[1][1], I[2][2]].map((v) => v.toFixed(4)).join(", ")}</td>`;
+      return tr;
+    }));
+    const total = document.createElement("tr");
+    total.innerHTML = `<td><b>total</b></td><td data-mass="total"><b>${p.total_mass.toFixed(3)}</b></td><td colspan="2">${p.rider_mass ? `rider ${p.rider_mass.toFixed(2)} kg included` : "no rider"}</td>`;
+    body.appendChild(total);
+    if (!state.showingRun) view.setParts(p.scene);
+    document.body.dataset.bicycleOk = "1";
+  } catch (e) {
+    document.body.dataset.bicycleOk = "0";
+    if (e instanceof ApiError && e.status === 422) {
+      const left = form.showErrors(e.fields());
+      err.textContent = left.join("\n");
+    } else {
+      err.textContent = String(e);
+    }
+  }
+}
+const propertiesSoon = debounce(refreshProperties, 120);
+
+async function loadPreset(name: string): Promise<void> {
+  form.set(await api(`/api/presets/${encodeURIComponent(name)}`));
+  state.showingRun = false;
+  await refreshProperties();
+}
+
+function download(name: string, text: string, type = "text/plain"): void {
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(new Blob([text], { type }));
+  a.download = name;
+  a.click();
+  setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+}
+
+// ------------------------------------------------------------------ runs -------------------
+function runRequest(): Record<string, unknown> {
+  const req: Record<string, any> = { name: ($("run-name") as HTMLInputElement).value, model: ($("model") as HTMLSelectElement).value, bicycle: form.value };
+  document.querySelectorAll<HTMLInputElement | HTMLSelectElement>("[data-run]").forEach((el) => {
+    const [group, key] = el.dataset.run!.split(".");
+    req[group] ??= {};
+    req[group][key] = group === "torques" || el instanceof HTMLSelectElement ? el.value : parseValue(el.value);
+  });
+  return req;
+}
+
+function showRunErrors(e: unknown): void {
+  document.querySelectorAll("[data-run]").forEach((el) => { el.classList.remove("invalid"); el.parentElement?.querySelector(".field-error")?.remove(); });
+  const box = $("run-error");
+  box.textContent = "";
+  if (!(e instanceof ApiError) || e.status !== 422) { box.textContent = String(e instanceof Error ? e.message : e); return; }
+  const rest: string[] = [];
+  const bicycleErrors = e.fields().filter((f) => f.loc[0] === "bicycle");
+  if (bicycleErrors.length) rest.push(...form.showErrors(bicycleErrors).map((m) => `bicycle: ${m}`));
+  for (const f of e.fields()) {
+    if (f.loc[0] === "bicycle") continue;
+    const el = document.querySelector(`[data-run="${f.loc.slice(0, 2).join(".")}"]`);
+    const msg = f.msg.replace(/^Value error, /, "");
+    if (el) {
+      el.classList.add("invalid");
+      const span = document.createElement("span");
+      span.className = "field-error";
+      span.textContent = msg;
+      el.parentElement!.appendChild(span);
+    } else rest.push(`${f.loc.join(".")}: ${msg}`);
+  }
+  box.textContent = rest.join("\n");
+}
+
+async function startRun(): Promise<void> {
+  const t0 = performance.now();
+  showRunErrors(null);
+  $("run-error").textContent = "";
+  let id: string;
+  try {
+    id = (await api<{ id: string }>("/api/runs", runRequest())).id;
+  } catch (e) { showRunErrors(e); return; }
+  state.running = id;
+  ($("run") as HTMLButtonElement).disabled = true;
+  ($("cancel") as HTMLButtonElement).disabled = false;
+  const progress = $("progress") as HTMLProgressElement;
+  let row: RunRow;
+  for (;;) {
+    row = await api<RunRow>(`/api/runs/${id}?wait=0.25`);  // long poll: answers when done
+    progress.value = row.progress;
+    $("run-status").textContent = `${row.status} ${(100 * row.progress).toFixed(0)} %`;
+    if (!["queued", "running"].includes(row.status)) break;
+  }
+  const tDone = performance.now();
+  state.running = null;
+  ($("run") as HTMLButtonElement).disabled = false;
+  ($("cancel") as HTMLButtonElement).disabled = true;
+  $("run-status").textContent = `${row.status}: ${row.message}`;
+  if (row.status === "done" || row.status === "cancelled") {
+    state.active = id;
+    await Promise.all([showActive(), refreshRuns()]);
+    document.body.dataset.runMs = (performance.now() - t0).toFixed(1);
+    document.body.dataset.serverMs = (tDone - t0).toFixed(1);
+  } else {
+    $("run-error").textContent = row.message;
+    await refreshRuns();
+  }
+}
+
+async function runData(id: string): Promise<RunDataJson> {
+  let d = state.data.get(id);
+  if (!d) { d = await api<RunDataJson>(`/api/runs/${id}/data`); state.data.set(id, d); }
+  return d;
+}
+
+async function showActive(): Promise<void> {
+  const ids = [...state.overlay];
+  if (state.active && !ids.includes(state.active)) ids.unshift(state.active);
+  const runs: PlotRun[] = await Promise.all(ids.map(async (id) => ({ name: state.runs.find((r) => r.id === id)?.name ?? id.slice(0, 6), data: await runData(id) })));
+  const scene = state.active ? api<SceneJson>(`/api/runs/${state.active}/scene`) : null;
+  const tPlot = performance.now();
+  await plots.show(runs);
+  document.body.dataset.plotMs = (performance.now() - tPlot).toFixed(1);
+  state.plotted += 1;
+  document.body.dataset.plotted = String(state.plotted);
+  if (scene) {
+    const s = await scene;
+    state.showingRun = true;
+    view.setMotion(s);
+    const scrub = $("scrub") as HTMLInputElement;
+    scrub.max = String(Math.max(0, s.time.length - 1));
+    scrub.value = "0";
+    updateClock();
+  }
+}
+
+async function refreshRuns(): Promise<void> {
+  state.runs = await api<RunRow[]>("/api/runs");
+  const list = $("runs");
+  list.replaceChildren(...state.runs.map((r) => {
+    const li = document.createElement("li");
+    li.dataset.id = r.id;
+    if (r.id === state.active) li.classList.add("active");
+    const box = document.createElement("input");
+    box.type = "checkbox";
+    box.checked = state.overlay.has(r.id);
+    box.disabled = !["done", "cancelled"].includes(r.status);
+    box.title = "overlay in the plots";
+    box.addEventListener("change", () => { box.checked ? state.overlay.add(r.id) : state.overlay.delete(r.id); showActive(); });
+    const name = document.createElement("span");
+    name.className = "name";
+    name.textContent = `${r.name} — ${r.model}, ${r.status}`;
+    name.title = r.message;
+    name.addEventListener("click", () => { if (box.disabled) return; state.active = r.id; refreshRuns(); showActive(); });
+    li.append(box, name);
+    if (["done", "cancelled"].includes(r.status)) {
+      for (const fmt of ["nc", "csv", "png"]) {
+        const a = document.createElement("a");
+        a.href = `/api/runs/${r.id}/download/${fmt}`;
+        a.textContent = fmt;
+        a.dataset.download = fmt;
+        li.appendChild(a);
+      }
+    }
+    const del = document.createElement("button");
+    del.textContent = "✕";
+    del.title = "delete this run";
+    del.addEventListener("click", async () => {
+      await api(`/api/runs/${r.id}`, undefined, "DELETE").catch(() => undefined);
+      state.overlay.delete(r.id);
+      if (state.active === r.id) state.active = null;
+      await refreshRuns();
+    });
+    li.appendChild(del);
+    return li;
+  }));
+}
+
+// ------------------------------------------------------------------ player -----------------
+function updateClock(): void {
+  const t = view.time[view.frame] ?? 0;
+  $("clock").textContent = `t = ${t.toFixed(3)} s`;
+  ($("scrub") as HTMLInputElement).value = String(view.frame);
+}
+
+function play(): void {
+  if (!view.time.length) return;
+  state.playing = !state.playing;
+  $("play").textContent = state.playing ? "❚❚ Pause" : "▶ Play";
+  if (!state.playing) return;
+  if (view.frame >= view.time.length - 1) view.show(0);
+  let simTime = view.time[view.frame];
+  let last = performance.now();
+  const step = (now: number) => {
+    if (!state.playing) return;
+    const rate = Number(($("playback") as HTMLSelectElement).value);
+    simTime += ((now - last) / 1000) * rate;
+    last = now;
+    const T = view.time;
+    let lo = 0, hi = T.length - 1;
+    while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (T[mid] <= simTime) lo = mid; else hi = mid - 1; }
+    view.show(lo);
+    updateClock();
+    if (lo >= T.length - 1) { state.playing = false; $("play").textContent = "▶ Play"; return; }
+    requestAnimationFrame(step);
+  };
+  requestAnimationFrame(step);
+}
+
+// ------------------------------------------------------------------ start ------------------
+async function main(): Promise<void> {
+  const [presets, schema] = await Promise.all([api<{ name: string }[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle")]);
+  form = new SchemaForm($("form"), schema, propertiesSoon);
+  const sel = $("preset") as HTMLSelectElement;
+  for (const p of presets) sel.add(new Option(p.name, p.name));
+  sel.value = presets.some((p) => p.name === "robi-components") ? "robi-components" : presets[0].name;
+  sel.addEventListener("change", () => loadPreset(sel.value));
+  $("save-toml").addEventListener("click", async () => {
+    try {
+      const t = await api<{ toml: string; filename: string }>("/api/bicycle/toml", { bicycle: form.value });
+      download(t.filename, t.toml, "application/toml");
+    } catch (e) { $("bicycle-error").textContent = e instanceof ApiError ? "cannot save: fix the fields marked in red" : String(e); }
+  });
+  $("load-toml").addEventListener("change", async (ev) => {
+    const file = (ev.target as HTMLInputElement).files?.[0];
+    if (!file) return;
+    try {
+      form.set(await api("/api/bicycle/from-toml", { toml: await file.text() }));
+      state.showingRun = false;
+      await refreshProperties();
+    } catch (e) {
+      $("bicycle-error").textContent = e instanceof ApiError ? e.fields().map((f) => f.msg).join("\n") || e.message : String(e);
+    }
+  });
+  $("model").addEventListener("change", () => document.body.classList.toggle("whipple", ($("model") as HTMLSelectElement).value === "whipple"));
+  $("run").addEventListener("click", startRun);
+  $("cancel").addEventListener("click", () => { if (state.running) api(`/api/runs/${state.running}/cancel`, {}); });
+  $("play").addEventListener("click", play);
+  $("scrub").addEventListener("input", () => { view.show(Number(($("scrub") as HTMLInputElement).value)); updateClock(); });
+  $("sweep").addEventListener("click", async () => {
+    $("sweep-status").textContent = "computing…";
+    try {
+      const s = await api<StabilityJson>("/api/stability", { bicycle: form.value, speed_max: parseValue(($("sweep-vmax") as HTMLInputElement).value), points: 300 });
+      await plotStability($("sweep-plot"), s);
+      $("sweep-status").textContent = s.weave_speed !== null ? `Whipple: self-stable from ${s.weave_speed.toFixed(3)} to ${s.capsize_speed?.toFixed(3)} m/s (shaded)` : "";
+      $("sweep-explanation").textContent = s.explanation;
+    } catch (e) { $("sweep-status").textContent = e instanceof ApiError ? e.fields().map((f) => `${f.loc.join(".")}: ${f.msg}`).join("; ") || e.message : String(e); }
+  });
+  await loadPreset(sel.value);
+  await refreshRuns();
+  document.body.dataset.ready = "1";
+}
+
+main().catch((e) => { $("bicycle-error").textContent = `could not start: ${e}`; });

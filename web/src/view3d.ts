@@ -1,0 +1,151 @@
+// The bicycle in 3D (three.js), built from its parts and moved by the run's link motions.
+import * as THREE from "three";
+import type { SceneJson, ScenePart } from "./api";
+
+export class View3D {
+  private renderer: THREE.WebGLRenderer;
+  private scene = new THREE.Scene();
+  private camera: THREE.PerspectiveCamera;
+  private groups: THREE.Group[] = [];
+  private motions: number[][][] = [];
+  time: number[] = [];
+  frame = 0;
+
+  constructor(private root: HTMLElement) {
+    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(window.devicePixelRatio);
+    root.appendChild(this.renderer.domElement);
+    this.camera = new THREE.PerspectiveCamera(35, 1, 0.05, 200);
+    this.camera.up.set(0, 0, 1);  // the design frame: z up
+    this.camera.position.set(1.0, -3.6, 1.6);
+    this.camera.lookAt(0.5, 0, 0.5);
+    this.scene.background = new THREE.Color("#dfe8f0");
+    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x8899aa, 2.0));
+    const sun = new THREE.DirectionalLight(0xffffff, 1.6);
+    sun.position.set(2, -3, 5);
+    this.scene.add(sun);
+    const grid = new THREE.GridHelper(20, 40, 0x889aab, 0xb8c6d3);
+    grid.rotation.x = Math.PI / 2;  // lie in the ground plane z = 0
+    this.scene.add(grid);
+    new ResizeObserver(() => this.resize()).observe(root);
+    this.resize();
+    this.drag();
+  }
+
+  private resize(): void {
+    const w = this.root.clientWidth || 600, h = this.root.clientHeight || 340;
+    this.renderer.setSize(w, h);
+    this.camera.aspect = w / h;
+    this.camera.updateProjectionMatrix();
+    this.render();
+  }
+
+  private drag(): void {
+    // orbit about the bicycle with the mouse: horizontal turns, vertical tilts
+    let last: [number, number] | null = null;
+    let yaw = -1.3, tilt = 0.35, dist = 4.0;
+    const place = () => {
+      const target = new THREE.Vector3(0.5, 0, 0.5);
+      this.camera.position.set(target.x + dist * Math.cos(tilt) * Math.cos(yaw), target.y + dist * Math.cos(tilt) * Math.sin(yaw), target.z + dist * Math.sin(tilt));
+      this.camera.lookAt(target);
+      this.render();
+    };
+    const el = this.renderer.domElement;
+    el.addEventListener("pointerdown", (e) => { last = [e.clientX, e.clientY]; el.setPointerCapture(e.pointerId); });
+    el.addEventListener("pointerup", () => { last = null; });
+    el.addEventListener("pointermove", (e) => {
+      if (!last) return;
+      yaw -= (e.clientX - last[0]) * 0.01;
+      tilt = Math.max(-0.2, Math.min(1.4, tilt + (e.clientY - last[1]) * 0.01));
+      last = [e.clientX, e.clientY];
+      place();
+    });
+    el.addEventListener("wheel", (e) => { e.preventDefault(); dist = Math.max(1.2, Math.min(20, dist * (e.deltaY > 0 ? 1.1 : 0.9))); place(); }, { passive: false });
+    place();
+  }
+
+  /** Build the bicycle from its parts (design frame at rest). */
+  setParts(parts: ScenePart[]): void {
+    for (const g of this.groups) this.scene.remove(g);
+    const n = Math.max(0, ...parts.map((p) => p.link)) + 1;
+    this.groups = Array.from({ length: n }, () => {
+      const g = new THREE.Group();
+      g.matrixAutoUpdate = false;
+      this.scene.add(g);
+      return g;
+    });
+    for (const part of parts) {
+      const mesh = partMesh(part);
+      if (mesh) this.groups[part.link].add(mesh);
+    }
+    this.render();
+  }
+
+  setMotion(scene: SceneJson): void {
+    this.setParts(scene.parts);
+    this.motions = scene.motions;
+    this.time = scene.time;
+    this.show(0);
+  }
+
+  show(frame: number): void {
+    if (!this.motions.length) { this.render(); return; }
+    this.frame = Math.max(0, Math.min(this.motions.length - 1, frame));
+    const m = this.motions[this.frame];
+    this.groups.forEach((g, i) => {
+      const a = m[i];
+      if (!a) return;
+      g.matrix.set(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13], a[14], a[15]);
+      g.matrixWorldNeedsUpdate = true;
+    });
+    this.render();
+  }
+
+  render(): void { this.renderer.render(this.scene, this.camera); }
+  get canvas(): HTMLCanvasElement { return this.renderer.domElement; }
+}
+
+function partMesh(p: ScenePart): THREE.Object3D | null {
+  const material = new THREE.MeshStandardMaterial({ color: p.colour, roughness: 0.6, metalness: 0.2 });
+  let geometry: THREE.BufferGeometry;
+  const obj = new THREE.Group();
+  switch (p.kind) {
+    case "tube":
+    case "cylinder":
+      geometry = new THREE.CylinderGeometry(p.radius!, p.radius!, p.length!, 16);
+      geometry.rotateX(Math.PI / 2);  // three.js cylinders run along y; ours along local z
+      break;
+    case "ring": {
+      const ro = p.outer_radius!, ri = p.inner_radius!;
+      geometry = new THREE.TorusGeometry((ro + ri) / 2, Math.max((ro - ri) / 2, 0.006), 10, 48);
+      // spokes, so that the wheel's spin shows
+      for (const angle of [0, Math.PI / 3, (2 * Math.PI) / 3]) {
+        const spoke = new THREE.Mesh(new THREE.BoxGeometry(2 * ri, 0.006, 0.006), new THREE.MeshStandardMaterial({ color: "#9aa3ab" }));
+        spoke.rotation.z = angle;
+        obj.add(spoke);
+      }
+      break;
+    }
+    case "box":
+      geometry = new THREE.BoxGeometry(p.size![0], p.size![1], p.size![2]);
+      break;
+    case "sphere":
+      geometry = new THREE.SphereGeometry(p.radius!, 16, 12);
+      break;
+    case "ellipsoid":
+      geometry = new THREE.SphereGeometry(1, 24, 16);
+      geometry.scale(p.radii![0], p.radii![1], p.radii![2]);
+      material.transparent = true;
+      material.opacity = 0.75;
+      break;
+    default:
+      return null;
+  }
+  obj.add(new THREE.Mesh(geometry, material));
+  const a = p.pose;
+  const m = new THREE.Matrix4().set(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13], a[14], a[15]);
+  obj.matrixAutoUpdate = false;
+  obj.matrix.copy(m);
+  obj.name = p.name;
+  return obj;
+}
