@@ -133,6 +133,7 @@ def create_app(data_dir: str | Path, workers: int | None = None,
                   description="Bicycle dynamics: the thesis' ROBI model and the Whipple bicycle. "
                   "SI units and radians throughout.")
     app.state.store, app.state.jobs = store, jobs
+    app.add_middleware(_BodyLimit, limit=LIMITS["body_bytes"])
 
     @app.exception_handler(RequestValidationError)
     async def _invalid(request: Request, exc: RequestValidationError):
