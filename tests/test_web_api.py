@@ -147,7 +147,7 @@ def test_whipple_run_and_stability(client, components):
 def test_cancel_keeps_what_was_computed(client, components):
     # held up by a lean torque, so it runs all 120 s, at a tolerance that takes many steps
     long = {"bicycle": components, "initial": {"omega0": 5.0, "lean0": 0.05},
-            "torques": {"lean": "-400*lean - 40*lean_rate"},
+            "torques": {"lean": "-4000*lean - 400*lean_rate"},
             "solver": {"t_end": 120, "rtol": 1e-13, "atol": 1e-14, "fall_angle": 3.14,
                        "method": "RK23", "output_dt": 0.01}}
     run_id = client.post("/api/runs", json=long).json()["id"]
