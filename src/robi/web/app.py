@@ -126,8 +126,7 @@ def create_app(data_dir: str | Path, workers: int | None = None,
         if warm_up:
             jobs.warm_up()
         yield
-        jobs.shutdown()
-        store.close()
+        jobs.stop_all()  # runs cut short are kept as cancelled, with what they had reached
 
     app = FastAPI(title="ROBI", version="0.1.0", lifespan=lifespan,
                   description="Bicycle dynamics: the thesis' ROBI model and the Whipple bicycle. "

@@ -100,11 +100,14 @@ class Jobs:
         job.cancel.set()
         return True
 
-    def shutdown(self) -> None:
-        """Cancel what runs and wait for the threads."""
+    def stop_all(self, timeout: float = 30.0) -> None:
+        """Cancel every active run and wait (up to ``timeout`` s) until they have ended; the
+        pool stays ready for new runs (an ASGI app may be started and stopped many times)."""
         for job in list(self.active.values()):
             job.cancel.set()
-        self.pool.shutdown(wait=True, cancel_futures=True)
+        end = time.monotonic() + timeout
+        while self.active and time.monotonic() < end:
+            time.sleep(0.01)
 
     # ------------------------------------------------------------------ the work ---------
     def _run(self, job: _Job) -> None:
