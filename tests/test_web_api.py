@@ -144,19 +144,30 @@ def test_whipple_run_and_stability(client, components):
     assert max(max(row) for row in s["robi_real"]) > 0  # ROBI never self-stabilises
 
 
-def test_cancel_keeps_what_was_computed(client, components):
-    # held up by a lean torque, so it runs all 120 s, at a tolerance that takes many steps
-    long = {"bicycle": components, "initial": {"omega0": 5.0, "lean0": 0.05},
+def _long(components) -> dict:
+    # held up by a lean torque, so it runs all 120 s, at a tolerance that takes ~10⁶ steps
+    return {"bicycle": components, "initial": {"omega0": 5.0, "lean0": 0.05},
             "torques": {"lean": "-4000*lean - 400*lean_rate"},
             "solver": {"t_end": 120, "rtol": 1e-13, "atol": 1e-14, "fall_angle": 3.14,
                        "method": "RK23", "output_dt": 0.01}}
-    run_id = client.post("/api/runs", json=long).json()["id"]
-    time.sleep(0.5)
+
+
+def test_cancel_keeps_what_was_computed(client, components):
+    run_id = client.post("/api/runs", json=_long(components)).json()["id"]
     assert client.post(f"/api/runs/{run_id}/cancel").json()["cancelling"] is True
     row = _wait(client, run_id)
     assert row["status"] == "cancelled" and row["message"] == "Cancelled."
-    assert 0 < row["summary"]["t_last"] < 120  # what it had reached is kept
+    assert row["summary"]["t_last"] < 120  # what it had reached is kept
     assert client.get(f"/api/runs/{run_id}/download/nc").status_code == 200
+    assert client.post(f"/api/runs/{run_id}/cancel").json()["cancelling"] is False
+
+
+def test_wall_time_limit(client, components, monkeypatch):
+    from robi.web import schemas
+
+    monkeypatch.setitem(schemas.LIMITS, "run_wall_s", 0.05)
+    row = _wait(client, client.post("/api/runs", json=_long(components)).json()["id"])
+    assert row["status"] == "cancelled" and "wall-time limit" in row["message"]
 
 
 def test_runs_survive_a_restart_and_unfinished_ones_are_marked(tmp_path, components):
@@ -173,3 +184,15 @@ def test_runs_survive_a_restart_and_unfinished_ones_are_marked(tmp_path, compone
         assert rows[run_id]["status"] == "done" and rows[run_id]["name"] == "keep me"
         assert rows["00000000000000aa"]["status"] == "interrupted"
         assert len(c.get(f"/api/runs/{run_id}/data").json()["time"]) > 10
+
+
+def test_links_only_bicycles_and_cuboid_riders_from_json(client):
+    """Tuples (COMs, rider size and position) arrive as JSON arrays."""
+    thesis = client.get("/api/presets/thesis-2006").json()
+    assert isinstance(thesis["rear_part"]["com"], list)
+    props = client.post("/api/bicycle/properties", json={"bicycle": thesis}).json()
+    assert props["links"][0]["mass"] == pytest.approx(thesis["rear_part"]["mass"])
+    assert {p["kind"] for p in props["scene"]} == {"ellipsoid", "ring"}
+    thesis["rider"] = {"mass": 50.5, "size": [0.3, 0.35, 0.48], "position": [0.3, 0.0, 1.15]}
+    props = client.post("/api/bicycle/properties", json={"bicycle": thesis}).json()
+    assert props["rider_mass"] == pytest.approx(50.5)

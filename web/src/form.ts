@@ -119,7 +119,7 @@ export class SchemaForm {
     const s = this.resolve(raw);
     if (s.type === "object" && s.properties) {
       if (parent[key] == null) parent[key] = this.defaults(s);
-      return this.object(s, parent[key], path, key, false);
+      return this.object(s, parent[key], path, key, path.length <= 1);  // geometry open
     }
     const row = document.createElement("div");
     row.className = "field";

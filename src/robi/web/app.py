@@ -205,7 +205,8 @@ def create_app(data_dir: str | Path, workers: int | None = None,
         """A run's status, progress (0–1), request and summary. With ``wait`` (s), answers as
         soon as the run finishes or after that long (long polling)."""
         deadline = asyncio.get_running_loop().time() + wait
-        while jobs.progress(run_id) is not None and asyncio.get_running_loop().time() < deadline:
+        while ((jobs.progress(run_id) or ("",))[0] in ("queued", "running")
+               and asyncio.get_running_loop().time() < deadline):
             await asyncio.sleep(0.002)
         return _live(_row(run_id))
 

@@ -95,7 +95,7 @@ class Jobs:
     def cancel(self, run_id: str) -> bool:
         """Ask an active run to stop; False if it is not active."""
         job = self.active.get(run_id)
-        if job is None:
+        if job is None or job.status not in ("queued", "running"):
             return False
         job.cancel.set()
         return True
@@ -140,8 +140,9 @@ class Jobs:
             # server stopped in between leaves a run marked done without its file, which the
             # next start marks interrupted (RunStore).
             with self.file_lock(job.id):
-                self._finish(job, state, message, summary)
+                self._finish(job, state, message, summary, release=False)
                 to_netcdf(data, self.store.path(job.id))
+            self._release(job)
         except Exception as exc:  # noqa: BLE001 - any failure is reported on the run
             self._finish(job, "failed", f"{type(exc).__name__}: {exc}", {})
 
@@ -176,11 +177,16 @@ class Jobs:
                         output_dt=s.output_dt, max_steps=LIMITS["max_steps"], as_arrays=True,
                         progress=progress)
 
-    def _finish(self, job: _Job, status: str, message: str, summary: dict) -> None:
+    def _finish(self, job: _Job, status: str, message: str, summary: dict,
+                release: bool = True) -> None:
         job.status = status
         job.progress = 1.0 if status == "done" else job.progress
         self.store.update(job.id, status=status, message=message, progress=job.progress,
                           summary=summary)
+        if release:
+            self._release(job)
+
+    def _release(self, job: _Job) -> None:
         with self._lock:
             self.active.pop(job.id, None)
 

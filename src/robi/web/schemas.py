@@ -37,13 +37,23 @@ def _no_server_files(data: Any) -> Any:
     return data
 
 
+def _tuples(data: Any) -> Any:
+    """JSON arrays as tuples: every sequence of a bicycle description is a fixed-size tuple,
+    which the strict model takes only as a tuple."""
+    if isinstance(data, dict):
+        return {k: _tuples(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return tuple(_tuples(v) for v in data)
+    return data
+
+
 class WebBicycle(Bicycle):
-    """A bicycle description as the web app takes it (no server files)."""
+    """A bicycle description as the web app takes it (JSON; no server files)."""
 
     @model_validator(mode="before")
     @classmethod
     def _files(cls, data: Any) -> Any:
-        return _no_server_files(data)
+        return _tuples(_no_server_files(data))
 
 
 class BicycleBody(BaseModel):

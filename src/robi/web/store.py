@@ -52,8 +52,8 @@ class RunStore:
             for (run_id,) in done.fetchall():
                 if not self.path(run_id).exists():
                     self._db.execute(
-                        "UPDATE runs SET status = 'interrupted', message = 'the server stopped "
-                        "before this run's results were saved' WHERE id = ?", (run_id,))
+                        "UPDATE runs SET status = 'interrupted', message = ? WHERE id = ?",
+                        ("the server stopped before this run's results were saved", run_id))
 
     def path(self, run_id: str) -> Path:
         """The results file of a run."""
