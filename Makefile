@@ -1,10 +1,17 @@
-# ROBI — two commands: `make run` (set up + main job), `make test` (set up + whole suite).
+# ROBI — two commands: `make run` (set up + main job: the web GUI), `make test` (set up + whole
+# suite). Set-up: a Python venv, the front end (npm ci + Vite build into src/robi/web/static)
+# and, for the browser tests, Debian's chromium.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.robi-installed
+WEB    := src/robi/web/static/index.html
+NODE   := web/node_modules/.package-lock.json
+SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+HOST   ?= 127.0.0.1
+PORT   ?= 8000
 
-.PHONY: setup run test lint bench clean
+.PHONY: setup run demo test lint bench chromium clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -12,23 +19,40 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-setup: $(STAMP)
+$(NODE): web/package.json web/package-lock.json
+	cd web && npm ci --no-audit --no-fund --loglevel=error
+
+$(WEB): $(NODE) web/index.html web/vite.config.ts web/tsconfig.json $(wildcard web/src/*)
+	cd web && npm run build --silent
+
+setup: $(STAMP) $(WEB)
+
+# Debian's chromium for the Playwright tests (never a downloaded browser)
+chromium:
+	@command -v chromium >/dev/null 2>&1 || { echo "installing Debian's chromium"; \
+	  $(SUDO) apt-get update -qq && \
+	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
 
 run: setup
+	$(BIN)/robi serve --host $(HOST) --port $(PORT) --data-dir robi-data
+
+demo: setup
 	$(BIN)/robi demo --out out
 
-test: setup lint
+test: setup chromium lint
 	$(BIN)/pytest -q
 
 lint: setup
 	$(BIN)/ruff check src tests benchmarks
+	cd web && npx tsc --noEmit
 
-bench: setup
+bench: setup chromium
 	$(BIN)/pip install --quiet -e '.[test,bench]'
 	$(BIN)/python benchmarks/bench_simulate.py
 	$(BIN)/python benchmarks/bench_whipple_linear.py
 	$(BIN)/python benchmarks/bench_whipple_nonlinear.py
 	$(BIN)/python benchmarks/bench_sweep.py
+	$(BIN)/python benchmarks/bench_web.py
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .ruff_cache
+	rm -rf $(VENV) out .pytest_cache .ruff_cache web/node_modules src/robi/web/static

@@ -1,0 +1,100 @@
+"""The web GUI under load, on loopback: ``robi serve`` in a subprocess.
+
+1. Request to plotted page: headless Chromium (Debian's, through Playwright) clicks Run on a
+   10 s simulation of robi-components at ω0 = 40 rad/s; the page records the time from the click
+   to the plots drawn (``body[data-run-ms]``). Median of 9 after one warm-up; target ≤ 300 ms.
+2. 20 concurrent simulation requests (threads with httpx): each submits a 10 s run, long-polls
+   it to the end and fetches its data. All must succeed.
+No peer serves this (BicycleParameters' Dash app shows linear eigenvalues only), so the figures
+are printed against the issue's targets.
+Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_web.py``.
+"""
+
+from __future__ import annotations
+
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import httpx
+
+ROBI = str(Path(sys.executable).with_name("robi"))
+ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync",
+        "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
+
+
+def _serve(data: str) -> tuple[subprocess.Popen, str]:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proc = subprocess.Popen([ROBI, "serve", "--port", str(port), "--data-dir", data],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    url = f"http://127.0.0.1:{port}"
+    for _ in range(600):
+        try:
+            if httpx.get(url + "/api/limits", timeout=1).status_code == 200:
+                return proc, url
+        except httpx.HTTPError:
+            time.sleep(0.1)
+    raise RuntimeError("robi serve did not start")
+
+
+def _one(url: str, bike: dict) -> tuple[bool, float]:
+    t0 = time.perf_counter()
+    with httpx.Client(base_url=url, timeout=60) as c:
+        r = c.post("/api/runs", json={"bicycle": bike, "initial": {"omega0": 40.0}})
+        if r.status_code != 202:
+            return False, time.perf_counter() - t0
+        run_id = r.json()["id"]
+        while True:
+            row = c.get(f"/api/runs/{run_id}", params={"wait": 1.0}).json()
+            if row["status"] not in ("queued", "running"):
+                break
+        ok = row["status"] == "done" and c.get(f"/api/runs/{run_id}/data").status_code == 200
+    return ok, time.perf_counter() - t0
+
+
+def main() -> None:
+    data = tempfile.mkdtemp(prefix="robi-bench-web-")
+    proc, url = _serve(data)
+    try:
+        bike = httpx.get(url + "/api/presets/robi-components").json()
+        _one(url, bike)  # warm-up: the compiled code loads from numba's cache
+        print("web GUI (robi serve on loopback, robi-components, 10 s run at ω0 = 40 rad/s)")
+        from playwright.sync_api import sync_playwright
+
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=ARGS)
+            page = browser.new_page(viewport={"width": 1500, "height": 1100})
+            page.goto(url)
+            page.wait_for_selector("body[data-ready='1']", timeout=60_000)
+            times = []
+            for k in range(1, 11):
+                page.click("#run")
+                page.wait_for_selector(f"body[data-plotted='{k}']", timeout=60_000)
+                if k > 1:
+                    times.append(float(page.get_attribute("body", "data-run-ms")))
+            browser.close()
+        print(f"  click to plotted page       median {statistics.median(times):6.1f} ms, "
+              f"range {min(times):.1f}–{max(times):.1f} ms (target ≤ 300 ms)")
+        t0 = time.perf_counter()
+        with ThreadPoolExecutor(20) as pool:
+            results = list(pool.map(lambda _: _one(url, bike), range(20)))
+        wall = time.perf_counter() - t0
+        lat = sorted(t for _, t in results)
+        print(f"  20 concurrent runs          {sum(ok for ok, _ in results)}/20 succeeded in "
+              f"{wall * 1e3:.0f} ms; latency median {statistics.median(lat) * 1e3:.0f} ms, "
+              f"max {lat[-1] * 1e3:.0f} ms")
+    finally:
+        proc.terminate()
+        proc.wait(10)
+
+
+if __name__ == "__main__":
+    main()
