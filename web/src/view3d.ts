@@ -40,16 +40,21 @@ export class View3D {
     this.render();
   }
 
+  private target = new THREE.Vector3(0.5, 0, 0.5);
+  private place: () => void = () => undefined;
+
   private drag(): void {
-    // orbit about the bicycle with the mouse: horizontal turns, vertical tilts
+    // orbit about the bicycle with the mouse: horizontal turns, vertical tilts; the target
+    // follows the rear frame, so a rolling (Whipple) bicycle stays in view
     let last: [number, number] | null = null;
     let yaw = -1.3, tilt = 0.35, dist = 4.0;
     const place = () => {
-      const target = new THREE.Vector3(0.5, 0, 0.5);
+      const target = this.target;
       this.camera.position.set(target.x + dist * Math.cos(tilt) * Math.cos(yaw), target.y + dist * Math.cos(tilt) * Math.sin(yaw), target.z + dist * Math.sin(tilt));
       this.camera.lookAt(target);
       this.render();
     };
+    this.place = place;
     const el = this.renderer.domElement;
     el.addEventListener("pointerdown", (e) => { last = [e.clientX, e.clientY]; el.setPointerCapture(e.pointerId); });
     el.addEventListener("pointerup", () => { last = null; });
@@ -98,7 +103,9 @@ export class View3D {
       g.matrix.set(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13], a[14], a[15]);
       g.matrixWorldNeedsUpdate = true;
     });
-    this.render();
+    const r = m[0];
+    this.target.set(0.5 + r[3], r[7], 0.5);  // follow the rear frame over the ground
+    this.place();
   }
 
   render(): void { this.renderer.render(this.scene, this.camera); }
