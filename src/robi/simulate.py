@@ -295,11 +295,14 @@ class RunData:
 
 
 def run_data(model: RobiModel, T: np.ndarray, Y: np.ndarray, prog: InputProgram,
-             run: dict) -> RunData:
-    """Every output of spec §3 over ``time`` from sampled states Y = [q, q̇] at times T."""
+             run: dict, tau: np.ndarray | None = None) -> RunData:
+    """Every output of spec §3 over ``time`` from sampled states Y = [q, q̇] at times T; the
+    torques are the inputs' at each sample unless ``tau`` (N m, one row per sample) is given."""
     m = T.shape[0]
-    tau = np.zeros((m, 3))
-    integrator.torques_batch(T, Y, _prog_tuple(prog), tau)
+    if tau is None:
+        tau = np.zeros((m, 3))
+        integrator.torques_batch(T, Y, _prog_tuple(prog), tau)
+    tau = np.ascontiguousarray(tau, dtype=float)
     qdd, h, c = np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3))
     K, P = np.zeros((m, 3)), np.zeros((m, 3))
     terms_batch(Y, tau, *model.kernel.args, qdd, h, c, K, P)

@@ -32,7 +32,8 @@ from robi.whipple.nonlinear import WhippleBicycle, samples
 
 __all__ = ["TORQUES", "simulate_whipple"]
 
-#: input names: roll torque T4, steer torque T7, rear-wheel drive torque T6 (N m)
+#: input names: roll torque T4, steer torque T7, rear-wheel drive torque T6 (N m; about the
+#: axle, which points right: a negative drive torque drives the bicycle forward)
 TORQUES = ("roll", "steer", "drive")
 #: terminal events: roll (state 3) reaching fall_angle, steer (state 5) reaching steer_limit
 _EVENTS = np.array([3, 5], dtype=np.int64)
@@ -174,16 +175,19 @@ def simulate_whipple(
     return data if as_arrays else data.to_dataset()
 
 
-def whipple_run_data(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, prog, run: dict
-                     ) -> RunData:
+def whipple_run_data(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, prog, run: dict,
+                     tau: np.ndarray | None = None) -> RunData:
     """Every output over ``time`` from sampled integrator states Y (see
-    :data:`robi.whipple.nonlinear.STATE`) at times T (s)."""
+    :data:`robi.whipple.nonlinear.STATE`) at times T (s); torques (roll, steer, drive; N m) from
+    the inputs unless ``tau`` gives them per sample."""
     m = T.shape[0]
-    slots = np.zeros((m, 6))  # the inputs' view: (lean, steer, wheel, their rates)
-    slots[:, 0], slots[:, 1], slots[:, 2] = Y[:, 3], Y[:, 5], Y[:, 4]
-    slots[:, 3], slots[:, 4], slots[:, 5] = Y[:, 7], Y[:, 9], Y[:, 8]
-    tau = np.zeros((m, 3))
-    integrator.torques_batch(T, slots, _prog_tuple(prog), tau)  # (lean, steer, wheel) slots
+    if tau is None:
+        slots = np.zeros((m, 6))  # the inputs' view: (lean, steer, wheel, their rates)
+        slots[:, 0], slots[:, 1], slots[:, 2] = Y[:, 3], Y[:, 5], Y[:, 4]
+        slots[:, 3], slots[:, 4], slots[:, 5] = Y[:, 7], Y[:, 9], Y[:, 8]
+        tau = np.zeros((m, 3))
+        integrator.torques_batch(T, slots, _prog_tuple(prog), tau)  # (lean, steer, wheel)
+    tau = np.ascontiguousarray(tau, dtype=float)
     kernel_T = np.ascontiguousarray(tau[:, [0, 2, 1]])  # (T4, T6, T7)
     q, u, ud = np.zeros((m, 8)), np.zeros((m, 8)), np.zeros((m, 8))
     energy, points = np.zeros((m, 3)), np.zeros((m, 5, 3))
