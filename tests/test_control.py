@@ -173,3 +173,42 @@ def test_bad_controllers_are_refused_by_name():
         Controller(np.zeros((3, 5)), period=2.0)
     with pytest.raises(ValueError, match="actuator"):
         pid(1.0, actuator="pedal")
+
+
+def test_control_study_and_report(tmp_path, bike):
+    import xarray as xr
+
+    from robi.control_study import ControlOptions, run_control_study, write_control_report
+
+    opt = ControlOptions(speeds=(2.0, 5.0), models=("robi", "whipple"),
+                         controllers=("lqr", "pid"), bisections=2)
+    ds = run_control_study(bike, opt)
+    assert ds.region_of_attraction.dims == ("model", "rider", "controller", "speed")
+    # LQR stabilises ROBI at every speed, rider off and on; the open loop is unstable
+    assert float(ds.closed_loop_real.sel(model="robi", controller="lqr").max()) < 0
+    assert float(ds.open_loop_real.sel(model="robi").max()) > 0
+    roa = ds.region_of_attraction.sel(model="robi", controller="lqr")
+    assert float(roa.min()) >= math.radians(10.0)  # at least the tested 10°
+    assert np.all(ds.peak_torque.sel(actuator="wheel") == 0)  # no speed hold asked
+    assert np.all(ds.energy > 0)
+    path = write_control_report(ds, tmp_path, bike, opt)
+    text = path.read_text(encoding="utf-8")
+    assert "Region of attraction" in text and text.count("data:image/png;base64") == 4
+    with xr.open_dataset(tmp_path / "control.nc") as back:
+        assert back.region_of_attraction.attrs["units"] == "rad"
+
+
+def test_control_cli(tmp_path):
+    from typer.testing import CliRunner
+
+    from robi.cli import app
+
+    runner = CliRunner()
+    r = runner.invoke(app, ["control", "--speeds", "3", "--models", "whipple", "--controllers",
+                            "lqr", "--bisections", "1", "-o", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "control.html").exists()
+    r = runner.invoke(app, ["control", "--speeds", "-1"])
+    assert r.exit_code == 2 and "speeds > 0 m/s" in r.output
+    r = runner.invoke(app, ["control", "--controllers", "magic", "-o", str(tmp_path)])
+    assert r.exit_code == 2 and "allowed: lqr, scheduled, pid" in r.output

@@ -301,13 +301,13 @@ def compare(
     typer.echo(f"wrote {out.with_suffix('.csv')}, {png}")
 
 
-def _speeds(name: str, text: str) -> tuple[float, ...]:
+def _speeds(name: str, text: str, what: str = "wheel rates > 0 rad/s") -> tuple[float, ...]:
     try:
         values = tuple(float(s) for s in text.split(",") if s.strip())
     except ValueError:
         values = ()
     if not values or not all(math.isfinite(v) and v > 0 for v in values):
-        _fail(ValueError(f"{name} = {text!r}: allowed: comma-separated wheel rates > 0 rad/s"))
+        _fail(ValueError(f"{name} = {text!r}: allowed: comma-separated {what}"))
     return values
 
 
@@ -458,6 +458,42 @@ def whipple_run(
     typer.echo(f"{a['message']} ({len(time)} samples to t = {float(time[-1]):.4f} s; final roll "
                f"{float(ds['lean'][-1]):.4g} rad, speed {float(ds['speed'][-1]):.4g} m/s)")
     typer.echo("wrote " + ", ".join(str(p) for p in written))
+
+
+@app.command()
+def control(
+    bicycle: BicycleOpt = "robi-components",
+    speeds: Annotated[str, typer.Option(help="forward speeds (m/s), comma-separated")] = (
+        "1,2,3,4,5,6,8"),
+    design_speed: Annotated[float, _num("LQR design speed (m/s)")] = 3.0,
+    models: Annotated[str, typer.Option(help="robi, whipple or both (comma-separated)")] = (
+        "robi,whipple"),
+    controllers: Annotated[str, typer.Option(help="lqr, scheduled, pid (comma-separated)")] = (
+        "lqr,scheduled,pid"),
+    rider_mass: Annotated[float, _num("rider mass for the rider-on cases (kg)")] = 50.5,
+    bisections: Annotated[int, typer.Option(help="bisection steps of the region of attraction",
+                                            min=1, max=30)] = 7,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path("control"),
+) -> None:
+    """Controllers compared: closed-loop eigenvalues, region of attraction, torque and energy
+    against speed, rider off and on, ROBI and Whipple; writes control.html and control.nc."""
+    from robi.control_study import ControlOptions, run_control_study, write_control_report
+
+    try:
+        opt = ControlOptions(speeds=_speeds("--speeds", speeds, "speeds > 0 m/s"),
+                             design_speed=design_speed,
+                             models=tuple(m.strip() for m in models.split(",") if m.strip()),
+                             controllers=tuple(c.strip() for c in controllers.split(",")
+                                               if c.strip()),
+                             rider_mass=rider_mass, bisections=bisections)
+        bike = _bicycle(bicycle)
+        res = run_control_study(bike, opt)
+        report = write_control_report(res, out, bike, opt)
+    except ValueError as exc:
+        _fail(exc)
+    except OSError as exc:
+        _fail(ValueError(f"cannot write output: {exc}"))
+    typer.echo(f"wrote {report} and {out / 'control.nc'}")
 
 
 @app.command()

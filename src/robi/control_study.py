@@ -1,0 +1,308 @@
+"""The controllers compared: closed-loop eigenvalues, region of attraction, torque and energy,
+against speed, with and without the rider, for ROBI and the Whipple bicycle (``robi control``).
+
+* **closed-loop eigenvalues** (1/s): of the linearised closed loop at each speed
+  (:func:`robi.control.closed_loop_eigenvalues`), beside the open loop's;
+* **region of attraction along lean** (rad): the largest initial lean (all else upright) from
+  which the controlled *nonlinear* bicycle is back within ``tolerance`` (0.5°) of upright after
+  ``recover_time`` (5 s) and stays there to the end of the run, found by bisection;
+* **peak torque** (N m) per actuator and **actuator energy** ∫ Σ|u_i q̇_i| dt (J) from a 10°
+  start;
+* **a push**: the time history of recovering from a lateral push (a lean-torque pulse) at the
+  design speed.
+
+Controllers: ``lqr`` (designed at ``design_speed`` with the model's defaults), ``scheduled``
+(LQR at every speed of the study, interpolated) and ``pid`` (ROBI: PID on lean through the lean
+torque; Whipple: PD steer-into-the-fall).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import math
+import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from matplotlib.figure import Figure
+
+from robi.bicycle import Bicycle
+from robi.control import (
+    Plant,
+    closed_loop_eigenvalues,
+    gain_scheduled,
+    lqr,
+    pid,
+    simulate_controlled,
+)
+
+__all__ = ["CONTROLLERS", "ControlOptions", "controller_for", "run_control_study",
+           "write_control_report"]
+
+CONTROLLERS = ("lqr", "scheduled", "pid")
+PID_GAINS = {"robi": {"kp": -2000.0, "kd": -300.0, "ki": -3000.0, "actuator": "lean"},
+             "whipple": {"kp": 40.0, "kd": 20.0, "actuator": "steer"}}
+
+
+@dataclass(frozen=True)
+class ControlOptions:
+    """What :func:`run_control_study` computes (SI units, rad)."""
+
+    speeds: tuple[float, ...] = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
+    design_speed: float = 3.0
+    models: tuple[str, ...] = ("robi", "whipple")
+    controllers: tuple[str, ...] = CONTROLLERS
+    rider_mass: float = 50.5
+    recover_time: float = 5.0
+    tolerance: float = math.radians(0.5)
+    lean_max: float = 1.0
+    bisections: int = 7
+    start_lean: float = math.radians(10.0)
+    push: float = 100.0  # N m of lean torque for 0.1 s at t = 1 s
+
+    def __post_init__(self) -> None:
+        if not self.speeds or any(not (0 < v <= 50) for v in self.speeds):
+            raise ValueError(f"speeds = {self.speeds!r}: allowed: speeds in (0, 50] m/s")
+        for c in self.controllers:
+            if c not in CONTROLLERS:
+                raise ValueError(f"controllers: {c!r}; allowed: {', '.join(CONTROLLERS)}")
+        for m in self.models:
+            if m not in ("robi", "whipple"):
+                raise ValueError(f"models: {m!r}; allowed: robi, whipple")
+        if self.rider_mass <= 0:
+            raise ValueError(f"rider_mass = {self.rider_mass!r}: allowed: a mass > 0 kg")
+
+
+def controller_for(name: str, plant: Plant, options: ControlOptions):
+    """The named controller for a plant."""
+    if name == "lqr":
+        return lqr(plant, options.design_speed)
+    if name == "scheduled":
+        speeds = sorted(set(options.speeds) | {options.design_speed})
+        return gain_scheduled(plant, speeds) if len(speeds) > 1 else lqr(plant, speeds[0])
+    g = PID_GAINS[plant.model]
+    return pid(g["kp"], g["kd"], g.get("ki", 0.0), actuator=g["actuator"])
+
+
+def _recovers(plant, ctrl, v, lean0, opt: ControlOptions) -> bool:
+    ds = simulate_controlled(plant, ctrl, opt.recover_time + 1.0, v, lean0=lean0,
+                             output_dt=0.02, as_arrays=True)
+    t, lean = ds["time"], ds["lean"]
+    return ds.attrs["status"] == 0 and bool(np.max(np.abs(lean[t >= opt.recover_time]))
+                                            <= opt.tolerance)
+
+
+def _region(plant, ctrl, v, opt: ControlOptions) -> float:
+    if not _recovers(plant, ctrl, v, 1e-3, opt):
+        return 0.0
+    if _recovers(plant, ctrl, v, opt.lean_max, opt):
+        return opt.lean_max
+    lo, hi = 1e-3, opt.lean_max
+    for _ in range(opt.bisections):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _recovers(plant, ctrl, v, mid, opt) else (lo, mid)
+    return lo
+
+
+def _effort(plant, ctrl, v, opt: ControlOptions) -> tuple[np.ndarray, float]:
+    ds = simulate_controlled(plant, ctrl, opt.recover_time + 1.0, v, lean0=opt.start_lean,
+                             output_dt=0.005, as_arrays=True)
+    u = np.asarray(ds["control_torque"])
+    wheel = "wheel_rate" if plant.model == "robi" else "rear_wheel_rate"
+    rates = np.column_stack([ds["lean_rate"], ds["steer_rate"], ds[wheel]])
+    power = np.abs(u * rates).sum(axis=1)
+    t = ds["time"]
+    energy = float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
+    return np.abs(u).max(axis=0), energy
+
+
+def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
+                      workers: int | None = None) -> xr.Dataset:
+    """Every quantity of the module docstring on a grid (model, rider, controller, speed)."""
+    opt = options or ControlOptions()
+    riders = {"off": bicycle.without_rider(), "on": bicycle.without_rider().with_rider(
+        mass=opt.rider_mass)}
+    speeds = np.asarray(opt.speeds, float)
+    shape = (len(opt.models), 2, len(opt.controllers), len(speeds))
+    cl = np.full((*shape, 5), np.nan, complex)
+    ol = np.full((len(opt.models), 2, len(speeds), 4), np.nan, complex)
+    roa = np.full(shape, np.nan)
+    peak = np.full((*shape, 3), np.nan)
+    energy = np.full(shape, np.nan)
+    tasks = []
+    for a, model in enumerate(opt.models):
+        for b, (_, bike) in enumerate(riders.items()):
+            plant = Plant(bike, model)
+            for s, v in enumerate(speeds):
+                A, _ = plant.linear(v)
+                ev = np.linalg.eigvals(A)
+                ol[a, b, s] = ev[np.lexsort((ev.imag, ev.real))]
+            for c, name in enumerate(opt.controllers):
+                ctrl = controller_for(name, plant, opt)
+                for s, v in enumerate(speeds):
+                    ev = closed_loop_eigenvalues(plant, ctrl, v)
+                    cl[a, b, c, s, :ev.size] = ev
+                    tasks.append(((a, b, c, s), plant, ctrl, v))
+
+    def work(task):
+        idx, plant, ctrl, v = task
+        return idx, _region(plant, ctrl, v, opt), *_effort(plant, ctrl, v, opt)
+
+    with ThreadPoolExecutor(workers or max(1, os.cpu_count() or 1)) as pool:
+        for idx, r, p, e in pool.map(work, tasks):  # the compiled loop releases the GIL
+            roa[idx], peak[idx], energy[idx] = r, p, e
+    dims = ("model", "rider", "controller", "speed")
+    ds = xr.Dataset(
+        {
+            "closed_loop_real": ((*dims, "mode"), cl.real, {"units": "1/s", "long_name":
+                                 "closed-loop eigenvalue, real part"}),
+            "closed_loop_imag": ((*dims, "mode"), cl.imag, {"units": "1/s", "long_name":
+                                 "closed-loop eigenvalue, imaginary part"}),
+            "open_loop_real": (("model", "rider", "speed", "open_mode"), ol.real,
+                               {"units": "1/s", "long_name": "open-loop eigenvalue, real part"}),
+            "region_of_attraction": (dims, roa, {"units": "rad", "long_name":
+                                     "largest initial lean recovered"}),
+            "peak_torque": ((*dims, "actuator"), peak, {"units": "N m", "long_name":
+                            f"peak torque from {math.degrees(opt.start_lean):g}° of lean"}),
+            "energy": (dims, energy, {"units": "J", "long_name": "actuator energy ∫Σ|u q̇|dt "
+                       f"from {math.degrees(opt.start_lean):g}° of lean"}),
+        },
+        coords={"model": list(opt.models), "rider": ["off", "on"],
+                "controller": list(opt.controllers),
+                "speed": ("speed", speeds, {"units": "m/s", "long_name": "forward speed"}),
+                "actuator": ["lean", "steer", "wheel"]},
+        attrs={"bicycle_name": bicycle.name, "bicycle_toml": bicycle.to_toml(),
+               **{k: (str(v) if isinstance(v, tuple) else v) for k, v in asdict(opt).items()}},
+    )
+    return ds
+
+
+def _png(fig) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str, str]:
+    figs = {}
+    models, v = list(ds.model.values), ds.speed.values
+    styles = {"off": "-", "on": "--"}
+    fig = Figure(figsize=(11, 4))
+    for k, model in enumerate(models):
+        ax = fig.add_subplot(1, len(models), k + 1)
+        for rider in ("off", "on"):
+            ax.plot(v, ds.open_loop_real.sel(model=model, rider=rider).max("open_mode"),
+                    "k" + styles[rider], label=f"open loop, rider {rider}")
+            for c in ds.controller.values:
+                ax.plot(v, ds.closed_loop_real.sel(model=model, rider=rider, controller=c)
+                        .max("mode"), styles[rider], label=f"{c}, rider {rider}")
+        ax.axhline(0, color="grey", lw=0.8)
+        ax.set(title=model, xlabel="speed v / (m/s)", ylabel="largest Re λ / (1/s)")
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    figs["closed-loop eigenvalues against speed"] = _png(fig)
+    fig = Figure(figsize=(11, 4))
+    for k, model in enumerate(models):
+        ax = fig.add_subplot(1, len(models), k + 1)
+        for rider in ("off", "on"):
+            for c in ds.controller.values:
+                ax.plot(v, np.degrees(ds.region_of_attraction.sel(model=model, rider=rider,
+                                                                  controller=c)),
+                        styles[rider] + "o", ms=3, label=f"{c}, rider {rider}")
+        ax.set(title=model, xlabel="speed v / (m/s)", ylabel="largest lean recovered / deg")
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    figs["region of attraction along lean"] = _png(fig)
+    fig = Figure(figsize=(11, 4))
+    for k, model in enumerate(models):
+        ax = fig.add_subplot(1, len(models), k + 1)
+        for rider in ("off", "on"):
+            for c in ds.controller.values:
+                ax.plot(v, ds.energy.sel(model=model, rider=rider, controller=c),
+                        styles[rider] + "o", ms=3, label=f"{c}, rider {rider}")
+        ax.set(title=model, xlabel="speed v / (m/s)", ylabel="actuator energy / J",
+               yscale="log")
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    figs["actuator energy from 10° of lean"] = _png(fig)
+    fig = Figure(figsize=(11, 6))
+    for k, model in enumerate(models):
+        plant = Plant(bicycle.without_rider(), model)
+        ax = fig.add_subplot(2, len(models), k + 1)
+        ax2 = fig.add_subplot(2, len(models), len(models) + k + 1)
+        for c in ds.controller.values:
+            run = simulate_controlled(plant, controller_for(str(c), plant, opt), 6.0,
+                                      opt.design_speed, disturbances={
+                                          "lean": f"pulse:amplitude={opt.push},period=100,"
+                                                  "width=0.1,start=1"}, as_arrays=True)
+            ax.plot(run["time"], np.degrees(run["lean"]), label=str(c))
+            u = np.asarray(run["control_torque"])
+            ax2.plot(run["time"], u[:, 0], label=f"{c}: lean torque")
+            ax2.plot(run["time"], u[:, 1], ":", label=f"{c}: steer torque")
+        ax.set(title=f"{model}: push of {opt.push:g} N m for 0.1 s at 1 s, "
+               f"{opt.design_speed:g} m/s", ylabel="lean / deg")
+        ax2.set(xlabel="time t / s", ylabel="controller torque / N m")
+        for a in (ax, ax2):
+            a.legend(fontsize=7)
+            a.grid(alpha=0.3)
+    fig.tight_layout()
+    figs["recovery from a lateral push"] = _png(fig)
+    return figs
+
+
+def _table(ds: xr.Dataset, model: str) -> str:
+    rows = ["<table><tr><th>speed / (m/s)</th>" + "".join(
+        f"<th>{c}, rider {r}: ROA / deg</th>" for r in ("off", "on")
+        for c in ds.controller.values) + "</tr>"]
+    roa = np.degrees(ds.region_of_attraction.sel(model=model))
+    for s, v in enumerate(ds.speed.values):
+        cells = "".join(f"<td>{float(roa.sel(rider=r, controller=c)[s]):.1f}</td>"
+                        for r in ("off", "on") for c in ds.controller.values)
+        rows.append(f"<tr><td>{v:g}</td>{cells}</tr>")
+    return "".join(rows) + "</table>"
+
+
+def write_control_report(ds: xr.Dataset, folder: str | Path, bicycle: Bicycle,
+                         options: ControlOptions | None = None) -> Path:
+    """Write ``control.html`` (figures embedded) and ``control.nc``; the report's path."""
+    opt = options or ControlOptions()
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    out = ds.copy()
+    out.to_netcdf(folder / "control.nc.tmp", engine="h5netcdf")
+    (folder / "control.nc.tmp").replace(folder / "control.nc")
+    figs = _figures(ds, bicycle, opt)
+    doc = html.escape(" ".join((__doc__ or "").split("\n\n", 1)[1].split()))
+    parts = ["<!doctype html><html><head><meta charset='utf-8'>",
+             f"<title>ROBI control: {html.escape(ds.attrs['bicycle_name'])}</title>",
+             "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
+             "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 7px;"
+             "text-align:right}img{max-width:100%}</style></head><body>",
+             f"<h1>Balancing bicycle {html.escape(ds.attrs['bicycle_name'])}</h1>",
+             "<p>The thesis' future work: a controller balances the bicycle with lean, steer and "
+             "speed torques. ROBI (no ground contact) is balanced with lean and steer torque; "
+             "the Whipple bicycle with steer torque alone, as a rider does.</p>",
+             f"<p><b>Definitions.</b> {doc}</p>"]
+    for model in ds.model.values:
+        parts += [f"<h2>Region of attraction: {html.escape(str(model))}</h2>",
+                  _table(ds, str(model))]
+    for title, data in figs.items():
+        parts.append(f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' "
+                     f"src='data:image/png;base64,{data}'>")
+    parts += ["<h2>Parameters used</h2>",
+              "<pre>" + html.escape("\n".join(f"{k} = {v}" for k, v in asdict(opt).items()))
+              + "</pre>", f"<pre>{html.escape(ds.attrs['bicycle_toml'])}</pre>",
+              "</body></html>"]
+    path = folder / "control.html"
+    tmp = path.with_name("control.html.tmp")
+    tmp.write_text("\n".join(parts), encoding="utf-8")
+    tmp.replace(path)
+    return path
