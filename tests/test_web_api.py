@@ -196,3 +196,24 @@ def test_links_only_bicycles_and_cuboid_riders_from_json(client):
     thesis["rider"] = {"mass": 50.5, "size": [0.3, 0.35, 0.48], "position": [0.3, 0.0, 1.15]}
     props = client.post("/api/bicycle/properties", json={"bicycle": thesis}).json()
     assert props["rider_mass"] == pytest.approx(50.5)
+
+
+def test_controller_design_and_a_controlled_run(client, components):
+    d = client.post("/api/control/design", json={"bicycle": components, "model": "whipple",
+                                                 "speed": 2.5}).json()
+    assert d["stable"] and max(d["open_loop"]["real"]) > 0 and len(d["gains"]) == 3
+    r = client.post("/api/runs", json={
+        "bicycle": components, "model": "whipple", "initial": {"speed": 2.5, "lean0": 0.17},
+        "controller": {"kind": "lqr", "limits": [1e9, 20.0, 1e9]},
+        "torques": {"lean": "pulse:amplitude=50,period=100,width=0.1,start=5"}})
+    row = _wait(client, r.json()["id"])
+    assert row["status"] == "done", row["message"]
+    data = client.get(f"/api/runs/{row['id']}/data").json()["variables"]
+    steer = [u[1] for u in data["control_torque"]["values"]]
+    assert max(abs(x) for x in steer) <= 20.0 + 1e-9
+    assert abs(data["lean"]["values"][-1]) < 0.01
+    assert max(u[0] for u in data["disturbance_torque"]["values"]) == pytest.approx(50.0)
+    bad = client.post("/api/runs", json={"bicycle": components,
+                                         "controller": {"kind": "lqr", "limits": [1, -1, 1]}})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][:2] == ["body",
+                                                                            "controller"]

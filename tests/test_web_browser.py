@@ -158,3 +158,19 @@ def test_a_bad_torque_is_refused_beside_its_field(page):
     msg.wait_for(timeout=20_000)
     assert "not allowed" in msg.inner_text()
     page.fill("input[data-run='torques.lean']", "0")
+
+
+def test_a_controller_keeps_the_whipple_bicycle_up(page):
+    page.select_option("#model", "whipple")
+    page.fill("input[data-run='initial.speed']", "2.5")
+    page.fill("input[data-run='initial.lean0']", "0.1745")
+    page.select_option("[data-ctrl='kind']", "lqr")
+    page.click("#design")
+    page.wait_for_selector("#design-out[data-stable='true']", timeout=20_000)
+    assert "closed-loop eigenvalues" in page.inner_text("#design-out")
+    n = int(page.get_attribute("body", "data-plotted"))
+    _run(page, n + 1)
+    lean = _trace(page, "lean")
+    assert abs(lean[0]) == pytest.approx(0.1745, abs=1e-6) and np.max(np.abs(lean[-50:])) < 0.01
+    assert "controller torques" in page.get_attribute("#plot-grid", "data-panels")
+    assert not page.errors

@@ -82,7 +82,29 @@ function runRequest(): Record<string, unknown> {
     req[group] ??= {};
     req[group][key] = group === "torques" || el instanceof HTMLSelectElement ? el.value : parseValue(el.value);
   });
+  req.controller = controllerSpec();
   return req;
+}
+
+function controllerSpec(): Record<string, unknown> {
+  const spec: Record<string, unknown> = {};
+  document.querySelectorAll<HTMLInputElement | HTMLSelectElement>("[data-ctrl]").forEach((el) => {
+    const key = el.dataset.ctrl!;
+    if (el instanceof HTMLSelectElement) spec[key] = el.value;
+    else if (el.value.trim() !== "") spec[key] = parseValue(el.value);
+  });
+  const limits = [...document.querySelectorAll<HTMLInputElement>("[data-ctrl-limit]")].map((el) => el.value.trim());
+  if (limits.some((v) => v !== "")) spec.limits = limits.map((v) => (v === "" ? 1e9 : parseValue(v)));
+  return spec;
+}
+
+function runSpeed(): number | string {
+  const model = ($("model") as HTMLSelectElement).value;
+  const get = (k: string) => (document.querySelector(`[data-run="initial.${k}"]`) as HTMLInputElement).value;
+  if (model === "whipple") return parseValue(get("speed"));
+  const omega = Number(get("omega0"));
+  const R = Number(form.value?.geometry?.wheel_radius ?? 0.355);
+  return Math.abs(omega * R) || 1.0;
 }
 
 function showRunErrors(e: unknown): void {
@@ -91,10 +113,20 @@ function showRunErrors(e: unknown): void {
   box.textContent = "";
   if (!(e instanceof ApiError) || e.status !== 422) { box.textContent = String(e instanceof Error ? e.message : e); return; }
   const rest: string[] = [];
+  for (const f of e.fields().filter((x) => x.loc[0] === "controller")) {
+    const el = document.querySelector(`[data-ctrl="${f.loc[1]}"]`) ?? document.querySelector("[data-ctrl-limit='0']");
+    if (el) {
+      el.classList.add("invalid");
+      const span = document.createElement("span");
+      span.className = "field-error";
+      span.textContent = f.msg.replace(/^Value error, /, "");
+      el.parentElement!.appendChild(span);
+    }
+  }
   const bicycleErrors = e.fields().filter((f) => f.loc[0] === "bicycle");
   if (bicycleErrors.length) rest.push(...form.showErrors(bicycleErrors).map((m) => `bicycle: ${m}`));
   for (const f of e.fields()) {
-    if (f.loc[0] === "bicycle") continue;
+    if (f.loc[0] === "bicycle" || f.loc[0] === "controller") continue;
     const el = document.querySelector(`[data-run="${f.loc.slice(0, 2).join(".")}"]`);
     const msg = f.msg.replace(/^Value error, /, "");
     if (el) {
@@ -270,6 +302,25 @@ async function main(): Promise<void> {
   });
   $("model").addEventListener("change", () => document.body.classList.toggle("whipple", ($("model") as HTMLSelectElement).value === "whipple"));
   $("run").addEventListener("click", startRun);
+  const pidOnly = () => document.body.classList.toggle("pid", (document.querySelector("[data-ctrl='kind']") as HTMLSelectElement).value === "pid");
+  document.querySelector("[data-ctrl='kind']")!.addEventListener("change", pidOnly);
+  pidOnly();
+  $("design").addEventListener("click", async () => {
+    const out = $("design-out");
+    const spec = controllerSpec();
+    if (spec.kind === "none") spec.kind = "lqr";
+    try {
+      const speed = (spec.design_speed as number | undefined) ?? runSpeed();
+      const d = await api<{ name: string; gains: number[][]; closed_loop: { real: number[]; imag: number[] }; open_loop: { real: number[] }; stable: boolean }>(
+        "/api/control/design", { bicycle: form.value, model: ($("model") as HTMLSelectElement).value, controller: spec, speed });
+      const fmt = (v: number) => v.toFixed(3).padStart(9);
+      out.textContent = `${d.name}\nK (rows lean, steer, wheel torque; columns lean, steer, rates, ∫lean):\n` +
+        d.gains.map((r) => r.map(fmt).join(" ")).join("\n") +
+        `\nclosed-loop eigenvalues / (1/s): ${d.closed_loop.real.map((r, i) => `${r.toFixed(3)}${d.closed_loop.imag[i] ? (d.closed_loop.imag[i] > 0 ? "+" : "") + d.closed_loop.imag[i].toFixed(3) + "i" : ""}`).join(", ")}` +
+        `\n${d.stable ? "stable" : "NOT stable"}; open-loop largest Re λ ${Math.max(...d.open_loop.real).toFixed(3)} 1/s`;
+      out.dataset.stable = String(d.stable);
+    } catch (e) { out.textContent = e instanceof ApiError ? e.fields().map((f) => `${f.loc.join(".")}: ${f.msg}`).join("\n") || e.message : String(e); }
+  });
   $("cancel").addEventListener("click", () => { if (state.running) api(`/api/runs/${state.running}/cancel`, {}); });
   $("play").addEventListener("click", play);
   $("scrub").addEventListener("input", () => { view.show(Number(($("scrub") as HTMLInputElement).value)); updateClock(); });

@@ -11,6 +11,7 @@ const PANELS: Panel[] = [
   { title: "speed", unit: "m/s", series: ["speed"] },
   { title: "lean and steer rates", unit: "rad/s", series: ["lean_rate", "steer_rate"] },
   { title: "input torques", unit: "N m", series: ["torque"], perColumn: true },
+  { title: "controller torques", unit: "N m", series: ["control_torque"], perColumn: true },
   { title: "inertial terms D q̈", unit: "N m", series: ["inertial"], perColumn: true },
   { title: "gravity terms c", unit: "N m", series: ["gravity"], perColumn: true },
   { title: "Coriolis & centrifugal h", unit: "N m", series: ["coriolis"], perColumn: true },

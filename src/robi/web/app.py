@@ -26,6 +26,7 @@ from robi.web.jobs import Jobs, QueueFull
 from robi.web.schemas import (
     LIMITS,
     BicycleBody,
+    DesignRequest,
     RunRequest,
     StabilityRequest,
     TomlBody,
@@ -317,6 +318,24 @@ def create_app(data_dir: str | Path, workers: int | None = None,
             out[key] = v if math.isfinite(v) else None
         out["explanation"] = EXPLANATION
         return out
+
+    @app.post("/api/control/design", tags=["analysis"])
+    def design(body: DesignRequest) -> dict:
+        """A controller at a speed (m/s): its gain matrix K (rows lean, steer, wheel torque;
+        columns lean, steer, lean rate, steer rate, lean integral) and the closed-loop and
+        open-loop eigenvalues (1/s) of the linearised bicycle."""
+        from robi import control
+        from robi.web.jobs import build_controller
+
+        plant = control.Plant(body.bicycle, body.model)
+        ctrl = build_controller(body.controller, plant, body.speed)
+        ev = control.closed_loop_eigenvalues(plant, ctrl, body.speed)
+        A, _ = plant.linear(body.speed)
+        ol = np.linalg.eigvals(A)
+        return {"name": ctrl.name, "gains": _finite_list(ctrl.gain_at(body.speed)),
+                "closed_loop": {"real": _finite_list(ev.real), "imag": _finite_list(ev.imag)},
+                "open_loop": {"real": _finite_list(ol.real), "imag": _finite_list(ol.imag)},
+                "stable": bool(np.all(ev.real < 0))}
 
     @app.get("/api/limits", tags=["analysis"])
     def limits() -> dict:

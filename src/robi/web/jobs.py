@@ -14,7 +14,9 @@ import time
 import uuid
 from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+
+import numpy as np
 
 from robi.web.schemas import LIMITS, RunRequest
 from robi.web.store import RunStore
@@ -150,6 +152,8 @@ class Jobs:
     def _simulate(req: RunRequest, progress):
         s, i = req.solver, req.initial
         bicycle = req.bicycle
+        if req.controller.kind != "none":
+            return _controlled(req, progress)
         if req.model == "whipple":
             from robi.whipple.convert import benchmark_from_bicycle
             from robi.whipple.nonlinear import WhippleBicycle
@@ -189,6 +193,47 @@ class Jobs:
     def _release(self, job: _Job) -> None:
         with self._lock:
             self.active.pop(job.id, None)
+
+
+def build_controller(spec, plant, speed: float):
+    """The :class:`robi.control.Controller` a request's controller spec names."""
+    from robi import control
+
+    design = spec.design_speed or max(abs(speed), 0.1)
+    if spec.kind == "lqr":
+        ctrl = control.lqr(plant, design)
+    elif spec.kind == "scheduled":
+        top = max(design, abs(speed)) * 2.0
+        ctrl = control.gain_scheduled(plant, np.linspace(0.5, top, 8))
+    else:
+        ctrl = control.pid(spec.kp, spec.kd, spec.ki, actuator=spec.actuator)
+    ctrl = replace(ctrl, period=spec.period)
+    if spec.limits is not None:
+        ctrl = ctrl.with_limits(limits=spec.limits)
+    if spec.speed_hold is not None:
+        ctrl = ctrl.with_speed_hold(spec.speed_hold, kp=20.0, ki=10.0)
+    return ctrl
+
+
+def _controlled(req: RunRequest, progress):
+    """A run under a controller (:func:`robi.control.simulate_controlled`); the torque inputs
+    are its disturbances."""
+    from robi import control
+
+    s, i = req.solver, req.initial
+    plant = control.Plant(req.bicycle, req.model)
+    speed = i.speed if req.model == "whipple" else i.omega0 * req.bicycle.geometry.wheel_radius
+    ctrl = build_controller(req.controller, plant, speed)
+    progress(0.0)
+    data = control.simulate_controlled(
+        plant, ctrl, s.t_end, speed, i.lean0, i.steer0, i.lean_rate0, i.steer_rate0,
+        disturbances=req.torques.as_inputs(), method=s.method, rtol=s.rtol, atol=s.atol,
+        fall_angle=s.fall_angle, output_dt=s.output_dt, max_steps=LIMITS["max_steps"],
+        as_arrays=True)
+    data.attrs["bicycle_toml"] = req.bicycle.to_toml()
+    data.attrs["bicycle_name"] = req.bicycle.name
+    data.attrs.setdefault("omega0", i.omega0)
+    return data
 
 
 def _summary(data, wall: float) -> dict:

@@ -14,8 +14,8 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from robi.bicycle import Bicycle
 from robi.inputs import InputError, compile_inputs
 
-__all__ = ["LIMITS", "BicycleBody", "Initial", "RunRequest", "Solver", "StabilityRequest",
-           "TomlBody", "Torques"]
+__all__ = ["LIMITS", "BicycleBody", "ControllerSpec", "DesignRequest", "Initial", "RunRequest",
+           "Solver", "StabilityRequest", "TomlBody", "Torques"]
 
 #: request limits (SI units)
 LIMITS = {"t_end_s": 120.0, "output_points": 100_000, "max_steps": 2_000_000,
@@ -135,6 +135,31 @@ class Solver(BaseModel):
         return self
 
 
+class ControllerSpec(BaseModel):
+    """A controller for the run (:mod:`robi.control`); its torques add to the inputs."""
+
+    model_config = STRICT
+    kind: Literal["none", "lqr", "scheduled", "pid"] = "none"
+    design_speed: float | None = Field(None, gt=0.0, le=50.0,
+                                       description="LQR design speed (m/s); default: the run's")
+    kp: float = Field(0.0, ge=-1e6, le=1e6, description="PID: N m/rad")
+    kd: float = Field(0.0, ge=-1e6, le=1e6, description="PID: N m s/rad")
+    ki: float = Field(0.0, ge=-1e6, le=1e6, description="PID: N m/(rad s)")
+    actuator: Literal["lean", "steer", "wheel"] = "steer"
+    limits: tuple[float, float, float] | None = Field(
+        None, description="saturation per actuator (lean, steer, wheel), N m")
+    speed_hold: float | None = Field(None, ge=-50.0, le=50.0,
+                                     description="hold this speed (m/s) with the wheel torque")
+    period: float = Field(0.002, ge=1e-4, le=0.1, description="sampling period (s)")
+
+    @field_validator("limits")
+    @classmethod
+    def _positive(cls, v):
+        if v is not None and not all(x > 0 and math.isfinite(x) for x in v):
+            raise ValueError("limits: allowed: three torques > 0 N m")
+        return v
+
+
 class RunRequest(BaseModel):
     """One simulation: a bicycle, a model, a start, torque inputs and solver settings."""
 
@@ -145,6 +170,7 @@ class RunRequest(BaseModel):
     initial: Initial = Initial()
     torques: Torques = Torques()
     solver: Solver = Solver()
+    controller: ControllerSpec = ControllerSpec()
 
     @field_validator("name")
     @classmethod
@@ -152,6 +178,16 @@ class RunRequest(BaseModel):
         if not v.isprintable():
             raise ValueError("name: allowed: printable text")
         return v
+
+
+class DesignRequest(BaseModel):
+    """Design a controller at a speed: gains and closed-loop eigenvalues."""
+
+    model_config = STRICT
+    bicycle: WebBicycle
+    model: Literal["robi", "whipple"] = "robi"
+    controller: ControllerSpec = ControllerSpec(kind="lqr")
+    speed: float = Field(3.0, gt=0.0, le=50.0, description="m/s")
 
 
 class StabilityRequest(BaseModel):
