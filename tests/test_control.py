@@ -212,3 +212,23 @@ def test_control_cli(tmp_path):
     assert r.exit_code == 2 and "speeds > 0 m/s" in r.output
     r = runner.invoke(app, ["control", "--controllers", "magic", "-o", str(tmp_path)])
     assert r.exit_code == 2 and "allowed: lqr, scheduled, pid" in r.output
+
+
+def test_controllers_plug_into_both_simulations(bike):
+    from robi import RobiModel, simulate
+    from robi.whipple.nonlinear import WhippleBicycle
+    from robi.whipple.simulate import simulate_whipple
+
+    model = RobiModel(bike)
+    ctrl = lqr(Plant(bike, "robi"), 5.0)
+    ds = simulate(model, 6.0, 5.0 / model.wheel_radius, lean0=TEN_DEG, controller=ctrl,
+                  torques={"steer": 0.0}, as_arrays=True)
+    assert _recovers(ds)
+    whipple = WhippleBicycle()  # the benchmark bicycle, from its parameters
+    plant = Plant(None, "whipple", whipple_model=whipple)
+    ds = simulate_whipple(whipple, 6.0, 3.0, roll0=TEN_DEG, controller=lqr(plant, 3.0),
+                          torques={"roll": "pulse:amplitude=20,period=100,width=0.1,start=1"},
+                          as_arrays=True)
+    assert _recovers(ds)
+    assert simulate_whipple(whipple, 6.0, 3.0, roll0=TEN_DEG, as_arrays=True).attrs[
+        "status"] in (1, 2)

@@ -162,15 +162,24 @@ def pid(kp: float, kd: float = 0.0, ki: float = 0.0, actuator: str = "steer",
 # ------------------------------------------------------------------ the two plants ----------
 @dataclass
 class Plant:
-    """One bicycle as ROBI or as the Whipple bicycle, as the controller sees it."""
+    """One bicycle as ROBI or as the Whipple bicycle, as the controller sees it: from a
+    bicycle description, or (``whipple_model``) from a Whipple bicycle's benchmark parameters
+    directly (then without a rider to move)."""
 
-    bicycle: Bicycle
+    bicycle: Bicycle | None
     model: str = "robi"
+    whipple_model: object = None
 
     def __post_init__(self) -> None:
         if self.model not in ("robi", "whipple"):
             raise ValueError(f"model = {self.model!r}: allowed: robi, whipple")
-        if self.model == "robi":
+        if self.whipple_model is not None:
+            self.model = "whipple"
+            self.whipple = self.whipple_model
+            self.radius = self.whipple.params.rR
+        elif self.bicycle is None:
+            raise ValueError("bicycle: a bicycle description is needed")
+        elif self.model == "robi":
             from robi.robi_model import RobiModel
 
             self.robi = RobiModel(self.bicycle)
@@ -492,7 +501,7 @@ def simulate_controlled(
     after, t_switch = plant, math.inf
     if rider_shift is not None:
         t_switch, delta = float(rider_shift[0]), np.asarray(rider_shift[1], float)
-        rider = plant.bicycle.rider
+        rider = plant.bicycle.rider if plant.bicycle is not None else None
         if rider is None:
             raise SimulationError("rider_shift: the bicycle has no rider to move")
         position = plant.bicycle.rider_mass_properties().com if rider.position is None \

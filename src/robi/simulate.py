@@ -78,6 +78,7 @@ def simulate(
     max_steps: int = 10_000_000,
     as_arrays: bool = False,
     progress=None,
+    controller=None,
 ):
     """Integrate the ROBI bicycle from an initial state.
 
@@ -101,6 +102,8 @@ def simulate(
         progress: a callable given the time reached (s) about 20 times during a compiled run;
             returning False cancels it (status −2). The run is then integrated in 20 pieces,
             each restarting the step-size control (results agree to the tolerances).
+        controller: a :class:`robi.control.Controller` sampled along the run; ``torques`` then
+            add to its torques (disturbances). See :func:`robi.control.simulate_controlled`.
 
     Returns:
         An ``xarray.Dataset`` over ``time`` (s) with every output of spec §3; see the README.
@@ -112,6 +115,14 @@ def simulate(
     """
     if not isinstance(model, RobiModel):
         raise SimulationError(f"model = {type(model).__name__}: must be a RobiModel")
+    if controller is not None:
+        from robi.control import Plant, simulate_controlled
+
+        return simulate_controlled(
+            Plant(model.bicycle, "robi"), controller, t_end, omega0 * model.wheel_radius,
+            lean0, steer0, lean_rate0, steer_rate0, disturbances=torques, method=method,
+            rtol=rtol, atol=atol, fall_angle=fall_angle, output_dt=output_dt,
+            max_steps=max_steps, as_arrays=as_arrays)
     t_end = _finite("t_end", t_end, 0.0, 1e6, lo_open=True, unit=" s")
     omega0 = _finite("omega0", omega0, -1e5, 1e5, unit=" rad/s")
     init = [_finite(k, v, -1e3, 1e3) for k, v in (

@@ -89,6 +89,7 @@ def simulate_whipple(
     max_steps: int = 10_000_000,
     as_arrays: bool = False,
     progress=None,
+    controller=None,
 ):
     """Integrate the nonlinear Whipple bicycle from an initial state.
 
@@ -113,6 +114,8 @@ def simulate_whipple(
         t_eval, output_dt: output times (s), as in :func:`robi.simulate`.
         as_arrays: return the plain-array :class:`~robi.simulate.RunData`.
         progress: as in :func:`robi.simulate` (called with the time reached; False cancels).
+        controller: a :class:`robi.control.Controller`; ``torques`` then act as disturbances
+            (see :func:`robi.control.simulate_controlled`).
 
     Returns:
         An ``xarray.Dataset`` over ``time`` (s): coordinates q1…q8, rates, speed, the rear and
@@ -120,6 +123,18 @@ def simulate_whipple(
     """
     if not isinstance(model, WhippleBicycle):
         raise SimulationError(f"model = {type(model).__name__}: must be a WhippleBicycle")
+    if controller is not None:
+        from robi.control import Plant, simulate_controlled
+
+        if isinstance(torques, Mapping):
+            torques = {_INPUT_SLOT.get(k, k): v for k, v in torques.items()}
+        elif torques is not None:
+            torques = dict(zip(("lean", "steer", "wheel"), list(torques), strict=True))
+        return simulate_controlled(
+            Plant(None, "whipple", whipple_model=model), controller, t_end, speed, roll0,
+            steer0, roll_rate0, steer_rate0, disturbances=torques, method=method, rtol=rtol,
+            atol=atol, fall_angle=fall_angle, output_dt=output_dt, max_steps=max_steps,
+            as_arrays=as_arrays)
     t_end = _finite("t_end", t_end, 0.0, 1e6, lo_open=True, unit=" s")
     speed = _finite("speed", speed, -1e3, 1e3, unit=" m/s")
     roll0 = _finite("roll0", roll0, -1.4, 1.4, unit=" rad")
