@@ -232,3 +232,18 @@ def test_controllers_plug_into_both_simulations(bike):
     assert _recovers(ds)
     assert simulate_whipple(whipple, 6.0, 3.0, roll0=TEN_DEG, as_arrays=True).attrs[
         "status"] in (1, 2)
+
+
+def test_progress_and_cancel_of_a_controlled_run(bike):
+    plant = Plant(bike, "whipple")
+    seen: list[float] = []
+
+    def progress(t: float) -> bool:
+        seen.append(t)
+        return t < 2.0
+
+    ds = simulate_controlled(plant, lqr(plant, 2.5).with_sensors(delay=1), 100.0, 2.5,
+                             lean0=0.1, progress=progress, as_arrays=True)
+    assert ds.attrs["status"] == -2 and ds.attrs["message"] == "Cancelled.", ds.attrs
+    assert 2.0 <= ds["time"][-1] < 100.0, (ds["time"][-1], seen[-5:])
+    assert len(seen) >= 2 and seen == sorted(seen), seen

@@ -310,9 +310,11 @@ def closed_loop_eigenvalues(plant: Plant, controller: Controller, speed: float) 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _closed_loop(y0, t_end, rtol, atol, event_limit, event_index, kind, n_stages, error_order,
                  A, B, C, E, E3, P, dyn_a, dyn_b, t_switch, prog, slots, sense, speed_scale,
-                 cf, gains, schedule, max_steps):  # noqa: C901 - one loop, in order
+                 cf, gains, schedule, max_steps, monitor):  # noqa: C901 - one loop, in order
     """Integrate with the controller sampled every period; returns (status, t_event, T, Y, U,
-    n): the state and the controller's torques at every sample."""
+    n): the state and the controller's torques at every sample. ``monitor`` is shared with
+    the caller: monitor[1] is set to the time reached, and monitor[0] ≠ 0 cancels the run
+    (status −2) at the next sample."""
     ops, args, starts, pool = prog
     ref, u0, lim, rate, sigma = cf[0:5], cf[5:8], cf[8:11], cf[11:14], cf[14:19]
     period, v_ref, kp_v, ki_v = cf[19], cf[20], cf[21], cf[22]
@@ -340,6 +342,14 @@ def _closed_loop(y0, t_end, rtol, atol, event_limit, event_index, kind, n_stages
     for k in range(n_samples + 1):
         t0 = k * period
         if t0 >= t_end - 1e-12 * t_end and k > 0:
+            break
+        monitor[1] = t0
+        if monitor[0] != 0.0:  # read after every integrate call: another thread may set it
+            status = -2
+            T[n] = t0
+            Y[n, :] = y
+            U[n, :] = u
+            n += 1
             break
         # measure
         for i in range(4):
@@ -471,9 +481,13 @@ def simulate_controlled(
     output_dt: float = 0.01,
     max_steps: int = 10_000_000,
     as_arrays: bool = False,
+    progress=None,
 ):
     """Run ``plant`` (ROBI or Whipple) under ``controller`` (None: no control) from the given
     start: speed (m/s; ROBI's ω0 = v/R), lean and steer (rad), their rates (rad/s).
+
+    ``progress``, if given, is called about every 0.05 s of wall time with the simulated time
+    reached (s); returning False cancels the run (status −2), keeping what it reached.
 
     ``disturbances`` adds torque inputs (N m; numbers, :mod:`robi.inputs` inputs or text) to the
     actuators, e.g. ``{"lean": "pulse:amplitude=50,period=100,width=0.1,start=1"}`` for a
@@ -518,11 +532,25 @@ def simulate_controlled(
     cf, gains, schedule = ctrl.packed
     if plant.model == "whipple":  # its drive torque turns the wheel about an axle pointing
         cf[21], cf[22] = -cf[21], -cf[22]  # right: forward drive is negative
-    status, t_event, T, Y, U, n = _closed_loop(
-        y0, t_end, max(rtol, 1e-13), atol, limits, indices, tab.kind, tab.n_stages,
-        tab.error_order, tab.A, tab.B, tab.C, tab.E, tab.E3, tab.P, plant.dynamics,
-        after.dynamics, t_switch, (prog.ops, prog.args.copy(), prog.starts, prog.pool),
-        slots, sense, scale, cf, gains, schedule, max_steps)
+    monitor = np.zeros(2)
+    loop_args = (y0, t_end, max(rtol, 1e-13), atol, limits, indices, tab.kind, tab.n_stages,
+                 tab.error_order, tab.A, tab.B, tab.C, tab.E, tab.E3, tab.P, plant.dynamics,
+                 after.dynamics, t_switch, (prog.ops, prog.args.copy(), prog.starts, prog.pool),
+                 slots, sense, scale, cf, gains, schedule, max_steps, monitor)
+    if progress is None:
+        status, t_event, T, Y, U, n = _closed_loop(*loop_args)
+    else:  # the compiled loop runs on a thread (it releases the GIL); this one watches it
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(1, thread_name_prefix="robi-control") as pool:
+            future = pool.submit(_closed_loop, *loop_args)
+            while True:
+                try:
+                    status, t_event, T, Y, U, n = future.result(timeout=0.05)
+                    break
+                except TimeoutError:
+                    if progress(float(monitor[1])) is False:
+                        monitor[0] = 1.0
     T, Y, U = T[:n], Y[:n], U[:n]
     # outputs every output_dt (and the final sample): the controller's torque is held
     keep = np.unique(np.concatenate([np.searchsorted(T, times[times <= T[-1]] - 1e-12),

@@ -224,12 +224,11 @@ def _controlled(req: RunRequest, progress):
     plant = control.Plant(req.bicycle, req.model)
     speed = i.speed if req.model == "whipple" else i.omega0 * req.bicycle.geometry.wheel_radius
     ctrl = build_controller(req.controller, plant, speed)
-    progress(0.0)
     data = control.simulate_controlled(
         plant, ctrl, s.t_end, speed, i.lean0, i.steer0, i.lean_rate0, i.steer_rate0,
         disturbances=req.torques.as_inputs(), method=s.method, rtol=s.rtol, atol=s.atol,
         fall_angle=s.fall_angle, output_dt=s.output_dt, max_steps=LIMITS["max_steps"],
-        as_arrays=True)
+        as_arrays=True, progress=progress)
     data.attrs["bicycle_toml"] = req.bicycle.to_toml()
     data.attrs["bicycle_name"] = req.bicycle.name
     data.attrs.setdefault("omega0", i.omega0)
