@@ -52,6 +52,7 @@ bench: setup chromium
 	$(BIN)/python benchmarks/bench_whipple_linear.py
 	$(BIN)/python benchmarks/bench_whipple_nonlinear.py
 	$(BIN)/python benchmarks/bench_sweep.py
+	$(BIN)/python benchmarks/bench_control.py
 	$(BIN)/python benchmarks/bench_web.py
 
 clean:
