@@ -106,7 +106,6 @@ def simulate(
     t, lean, steer, wheel, lean_rate, steer_rate, wheel_rate, e.g. '-30*lean - 5*lean_rate'.
     """
     from robi.simulate import simulate as run_sim
-    from robi.simulate import to_csv, to_netcdf
 
     if out.suffix not in (".nc", ".csv"):
         _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
@@ -119,21 +118,31 @@ def simulate(
                      output_dt=output_dt, engine=engine, as_arrays=True)
     except ValueError as exc:
         _fail(exc)
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        (to_csv if out.suffix == ".csv" else to_netcdf)(ds, out)
-        written = [out]
-        if not no_plot:
-            from robi.plots import plot_run
+    from robi.plots import plot_run
 
-            written.append(plot_run(ds, png or out.with_suffix(".png")))
-    except OSError as exc:
-        _fail(ValueError(f"cannot write output: {exc}"))
+    written = _write_run(ds, out, None if no_plot else (png or out.with_suffix(".png")),
+                         plot_run)
     a = ds.attrs
     fell = f", fell at t = {a['t_event']:.4f} s" if a["status"] == 1 else ""
     time = ds["time"]
     typer.echo(f"{a['message']} ({len(time)} samples to t = {float(time[-1]):.4f} s{fell})")
     typer.echo("wrote " + ", ".join(str(p) for p in written))
+
+
+def _write_run(ds, out: Path, png: Path | None, plot) -> list[Path]:
+    """Write a run to ``out`` (.nc or .csv) and, unless ``png`` is None, ``plot(ds, png)``;
+    the paths written. A failure to write exits 2."""
+    from robi.simulate import to_csv, to_netcdf
+
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        (to_csv if out.suffix == ".csv" else to_netcdf)(ds, out)
+        written = [out]
+        if png is not None:
+            written.append(plot(ds, png))
+    except OSError as exc:
+        _fail(ValueError(f"cannot write output: {exc}"))
+    return written
 
 
 def _torque_text(text: str) -> str | float:
@@ -426,7 +435,6 @@ def whipple_run(
     Torque inputs take the forms of 'robi simulate'; expressions read lean (roll), steer,
     wheel (rear wheel angle) and their rates, e.g. '-50*lean - 5*lean_rate'.
     """
-    from robi.simulate import to_csv, to_netcdf
     from robi.whipple.nonlinear import WhippleBicycle
     from robi.whipple.simulate import simulate_whipple
 
@@ -442,17 +450,10 @@ def whipple_run(
                               output_dt=output_dt, as_arrays=True)
     except ValueError as exc:
         _fail(exc)
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        (to_csv if out.suffix == ".csv" else to_netcdf)(ds, out)
-        written = [out]
-        if not no_plot:
-            from robi.plots import plot_whipple_run
+    from robi.plots import plot_whipple_run
 
-            written.append(plot_whipple_run(ds, png or out.with_suffix(".png"),
-                                            title=f"Whipple bicycle {bicycle}"))
-    except OSError as exc:
-        _fail(ValueError(f"cannot write output: {exc}"))
+    written = _write_run(ds, out, None if no_plot else (png or out.with_suffix(".png")),
+                         lambda d, p: plot_whipple_run(d, p, title=f"Whipple bicycle {bicycle}"))
     a = ds.attrs
     time = ds["time"]
     typer.echo(f"{a['message']} ({len(time)} samples to t = {float(time[-1]):.4f} s; final roll "

@@ -192,47 +192,35 @@ def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str,
     figs = {}
     models, v = list(ds.model.values), ds.speed.values
     styles = {"off": "-", "on": "--"}
-    fig = Figure(figsize=(11, 4))
-    for k, model in enumerate(models):
-        ax = fig.add_subplot(1, len(models), k + 1)
-        for rider in ("off", "on"):
-            ax.plot(v, ds.open_loop_real.sel(model=model, rider=rider).max("open_mode"),
-                    "k" + styles[rider], label=f"open loop, rider {rider}")
-            for c in ds.controller.values:
-                ax.plot(v, ds.closed_loop_real.sel(model=model, rider=rider, controller=c)
-                        .max("mode"), styles[rider], label=f"{c}, rider {rider}")
-        ax.axhline(0, color="grey", lw=0.8)
-        ax.set(title=model, xlabel="speed v / (m/s)", ylabel="largest Re λ / (1/s)")
-        ax.legend(fontsize=7)
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    figs["closed-loop eigenvalues against speed"] = _png(fig)
-    fig = Figure(figsize=(11, 4))
-    for k, model in enumerate(models):
-        ax = fig.add_subplot(1, len(models), k + 1)
-        for rider in ("off", "on"):
-            for c in ds.controller.values:
-                ax.plot(v, np.degrees(ds.region_of_attraction.sel(model=model, rider=rider,
-                                                                  controller=c)),
-                        styles[rider] + "o", ms=3, label=f"{c}, rider {rider}")
-        ax.set(title=model, xlabel="speed v / (m/s)", ylabel="largest lean recovered / deg")
-        ax.legend(fontsize=7)
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    figs["region of attraction along lean"] = _png(fig)
-    fig = Figure(figsize=(11, 4))
-    for k, model in enumerate(models):
-        ax = fig.add_subplot(1, len(models), k + 1)
-        for rider in ("off", "on"):
-            for c in ds.controller.values:
-                ax.plot(v, ds.energy.sel(model=model, rider=rider, controller=c),
-                        styles[rider] + "o", ms=3, label=f"{c}, rider {rider}")
-        ax.set(title=model, xlabel="speed v / (m/s)", ylabel="actuator energy / J",
-               yscale="log")
-        ax.legend(fontsize=7)
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    figs["actuator energy from 10° of lean"] = _png(fig)
+
+    def per_model(title: str, ylabel: str, curve, open_loop: bool = False, **axis) -> None:
+        """One panel per model: ``curve(model, rider, controller)`` against speed."""
+        fig = Figure(figsize=(11, 4))
+        for k, model in enumerate(models):
+            ax = fig.add_subplot(1, len(models), k + 1)
+            for rider in ("off", "on"):
+                if open_loop:
+                    ax.plot(v, ds.open_loop_real.sel(model=model, rider=rider).max("open_mode"),
+                            "k" + styles[rider], label=f"open loop, rider {rider}")
+                for c in ds.controller.values:
+                    ax.plot(v, curve(model, rider, c), styles[rider] + ("" if open_loop else "o"),
+                            ms=3, label=f"{c}, rider {rider}")
+            if open_loop:
+                ax.axhline(0, color="grey", lw=0.8)
+            ax.set(title=model, xlabel="speed v / (m/s)", ylabel=ylabel, **axis)
+            ax.legend(fontsize=7)
+            ax.grid(alpha=0.3)
+        fig.tight_layout()
+        figs[title] = _png(fig)
+
+    per_model("closed-loop eigenvalues against speed", "largest Re λ / (1/s)",
+              lambda m, r, c: ds.closed_loop_real.sel(model=m, rider=r, controller=c)
+              .max("mode"), open_loop=True)
+    per_model("region of attraction along lean", "largest lean recovered / deg",
+              lambda m, r, c: np.degrees(ds.region_of_attraction.sel(model=m, rider=r,
+                                                                     controller=c)))
+    per_model("actuator energy from 10° of lean", "actuator energy / J",
+              lambda m, r, c: ds.energy.sel(model=m, rider=r, controller=c), yscale="log")
     fig = Figure(figsize=(11, 6))
     for k, model in enumerate(models):
         plant = Plant(bicycle.without_rider(), model)
