@@ -51,7 +51,8 @@ def main() -> None:
 
     def fast_integrate():
         return integrator.integrate(
-            Y0, 0.0, T_END, times, TOL, TOL, np.inf, 0.0, np.pi / 2, 0, tab.kind, tab.n_stages,
+            Y0, 0.0, T_END, times, TOL, TOL, np.inf, 0.0, np.array([np.pi / 2]),
+            np.array([0]), tab.kind, tab.n_stages,
             tab.error_order, tab.A, tab.B, tab.C, tab.E, tab.E3, tab.P, model.kernel.dynamics,
             ptuple, 10**7)
 
