@@ -205,10 +205,12 @@ def create_app(data_dir: str | Path, workers: int | None = None,
     async def run(run_id: RunId, wait: Annotated[float, Query(ge=0.0, le=2.0)] = 0.0) -> dict:
         """A run's status, progress (0–1), request and summary. With ``wait`` (s), answers as
         soon as the run finishes or after that long (long polling)."""
-        deadline = asyncio.get_running_loop().time() + wait
+        loop = asyncio.get_running_loop()
+        deadline, pause = loop.time() + wait, 0.001
         while ((jobs.progress(run_id) or ("",))[0] in ("queued", "running")
-               and asyncio.get_running_loop().time() < deadline):
-            await asyncio.sleep(0.002)
+               and loop.time() < deadline):
+            await asyncio.sleep(pause)  # quick at first (short runs), then gentler on the loop
+            pause = min(0.025, pause * 1.5)
         return _live(_row(run_id))
 
     @app.post("/api/runs/{run_id}/cancel", tags=["runs"])

@@ -43,6 +43,9 @@ class RunStore:
         self._db = sqlite3.connect(self.folder / "runs.sqlite", check_same_thread=False,
                                    isolation_level=None)  # autocommit: each write is durable
         self._db.execute("PRAGMA journal_mode=WAL")
+        # commits reach the OS at once (they survive the server being killed); only a crash
+        # of the machine itself could lose the last few, and then no results file is missing
+        self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.execute(_SCHEMA)
         with self._lock:
             self._db.execute(
