@@ -119,6 +119,22 @@ def test_rider_mass_changes_the_links_then_the_run(page):
     assert not page.errors
 
 
+def test_runs_overlay_to_compare(page):
+    boxes = page.locator("#runs li input[type='checkbox']")
+    assert boxes.count() >= 2
+    n = int(page.get_attribute("body", "data-plotted"))
+    boxes.nth(0).check()
+    page.wait_for_selector(f"body[data-plotted='{n + 1}']", timeout=20_000)
+    boxes.nth(1).check()
+    page.wait_for_selector(f"body[data-plotted='{n + 2}']", timeout=20_000)
+    names = page.evaluate("document.getElementById('plot-grid').data.filter(t => "
+                          "t.name.endsWith(': lean')).map(t => t.name)")
+    assert len(set(names)) == 2  # rider 60 kg and 90 kg, side by side
+    boxes.nth(0).uncheck()
+    boxes.nth(1).uncheck()
+    page.wait_for_selector(f"body[data-plotted='{n + 4}']", timeout=20_000)
+
+
 def test_the_3d_view_draws_and_moves(page):
     first = _canvas_pixels(page)
     background = np.array([0xDF, 0xE8, 0xF0]) / 255.0

@@ -184,7 +184,9 @@ async function runData(id: string): Promise<RunDataJson> {
 async function showActive(): Promise<void> {
   const ids = [...state.overlay];
   if (state.active && !ids.includes(state.active)) ids.unshift(state.active);
-  const runs: PlotRun[] = await Promise.all(ids.map(async (id) => ({ name: state.runs.find((r) => r.id === id)?.name ?? id.slice(0, 6), data: await runData(id) })));
+  const names = ids.map((id) => state.runs.find((r) => r.id === id)?.name ?? id.slice(0, 6));
+  const unique = names.map((n, i) => (names.indexOf(n) !== i || names.lastIndexOf(n) !== i ? `${n} #${ids[i].slice(0, 4)}` : n));
+  const runs: PlotRun[] = await Promise.all(ids.map(async (id, i) => ({ name: unique[i], data: await runData(id) })));
   const scene = state.active ? api<SceneJson>(`/api/runs/${state.active}/scene`) : null;
   const tPlot = performance.now();
   await plots.show(runs);

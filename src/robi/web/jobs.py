@@ -72,7 +72,7 @@ class Jobs:
             run_id = uuid.uuid4().hex[:16]
             job = _Job(run_id, request)
             self.active[run_id] = job
-        name = request.name or f"{request.bicycle.name} ({request.model})"
+        name = request.name or _default_name(request)
         self.store.add(run_id, name, request.model, request.model_dump(mode="json"))
         self.pool.submit(self._run, job)
         return run_id
@@ -193,6 +193,21 @@ class Jobs:
     def _release(self, job: _Job) -> None:
         with self._lock:
             self.active.pop(job.id, None)
+
+
+def _default_name(req: RunRequest) -> str:
+    """A run's name when none is given: what tells it apart in a list of runs."""
+    i = req.initial
+    start = f"v0 {i.speed:g} m/s" if req.model == "whipple" else f"ω0 {i.omega0:g} rad/s"
+    parts = [req.bicycle.name, req.model, start]
+    if i.lean0:
+        parts.append(f"lean0 {i.lean0:g} rad")
+    rider = req.bicycle.rider
+    if rider is not None:
+        parts.append(f"rider {req.bicycle.rider_mass_properties().mass:g} kg")
+    if req.controller.kind != "none":
+        parts.append(req.controller.kind)
+    return ", ".join(parts)
 
 
 def build_controller(spec, plant, speed: float):
