@@ -96,6 +96,9 @@ def test_toml_round_trip(client, components):
     assert t["filename"] == "robi-components.toml" and "[geometry]" in t["toml"]
     back = client.post("/api/bicycle/from-toml", json={"toml": t["toml"]}).json()
     assert back == components
+    yeadon = t["toml"] + '\n[rider]\nyeadon_measurements = "/etc/passwd"\n'
+    r = client.post("/api/bicycle/from-toml", json={"toml": yeadon})
+    assert r.status_code == 422 and "reads no files" in r.text  # never opened
     r = client.post("/api/bicycle/from-toml", json={"toml": "name = 3\n"})
     assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "toml"]
     assert "geometry" in r.json()["detail"][0]["msg"]

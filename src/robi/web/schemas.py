@@ -11,7 +11,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from robi.bicycle import Bicycle
+from robi.bicycle import Bicycle, _lists_to_tuples
 from robi.inputs import InputError, compile_inputs
 
 __all__ = ["LIMITS", "BicycleBody", "ControllerSpec", "DesignRequest", "Initial", "RunRequest",
@@ -37,23 +37,14 @@ def _no_server_files(data: Any) -> Any:
     return data
 
 
-def _tuples(data: Any) -> Any:
-    """JSON arrays as tuples: every sequence of a bicycle description is a fixed-size tuple,
-    which the strict model takes only as a tuple."""
-    if isinstance(data, dict):
-        return {k: _tuples(v) for k, v in data.items()}
-    if isinstance(data, list):
-        return tuple(_tuples(v) for v in data)
-    return data
-
-
 class WebBicycle(Bicycle):
     """A bicycle description as the web app takes it (JSON; no server files)."""
 
     @model_validator(mode="before")
     @classmethod
     def _files(cls, data: Any) -> Any:
-        return _tuples(_no_server_files(data))
+        # JSON arrays as tuples, as for TOML: the strict model takes fixed-size tuples only
+        return _lists_to_tuples(_no_server_files(data))
 
 
 class BicycleBody(BaseModel):
