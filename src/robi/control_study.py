@@ -5,7 +5,8 @@ against speed, with and without the rider, for ROBI and the Whipple bicycle (``r
   (:func:`robi.control.closed_loop_eigenvalues`), beside the open loop's;
 * **region of attraction along lean** (rad): the largest initial lean (all else upright) from
   which the controlled *nonlinear* bicycle is back within ``tolerance`` (0.5°) of upright after
-  ``recover_time`` (5 s) and stays there to the end of the run, found by bisection;
+  ``recover_time`` (5 s) and stays there to the end of the run, found by bisection between 0
+  and ``lean_max`` (1 rad, 57.3°; a value of ``lean_max`` means at least that much);
 * **peak torque** (N m) per actuator and **actuator energy** ∫ Σ|u_i q̇_i| dt (J) from a 10°
   start;
 * **a push**: the time history of recovering from a lateral push (a lean-torque pulse) at the
