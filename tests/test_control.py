@@ -240,10 +240,10 @@ def test_progress_and_cancel_of_a_controlled_run(bike):
 
     def progress(t: float) -> bool:
         seen.append(t)
-        return t < 2.0
+        return len(seen) < 3  # cancel at the third report
 
     ds = simulate_controlled(plant, lqr(plant, 2.5).with_sensors(delay=1), 100.0, 2.5,
                              lean0=0.1, progress=progress, as_arrays=True)
     assert ds.attrs["status"] == -2 and ds.attrs["message"] == "Cancelled.", ds.attrs
-    assert 2.0 <= ds["time"][-1] < 100.0, (ds["time"][-1], seen[-5:])
-    assert len(seen) >= 2 and seen == sorted(seen), seen
+    assert len(seen) == 3 and seen == sorted(seen), seen
+    assert seen[-1] <= ds["time"][-1] < 100.0, (ds["time"][-1], seen)

@@ -550,7 +550,9 @@ def simulate_controlled(
                     break
                 except TimeoutError:
                     if progress(float(monitor[1])) is False:
-                        monitor[0] = 1.0
+                        monitor[0] = 1.0  # the loop stops at its next sample
+                        status, t_event, T, Y, U, n = future.result()
+                        break
     T, Y, U = T[:n], Y[:n], U[:n]
     # outputs every output_dt (and the final sample): the controller's torque is held
     keep = np.unique(np.concatenate([np.searchsorted(T, times[times <= T[-1]] - 1e-12),
