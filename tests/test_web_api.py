@@ -157,10 +157,14 @@ def _long(components) -> dict:
 
 def test_cancel_keeps_what_was_computed(client, components):
     run_id = client.post("/api/runs", json=_long(components)).json()["id"]
+    for _ in range(2000):  # cancel once it has computed something
+        if client.get(f"/api/runs/{run_id}").json()["progress"] > 0:
+            break
+        time.sleep(0.005)
     assert client.post(f"/api/runs/{run_id}/cancel").json()["cancelling"] is True
     row = _wait(client, run_id)
     assert row["status"] == "cancelled" and row["message"] == "Cancelled."
-    assert row["summary"]["t_last"] < 120  # what it had reached is kept
+    assert 0 < row["summary"]["t_last"] < 120  # what it had reached is kept
     assert client.get(f"/api/runs/{run_id}/download/nc").status_code == 200
     assert client.post(f"/api/runs/{run_id}/cancel").json()["cancelling"] is False
 
