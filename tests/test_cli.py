@@ -202,3 +202,18 @@ def test_unwritable_output_exits_2(tmp_path):
                            str(blocker / "sub")], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 2, proc.stderr
     assert "error: cannot write" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_controllers_from_the_command_line(tmp_path):
+    import xarray as xr
+
+    out = _ok(["whipple-run", "--speed", "2", "--roll0", "0.17", "--controller", "lqr",
+               "--limits", "1e9,20,1e9", "--no-plot", "-o", str(tmp_path / "w.nc")])
+    assert "reached the end" in out
+    with xr.open_dataset(tmp_path / "w.nc") as ds:
+        assert abs(float(ds.lean[-1])) < 1e-3 and float(abs(ds.control_torque).max()) <= 20.0
+    out = _ok(["simulate", "--omega0", "20", "--lean0", "0.17", "--controller", "lqr",
+               "--no-plot", "-o", str(tmp_path / "r.nc")])
+    assert "reached the end" in out  # without a controller it falls within a second
+    _refused(["simulate", "--controller", "magic"], "allowed: none, lqr, scheduled, pid")
+    _refused(["whipple-run", "--controller", "pid", "--limits", "1,2"], "three torques > 0")

@@ -220,6 +220,9 @@ def test_controller_design_and_a_controlled_run(client, components):
     assert max(abs(x) for x in steer) <= 20.0 + 1e-9
     assert abs(data["lean"]["values"][-1]) < 0.01
     assert max(u[0] for u in data["disturbance_torque"]["values"]) == pytest.approx(50.0)
+    none = client.post("/api/control/design", json={"bicycle": components,
+                                                    "controller": {"kind": "none"}})
+    assert none.status_code == 422 and none.json()["detail"][0]["loc"][-1] == "kind"
     bad = client.post("/api/runs", json={"bicycle": components,
                                          "controller": {"kind": "lqr", "limits": [1, -1, 1]}})
     assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][:2] == ["body",

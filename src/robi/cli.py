@@ -71,6 +71,47 @@ BicycleOpt = Annotated[
 ]
 
 
+ControllerOpt = Annotated[str, typer.Option(
+    "--controller", help="balance it: none, lqr, scheduled or pid (the torque inputs then act "
+    "as disturbances)")]
+DesignOpt = Annotated[float, typer.Option(help="LQR design speed (m/s); 0: the run's speed",
+                                          parser=_number)]
+GainOpt = Annotated[float, typer.Option(help="PID gain on lean (N m/rad, N m s/rad, "
+                                        "N m/(rad s))", parser=_number)]
+ActuatorOpt = Annotated[str, typer.Option(help="PID actuator: lean, steer or wheel")]
+LimitsOpt = Annotated[str, typer.Option(help="controller torque limits 'LEAN,STEER,WHEEL' (N m); "
+                                        "empty: none")]
+HoldOpt = Annotated[str, typer.Option(help="hold this speed (m/s) with the wheel torque; "
+                                      "empty: no")]
+
+
+def _controller(kind, plant_of, speed, design_speed, kp, kd, ki, actuator, limits, hold):
+    """The controller the options name (None for 'none'); ``plant_of()`` builds the plant."""
+    from robi.control import KINDS, make_controller
+
+    if kind not in KINDS:
+        raise ValueError(f"--controller = {kind!r}: allowed: {', '.join(KINDS)}")
+    if kind == "none":
+        return None
+    lim = None
+    if limits.strip():
+        try:
+            lim = tuple(float(x) for x in limits.split(","))
+        except ValueError:
+            lim = ()
+        if len(lim) != 3 or not all(math.isfinite(x) and x > 0 for x in lim):
+            raise ValueError(f"--limits = {limits!r}: allowed: three torques > 0 N m, "
+                             "'LEAN,STEER,WHEEL'")
+    held = None
+    if hold.strip():
+        try:
+            held = float(hold)
+        except ValueError:
+            raise ValueError(f"--speed-hold = {hold!r}: allowed: a speed (m/s)") from None
+    return make_controller(kind, plant_of(), speed, design_speed or None, kp, kd, ki, actuator,
+                           lim, held)
+
+
 @app.command()
 def simulate(
     bicycle: BicycleOpt = "thesis-2006",
@@ -97,6 +138,14 @@ def simulate(
     ),
     png: Annotated[Path | None, typer.Option(help="figure (default: beside --out)")] = None,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="write no figure")] = False,
+    controller: ControllerOpt = "none",
+    design_speed: DesignOpt = 0.0,
+    kp: GainOpt = 0.0,
+    kd: GainOpt = 0.0,
+    ki: GainOpt = 0.0,
+    actuator: ActuatorOpt = "lean",
+    limits: LimitsOpt = "",
+    speed_hold: HoldOpt = "",
 ) -> None:
     """Simulate one run; write NetCDF (.nc) or CSV (.csv) and a PNG of lean, steer, ω, energies.
 
@@ -113,9 +162,14 @@ def simulate(
         model = _model(bicycle, rider_mass, rider_yeadon)
         torques = {"lean": _torque_text(lean_torque), "steer": _torque_text(steer_torque),
                    "wheel": _torque_text(wheel_torque)}
+        from robi.control import Plant
+
+        ctrl = _controller(controller, lambda: Plant(model.bicycle, "robi"),
+                           omega0 * model.wheel_radius, design_speed, kp, kd, ki, actuator,
+                           limits, speed_hold)
         ds = run_sim(model, t_end, omega0, lean0, steer0, lean_rate0, steer_rate0, torques=torques,
                      method=method, rtol=rtol, atol=atol, fall_angle=fall_angle,
-                     output_dt=output_dt, engine=engine, as_arrays=True)
+                     output_dt=output_dt, engine=engine, as_arrays=True, controller=ctrl)
     except ValueError as exc:
         _fail(exc)
     from robi.plots import plot_run
@@ -429,6 +483,14 @@ def whipple_run(
         "robi-whipple-run.nc"),
     png: Annotated[Path | None, typer.Option(help="figure (default: beside --out)")] = None,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="write no figure")] = False,
+    controller: ControllerOpt = "none",
+    design_speed: DesignOpt = 0.0,
+    kp: GainOpt = 0.0,
+    kd: GainOpt = 0.0,
+    ki: GainOpt = 0.0,
+    actuator: ActuatorOpt = "steer",
+    limits: LimitsOpt = "",
+    speed_hold: HoldOpt = "",
 ) -> None:
     """Simulate the nonlinear Whipple bicycle (rolling wheels); write .nc or .csv and a PNG.
 
@@ -444,10 +506,14 @@ def whipple_run(
         model = WhippleBicycle(_benchmark_params(bicycle))
         torques = {"roll": _torque_text(roll_torque), "steer": _torque_text(steer_torque),
                    "drive": _torque_text(drive_torque)}
+        from robi.control import Plant
+
+        ctrl = _controller(controller, lambda: Plant(None, "whipple", whipple_model=model),
+                           speed, design_speed, kp, kd, ki, actuator, limits, speed_hold)
         ds = simulate_whipple(model, t_end, speed, roll0, steer0, roll_rate0, steer_rate0,
                               torques=torques, method=method, rtol=rtol, atol=atol,
                               fall_angle=fall_angle, steer_limit=steer_limit,
-                              output_dt=output_dt, as_arrays=True)
+                              output_dt=output_dt, as_arrays=True, controller=ctrl)
     except ValueError as exc:
         _fail(exc)
     from robi.plots import plot_whipple_run

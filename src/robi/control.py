@@ -37,8 +37,8 @@ from robi.bicycle import Bicycle
 from robi.inputs import InputError, InputProgram, _as_input, _Builder
 from robi.simulate import MESSAGES, SimulationError, _finite, _output_times
 
-__all__ = ["LQR_DEFAULTS", "Controller", "Plant", "closed_loop_eigenvalues", "gain_scheduled",
-           "lqr", "pid", "simulate_controlled"]
+__all__ = ["KINDS", "LQR_DEFAULTS", "Controller", "Plant", "closed_loop_eigenvalues",
+           "gain_scheduled", "lqr", "make_controller", "pid", "simulate_controlled"]
 
 ACTUATORS = ("lean", "steer", "wheel")
 STATE = ("lean", "steer", "lean_rate", "steer_rate", "lean_integral")
@@ -291,6 +291,40 @@ def gain_scheduled(plant: Plant, speeds: Sequence[float], **lqr_options) -> Cont
     Ks = np.stack([lqr(plant, v, **lqr_options).gains[0] for v in speeds])
     return Controller(Ks, schedule=speeds,
                       name=f"gain-scheduled LQR ({speeds[0]:g}–{speeds[-1]:g} m/s)")
+
+
+KINDS = ("none", "lqr", "scheduled", "pid")
+
+
+def make_controller(kind: str, plant: Plant, speed: float, design_speed: float | None = None,
+                    kp: float = 0.0, kd: float = 0.0, ki: float = 0.0, actuator: str = "steer",
+                    limits: Sequence[float] | None = None, speed_hold: float | None = None,
+                    period: float = 0.002, noise: Sequence[float] | None = None,
+                    delay: int = 0, seed: int = 0) -> Controller | None:
+    """A controller by name, as the CLI and the web app ask for one: ``lqr`` at
+    ``design_speed`` (default: ``speed``, m/s), ``scheduled`` LQR over 0.5 m/s to twice the
+    speed, ``pid`` with the gains given, or ``none`` (None); then saturation ``limits`` (N m
+    per actuator), a ``speed_hold`` (m/s, PI gains 20 and 10) and sensors (``noise``: standard
+    deviations of lean, steer, their rates and speed; ``delay`` in periods; ``seed``)."""
+    if kind not in KINDS:
+        raise ValueError(f"controller = {kind!r}: allowed: {', '.join(KINDS)}")
+    if kind == "none":
+        return None
+    design = design_speed or max(abs(speed), 0.1)
+    if kind == "lqr":
+        ctrl = lqr(plant, design)
+    elif kind == "scheduled":
+        ctrl = gain_scheduled(plant, np.linspace(0.5, 2.0 * max(design, abs(speed)), 8))
+    else:
+        ctrl = pid(kp, kd, ki, actuator=actuator)
+    ctrl = replace(ctrl, period=period)
+    if limits is not None:
+        ctrl = ctrl.with_limits(limits=limits)
+    if speed_hold is not None:
+        ctrl = ctrl.with_speed_hold(speed_hold, kp=20.0, ki=10.0)
+    if noise is not None or delay:
+        ctrl = ctrl.with_sensors(noise if noise is not None else (0.0,) * 5, delay, seed)
+    return ctrl
 
 
 def closed_loop_eigenvalues(plant: Plant, controller: Controller, speed: float) -> np.ndarray:

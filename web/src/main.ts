@@ -93,6 +93,9 @@ function controllerSpec(): Record<string, unknown> {
     if (el instanceof HTMLSelectElement) spec[key] = el.value;
     else if (el.value.trim() !== "") spec[key] = parseValue(el.value);
   });
+  document.querySelectorAll<HTMLInputElement>("[data-ctrl-list]").forEach((el) => {
+    if (el.value.trim() !== "") spec[el.dataset.ctrlList!] = el.value.split(",").map(parseValue);
+  });
   const limits = [...document.querySelectorAll<HTMLInputElement>("[data-ctrl-limit]")].map((el) => el.value.trim());
   if (limits.some((v) => v !== "")) spec.limits = limits.map((v) => (v === "" ? 1e9 : parseValue(v)));
   return spec;
@@ -114,7 +117,7 @@ function showRunErrors(e: unknown): void {
   if (!(e instanceof ApiError) || e.status !== 422) { box.textContent = String(e instanceof Error ? e.message : e); return; }
   const rest: string[] = [];
   for (const f of e.fields().filter((x) => x.loc[0] === "controller")) {
-    const el = document.querySelector(`[data-ctrl="${f.loc[1]}"]`) ?? document.querySelector("[data-ctrl-limit='0']");
+    const el = document.querySelector(`[data-ctrl="${f.loc[1]}"]`) ?? document.querySelector(`[data-ctrl-list="${f.loc[1]}"]`) ?? document.querySelector("[data-ctrl-limit='0']");
     if (el) {
       el.classList.add("invalid");
       const span = document.createElement("span");

@@ -331,6 +331,9 @@ def create_app(data_dir: str | Path, workers: int | None = None,
 
         plant = control.Plant(body.bicycle, body.model)
         ctrl = build_controller(body.controller, plant, body.speed)
+        if ctrl is None:
+            raise _unprocessable(["body", "controller", "kind"], "kind = 'none' has no gains; "
+                                 "allowed: lqr, scheduled, pid")
         ev = control.closed_loop_eigenvalues(plant, ctrl, body.speed)
         A, _ = plant.linear(body.speed)
         ol = np.linalg.eigvals(A)

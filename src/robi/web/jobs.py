@@ -14,9 +14,7 @@ import time
 import uuid
 from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field, replace
-
-import numpy as np
+from dataclasses import dataclass, field
 
 from robi.web.schemas import LIMITS, RunRequest
 from robi.web.store import RunStore
@@ -212,22 +210,11 @@ def _default_name(req: RunRequest) -> str:
 
 def build_controller(spec, plant, speed: float):
     """The :class:`robi.control.Controller` a request's controller spec names."""
-    from robi import control
+    from robi.control import make_controller
 
-    design = spec.design_speed or max(abs(speed), 0.1)
-    if spec.kind == "lqr":
-        ctrl = control.lqr(plant, design)
-    elif spec.kind == "scheduled":
-        top = max(design, abs(speed)) * 2.0
-        ctrl = control.gain_scheduled(plant, np.linspace(0.5, top, 8))
-    else:
-        ctrl = control.pid(spec.kp, spec.kd, spec.ki, actuator=spec.actuator)
-    ctrl = replace(ctrl, period=spec.period)
-    if spec.limits is not None:
-        ctrl = ctrl.with_limits(limits=spec.limits)
-    if spec.speed_hold is not None:
-        ctrl = ctrl.with_speed_hold(spec.speed_hold, kp=20.0, ki=10.0)
-    return ctrl
+    return make_controller(spec.kind, plant, speed, spec.design_speed, spec.kp, spec.kd,
+                           spec.ki, spec.actuator, spec.limits, spec.speed_hold, spec.period,
+                           spec.noise, spec.delay, spec.seed)
 
 
 def _controlled(req: RunRequest, progress):

@@ -142,6 +142,18 @@ class ControllerSpec(BaseModel):
     speed_hold: float | None = Field(None, ge=-50.0, le=50.0,
                                      description="hold this speed (m/s) with the wheel torque")
     period: float = Field(0.002, ge=1e-4, le=0.1, description="sampling period (s)")
+    noise: tuple[float, float, float, float, float] | None = Field(
+        None, description="sensor noise, standard deviations of lean, steer (rad), their rates "
+        "(rad/s) and speed (m/s)")
+    delay: int = Field(0, ge=0, le=1000, description="sensor delay (sampling periods)")
+    seed: int = Field(0, ge=0, le=2**31 - 1, description="noise seed")
+
+    @field_validator("noise")
+    @classmethod
+    def _noise(cls, v):
+        if v is not None and not all(x >= 0 and math.isfinite(x) for x in v):
+            raise ValueError("noise: allowed: five standard deviations ≥ 0")
+        return v
 
     @field_validator("limits")
     @classmethod
