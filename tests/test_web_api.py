@@ -145,6 +145,10 @@ def test_whipple_run_and_stability(client, components):
                                             "points": 50}).json()
     assert len(s["speed"]) == 50 and 3.0 < s["weave_speed"] < s["capsize_speed"] < 6.0
     assert max(max(row) for row in s["robi_real"]) > 0  # ROBI never self-stabilises
+    cl = client.post("/api/stability", json={"bicycle": components, "speed_max": 8, "points": 9,
+                                             "model": "robi", "controller": {"kind": "lqr"}})
+    worst = [max(x for x in row if x is not None) for row in cl.json()["closed_loop_real"]]
+    assert max(worst[1:]) < 0  # LQR (designed at 4 m/s) holds ROBI at 1–8 m/s
 
 
 def _long(components) -> dict:

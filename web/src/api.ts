@@ -40,4 +40,4 @@ export interface RunRow { id: string; name: string; model: string; status: strin
 export interface Variable { dims: string[]; units: string; long_name: string; values: (number | null)[] | (number | null)[][] }
 export interface RunDataJson { id: string; time: number[]; labels: Record<string, string[]>; variables: Record<string, Variable>; attrs: Record<string, unknown>; samples: number }
 export interface SceneJson { time: number[]; parts: ScenePart[]; motions: number[][][] }
-export interface StabilityJson { speed: number[]; robi_real: number[][]; robi_imag: number[][]; whipple_real: number[][]; whipple_imag: number[][]; weave_speed: number | null; capsize_speed: number | null; explanation: string }
+export interface StabilityJson { speed: number[]; robi_real: number[][]; robi_imag: number[][]; whipple_real: number[][]; whipple_imag: number[][]; weave_speed: number | null; capsize_speed: number | null; explanation: string; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }

@@ -332,7 +332,7 @@ async function main(): Promise<void> {
   $("sweep").addEventListener("click", async () => {
     $("sweep-status").textContent = "computing…";
     try {
-      const s = await api<StabilityJson>("/api/stability", { bicycle: form.value, speed_max: parseValue(($("sweep-vmax") as HTMLInputElement).value), points: 300 });
+      const s = await api<StabilityJson>("/api/stability", { bicycle: form.value, speed_max: parseValue(($("sweep-vmax") as HTMLInputElement).value), points: 300, controller: controllerSpec(), model: ($("model") as HTMLSelectElement).value });
       await plotStability($("sweep-plot"), s);
       $("sweep-status").textContent = s.weave_speed !== null ? `Whipple: self-stable from ${s.weave_speed.toFixed(3)} to ${s.capsize_speed?.toFixed(3)} m/s (shaded)` : "";
       $("sweep-explanation").textContent = s.explanation;

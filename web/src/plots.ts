@@ -80,8 +80,13 @@ export class Plots {
   }
 }
 
-export async function plotStability(div: HTMLElement, s: { speed: number[]; robi_real: number[][]; whipple_real: number[][]; whipple_imag: number[][]; robi_imag: number[][]; weave_speed: number | null; capsize_speed: number | null }): Promise<void> {
+export async function plotStability(div: HTMLElement, s: { speed: number[]; robi_real: number[][]; whipple_real: number[][]; whipple_imag: number[][]; robi_imag: number[][]; weave_speed: number | null; capsize_speed: number | null; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }): Promise<void> {
   const traces: object[] = [];
+  if (s.closed_loop_real) {
+    for (let m = 0; m < 5; m++) {
+      traces.push({ x: s.speed, y: s.closed_loop_real.map((r) => r[m]), mode: "markers", marker: { size: 3, color: "#2ca02c", symbol: "diamond" }, name: `closed loop (${s.closed_loop_model}): ${s.closed_loop_name} Re λ`, showlegend: m === 0, legendgroup: "cl" });
+    }
+  }
   for (let m = 0; m < 4; m++) {
     traces.push({ x: s.speed, y: s.robi_real.map((r) => r[m]), mode: "markers", marker: { size: 3, color: "#d62728" }, name: "ROBI Re λ", showlegend: m === 0, legendgroup: "rr" });
     traces.push({ x: s.speed, y: s.whipple_real.map((r) => r[m]), mode: "markers", marker: { size: 3, color: "#1f77b4" }, name: "Whipple Re λ", showlegend: m === 0, legendgroup: "wr" });

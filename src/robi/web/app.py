@@ -319,6 +319,20 @@ def create_app(data_dir: str | Path, workers: int | None = None,
             v = float(res.attrs[key])
             out[key] = v if math.isfinite(v) else None
         out["explanation"] = EXPLANATION
+        if body.controller.kind != "none":
+            from robi import control
+            from robi.web.jobs import build_controller
+
+            plant = control.Plant(body.bicycle, body.model)
+            design = body.controller.design_speed or body.speed_max / 2
+            ctrl = build_controller(body.controller, plant, design)
+            cl = np.full((speeds.size, 5), np.nan, complex)
+            for k, v in enumerate(speeds):
+                ev = control.closed_loop_eigenvalues(plant, ctrl, max(v, 1e-3))
+                cl[k, :ev.size] = ev
+            out["closed_loop_real"] = _finite_list(cl.real)
+            out["closed_loop_model"] = body.model
+            out["closed_loop_name"] = ctrl.name
         return out
 
     @app.post("/api/control/design", tags=["analysis"])

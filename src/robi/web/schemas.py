@@ -200,3 +200,6 @@ class StabilityRequest(BaseModel):
     bicycle: WebBicycle
     speed_max: float = Field(10.0, gt=0.0, le=100.0, description="highest speed (m/s)")
     points: int = Field(200, ge=2, le=LIMITS["stability_points"])
+    controller: ControllerSpec = ControllerSpec()
+    model: Literal["robi", "whipple"] = Field(
+        "robi", description="the model the controller's closed loop is computed for")
