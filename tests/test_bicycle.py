@@ -123,3 +123,19 @@ def test_save_keeps_the_old_file_when_writing_fails(bicycle, tmp_path, monkeypat
     with pytest.raises(RuntimeError):
         robi.save(bicycle, path)
     assert path.read_text(encoding="utf-8") == before
+
+
+def test_absurd_sizes_are_refused_by_name_not_crashed():
+    """Found by fuzzing the web API: a 1e154 m chain stay overflowed while the parts were
+    placed. Lengths are bounded, and whatever still overflows is refused with a message."""
+    from robi import load
+    from robi.bicycle import Bicycle, BicycleError
+
+    data = load("robi-components").model_dump(mode="python", exclude_none=True)
+    data["frame"]["chainstay_length"] = 1.3407807929942597e154
+    with pytest.raises(BicycleError, match="chainstay_length.*100"):
+        Bicycle.from_dict(data)
+    thesis = load("thesis-2006").model_dump(mode="python", exclude_none=True)
+    thesis["rear_part"]["com"] = (1e200, 0.0, 0.0)
+    with pytest.raises(BicycleError, match="rear_part"):
+        Bicycle.from_dict(thesis)

@@ -174,9 +174,18 @@ class Bicycle(BaseModel):
             if not (math.isfinite(density) and density > 0):
                 raise ValueError(f"materials.{name} = {density!r}: must be a density > 0 kg/m³")
         try:
-            self.links  # noqa: B018  (build now, so errors show at load)
+            links = self.links  # build now, so errors show at load
         except (BuildError, ShapeError) as exc:
             raise ValueError(str(exc)) from None
+        except ArithmeticError:
+            raise ValueError("the numbers given are too large to build the bicycle from; "
+                             "allowed: a bicycle's sizes (lengths ≤ 100 m)") from None
+        for name, link in zip(("rear_part", "front_part", "front_wheel"), links, strict=True):
+            values = [link.mass, *link.com, link.Ixx, link.Iyy, link.Izz, link.Ixy, link.Iyz,
+                      link.Izx]
+            if not all(math.isfinite(v) for v in values):
+                raise ValueError(f"{name}: its mass properties are not finite numbers (sizes or "
+                                 "densities too large); allowed: a bicycle's sizes")
         return self
 
     def material_table(self) -> dict[str, Material]:

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Annotated
 
 import numpy as np
 from pydantic import BaseModel, Field
@@ -48,12 +47,11 @@ from robi.bodies import (
     SolidCylinder,
     combine,
 )
-from robi.geometry import STRICT, Geometry, dh_frames_at_rest, to_frame
+from robi.geometry import STRICT, Geometry, Length, dh_frames_at_rest, to_frame
 
 __all__ = ["BuildError", "Components", "FrameGeometry", "PlacedPart", "Rider", "build_parts",
            "link_mass_properties", "rider_body", "rider_mass_properties", "yeadon_human"]
 
-Length = Annotated[float, Field(gt=0.0, description="m")]
 X, Y, Z = np.eye(3)
 
 
