@@ -34,7 +34,7 @@ import numpy as np
 
 from robi import integrator
 from robi.bicycle import Bicycle
-from robi.inputs import InputError, InputProgram, _as_input, _Builder
+from robi.inputs import InputError, InputProgram, compile_inputs
 from robi.simulate import MESSAGES, SimulationError, _finite, _output_times
 
 __all__ = ["KINDS", "LQR_DEFAULTS", "Controller", "Plant", "closed_loop_eigenvalues",
@@ -469,32 +469,15 @@ def _closed_loop(y0, t_end, rtol, atol, event_limit, event_index, kind, n_stages
 
 
 def _program(disturbances) -> tuple[InputProgram, np.ndarray]:
-    """Per actuator: a constant slot (the controller's torque, rewritten every period) plus the
+    """Per actuator: the controller's torque, held in a slot rewritten every period, plus the
     disturbance input."""
-    if disturbances is None:
-        disturbances = {}
-    if not isinstance(disturbances, Mapping):
+    if disturbances is not None and not isinstance(disturbances, Mapping):
         raise SimulationError("disturbances: allowed: a mapping {lean, steer, wheel: input}")
-    unknown = set(disturbances) - set(ACTUATORS)
-    if unknown:
-        raise SimulationError(f"disturbances has unknown input(s) {sorted(unknown)}; allowed: "
-                              f"{', '.join(ACTUATORS)}")
-    b, starts, slots, descr = _Builder(), [0], [], []
-    for name in ACTUATORS:
-        try:
-            inp = _as_input(disturbances.get(name), f"disturbances.{name}")
-        except InputError as exc:
-            raise SimulationError(str(exc)) from None
-        slots.append(len(b.ops))
-        b.emit("const", 0.0)
-        inp.emit(b)
-        b.emit("add")
-        starts.append(len(b.ops))
-        descr.append(f"controller + {inp.describe()}")
-    prog = InputProgram(np.array(b.ops, dtype=np.int64), np.array(b.args, dtype=np.float64),
-                        np.array(starts, dtype=np.int64),
-                        np.array(b.pool or [0.0], dtype=np.float64), tuple(descr))
-    return prog, np.array(slots, dtype=np.int64)
+    try:
+        prog = compile_inputs(disturbances, held=True, field_name="disturbances")
+    except InputError as exc:
+        raise SimulationError(str(exc)) from None
+    return prog, prog.slots
 
 
 def simulate_controlled(

@@ -514,6 +514,9 @@ class InputProgram:
     starts: np.ndarray
     pool: np.ndarray
     descriptions: tuple[str, ...]
+    #: with ``compile_inputs(..., held=True)``: per joint, the index into ``args`` of the held
+    #: torque that its input adds to (a controller rewrites it every period); else None
+    slots: np.ndarray | None = None
 
     def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Torques (N m) of every joint at t (s) and state (q, q̇)."""
@@ -545,13 +548,15 @@ def _as_input(value: object, field_name: str) -> Input:
 
 
 def compile_inputs(
-    torques: Mapping[str, object] | Sequence[object] | None, n: int = 3
+    torques: Mapping[str, object] | Sequence[object] | None, n: int = 3,
+    held: bool = False, field_name: str = "torques",
 ) -> InputProgram:
     """Compile per-joint torque inputs into one :class:`InputProgram`.
 
     ``torques`` is None (all zero), a sequence of n inputs, or a mapping from joint name
     (``lean``, ``steer``, ``wheel``) to input. Numbers mean constants; strings are parsed by
-    :func:`parse_input`.
+    :func:`parse_input`. With ``held``, each joint's torque is a held value (0 until rewritten,
+    at ``InputProgram.slots``) plus its input. ``field_name`` names the argument in messages.
     """
     names = JOINT_NAMES if n == 3 else tuple(f"joint{i + 1}" for i in range(n))
     if torques is None:
@@ -560,23 +565,30 @@ def compile_inputs(
         unknown = set(torques) - set(names)
         if unknown:
             raise InputError(
-                f"torques has unknown joint(s) {sorted(unknown)}; allowed: {', '.join(names)}"
+                f"{field_name} has unknown joint(s) {sorted(unknown)}; allowed: "
+                f"{', '.join(names)}"
             )
         items = [torques.get(k) for k in names]
     else:
         items = list(torques)
         if len(items) != n:
-            raise InputError(f"torques has {len(items)} entries; allowed: {n} (one per joint)")
-    b, starts, descr = _Builder(), [0], []
+            raise InputError(f"{field_name} has {len(items)} entries; allowed: {n} (one per "
+                             "joint)")
+    b, starts, descr, slots = _Builder(), [0], [], []
     for name, item in zip(names, items, strict=True):
-        inp = _as_input(item, f"torques.{name}")
+        inp = _as_input(item, f"{field_name}.{name}")
+        if held:
+            slots.append(len(b.ops))
+            b.emit("const", 0.0)
         inp.emit(b)
+        if held:
+            b.emit("add")
         starts.append(len(b.ops))
-        descr.append(inp.describe())
+        descr.append(f"held + {inp.describe()}" if held else inp.describe())
     return InputProgram(
         np.array(b.ops, dtype=np.int64), np.array(b.args, dtype=np.float64),
         np.array(starts, dtype=np.int64), np.array(b.pool or [0.0], dtype=np.float64),
-        tuple(descr),
+        tuple(descr), np.array(slots, dtype=np.int64) if held else None,
     )
 
 
