@@ -609,13 +609,14 @@ def _input_view(plant: Plant, Y: np.ndarray) -> np.ndarray:
     wheel, rates)."""
     if plant.model == "robi":
         return np.ascontiguousarray(Y)
-    out = np.zeros((Y.shape[0], 6))
-    out[:, 0], out[:, 1], out[:, 2] = Y[:, 3], Y[:, 5], Y[:, 4]
-    out[:, 3], out[:, 4], out[:, 5] = Y[:, 7], Y[:, 9], Y[:, 8]
-    return out
+    from robi.whipple.simulate import input_view
+
+    return input_view(Y)
 
 
 def _message(plant: Plant, status: int) -> str:
-    if plant.model == "whipple" and status == 2:
-        return "A termination event occurred: |steer| reached its limit."
-    return MESSAGES.get(status, "")
+    if plant.model == "whipple":
+        from robi.whipple.simulate import WHIPPLE_MESSAGES
+
+        return WHIPPLE_MESSAGES[status]
+    return MESSAGES[status]

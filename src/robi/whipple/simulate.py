@@ -123,13 +123,10 @@ def simulate_whipple(
     """
     if not isinstance(model, WhippleBicycle):
         raise SimulationError(f"model = {type(model).__name__}: must be a WhippleBicycle")
+    torques = _joint_inputs(torques)
     if controller is not None:
         from robi.control import Plant, simulate_controlled
 
-        if isinstance(torques, Mapping):
-            torques = {_INPUT_SLOT.get(k, k): v for k, v in torques.items()}
-        elif torques is not None:
-            torques = dict(zip(("lean", "steer", "wheel"), list(torques), strict=True))
         return simulate_controlled(
             Plant(None, "whipple", whipple_model=model), controller, t_end, speed, roll0,
             steer0, roll_rate0, steer_rate0, disturbances=torques, method=method, rtol=rtol,
@@ -152,18 +149,6 @@ def simulate_whipple(
     if method not in integrator.COMPILED_METHODS:
         raise SimulationError(f"method = {method!r}: allowed: "
                               f"{', '.join(integrator.COMPILED_METHODS)}")
-    if isinstance(torques, Mapping):
-        unknown = set(torques) - set(TORQUES)
-        if unknown:
-            raise SimulationError(f"torques has unknown input(s) {sorted(unknown)}; allowed: "
-                                  f"{', '.join(TORQUES)}")
-        torques = {_INPUT_SLOT[k]: v for k, v in torques.items()}
-    elif torques is not None:
-        torques = list(torques)
-        if len(torques) != 3:
-            raise SimulationError(f"torques has {len(torques)} entries; allowed: 3 (roll, "
-                                  "steer, drive)")
-        torques = dict(zip(("lean", "steer", "wheel"), torques, strict=True))
     try:
         prog = compile_inputs(torques, n=3)
     except InputError as exc:
@@ -190,6 +175,33 @@ def simulate_whipple(
     return data if as_arrays else data.to_dataset()
 
 
+def _joint_inputs(torques) -> dict | None:
+    """The Whipple inputs (roll, steer, drive) as the input compiler's joints (lean, steer,
+    wheel)."""
+    if isinstance(torques, Mapping):
+        unknown = set(torques) - set(TORQUES)
+        if unknown:
+            raise SimulationError(f"torques has unknown input(s) {sorted(unknown)}; allowed: "
+                                  f"{', '.join(TORQUES)}")
+        return {_INPUT_SLOT[k]: v for k, v in torques.items()}
+    if torques is None:
+        return None
+    torques = list(torques)
+    if len(torques) != 3:
+        raise SimulationError(f"torques has {len(torques)} entries; allowed: 3 (roll, steer, "
+                              "drive)")
+    return dict(zip(("lean", "steer", "wheel"), torques, strict=True))
+
+
+def input_view(Y: np.ndarray) -> np.ndarray:
+    """The torque inputs' view of integrator states Y: (lean, steer, wheel) = (q4, q7, q6) and
+    their rates (u4, u7, u6), as :func:`robi.whipple.nonlinear.whipple_rhs_into` builds it."""
+    out = np.zeros((Y.shape[0], 6))
+    out[:, 0], out[:, 1], out[:, 2] = Y[:, 3], Y[:, 5], Y[:, 4]
+    out[:, 3], out[:, 4], out[:, 5] = Y[:, 7], Y[:, 9], Y[:, 8]
+    return out
+
+
 def whipple_run_data(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, prog, run: dict,
                      tau: np.ndarray | None = None) -> RunData:
     """Every output over ``time`` from sampled integrator states Y (see
@@ -197,11 +209,8 @@ def whipple_run_data(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, prog, 
     the inputs unless ``tau`` gives them per sample."""
     m = T.shape[0]
     if tau is None:
-        slots = np.zeros((m, 6))  # the inputs' view: (lean, steer, wheel, their rates)
-        slots[:, 0], slots[:, 1], slots[:, 2] = Y[:, 3], Y[:, 5], Y[:, 4]
-        slots[:, 3], slots[:, 4], slots[:, 5] = Y[:, 7], Y[:, 9], Y[:, 8]
         tau = np.zeros((m, 3))
-        integrator.torques_batch(T, slots, _prog_tuple(prog), tau)  # (lean, steer, wheel)
+        integrator.torques_batch(T, input_view(Y), _prog_tuple(prog), tau)  # lean, steer, wheel
     tau = np.ascontiguousarray(tau, dtype=float)
     kernel_T = np.ascontiguousarray(tau[:, [0, 2, 1]])  # (T4, T6, T7)
     q, u, ud = np.zeros((m, 8)), np.zeros((m, 8)), np.zeros((m, 8))
