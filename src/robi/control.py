@@ -535,11 +535,13 @@ def simulate_controlled(
         rider = plant.bicycle.rider if plant.bicycle is not None else None
         if rider is None:
             raise SimulationError("rider_shift: the bicycle has no rider to move")
-        position = plant.bicycle.rider_mass_properties().com if rider.position is None \
-            else np.asarray(rider.position)
-        if rider.position is None and rider.yeadon_measurements is None:
-            body = plant.bicycle.rider_body()
-            position = body.placement.position
+        if rider.position is not None:
+            position = np.asarray(rider.position)
+        elif rider.yeadon_measurements is None:  # a cuboid: its centre
+            position = plant.bicycle.rider_body().placement.position
+        else:  # a Yeadon rider's position is its hip joint, which only the file's build knows
+            raise SimulationError("rider_shift: give the Yeadon rider a position (its hip "
+                                  "joint, m) to move it from")
         moved = plant.bicycle.with_rider(rider.model_copy(update={
             "position": tuple(float(v) for v in np.asarray(position) + delta)}))
         after = plant.moved(moved)
