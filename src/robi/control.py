@@ -235,7 +235,7 @@ class Plant:
 
     def events(self, fall_angle: float) -> tuple[np.ndarray, np.ndarray]:
         if self.model == "robi":
-            return np.array([fall_angle]), np.array([0], dtype=np.int64)
+            return np.array([fall_angle]), integrator.LEAN_EVENT
         return np.array([min(fall_angle, 1.0), 1.4]), np.array([3, 5], dtype=np.int64)
 
     def moved(self, bicycle: Bicycle) -> Plant:

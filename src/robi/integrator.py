@@ -29,6 +29,8 @@ from robi.whipple.nonlinear import whipple_rhs_into
 __all__ = ["COMPILED_METHODS", "Tableau", "integrate", "rhs_into"]
 
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
+#: a DH chain's fall event watches state 0, the lean
+LEAN_EVENT = np.array([0], dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -486,9 +488,9 @@ def run(y0, t_end, times, rtol, atol, max_step, event_limit, event_index, method
         T, Y = t_out[:n_out], Y_out[:n_out]
         if n_out:
             y = Y[-1].copy()
-        keep = np.isin(T, times) | (status != 0)
+        keep = np.isin(T, times)
         if status != 0 and n_out:  # the event (or failure) sample is kept as it is
-            keep[:-1] = np.isin(T[:-1], times)
+            keep[-1] = True
         Ts.append(T[keep])
         Ys.append(Y[keep])
         if status != 0:

@@ -26,8 +26,6 @@ __all__ = ["METHODS", "RunData", "SimulationError", "read_netcdf", "run_data", "
 METHODS = ("RK45", "RK23", "DOP853", "Radau", "LSODA")
 ENGINES = ("auto", "compiled", "scipy", "reference")
 MAX_OUTPUT_POINTS = 2_000_000
-#: the lean is state 0: the fall event watches it
-_LEAN = np.array([0], dtype=np.int64)
 MESSAGES = {
     0: "The solver successfully reached the end of the integration interval.",
     1: "A termination event occurred: the bicycle fell (|lean| reached fall_angle).",
@@ -158,7 +156,8 @@ def simulate(
 
     if engine == "compiled":
         status, T, Y, t_event, stats = integrator.run(
-            y0, t_end, times, rtol, atol, max_step, np.array([fall_angle]), _LEAN, method,
+            y0, t_end, times, rtol, atol, max_step, np.array([fall_angle]),
+            integrator.LEAN_EVENT, method,
             model.kernel.dynamics, _prog_tuple(prog), max_steps, progress=progress)
     else:
         T, Y, status, t_event, stats = _solve_scipy(

@@ -38,8 +38,6 @@ __all__ = ["INITIAL", "SUMMARY", "open_series", "run_batch", "sweep"]
 #: initial-condition parameters a sweep can vary (rad, rad/s)
 INITIAL = ("lean0", "steer0", "wheel_angle0", "lean_rate0", "steer_rate0", "omega0")
 #: the per-run summary, with units
-#: the lean is state 0: the fall event watches it
-_LEAN = np.array([0], dtype=np.int64)
 SUMMARY = {"status": "1", "time_to_fall": "s", "sign_changes": "1", "max_abs_lean": "rad",
            "final_wheel_rate": "rad/s", "nfev": "1"}
 
@@ -49,8 +47,8 @@ def _batch(Y0, t_end, times, rtol, atol, fall_angle, kind, n_stages, error_order
            E3, P, dynamics, prog, max_steps, out):  # pragma: no cover - compiled
     for i in nb.prange(Y0.shape[0]):
         status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = integrator.integrate(
-            Y0[i], 0.0, t_end, times, rtol, atol, np.inf, 0.0, fall_angle, _LEAN, kind, n_stages,
-            error_order, A, B, C, E, E3, P, dynamics, prog, max_steps)
+            Y0[i], 0.0, t_end, times, rtol, atol, np.inf, 0.0, fall_angle, integrator.LEAN_EVENT,
+            kind, n_stages, error_order, A, B, C, E, E3, P, dynamics, prog, max_steps)
         changes = 0
         last = 0.0
         biggest = 0.0
@@ -74,8 +72,8 @@ def _batch_series(Y0, t_end, times, rtol, atol, fall_angle, kind, n_stages, erro
                   C, E, E3, P, dynamics, prog, max_steps, series):  # pragma: no cover - compiled
     for i in nb.prange(Y0.shape[0]):
         status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = integrator.integrate(
-            Y0[i], 0.0, t_end, times, rtol, atol, np.inf, 0.0, fall_angle, _LEAN, kind, n_stages,
-            error_order, A, B, C, E, E3, P, dynamics, prog, max_steps)
+            Y0[i], 0.0, t_end, times, rtol, atol, np.inf, 0.0, fall_angle, integrator.LEAN_EVENT,
+            kind, n_stages, error_order, A, B, C, E, E3, P, dynamics, prog, max_steps)
         for k in range(times.shape[0]):
             for j in range(6):
                 series[i, k, j] = Y_out[k, j] if k < n_out and t_out[k] == times[k] else np.nan
