@@ -88,24 +88,30 @@ def moore_parameters(p: BenchmarkParameters) -> np.ndarray:
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def make_workspace():
     """Scratch arrays for :func:`accelerations_into` (one set per thread): u, u̇, A, M, f, b,
-    X, MB, R, then q, the torque vector and the inputs' view of the state."""
+    X, MB, R, then q, the torque vector, the inputs' view of the state, and the LU factors
+    and row permutation of A_d."""
     return (np.zeros(8), np.zeros(8), np.zeros((5, 8)), np.zeros((8, 8)), np.zeros(8),
             np.zeros(5), np.zeros((5, 4)), np.zeros((8, 3)), np.zeros((3, 4)), np.zeros(8),
-            np.zeros(3), np.zeros(6))
+            np.zeros(3), np.zeros(6), np.zeros((5, 5)), np.zeros(5, dtype=np.int64))
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def solve_pitch(q, P):
+def _newton_pitch(q, P):
     """Newton's method on q[4] (the pitch, starting from its value in q) so that the front
-    wheel touches the ground; returns the final |residual| (m)."""
-    h = 0.0
+    wheel touches the ground."""
     for _ in range(50):
         h, dh = K.pitch_residual(q, P)
         step = h / dh
         q[4] -= step
         if abs(step) < 1e-15 * (1.0 + abs(q[4])):
             break
-    h, dh = K.pitch_residual(q, P)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def solve_pitch(q, P):
+    """:func:`_newton_pitch`, then the final |residual| (m), for callers that check it."""
+    _newton_pitch(q, P)
+    h, _ = K.pitch_residual(q, P)
     return abs(h)
 
 
@@ -139,22 +145,70 @@ def _gauss(Mat, n, m):
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
+def _lu(LU, perm):
+    """LU factors of the square LU in place (partial pivoting, unit lower triangle), the row
+    order in perm."""
+    n = LU.shape[0]
+    for k in range(n):
+        perm[k] = k
+    for k in range(n):
+        p = k
+        best = abs(LU[k, k])
+        for i in range(k + 1, n):
+            if abs(LU[i, k]) > best:
+                best = abs(LU[i, k])
+                p = i
+        if p != k:
+            for j in range(n):
+                tmp = LU[k, j]
+                LU[k, j] = LU[p, j]
+                LU[p, j] = tmp
+            tmp_i = perm[k]
+            perm[k] = perm[p]
+            perm[p] = tmp_i
+        inv = 1.0 / LU[k, k]
+        for i in range(k + 1, n):
+            LU[i, k] *= inv
+            factor = LU[i, k]
+            if factor != 0.0:
+                for j in range(k + 1, n):
+                    LU[i, j] -= factor * LU[k, j]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _lu_solve(LU, perm, rhs, out):
+    """out = LU⁻¹ rhs with the factors of :func:`_lu` (rhs and out of length n)."""
+    n = LU.shape[0]
+    for i in range(n):
+        acc = rhs[perm[i]]
+        for j in range(i):
+            acc -= LU[i, j] * out[j]
+        out[i] = acc
+    for i in range(n - 1, -1, -1):
+        acc = out[i]
+        for j in range(i + 1, n):
+            acc -= LU[i, j] * out[j]
+        out[i] = acc / LU[i, i]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def dependent_speeds_into(q, ui, P, W):
     """u (8, in W[0]) from the independent speeds ui = (u4, u6, u7) at a consistent q; leaves
-    X = A_d⁻¹ A_i in W[6][:, :3] (A_d: columns of A for the dependent speeds)."""
-    u, A, X = W[0], W[2], W[6]
+    X = A_d⁻¹ A_i in W[6][:, :3] (A_d: columns of A for the dependent speeds) and the LU
+    factors of A_d in W[12], W[13]."""
+    u, A, X, LU, perm = W[0], W[2], W[6], W[12], W[13]
+    col, sol = W[4], W[5]  # f and b: not yet in use
     K.constraint_matrix(q, P, A)
-    # augmented [A_d | A_i] in a 5×8 buffer: reuse A's rows through a copy into LU
-    LU = W[3]  # the 8×8 buffer's top-left 5×8 block, before M overwrites it
     for r in range(5):
         for k in range(5):
             LU[r, k] = A[r, DEPENDENT_[k]]
-        for k in range(3):
-            LU[r, 5 + k] = A[r, INDEPENDENT_[k]]
-    _gauss(LU, 5, 3)
-    for r in range(5):
-        for k in range(3):
-            X[r, k] = LU[r, 5 + k]
+    _lu(LU, perm)
+    for k in range(3):
+        for r in range(5):
+            col[r] = A[r, INDEPENDENT_[k]]
+        _lu_solve(LU, perm, col, sol)
+        for r in range(5):
+            X[r, k] = sol[r]
     for k in range(3):
         u[INDEPENDENT_[k]] = ui[k]
     for r in range(5):
@@ -178,16 +232,12 @@ def accelerations_into(q, ui, T, P, W):
     (Bᵀ M B) u̇_i = Bᵀ (f − M w).
     """
     dependent_speeds_into(q, ui, P, W)
-    u, ud, A, M, f, b, X, MB, R = W[0], W[1], W[2], W[3], W[4], W[5], W[6], W[7], W[8]
+    u, ud, M, f, b, X, MB, R = W[0], W[1], W[3], W[4], W[5], W[6], W[7], W[8]
     K.constraint_rate(q, u, P, b)
-    # w = −A_d⁻¹ b: one more solve with the factorisation's right-hand side
+    # w_d = −A_d⁻¹ b, with the factors of A_d already made for the dependent speeds
+    _lu_solve(W[12], W[13], b, f)
     for r in range(5):
-        for k in range(5):
-            M[r, k] = A[r, DEPENDENT_[k]]
-        M[r, 5] = b[r]
-    _gauss(M, 5, 1)
-    for r in range(5):
-        X[r, 3] = -M[r, 5]  # w_d
+        X[r, 3] = -f[r]
     K.mass_forcing(q, u, T, P, M, f)
     # B (8×3): rows of dependent speeds −X, identity on the independent ones; MB = M B
     for i in range(8):
@@ -235,7 +285,7 @@ def state_to_q(y, pitch_guess, P, q):
     q[5] = y[4]
     q[6] = y[5]
     q[7] = y[6]
-    solve_pitch(q, P)
+    _newton_pitch(q, P)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
