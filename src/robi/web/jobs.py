@@ -151,8 +151,8 @@ class Jobs:
         s, i = req.solver, req.initial
         bicycle = req.bicycle
         if req.controller.kind != "none":
-            return _controlled(req, progress)
-        if req.model == "whipple":
+            data = _controlled(req, progress)
+        elif req.model == "whipple":
             from robi.whipple.convert import benchmark_from_bicycle
             from robi.whipple.nonlinear import WhippleBicycle
             from robi.whipple.simulate import simulate_whipple
@@ -167,17 +167,20 @@ class Jobs:
                 fall_angle=s.fall_angle if s.fall_angle <= 1.5 else 1.0,
                 output_dt=s.output_dt, max_steps=LIMITS["max_steps"], as_arrays=True,
                 progress=progress)
-            data.attrs["bicycle_toml"] = bicycle.to_toml()
-            data.attrs["bicycle_name"] = bicycle.name
-            return data
-        from robi.robi_model import RobiModel
-        from robi.simulate import simulate
+        else:
+            from robi.robi_model import RobiModel
+            from robi.simulate import simulate
 
-        return simulate(RobiModel(bicycle), s.t_end, i.omega0, i.lean0, i.steer0, i.lean_rate0,
-                        i.steer_rate0, torques=req.torques.as_inputs(), method=s.method,
-                        rtol=s.rtol, atol=s.atol, fall_angle=s.fall_angle,
-                        output_dt=s.output_dt, max_steps=LIMITS["max_steps"], as_arrays=True,
-                        progress=progress)
+            data = simulate(RobiModel(bicycle), s.t_end, i.omega0, i.lean0, i.steer0,
+                            i.lean_rate0, i.steer_rate0, torques=req.torques.as_inputs(),
+                            method=s.method, rtol=s.rtol, atol=s.atol,
+                            fall_angle=s.fall_angle, output_dt=s.output_dt,
+                            max_steps=LIMITS["max_steps"], as_arrays=True, progress=progress)
+        data.attrs["bicycle_toml"] = bicycle.to_toml()  # every model's file names its bicycle
+        data.attrs["bicycle_name"] = bicycle.name
+        if req.model == "robi":  # a controlled run's figure labels it by ω0 too
+            data.attrs.setdefault("omega0", i.omega0)
+        return data
 
     def _finish(self, job: _Job, status: str, message: str, summary: dict,
                 release: bool = True) -> None:
@@ -226,15 +229,11 @@ def _controlled(req: RunRequest, progress):
     plant = control.Plant(req.bicycle, req.model)
     speed = i.speed if req.model == "whipple" else i.omega0 * req.bicycle.geometry.wheel_radius
     ctrl = build_controller(req.controller, plant, speed)
-    data = control.simulate_controlled(
+    return control.simulate_controlled(
         plant, ctrl, s.t_end, speed, i.lean0, i.steer0, i.lean_rate0, i.steer_rate0,
         disturbances=req.torques.as_inputs(), method=s.method, rtol=s.rtol, atol=s.atol,
         fall_angle=s.fall_angle, output_dt=s.output_dt, max_steps=LIMITS["max_steps"],
         as_arrays=True, progress=progress)
-    data.attrs["bicycle_toml"] = req.bicycle.to_toml()
-    data.attrs["bicycle_name"] = req.bicycle.name
-    data.attrs.setdefault("omega0", i.omega0)
-    return data
 
 
 def _summary(data, wall: float) -> dict:
