@@ -31,13 +31,9 @@ export class SchemaForm {
       for (let n = loc.length; n > 0 && !el; n--) {
         el = this.root.querySelector(`[data-path="${loc.slice(0, n).join(".")}"]`);
       }
-      const msg = err.msg.replace(/^Value error, /, "");
+      const msg = cleanMessage(err.msg);
       if (!el) { unplaced.push(path ? `${path}: ${msg}` : msg); continue; }
-      el.classList.add("invalid");
-      const span = document.createElement("span");
-      span.className = "field-error";
-      span.textContent = msg;
-      (el.closest(".field") ?? el).appendChild(span);
+      markInvalid(el, el.closest(".field") ?? el, msg);
     }
     return unplaced;
   }
@@ -186,6 +182,20 @@ export class SchemaForm {
     inp.spellcheck = false;
     return inp;
   }
+}
+
+/** pydantic's message without its "Value error, " prefix. */
+export function cleanMessage(msg: string): string {
+  return msg.replace(/^Value error, /, "");
+}
+
+/** Mark a field invalid and put its message in ``container`` (beside the field). */
+export function markInvalid(el: Element, container: Element, msg: string): void {
+  el.classList.add("invalid");
+  const span = document.createElement("span");
+  span.className = "field-error";
+  span.textContent = msg;
+  container.appendChild(span);
 }
 
 /** A number when the text is one; the text itself otherwise (so the library names the error). */

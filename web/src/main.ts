@@ -1,7 +1,7 @@
 // ROBI's page: edit a bicycle, run it, see the plots and the bicycle move.
 import "./style.css";
 import { api, ApiError, type Properties, type RunDataJson, type RunRow, type SceneJson, type StabilityJson } from "./api";
-import { parseValue, SchemaForm } from "./form";
+import { cleanMessage, markInvalid, parseValue, SchemaForm } from "./form";
 import { Plots, plotStability, type PlotRun } from "./plots";
 import { View3D } from "./view3d";
 
@@ -111,34 +111,22 @@ function runSpeed(): number | string {
 }
 
 function showRunErrors(e: unknown): void {
-  document.querySelectorAll("[data-run]").forEach((el) => { el.classList.remove("invalid"); el.parentElement?.querySelector(".field-error")?.remove(); });
+  const section = $("run-section");
+  section.querySelectorAll(".field-error").forEach((el) => el.remove());
+  section.querySelectorAll(".invalid").forEach((el) => el.classList.remove("invalid"));
   const box = $("run-error");
   box.textContent = "";
   if (!(e instanceof ApiError) || e.status !== 422) { box.textContent = String(e instanceof Error ? e.message : e); return; }
-  const rest: string[] = [];
-  for (const f of e.fields().filter((x) => x.loc[0] === "controller")) {
-    const el = document.querySelector(`[data-ctrl="${f.loc[1]}"]`) ?? document.querySelector(`[data-ctrl-list="${f.loc[1]}"]`) ?? document.querySelector("[data-ctrl-limit='0']");
-    if (el) {
-      el.classList.add("invalid");
-      const span = document.createElement("span");
-      span.className = "field-error";
-      span.textContent = f.msg.replace(/^Value error, /, "");
-      el.parentElement!.appendChild(span);
-    }
-  }
-  const bicycleErrors = e.fields().filter((f) => f.loc[0] === "bicycle");
-  if (bicycleErrors.length) rest.push(...form.showErrors(bicycleErrors).map((m) => `bicycle: ${m}`));
-  for (const f of e.fields()) {
-    if (f.loc[0] === "bicycle" || f.loc[0] === "controller") continue;
-    const el = document.querySelector(`[data-run="${f.loc.slice(0, 2).join(".")}"]`);
-    const msg = f.msg.replace(/^Value error, /, "");
-    if (el) {
-      el.classList.add("invalid");
-      const span = document.createElement("span");
-      span.className = "field-error";
-      span.textContent = msg;
-      el.parentElement!.appendChild(span);
-    } else rest.push(`${f.loc.join(".")}: ${msg}`);
+  const fields = e.fields();
+  const rest = form.showErrors(fields.filter((f) => f.loc[0] === "bicycle")).map((m) => `bicycle: ${m}`);
+  for (const f of fields) {
+    if (f.loc[0] === "bicycle") continue;
+    const el = f.loc[0] === "controller"
+      ? document.querySelector(`[data-ctrl="${f.loc[1]}"], [data-ctrl-list="${f.loc[1]}"]`) ?? (f.loc[1] === "limits" ? document.querySelector("[data-ctrl-limit='0']") : null)
+      : document.querySelector(`[data-run="${f.loc.slice(0, 2).join(".")}"]`);
+    const msg = cleanMessage(f.msg);
+    if (el) markInvalid(el, el.parentElement!, msg);
+    else rest.push(`${f.loc.join(".")}: ${msg}`);
   }
   box.textContent = rest.join("\n");
 }
