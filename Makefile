@@ -1,11 +1,11 @@
 # ROBI — two commands: `make run` (set up + main job: the web GUI), `make test` (set up + whole
-# suite). Set-up: a Python venv, the front end (npm ci + Vite build into src/robi/web/static)
+# suite). Set-up: a Python venv, the front end (npm ci + Vite build into src/robi/interfaces/web/static)
 # and, for the browser tests, Debian's chromium.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.robi-installed
-WEB    := src/robi/web/static/index.html
+WEB    := src/robi/interfaces/web/static/index.html
 NODE   := web/node_modules/.package-lock.json
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 HOST   ?= 127.0.0.1
@@ -56,4 +56,4 @@ bench: setup chromium
 	$(BIN)/python benchmarks/bench_web.py
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .ruff_cache web/node_modules src/robi/web/static
+	rm -rf $(VENV) out .pytest_cache .ruff_cache web/node_modules src/robi/interfaces/web/static

@@ -16,9 +16,10 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from robi import integrator, load
+from robi import load
 from robi.control import Plant, lqr, simulate_controlled
 from robi.inputs import compile_inputs
+from robi.integrate import rk
 from timing import median_time
 
 T_END, PERIOD, TOL = 10.0, 0.002, 1e-8
@@ -32,7 +33,7 @@ def _python_loop(plant: Plant, K: np.ndarray, speed: float) -> np.ndarray:
     y = plant.initial_state(speed, math.radians(10.0), 0.0, 0.0, 0.0)
     sense, _ = plant.sense
     N = y.size
-    work = integrator.make_work(N // 2) if plant.model == "robi" else None
+    work = rk.make_work(N // 2) if plant.model == "robi" else None
     if plant.model == "whipple":
         from robi.whipple.nonlinear import make_workspace
 
@@ -41,7 +42,7 @@ def _python_loop(plant: Plant, K: np.ndarray, speed: float) -> np.ndarray:
     out = np.zeros((1, N))
 
     def f(t, yy):
-        integrator.rhs_into(t, yy, out, 0, plant.dynamics, *ptuple, work, zeros, tau, stack)
+        rk.rhs_into(t, yy, out, 0, plant.dynamics, *ptuple, work, zeros, tau, stack)
         return out[0].copy()
 
     integral = 0.0

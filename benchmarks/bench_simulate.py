@@ -5,7 +5,7 @@ rtol = atol = 1e-9, ending at the fall event (|lean| = 90°, at t ≈ 6.50 s) fo
 
   (a) robi fast path: the compiled integrator and kernels (integration alone, and the whole
       ``robi.simulate`` call that also builds the Dataset of every output)
-  (b) textbook Lagrange–Euler reference (robi.chain) with scipy.integrate.solve_ivp
+  (b) textbook Lagrange–Euler reference (robi.arm.chain) with scipy.integrate.solve_ivp
   (c) Pinocchio ABA with scipy.integrate.solve_ivp — the peer a user would pick
 
 and the wall time of a second ``robi simulate`` CLI call (kernels cached).
@@ -25,10 +25,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import robi
-from robi import integrator
+from robi.arm.pinocchio_bridge import to_pinocchio
+from robi.arm.simulate import _output_times
 from robi.inputs import compile_inputs
-from robi.pinocchio_bridge import to_pinocchio
-from robi.simulate import _output_times
+from robi.integrate import rk
 from timing import median_time
 
 T_END, OMEGA0, TOL = 10.0, 60.0, 1e-9
@@ -44,13 +44,13 @@ fall.terminal, fall.direction = True, 1
 
 def main() -> None:
     model = robi.RobiModel(robi.load("thesis-2006"))
-    tab = integrator.TABLEAUX["DOP853"]
+    tab = rk.TABLEAUX["DOP853"]
     prog = compile_inputs(None)
     ptuple = (prog.ops, prog.args, prog.starts, prog.pool)
     times = _output_times(T_END, None, 0.01)
 
     def fast_integrate():
-        return integrator.integrate(
+        return rk.integrate(
             Y0, 0.0, T_END, times, TOL, TOL, np.inf, 0.0, np.array([np.pi / 2]),
             np.array([0]), tab.kind, tab.n_stages,
             tab.error_order, tab.A, tab.B, tab.C, tab.E, tab.E3, tab.P, model.kernel.dynamics,

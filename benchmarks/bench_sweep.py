@@ -9,7 +9,7 @@ import numba
 import numpy as np
 
 import robi
-from robi.sweep import run_batch
+from robi.study.sweep import run_batch
 from timing import median_time
 
 N, T_END = 1000, 10.0
@@ -30,7 +30,7 @@ def main() -> None:
     # the same sweep on a Dask cluster on this machine, started and warmed before timing
     from distributed import Client, LocalCluster
 
-    from robi.sweep import sweep
+    from robi.study.sweep import sweep
 
     bike = model.bicycle
     grid = {"omega0": Y0[:, 5].tolist()}
@@ -40,8 +40,8 @@ def main() -> None:
         t_dask, _ = median_time(lambda: sweep(bike, grid, t_end=T_END, scheduler=address,
                                               chunk_size=N // 4), 3)
     print(f"sweep of {N} ten-second trajectories (thesis-2006, DOP853, rtol = atol = 1e-9)")
-    print(f"  robi.sweep batch here ({numba.get_num_threads()} threads) {t_batch:8.3f} s")
-    print(f"  robi.sweep on a 2-worker Dask cluster  {t_dask:8.3f} s")
+    print(f"  robi.study.sweep batch here ({numba.get_num_threads()} threads) {t_batch:8.3f} s")
+    print(f"  robi.study.sweep on a 2-worker Dask cluster  {t_dask:8.3f} s")
     print(f"  robi.simulate one at a time            {t_loop:8.3f} s")
     print(f"  ratios: {t_loop / t_batch:.1f}x here, {t_loop / t_dask:.1f}x on Dask")
 

@@ -1,9 +1,9 @@
 """Nonlinear Whipple bicycle: one right-hand side and a 10 s run, ROBI beside sympy.lambdify.
 
-Ours: the generated numba kernel (``robi.whipple._whipple_kernel``) with the compiled constraint
+Ours: the generated numba kernel (``robi.whipple._kernel``) with the compiled constraint
 projection (``robi.whipple.nonlinear``), timed in a compiled loop (no Python call per
-evaluation) and through the Python API; the 10 s run through ``robi.integrator``.
-The peer: the *same* sympy derivation (``robi.whipple.codegen._derive``: M, f, A, Ȧu and the
+evaluation) and through the Python API; the 10 s run through ``robi.integrate.rk``.
+The peer: the *same* sympy derivation (``robi._codegen.whipple._derive``: M, f, A, Ȧu and the
 pitch constraint) turned into numpy functions by ``sympy.lambdify(..., cse=True)``, with the same
 projection written in numpy and SciPy's ``solve_ivp`` (DOP853, same tolerances) — the route of
 PyDy's default (lambdify) code generator. Both give the same accelerations (printed).
@@ -17,8 +17,8 @@ import time
 import numba as nb
 import numpy as np
 
-from robi import integrator
 from robi.inputs import compile_inputs
+from robi.integrate import rk
 from robi.whipple.nonlinear import (
     DEPENDENT,
     INDEPENDENT,
@@ -49,7 +49,7 @@ def _loop(y, dynamics, prog, n):
 def _lambdified():
     import sympy as sp
 
-    from robi.whipple.codegen import _derive
+    from robi._codegen.whipple import _derive
 
     d = _derive()
     P = [d["P"][name] for name in d["P"]]
@@ -99,11 +99,11 @@ def main() -> None:
     n = 200_000
     t_loop, _ = median_time(lambda: _loop(y, dyn, ptuple, n), 5)
     t_api, _ = median_time(lambda: bike.accelerations(q, u), 2000)
-    tab = integrator.TABLEAUX["DOP853"]
+    tab = rk.TABLEAUX["DOP853"]
     t_eval = np.linspace(0.0, T_END, 1001)
 
     def integrate():
-        return integrator.integrate(
+        return rk.integrate(
             y, 0.0, T_END, t_eval, TOL, TOL, np.inf, 0.0, np.array([1.0, 1.4]),
             np.array([3, 5]), tab.kind, tab.n_stages, tab.error_order, tab.A, tab.B, tab.C,
             tab.E, tab.E3, tab.P, dyn, ptuple, 10_000_000)

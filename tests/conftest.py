@@ -1,13 +1,11 @@
-"""Shared fixtures: the thesis bicycle and random revolute chains."""
+"""Shared fixtures: the thesis bicycle, its model and a seeded generator (helpers: _helpers.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
 import robi
-from robi.chain import DHChain
 
 
 @pytest.fixture(scope="session")
@@ -18,28 +16,6 @@ def bicycle() -> robi.Bicycle:
 @pytest.fixture(scope="session")
 def model(bicycle) -> robi.RobiModel:
     return robi.RobiModel(bicycle)
-
-
-def random_box_inertia(rng: np.random.Generator, mass: float) -> np.ndarray:
-    """Inertia about the COM of a randomly sized, randomly turned solid box (kg m²)."""
-    a, b, c = rng.uniform(0.05, 1.0, 3)
-    principal = mass / 12 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
-    R = Rotation.random(random_state=rng).as_matrix()
-    return R @ np.diag(principal) @ R.T
-
-
-def random_chain(rng: np.random.Generator, n: int) -> DHChain:
-    """A random n-link revolute DH chain with random, physically valid inertias."""
-    dh = np.column_stack([
-        rng.uniform(-np.pi, np.pi, n), rng.uniform(-0.5, 0.5, n),
-        rng.uniform(-0.5, 0.5, n), rng.uniform(-np.pi, np.pi, n),
-    ])
-    mass = rng.uniform(0.5, 5.0, n)
-    com = rng.uniform(-0.4, 0.4, (n, 3))
-    inertia = np.array([random_box_inertia(rng, m) for m in mass])
-    g = rng.normal(size=3)
-    g *= 9.81 / np.linalg.norm(g)
-    return DHChain(dh, mass, com, inertia, g)
 
 
 @pytest.fixture()

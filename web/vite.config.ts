@@ -4,7 +4,7 @@ import { defineConfig } from "vite";
 export default defineConfig({
   base: "./",
   build: {
-    outDir: "../src/robi/web/static",
+    outDir: "../src/robi/interfaces/web/static",
     emptyOutDir: true,
     chunkSizeWarningLimit: 6000,
   },

@@ -1,4 +1,4 @@
-// The JSON API of robi.web.app. Every call resolves to the parsed body or throws ApiError.
+// The JSON API of robi.interfaces.web.app. Every call resolves to the parsed body or throws ApiError.
 
 export interface FieldError { loc: (string | number)[]; msg: string; type?: string }
 

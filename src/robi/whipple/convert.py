@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from robi.bicycle import Bicycle, LinkInertia
-from robi.bodies import MassProperties, combine
-from robi.geometry import Geometry, dh_frames_at_rest, to_frame
+from robi.bicycle.bodies import MassProperties, combine
+from robi.bicycle.geometry import Geometry, dh_frames_at_rest, to_frame
 from robi.whipple.linear import BenchmarkParameters
 
 __all__ = ["Conversion", "benchmark_from_bicycle", "bicycle_from_benchmark", "subtract"]

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel, Field
 
-from robi.geometry import STRICT
+from robi.bicycle.geometry import STRICT
 
 __all__ = ["BenchmarkParameters", "LinearWhipple", "benchmark_parameters", "eigenvalues",
            "label_modes"]

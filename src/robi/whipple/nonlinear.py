@@ -20,7 +20,7 @@ Inputs (N m): T4 roll torque on the rear frame (from the ground, about the headi
 drive torque between rear frame and rear wheel (about the axle), T7 steer torque between rear and
 front frames (about the steer axis).
 
-The equations come from :mod:`robi.whipple.codegen` (sympy, Kane's method, generated numba code
+The equations come from :mod:`robi._codegen.whipple` (sympy, Kane's method, generated numba code
 with common subexpressions eliminated); this module solves the constraints and projects the
 equations onto the independent speeds, in compiled code.
 
@@ -35,11 +35,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-import numba as nb
 import numpy as np
 
+from robi._jit import jit
 from robi.inputs import eval_program
-from robi.whipple import _whipple_kernel as K
+from robi.whipple import _kernel as K
 from robi.whipple.linear import BenchmarkParameters, benchmark_parameters
 
 __all__ = ["DEPENDENT", "INDEPENDENT", "STATE", "WhippleBicycle", "moore_parameters"]
@@ -55,7 +55,7 @@ _Q_OF_STATE = (0, 1, 2, 3, 5, 6, 7)
 def moore_parameters(p: BenchmarkParameters) -> np.ndarray:
     """Meijaard's 25 benchmark parameters as the kernel's parameter vector (Moore's d1, d2, d3,
     l1 … l4 and the inertias in the rear-frame and front-frame axes C and E); see
-    :data:`robi.whipple._whipple_kernel.PARAMETERS`."""
+    :data:`robi.whipple._kernel.PARAMETERS`."""
     sl, cl = math.sin(p.lam), math.cos(p.lam)
     d1 = (p.w + p.c) * cl - p.rR * sl  # rear wheel centre to steer axis, perpendicular
     d2 = p.w * sl + (p.rR - p.rF) * cl  # along the steer axis between the two perpendiculars
@@ -85,7 +85,7 @@ def moore_parameters(p: BenchmarkParameters) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ compiled core ------------
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@jit
 def make_workspace():
     """Scratch arrays for :func:`accelerations_into` (one set per thread): u, u̇, A, M, f, b,
     X, MB, R, then q, the torque vector, the inputs' view of the state, and the LU factors
@@ -95,7 +95,7 @@ def make_workspace():
             np.zeros(3), np.zeros(6), np.zeros((5, 5)), np.zeros(5, dtype=np.int64))
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@jit
 def _newton_pitch(q, P):
     """Newton's method on q[4] (the pitch, starting from its value in q) so that the front
     wheel touches the ground."""
@@ -107,7 +107,7 @@ def _newton_pitch(q, P):
             break
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@jit
 def solve_pitch(q, P):
     """:func:`_newton_pitch`, then the final |residual| (m), for callers that check it."""
     _newton_pitch(q, P)
@@ -115,7 +115,7 @@ def solve_pitch(q, P):
     return abs(h)
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@jit
 def _gauss(Mat, n, m):
     """Solve Mat[:, :n] X = Mat[:, n:n+m] in place (partial pivoting): X lands in Mat[:, n:]."""
     for k in range(n):
@@ -144,7 +144,7 @@ def _gauss(Mat, n, m):
             Mat[i, c] = acc / Mat[i, i]
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@jit
 def _lu(LU, perm):
     """LU factors of the square LU in place (partial pivoting, unit lower triangle), the row
     order in perm."""
@@ -175,7 +175,7 @@ def _lu(LU, perm):
                     LU[i, j] -= factor * LU[k, j]
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@jit
 def _lu_solve(LU, perm, rhs, out):
     """out = LU⁻¹ rhs with the factors of :func:`_lu` (rhs and out of length n)."""
     n = LU.shape[0]
@@ -191,7 +191,7 @@ def _lu_solve(LU, perm, rhs, out):
         out[i] = acc / LU[i, i]
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@jit
 def dependent_speeds_into(q, ui, P, W):
     """u (8, in W[0]) from the independent speeds ui = (u4, u6, u7) at a consistent q; leaves
     X = A_d⁻¹ A_i in W[6][:, :3] (A_d: columns of A for the dependent speeds) and the LU
@@ -222,7 +222,7 @@ DEPENDENT_ = np.array(DEPENDENT, dtype=np.int64)
 INDEPENDENT_ = np.array(INDEPENDENT, dtype=np.int64)
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@jit
 def accelerations_into(q, ui, T, P, W):
     """u (W[0]) and u̇ (W[1]) for a consistent q (pitch solved), independent speeds
     ui = (u4, u6, u7) (rad/s) and torques T = (T4, T6, T7) (N m).
@@ -273,7 +273,7 @@ def accelerations_into(q, ui, T, P, W):
         ud[DEPENDENT_[r]] = acc
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@jit
 def state_to_q(y, pitch_guess, P, q):
     """q (8) from the integrated state y (see :data:`STATE`), the pitch solved from
     ``pitch_guess``."""
@@ -288,7 +288,7 @@ def state_to_q(y, pitch_guess, P, q):
     _newton_pitch(q, P)
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@jit(inline=True)
 def whipple_rhs_into(t, y, out, row, dynamics, ops, args, starts, pool, W, tau, stack):
     """out[row] = y'(t, y) for the integrated state y (:data:`STATE`); ``dynamics`` is
     (P, pitch guess). Torque inputs are programs for (lean, steer, wheel) = (T4, T7, T6), reading
@@ -327,7 +327,7 @@ def whipple_rhs_into(t, y, out, row, dynamics, ops, args, starts, pool, W, tau, 
 _Q_OF_STATE_ = np.array(_Q_OF_STATE, dtype=np.int64)
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@jit
 def kinetic_energy(u, M):
     """½ uᵀ M u (J)."""
     e = 0.0
@@ -337,11 +337,11 @@ def kinetic_energy(u, M):
     return 0.5 * e
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@jit
 def samples(Y, T, P, pitch_guess, out_q, out_u, out_ud, out_energy, out_points):
     """Per sample k of the state rows Y[k] and torques T[k]: q, u, u̇ (8 each), (kinetic
     energy J, potential energy J, front contact height below the ground m) and the ground
-    positions of :func:`_whipple_kernel.points`."""
+    positions of :func:`_kernel.points`."""
     W = make_workspace()
     q = np.zeros(8)
     ui = np.zeros(3)

@@ -1,6 +1,6 @@
 """Simulate the nonlinear Whipple bicycle: a start and torque inputs in, an ``xarray.Dataset`` out.
 
-The run uses the same compiled Runge–Kutta integrator as ROBI (:mod:`robi.integrator`), with the
+The run uses the same compiled Runge–Kutta integrator as ROBI (:mod:`robi.integrate.rk`), with the
 Whipple right-hand side of :mod:`robi.whipple.nonlinear`; ``rtol``/``atol``, ``status`` and
 ``message`` mean what they mean in :func:`robi.simulate`.
 
@@ -17,9 +17,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from robi import integrator
-from robi.inputs import InputError, compile_inputs
-from robi.simulate import (
+from robi.arm.simulate import (
     MESSAGES,
     RunData,
     SimulationError,
@@ -28,6 +26,8 @@ from robi.simulate import (
     _output_times,
     _prog_tuple,
 )
+from robi.inputs import InputError, compile_inputs
+from robi.integrate import rk
 from robi.whipple.nonlinear import WhippleBicycle, samples
 
 __all__ = ["TORQUES", "simulate_whipple"]
@@ -112,7 +112,7 @@ def simulate_whipple(
             steer rates) stop being independent: the rolling constraints no longer fix the
             others from them, and no real fork turns that far.
         t_eval, output_dt: output times (s), as in :func:`robi.simulate`.
-        as_arrays: return the plain-array :class:`~robi.simulate.RunData`.
+        as_arrays: return the plain-array :class:`~robi.arm.simulate.RunData`.
         progress: as in :func:`robi.simulate` (called with the time reached; False cancels).
         controller: a :class:`robi.control.Controller`; ``torques`` then act as disturbances
             (see :func:`robi.control.simulate_controlled`).
@@ -146,9 +146,9 @@ def simulate_whipple(
         raise SimulationError(f"max_step = {max_step!r}: allowed: a number > 0 s (inf: none)")
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
         raise SimulationError(f"max_steps = {max_steps!r}: allowed: a whole number ≥ 1")
-    if method not in integrator.COMPILED_METHODS:
+    if method not in rk.COMPILED_METHODS:
         raise SimulationError(f"method = {method!r}: allowed: "
-                              f"{', '.join(integrator.COMPILED_METHODS)}")
+                              f"{', '.join(rk.COMPILED_METHODS)}")
     try:
         prog = compile_inputs(torques, n=3)
     except InputError as exc:
@@ -162,7 +162,7 @@ def simulate_whipple(
     except ValueError as exc:
         raise SimulationError(f"roll0, steer0 = {roll0!r}, {steer0!r}: {exc}") from None
     y0 = np.array([q[0], q[1], q[2], q[3], q[5], q[6], q[7], u[3], u[5], u[6]])
-    status, T, Y, t_event, stats = integrator.run(
+    status, T, Y, t_event, stats = rk.run(
         y0, t_end, times, rtol, atol, float(max_step), np.array([fall_angle, steer_limit]),
         _EVENTS, method, (model.P, model.nominal_pitch), _prog_tuple(prog), max_steps,
         progress=progress)
@@ -210,7 +210,7 @@ def whipple_run_data(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, prog, 
     m = T.shape[0]
     if tau is None:
         tau = np.zeros((m, 3))
-        integrator.torques_batch(T, input_view(Y), _prog_tuple(prog), tau)  # lean, steer, wheel
+        rk.torques_batch(T, input_view(Y), _prog_tuple(prog), tau)  # lean, steer, wheel
     tau = np.ascontiguousarray(tau, dtype=float)
     kernel_T = np.ascontiguousarray(tau[:, [0, 2, 1]])  # (T4, T6, T7)
     q, u, ud = np.zeros((m, 8)), np.zeros((m, 8)), np.zeros((m, 8))

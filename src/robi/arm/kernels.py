@@ -1,0 +1,382 @@
+"""The compiled fast path (numba): recursive Newton–Euler, composite rigid body, forward dynamics.
+
+The same quantities as the textbook Lagrange–Euler reference (:mod:`robi.arm.chain`), for revolute
+DH chains of any length n, computed in O(n) (RNEA) and O(n²) (CRBA) in the base frame:
+
+* ``rnea``: τ = D(q) q̈ + h(q, q̇) + c(q), with gravity entering as a base acceleration −g;
+* ``crba``: the joint-space inertia D(q) from composite bodies' momenta;
+* forward dynamics q̈ = D⁻¹(τ − h − c) by an in-place Cholesky solve.
+
+Hot functions take a preallocated workspace (:func:`make_work`) so a right-hand-side evaluation
+allocates nothing. Units: SI and radians; base-frame vectors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robi._jit import jit
+
+__all__ = ["ChainKernel", "make_work"]
+
+# small hot kernels are inlined into their callers: a call that passes the whole workspace
+# costs more than the arithmetic of a 3-link chain
+
+
+@jit
+def make_work(n):
+    """Scratch arrays for an n-joint chain: (R, p, z, com_w, I_w, w, wd, a_c, D, b)."""
+    return (
+        np.zeros((n + 1, 3, 3)),  # R: rotation of frame i in base
+        np.zeros((n + 1, 3)),  # p: origin of frame i in base
+        np.zeros((n, 3)),  # z: axis of joint i (z of frame i-1) in base
+        np.zeros((n, 3)),  # com_w: COM of link i in base
+        np.zeros((n, 3, 3)),  # I_w: inertia of link i about its COM, base axes
+        np.zeros((n, 3)),  # w: angular velocity of link i
+        np.zeros((n, 3)),  # wd: angular acceleration of link i
+        np.zeros((n, 3)),  # a_c: COM acceleration of link i (incl. −g)
+        np.zeros((n, n)),  # D: mass matrix / its Cholesky factor
+        np.zeros(n),  # b: right-hand side / solution
+    )
+
+
+@jit(inline=True)
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@jit(inline=True)
+def kinematics(q, dh, com, inertia, work):
+    """Fill R, p, z, com_w and I_w of ``work`` for joint angles q (rad).
+
+    ``dh`` rows are (theta_offset, d, a, alpha, cos alpha, sin alpha): see ``ChainKernel``.
+    """
+    R, p, z, cw, Iw = work[0], work[1], work[2], work[3], work[4]
+    n = q.shape[0]
+    for a in range(3):
+        for b in range(3):
+            R[0, a, b] = 1.0 if a == b else 0.0
+        p[0, a] = 0.0
+    for i in range(n):
+        th = q[i] + dh[i, 0]
+        d, al_a = dh[i, 1], dh[i, 2]
+        ct, st, ca, sa = np.cos(th), np.sin(th), dh[i, 4], dh[i, 5]
+        # local rotation rows of Rz(th)·Rx(al) and translation (a ct, a st, d)
+        L00, L01, L02 = ct, -st * ca, st * sa
+        L10, L11, L12 = st, ct * ca, -ct * sa
+        L20, L21, L22 = 0.0, sa, ca
+        t0, t1, t2 = al_a * ct, al_a * st, d
+        for r in range(3):
+            R0, R1, R2 = R[i, r, 0], R[i, r, 1], R[i, r, 2]
+            R[i + 1, r, 0] = R0 * L00 + R1 * L10 + R2 * L20
+            R[i + 1, r, 1] = R0 * L01 + R1 * L11 + R2 * L21
+            R[i + 1, r, 2] = R0 * L02 + R1 * L12 + R2 * L22
+            p[i + 1, r] = p[i, r] + R0 * t0 + R1 * t1 + R2 * t2
+            z[i, r] = R2
+        for r in range(3):
+            cw[i, r] = (
+                p[i + 1, r]
+                + R[i + 1, r, 0] * com[i, 0]
+                + R[i + 1, r, 1] * com[i, 1]
+                + R[i + 1, r, 2] * com[i, 2]
+            )
+        # I_w = (R I) Rᵀ, symmetric: the upper triangle, mirrored
+        for r in range(3):
+            M0 = R[i + 1, r, 0] * inertia[i, 0, 0] + R[i + 1, r, 1] * inertia[i, 1, 0] \
+                + R[i + 1, r, 2] * inertia[i, 2, 0]
+            M1 = R[i + 1, r, 0] * inertia[i, 0, 1] + R[i + 1, r, 1] * inertia[i, 1, 1] \
+                + R[i + 1, r, 2] * inertia[i, 2, 1]
+            M2 = R[i + 1, r, 0] * inertia[i, 0, 2] + R[i + 1, r, 1] * inertia[i, 1, 2] \
+                + R[i + 1, r, 2] * inertia[i, 2, 2]
+            for c in range(r, 3):
+                v = M0 * R[i + 1, c, 0] + M1 * R[i + 1, c, 1] + M2 * R[i + 1, c, 2]
+                Iw[i, r, c] = v
+                Iw[i, c, r] = v
+
+
+@jit(inline=True)
+def rnea(qd, qdd, mass, gravity, work, tau):
+    """Inverse dynamics τ = D q̈ + h + c into ``tau`` (N m); ``kinematics`` must have run.
+
+    Pass gravity = 0 to leave out c, qd = 0 to leave out h.
+    """
+    p, z, cw, Iw, w, wd, ac = work[1], work[2], work[3], work[4], work[5], work[6], work[7]
+    n = qd.shape[0]
+    w0 = w1 = w2 = 0.0
+    e0 = e1 = e2 = 0.0
+    # acceleration of the origin of frame i (a point of link i and of link i+1)
+    a0, a1, a2 = -gravity[0], -gravity[1], -gravity[2]
+    for i in range(n):
+        zx, zy, zz = z[i, 0], z[i, 1], z[i, 2]
+        cx, cy, cz = _cross(w0, w1, w2, zx, zy, zz)
+        e0 += zx * qdd[i] + cx * qd[i]
+        e1 += zy * qdd[i] + cy * qd[i]
+        e2 += zz * qdd[i] + cz * qd[i]
+        w0 += zx * qd[i]
+        w1 += zy * qd[i]
+        w2 += zz * qd[i]
+        w[i, 0], w[i, 1], w[i, 2] = w0, w1, w2
+        wd[i, 0], wd[i, 1], wd[i, 2] = e0, e1, e2
+        # COM acceleration
+        r0, r1, r2 = cw[i, 0] - p[i, 0], cw[i, 1] - p[i, 1], cw[i, 2] - p[i, 2]
+        t0, t1, t2 = _cross(w0, w1, w2, r0, r1, r2)
+        u0, u1, u2 = _cross(w0, w1, w2, t0, t1, t2)
+        v0, v1, v2 = _cross(e0, e1, e2, r0, r1, r2)
+        ac[i, 0], ac[i, 1], ac[i, 2] = a0 + v0 + u0, a1 + v1 + u1, a2 + v2 + u2
+        # next origin
+        r0, r1, r2 = p[i + 1, 0] - p[i, 0], p[i + 1, 1] - p[i, 1], p[i + 1, 2] - p[i, 2]
+        t0, t1, t2 = _cross(w0, w1, w2, r0, r1, r2)
+        u0, u1, u2 = _cross(w0, w1, w2, t0, t1, t2)
+        v0, v1, v2 = _cross(e0, e1, e2, r0, r1, r2)
+        a0, a1, a2 = a0 + v0 + u0, a1 + v1 + u1, a2 + v2 + u2
+    f0 = f1 = f2 = 0.0  # force of link i on link i+1
+    m0 = m1 = m2 = 0.0  # moment of link i on link i+1 about the origin of frame i+1
+    for i in range(n - 1, -1, -1):
+        F0, F1, F2 = mass[i] * ac[i, 0], mass[i] * ac[i, 1], mass[i] * ac[i, 2]
+        x0, x1, x2 = w[i, 0], w[i, 1], w[i, 2]
+        y0, y1, y2 = wd[i, 0], wd[i, 1], wd[i, 2]
+        Iw0 = Iw[i, 0, 0] * x0 + Iw[i, 0, 1] * x1 + Iw[i, 0, 2] * x2
+        Iw1 = Iw[i, 1, 0] * x0 + Iw[i, 1, 1] * x1 + Iw[i, 1, 2] * x2
+        Iw2 = Iw[i, 2, 0] * x0 + Iw[i, 2, 1] * x1 + Iw[i, 2, 2] * x2
+        g0, g1, g2 = _cross(x0, x1, x2, Iw0, Iw1, Iw2)
+        rc0, rc1, rc2 = cw[i, 0] - p[i, 0], cw[i, 1] - p[i, 1], cw[i, 2] - p[i, 2]
+        rp0, rp1, rp2 = p[i + 1, 0] - p[i, 0], p[i + 1, 1] - p[i, 1], p[i + 1, 2] - p[i, 2]
+        s0, s1, s2 = _cross(rc0, rc1, rc2, F0, F1, F2)
+        k0, k1, k2 = _cross(rp0, rp1, rp2, f0, f1, f2)
+        m0 += s0 + k0 + g0 + Iw[i, 0, 0] * y0 + Iw[i, 0, 1] * y1 + Iw[i, 0, 2] * y2
+        m1 += s1 + k1 + g1 + Iw[i, 1, 0] * y0 + Iw[i, 1, 1] * y1 + Iw[i, 1, 2] * y2
+        m2 += s2 + k2 + g2 + Iw[i, 2, 0] * y0 + Iw[i, 2, 1] * y1 + Iw[i, 2, 2] * y2
+        f0, f1, f2 = f0 + F0, f1 + F1, f2 + F2
+        tau[i] = m0 * z[i, 0] + m1 * z[i, 1] + m2 * z[i, 2]
+
+
+@jit(inline=True)
+def crba(mass, work):
+    """Joint-space inertia D(q) (kg m²) into work's D; ``kinematics`` must have run.
+
+    D_ki (k ≤ i) is the momentum about joint axis k of links i..n turning at unit rate about
+    joint axis i.
+    """
+    p, z, cw, Iw, D = work[1], work[2], work[3], work[4], work[8]
+    n = mass.shape[0]
+    M = 0.0
+    s0 = s1 = s2 = 0.0  # first moment Σ m c
+    I00 = I01 = I02 = I11 = I12 = I22 = 0.0  # composite inertia about the base origin
+    for i in range(n - 1, -1, -1):
+        m = mass[i]
+        c0, c1, c2 = cw[i, 0], cw[i, 1], cw[i, 2]
+        cc = c0 * c0 + c1 * c1 + c2 * c2
+        M += m
+        s0 += m * c0
+        s1 += m * c1
+        s2 += m * c2
+        I00 += Iw[i, 0, 0] + m * (cc - c0 * c0)
+        I11 += Iw[i, 1, 1] + m * (cc - c1 * c1)
+        I22 += Iw[i, 2, 2] + m * (cc - c2 * c2)
+        I01 += Iw[i, 0, 1] - m * c0 * c1
+        I02 += Iw[i, 0, 2] - m * c0 * c2
+        I12 += Iw[i, 1, 2] - m * c1 * c2
+        zx, zy, zz = z[i, 0], z[i, 1], z[i, 2]
+        px, py, pz = p[i, 0], p[i, 1], p[i, 2]
+        # unit rotation about z through p: v(x) = z × (x − p); v at the base origin: p × z
+        vo0, vo1, vo2 = _cross(px, py, pz, zx, zy, zz)
+        L0, L1, L2 = _cross(zx, zy, zz, s0 - M * px, s1 - M * py, s2 - M * pz)
+        k0, k1, k2 = _cross(s0, s1, s2, vo0, vo1, vo2)
+        H0 = I00 * zx + I01 * zy + I02 * zz + k0
+        H1 = I01 * zx + I11 * zy + I12 * zz + k1
+        H2 = I02 * zx + I12 * zy + I22 * zz + k2
+        for k in range(i + 1):
+            # momentum about p_k: H_O − p_k × L
+            q0, q1, q2 = _cross(p[k, 0], p[k, 1], p[k, 2], L0, L1, L2)
+            val = (H0 - q0) * z[k, 0] + (H1 - q1) * z[k, 1] + (H2 - q2) * z[k, 2]
+            D[k, i] = val
+            D[i, k] = val
+
+
+@jit(inline=True)
+def cholesky_solve(D, b):
+    """Solve D x = b in place (D overwritten by its Cholesky factor, b by x)."""
+    n = b.shape[0]
+    for j in range(n):
+        s = D[j, j]
+        for k in range(j):
+            s -= D[j, k] * D[j, k]
+        if s <= 0.0:
+            raise ValueError("mass matrix is not positive definite")
+        djj = np.sqrt(s)
+        D[j, j] = djj
+        for i in range(j + 1, n):
+            s = D[i, j]
+            for k in range(j):
+                s -= D[i, k] * D[j, k]
+            D[i, j] = s / djj
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= D[i, k] * b[k]
+        b[i] = s / D[i, i]
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for k in range(i + 1, n):
+            s -= D[k, i] * b[k]
+        b[i] = s / D[i, i]
+
+
+@jit
+def forward_dynamics_into(q, qd, tau, dh, mass, com, inertia, gravity, work, zeros, qdd):
+    """q̈ = D⁻¹(τ − h − c) into ``qdd`` (rad/s²); ``zeros`` is an n-vector of zeros."""
+    kinematics(q, dh, com, inertia, work)
+    rnea(qd, zeros, mass, gravity, work, qdd)
+    for i in range(qdd.shape[0]):
+        qdd[i] = tau[i] - qdd[i]
+    crba(mass, work)
+    cholesky_solve(work[8], qdd)
+
+
+@jit(inline=True)
+def energies_after_kinematics(qd, mass, gravity, work, K, P):
+    """Per-link kinetic K_i = ½ m v_c² + ½ ωᵀ I ω and potential P_i = −m g·c_i (J)."""
+    p, z, cw, Iw = work[1], work[2], work[3], work[4]
+    n = qd.shape[0]
+    w0 = w1 = w2 = 0.0
+    v0 = v1 = v2 = 0.0  # velocity of the origin of frame i
+    for i in range(n):
+        w0 += z[i, 0] * qd[i]
+        w1 += z[i, 1] * qd[i]
+        w2 += z[i, 2] * qd[i]
+        r0, r1, r2 = cw[i, 0] - p[i, 0], cw[i, 1] - p[i, 1], cw[i, 2] - p[i, 2]
+        t0, t1, t2 = _cross(w0, w1, w2, r0, r1, r2)
+        vc0, vc1, vc2 = v0 + t0, v1 + t1, v2 + t2
+        Iw0 = Iw[i, 0, 0] * w0 + Iw[i, 0, 1] * w1 + Iw[i, 0, 2] * w2
+        Iw1 = Iw[i, 1, 0] * w0 + Iw[i, 1, 1] * w1 + Iw[i, 1, 2] * w2
+        Iw2 = Iw[i, 2, 0] * w0 + Iw[i, 2, 1] * w1 + Iw[i, 2, 2] * w2
+        K[i] = 0.5 * mass[i] * (vc0 * vc0 + vc1 * vc1 + vc2 * vc2) + 0.5 * (
+            w0 * Iw0 + w1 * Iw1 + w2 * Iw2
+        )
+        P[i] = -mass[i] * (gravity[0] * cw[i, 0] + gravity[1] * cw[i, 1] + gravity[2] * cw[i, 2])
+        r0, r1, r2 = p[i + 1, 0] - p[i, 0], p[i + 1, 1] - p[i, 1], p[i + 1, 2] - p[i, 2]
+        t0, t1, t2 = _cross(w0, w1, w2, r0, r1, r2)
+        v0, v1, v2 = v0 + t0, v1 + t1, v2 + t2
+
+
+@jit
+def link_energies_into(q, qd, dh, mass, com, inertia, gravity, work, K, P):
+    """Per-link kinetic and potential energies (J) into K and P."""
+    kinematics(q, dh, com, inertia, work)
+    energies_after_kinematics(qd, mass, gravity, work, K, P)
+
+
+@jit
+def terms_batch(Y, tau, dh, mass, com, inertia, gravity, out_qdd, out_h, out_c, out_K, out_P):
+    """For each row of Y = [q, q̇] and τ: q̈, h (Coriolis/centrifugal), c (gravity), K_i, P_i."""
+    n = Y.shape[1] // 2
+    work = make_work(n)
+    zeros = np.zeros(n)
+    g0 = np.zeros(3)
+    D, b = work[8], work[9]
+    for k in range(Y.shape[0]):
+        q = Y[k, :n]
+        qd = Y[k, n:]
+        kinematics(q, dh, com, inertia, work)
+        rnea(qd, zeros, mass, g0, work, out_h[k])
+        rnea(zeros, zeros, mass, gravity, work, out_c[k])
+        energies_after_kinematics(qd, mass, gravity, work, out_K[k], out_P[k])
+        crba(mass, work)
+        for i in range(n):
+            b[i] = tau[k, i] - out_h[k, i] - out_c[k, i]
+        cholesky_solve(D, b)
+        for i in range(n):
+            out_qdd[k, i] = b[i]
+
+
+@dataclass(frozen=True)
+class ChainKernel:
+    """Constants of a DH chain laid out for the compiled kernels, with convenience wrappers.
+
+    ``dh`` has rows (theta_offset, d, a, alpha, cos alpha, sin alpha): the twist's cosine and
+    sine are constants, so they are computed once here rather than at every evaluation.
+    """
+
+    dh: np.ndarray
+    mass: np.ndarray
+    com: np.ndarray
+    inertia: np.ndarray
+    gravity: np.ndarray
+    #: parameter vector of a generated closed-form kernel (``robi.arm._kernel``), or empty
+    closed_form: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @classmethod
+    def from_chain(cls, chain, closed_form: np.ndarray | None = None) -> ChainKernel:
+        """From a :class:`robi.arm.chain.DHChain`; ``closed_form`` is the parameter vector of the
+        generated ROBI kernel when the chain has the ROBI structure."""
+        arr = np.ascontiguousarray
+        dh = np.asarray(chain.dh, float)
+        dh6 = np.column_stack([dh, np.cos(dh[:, 3]), np.sin(dh[:, 3])])
+        return cls(
+            arr(dh6), arr(chain.link_mass, float), arr(chain.link_com, float),
+            arr(chain.link_inertia, float), arr(chain.gravity, float),
+            np.zeros(0) if closed_form is None else arr(closed_form, float),
+        )
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self.mass.shape[0]
+
+    @property
+    def args(self) -> tuple[np.ndarray, ...]:
+        """(dh, mass, com, inertia, gravity), the order the kernels take them."""
+        return (self.dh, self.mass, self.com, self.inertia, self.gravity)
+
+    @property
+    def dynamics(self) -> np.ndarray | tuple:
+        """What the integrator's right-hand side takes: the parameter vector P of the generated
+        closed-form kernel (when this chain has one), else ``args`` for RNEA/CRBA."""
+        return self.closed_form if self.closed_form.size else self.args
+
+    def _q(self, x) -> np.ndarray:
+        x = np.ascontiguousarray(x, dtype=float)
+        if x.shape != (self.n,):
+            raise ValueError(f"state vector has shape {x.shape}; allowed: ({self.n},)")
+        return x
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """D(q) (kg m²)."""
+        work = make_work(self.n)
+        kinematics(self._q(q), self.dh, self.com, self.inertia, work)
+        crba(self.mass, work)
+        return work[8].copy()
+
+    def inverse_dynamics(self, q, qd, qdd, with_gravity: bool = True) -> np.ndarray:
+        """τ = D q̈ + h + c (N m); without c if ``with_gravity`` is False."""
+        work, tau = make_work(self.n), np.zeros(self.n)
+        kinematics(self._q(q), self.dh, self.com, self.inertia, work)
+        g = self.gravity if with_gravity else np.zeros(3)
+        rnea(self._q(qd), self._q(qdd), self.mass, g, work, tau)
+        return tau
+
+    def bias(self, q, qd) -> np.ndarray:
+        """h(q, q̇): Coriolis and centrifugal torques (N m)."""
+        return self.inverse_dynamics(q, qd, np.zeros(self.n), with_gravity=False)
+
+    def gravity_torque(self, q) -> np.ndarray:
+        """c(q) (N m)."""
+        z = np.zeros(self.n)
+        return self.inverse_dynamics(q, z, z)
+
+    def forward_dynamics(self, q, qd, tau) -> np.ndarray:
+        """q̈ (rad/s²)."""
+        out = np.zeros(self.n)
+        forward_dynamics_into(
+            self._q(q), self._q(qd), self._q(tau), *self.args, make_work(self.n),
+            np.zeros(self.n), out,
+        )
+        return out
+
+    def link_energies(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
+        """Per-link kinetic and potential energies (J)."""
+        K, P = np.zeros(self.n), np.zeros(self.n)
+        link_energies_into(self._q(q), self._q(qd), *self.args, make_work(self.n), K, P)
+        return K, P

@@ -1,0 +1,198 @@
+"""The ROBI model: the thesis' bicycle as a 3-link revolute robot arm (lean, steer, wheel spin).
+
+Frames, DH table and gravity follow ``robi-model.md`` §4.2–§5 (the recommended, physically
+consistent reading): base frame 0 at the rear contact point with x0 vertical up, y0 to the right
+and z0 forward along the ground line (the lean axis); gravity (−g, 0, 0) in frame 0.
+
+    joint   variable  theta_offset  d                 a   alpha
+    1 lean  χ         −π/2          w + R·tan α       0   −(π/2 + α)
+    2 steer ψ         +π/2          R / cos α         0   +π/2
+    3 wheel θ         0             0                 0   0
+
+Positive senses: χ > 0 leans right, ψ > 0 turns the front of the wheel left, θ̇ > 0 rolls
+forward. The wheelbase w only moves the chain along the lean axis and has no effect on D, h, c or
+the energies (spec §4.3); it matters for drawing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from robi.arm import _kernel, kernels
+from robi.arm.chain import DHChain
+from robi.bicycle import Bicycle
+
+__all__ = ["JOINTS", "RobiModel", "robi_dh_table"]
+
+#: Joint names in chain order, as used in results and inputs.
+JOINTS = ("lean", "steer", "wheel")
+#: Link names in chain order.
+LINKS = ("rear_part", "front_part", "front_wheel")
+
+
+def robi_dh_table(wheel_radius: float, wheelbase: float, steer_axis_tilt: float,
+                  fork_offset: float = 0.0) -> np.ndarray:
+    """The 3×4 DH table (theta_offset rad, d m, a m, alpha rad) of spec §4.2.
+
+    With the spec's zero fork offset e, d_1 = w + R·tan α and d_2 = R / cos α. ROBI adds a fork
+    offset e (m, the axle ahead of the steer axis, perpendicular to it): the wheel centre is then
+    d_2 = (R − e·sin α)/cos α up the axis and e forward of it, so a_2 = −e (x_2 points back-down
+    at ψ = 0), and the trail becomes (R·sin α − e)/cos α.
+
+    >>> robi_dh_table(0.355, 1.02, 0.0)[1].round(3).tolist()
+    [1.571, 0.355, 0.0, 1.571]
+    """
+    R, w, alpha, e = wheel_radius, wheelbase, steer_axis_tilt, fork_offset
+    trail = (R * math.sin(alpha) - e) / math.cos(alpha)
+    return np.array(
+        [
+            [-math.pi / 2, w + trail, 0.0, -(math.pi / 2 + alpha)],
+            [math.pi / 2, (R - e * math.sin(alpha)) / math.cos(alpha), 0.0 - e, math.pi / 2],
+            [0.0, 0.0, 0.0, 0.0],
+        ]
+    )
+
+
+def closed_form_parameters(chain: DHChain) -> np.ndarray:
+    """The parameter vector of the generated ROBI kernel (names: ``_kernel.PARAMETERS``).
+
+    Raises ValueError if the chain lacks the ROBI structure the kernel was derived for.
+    """
+    dh = chain.dh
+    structure = np.array([[-math.pi / 2], [math.pi / 2], [0.0]])
+    if (chain.n != 3 or not np.allclose(dh[:, [0]], structure, atol=1e-15)
+            or dh[0, 2] != 0 or dh[2, 2] != 0
+            or not np.isclose(dh[1, 3], math.pi / 2) or dh[2, 1] != 0 or dh[2, 3] != 0):
+        raise ValueError("not a ROBI-structured chain; use the RNEA/CRBA kernels")
+    values = {"d1": dh[0, 1], "d2": dh[1, 1], "a2": dh[1, 2], "cos_alpha1": math.cos(dh[0, 3]),
+              "sin_alpha1": math.sin(dh[0, 3]), "gx": chain.gravity[0], "gy": chain.gravity[1],
+              "gz": chain.gravity[2]}
+    for i in range(3):
+        values[f"m{i + 1}"] = chain.link_mass[i]
+        for k, a in enumerate("xyz"):
+            values[f"c{i + 1}{a}"] = chain.link_com[i, k]
+        for ab, (r, c) in {"xx": (0, 0), "xy": (0, 1), "xz": (0, 2), "yy": (1, 1),
+                           "yz": (1, 2), "zz": (2, 2)}.items():
+            values[f"I{i + 1}{ab}"] = chain.link_inertia[i, r, c]
+    return np.array([values[name] for name in _kernel.PARAMETERS])
+
+
+@dataclass(frozen=True)
+class RobiModel:
+    """The 3-link Lagrange–Euler bicycle built from a :class:`~robi.bicycle.Bicycle`.
+
+    Holds constants only; every method takes the state explicitly (q = (χ, ψ, θ) rad,
+    qd = rates rad/s, tau = (τ_χ, τ_ψ, τ_θ) N m). Methods use the compiled fast path
+    (:mod:`robi.arm.kernels`); ``model.reference`` is the textbook L-E chain
+    (:mod:`robi.arm.chain`).
+
+    >>> from robi.bicycle import load
+    >>> m = RobiModel(load("thesis-2006"))
+    >>> round(float(m.mass_matrix(np.zeros(3))[0, 0]), 5)
+    10.19073
+    """
+
+    bicycle: Bicycle
+    dh: np.ndarray = field(init=False)
+    link_mass: np.ndarray = field(init=False)
+    link_com: np.ndarray = field(init=False)
+    link_inertia: np.ndarray = field(init=False)
+    gravity: np.ndarray = field(init=False)
+    reference: DHChain = field(init=False, repr=False)
+    kernel: kernels.ChainKernel = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        b, geo = self.bicycle, self.bicycle.geometry
+        values = {
+            "dh": robi_dh_table(geo.wheel_radius, geo.wheelbase, geo.steer_axis_tilt,
+                                geo.fork_offset),
+            "link_mass": np.array([link.mass for link in b.links]),
+            "link_com": np.array([link.com for link in b.links]),
+            "link_inertia": np.array([link.inertia_about_com() for link in b.links]),
+            "gravity": np.array([-b.gravity, 0.0, 0.0]),
+        }
+        for k, v in values.items():
+            v.setflags(write=False)
+            object.__setattr__(self, k, v)
+        chain = DHChain(**values)
+        object.__setattr__(self, "reference", chain)
+        object.__setattr__(self, "kernel", kernels.ChainKernel.from_chain(
+            chain, closed_form=closed_form_parameters(chain)))
+
+    @cached_property
+    def bicycle_toml(self) -> str:
+        """The bicycle as TOML text (stored in every result's metadata)."""
+        return self.bicycle.to_toml()
+
+    @property
+    def n(self) -> int:
+        """Number of joints (3)."""
+        return 3
+
+    @property
+    def wheel_radius(self) -> float:
+        """R (m): linear speed is R·θ̇."""
+        return self.bicycle.geometry.wheel_radius
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """D(q), 3×3 (kg m²)."""
+        return self.kernel.mass_matrix(q)
+
+    def bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """h(q, q̇): Coriolis and centrifugal torques (N m)."""
+        return self.kernel.bias(q, qd)
+
+    def gravity_torque(self, q: np.ndarray) -> np.ndarray:
+        """c(q): gravity torques (N m)."""
+        return self.kernel.gravity_torque(q)
+
+    def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """q̈ = D⁻¹(τ − h − c) (rad/s²), by the generated closed-form kernel the integrator
+        uses (``robi.arm._kernel``)."""
+        out = np.zeros((1, 6))
+        y = np.concatenate([self.kernel._q(q), self.kernel._q(qd)])
+        _kernel.robi_forward_dynamics(y, self.kernel._q(tau), self.kernel.closed_form, out, 0)
+        return out[0, 3:]
+
+    def energies(self, q: np.ndarray, qd: np.ndarray) -> dict[str, np.ndarray | float]:
+        """Kinetic and potential energy per link and in total (J).
+
+        Returns a dict with ``kinetic`` (3,), ``potential`` (3,), ``kinetic_total``,
+        ``potential_total`` and ``total``. Potential energy is m·g·(height of the COM) above
+        the ground (the base origin).
+        """
+        K, P = self.kernel.link_energies(q, qd)
+        return {
+            "kinetic": K,
+            "potential": P,
+            "kinetic_total": float(K.sum()),
+            "potential_total": float(P.sum()),
+            "total": float(K.sum() + P.sum()),
+        }
+
+    def describe(self) -> str:
+        """A text report: DH table, link masses, COMs, inertias, D and c at upright."""
+        lines = [f"ROBI model of bicycle {self.bicycle.name!r}", "", "DH table (standard DH):"]
+        lines.append(f"  {'joint':<6} {'theta_offset/rad':>16} {'d/m':>10} {'a/m':>8} "
+                     f"{'alpha/rad':>10}")
+        for name, row in zip(JOINTS, self.dh, strict=True):
+            lines.append(f"  {name:<6} {row[0]:16.6f} {row[1]:10.6f} {row[2]:8.4f} {row[3]:10.6f}")
+        lines += ["", "Links (COM in own DH frame; inertia about COM in DH axes):"]
+        for i, name in enumerate(LINKS):
+            com = ", ".join(f"{v:.4f}" for v in self.link_com[i])
+            lines.append(f"  {name}: mass {self.link_mass[i]:.4f} kg, COM ({com}) m")
+            for row in self.link_inertia[i]:
+                lines.append("    [" + "  ".join(f"{v:10.5f}" for v in row) + "] kg m²")
+        q0 = np.zeros(3)
+        lines += ["", "At upright (q = 0):", "  D(0) / kg m² ="]
+        for row in self.mass_matrix(q0):
+            lines.append("    [" + "  ".join(f"{v:10.5f}" for v in row) + "]")
+        c = ", ".join(f"{v:.5f}" for v in self.gravity_torque(q0))
+        lines.append(f"  c(0) = ({c}) N m")
+        lines.append(f"  gravity = ({', '.join(f'{v:g}' for v in self.gravity)}) m/s² in frame 0")
+        return "\n".join(lines)
+

@@ -1,0 +1,343 @@
+"""The bicycle description: geometry and the three links' inertial parameters.
+
+A :class:`Bicycle` is plain data (a pydantic model). It round-trips through TOML, has a JSON
+Schema (:func:`bicycle_json_schema`), and refuses bad values with a message that names the field,
+the value and what is allowed.
+
+Conventions (spec ``robi-model.md`` §4, §6) — SI units and radians throughout:
+
+* each link's numbers are expressed in its own Denavit–Hartenberg frame (frame 1 for the rear part,
+  2 for the front part, 3 for the front wheel);
+* ``Ixx, Iyy, Izz`` are moments of inertia **about the frame origin** (kg m²), as in the thesis'
+  Table 2;
+* the products ``Ixy, Iyz, Izx`` are **positive integrals** ∫xy dm about the frame origin (Fu's
+  pseudo-inertia convention), not the negated off-diagonal entries of the inertia tensor;
+* ``com`` = (x̄, ȳ, z̄) is the centre of mass in the link's frame (m).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import tomli_w
+from pydantic import BaseModel, Field, ValidationError, model_validator
+
+from robi.bicycle.bodies import MATERIALS, Body, MassProperties, Material, ShapeError, combine
+from robi.bicycle.geometry import STRICT, Geometry, dh_frames_at_rest, to_frame
+from robi.bicycle.parts import (
+    BuildError,
+    Components,
+    FrameGeometry,
+    PlacedPart,
+    Rider,
+    build_parts,
+    link_mass_properties,
+    rider_body,
+    rider_mass_properties,
+)
+
+__all__ = [
+    "Bicycle",
+    "BicycleError",
+    "Components",
+    "FrameGeometry",
+    "Geometry",
+    "LinkInertia",
+    "Rider",
+    "bicycle_json_schema",
+    "list_presets",
+    "load",
+    "save",
+]
+
+_STRICT = STRICT
+
+
+class BicycleError(ValueError):
+    """A bicycle description that cannot be used; the message names field, value and rule."""
+
+
+class LinkInertia(BaseModel):
+    """Mass, centre of mass and inertia of one rigid link, in the link's DH frame.
+
+    Attributes:
+        mass: link mass (kg), > 0.
+        com: centre of mass (x̄, ȳ, z̄) in the link's DH frame (m).
+        Ixx, Iyy, Izz: moments of inertia about the DH frame origin (kg m²).
+        Ixy, Iyz, Izx: products of inertia about the frame origin as positive integrals, e.g.
+            Ixy = ∫ x y dm (kg m²).
+
+    The inertia about the centre of mass (derived) must be positive definite and satisfy the
+    triangle inequality (each principal moment ≤ the sum of the other two).
+    """
+
+    model_config = _STRICT
+
+    mass: float = Field(gt=0.0, description="link mass (kg)")
+    com: tuple[float, float, float] = Field(
+        description="centre of mass (x̄, ȳ, z̄) in the link's DH frame (m)"
+    )
+    Ixx: float = Field(ge=0.0, description="∫(y²+z²)dm about the frame origin (kg m²)")
+    Iyy: float = Field(ge=0.0, description="∫(x²+z²)dm about the frame origin (kg m²)")
+    Izz: float = Field(ge=0.0, description="∫(x²+y²)dm about the frame origin (kg m²)")
+    Ixy: float = Field(0.0, description="∫xy dm about the frame origin (kg m²)")
+    Iyz: float = Field(0.0, description="∫yz dm about the frame origin (kg m²)")
+    Izx: float = Field(0.0, description="∫zx dm about the frame origin (kg m²)")
+
+    def inertia_about_origin(self) -> np.ndarray:
+        """Inertia tensor (3×3, kg m²) about the DH frame origin, in the frame's axes."""
+        return np.array(
+            [
+                [self.Ixx, -self.Ixy, -self.Izx],
+                [-self.Ixy, self.Iyy, -self.Iyz],
+                [-self.Izx, -self.Iyz, self.Izz],
+            ]
+        )
+
+    def inertia_about_com(self) -> np.ndarray:
+        """Inertia tensor (3×3, kg m²) about the centre of mass, in the DH frame's axes."""
+        c = np.asarray(self.com)
+        return self.inertia_about_origin() - self.mass * (c @ c * np.eye(3) - np.outer(c, c))
+
+    @model_validator(mode="after")
+    def _physically_realisable(self) -> LinkInertia:
+        inertia = self.inertia_about_com()
+        eig = np.linalg.eigvalsh(inertia)
+        scale = max(float(np.max(np.abs(eig))), 1e-300)
+        if eig[0] <= 1e-12 * scale:
+            raise ValueError(
+                f"inertia about the centre of mass has principal moments {_fmt(eig)} kg m²; "
+                "allowed: all > 0 (positive definite)"
+            )
+        a, b, c = eig
+        if c > a + b + 1e-9 * scale:
+            raise ValueError(
+                f"inertia about the centre of mass has principal moments {_fmt(eig)} kg m², "
+                f"which violate the triangle inequality ({c:.6g} > {a:.6g} + {b:.6g}); allowed: "
+                "each principal moment ≤ the sum of the other two"
+            )
+        return self
+
+    def mass_properties(self) -> MassProperties:
+        """Mass, COM and inertia about the COM, in the link's DH frame."""
+        return MassProperties(self.mass, np.array(self.com, float), self.inertia_about_com())
+
+    @classmethod
+    def from_mass_properties(cls, props: MassProperties) -> LinkInertia:
+        """Table 2's form (moments about the origin, positive-integral products)."""
+        inertia_o = props.inertia_about(np.zeros(3))
+        return cls(mass=float(props.mass), com=tuple(float(v) for v in props.com),
+                   Ixx=float(inertia_o[0, 0]), Iyy=float(inertia_o[1, 1]),
+                   Izz=float(inertia_o[2, 2]), Ixy=float(-inertia_o[0, 1]),
+                   Iyz=float(-inertia_o[1, 2]), Izx=float(-inertia_o[0, 2]))
+
+
+class Bicycle(BaseModel):
+    """A ROBI bicycle: geometry, gravity, the three links — given directly (as the thesis' Table
+    2) or built from components — and an optional rigid rider on the rear part."""
+
+    model_config = _STRICT
+
+    name: str = Field(min_length=1, description="short name")
+    description: str = Field("", description="free text")
+    gravity: float = Field(9.81, gt=0.0, description="gravitational acceleration g (m/s²)")
+    geometry: Geometry
+    rear_part: LinkInertia | None = Field(None, description="link 1, in DH frame 1")
+    front_part: LinkInertia | None = Field(None, description="link 2, in DH frame 2")
+    front_wheel: LinkInertia | None = Field(None, description="link 3, in DH frame 3")
+    frame: FrameGeometry | None = Field(None, description="where the components go")
+    components: Components | None = Field(None, description="Table 1's parts")
+    materials: dict[str, float] = Field(
+        default_factory=dict, description="extra or overriding materials: name -> kg/m³")
+    rider: Rider | None = Field(None, description="a rigid rider fixed to the rear part")
+
+    @model_validator(mode="after")
+    def _links_or_components(self) -> Bicycle:
+        given = [k for k in ("rear_part", "front_part", "front_wheel") if getattr(self, k)]
+        built = self.components is not None or self.frame is not None
+        if built and given:
+            raise ValueError(f"give either the links or frame + components, not both ({given[0]} "
+                             "is given beside components)")
+        if not built and len(given) < 3:
+            missing = sorted({"rear_part", "front_part", "front_wheel"} - set(given))
+            raise ValueError(f"{', '.join(missing)}: missing; give all three links, or frame and "
+                             "components")
+        if built and (self.components is None or self.frame is None):
+            raise ValueError("frame and components: give both")
+        for name, density in self.materials.items():
+            if not (math.isfinite(density) and density > 0):
+                raise ValueError(f"materials.{name} = {density!r}: must be a density > 0 kg/m³")
+        try:
+            links = self.links  # build now, so errors show at load
+        except (BuildError, ShapeError) as exc:
+            raise ValueError(str(exc)) from None
+        except ArithmeticError:
+            raise ValueError("the numbers given are too large to build the bicycle from; "
+                             "allowed: a bicycle's sizes (lengths ≤ 100 m)") from None
+        for name, link in zip(("rear_part", "front_part", "front_wheel"), links, strict=True):
+            values = [link.mass, *link.com, link.Ixx, link.Iyy, link.Izz, link.Ixy, link.Iyz,
+                      link.Izx]
+            if not all(math.isfinite(v) for v in values):
+                raise ValueError(f"{name}: its mass properties are not finite numbers (sizes or "
+                                 "densities too large); allowed: a bicycle's sizes")
+        return self
+
+    def material_table(self) -> dict[str, Material]:
+        """Built-in materials with this bicycle's own added or overridden."""
+        return {**MATERIALS, **{k: Material(k, v) for k, v in self.materials.items()}}
+
+    def parts(self) -> list[PlacedPart]:
+        """The placed components at rest, in the design frame (empty for a links-only file)."""
+        if self.components is None or self.frame is None:
+            return []
+        return build_parts(self.geometry, self.frame, self.components, self.material_table())
+
+    def rider_body(self) -> Body | None:
+        """The cuboid rider's block in the design frame (None without one)."""
+        if self.rider is None:
+            return None
+        return rider_body(self.rider, self.geometry, self.frame, self.components)
+
+    def rider_mass_properties(self) -> MassProperties | None:
+        """The rider's mass, COM and inertia about it, design frame (None without a rider)."""
+        if self.rider is None:
+            return None
+        return rider_mass_properties(self.rider, self.geometry, self.frame, self.components)
+
+    @cached_property
+    def links(self) -> tuple[LinkInertia, LinkInertia, LinkInertia]:
+        """The three links in chain order (rear part with the rider, front part, front wheel),
+        each in its own DH frame."""
+        if self.components is not None and self.frame is not None:
+            props = link_mass_properties(self.geometry, self.parts())
+        else:
+            props = [link.mass_properties() for link in
+                     (self.rear_part, self.front_part, self.front_wheel)]
+        rider = self.rider_mass_properties()
+        if rider is not None:
+            origin, axes = dh_frames_at_rest(self.geometry)[0]
+            rider = MassProperties(rider.mass, to_frame(origin, axes, rider.com),
+                                   axes.T @ rider.inertia @ axes)
+            props[0] = combine([props[0], rider])
+        return tuple(LinkInertia.from_mass_properties(p) for p in props)
+
+    def with_rider(self, rider: Rider | None = None, **fields: Any) -> Bicycle:
+        """A new description with a rider (``Rider(**fields)`` unless one is given).
+
+        >>> load("thesis-2006").with_rider(mass=60.0).links[0].mass
+        82.9029
+        """
+        rider = rider if rider is not None else Rider(**fields)
+        data = self.model_dump(mode="python", exclude_none=True)
+        data["rider"] = rider.model_dump(mode="python", exclude_none=True)
+        return Bicycle.from_dict(data, source=self.name)
+
+    def without_rider(self) -> Bicycle:
+        """A new description with no rider."""
+        data = self.model_dump(mode="python", exclude_none=True)
+        data.pop("rider", None)
+        return Bicycle.from_dict(data, source=self.name)
+
+    def to_toml(self) -> str:
+        """This bicycle as TOML text."""
+        return tomli_w.dumps(self.model_dump(mode="json", exclude_none=True))
+
+    @classmethod
+    def from_toml(cls, text: str, source: str = "<string>") -> Bicycle:
+        """Parse and validate TOML text; raise :class:`BicycleError` naming any bad field."""
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise BicycleError(f"{source}: not valid TOML: {exc}") from None
+        return cls.from_dict(data, source)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "<dict>") -> Bicycle:
+        """Validate a mapping; raise :class:`BicycleError` naming any bad field."""
+        try:
+            return cls.model_validate(_lists_to_tuples(data))
+        except ValidationError as exc:
+            raise BicycleError(format_validation_error(exc, source)) from None
+
+
+def _lists_to_tuples(data: Any) -> Any:
+    # TOML arrays arrive as lists; strict mode wants tuples for fixed-length fields.
+    if isinstance(data, dict):
+        return {k: _lists_to_tuples(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return tuple(_lists_to_tuples(v) for v in data)
+    return data
+
+
+def _fmt(values: np.ndarray) -> str:
+    return "(" + ", ".join(f"{v:.6g}" for v in values) + ")"
+
+
+def format_validation_error(exc: ValidationError, source: str) -> str:
+    """One line per problem: ``field = value: message``."""
+    lines = [f"{source}: invalid bicycle description"]
+    for err in exc.errors(include_url=False):
+        loc = ".".join(str(p) for p in err["loc"])
+        msg = err["msg"]
+        if msg.startswith("Value error, "):
+            msg = msg[len("Value error, ") :]
+        if not loc:  # a rule across fields: its message names them
+            lines.append(f"  {msg}")
+            continue
+        if err["type"] == "missing":
+            lines.append(f"  {loc}: missing; this field is required")
+            continue
+        lines.append(f"  {loc} = {err.get('input')!r}: {msg}")
+    return "\n".join(lines)
+
+
+def bicycle_json_schema() -> dict[str, Any]:
+    """The JSON Schema of a bicycle description (the GUI's form is generated from it)."""
+    return Bicycle.model_json_schema()
+
+
+def _preset_dir() -> Path:
+    return Path(str(resources.files("robi.bicycle") / "presets"))
+
+
+def list_presets() -> list[str]:
+    """Names of the bicycles that ship with ROBI."""
+    return sorted(p.stem for p in _preset_dir().glob("*.toml"))
+
+
+def load(name_or_path: str | Path) -> Bicycle:
+    """Load a preset by name (see :func:`list_presets`) or a bicycle TOML file by path.
+
+    >>> load("thesis-2006").rear_part.mass
+    22.9029
+    """
+    text_name = str(name_or_path)
+    preset = _preset_dir() / f"{text_name}.toml"
+    if text_name in list_presets():
+        path = preset
+    else:
+        path = Path(text_name)
+        if not path.is_file():
+            raise BicycleError(
+                f"bicycle = {text_name!r}: no such preset or file; presets are "
+                + ", ".join(list_presets())
+            )
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise BicycleError(f"bicycle = {text_name!r}: cannot read: {exc}") from None
+    return Bicycle.from_toml(text, source=str(path.name))
+
+
+def save(bicycle: Bicycle, path: str | Path) -> None:
+    """Write a bicycle to a TOML file, atomically (an existing file is replaced whole or kept)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(bicycle.to_toml(), encoding="utf-8")
+    tmp.replace(path)

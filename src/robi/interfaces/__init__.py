@@ -1,0 +1,1 @@
+"""What users drive ROBI through: the command line (``cli``) and the web app (``web``)."""

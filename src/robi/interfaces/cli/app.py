@@ -1,0 +1,753 @@
+"""The ``robi`` command line. Bad input exits with status 2 and a one-paragraph message."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+app = typer.Typer(
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    no_args_is_help=True,
+    help="ROBI: bicycle dynamics as a 3-link Lagrange–Euler robot arm. SI units, radians.",
+)
+
+
+def _number(text: str) -> float:
+    """Parse a number option; the message names the value (typer's own does not)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise typer.BadParameter(f"{text!r} is not a number; allowed: a number") from None
+    return value
+
+
+def _num(help_text: str, *names: str):
+    return typer.Option(*names, help=help_text, parser=_number)
+
+
+def _fail(exc: Exception) -> None:
+    typer.echo(f"error: {exc}", err=True)
+    raise typer.Exit(2)
+
+
+def _model(bicycle: str, rider_mass: float = 0.0, rider_yeadon: Path | None = None):
+    from robi.arm.model import RobiModel
+
+    return RobiModel(_bicycle(bicycle, rider_mass, rider_yeadon))
+
+
+def _bicycle(bicycle: str, rider_mass: float = 0.0, rider_yeadon: Path | None = None):
+    """The bicycle named on the command line, with the rider the options ask for."""
+    from robi.bicycle import load
+
+    bike = load(bicycle)
+    if rider_mass < 0 or not math.isfinite(rider_mass):
+        raise ValueError(f"--rider-mass = {rider_mass!r}: allowed: 0 (no rider) or a mass > 0 kg")
+    if rider_yeadon is not None:
+        bike = bike.with_rider(yeadon_measurements=str(rider_yeadon),
+                               mass=rider_mass if rider_mass > 0 else None)
+    elif rider_mass > 0:
+        bike = bike.with_rider(mass=rider_mass)
+    return bike
+
+
+YeadonOpt = Annotated[Path | None, typer.Option(
+    help="a Yeadon measurement file: the rider is that human, seated (mass: --rider-mass "
+    "if given)")]
+
+
+RiderOpt = Annotated[float, typer.Option(
+    help="add a rigid rider of this mass (kg) on the saddle; 0: none", parser=_number)]
+
+
+BicycleOpt = Annotated[
+    str, typer.Option("--bicycle", "-b", help="preset name (see 'robi presets') or TOML path")
+]
+
+
+ControllerOpt = Annotated[str, typer.Option(
+    "--controller", help="balance it: none, lqr, scheduled or pid (the torque inputs then act "
+    "as disturbances)")]
+DesignOpt = Annotated[float, typer.Option(help="LQR design speed (m/s); 0: the run's speed",
+                                          parser=_number)]
+GainOpt = Annotated[float, typer.Option(help="PID gain on lean (N m/rad, N m s/rad, "
+                                        "N m/(rad s))", parser=_number)]
+ActuatorOpt = Annotated[str, typer.Option(help="PID actuator: lean, steer or wheel")]
+LimitsOpt = Annotated[str, typer.Option(help="controller torque limits 'LEAN,STEER,WHEEL' (N m); "
+                                        "empty: none")]
+HoldOpt = Annotated[str, typer.Option(help="hold this speed (m/s) with the wheel torque; "
+                                      "empty: no")]
+
+
+def _controller(kind, plant_of, speed, design_speed, kp, kd, ki, actuator, limits, hold):
+    """The controller the options name (None for 'none'); ``plant_of()`` builds the plant."""
+    from robi.control import KINDS, make_controller
+
+    if kind not in KINDS:
+        raise ValueError(f"--controller = {kind!r}: allowed: {', '.join(KINDS)}")
+    if kind == "none":
+        return None
+    lim = None
+    if limits.strip():
+        try:
+            lim = tuple(float(x) for x in limits.split(","))
+        except ValueError:
+            lim = ()
+        if len(lim) != 3 or not all(math.isfinite(x) and x > 0 for x in lim):
+            raise ValueError(f"--limits = {limits!r}: allowed: three torques > 0 N m, "
+                             "'LEAN,STEER,WHEEL'")
+    held = None
+    if hold.strip():
+        try:
+            held = float(hold)
+        except ValueError:
+            raise ValueError(f"--speed-hold = {hold!r}: allowed: a speed (m/s)") from None
+    return make_controller(kind, plant_of(), speed, design_speed or None, kp, kd, ki, actuator,
+                           lim, held)
+
+
+@app.command()
+def simulate(
+    bicycle: BicycleOpt = "thesis-2006",
+    rider_mass: RiderOpt = 0.0,
+    rider_yeadon: YeadonOpt = None,
+    t_end: Annotated[float, _num("end time (s)")] = 10.0,
+    omega0: Annotated[float, _num("initial front-wheel angular velocity (rad/s)")] = 40.0,
+    lean0: Annotated[float, _num("initial lean (rad)")] = 0.0,
+    steer0: Annotated[float, _num("initial steer (rad)")] = 0.0,
+    lean_rate0: Annotated[float, _num("initial lean rate (rad/s)")] = 0.0,
+    steer_rate0: Annotated[float, _num("initial steer rate (rad/s)")] = 0.0,
+    lean_torque: Annotated[str, typer.Option(help="lean torque input (N m), see below")] = "0",
+    steer_torque: Annotated[str, typer.Option(help="steer torque input (N m)")] = "0",
+    wheel_torque: Annotated[str, typer.Option(help="wheel (speed) torque input (N m)")] = "0",
+    method: Annotated[str, typer.Option(help="RK45, RK23, DOP853, Radau or LSODA")] = "RK45",
+    rtol: Annotated[float, _num("relative tolerance")] = 1e-6,
+    atol: Annotated[float, _num("absolute tolerance")] = 1e-9,
+    fall_angle: Annotated[float, _num("stop when |lean| reaches this (rad)")] = math.pi
+    / 2,
+    output_dt: Annotated[float, _num("output sample interval (s)")] = 0.01,
+    engine: Annotated[str, typer.Option(help="auto, compiled, scipy or reference")] = "auto",
+    out: Annotated[Path, typer.Option("--out", "-o", help="output .nc or .csv file")] = Path(
+        "robi-run.nc"
+    ),
+    png: Annotated[Path | None, typer.Option(help="figure (default: beside --out)")] = None,
+    no_plot: Annotated[bool, typer.Option("--no-plot", help="write no figure")] = False,
+    controller: ControllerOpt = "none",
+    design_speed: DesignOpt = 0.0,
+    kp: GainOpt = 0.0,
+    kd: GainOpt = 0.0,
+    ki: GainOpt = 0.0,
+    actuator: ActuatorOpt = "lean",
+    limits: LimitsOpt = "",
+    speed_hold: HoldOpt = "",
+) -> None:
+    """Simulate one run; write NetCDF (.nc) or CSV (.csv) and a PNG of lean, steer, ω, energies.
+
+    A torque input is a number, 'const:V', 'step:time=T,value=V[,initial=V0]',
+    'ramp:start=T,slope=S[,end=T1]', 'sine:amplitude=A,frequency=HZ[,phase=RAD,offset=V]',
+    'pulse:amplitude=A,period=P,width=W[,start=T]', 'table:T0=V0;T1=V1;...' or an expression of
+    t, lean, steer, wheel, lean_rate, steer_rate, wheel_rate, e.g. '-30*lean - 5*lean_rate'.
+    """
+    from robi.arm.simulate import simulate as run_sim
+
+    if out.suffix not in (".nc", ".csv"):
+        _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
+    try:
+        model = _model(bicycle, rider_mass, rider_yeadon)
+        torques = {"lean": _torque_text(lean_torque), "steer": _torque_text(steer_torque),
+                   "wheel": _torque_text(wheel_torque)}
+        from robi.control import Plant
+
+        ctrl = _controller(controller, lambda: Plant(model.bicycle, "robi"),
+                           omega0 * model.wheel_radius, design_speed, kp, kd, ki, actuator,
+                           limits, speed_hold)
+        ds = run_sim(model, t_end, omega0, lean0, steer0, lean_rate0, steer_rate0, torques=torques,
+                     method=method, rtol=rtol, atol=atol, fall_angle=fall_angle,
+                     output_dt=output_dt, engine=engine, as_arrays=True, controller=ctrl)
+    except ValueError as exc:
+        _fail(exc)
+    from robi.viz.plots import plot_run
+
+    written = _write_run(ds, out, None if no_plot else (png or out.with_suffix(".png")),
+                         plot_run)
+    a = ds.attrs
+    fell = f", fell at t = {a['t_event']:.4f} s" if a["status"] == 1 else ""
+    time = ds["time"]
+    typer.echo(f"{a['message']} ({len(time)} samples to t = {float(time[-1]):.4f} s{fell})")
+    typer.echo("wrote " + ", ".join(str(p) for p in written))
+
+
+def _write_run(ds, out: Path, png: Path | None, plot) -> list[Path]:
+    """Write a run to ``out`` (.nc or .csv) and, unless ``png`` is None, ``plot(ds, png)``;
+    the paths written. A failure to write exits 2."""
+    from robi.arm.simulate import to_csv, to_netcdf
+
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        (to_csv if out.suffix == ".csv" else to_netcdf)(ds, out)
+        written = [out]
+        if png is not None:
+            written.append(plot(ds, png))
+    except OSError as exc:
+        _fail(ValueError(f"cannot write output: {exc}"))
+    return written
+
+
+def _torque_text(text: str) -> str | float:
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+@app.command()
+def model(bicycle: BicycleOpt = "thesis-2006") -> None:
+    """Print the DH table, link masses, COMs, inertias, and D and c at upright."""
+    try:
+        typer.echo(_model(bicycle).describe())
+    except ValueError as exc:
+        _fail(exc)
+
+
+@app.command()
+def presets() -> None:
+    """List the bicycles that ship with ROBI."""
+    from robi.bicycle import list_presets, load
+
+    for name in list_presets():
+        typer.echo(f"{name:<16} {load(name).description}")
+
+
+@app.command()
+def schema() -> None:
+    """Print the JSON Schema of a bicycle description."""
+    from robi.bicycle import bicycle_json_schema
+
+    typer.echo(json.dumps(bicycle_json_schema(), indent=2, ensure_ascii=False))
+
+
+@app.command()
+def demo(
+    bicycle: BicycleOpt = "thesis-2006",
+    omega0: Annotated[str, typer.Option(help="comma-separated wheel rates (rad/s)")] = (
+        "10,20,40,60"),
+    t_end: Annotated[float, _num("end time (s)")] = 15.0,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path("out"),
+) -> None:
+    """Simulate a bicycle from upright at a few speeds; write NetCDF runs and figures."""
+    from robi.arm.simulate import simulate as run_sim
+    from robi.arm.simulate import to_netcdf
+    from robi.viz.plots import plot_run, plot_runs
+
+    try:
+        speeds = [float(s) for s in omega0.split(",") if s.strip()]
+    except ValueError:
+        _fail(ValueError(f"--omega0 = {omega0!r}: allowed: comma-separated numbers (rad/s)"))
+    try:
+        model = _model(bicycle)
+        runs = [run_sim(model, t_end, w, method="DOP853", rtol=1e-9, atol=1e-9) for w in speeds]
+    except ValueError as exc:
+        _fail(exc)
+    out.mkdir(parents=True, exist_ok=True)
+    for w, ds in zip(speeds, runs, strict=True):
+        stem = out / f"{model.bicycle.name}-omega{w:g}"
+        to_netcdf(ds, stem.with_suffix(".nc"))
+        plot_run(ds, stem.with_suffix(".png"))
+        a = ds.attrs
+        fall = f"falls at {a['t_event']:.3f} s" if a["status"] == 1 else "still up"
+        e = ds.total_energy.values
+        typer.echo(f"ω0 = {w:6g} rad/s ({model.wheel_radius * w:6.2f} m/s): {fall}; "
+                   f"energy drift {abs(e - e[0]).max():.2e} J")
+    overview = plot_runs(runs, out / f"{model.bicycle.name}-speeds.png",
+                         title=f"{model.bicycle.name}: from upright at several wheel rates")
+    from robi.viz.plots import draw_bicycle
+
+    drawing = draw_bicycle(model.bicycle, out / f"{model.bicycle.name}-bicycle.png")
+    typer.echo(f"wrote {len(runs)} runs and figures to {out}/ (overview: {overview}; "
+               f"drawing: {drawing})")
+
+
+def _eigen_csv(path: Path, axes: dict, eigenvalues: dict) -> None:
+    """A CSV of eigenvalue tables: the axis columns, then re/im of each case's eigenvalues."""
+    import numpy as np
+
+    header, cols = list(axes), list(axes.values())
+    for tag, ev in eigenvalues.items():
+        for j in range(ev.shape[1]):
+            header += [f"{tag}_re{j} [1/s]", f"{tag}_im{j} [1/s]"]
+            cols += [ev[:, j].real, ev[:, j].imag]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savetxt(path, np.column_stack(cols), delimiter=",", header=",".join(header), comments="",
+               fmt="%.10g")
+
+
+@app.command()
+def stability(
+    bicycle: BicycleOpt = "thesis-2006",
+    rider_mass: Annotated[float, typer.Option(
+        help="also with a rider of this mass (kg); 0: without only", parser=_number)] = 50.5,
+    omega_max: Annotated[float, _num("highest wheel rate (rad/s)")] = 120.0,
+    points: Annotated[int, typer.Option(help="number of wheel rates", min=2, max=100_000)] = 300,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output stem (.png, .csv)")] = Path(
+        "robi-stability"),
+) -> None:
+    """Eigenvalues of ROBI linearised about upright against wheel rate, rider off and on."""
+    import numpy as np
+
+    from robi.arm.linearise import lean_steer_eigenvalues
+    from robi.viz.plots import plot_eigenvalues
+
+    if not (math.isfinite(omega_max) and omega_max > 0):
+        _fail(ValueError(f"--omega-max = {omega_max!r}: allowed: a wheel rate > 0 rad/s"))
+    try:
+        cases = {"no rider": _model(bicycle)}
+        if rider_mass > 0:
+            cases[f"rider {rider_mass:g} kg"] = _model(bicycle, rider_mass)
+    except ValueError as exc:
+        _fail(exc)
+    omega = np.linspace(omega_max / points, omega_max, points)
+    results = {k: lean_steer_eigenvalues(m, omega) for k, m in cases.items()}
+    radius = cases["no rider"].wheel_radius
+    _eigen_csv(out.with_suffix(".csv"),
+               {"wheel_rate [rad/s]": omega, "speed [m/s]": omega * radius},
+               {k.replace(" ", "_"): ev for k, ev in results.items()})
+    png = plot_eigenvalues(omega, results, out.with_suffix(".png"),
+                           title=f"ROBI {cases['no rider'].bicycle.name}: linearised about upright")
+    for k, ev in results.items():
+        b = ev.real.max(axis=1)
+        typer.echo(f"{k}: largest real part {b.min():.4f}–{b.max():.4f} 1/s over "
+                   f"{omega[0]:.3g}–{omega[-1]:.3g} rad/s (never stable: {bool((b > 0).all())})")
+    typer.echo(f"wrote {out.with_suffix('.csv')}, {png}")
+
+
+@app.command()
+def compare(
+    bicycle: BicycleOpt = "robi-components",
+    rider_mass: RiderOpt = 0.0,
+    v_max: Annotated[float, _num("highest forward speed (m/s)")] = 10.0,
+    points: Annotated[int, typer.Option(help="number of speeds", min=2, max=100_000)] = 400,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output stem (.png, .csv)")] = Path(
+        "robi-compare"),
+) -> None:
+    """Eigenvalues against speed of ROBI and the Whipple bicycle on the same bicycle."""
+    import numpy as np
+
+    from robi.study.compare import compare as run_compare
+    from robi.viz.plots import plot_comparison
+
+    if not (math.isfinite(v_max) and v_max > 0):
+        _fail(ValueError(f"--v-max = {v_max!r}: allowed: a speed > 0 m/s"))
+    try:
+        bike = _bicycle(bicycle, rider_mass)
+        ds = run_compare(bike, np.linspace(v_max / points, v_max, points))
+    except ValueError as exc:
+        _fail(exc)
+    _eigen_csv(out.with_suffix(".csv"), {"speed [m/s]": ds.speed.values},
+               {name: ds[f"{name}_real"].values + 1j * ds[f"{name}_imag"].values
+                for name in ("robi", "whipple")})
+    png = plot_comparison(ds, out.with_suffix(".png"))
+    a = ds.attrs
+    typer.echo(f"Whipple: self-stable from the weave speed {a['weave_speed']:.4f} m/s to the "
+               f"capsize speed {a['capsize_speed']:.4f} m/s (rear wheel: {a['rear_wheel']}; "
+               f"dropped off-mid-plane terms up to {a['dropped_com_y_m']:.4f} m and "
+               f"{a['dropped_products_kg_m2']:.4f} kg m²).")
+    robi_max = ds.robi_real.max("mode")
+    typer.echo(f"ROBI: never stable; its largest real part stays between "
+               f"{float(robi_max.min()):.4f} and {float(robi_max.max()):.4f} 1/s.")
+    typer.echo(a["explanation"])
+    typer.echo(f"wrote {out.with_suffix('.csv')}, {png}")
+
+
+def _speeds(name: str, text: str, what: str = "wheel rates > 0 rad/s") -> tuple[float, ...]:
+    try:
+        values = tuple(float(s) for s in text.split(",") if s.strip())
+    except ValueError:
+        values = ()
+    if not values or not all(math.isfinite(v) and v > 0 for v in values):
+        _fail(ValueError(f"{name} = {text!r}: allowed: comma-separated {what}"))
+    return values
+
+
+@app.command()
+def study(
+    bicycle: BicycleOpt = "thesis-2006",
+    rider_mass: Annotated[float, typer.Option(help="the rider's mass (kg)", parser=_number)] = 50.5,
+    t_end: Annotated[float, _num("end time of each run (s)")] = 30.0,
+    omegas: Annotated[str, typer.Option(help="wheel rates without the rider (rad/s)")] = (
+        "10,20,30,40,50,60,70,80,90,100"),
+    omegas_rider: Annotated[str, typer.Option(help="wheel rates with the rider (rad/s)")] = (
+        "10,20,30,40,50,60,70,80,90,100,110,120"),
+    out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path("study"),
+) -> None:
+    """The thesis' study: velocity sweeps without and with a rider, regimes, onset, linear
+    growth rates, the simplified model fitted to each run; writes report.html and study.nc."""
+    from robi.bicycle.parts import Rider
+    from robi.study.thesis import StudyOptions, run_study, write_report
+
+    if not (math.isfinite(rider_mass) and rider_mass > 0):
+        _fail(ValueError(f"--rider-mass = {rider_mass!r}: allowed: a mass > 0 kg"))
+    speeds = {name: _speeds(name, text) for name, text in (("--omegas", omegas),
+                                                             ("--omegas-rider", omegas_rider))}
+    try:
+        bike = _bicycle(bicycle)
+        res, runs = run_study(bike, StudyOptions(
+            rider=Rider(mass=rider_mass), t_end=t_end, omegas=speeds["--omegas"],
+            omegas_rider=speeds["--omegas-rider"]))
+    except ValueError as exc:
+        _fail(exc)
+    report = write_report(res, runs, out, bicycle=bike)
+    a = res.attrs
+    typer.echo(f"onset of oscillation: {a['onset_off_rad_s']:g} rad/s without the rider, "
+               f"{a['onset_on_rad_s']:g} rad/s with it")
+    typer.echo(f"wrote {report} and {out / 'study.nc'}")
+
+
+@app.command()
+def whipple(
+    bicycle: Annotated[str, typer.Option("--bicycle", "-b", help="a measured bicycle (see "
+                                         "--list) or a ROBI bicycle (preset or TOML)")] = (
+        "Benchmark"),
+    v_max: Annotated[float, _num("highest forward speed (m/s)")] = 10.0,
+    points: Annotated[int, typer.Option(help="number of speeds", min=2, max=100_000)] = 500,
+    list_: Annotated[bool, typer.Option("--list", help="list the measured bicycles")] = False,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output stem (.png, .csv)")] = Path(
+        "robi-whipple"),
+) -> None:
+    """The linear Whipple bicycle: weave and capsize speeds, eigenvalues against speed."""
+    import numpy as np
+
+    from robi.viz.plots import plot_eigenvalues
+    from robi.whipple import LinearWhipple
+    from robi.whipple.measured import measured_bicycles
+
+    if list_:
+        typer.echo("\n".join(measured_bicycles()))
+        return
+    if not (math.isfinite(v_max) and v_max > 0):
+        _fail(ValueError(f"--v-max = {v_max!r}: allowed: a speed > 0 m/s"))
+    try:
+        params = _benchmark_params(bicycle)
+    except ValueError as exc:
+        _fail(exc)
+    bike = LinearWhipple(params)
+    v = np.linspace(0.0, v_max, points)
+    ev = bike.eigenvalues(v)
+    _eigen_csv(out.with_suffix(".csv"), {"speed [m/s]": v}, {"whipple": ev})
+    png = plot_eigenvalues(v, {bicycle: ev}, out.with_suffix(".png"),
+                           title=f"Whipple bicycle {bicycle}", xlabel="forward speed v / (m/s)")
+    typer.echo(f"{bicycle}: weave speed {bike.weave_speed:.6f} m/s, capsize speed "
+               f"{bike.capsize_speed:.6f} m/s")
+    typer.echo(f"wrote {out.with_suffix('.csv')}, {png}")
+
+
+def _benchmark_params(bicycle: str):
+    """Benchmark parameters of a measured bicycle or of a ROBI bicycle (preset or TOML)."""
+    from robi.whipple.convert import benchmark_from_bicycle
+    from robi.whipple.measured import measured_bicycles, measured_parameters
+
+    try:
+        if bicycle in measured_bicycles():
+            return measured_parameters(bicycle)[0]
+        return benchmark_from_bicycle(_bicycle(bicycle)).parameters
+    except ValueError as exc:
+        raise ValueError(f"{exc}; measured bicycles: {', '.join(measured_bicycles())}") from None
+
+
+@app.command("whipple-run")
+def whipple_run(
+    bicycle: Annotated[str, typer.Option("--bicycle", "-b", help="a measured bicycle (see "
+                                         "'robi whipple --list') or a ROBI bicycle")] = (
+        "Benchmark"),
+    t_end: Annotated[float, _num("end time (s)")] = 10.0,
+    speed: Annotated[float, _num("initial forward speed (m/s)")] = 5.0,
+    roll0: Annotated[float, _num("initial roll (lean) angle, positive right (rad)")] = 0.05,
+    steer0: Annotated[float, _num("initial steer angle, positive right (rad)")] = 0.0,
+    roll_rate0: Annotated[float, _num("initial roll rate (rad/s)")] = 0.0,
+    steer_rate0: Annotated[float, _num("initial steer rate (rad/s)")] = 0.0,
+    roll_torque: Annotated[str, typer.Option(help="roll torque input (N m)")] = "0",
+    steer_torque: Annotated[str, typer.Option(help="steer torque input (N m)")] = "0",
+    drive_torque: Annotated[str, typer.Option(help="rear wheel drive torque input (N m)")] = "0",
+    method: Annotated[str, typer.Option(help="RK45, RK23 or DOP853")] = "DOP853",
+    rtol: Annotated[float, _num("relative tolerance")] = 1e-9,
+    atol: Annotated[float, _num("absolute tolerance")] = 1e-9,
+    fall_angle: Annotated[float, _num("stop when |roll| reaches this (rad)")] = 1.0,
+    steer_limit: Annotated[float, _num("stop when |steer| reaches this (rad)")] = 1.4,
+    output_dt: Annotated[float, _num("output sample interval (s)")] = 0.01,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output .nc or .csv file")] = Path(
+        "robi-whipple-run.nc"),
+    png: Annotated[Path | None, typer.Option(help="figure (default: beside --out)")] = None,
+    no_plot: Annotated[bool, typer.Option("--no-plot", help="write no figure")] = False,
+    controller: ControllerOpt = "none",
+    design_speed: DesignOpt = 0.0,
+    kp: GainOpt = 0.0,
+    kd: GainOpt = 0.0,
+    ki: GainOpt = 0.0,
+    actuator: ActuatorOpt = "steer",
+    limits: LimitsOpt = "",
+    speed_hold: HoldOpt = "",
+) -> None:
+    """Simulate the nonlinear Whipple bicycle (rolling wheels); write .nc or .csv and a PNG.
+
+    Torque inputs take the forms of 'robi simulate'; expressions read lean (roll), steer,
+    wheel (rear wheel angle) and their rates, e.g. '-50*lean - 5*lean_rate'.
+    """
+    from robi.whipple.nonlinear import WhippleBicycle
+    from robi.whipple.simulate import simulate_whipple
+
+    if out.suffix not in (".nc", ".csv"):
+        _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
+    try:
+        model = WhippleBicycle(_benchmark_params(bicycle))
+        torques = {"roll": _torque_text(roll_torque), "steer": _torque_text(steer_torque),
+                   "drive": _torque_text(drive_torque)}
+        from robi.control import Plant
+
+        ctrl = _controller(controller, lambda: Plant(None, "whipple", whipple_model=model),
+                           speed, design_speed, kp, kd, ki, actuator, limits, speed_hold)
+        ds = simulate_whipple(model, t_end, speed, roll0, steer0, roll_rate0, steer_rate0,
+                              torques=torques, method=method, rtol=rtol, atol=atol,
+                              fall_angle=fall_angle, steer_limit=steer_limit,
+                              output_dt=output_dt, as_arrays=True, controller=ctrl)
+    except ValueError as exc:
+        _fail(exc)
+    from robi.viz.plots import plot_whipple_run
+
+    written = _write_run(ds, out, None if no_plot else (png or out.with_suffix(".png")),
+                         lambda d, p: plot_whipple_run(d, p, title=f"Whipple bicycle {bicycle}"))
+    a = ds.attrs
+    time = ds["time"]
+    typer.echo(f"{a['message']} ({len(time)} samples to t = {float(time[-1]):.4f} s; final roll "
+               f"{float(ds['lean'][-1]):.4g} rad, speed {float(ds['speed'][-1]):.4g} m/s)")
+    typer.echo("wrote " + ", ".join(str(p) for p in written))
+
+
+@app.command()
+def control(
+    bicycle: BicycleOpt = "robi-components",
+    speeds: Annotated[str, typer.Option(help="forward speeds (m/s), comma-separated")] = (
+        "1,2,3,4,5,6,8"),
+    design_speed: Annotated[float, _num("LQR design speed (m/s)")] = 3.0,
+    models: Annotated[str, typer.Option(help="robi, whipple or both (comma-separated)")] = (
+        "robi,whipple"),
+    controllers: Annotated[str, typer.Option(help="lqr, scheduled, pid (comma-separated)")] = (
+        "lqr,scheduled,pid"),
+    rider_mass: Annotated[float, _num("rider mass for the rider-on cases (kg)")] = 50.5,
+    bisections: Annotated[int, typer.Option(help="bisection steps of the region of attraction",
+                                            min=1, max=30)] = 7,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path("control"),
+) -> None:
+    """Controllers compared: closed-loop eigenvalues, region of attraction, torque and energy
+    against speed, rider off and on, ROBI and Whipple; writes control.html and control.nc."""
+    from robi.study.control import ControlOptions, run_control_study, write_control_report
+
+    try:
+        opt = ControlOptions(speeds=_speeds("--speeds", speeds, "speeds > 0 m/s"),
+                             design_speed=design_speed,
+                             models=tuple(m.strip() for m in models.split(",") if m.strip()),
+                             controllers=tuple(c.strip() for c in controllers.split(",")
+                                               if c.strip()),
+                             rider_mass=rider_mass, bisections=bisections)
+        bike = _bicycle(bicycle)
+        res = run_control_study(bike, opt)
+        report = write_control_report(res, out, bike, opt)
+    except ValueError as exc:
+        _fail(exc)
+    except OSError as exc:
+        _fail(ValueError(f"cannot write output: {exc}"))
+    typer.echo(f"wrote {report} and {out / 'control.nc'}")
+
+
+@app.command()
+def serve(
+    host: Annotated[str, typer.Option(help="address to bind (loopback by default)")] = (
+        "127.0.0.1"),
+    port: Annotated[int, typer.Option(help="TCP port", min=1, max=65535)] = 8000,
+    data_dir: Annotated[Path, typer.Option(help="where runs are kept (SQLite index + NetCDF)")] = (
+        Path("robi-data")),
+    workers: Annotated[int, typer.Option(help="simulation threads (0: one per core, ≥ 2)",
+                                         min=0, max=64)] = 0,
+) -> None:
+    """The web GUI and its JSON API (OpenAPI at /docs), at http://HOST:PORT/."""
+    import uvicorn
+
+    from robi.interfaces.web.app import STATIC, create_app
+
+    try:
+        app_ = create_app(data_dir, workers or None, warm_up=True)
+    except OSError as exc:
+        _fail(ValueError(f"--data-dir = {str(data_dir)!r}: {exc}"))
+    if not (STATIC / "index.html").exists():
+        typer.echo("note: the front end is not built (make run builds it); serving the API only",
+                   err=True)
+    typer.echo(f"ROBI at http://{host}:{port}/ (runs in {data_dir})")
+    uvicorn.run(app_, host=host, port=port, log_level="warning")
+
+
+def _grid(specs: list[str]) -> dict[str, list[float]]:
+    grid: dict[str, list[float]] = {}
+    for spec in specs:
+        name, sep, body = spec.partition("=")
+        try:
+            if not sep or not name.strip():
+                raise ValueError
+            if ":" in body:
+                start, stop, step = (float(x) for x in body.split(":"))
+                if not step > 0 or stop < start:
+                    raise ValueError
+                n = int(math.floor((stop - start) / step + 1e-9)) + 1
+                values = [start + k * step for k in range(n)]
+            else:
+                values = [float(x) for x in body.split(",") if x.strip()]
+            if not values:
+                raise ValueError
+        except ValueError:
+            _fail(ValueError(f"--grid = {spec!r}: allowed: NAME=V1,V2,... or NAME=START:STOP:STEP"))
+        grid[name.strip()] = values
+    return grid
+
+
+@app.command()
+def sweep(
+    grid: Annotated[list[str], typer.Option(help="a swept parameter, e.g. omega0=10:100:10 or "
+                                                 "rider_mass=0,50.5 (repeat the option)")],
+    bicycle: BicycleOpt = "thesis-2006",
+    t_end: Annotated[float, _num("end time of each run (s)")] = 10.0,
+    scheduler: Annotated[str | None, typer.Option(
+        help="'local' for a Dask cluster on this machine, or a Dask scheduler address")] = None,
+    store: Annotated[Path | None, typer.Option(help="folder for finished chunks (resume)")] = None,
+    chunk_size: Annotated[int, typer.Option(help="runs per task", min=1)] = 256,
+    series: Annotated[bool, typer.Option("--series", help="also stream full series to --store")
+                      ] = False,
+    out: Annotated[Path, typer.Option("--out", "-o", help="summary NetCDF file")] = Path(
+        "robi-sweep.nc"),
+) -> None:
+    """Run every combination of a parameter grid; write the summaries (one dimension per
+    parameter) as NetCDF."""
+    from robi.arm.simulate import to_netcdf
+    from robi.study.sweep import sweep as run_sweep
+
+    try:
+        bike = _bicycle(bicycle)
+        ds = run_sweep(bike, _grid(grid), t_end=t_end, scheduler=scheduler, store=store,
+                       chunk_size=chunk_size, keep_series=series, progress=True)
+    except (ValueError, OSError) as exc:
+        _fail(exc)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    to_netcdf(ds, out)
+    a = ds.attrs
+    typer.echo(f"{ds.time_to_fall.size} runs in {a['chunks']} chunks "
+               f"({a['chunks_computed']} computed, {a['chunks_reused']} reused); wrote {out}")
+
+
+bicycle_app = typer.Typer(no_args_is_help=True, help="Look at and write bicycle files.")
+app.add_typer(bicycle_app, name="bicycle")
+
+
+@bicycle_app.command("show")
+def bicycle_show(
+    file: Annotated[str, typer.Argument(help="preset name or TOML file")],
+    png: Annotated[Path | None, typer.Option(help="also draw side and top views (PNG)")] = None,
+    rider: Annotated[bool, typer.Option("--rider", help="add the default rider (50.5 kg)")] = False,
+) -> None:
+    """Print the component table and the three links (mass, COM, inertia in DH frames)."""
+    from robi.bicycle import load
+
+    try:
+        bike = load(file)
+        if rider:
+            bike = bike.with_rider()
+    except ValueError as exc:
+        _fail(exc)
+    typer.echo(describe_bicycle(bike))
+    if png is not None:
+        from robi.viz.plots import draw_bicycle
+
+        try:
+            typer.echo(f"wrote {draw_bicycle(bike, png)}")
+        except OSError as exc:
+            _fail(ValueError(f"cannot write {png}: {exc}"))
+
+
+def describe_bicycle(bike) -> str:
+    """The text `robi bicycle show` prints."""
+    geo = bike.geometry
+    lines = [f"bicycle {bike.name!r}: {bike.description}", "",
+             f"wheel radius {geo.wheel_radius:.4f} m, wheelbase {geo.wheelbase:.4f} m, "
+             f"steer-axis tilt {geo.steer_axis_tilt:.4f} rad "
+             f"({math.degrees(geo.steer_axis_tilt):.2f}°), "
+             f"fork offset {geo.fork_offset:.4f} m, trail {geo.trail:.4f} m"]
+    parts = bike.parts()
+    if parts:
+        lines += ["", f"{'part':<28} {'link':<12} {'material':<18} {'mass/kg':>8}  "
+                      f"{'COM (x fwd, y left, z up)/m':>28}"]
+        names = ("rear part", "front part", "front wheel")
+        for p in parts:
+            pr = p.properties
+            com = ", ".join(f"{v:7.3f}" for v in pr.com)
+            lines.append(f"{p.name:<28} {names[p.link]:<12} {p.body.material.name:<18} "
+                         f"{pr.mass:8.4f}  ({com})")
+        lines.append(f"{'total':<60} {sum(p.properties.mass for p in parts):8.4f}")
+    body, props = bike.rider_body(), bike.rider_mass_properties()
+    if body is not None:
+        lx, ly, lz = body.shape.lx, body.shape.ly, body.shape.lz
+        pos = ", ".join(f"{v:.3f}" for v in body.placement.position)
+        lines += ["", f"rider: {body.mass():.2f} kg block {lx:.3f} × {ly:.3f} × {lz:.3f} m, "
+                      f"centre ({pos}) m, on the rear part"]
+    elif props is not None:
+        pos = ", ".join(f"{v:.3f}" for v in props.com)
+        lines += ["", f"rider: Yeadon human of {props.mass:.2f} kg from "
+                      f"{bike.rider.yeadon_measurements}, COM ({pos}) m, on the rear part"]
+    lines += ["", "links (each in its own DH frame; moments about the frame origin, products as "
+                  "∫xy dm):"]
+    for name, link in zip(("rear_part", "front_part", "front_wheel"), bike.links, strict=True):
+        com = ", ".join(f"{v:.4f}" for v in link.com)
+        lines.append(f"  {name:<12} mass {link.mass:9.4f} kg  COM ({com}) m")
+        lines.append(f"  {'':<12} Ixx {link.Ixx:.4f}  Iyy {link.Iyy:.4f}  Izz {link.Izz:.4f}  "
+                     f"Ixy {link.Ixy:.4f}  Iyz {link.Iyz:.4f}  Izx {link.Izx:.4f} kg m²")
+    return "\n".join(lines)
+
+
+@bicycle_app.command("new")
+def bicycle_new(
+    name: Annotated[str, typer.Argument(help="name of the new bicycle")],
+    start: Annotated[str, typer.Option("--from", help="preset or file to start from")] = (
+        "robi-components"),
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="default NAME.toml")] = None,
+    force: Annotated[bool, typer.Option(help="replace an existing file")] = False,
+) -> None:
+    """Write an editable bicycle TOML (every component and dimension spelled out)."""
+    from robi.bicycle import Bicycle, load, save
+
+    path = out or Path(f"{name}.toml")
+    if path.exists() and not force:
+        _fail(ValueError(f"--out = {str(path)!r}: exists; allowed: a new file, or --force"))
+    try:
+        data = load(start).model_dump(mode="python", exclude_none=True)
+        data["name"] = name
+        data["description"] = f"made with 'robi bicycle new' from {start}"
+        bike = Bicycle.from_dict(data, source=name)
+        save(bike, path)
+    except (ValueError, OSError) as exc:
+        _fail(exc)
+    typer.echo(f"wrote {path}")
+
+
+def main() -> None:
+    """Entry point of the ``robi`` script."""
+    try:
+        app()
+    except KeyboardInterrupt:  # pragma: no cover
+        sys.exit(130)
+    except OSError as exc:  # an output path that cannot be written is bad input too
+        print(f"error: cannot write {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        sys.exit(2)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

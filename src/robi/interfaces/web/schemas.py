@@ -1,0 +1,205 @@
+"""Request bodies of the web API (pydantic): what a run, a check or a sweep may ask for.
+
+The limits keep any one request from exhausting the server: simulated time, output points,
+tolerances, steps, text lengths. Every bad value is answered 422 with its field's location.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from robi.bicycle.description import Bicycle, _lists_to_tuples
+from robi.inputs import InputError, compile_inputs
+
+__all__ = ["LIMITS", "BicycleBody", "ControllerSpec", "DesignRequest", "Initial", "RunRequest",
+           "Solver", "StabilityRequest", "TomlBody", "Torques"]
+
+#: request limits (SI units)
+LIMITS = {"t_end_s": 120.0, "output_points": 100_000, "max_steps": 2_000_000,
+          "run_wall_s": 60.0, "queued_runs": 200, "body_bytes": 1_000_000,
+          "stability_points": 2_000, "toml_chars": 200_000}
+
+STRICT = ConfigDict(extra="forbid")
+
+
+def _no_server_files(data: Any) -> Any:
+    """Refuse a rider that names files (Yeadon): the web app reads no files of the server."""
+    if isinstance(data, dict):
+        rider = data.get("rider")
+        if isinstance(rider, dict):
+            for key in ("yeadon_measurements", "yeadon_configuration"):
+                if rider.get(key) is not None:
+                    raise ValueError(f"rider.{key}: the web app reads no files on the server; "
+                                     "allowed: a cuboid rider (mass, size, position)")
+    return data
+
+
+class WebBicycle(Bicycle):
+    """A bicycle description as the web app takes it (JSON; no server files)."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _files(cls, data: Any) -> Any:
+        # JSON arrays as tuples, as for TOML: the strict model takes fixed-size tuples only
+        return _lists_to_tuples(_no_server_files(data))
+
+
+class BicycleBody(BaseModel):
+    """A bicycle to check or convert."""
+
+    model_config = STRICT
+    bicycle: WebBicycle
+
+
+class TomlBody(BaseModel):
+    """A bicycle file's text."""
+
+    model_config = STRICT
+    toml: str = Field(max_length=LIMITS["toml_chars"])
+
+
+class Initial(BaseModel):
+    """The start (rad, rad/s; ω0 for ROBI, speed in m/s for the Whipple bicycle)."""
+
+    model_config = STRICT
+    lean0: float = Field(0.0, ge=-1.4, le=1.4, description="lean (rad)")
+    steer0: float = Field(0.0, ge=-1.4, le=1.4, description="steer (rad)")
+    lean_rate0: float = Field(0.0, ge=-100.0, le=100.0, description="lean rate (rad/s)")
+    steer_rate0: float = Field(0.0, ge=-100.0, le=100.0, description="steer rate (rad/s)")
+    omega0: float = Field(40.0, ge=-1000.0, le=1000.0,
+                          description="ROBI: front-wheel rate (rad/s)")
+    speed: float = Field(5.0, ge=-50.0, le=50.0, description="Whipple: forward speed (m/s)")
+
+
+class Torques(BaseModel):
+    """Torque inputs per joint, in the library's text form (numbers, kinds, expressions)."""
+
+    model_config = STRICT
+    lean: str = Field("0", max_length=500, description="lean (roll) torque (N m)")
+    steer: str = Field("0", max_length=500, description="steer torque (N m)")
+    wheel: str = Field("0", max_length=500,
+                       description="wheel torque (N m): ROBI front wheel, Whipple rear drive")
+
+    @field_validator("lean", "steer", "wheel")
+    @classmethod
+    def _compiles(cls, value: str, info) -> str:
+        try:
+            compile_inputs({info.field_name: _text(value)})
+        except InputError as exc:
+            raise ValueError(str(exc).removeprefix(f"torques.{info.field_name}: ")) from None
+        return value
+
+    def as_inputs(self) -> dict[str, str | float]:
+        """The inputs for :func:`robi.simulate`."""
+        return {k: _text(getattr(self, k)) for k in ("lean", "steer", "wheel")}
+
+
+def _text(value: str) -> str | float:
+    try:
+        number = float(value)
+    except ValueError:
+        return value
+    return number if math.isfinite(number) else value
+
+
+class Solver(BaseModel):
+    """Integration settings."""
+
+    model_config = STRICT
+    method: Literal["RK45", "RK23", "DOP853"] = "DOP853"
+    rtol: float = Field(1e-8, ge=1e-13, le=0.1)
+    atol: float = Field(1e-9, ge=1e-14, le=1.0)
+    t_end: float = Field(10.0, gt=0.0, le=LIMITS["t_end_s"], description="s")
+    output_dt: float = Field(0.01, ge=1e-4, le=1.0, description="s")
+    fall_angle: float = Field(math.pi / 2, gt=0.0, le=math.pi,
+                              description="rad (Whipple: at most 1.5)")
+
+    @model_validator(mode="after")
+    def _points(self) -> Solver:
+        n = self.t_end / self.output_dt
+        if n > LIMITS["output_points"]:
+            raise ValueError(f"output_dt = {self.output_dt}: t_end / output_dt = {n:.0f} output "
+                             f"points; allowed: at most {LIMITS['output_points']}")
+        return self
+
+
+class ControllerSpec(BaseModel):
+    """A controller for the run (:mod:`robi.control`); its torques add to the inputs."""
+
+    model_config = STRICT
+    kind: Literal["none", "lqr", "scheduled", "pid"] = "none"
+    design_speed: float | None = Field(None, gt=0.0, le=50.0,
+                                       description="LQR design speed (m/s); default: the run's")
+    kp: float = Field(0.0, ge=-1e6, le=1e6, description="PID: N m/rad")
+    kd: float = Field(0.0, ge=-1e6, le=1e6, description="PID: N m s/rad")
+    ki: float = Field(0.0, ge=-1e6, le=1e6, description="PID: N m/(rad s)")
+    actuator: Literal["lean", "steer", "wheel"] = "steer"
+    limits: tuple[float, float, float] | None = Field(
+        None, description="saturation per actuator (lean, steer, wheel), N m")
+    speed_hold: float | None = Field(None, ge=-50.0, le=50.0,
+                                     description="hold this speed (m/s) with the wheel torque")
+    period: float = Field(0.002, ge=1e-4, le=0.1, description="sampling period (s)")
+    noise: tuple[float, float, float, float, float] | None = Field(
+        None, description="sensor noise, standard deviations of lean, steer (rad), their rates "
+        "(rad/s) and speed (m/s)")
+    delay: int = Field(0, ge=0, le=1000, description="sensor delay (sampling periods)")
+    seed: int = Field(0, ge=0, le=2**31 - 1, description="noise seed")
+
+    @field_validator("noise")
+    @classmethod
+    def _noise(cls, v):
+        if v is not None and not all(x >= 0 and math.isfinite(x) for x in v):
+            raise ValueError("noise: allowed: five standard deviations ≥ 0")
+        return v
+
+    @field_validator("limits")
+    @classmethod
+    def _positive(cls, v):
+        if v is not None and not all(x > 0 and math.isfinite(x) for x in v):
+            raise ValueError("limits: allowed: three torques > 0 N m")
+        return v
+
+
+class RunRequest(BaseModel):
+    """One simulation: a bicycle, a model, a start, torque inputs and solver settings."""
+
+    model_config = STRICT
+    name: str = Field("", max_length=120)
+    model: Literal["robi", "whipple"] = "robi"
+    bicycle: WebBicycle
+    initial: Initial = Initial()
+    torques: Torques = Torques()
+    solver: Solver = Solver()
+    controller: ControllerSpec = ControllerSpec()
+
+    @field_validator("name")
+    @classmethod
+    def _printable(cls, v: str) -> str:
+        if not v.isprintable():
+            raise ValueError("name: allowed: printable text")
+        return v
+
+
+class DesignRequest(BaseModel):
+    """Design a controller at a speed: gains and closed-loop eigenvalues."""
+
+    model_config = STRICT
+    bicycle: WebBicycle
+    model: Literal["robi", "whipple"] = "robi"
+    controller: ControllerSpec = ControllerSpec(kind="lqr")
+    speed: float = Field(3.0, gt=0.0, le=50.0, description="m/s")
+
+
+class StabilityRequest(BaseModel):
+    """Eigenvalues against speed for one bicycle (ROBI and the linear Whipple model)."""
+
+    model_config = STRICT
+    bicycle: WebBicycle
+    speed_max: float = Field(10.0, gt=0.0, le=100.0, description="highest speed (m/s)")
+    points: int = Field(200, ge=2, le=LIMITS["stability_points"])
+    controller: ControllerSpec = ControllerSpec()
+    model: Literal["robi", "whipple"] = Field(
+        "robi", description="the model the controller's closed loop is computed for")

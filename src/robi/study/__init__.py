@@ -1,0 +1,7 @@
+"""Studies over the models: the thesis' study (``thesis``), sweeps on a Dask cluster
+(``sweep``), the simplified-model fits (``fit``), the control study (``control``) and ROBI beside
+the Whipple bicycle (``compare``)."""
+
+from robi.study.thesis import StudyOptions, run_study, write_report
+
+__all__ = ["StudyOptions", "run_study", "write_report"]

@@ -1,0 +1,55 @@
+"""ROBI and the Whipple bicycle on the same bicycle: eigenvalues against forward speed.
+
+ROBI (the thesis' model) is an open chain on a treadmill: no ground contact at the front wheel
+and no rear-wheel spin. Its gravity stiffness has det K < 0 at every speed (lean falls like an
+inverted pendulum, steer hangs stably), and gyroscopic coupling alone cannot stabilise such a
+system (Kelvin–Tait–Chetaev), so one real eigenvalue stays positive at every speed (spec §9).
+The Whipple bicycle rolls on knife-edge wheels without slip: steering moves the front contact
+sideways under the falling bicycle, and the trail makes the front steer into the fall. That
+speed-dependent coupling (the v·C1 and v²·K2 terms) makes it self-stable between its weave and
+capsize speeds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from robi.arm.linearise import lean_steer_eigenvalues
+from robi.arm.model import RobiModel
+from robi.bicycle import Bicycle
+from robi.whipple.convert import benchmark_from_bicycle
+from robi.whipple.linear import LinearWhipple
+
+__all__ = ["EXPLANATION", "compare"]
+
+EXPLANATION = " ".join(__doc__.split("\n\n", 1)[1].split())
+
+
+def compare(bicycle: Bicycle, speeds: np.ndarray) -> xr.Dataset:
+    """Eigenvalues (1/s) of ROBI and of the Whipple model of ``bicycle`` at forward speeds (m/s).
+
+    ROBI runs at wheel rate ω0 = v / R. The Dataset has dimensions ``speed`` and ``mode`` (4),
+    and the Whipple weave and capsize speeds in ``attrs``.
+    """
+    speeds = np.asarray(speeds, float)
+    robi_ev = lean_steer_eigenvalues(RobiModel(bicycle), speeds / bicycle.geometry.wheel_radius)
+    conv = benchmark_from_bicycle(bicycle)
+    whipple = LinearWhipple(conv.parameters)
+    w_ev = whipple.eigenvalues(speeds)
+    attr = {"units": "1/s"}
+    return xr.Dataset(
+        {
+            "robi_real": (("speed", "mode"), robi_ev.real, {**attr, "long_name": "ROBI Re λ"}),
+            "robi_imag": (("speed", "mode"), robi_ev.imag, {**attr, "long_name": "ROBI Im λ"}),
+            "whipple_real": (("speed", "mode"), w_ev.real, {**attr, "long_name": "Whipple Re λ"}),
+            "whipple_imag": (("speed", "mode"), w_ev.imag, {**attr, "long_name": "Whipple Im λ"}),
+        },
+        coords={"speed": ("speed", speeds, {"units": "m/s", "long_name": "forward speed"}),
+                "mode": np.arange(4)},
+        attrs={"bicycle_name": bicycle.name, "weave_speed": whipple.weave_speed,
+               "capsize_speed": whipple.capsize_speed, "rear_wheel": conv.rear_wheel,
+               "dropped_com_y_m": conv.dropped["com_y"],
+               "dropped_products_kg_m2": conv.dropped["products"],
+               "explanation": EXPLANATION},
+    )

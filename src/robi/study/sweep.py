@@ -1,0 +1,304 @@
+"""Sweeps: many ROBI runs over a grid of parameters, as one xarray Dataset.
+
+The runs of one bicycle go through the compiled integrator in a parallel numba loop (threads,
+no Python per run), and each run is reduced to a summary: status, time to fall, lean-rate sign
+changes, largest |lean|, final wheel rate, function evaluations. Parameters that change the
+bicycle (the rider's mass, any field of the description given by its dotted path) make one model
+per value. The result has one dimension per swept parameter.
+
+The grid is cut into chunks of runs. Without a scheduler they run here; with
+``scheduler="local"`` on a Dask cluster started on this machine (loopback only), or with an
+address on an existing Dask cluster (``dask scheduler`` / ``dask worker``). With a ``store``
+folder every finished chunk is written at once (atomically), so an interrupted sweep keeps what
+it finished and a rerun with the same arguments computes only what is missing; with
+``keep_series=True`` each chunk also writes its full time series there (NaN after a fall), read
+back lazily by :func:`open_series`, so memory stays bounded however many runs there are.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numba as nb
+import numpy as np
+import xarray as xr
+
+from robi._jit import jit
+from robi.arm.model import RobiModel
+from robi.bicycle import Bicycle
+from robi.inputs import compile_inputs
+from robi.integrate import rk
+
+__all__ = ["INITIAL", "SUMMARY", "open_series", "run_batch", "sweep"]
+
+#: initial-condition parameters a sweep can vary (rad, rad/s)
+INITIAL = ("lean0", "steer0", "wheel_angle0", "lean_rate0", "steer_rate0", "omega0")
+#: the per-run summary, with units
+SUMMARY = {"status": "1", "time_to_fall": "s", "sign_changes": "1", "max_abs_lean": "rad",
+           "final_wheel_rate": "rad/s", "nfev": "1"}
+
+
+@jit(parallel=True)
+def _batch(Y0, t_end, times, rtol, atol, fall_angle, kind, n_stages, error_order, A, B, C, E,
+           E3, P, dynamics, prog, max_steps, out):  # pragma: no cover - compiled
+    for i in nb.prange(Y0.shape[0]):
+        status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = rk.integrate(
+            Y0[i], 0.0, t_end, times, rtol, atol, np.inf, 0.0, fall_angle, rk.LEAN_EVENT,
+            kind, n_stages, error_order, A, B, C, E, E3, P, dynamics, prog, max_steps)
+        changes = 0
+        last = 0.0
+        biggest = 0.0
+        for k in range(n_out):
+            v = Y_out[k, 3]
+            if abs(v) > 1e-12:
+                if last != 0.0 and (v > 0) != (last > 0):
+                    changes += 1
+                last = v
+            biggest = max(biggest, abs(Y_out[k, 0]))
+        out[i, 0] = status
+        out[i, 1] = t_event
+        out[i, 2] = changes
+        out[i, 3] = biggest
+        out[i, 4] = Y_out[n_out - 1, 5] if n_out > 0 else np.nan
+        out[i, 5] = nfev
+
+
+@jit(parallel=True)
+def _batch_series(Y0, t_end, times, rtol, atol, fall_angle, kind, n_stages, error_order, A, B,
+                  C, E, E3, P, dynamics, prog, max_steps, series):  # pragma: no cover - compiled
+    for i in nb.prange(Y0.shape[0]):
+        status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = rk.integrate(
+            Y0[i], 0.0, t_end, times, rtol, atol, np.inf, 0.0, fall_angle, rk.LEAN_EVENT,
+            kind, n_stages, error_order, A, B, C, E, E3, P, dynamics, prog, max_steps)
+        for k in range(times.shape[0]):
+            for j in range(6):
+                series[i, k, j] = Y_out[k, j] if k < n_out and t_out[k] == times[k] else np.nan
+
+
+def run_batch(model: RobiModel, initial: np.ndarray, t_end: float, method: str = "DOP853",
+              rtol: float = 1e-9, atol: float = 1e-9, fall_angle: float = math.pi / 2,
+              output_dt: float = 0.01, torques=None, max_steps: int = 10_000_000
+              ) -> np.ndarray:
+    """Summaries (columns as :data:`SUMMARY`) of runs from each row of ``initial`` =
+    (χ, ψ, θ, χ̇, ψ̇, θ̇) (rad, rad/s); sign changes and |lean| are read every ``output_dt``."""
+    if method not in rk.COMPILED_METHODS:
+        raise ValueError(f"method = {method!r}: allowed: {', '.join(rk.COMPILED_METHODS)}")
+    Y0 = np.ascontiguousarray(initial, dtype=float)
+    if Y0.ndim != 2 or Y0.shape[1] != 6 or not np.all(np.isfinite(Y0)):
+        raise ValueError("initial: allowed: an (n, 6) array of finite initial states")
+    if not (math.isfinite(t_end) and t_end > 0 and output_dt > 0):
+        raise ValueError(f"t_end = {t_end!r}, output_dt = {output_dt!r}: must be > 0 s")
+    out = np.zeros((Y0.shape[0], len(SUMMARY)))
+    _batch(*_batch_args(model, Y0, t_end, method, rtol, atol, fall_angle, output_dt, torques,
+                        max_steps), out)
+    return out
+
+
+def _times(t_end: float, output_dt: float) -> np.ndarray:
+    return np.arange(0.0, t_end + 0.5 * output_dt, output_dt)
+
+
+def _batch_args(model, Y0, t_end, method, rtol, atol, fall_angle, output_dt, torques, max_steps):
+    tab = rk.TABLEAUX[method]
+    prog = compile_inputs(torques)
+    return (Y0, float(t_end), _times(t_end, output_dt), float(rtol), float(atol),
+            np.array([float(fall_angle)]), tab.kind, tab.n_stages, tab.error_order, tab.A, tab.B,
+            tab.C, tab.E, tab.E3, tab.P, model.kernel.dynamics,
+            (prog.ops, prog.args, prog.starts, prog.pool), max_steps)
+
+
+def run_series(model: RobiModel, initial: np.ndarray, t_end: float, method: str = "DOP853",
+               rtol: float = 1e-9, atol: float = 1e-9, fall_angle: float = math.pi / 2,
+               output_dt: float = 0.01, torques=None, max_steps: int = 10_000_000
+               ) -> np.ndarray:
+    """States (runs, times, 6) every ``output_dt`` s from 0 to t_end; NaN after a fall."""
+    Y0 = np.ascontiguousarray(initial, dtype=float)
+    series = np.zeros((Y0.shape[0], _times(t_end, output_dt).size, 6))
+    _batch_series(*_batch_args(model, Y0, t_end, method, rtol, atol, fall_angle, output_dt,
+                               torques, max_steps), series)
+    return series
+
+
+def _with_field(bicycle: Bicycle, path: str, value: float) -> Bicycle:
+    if path == "rider_mass":
+        return bicycle.without_rider() if value == 0 else bicycle.with_rider(mass=float(value))
+    data = bicycle.model_dump(mode="python", exclude_none=True)
+    node = data
+    keys = path.split(".")
+    for k in keys[:-1]:
+        if not isinstance(node, dict) or k not in node:
+            raise ValueError(f"sweep: {path!r} is not a field of the bicycle description")
+        node = node[k]
+    if not isinstance(node, dict) or keys[-1] not in node:
+        raise ValueError(f"sweep: {path!r} is not a field of the bicycle description")
+    node[keys[-1]] = float(value)
+    return Bicycle.from_dict(data, source=f"{bicycle.name} with {path} = {value}")
+
+
+def _chunk_task(bicycle_toml: str, Y0: np.ndarray, t_end: float, options: dict,
+                series_path: str | None) -> np.ndarray:
+    """One chunk of runs of one bicycle: their summaries (and their series, written to
+    ``series_path``). Runs on a Dask worker or here."""
+    model = RobiModel(Bicycle.from_toml(bicycle_toml))
+    summary = run_batch(model, Y0, t_end, **options)
+    if series_path is not None:
+        series = run_series(model, Y0, t_end, **options)
+        names = ["lean", "steer", "wheel_angle", "lean_rate", "steer_rate", "wheel_rate"]
+        units = ["rad", "rad", "rad", "rad/s", "rad/s", "rad/s"]
+        times = _times(t_end, options.get("output_dt", 0.01))
+        ds = xr.Dataset({n: (("run", "time"), series[:, :, j], {"units": u})
+                         for j, (n, u) in enumerate(zip(names, units, strict=True))},
+                        coords={"time": ("time", times, {"units": "s"}),
+                                "initial_state": (("run", "state"), Y0)})
+        _write_atomic(ds, Path(series_path))
+    return summary
+
+
+def _write_atomic(ds: xr.Dataset, path: Path) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    ds.to_netcdf(tmp, engine="h5netcdf")
+    tmp.replace(path)
+
+
+def open_series(store: str | Path) -> xr.Dataset:
+    """The full time series a ``keep_series`` sweep wrote, opened lazily (dask arrays)."""
+    files = sorted(Path(store).glob("series-*.nc"))
+    if not files:
+        raise ValueError(f"store = {str(store)!r}: holds no series (run with keep_series=True)")
+    return xr.open_mfdataset(files, engine="h5netcdf", combine="nested", concat_dim="run")
+
+
+def _client(scheduler: str):
+    from distributed import Client, LocalCluster
+
+    if scheduler == "local":
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
+                               dashboard_address=None, processes=True)
+        return Client(cluster), cluster
+    return Client(scheduler), None
+
+
+def sweep(bicycle: Bicycle, grid: Mapping[str, Sequence[float]], t_end: float = 10.0,
+          scheduler: str | None = None, store: str | Path | None = None,
+          chunk_size: int = 256, keep_series: bool = False, progress: bool = False,
+          **options) -> xr.Dataset:
+    """Run every combination of ``grid`` and return the summaries, one dimension per parameter.
+
+    Keys are initial conditions (:data:`INITIAL`; ``omega0`` defaults to 40 rad/s, the others
+    to 0), ``rider_mass`` (kg; 0 = no rider) or a dotted field of the description such as
+    ``geometry.steer_axis_tilt``. ``scheduler``: None (here), "local" (a Dask cluster on this
+    machine) or a Dask scheduler address. ``store``: a folder for finished chunks (resume) and,
+    with ``keep_series``, the time series. ``options`` go to :func:`run_batch`.
+
+    >>> from robi import load
+    >>> ds = sweep(load("thesis-2006"), {"omega0": [10.0, 60.0]}, t_end=8.0)
+    >>> ds.time_to_fall.round(2).values.tolist()
+    [1.65, 6.5]
+    """
+    if not grid:
+        raise ValueError("grid: allowed: at least one parameter with a list of values")
+    if keep_series and store is None:
+        raise ValueError("keep_series: needs a store folder to stream the series to")
+    if not (isinstance(chunk_size, int) and chunk_size > 0):
+        raise ValueError(f"chunk_size = {chunk_size!r}: allowed: a whole number > 0")
+    names = list(grid)
+    values = {k: np.asarray(list(v), float) for k, v in grid.items()}
+    for k, v in values.items():
+        if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v)):
+            raise ValueError(f"grid[{k!r}]: allowed: a non-empty list of finite numbers")
+    model_keys = [k for k in names if k not in INITIAL]
+    ic_keys = [k for k in names if k in INITIAL]
+    ic_index = list(itertools.product(*(range(values[k].size) for k in ic_keys)))
+    tasks = []  # (bicycle toml, Y0, result indices)
+    for combo in itertools.product(*(range(values[k].size) for k in model_keys)):
+        bike = bicycle
+        for k, j in zip(model_keys, combo, strict=True):
+            bike = _with_field(bike, k, values[k][j])
+        toml = bike.to_toml()
+        for start in range(0, len(ic_index), chunk_size):
+            part = ic_index[start:start + chunk_size]
+            Y0 = np.zeros((len(part), 6))
+            Y0[:, 5] = 40.0
+            where = []
+            for row, idx in enumerate(part):
+                for k, j in zip(ic_keys, idx, strict=True):
+                    Y0[row, INITIAL.index(k)] = values[k][j]
+                full = dict(zip(model_keys, combo, strict=True)) | dict(zip(ic_keys, idx,
+                                                                            strict=True))
+                where.append(tuple(full[k] for k in names))
+            tasks.append((toml, Y0, where))
+    shape = tuple(values[k].size for k in names)
+    result = np.full((*shape, len(SUMMARY)), np.nan)
+    folder = Path(store) if store is not None else None
+    done: dict[int, np.ndarray] = {}
+    if folder is not None:
+        folder.mkdir(parents=True, exist_ok=True)
+        key = hashlib.sha256(json.dumps(
+            [bicycle.to_toml(), {k: v.tolist() for k, v in values.items()}, t_end, chunk_size,
+             keep_series, sorted((k, repr(v)) for k, v in options.items())]).encode()
+        ).hexdigest()
+        meta = folder / "sweep.json"
+        if meta.exists() and json.loads(meta.read_text(encoding="utf-8")).get("key") != key:
+            raise ValueError(f"store = {str(folder)!r}: holds a different sweep; use a new "
+                             "folder")
+        meta.write_text(json.dumps({"key": key, "grid": names, "chunks": len(tasks)}),
+                        encoding="utf-8")
+        for i in range(len(tasks)):
+            f = folder / f"chunk-{i:06d}.npy"
+            if f.exists() and (not keep_series or (folder / f"series-{i:06d}.nc").exists()):
+                done[i] = np.load(f)
+    todo = [i for i in range(len(tasks)) if i not in done]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(tasks), initial=len(done), unit="chunk", desc="sweep")
+
+    def finish(i: int, summary: np.ndarray) -> None:
+        done[i] = summary
+        if folder is not None:
+            tmp = folder / f"chunk-{i:06d}.tmp.npy"
+            np.save(tmp, summary)
+            tmp.replace(folder / f"chunk-{i:06d}.npy")
+        if bar is not None:
+            bar.update(1)
+
+    def series_path(i: int) -> str | None:
+        return str(folder / f"series-{i:06d}.nc") if keep_series else None
+
+    if scheduler is None:
+        for i in todo:
+            finish(i, _chunk_task(tasks[i][0], tasks[i][1], t_end, options, series_path(i)))
+    else:
+        from distributed import as_completed
+
+        client, cluster = _client(scheduler)
+        try:
+            futures = {client.submit(_chunk_task, tasks[i][0], tasks[i][1], t_end, options,
+                                     series_path(i), pure=False): i for i in todo}
+            for future in as_completed(futures):
+                finish(futures[future], future.result())
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    if bar is not None:
+        bar.close()
+    for i, (_, _, where) in enumerate(tasks):
+        for row, idx in enumerate(where):
+            result[idx] = done[i][row]
+    data = {}
+    for c, (name, unit) in enumerate(SUMMARY.items()):
+        arr = result[..., c]
+        if name == "time_to_fall":
+            arr = np.where(result[..., 0] == 1, arr, np.nan)
+        data[name] = (names, arr, {"units": unit, "long_name": name.replace("_", " ")})
+    return xr.Dataset(data, coords={k: (k, values[k]) for k in names},
+                      attrs={"bicycle_name": bicycle.name, "t_end_s": float(t_end),
+                             "chunks": len(tasks), "chunks_computed": len(todo),
+                             "chunks_reused": len(tasks) - len(todo)})

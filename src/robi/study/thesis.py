@@ -1,0 +1,344 @@
+"""The thesis' study in one call: velocity sweeps with and without a rider, regimes, onset,
+linear growth rates, the simplified model fitted to every run, an HTML report and NetCDF data.
+
+Definitions used in the report (and here):
+
+* **time to fall**: the first time |lean| reaches ``fall_angle`` (rad), or NaN if it stays up
+  until ``t_end``;
+* **lean-rate sign changes**: how often χ̇ changes sign before the fall;
+* **regime**: *oscillatory* with at least 2 sign changes, else *non-oscillatory* (the thesis'
+  "sharp fall to one side" against "oscillation delays the fall");
+* **onset speed**: the lowest wheel rate from which every faster run is oscillatory;
+* **growth rate b and frequency ω**: of the model linearised about upright
+  (:mod:`robi.arm.linearise`);
+* **fit**: A·sin(ωt) + a(e^{bt} − 1) fitted to lean over the part of the run with |lean| < 0.2
+  rad (:mod:`robi.study.fit`), with its RMSE;
+* **fitted simplified model**: the per-run coefficients fitted across speeds in the thesis'
+  forms (A, a, b: exp2; ω: poly1), for rider off and on; its RMSE and that of the thesis'
+  published model (:data:`robi.study.fit.THESIS_2006`) against each run over the same window.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from robi.arm.linearise import growth_rate_and_frequency, lean_steer_eigenvalues
+from robi.arm.model import RobiModel
+from robi.arm.simulate import simulate
+from robi.bicycle import Bicycle
+from robi.bicycle.parts import Rider
+from robi.study.fit import (
+    THESIS_2006,
+    CoefficientFunction,
+    fit_coefficient,
+    fit_run,
+    simplified_form,
+)
+
+__all__ = ["StudyOptions", "run_study", "write_report"]
+
+
+@dataclass(frozen=True)
+class StudyOptions:
+    """What to run (rad/s, s, rad)."""
+
+    omegas: tuple[float, ...] = tuple(range(10, 101, 10))
+    omegas_rider: tuple[float, ...] = tuple(range(10, 121, 10))
+    rider: Rider = field(default_factory=Rider)
+    t_end: float = 30.0
+    fall_angle: float = math.pi / 2
+    lean0: float = 0.0
+    method: str = "DOP853"
+    tolerance: float = 1e-10
+    fit_window: float = 0.2
+    output_dt: float = 0.005
+
+
+def _sign_changes(x: np.ndarray) -> int:
+    s = np.sign(x[np.abs(x) > 1e-12])
+    return int(np.sum(s[1:] != s[:-1]))
+
+
+def _one(model: RobiModel, omega0: float, opt: StudyOptions) -> tuple[dict, xr.Dataset]:
+    ds = simulate(model, opt.t_end, omega0, lean0=opt.lean0, method=opt.method,
+                  rtol=opt.tolerance, atol=opt.tolerance, fall_angle=opt.fall_angle,
+                  output_dt=opt.output_dt)
+    b, w = growth_rate_and_frequency(lean_steer_eigenvalues(model, omega0))
+    keep = np.abs(ds.lean.values) < opt.fit_window
+    row = {"time_to_fall": ds.attrs["t_event"] if ds.attrs["status"] == 1 else math.nan,
+           "sign_changes": _sign_changes(ds.lean_rate.values),
+           "growth_rate": float(b[0]), "frequency": float(w[0])}
+    for angle, prefix in (("lean", "fit_"), ("steer", "steer_fit_")):
+        try:
+            fit = fit_run(ds.time.values[keep], ds[angle].values[keep], b0=row["growth_rate"],
+                          omega0=max(row["frequency"], 0.1))
+        except ValueError:
+            fit = dict.fromkeys(("A", "omega", "a", "b", "rmse"), math.nan)
+        row.update({f"{prefix}{k}": v for k, v in fit.items()})
+    row["oscillatory"] = row["sign_changes"] >= 2
+    return row, ds
+
+
+def _onset(omegas: np.ndarray, oscillatory: np.ndarray) -> float:
+    for k in range(len(omegas)):
+        if oscillatory[k:].all() and oscillatory[k:].size:
+            return float(omegas[k])
+    return math.nan
+
+
+def run_study(bicycle: Bicycle, options: StudyOptions | None = None
+              ) -> tuple[xr.Dataset, dict[str, list[xr.Dataset]]]:
+    """Run the sweeps without and with the rider; per-speed results as a Dataset over
+    (``rider``, ``omega0``) and every run's time series."""
+    opt = options or StudyOptions()
+    cases = {"off": bicycle.without_rider(),
+             "on": bicycle.without_rider().with_rider(opt.rider)}
+    omegas = np.array(sorted(set(opt.omegas) | set(opt.omegas_rider)), float)
+    coeffs = ("A", "omega", "a", "b", "rmse")
+    names = ["time_to_fall", "sign_changes", "growth_rate", "frequency",
+             *[f"fit_{k}" for k in coeffs], *[f"steer_fit_{k}" for k in coeffs]]
+    table = {k: np.full((2, omegas.size), np.nan) for k in names}
+    osc = np.zeros((2, omegas.size), bool)
+    runs: dict[str, list[xr.Dataset]] = {"off": [], "on": []}
+    onset = {}
+    for r, (case, bike) in enumerate(cases.items()):
+        model = RobiModel(bike)
+        wanted = set(opt.omegas if case == "off" else opt.omegas_rider)
+        for k, w in enumerate(omegas):
+            if w not in wanted:
+                continue
+            row, ds = _one(model, float(w), opt)
+            for n in names:
+                table[n][r, k] = row[n]
+            osc[r, k] = row["oscillatory"]
+            runs[case].append(ds)
+        mask = np.array([w in wanted for w in omegas])
+        onset[case] = _onset(omegas[mask], osc[r, mask])
+    units = {"time_to_fall": "s", "sign_changes": "1", "growth_rate": "1/s",
+             "frequency": "rad/s"}
+    for prefix in ("fit_", "steer_fit_"):
+        units.update({f"{prefix}A": "rad", f"{prefix}omega": "rad/s", f"{prefix}a": "rad",
+                      f"{prefix}b": "1/s", f"{prefix}rmse": "rad"})
+    R = bicycle.geometry.wheel_radius
+    out = xr.Dataset(
+        {n: (("rider", "omega0"), table[n], {"units": units[n], "long_name": n.replace("_", " ")})
+         for n in names},
+        coords={"rider": ["off", "on"],
+                "omega0": ("omega0", omegas, {"units": "rad/s",
+                                              "long_name": "initial front-wheel rate"}),
+                "speed": ("omega0", R * omegas, {"units": "m/s", "long_name": "R·ω0"})},
+    )
+    out["oscillatory"] = (("rider", "omega0"), osc.astype(np.int8),
+                          {"long_name": "regime: 1 oscillatory, 0 non-oscillatory"})
+    for angle, prefix in (("lean", ""), ("steer", "steer_")):
+        rmse = {"fitted": np.full((2, omegas.size), np.nan),
+                "thesis": np.full((2, omegas.size), np.nan)}
+        for r, case in enumerate(("off", "on")):
+            fitted = _fit_coefficients(R * omegas, {k: table[f"{prefix}fit_{k}"][r] for k in
+                                                    ("A", "omega", "a", "b")}, angle)
+            for ds in runs[case]:
+                k = int(np.argmin(np.abs(omegas - ds.attrs["omega0"])))
+                keep = np.abs(ds.lean.values) < opt.fit_window
+                t, x = ds.time.values[keep], ds[angle].values[keep]
+                v0 = R * omegas[k]
+                for name, funcs in (("fitted", fitted), ("thesis", getattr(THESIS_2006, angle))):
+                    if funcs is not None:
+                        pred = simplified_form(t, **{c: float(f(v0)) for c, f in funcs.items()})
+                        rmse[name][r, k] = float(np.sqrt(np.mean((pred - x) ** 2)))
+        for name, arr in rmse.items():
+            out[f"{prefix}rmse_{name}_model"] = (("rider", "omega0"), arr, {
+                "units": "rad",
+                "long_name": f"RMSE of the {name} simplified {angle} model against the run"})
+    out.attrs.update({"bicycle_name": bicycle.name,
+                      "bicycle_toml": bicycle.without_rider().to_toml(),
+                      "rider": opt.rider.model_dump_json(exclude_none=True),
+                      "onset_off_rad_s": onset["off"], "onset_on_rad_s": onset["on"],
+                      "t_end_s": opt.t_end, "fall_angle_rad": opt.fall_angle,
+                      "lean0_rad": opt.lean0, "method": opt.method, "tolerance": opt.tolerance})
+    return out, runs
+
+
+def _fit_coefficients(v0: np.ndarray, coeffs: dict[str, np.ndarray], angle: str
+                      ) -> dict[str, CoefficientFunction] | None:
+    """Coefficient functions of v0 in the thesis' forms (steer A: three Gaussians, which needs
+    ten speeds) through the per-run fits; None if there are too few or a fit fails."""
+    ok = np.all([np.isfinite(c) for c in coeffs.values()], axis=0)
+    forms = {"A": "exp2", "omega": "poly1", "a": "exp2", "b": "exp2"}
+    if angle == "steer":
+        forms["A"] = "gauss3"
+    if ok.sum() < (10 if angle == "steer" else 5):
+        return None
+    try:
+        return {k: fit_coefficient(forms[k], v0[ok], coeffs[k][ok]) for k in forms}
+    except (RuntimeError, ValueError):
+        return None
+
+
+def _png(fig) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> dict[str, str]:
+    from matplotlib.figure import Figure
+
+    figs = {}
+    fig = Figure(figsize=(11, 4.5))
+    axes = fig.subplots(1, 2, sharey=True)
+    for ax, case in zip(axes, ("off", "on"), strict=True):
+        for ds in runs[case]:
+            ax.plot(ds.time, ds.lean, lw=1, label=f"{ds.attrs['omega0']:g}")
+        ax.set_title(f"rider {case}")
+        ax.set_xlabel("time t / s")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("lean χ / rad")
+    axes[1].legend(title="ω0 / (rad/s)", fontsize=7, ncol=2)
+    figs["lean against time"] = _png(fig)
+
+    fig = Figure(figsize=(11, 4.5))
+    a1, a2 = fig.subplots(1, 2)
+    for case, marker in (("off", "o-"), ("on", "s-")):
+        sel = res.sel(rider=case)
+        a1.plot(res.omega0, sel.time_to_fall, marker, label=f"rider {case}")
+        a2.plot(res.omega0, sel.sign_changes, marker, label=f"rider {case}")
+    a1.set_ylabel("time to fall / s")
+    a2.set_ylabel("lean-rate sign changes before the fall")
+    for a in (a1, a2):
+        a.set_xlabel("ω0 / (rad/s)")
+        a.grid(True, alpha=0.3)
+        a.legend()
+    figs["time to fall and oscillation"] = _png(fig)
+
+    fig = Figure(figsize=(11, 4.5))
+    a1, a2 = fig.subplots(1, 2)
+    v = res.speed.values
+    for case, marker in (("off", "o"), ("on", "s")):
+        sel = res.sel(rider=case)
+        a1.plot(v, sel.growth_rate, marker, label=f"linearised, rider {case}")
+        a2.plot(v, sel.frequency, marker, label=f"linearised, rider {case}")
+        a1.plot(v, sel.fit_b, marker, mfc="none", label=f"fitted to the run, rider {case}")
+        a2.plot(v, sel.fit_omega, marker, mfc="none", label=f"fitted to the run, rider {case}")
+    vv = np.linspace(v.min(), v.max(), 200)
+    a1.plot(vv, THESIS_2006.lean["b"](vv), "k--", label="thesis fit (lean)")
+    a2.plot(vv, THESIS_2006.lean["omega"](vv), "k--", label="thesis fit (lean)")
+    a1.set_ylabel("growth rate b / (1/s)")
+    a2.set_ylabel("frequency ω / (rad/s)")
+    for a in (a1, a2):
+        a.set_xlabel("initial speed v0 = R·ω0 / (m/s)")
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=7)
+    figs["growth rate and frequency"] = _png(fig)
+
+    fig = Figure(figsize=(12, 4.8))
+    axes = fig.subplots(1, 2, sharey=True)
+    for ax, (angle, prefix) in zip(axes, (("lean", ""), ("steer", "steer_")), strict=True):
+        for case, marker in (("off", "o"), ("on", "s")):
+            sel = res.sel(rider=case)
+            ax.semilogy(v, sel[f"{prefix}fit_rmse"], marker + "-",
+                        label=f"per-run fit, rider {case}")
+            ax.semilogy(v, sel[f"{prefix}rmse_fitted_model"], marker + "--", mfc="none",
+                        label=f"fitted coefficient model, rider {case}")
+            ax.semilogy(v, sel[f"{prefix}rmse_thesis_model"], marker + ":", mfc="none",
+                        label=f"thesis' published model, rider {case}")
+        ax.set_title(angle)
+        ax.set_xlabel("initial speed v0 / (m/s)")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("RMSE of the simplified model / rad")
+    axes[1].legend(fontsize=7)
+    figs["RMSE of the simplified lean and steer models against v0 (cf. thesis Figures 16-17)"] = (
+        _png(fig))
+    return figs
+
+
+def _table(res: xr.Dataset, case: str) -> str:
+    sel = res.sel(rider=case)
+    head = ("<tr><th>ω0 (rad/s)</th><th>v0 (m/s)</th><th>time to fall (s)</th>"
+            "<th>sign changes</th><th>regime</th><th>b linear (1/s)</th><th>ω linear (rad/s)</th>"
+            "<th>b fit (1/s)</th><th>ω fit (rad/s)</th><th>fit RMSE (rad)</th>"
+            "<th>fitted model RMSE (rad)</th><th>thesis model RMSE (rad)</th></tr>")
+    rows = []
+    for k, w in enumerate(res.omega0.values):
+        if np.isnan(sel.growth_rate.values[k]):
+            continue
+        regime = "oscillatory" if sel.oscillatory.values[k] else "non-oscillatory"
+        vals = [f"{w:g}", f"{res.speed.values[k]:.2f}", f"{sel.time_to_fall.values[k]:.3f}",
+                f"{int(sel.sign_changes.values[k])}", regime,
+                f"{sel.growth_rate.values[k]:.3f}", f"{sel.frequency.values[k]:.2f}",
+                f"{sel.fit_b.values[k]:.3f}", f"{sel.fit_omega.values[k]:.2f}",
+                f"{sel.fit_rmse.values[k]:.4f}", f"{sel.rmse_fitted_model.values[k]:.4f}",
+                f"{sel.rmse_thesis_model.values[k]:.4f}"]
+        rows.append("<tr>" + "".join(f"<td>{x}</td>" for x in vals) + "</tr>")
+    return f"<table>{head}{''.join(rows)}</table>"
+
+
+def _comparison_section(bicycle: Bicycle, v_max: float, folder: Path) -> list[str]:
+    from robi.study.compare import compare
+    from robi.viz.plots import plot_comparison
+
+    ds = compare(bicycle.without_rider(), np.linspace(v_max / 300, v_max, 300))
+    png = plot_comparison(ds, folder / "compare.png")
+    data = base64.b64encode(png.read_bytes()).decode("ascii")
+    a = ds.attrs
+    return ["<h2>ROBI and the Whipple bicycle</h2>",
+            f"<p>The same bicycle as a Whipple bicycle (rolling contact; rear wheel: "
+            f"{html.escape(a['rear_wheel'])}) is self-stable from its weave speed "
+            f"{a['weave_speed']:.3f} m/s to its capsize speed {a['capsize_speed']:.3f} m/s. "
+            f"{html.escape(a['explanation'])}</p>",
+            f"<img alt='ROBI and Whipple eigenvalues' src='data:image/png;base64,{data}'>"]
+
+
+def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str | Path,
+                 bicycle: Bicycle | None = None) -> Path:
+    """Write ``report.html`` (self-contained: figures embedded) and ``study.nc``; returns the
+    report's path. With ``bicycle``, a section compares ROBI with the Whipple model of it."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    res.to_netcdf(folder / "study.nc", engine="h5netcdf")
+    figs = _figures(res, runs)
+    a = res.attrs
+    doc = html.escape(" ".join((__doc__ or "").split("\n\n", 1)[1].split()))
+
+    def onset(x: float) -> str:
+        return "none in the range" if not np.isfinite(x) else f"{x:g} rad/s"
+
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'>",
+        f"<title>ROBI study: {html.escape(a['bicycle_name'])}</title>",
+        "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
+        "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 7px;"
+        "text-align:right}img{max-width:100%}</style></head><body>",
+        f"<h1>ROBI study of bicycle {html.escape(a['bicycle_name'])}</h1>",
+        "<p>Autonomous runs (zero torques) from upright at each initial front-wheel rate, "
+        "without and with the rigid rider, as in the 2006 thesis.</p>",
+        f"<h2>Regimes</h2><p>Onset of the oscillatory regime: without the rider "
+        f"{onset(a['onset_off_rad_s'])}, with the rider {onset(a['onset_on_rad_s'])}. "
+        "The linearised model is never stable (its largest real part stays positive), so every "
+        "run falls; the oscillation only delays the fall.</p>",
+        f"<p><b>Definitions.</b> {doc}</p>",
+        "<h2>Without the rider</h2>", _table(res, "off"),
+        "<h2>With the rider</h2>", _table(res, "on"),
+    ]
+    for title, data in figs.items():
+        parts.append(f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' "
+                     f"src='data:image/png;base64,{data}'>")
+    if bicycle is not None:
+        parts += _comparison_section(bicycle, float(np.nanmax(res.speed.values)), folder)
+    parts += ["<h2>Parameters used</h2>",
+              f"<p>method {a['method']}, rtol = atol = {a['tolerance']:g}, fall angle "
+              f"{a['fall_angle_rad']:.4f} rad, t_end {a['t_end_s']:g} s, initial lean "
+              f"{a['lean0_rad']:g} rad; rider {html.escape(a['rider'])}</p>",
+              f"<pre>{html.escape(a['bicycle_toml'])}</pre>", "</body></html>"]
+    path = folder / "report.html"
+    tmp = path.with_name("report.html.tmp")
+    tmp.write_text("\n".join(parts), encoding="utf-8")
+    tmp.replace(path)
+    return path

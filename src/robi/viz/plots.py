@@ -1,0 +1,254 @@
+"""Figures of runs (matplotlib, written to files). Axis labels carry SI units."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from matplotlib.figure import Figure  # no pyplot: no GUI backend, and a faster import
+
+if TYPE_CHECKING:  # runs are Datasets or robi.arm.simulate.RunData; xarray is not needed here
+    import xarray as xr
+
+__all__ = ["draw_bicycle", "plot_comparison", "plot_eigenvalues", "plot_run", "plot_runs",
+           "plot_whipple_run"]
+
+
+def _label(ds) -> str:
+    return f"ω0 = {ds.attrs.get('omega0', float(np.asarray(ds['wheel_rate'])[0])):g} rad/s"
+
+
+def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Path:
+    """Lean, steer, wheel rate, lean/steer rates and energies of one or more runs (Datasets or
+    :class:`robi.arm.simulate.RunData`), overlaid. Returns the path of the PNG written.
+    """
+    fig = Figure(figsize=(11, 9))
+    axes = fig.subplots(3, 2, sharex=True)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.94, hspace=0.12, wspace=0.22)
+    ax = axes.ravel()
+    for ds in runs:
+        lab = _label(ds)
+
+        def get(name, ds=ds):
+            return np.asarray(ds[name])
+
+        t = get("time")
+        for a, name in zip(ax[:5], ("lean", "steer", "wheel_rate", "lean_rate", "steer_rate"),
+                           strict=True):
+            a.plot(t, get(name), label=lab)
+        ax[5].plot(t, get("total_energy"), label=f"{lab}: total")
+        if len(runs) == 1:
+            ax[5].plot(t, get("kinetic_energy_total"), "--", label="kinetic")
+            ax[5].plot(t, get("potential_energy_total"), ":", label="potential")
+    labels = ["lean χ / rad", "steer ψ / rad", "wheel rate ω / (rad/s)",
+              "lean rate / (rad/s)", "steer rate / (rad/s)", "energy / J"]
+    for a, lab in zip(ax, labels, strict=True):
+        a.set_ylabel(lab)
+        a.grid(True, alpha=0.3)
+    for a in axes[-1]:
+        a.set_xlabel("time t / s")
+    ax[0].legend(fontsize=8)
+    ax[5].legend(fontsize=8)
+    first = runs[0]
+    fig.suptitle(title or f"ROBI, bicycle {first.attrs.get('bicycle_name', '?')!r}, "
+                 f"{first.attrs.get('method', '')}")
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def plot_run(ds, path: str | Path) -> Path:
+    """The standard figure of one run (see :func:`plot_runs`)."""
+    return plot_runs([ds], path)
+
+
+def plot_whipple_run(ds, path: str | Path, title: str | None = None) -> Path:
+    """Roll, steer, speed, rates, energy and the contact paths (top view) of one nonlinear
+    Whipple run (a Dataset or :class:`robi.arm.simulate.RunData`). Returns the PNG's path."""
+    def get(name):
+        return np.asarray(ds[name])
+
+    fig = Figure(figsize=(11, 9))
+    grid = fig.add_gridspec(3, 2)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.94, hspace=0.3, wspace=0.22)
+    t = get("time")
+    panels = [("lean", "roll φ / rad"), ("steer", "steer δ / rad"), ("speed", "speed v / (m/s)"),
+              ("total_energy", "total energy / J")]
+    for k, (name, label) in enumerate(panels):
+        a = fig.add_subplot(grid[k // 2, k % 2])
+        a.plot(t, get(name))
+        a.set_ylabel(label)
+        a.set_xlabel("time t / s")
+        a.grid(True, alpha=0.3)
+    a = fig.add_subplot(grid[2, :])
+    # ground axes: x forward, y right; drawn with y to the right of the direction of travel
+    a.plot(get("x_rear"), -get("y_rear"), label="rear contact")
+    a.plot(get("x_front"), -get("y_front"), label="front contact")
+    a.set_xlabel("x / m")
+    a.set_ylabel("−y (left) / m")
+    a.set_aspect("equal", adjustable="datalim")
+    a.legend(fontsize=8)
+    a.grid(True, alpha=0.3)
+    at = ds.attrs
+    fig.suptitle(title or f"nonlinear Whipple bicycle, v0 = {at.get('speed0', 0):g} m/s, "
+                 f"{at.get('message', '')}", fontsize=10)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def _ellipse_points(S: np.ndarray, centre: np.ndarray, n: int = 60) -> np.ndarray:
+    """Boundary of {c + x : xᵀ S⁻¹ x = 1} for a 2×2 positive semi-definite S."""
+    vals, vecs = np.linalg.eigh(S)
+    phi = np.linspace(0, 2 * np.pi, n)
+    circle = np.stack([np.cos(phi), np.sin(phi)])
+    return (vecs @ (np.sqrt(np.maximum(vals, 0))[:, None] * circle)).T + centre
+
+
+def draw_bicycle(bicycle, path: str | Path) -> Path:
+    """Side view (x forward, z up) and top view (x forward, y left) of a bicycle at rest: its
+    parts, the steer axis, each link's centre of mass and its ellipse of gyration.
+
+    The ellipse of gyration of a link has the semi-axes of its radii of gyration: the projection
+    of {x : xᵀ S⁻¹ x = 1}, S = (½ tr I − I)/m (second moments about the COM per unit mass).
+    """
+    from robi.bicycle.geometry import dh_frames_at_rest
+
+    fig = Figure(figsize=(12, 8.5))
+    side, top = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [1.4, 1]})
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.93, hspace=0.08)
+    geo = bicycle.geometry
+    R, w = geo.wheel_radius, geo.wheelbase
+    colours = ["tab:blue", "tab:orange", "tab:green"]
+    parts = bicycle.parts()
+    for part in parts:
+        c = colours[part.link]
+        if part.start is not None:
+            lw = max(1.0, 120 * part.body.shape.outer_radius)
+            for ax, (i, j) in ((side, (0, 2)), (top, (0, 1))):
+                ax.plot([part.start[i], part.end[i]], [part.start[j], part.end[j]], color=c,
+                        lw=lw, solid_capstyle="round")
+        else:
+            centre = part.body.placement.position
+            shape = part.body.shape
+            if hasattr(shape, "outer_radius"):  # wheels: circles side-on, bars from above
+                r = shape.outer_radius
+                phi = np.linspace(0, 2 * np.pi, 90)
+                side.plot(centre[0] + r * np.cos(phi), centre[2] + r * np.sin(phi), color=c)
+                top.plot([centre[0] - r, centre[0] + r], [centre[1], centre[1]], color=c,
+                         lw=max(1.0, 200 * shape.length))
+            elif hasattr(shape, "radius"):  # hub, pedal disk
+                r = shape.radius
+                phi = np.linspace(0, 2 * np.pi, 60)
+                side.fill(centre[0] + r * np.cos(phi), centre[2] + r * np.sin(phi), color=c,
+                          alpha=0.5)
+            else:  # the seat block
+                side.add_patch(_rect(centre[0], centre[2], shape.lx, shape.lz, c))
+                top.add_patch(_rect(centre[0], centre[1], shape.lx, shape.ly, c))
+    if not parts:  # a links-only bicycle: wheels as circles
+        phi = np.linspace(0, 2 * np.pi, 90)
+        for x in (0.0, w):
+            side.plot(x + R * np.cos(phi), R + R * np.sin(phi), color="0.5")
+    rider = bicycle.rider_body()
+    if rider is not None:
+        p, s = rider.placement.position, rider.shape
+        side.add_patch(_rect(p[0], p[2], s.lx, s.lz, "tab:purple", alpha=0.25))
+        top.add_patch(_rect(p[0], p[1], s.lx, s.ly, "tab:purple", alpha=0.25))
+    elif bicycle.rider is not None:  # a Yeadon human: its centre of mass
+        c = bicycle.rider_mass_properties().com
+        side.plot(c[0], c[2], "P", color="tab:purple", ms=12, label="rider (Yeadon) COM")
+        top.plot(c[0], c[1], "P", color="tab:purple", ms=12)
+    # steer axis
+    a, b = geo.steer_axis_point(0.0), geo.steer_axis_point(1.25)
+    side.plot([a[0], b[0]], [a[2], b[2]], "k--", lw=0.8, label="steer axis")
+    names = ("rear part", "front part", "front wheel")
+    for k, ((origin, axes), link) in enumerate(zip(dh_frames_at_rest(geo), bicycle.links,
+                                                     strict=True)):
+        com = origin + axes @ np.array(link.com)
+        inertia = axes @ link.inertia_about_com() @ axes.T
+        S = (0.5 * np.trace(inertia) * np.eye(3) - inertia) / link.mass
+        for ax, idx in ((side, [0, 2]), (top, [0, 1])):
+            pts = _ellipse_points(S[np.ix_(idx, idx)], com[idx])
+            ax.plot(pts[:, 0], pts[:, 1], color=colours[k], lw=1.2, alpha=0.9)
+            ax.plot(*com[idx], "o", color=colours[k], mec="k", ms=8,
+                    label=f"{names[k]}: {link.mass:.2f} kg" if ax is side else None)
+    side.plot([-R - 0.1, w + R + 0.3], [0, 0], color="0.3", lw=1)
+    side.set_ylabel("z (up) / m")
+    top.set_ylabel("y (left) / m")
+    top.set_xlabel("x (forward from the rear contact) / m")
+    for ax in (side, top):
+        ax.set_aspect("equal")
+        ax.grid(True, alpha=0.3)
+    side.legend(loc="upper right", fontsize=8)
+    side.set_title("side view")
+    top.set_title("top view")
+    fig.suptitle(f"bicycle {bicycle.name!r}: parts, link centres of mass and ellipses of gyration")
+    path = Path(path)
+    fig.savefig(path, dpi=100)
+    return path
+
+
+def _rect(cx: float, cy: float, wx: float, wy: float, colour: str, alpha: float = 0.6):
+    from matplotlib.patches import Rectangle
+
+    return Rectangle((cx - wx / 2, cy - wy / 2), wx, wy, color=colour, alpha=alpha)
+
+
+def plot_eigenvalues(omega: np.ndarray, results: dict[str, np.ndarray], path: str | Path,
+                     title: str = "", xlabel: str = "front-wheel rate ω0 / (rad/s)") -> Path:
+    """Real and imaginary parts of eigenvalues (1/s) against wheel rate ω0 (rad/s) or another
+    abscissa, one colour per case (e.g. rider off and on)."""
+    fig = Figure(figsize=(10, 7))
+    re, im = fig.subplots(2, 1, sharex=True)
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.08, top=0.93, hspace=0.08)
+    for k, (name, ev) in enumerate(results.items()):
+        c = f"C{k}"
+        for j in range(ev.shape[1]):
+            re.plot(omega, ev[:, j].real, ".", ms=2, color=c, label=name if j == 0 else None)
+            im.plot(omega, ev[:, j].imag, ".", ms=2, color=c)
+    re.axhline(0, color="k", lw=0.8)
+    re.set_ylabel("real part / (1/s)")
+    im.set_ylabel("imaginary part / (rad/s)")
+    im.set_xlabel(xlabel)
+    for ax in (re, im):
+        ax.grid(True, alpha=0.3)
+    re.legend(markerscale=5)
+    fig.suptitle(title)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def plot_comparison(ds: xr.Dataset, path: str | Path) -> Path:
+    """ROBI's and the Whipple model's eigenvalues against speed (a
+    :func:`robi.study.compare.compare` Dataset), the Whipple bicycle's self-stable speed range
+    shaded."""
+    fig = Figure(figsize=(10, 7))
+    re, im = fig.subplots(2, 1, sharex=True)
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.08, top=0.92, hspace=0.08)
+    v = ds.speed.values
+    for name, colour in (("robi", "C3"), ("whipple", "C0")):
+        for j in range(ds.sizes["mode"]):
+            label = ("ROBI (thesis, no ground contact)" if name == "robi" else
+                     "Whipple (rolling contact)") if j == 0 else None
+            re.plot(v, ds[f"{name}_real"][:, j], ".", ms=2, color=colour, label=label)
+            im.plot(v, ds[f"{name}_imag"][:, j], ".", ms=2, color=colour)
+    lo, hi = ds.attrs["weave_speed"], ds.attrs["capsize_speed"]
+    if np.isfinite(lo) and np.isfinite(hi):
+        for ax in (re, im):
+            ax.axvspan(lo, hi, color="C2", alpha=0.15,
+                       label=f"Whipple self-stable {lo:.2f}–{hi:.2f} m/s" if ax is re else None)
+    re.axhline(0, color="k", lw=0.8)
+    re.set_ylim(-12, 12)
+    re.set_ylabel("real part / (1/s)")
+    im.set_ylabel("imaginary part / (rad/s)")
+    im.set_xlabel("forward speed v / (m/s)  (ROBI: wheel rate v/R)")
+    for ax in (re, im):
+        ax.grid(True, alpha=0.3)
+    re.legend(markerscale=5, fontsize=8)
+    fig.suptitle(f"{ds.attrs.get('bicycle_name', '')}: ROBI and Whipple eigenvalues")
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    return path

@@ -1,0 +1,178 @@
+"""The bicycle as a 3D scene: shapes placed in the design frame, and how each link moves in a run.
+
+For a viewer (the web GUI's three.js view): :func:`scene_parts` lists every visible part — its
+kind (``cylinder``, ``tube``, ``box``, ``ring``, ``sphere``, ``ellipsoid``), dimensions (m), the
+link it belongs to (0 rear part with the rider, 1 front part, 2 front wheel) and its 4×4 pose at
+rest in the design frame (x forward, y left, z up; row-major). :func:`link_motions` gives, per
+sample, the 4×4 motion of each link, M_i(q) = T_i(q) T_i(0)⁻¹, so that a part's pose at q is
+M_i(q) · pose at rest. A links-only bicycle (Table 2) is drawn as each link's ellipsoid of
+gyration (the uniform solid ellipsoid with the link's mass and inertia) and two rings for the
+wheels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robi.arm.model import RobiModel
+from robi.bicycle import Bicycle
+from robi.bicycle.bodies import Annulus, Cuboid, HollowCylinder, PointMass, SolidCylinder
+from robi.bicycle.geometry import dh_frames_at_rest
+
+__all__ = ["link_motions", "scene_parts", "whipple_body_poses", "whipple_scene"]
+
+_COLOURS = {"mild_steel": "#8a949e", "chromoly_steel": "#7d8b99", "aluminium": "#c7ccd1",
+            "titanium": "#a8a29a", "carbon_fibre_composite": "#333a40", "wood": "#9c6b3c",
+            "synthetic_rubber": "#2b2b2b", "rubber": "#2b2b2b", "rider": "#d9a066",
+            "human_body": "#d9a066"}
+
+
+def _pose(rotation: np.ndarray, position: np.ndarray) -> list[float]:
+    T = np.eye(4)
+    T[:3, :3] = rotation
+    T[:3, 3] = position
+    return [float(v) for v in T.ravel()]
+
+
+def _colour(material: str, link: int) -> str:
+    return _COLOURS.get(material, ("#b5523b", "#3b7bb5", "#555555")[link])
+
+
+def _ellipsoid_axes(mass: float, inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Semi-axes (m) and axes (columns) of the uniform solid ellipsoid with this inertia about
+    its centre: I_a = m (b² + c²) / 5 and so on."""
+    w, V = np.linalg.eigh(inertia)
+    total = w.sum() / 2
+    semi = np.sqrt(np.maximum(5.0 / mass * (total - w), 1e-8))
+    return semi, V
+
+
+def scene_parts(bicycle: Bicycle) -> list[dict]:
+    """The visible parts of ``bicycle`` (rider included), in the design frame at rest."""
+    out: list[dict] = []
+    for part in bicycle.parts():
+        body, shape = part.body, part.body.shape
+        material = body.material.name if body.material is not None else ""
+        item = {"name": part.name, "link": part.link, "material": material,
+                "colour": _colour(material, part.link),
+                "pose": _pose(body.placement.rotation, body.placement.position)}
+        if isinstance(shape, Annulus):
+            item |= {"kind": "ring", "outer_radius": shape.outer_radius,
+                     "inner_radius": shape.inner_radius, "length": shape.length}
+        elif isinstance(shape, HollowCylinder):
+            item |= {"kind": "tube", "radius": shape.outer_radius, "length": shape.length}
+        elif isinstance(shape, SolidCylinder):
+            item |= {"kind": "cylinder", "radius": shape.radius, "length": shape.length}
+        elif isinstance(shape, Cuboid):
+            item |= {"kind": "box", "size": [shape.lx, shape.ly, shape.lz]}
+        elif isinstance(shape, PointMass):
+            item |= {"kind": "sphere", "radius": 0.02}
+        else:  # pragma: no cover - every shape of robi.bicycle.bodies is handled above
+            continue
+        out.append(item)
+    frames = dh_frames_at_rest(bicycle.geometry)
+    if not out:  # links-only: ellipsoids of gyration and the two wheels
+        R = bicycle.geometry.wheel_radius
+        for i, link in enumerate(bicycle.links):
+            props = link.mass_properties()
+            origin, axes = frames[i]
+            com = origin + axes @ props.com
+            semi, V = _ellipsoid_axes(props.mass, props.inertia)
+            out.append({"name": f"link {i + 1}", "link": i, "kind": "ellipsoid",
+                        "radii": [float(v) for v in semi], "material": "",
+                        "colour": _colour("", i), "pose": _pose(axes @ V, com)})
+        for name, x, link in (("rear wheel", 0.0, 0), ("front wheel", bicycle.geometry.wheelbase,
+                                                         2)):
+            rot = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]])  # local z along y
+            out.append({"name": name, "link": link, "kind": "ring", "outer_radius": R,
+                        "inner_radius": R - 0.03, "length": 0.03, "material": "rubber",
+                        "colour": _COLOURS["rubber"], "pose": _pose(rot, np.array([x, 0, R]))})
+    elif bicycle.rider is not None:
+        body = bicycle.rider_body()
+        if body is not None:
+            out.append({"name": "rider", "link": 0, "kind": "box", "material": "rider",
+                        "size": [body.shape.lx, body.shape.ly, body.shape.lz],
+                        "colour": _COLOURS["rider"],
+                        "pose": _pose(body.placement.rotation, body.placement.position)})
+    if bicycle.rider is not None and bicycle.rider_body() is None:  # a Yeadon human
+        props = bicycle.rider_mass_properties()
+        semi, V = _ellipsoid_axes(props.mass, props.inertia)
+        out.append({"name": "rider", "link": 0, "kind": "ellipsoid", "material": "rider",
+                    "radii": [float(v) for v in semi], "colour": _COLOURS["rider"],
+                    "pose": _pose(V, props.com)})
+    return out
+
+
+def link_motions(model: RobiModel, q: np.ndarray) -> np.ndarray:
+    """M_i(q) for samples q (n, 3) (rad): shape (n, 3, 4, 4), design frame, so that a part of
+    link i at rest pose P sits at M_i(q) P."""
+    q = np.atleast_2d(np.asarray(q, float))
+    frames = dh_frames_at_rest(model.bicycle.geometry)
+    rest = model.reference.transforms(np.zeros(3))[1:]  # frames 1..3 in frame 0
+    # design frame ← frame 0, from frame 1 at rest: D_1 = B T_1(0)
+    D1 = np.eye(4)
+    D1[:3, :3], D1[:3, 3] = frames[0][1], frames[0][0]
+    base = D1 @ np.linalg.inv(rest[0])
+    inv_rest = [np.linalg.inv(base @ T) for T in rest]
+    out = np.zeros((q.shape[0], 3, 4, 4))
+    for k in range(q.shape[0]):
+        Ts = model.reference.transforms(q[k])
+        for i in range(3):
+            out[k, i] = base @ Ts[i + 1] @ inv_rest[i]
+    return out
+
+
+# ---------------------------------------------------------------- the Whipple bicycle -------
+_DESIGN = np.diag([1.0, -1.0, -1.0, 1.0])  # Meijaard's axes (y right, z down) ↔ design axes
+
+
+def _rot(axis: int, a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    R = np.eye(3)
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
+
+
+def whipple_body_poses(P: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """4×4 poses (Meijaard's axes) of the rear frame, rear wheel, front frame and front wheel
+    at Moore's coordinates q (8), from Moore's lengths in the parameter vector P."""
+    from robi.whipple import _kernel as K
+
+    p = dict(zip(K.PARAMETERS, P, strict=True))
+    B = _rot(2, q[2]) @ _rot(0, q[3])
+    C = B @ _rot(1, q[4])
+    E = C @ _rot(2, q[6])
+    do = np.array([q[0], q[1], 0.0]) - p["rR"] * B[:, 2]
+    fo = do + p["d1"] * C[:, 0] + p["d2"] * C[:, 2] + p["d3"] * E[:, 0]
+    out = np.zeros((4, 4, 4))
+    for k, (R, o) in enumerate(((C, do), (C @ _rot(1, q[5]), do), (E, fo),
+                                (E @ _rot(1, q[7]), fo))):
+        out[k, :3, :3], out[k, :3, 3], out[k, 3, 3] = R, o, 1.0
+    return out
+
+
+def whipple_scene(bicycle: Bicycle, ds, idx: np.ndarray) -> tuple[list[dict], np.ndarray]:
+    """Parts and per-frame motions (n, 4, 4, 4) for a Whipple run of ``bicycle``: bodies 0 rear
+    frame (rider included), 1 rear wheel, 2 front frame, 3 front wheel; design axes."""
+    from robi.whipple.convert import benchmark_from_bicycle
+    from robi.whipple.nonlinear import WhippleBicycle
+
+    model = WhippleBicycle(benchmark_from_bicycle(bicycle).parameters)
+    parts = []
+    for part in scene_parts(bicycle):
+        body = {0: 0, 1: 2, 2: 3}[part["link"]]
+        if part["link"] == 0 and part["name"].startswith("rear wheel"):
+            body = 1
+        parts.append({**part, "link": body})
+    names = ("x_rear", "y_rear", "yaw", "lean", "pitch", "rear_wheel_angle", "steer",
+             "front_wheel_angle")
+    Q = np.column_stack([np.asarray(ds[n])[idx] for n in names])
+    rest = whipple_body_poses(model.P, model.configuration())
+    inv_rest = [np.linalg.inv(T) for T in rest]
+    out = np.zeros((len(idx), 4, 4, 4))
+    for k in range(len(idx)):
+        poses = whipple_body_poses(model.P, Q[k])
+        for b in range(4):
+            out[k, b] = _DESIGN @ poses[b] @ inv_rest[b] @ _DESIGN
+    return parts, out

@@ -1,0 +1,249 @@
+"""Controllers on ROBI and the Whipple bicycle: LQR, PID, gain scheduling, speed hold, limits,
+sensors and disturbances — each test can fail (the uncontrolled bicycle falls)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from robi import load
+from robi.control import (
+    Controller,
+    Plant,
+    closed_loop_eigenvalues,
+    gain_scheduled,
+    lqr,
+    pid,
+    simulate_controlled,
+)
+
+TEN_DEG = math.radians(10.0)
+HALF_DEG = math.radians(0.5)
+
+
+@pytest.fixture(scope="module")
+def bike():
+    return load("robi-components")
+
+
+@pytest.mark.parametrize("model, rider", [("robi", False), ("robi", True), ("whipple", False),
+                                          ("whipple", True)])
+def test_lqr_closed_loop_eigenvalues_are_stable_at_the_design_speed(bike, model, rider):
+    plant = Plant(bike.with_rider(mass=50.5) if rider else bike, model)
+    speed = 2.5
+    A, _ = plant.linear(speed)
+    assert np.linalg.eigvals(A).real.max() > 0  # unstable without control
+    ev = closed_loop_eigenvalues(plant, lqr(plant, speed), speed)
+    assert ev.real.max() < -0.1
+
+
+def _recovers(ds) -> bool:
+    t, lean = np.asarray(ds["time"]), np.asarray(ds["lean"])
+    return ds.attrs["status"] == 0 and np.max(np.abs(lean[t >= 5.0])) <= HALF_DEG
+
+
+@pytest.mark.parametrize("model, speeds", [("robi", (2.0, 5.0, 8.0)),
+                                           ("whipple", (1.5, 2.5, 3.0))])
+def test_from_ten_degrees_it_returns_within_half_a_degree_in_five_seconds(bike, model, speeds):
+    plant = Plant(bike, model)
+    for v in speeds:
+        controlled = simulate_controlled(plant, lqr(plant, v), 6.0, v, lean0=TEN_DEG,
+                                         as_arrays=True)
+        assert _recovers(controlled), (model, v)
+        off = simulate_controlled(plant, None, 6.0, v, lean0=TEN_DEG, as_arrays=True)
+        assert off.attrs["status"] in (1, 2), (model, v)  # the same start falls
+
+
+def test_saturation_and_rate_limits_hold_at_every_sample(bike):
+    plant = Plant(bike, "whipple")
+    ctrl = lqr(plant, 2.5).with_limits(limits=(1e9, 8.0, 1e9), rate_limits=(1e9, 200.0, 1e9))
+    ds = simulate_controlled(plant, ctrl, 6.0, 2.5, lean0=TEN_DEG, output_dt=ctrl.period,
+                             as_arrays=True)
+    u = np.asarray(ds["control_torque"])[:, 1]
+    assert np.max(np.abs(u)) <= 8.0 + 1e-12
+    assert np.max(np.abs(u)) == pytest.approx(8.0)  # it did saturate
+    assert np.max(np.abs(np.diff(u))) <= 200.0 * ctrl.period + 1e-9
+    assert _recovers(ds)
+    unlimited = simulate_controlled(plant, lqr(plant, 2.5), 1.0, 2.5, lean0=TEN_DEG,
+                                    as_arrays=True)
+    assert np.max(np.abs(np.asarray(unlimited["control_torque"])[:, 1])) > 8.0
+
+
+def test_pid_steer_into_the_fall_and_lean_torque_pd(bike):
+    whipple = Plant(bike, "whipple")
+    # steer into the fall: positive lean (right) → steer right, i.e. positive steer torque
+    ctrl = pid(kp=40.0, kd=20.0, actuator="steer")
+    ds = simulate_controlled(whipple, ctrl, 6.0, 2.5, lean0=TEN_DEG, as_arrays=True)
+    assert _recovers(ds)
+    wrong = simulate_controlled(whipple, pid(kp=-40.0, kd=-20.0), 6.0, 2.5, lean0=TEN_DEG,
+                                as_arrays=True)
+    assert wrong.attrs["status"] in (1, 2)
+    robi = Plant(bike, "robi")
+    ds = simulate_controlled(robi, pid(kp=-2000.0, kd=-300.0, ki=-3000.0, actuator="lean"),
+                             6.0, 5.0, lean0=TEN_DEG, as_arrays=True)
+    assert _recovers(ds)
+
+
+def test_gain_schedule_covers_a_speed_range(bike):
+    plant = Plant(bike, "whipple")
+    ctrl = gain_scheduled(plant, [1.0, 2.0, 3.0, 4.0, 6.0])
+    assert ctrl.gain_at(2.5) == pytest.approx(0.5 * (ctrl.gains[1] + ctrl.gains[2]))
+    for v in (1.2, 2.7, 5.0):
+        assert closed_loop_eigenvalues(plant, ctrl, v).real.max() < 0, v
+        assert _recovers(simulate_controlled(plant, ctrl, 6.0, v, lean0=TEN_DEG,
+                                             as_arrays=True)), v
+
+
+def test_speed_hold(bike):
+    plant = Plant(bike, "whipple")
+    ctrl = lqr(plant, 4.0).with_speed_hold(5.0, kp=20.0, ki=10.0)
+    ds = simulate_controlled(plant, ctrl, 10.0, 4.0, lean0=0.02, as_arrays=True)
+    assert ds["speed"][-1] == pytest.approx(5.0, rel=0.01)
+    assert np.min(np.asarray(ds["control_torque"])[:, 2]) < -1.0  # the drive pushed forward
+    robi = Plant(bike, "robi")
+    hold = lqr(robi, 5.0).with_speed_hold(5.0, kp=5.0, ki=5.0)
+    brake = {"wheel": -0.3}
+    held = simulate_controlled(robi, hold, 10.0, 5.0, disturbances=brake, as_arrays=True)
+    free = simulate_controlled(robi, lqr(robi, 5.0), 10.0, 5.0, disturbances=brake,
+                               as_arrays=True)
+    assert held["speed"][-1] == pytest.approx(5.0, rel=0.01)
+    assert free["speed"][-1] < 4.5  # the brake slows it without the hold
+
+
+def test_a_lateral_push_and_a_steer_kick_are_recovered(bike):
+    for model, v, dist in (("robi", 5.0, {"lean": "pulse:amplitude=150,period=100,width=0.2,"
+                                                   "start=1"}),
+                           ("whipple", 2.5, {"lean": "pulse:amplitude=80,period=100,width=0.1,"
+                                                     "start=1",
+                                             "steer": "pulse:amplitude=5,period=100,width=0.1,"
+                                                      "start=3"})):
+        plant = Plant(bike, model)
+        ds = simulate_controlled(plant, lqr(plant, v), 9.0, v, disturbances=dist,
+                                 as_arrays=True)
+        lean = np.abs(np.asarray(ds["lean"]))
+        t = np.asarray(ds["time"])
+        assert lean[(t > 1) & (t < 3)].max() > math.radians(1.0)  # the push did push
+        assert ds.attrs["status"] == 0 and lean[t >= 8.0].max() < HALF_DEG, model
+        assert np.max(np.abs(np.asarray(ds["disturbance_torque"])[:, 0])) == pytest.approx(
+            dist["lean"] and float(dist["lean"].split("=")[1].split(",")[0]))
+
+
+def test_sensor_noise_is_seeded_and_delay_is_tolerated(bike):
+    plant = Plant(bike, "whipple")
+    base = lqr(plant, 2.5)
+    a = simulate_controlled(plant, base.with_sensors((1e-3, 1e-3, 1e-2, 1e-2, 0.0), delay=5,
+                                                     seed=1), 6.0, 2.5, lean0=TEN_DEG,
+                            as_arrays=True)
+    b = simulate_controlled(plant, base.with_sensors((1e-3, 1e-3, 1e-2, 1e-2, 0.0), delay=5,
+                                                     seed=1), 6.0, 2.5, lean0=TEN_DEG,
+                            as_arrays=True)
+    c = simulate_controlled(plant, base.with_sensors((1e-3, 1e-3, 1e-2, 1e-2, 0.0), delay=5,
+                                                     seed=2), 6.0, 2.5, lean0=TEN_DEG,
+                            as_arrays=True)
+    assert np.array_equal(a["lean"], b["lean"]) and not np.array_equal(a["lean"], c["lean"])
+    assert _recovers(a)
+    late = simulate_controlled(plant, base.with_sensors(delay=150), 6.0, 2.5, lean0=TEN_DEG,
+                               as_arrays=True)
+    assert not _recovers(late)  # 0.3 s of delay is too much: the delay is real
+
+
+def test_a_step_in_the_rider_position(bike):
+    rider = bike.with_rider(mass=50.5)
+    plant = Plant(rider, "robi")
+    ctrl = lqr(plant, 5.0)
+    still = simulate_controlled(plant, ctrl, 6.0, 5.0, as_arrays=True)
+    moved = simulate_controlled(plant, ctrl, 6.0, 5.0, rider_shift=(1.0, (0.0, 0.05, 0.0)),
+                                as_arrays=True)
+    t = np.asarray(moved["time"])
+    dev = np.abs(np.asarray(moved["lean"]) - np.asarray(still["lean"]))
+    assert dev[t < 1.0].max() < 1e-12 and dev[(t > 1) & (t < 3)].max() > 1e-4
+    assert moved.attrs["status"] == 0 and abs(moved["lean"][-1]) < HALF_DEG  # the integral
+    with pytest.raises(Exception, match="no rider"):
+        simulate_controlled(Plant(bike, "robi"), ctrl, 1.0, 5.0, rider_shift=(0.5, (0, 0.1, 0)))
+
+
+def test_bad_controllers_are_refused_by_name():
+    with pytest.raises(ValueError, match="gains"):
+        Controller(np.zeros((2, 5)))
+    with pytest.raises(ValueError, match="limits"):
+        Controller(np.zeros((3, 5)), limits=(1.0, -1.0, 1.0))
+    with pytest.raises(ValueError, match="period"):
+        Controller(np.zeros((3, 5)), period=2.0)
+    with pytest.raises(ValueError, match="actuator"):
+        pid(1.0, actuator="pedal")
+
+
+def test_control_study_and_report(tmp_path, bike):
+    import xarray as xr
+
+    from robi.study.control import ControlOptions, run_control_study, write_control_report
+
+    opt = ControlOptions(speeds=(2.0, 5.0), models=("robi", "whipple"),
+                         controllers=("lqr", "pid"), bisections=2)
+    ds = run_control_study(bike, opt)
+    assert ds.region_of_attraction.dims == ("model", "rider", "controller", "speed")
+    # LQR stabilises ROBI at every speed, rider off and on; the open loop is unstable
+    assert float(ds.closed_loop_real.sel(model="robi", controller="lqr").max()) < 0
+    assert float(ds.open_loop_real.sel(model="robi").max()) > 0
+    roa = ds.region_of_attraction.sel(model="robi", controller="lqr")
+    assert float(roa.min()) >= math.radians(10.0)  # at least the tested 10°
+    assert np.all(ds.peak_torque.sel(actuator="wheel") == 0)  # no speed hold asked
+    assert np.all(ds.energy > 0)
+    path = write_control_report(ds, tmp_path, bike, opt)
+    text = path.read_text(encoding="utf-8")
+    assert "Region of attraction" in text and text.count("data:image/png;base64") == 4
+    with xr.open_dataset(tmp_path / "control.nc") as back:
+        assert back.region_of_attraction.attrs["units"] == "rad"
+
+
+def test_control_cli(tmp_path):
+    from typer.testing import CliRunner
+
+    from robi.interfaces.cli.app import app
+
+    runner = CliRunner()
+    r = runner.invoke(app, ["control", "--speeds", "3", "--models", "whipple", "--controllers",
+                            "lqr", "--bisections", "1", "-o", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "control.html").exists()
+    r = runner.invoke(app, ["control", "--speeds", "-1"])
+    assert r.exit_code == 2 and "speeds > 0 m/s" in r.output
+    r = runner.invoke(app, ["control", "--controllers", "magic", "-o", str(tmp_path)])
+    assert r.exit_code == 2 and "allowed: lqr, scheduled, pid" in r.output
+
+
+def test_controllers_plug_into_both_simulations(bike):
+    from robi import RobiModel, simulate
+    from robi.whipple.nonlinear import WhippleBicycle
+    from robi.whipple.simulate import simulate_whipple
+
+    model = RobiModel(bike)
+    ctrl = lqr(Plant(bike, "robi"), 5.0)
+    ds = simulate(model, 6.0, 5.0 / model.wheel_radius, lean0=TEN_DEG, controller=ctrl,
+                  torques={"steer": 0.0}, as_arrays=True)
+    assert _recovers(ds)
+    whipple = WhippleBicycle()  # the benchmark bicycle, from its parameters
+    plant = Plant(None, "whipple", whipple_model=whipple)
+    ds = simulate_whipple(whipple, 6.0, 3.0, roll0=TEN_DEG, controller=lqr(plant, 3.0),
+                          torques={"roll": "pulse:amplitude=20,period=100,width=0.1,start=1"},
+                          as_arrays=True)
+    assert _recovers(ds)
+    assert simulate_whipple(whipple, 6.0, 3.0, roll0=TEN_DEG, as_arrays=True).attrs[
+        "status"] in (1, 2)
+
+
+def test_progress_and_cancel_of_a_controlled_run(bike):
+    plant = Plant(bike, "whipple")
+    seen: list[float] = []
+
+    def progress(t: float) -> bool:
+        seen.append(t)
+        return len(seen) < 3  # cancel at the third report
+
+    ds = simulate_controlled(plant, lqr(plant, 2.5).with_sensors(delay=1), 100.0, 2.5,
+                             lean0=0.1, progress=progress, as_arrays=True)
+    assert ds.attrs["status"] == -2 and ds.attrs["message"] == "Cancelled.", ds.attrs
+    assert len(seen) == 3 and seen == sorted(seen), seen
+    assert seen[-1] <= ds["time"][-1] < 100.0, (ds["time"][-1], seen)

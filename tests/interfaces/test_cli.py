@@ -1,0 +1,219 @@
+"""The command line: outputs, and bad input exits 2 with a message and no traceback."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+
+import pytest
+import xarray as xr
+from typer.testing import CliRunner
+
+from robi.interfaces.cli.app import app
+
+runner = CliRunner(env={"COLUMNS": "200", "NO_COLOR": "1"})
+
+
+def _ok(args):
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    return result.output
+
+
+def _refused(args, message):
+    result = runner.invoke(app, args)
+    assert result.exit_code == 2, result.output
+    assert message in result.output
+    assert "Traceback" not in result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+
+
+def test_presets_and_model():
+    assert "thesis-2006" in _ok(["presets"])
+    out = _ok(["model"])
+    assert "10.19073" in out and "-1.12339" in out and "DH table" in out
+    assert '"LinkInertia"' in _ok(["schema"])
+
+
+def test_simulate_writes_netcdf_and_png(tmp_path):
+    out = _ok(["simulate", "--omega0", "40", "--t-end", "2", "-o", str(tmp_path / "a.nc"),
+               "--steer-torque", "sine:amplitude=0.1,frequency=1"])
+    assert "wrote" in out
+    ds = xr.open_dataset(tmp_path / "a.nc", engine="h5netcdf")
+    assert ds.attrs["omega0"] == 40.0 and "Sine" in ds.attrs["torque_steer"]
+    assert (tmp_path / "a.png").stat().st_size > 10_000
+
+
+def test_simulate_writes_csv(tmp_path):
+    _ok(["simulate", "--t-end", "0.5", "--no-plot", "-o", str(tmp_path / "a.csv"),
+         "--lean-torque", "-3*lean_rate", "--method", "RK23"])
+    assert (tmp_path / "a.csv").read_text().startswith("time [s],lean [rad]")
+    assert not (tmp_path / "a.png").exists()
+
+
+def test_demo_writes_runs_and_overview(tmp_path):
+    out = _ok(["demo", "--omega0", "10,40", "--t-end", "3", "-o", str(tmp_path)])
+    assert "falls at" in out
+    assert (tmp_path / "thesis-2006-speeds.png").exists()
+    assert (tmp_path / "thesis-2006-omega40.nc").exists()
+
+
+def test_bad_bicycle_file_exits_2(tmp_path, bicycle):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(bicycle.to_toml().replace("mass = 2.548", "mass = -2.548"), encoding="utf-8")
+    _refused(["model", "-b", str(bad)], "front_part.mass = -2.548")
+    _refused(["simulate", "-b", str(bad), "-o", str(tmp_path / "x.nc")], "front_part.mass")
+    assert not (tmp_path / "x.nc").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [(["simulate", "--method", "Euler"], "method = 'Euler'"),
+     (["simulate", "--t-end", "-2"], "t_end = -2.0"),
+     (["simulate", "--lean-torque", "__import__('os')"], "is not allowed"),
+     (["simulate", "--wheel-torque", "step:when=1"], "allowed keys"),
+     (["simulate", "-o", "run.txt"], "allowed: a file name ending in .nc or .csv"),
+     (["simulate", "--omega0", "fast"], "fast"),
+     (["model", "-b", "no-such-bike"], "no such preset or file"),
+     (["demo", "--omega0", "10,x"], "comma-separated")],
+)
+def test_bad_input_exits_2_without_traceback(args, message, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _refused(args, message)
+
+
+def test_installed_entry_point_exits_2(tmp_path):
+    exe = shutil.which("robi") or str(__import__("pathlib").Path(sys.executable).with_name("robi"))
+    proc = subprocess.run([exe, "simulate", "--rtol", "-1", "-o", str(tmp_path / "r.nc")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert "rtol = -1.0" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_bicycle_show_prints_parts_and_links(tmp_path):
+    out = _ok(["bicycle", "show", "robi-components", "--rider", "--png", str(tmp_path / "b.png")])
+    assert "pedal disk" in out and "wheel hold centre" in out and "rider: 50.50 kg" in out
+    assert "rear_part" in out and "front_wheel" in out
+    assert (tmp_path / "b.png").stat().st_size > 20_000
+    assert "mass   22.9029 kg" in _ok(["bicycle", "show", "thesis-2006"])
+
+
+def test_bicycle_new_writes_an_editable_file(tmp_path):
+    path = tmp_path / "mine.toml"
+    _ok(["bicycle", "new", "mine", "-o", str(path)])
+    text = path.read_text(encoding="utf-8")
+    assert 'name = "mine"' in text and "[components.pedal_disk]" in text
+    edited = text.replace("bottom_bracket_height = 0.2376", "bottom_bracket_height = 0.25")
+    path.write_text(edited, encoding="utf-8")
+    assert "mine" in _ok(["bicycle", "show", str(path)])
+    _refused(["bicycle", "new", "mine", "-o", str(path)], "exists")
+    assert path.read_text(encoding="utf-8") == edited  # nothing saved is lost
+
+
+def test_bicycle_show_refuses_a_bad_file(tmp_path):
+    bad = tmp_path / "bad.toml"
+    text = (__import__("robi").load("robi-components")).to_toml()
+    bad.write_text(text.replace("fork_crown_height = 0.715", "fork_crown_height = 0.4"),
+                   encoding="utf-8")
+    _refused(["bicycle", "show", str(bad)], "the crown must clear the front tyre")
+
+
+def test_stability_writes_eigenvalues_with_and_without_rider(tmp_path):
+    out = _ok(["stability", "--points", "30", "-o", str(tmp_path / "s")])
+    assert "never stable: True" in out and "rider 50.5 kg" in out
+    import numpy as np
+
+    table = np.loadtxt(tmp_path / "s.csv", delimiter=",", skiprows=1)
+    assert table.shape == (30, 2 + 2 * 8)
+    assert (tmp_path / "s.png").stat().st_size > 20_000
+    _refused(["stability", "--omega-max", "-5"], "--omega-max = -5.0")
+
+
+def test_simulate_with_a_rider(tmp_path):
+    _ok(["simulate", "--rider-mass", "50.5", "--t-end", "1", "--no-plot", "-o",
+         str(tmp_path / "r.nc")])
+    ds = xr.open_dataset(tmp_path / "r.nc", engine="h5netcdf")
+    assert "[rider]" in ds.attrs["bicycle_toml"]
+    _refused(["simulate", "--rider-mass", "-3", "-o", str(tmp_path / "x.nc")], "--rider-mass")
+
+
+def test_compare_writes_both_models(tmp_path):
+    out = _ok(["compare", "--points", "40", "-o", str(tmp_path / "c")])
+    assert "self-stable from the weave speed" in out and "ROBI: never stable" in out
+    assert (tmp_path / "c.png").stat().st_size > 20_000
+    header = (tmp_path / "c.csv").read_text(encoding="utf-8").splitlines()[0]
+    assert "whipple_re0 [1/s]" in header and "robi_im3 [1/s]" in header
+
+
+def test_study_command_writes_report(tmp_path):
+    out = _ok(["study", "--t-end", "8", "--omegas", "10,40", "--omegas-rider", "40",
+               "-o", str(tmp_path)])
+    assert "onset of oscillation" in out
+    assert (tmp_path / "report.html").exists() and (tmp_path / "study.nc").exists()
+    _refused(["study", "--rider-mass", "0"], "--rider-mass = 0.0")
+    _refused(["study", "--omegas", "10,x"], "--omegas = '10,x'")
+
+
+def test_sweep_command_writes_and_resumes(tmp_path):
+    args = ["sweep", "--grid", "omega0=10:60:25", "--grid", "rider_mass=0,50.5", "--t-end", "8",
+            "--store", str(tmp_path / "store"), "-o", str(tmp_path / "s.nc")]
+    assert "6 runs in 2 chunks (2 computed, 0 reused)" in _ok(args)
+    assert "(0 computed, 2 reused)" in _ok(args)
+    ds = xr.open_dataset(tmp_path / "s.nc", engine="h5netcdf")
+    assert ds.time_to_fall.dims == ("omega0", "rider_mass")
+    _refused(["sweep", "--grid", "omega0=abc"], "--grid = 'omega0=abc'")
+    _refused(["sweep", "--grid", "colour=1,2"], "'colour' is not a field")
+
+
+def test_whipple_command(tmp_path):
+    out = _ok(["whipple", "-o", str(tmp_path / "w")])
+    assert "weave speed 4.292383 m/s, capsize speed 6.024262 m/s" in out
+    assert "Browser" in _ok(["whipple", "--list"])
+    assert "robi-components: weave speed" in _ok(["whipple", "-b", "robi-components", "-o",
+                                                  str(tmp_path / "r")])
+    _refused(["whipple", "-b", "Nope"], "measured bicycles: Benchmark")
+
+
+def test_whipple_run_command(tmp_path):
+    import xarray as xr
+
+    out = _ok(["whipple-run", "--speed", "5", "--roll0", "0.05", "-o", str(tmp_path / "w.nc")])
+    assert "reached the end" in out
+    with xr.open_dataset(tmp_path / "w.nc") as ds:
+        assert ds.lean.attrs["units"] == "rad" and abs(float(ds.lean[-1])) < 0.01
+        assert ds.x_front.attrs["units"] == "m"
+    assert (tmp_path / "w.png").stat().st_size > 10_000
+    out = _ok(["whipple-run", "-b", "Browser", "--speed", "2", "--t-end", "5", "--no-plot",
+               "-o", str(tmp_path / "b.csv")])
+    assert "termination event" in out  # it falls over at 2 m/s
+    header = (tmp_path / "b.csv").read_text(encoding="utf-8").splitlines()[0]
+    assert "x_front [m]" in header and "torque_drive [N m]" in header
+    _refused(["whipple-run", "--roll-torque", "import os"], "torques.roll")
+    _refused(["whipple-run", "--roll0", "2"], "roll0 = 2.0")
+    _refused(["whipple-run", "-b", "Nope"], "measured bicycles: Benchmark")
+
+
+def test_unwritable_output_exits_2(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x", encoding="utf-8")
+    exe = shutil.which("robi") or str(__import__("pathlib").Path(sys.executable).with_name("robi"))
+    proc = subprocess.run([exe, "demo", "--omega0", "10", "--t-end", "1", "-o",
+                           str(blocker / "sub")], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2, proc.stderr
+    assert "error: cannot write" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_controllers_from_the_command_line(tmp_path):
+    import xarray as xr
+
+    out = _ok(["whipple-run", "--speed", "2", "--roll0", "0.17", "--controller", "lqr",
+               "--limits", "1e9,20,1e9", "--no-plot", "-o", str(tmp_path / "w.nc")])
+    assert "reached the end" in out
+    with xr.open_dataset(tmp_path / "w.nc") as ds:
+        assert abs(float(ds.lean[-1])) < 1e-3 and float(abs(ds.control_torque).max()) <= 20.0
+    out = _ok(["simulate", "--omega0", "20", "--lean0", "0.17", "--controller", "lqr",
+               "--no-plot", "-o", str(tmp_path / "r.nc")])
+    assert "reached the end" in out  # without a controller it falls within a second
+    _refused(["simulate", "--controller", "magic"], "allowed: none, lqr, scheduled, pid")
+    _refused(["whipple-run", "--controller", "pid", "--limits", "1,2"], "three torques > 0")

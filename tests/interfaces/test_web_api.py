@@ -1,0 +1,233 @@
+"""The web API: bicycles, runs, persistence, limits and the 422s (FastAPI TestClient)."""
+
+from __future__ import annotations
+
+import copy
+import sqlite3
+import time
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+
+from robi.interfaces.web.app import create_app
+
+
+@pytest.fixture(scope="module")
+def components() -> dict:
+    with TestClient(create_app(_tmp())) as c:
+        return c.get("/api/presets/robi-components").json()
+
+
+def _tmp():
+    import tempfile
+
+    return tempfile.mkdtemp(prefix="robi-web-")
+
+
+@pytest.fixture()
+def client(tmp_path):
+    with TestClient(create_app(tmp_path)) as c:
+        yield c
+
+
+def _wait(c, run_id, timeout=120.0) -> dict:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        row = c.get(f"/api/runs/{run_id}", params={"wait": 0.5}).json()
+        if row["status"] not in ("queued", "running"):
+            return row
+    raise AssertionError(f"run {run_id} did not finish")
+
+
+def test_presets_schema_and_properties(client, components):
+    names = [p["name"] for p in client.get("/api/presets").json()]
+    assert {"thesis-2006", "robi-components"} <= set(names)
+    schema = client.get("/api/schema/bicycle").json()
+    assert "geometry" in schema["properties"] and "$defs" in schema
+    props = client.post("/api/bicycle/properties", json={"bicycle": components}).json()
+    assert len(props["links"]) == 3 and props["rider_mass"] is None
+    assert props["total_mass"] == pytest.approx(sum(p["mass"] for p in props["parts"]))
+    assert {p["kind"] for p in props["scene"]} >= {"ring", "tube", "box"}
+    with_rider = copy.deepcopy(components)
+    with_rider["rider"] = {"mass": 60.0}
+    props2 = client.post("/api/bicycle/properties", json={"bicycle": with_rider}).json()
+    assert props2["links"][0]["mass"] == pytest.approx(props["links"][0]["mass"] + 60.0)
+    assert props2["rider_mass"] == pytest.approx(60.0)
+    assert client.get("/api/presets/nope").status_code == 404
+
+
+def test_bad_values_are_422_with_the_field(client, components):
+    bad = copy.deepcopy(components)
+    bad["geometry"]["wheel_radius"] = -0.3
+    r = client.post("/api/bicycle/properties", json={"bicycle": bad})
+    assert r.status_code == 422
+    err = r.json()["detail"][0]
+    assert err["loc"] == ["body", "bicycle", "geometry", "wheel_radius"]
+    assert "greater than 0" in err["msg"]
+    bad = copy.deepcopy(components)
+    bad["geometry"]["wheel_radius"] = "abc"
+    assert client.post("/api/bicycle/properties", json={"bicycle": bad}).status_code == 422
+    r = client.post("/api/runs", json={"bicycle": components, "torques": {"steer": "open('x')"}})
+    assert r.status_code == 422
+    assert r.json()["detail"][0]["loc"] == ["body", "torques", "steer"]
+    assert "not allowed" in r.json()["detail"][0]["msg"]
+    r = client.post("/api/runs", json={"bicycle": components, "solver": {"t_end": 1e6}})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"][-1] == "t_end"
+    r = client.post("/api/runs", json={"bicycle": components,
+                                       "solver": {"t_end": 100, "output_dt": 1e-4}})
+    assert r.status_code == 422 and "output points" in r.text
+    yeadon = copy.deepcopy(components)
+    yeadon["rider"] = {"yeadon_measurements": "/etc/passwd"}
+    r = client.post("/api/bicycle/properties", json={"bicycle": yeadon})
+    assert r.status_code == 422 and "reads no files" in r.text
+    assert client.get("/api/runs/notanid").status_code == 422
+    assert client.get("/api/runs/0123456789abcdef").status_code == 404
+
+
+def test_request_size_is_limited(client):
+    r = client.post("/api/bicycle/from-toml", content=b"{" + b" " * 2_000_000 + b"}",
+                    headers={"content-type": "application/json"})
+    assert r.status_code == 413 and "too large" in r.text
+
+
+def test_toml_round_trip(client, components):
+    t = client.post("/api/bicycle/toml", json={"bicycle": components}).json()
+    assert t["filename"] == "robi-components.toml" and "[geometry]" in t["toml"]
+    back = client.post("/api/bicycle/from-toml", json={"toml": t["toml"]}).json()
+    assert back == components
+    yeadon = t["toml"] + '\n[rider]\nyeadon_measurements = "/etc/passwd"\n'
+    r = client.post("/api/bicycle/from-toml", json={"toml": yeadon})
+    assert r.status_code == 422 and "reads no files" in r.text  # never opened
+    r = client.post("/api/bicycle/from-toml", json={"toml": "name = 3\n"})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "toml"]
+    assert "geometry" in r.json()["detail"][0]["msg"]
+
+
+def test_a_run_end_to_end(client, components):
+    r = client.post("/api/runs", json={"bicycle": components, "name": "first",
+                                       "initial": {"omega0": 40.0, "lean0": 0.01},
+                                       "torques": {"steer": "sine:amplitude=0.1,frequency=1"}})
+    assert r.status_code == 202
+    run_id = r.json()["id"]
+    row = _wait(client, run_id)
+    assert row["status"] == "done" and row["summary"]["samples"] > 100
+    data = client.get(f"/api/runs/{run_id}/data", params={"max_points": 50}).json()
+    assert len(data["time"]) <= 50
+    v = data["variables"]
+    for name in ("lean", "steer", "wheel_rate", "torque", "inertial", "gravity", "coriolis",
+                 "kinetic_energy", "potential_energy", "total_energy"):
+        assert name in v, name
+    assert v["lean"]["units"] == "rad" and data["labels"]["joint"] == ["lean", "steer", "wheel"]
+    assert max(abs(row[1]) for row in v["torque"]["values"]) > 0.05  # the steer input
+    scene = client.get(f"/api/runs/{run_id}/scene", params={"max_frames": 30}).json()
+    assert len(scene["motions"]) == len(scene["time"]) <= 30
+    assert np.allclose(np.array(scene["motions"][0][0]).reshape(4, 4)[:3, 3], 0.0, atol=1e-12)
+    for fmt, kind in (("nc", "netcdf"), ("csv", "csv"), ("png", "png")):
+        d = client.get(f"/api/runs/{run_id}/download/{fmt}")
+        assert d.status_code == 200 and kind in d.headers["content-type"], fmt
+        assert "first." + fmt in d.headers["content-disposition"]
+    assert [x["id"] for x in client.get("/api/runs").json()] == [run_id]
+    assert client.delete(f"/api/runs/{run_id}").json()["deleted"]
+    assert client.get(f"/api/runs/{run_id}").status_code == 404
+
+
+def test_whipple_run_and_stability(client, components):
+    r = client.post("/api/runs", json={"bicycle": components, "model": "whipple",
+                                       "initial": {"speed": 4.0, "lean0": 0.05}})
+    row = _wait(client, r.json()["id"])
+    assert row["status"] == "done", row["message"]
+    data = client.get(f"/api/runs/{row['id']}/data").json()
+    assert {"x_front", "speed", "pitch"} <= set(data["variables"])
+    scene = client.get(f"/api/runs/{row['id']}/scene", params={"max_frames": 5}).json()
+    assert len(scene["motions"][0]) == 4  # rear frame, rear wheel, front frame, front wheel
+    s = client.post("/api/stability", json={"bicycle": components, "speed_max": 8,
+                                            "points": 50}).json()
+    assert len(s["speed"]) == 50 and 3.0 < s["weave_speed"] < s["capsize_speed"] < 6.0
+    assert max(max(row) for row in s["robi_real"]) > 0  # ROBI never self-stabilises
+    cl = client.post("/api/stability", json={"bicycle": components, "speed_max": 8, "points": 9,
+                                             "model": "robi", "controller": {"kind": "lqr"}})
+    worst = [max(x for x in row if x is not None) for row in cl.json()["closed_loop_real"]]
+    assert max(worst[1:]) < 0  # LQR (designed at 4 m/s) holds ROBI at 1–8 m/s
+
+
+def _long(components) -> dict:
+    # held up by a lean torque, so it runs all 120 s, at a tolerance that takes ~10⁶ steps
+    return {"bicycle": components, "initial": {"omega0": 5.0, "lean0": 0.05},
+            "torques": {"lean": "-4000*lean - 400*lean_rate"},
+            "solver": {"t_end": 120, "rtol": 1e-13, "atol": 1e-14, "fall_angle": 3.14,
+                       "method": "RK23", "output_dt": 0.01}}
+
+
+def test_cancel_keeps_what_was_computed(client, components):
+    run_id = client.post("/api/runs", json=_long(components)).json()["id"]
+    for _ in range(2000):  # cancel once it has computed something
+        if client.get(f"/api/runs/{run_id}").json()["progress"] > 0:
+            break
+        time.sleep(0.005)
+    assert client.post(f"/api/runs/{run_id}/cancel").json()["cancelling"] is True
+    row = _wait(client, run_id)
+    assert row["status"] == "cancelled" and row["message"] == "Cancelled."
+    assert 0 < row["summary"]["t_last"] < 120  # what it had reached is kept
+    assert client.get(f"/api/runs/{run_id}/download/nc").status_code == 200
+    assert client.post(f"/api/runs/{run_id}/cancel").json()["cancelling"] is False
+
+
+def test_wall_time_limit(client, components, monkeypatch):
+    from robi.interfaces.web import schemas
+
+    monkeypatch.setitem(schemas.LIMITS, "run_wall_s", 0.05)
+    row = _wait(client, client.post("/api/runs", json=_long(components)).json()["id"])
+    assert row["status"] == "cancelled" and "wall-time limit" in row["message"]
+
+
+def test_runs_survive_a_restart_and_unfinished_ones_are_marked(tmp_path, components):
+    with TestClient(create_app(tmp_path)) as c:
+        run_id = c.post("/api/runs", json={"bicycle": components, "name": "keep me"}).json()["id"]
+        assert _wait(c, run_id)["status"] == "done"
+    db = sqlite3.connect(tmp_path / "runs.sqlite")
+    db.execute("INSERT INTO runs (id, created, name, model, status, request) VALUES "
+               "('00000000000000aa', 0, 'was running', 'robi', 'running', '{}')")
+    db.commit()
+    db.close()
+    with TestClient(create_app(tmp_path)) as c:
+        rows = {r["id"]: r for r in c.get("/api/runs").json()}
+        assert rows[run_id]["status"] == "done" and rows[run_id]["name"] == "keep me"
+        assert rows["00000000000000aa"]["status"] == "interrupted"
+        assert len(c.get(f"/api/runs/{run_id}/data").json()["time"]) > 10
+
+
+def test_links_only_bicycles_and_cuboid_riders_from_json(client):
+    """Tuples (COMs, rider size and position) arrive as JSON arrays."""
+    thesis = client.get("/api/presets/thesis-2006").json()
+    assert isinstance(thesis["rear_part"]["com"], list)
+    props = client.post("/api/bicycle/properties", json={"bicycle": thesis}).json()
+    assert props["links"][0]["mass"] == pytest.approx(thesis["rear_part"]["mass"])
+    assert {p["kind"] for p in props["scene"]} == {"ellipsoid", "ring"}
+    thesis["rider"] = {"mass": 50.5, "size": [0.3, 0.35, 0.48], "position": [0.3, 0.0, 1.15]}
+    props = client.post("/api/bicycle/properties", json={"bicycle": thesis}).json()
+    assert props["rider_mass"] == pytest.approx(50.5)
+
+
+def test_controller_design_and_a_controlled_run(client, components):
+    d = client.post("/api/control/design", json={"bicycle": components, "model": "whipple",
+                                                 "speed": 2.5}).json()
+    assert d["stable"] and max(d["open_loop"]["real"]) > 0 and len(d["gains"]) == 3
+    r = client.post("/api/runs", json={
+        "bicycle": components, "model": "whipple", "initial": {"speed": 2.5, "lean0": 0.17},
+        "controller": {"kind": "lqr", "limits": [1e9, 20.0, 1e9]},
+        "torques": {"lean": "pulse:amplitude=50,period=100,width=0.1,start=5"}})
+    row = _wait(client, r.json()["id"])
+    assert row["status"] == "done", row["message"]
+    data = client.get(f"/api/runs/{row['id']}/data").json()["variables"]
+    steer = [u[1] for u in data["control_torque"]["values"]]
+    assert max(abs(x) for x in steer) <= 20.0 + 1e-9
+    assert abs(data["lean"]["values"][-1]) < 0.01
+    assert max(u[0] for u in data["disturbance_torque"]["values"]) == pytest.approx(50.0)
+    none = client.post("/api/control/design", json={"bicycle": components,
+                                                    "controller": {"kind": "none"}})
+    assert none.status_code == 422 and none.json()["detail"][0]["loc"][-1] == "kind"
+    bad = client.post("/api/runs", json={"bicycle": components,
+                                         "controller": {"kind": "lqr", "limits": [1, -1, 1]}})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][:2] == ["body",
+                                                                            "controller"]

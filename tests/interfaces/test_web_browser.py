@@ -1,0 +1,192 @@
+"""The GUI in a real browser: Playwright driving Debian's headless Chromium (/usr/bin/chromium)
+against ``robi serve``'s app on loopback. ``make test`` builds the front end and installs
+Chromium first."""
+
+from __future__ import annotations
+
+import io
+import socket
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import uvicorn
+
+from robi.interfaces.web.app import STATIC, create_app
+
+CHROMIUM = Path("/usr/bin/chromium")
+ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync",
+        "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    assert (STATIC / "index.html").exists(), "the front end is not built: run `make test`"
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    config = uvicorn.Config(create_app(tmp_path_factory.mktemp("data"), warm_up=True),
+                            host="127.0.0.1", port=port, log_level="warning")
+    srv = uvicorn.Server(config)
+    thread = threading.Thread(target=srv.run, daemon=True)
+    thread.start()
+    end = time.monotonic() + 30
+    while not srv.started and time.monotonic() < end:
+        time.sleep(0.05)
+    yield f"http://127.0.0.1:{port}"
+    srv.should_exit = True
+    thread.join(10)
+
+
+@pytest.fixture(scope="module")
+def page(server):
+    from playwright.sync_api import sync_playwright
+
+    assert CHROMIUM.exists(), "Debian's chromium is not installed: run `make test`"
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        pg = browser.new_page(viewport={"width": 1500, "height": 1100}, accept_downloads=True)
+        errors: list[str] = []
+        pg.on("pageerror", lambda e: errors.append(str(e)))
+        pg.goto(server)
+        pg.wait_for_selector("body[data-ready='1']", timeout=60_000)
+        pg.errors = errors
+        yield pg
+        browser.close()
+
+
+def _total_mass(page) -> float:
+    return float(page.inner_text("td[data-mass='total']"))
+
+
+def _wait_mass_change(page, old: float) -> float:
+    page.wait_for_function(f"Number(document.querySelector(\"td[data-mass='total']\")"
+                           f".innerText) !== {old}", timeout=20_000)
+    return _total_mass(page)
+
+
+def _run(page, n: int) -> None:
+    page.click("#run")
+    page.wait_for_selector(f"body[data-plotted='{n}']", timeout=120_000)
+
+
+def _trace(page, name: str) -> np.ndarray:
+    y = page.evaluate(f"document.getElementById('plot-grid').data.find(t => t.name === '{name}').y")
+    return np.array(y, dtype=float)
+
+
+def _canvas_pixels(page) -> np.ndarray:
+    from matplotlib.image import imread
+
+    return imread(io.BytesIO(page.locator("#view3d canvas").screenshot()), format="png")
+
+
+def test_a_bad_value_shows_its_message(page):
+    field = page.locator("input[data-path='geometry.wheel_radius']")
+    good = field.input_value()
+    field.fill("-1")
+    msg = page.locator("input[data-path='geometry.wheel_radius'] ~ .field-error")
+    msg.wait_for(timeout=20_000)
+    assert "greater than 0" in msg.inner_text()
+    field.fill(good)
+    page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
+    assert page.locator(".field-error").count() == 0
+
+
+def test_rider_mass_changes_the_links_then_the_run(page):
+    before = _total_mass(page)
+    page.check("input[data-toggle='rider']")
+    page.fill("input[data-path='rider.mass']", "60")
+    with_rider = _wait_mass_change(page, before)
+    assert with_rider == pytest.approx(before + 60.0, abs=2e-3)
+    _run(page, 1)
+    lean60 = _trace(page, "lean")
+    assert lean60.size > 50
+    page.fill("input[data-path='rider.mass']", "90")
+    assert _wait_mass_change(page, with_rider) == pytest.approx(before + 90.0, abs=2e-3)
+    _run(page, 2)
+    lean90 = _trace(page, "lean")
+    n = min(lean60.size, lean90.size)
+    assert np.max(np.abs(lean90[:n] - lean60[:n])) > 1e-4  # the plots changed
+    panels = page.get_attribute("#plot-grid", "data-panels")
+    for title in ("lean", "steer", "wheel rate ω", "input torques", "inertial terms D q̈",
+                  "gravity terms c", "Coriolis & centrifugal h", "energy per part",
+                  "total energy"):
+        assert title in panels
+    assert not page.errors
+
+
+def test_runs_overlay_to_compare(page):
+    boxes = page.locator("#runs li input[type='checkbox']")
+    assert boxes.count() >= 2
+    n = int(page.get_attribute("body", "data-plotted"))
+    boxes.nth(0).check()
+    page.wait_for_selector(f"body[data-plotted='{n + 1}']", timeout=20_000)
+    boxes.nth(1).check()
+    page.wait_for_selector(f"body[data-plotted='{n + 2}']", timeout=20_000)
+    names = page.evaluate("document.getElementById('plot-grid').data.filter(t => "
+                          "t.name.endsWith(': lean')).map(t => t.name)")
+    assert len(set(names)) == 2  # rider 60 kg and 90 kg, side by side
+    boxes.nth(0).uncheck()
+    boxes.nth(1).uncheck()
+    page.wait_for_selector(f"body[data-plotted='{n + 4}']", timeout=20_000)
+
+
+def test_the_3d_view_draws_and_moves(page):
+    first = _canvas_pixels(page)
+    background = np.array([0xDF, 0xE8, 0xF0]) / 255.0
+    differs = np.abs(first[..., :3] - background).max(axis=-1) > 0.08
+    assert differs.mean() > 0.02  # the bicycle and the grid, not a blank canvas
+    colours = np.unique((first[..., :3] * 255).astype(int).reshape(-1, 3), axis=0)
+    assert len(colours) > 50
+    last = page.evaluate("document.getElementById('scrub').max")
+    page.fill("#scrub", last)
+    page.dispatch_event("#scrub", "input")
+    moved = _canvas_pixels(page)
+    assert np.abs(moved - first).max() > 0.2  # the bicycle fell: a different picture
+    page.fill("#scrub", "0")
+    page.dispatch_event("#scrub", "input")
+    page.click("#play")
+    page.wait_for_function("document.getElementById('clock').innerText !== 't = 0.000 s'",
+                           timeout=10_000)
+
+
+def test_a_download_arrives(page, tmp_path):
+    import xarray as xr
+
+    with page.expect_download() as info:
+        page.locator("#runs li").first.locator("a[data-download='nc']").click()
+    download = info.value
+    assert download.suggested_filename.endswith(".nc")
+    path = tmp_path / download.suggested_filename
+    download.save_as(path)
+    with xr.open_dataset(path) as ds:
+        assert ds.lean.attrs["units"] == "rad" and ds.sizes["time"] > 50
+
+
+def test_a_bad_torque_is_refused_beside_its_field(page):
+    page.fill("input[data-run='torques.lean']", "__import__('os')")
+    page.click("#run")
+    msg = page.locator("input[data-run='torques.lean'] ~ .field-error")
+    msg.wait_for(timeout=20_000)
+    assert "not allowed" in msg.inner_text()
+    page.fill("input[data-run='torques.lean']", "0")
+
+
+def test_a_controller_keeps_the_whipple_bicycle_up(page):
+    page.select_option("#model", "whipple")
+    page.fill("input[data-run='initial.speed']", "2.5")
+    page.fill("input[data-run='initial.lean0']", "0.1745")
+    page.select_option("[data-ctrl='kind']", "lqr")
+    page.click("#design")
+    page.wait_for_selector("#design-out[data-stable='true']", timeout=20_000)
+    assert "closed-loop eigenvalues" in page.inner_text("#design-out")
+    n = int(page.get_attribute("body", "data-plotted"))
+    _run(page, n + 1)
+    lean = _trace(page, "lean")
+    assert abs(lean[0]) == pytest.approx(0.1745, abs=1e-6) and np.max(np.abs(lean[-50:])) < 0.01
+    assert "controller torques" in page.get_attribute("#plot-grid", "data-panels")
+    assert not page.errors

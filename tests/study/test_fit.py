@@ -1,0 +1,79 @@
+"""The thesis' simplified model: its published coefficients, and fitting it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import robi
+from robi.arm.linearise import growth_rate_and_frequency, lean_steer_eigenvalues
+from robi.study.fit import (
+    THESIS_2006,
+    CoefficientFunction,
+    fit_coefficient,
+    fit_run,
+    simplified_form,
+)
+
+V0 = 0.355 * np.arange(10, 101, 10)
+# spec §10: b and ω implied by the thesis' own fits, lean and steer
+LEAN = ([2.842, 1.616, 1.019, 0.713, 0.545, 0.442, 0.373, 0.322, 0.281, 0.246],
+        [1.03, 2.90, 4.77, 6.64, 8.51, 10.38, 12.26, 14.13, 16.00, 17.87])
+STEER = ([3.063, 1.789, 1.075, 0.677, 0.459, 0.341, 0.282, 0.255, 0.247, 0.251],
+         [-0.47, 1.58, 3.62, 5.67, 7.72, 9.77, 11.82, 13.86, 15.91, 17.96])
+
+
+@pytest.mark.parametrize(("angle", "table"), [("lean", LEAN), ("steer", STEER)])
+def test_thesis_coefficients_give_the_spec_table(angle, table):
+    got = [THESIS_2006.coefficients(angle, v) for v in V0]
+    np.testing.assert_allclose([c["b"] for c in got], table[0], atol=6e-4)
+    np.testing.assert_allclose([c["omega"] for c in got], table[1], atol=6e-3)
+
+
+def test_the_model_starts_from_upright_and_evaluates_both_angles():
+    t = np.linspace(0, 3, 31)
+    lean, steer = THESIS_2006.evaluate(21.3, t)
+    assert lean[0] == 0.0 and steer[0] == 0.0 and lean.shape == steer.shape == t.shape
+    c = THESIS_2006.coefficients("lean", 21.3)
+    np.testing.assert_allclose(lean, c["A"] * np.sin(c["omega"] * t) + c["a"] * (
+        np.exp(c["b"] * t) - 1))
+
+
+def test_fit_run_recovers_known_parameters():
+    t = np.linspace(0, 6, 600)
+    x = simplified_form(t, 0.01, 6.0, 0.002, 0.7)
+    f = fit_run(t, x, b0=0.5, omega0=5.5)
+    for k, v in {"A": 0.01, "omega": 6.0, "a": 0.002, "b": 0.7}.items():
+        assert f[k] == pytest.approx(v, rel=1e-5), k
+    assert f["rmse"] < 1e-9
+
+
+@pytest.mark.parametrize(
+    ("kind", "params"),
+    [("exp2", (4.594, -0.2206, 0.8408, -0.0348)), ("poly1", (0.527, -0.8403)),
+     ("gauss3", (0.074, 9.58, 0.88, 0.0079, 23.9, 13.5, 0.011, 14.6, 3.7))],
+)
+def test_fit_coefficient_recovers_each_form(kind, params):
+    v = np.linspace(3.55, 35.5, 60)
+    truth = CoefficientFunction(kind, params)
+    fitted = fit_coefficient(kind, v, truth(v), p0=None if kind != "gauss3" else tuple(
+        p * 1.05 for p in params))
+    np.testing.assert_allclose(fitted(v), truth(v), rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize("omega0", [60.0, 100.0])
+def test_fitting_a_full_run(model, omega0):
+    ds = robi.simulate(model, 30.0, omega0, method="DOP853", rtol=1e-10, atol=1e-12,
+                       output_dt=0.005)
+    keep = np.abs(ds.lean.values) < 0.2
+    b, w = growth_rate_and_frequency(lean_steer_eigenvalues(model, omega0))
+    f = fit_run(ds.time.values[keep], ds.lean.values[keep], b0=b[0], omega0=w[0])
+    assert f["omega"] == pytest.approx(w[0], rel=0.02)  # the oscillation is the linear one
+    assert f["rmse"] < 0.05 * np.max(np.abs(ds.lean.values[keep]))
+
+
+def test_bad_coefficient_functions_are_refused():
+    with pytest.raises(ValueError, match="kind = 'exp3'"):
+        CoefficientFunction("exp3", (1.0,))
+    with pytest.raises(ValueError, match="exp2 takes 4 numbers"):
+        CoefficientFunction("exp2", (1.0, 2.0))

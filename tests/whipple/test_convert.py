@@ -1,0 +1,75 @@
+"""One bicycle, two models: ROBI bicycles as benchmark parameters and back; the comparison."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import robi
+from robi.bicycle.geometry import dh_frames_at_rest
+from robi.study.compare import compare
+from robi.whipple import LinearWhipple, benchmark_parameters
+from robi.whipple.convert import benchmark_from_bicycle, bicycle_from_benchmark
+
+
+def _symmetric_thesis(bicycle):
+    data = bicycle.model_dump(mode="python", exclude_none=True)
+    data["rear_part"]["com"] = (0.0, *data["rear_part"]["com"][1:])
+    data["rear_part"]["Ixy"] = data["rear_part"]["Izx"] = 0.0
+    return robi.Bicycle.from_dict(data)
+
+
+def test_component_bicycle_splits_its_rear_wheel():
+    bike = robi.load("robi-components").with_rider()
+    conv = benchmark_from_bicycle(bike)
+    p = conv.parameters
+    assert conv.rear_wheel == "components"
+    assert p.mR + p.mB == pytest.approx(bike.links[0].mass, rel=1e-12)
+    assert (p.mH, p.mF) == pytest.approx((bike.links[1].mass, bike.links[2].mass), rel=1e-12)
+    wheel = [q for q in bike.parts() if q.name in ("rear wheel", "rear wheel centre")]
+    assert p.mR == pytest.approx(sum(q.properties.mass for q in wheel), rel=1e-12)
+    origin, axes = dh_frames_at_rest(bike.geometry)[1]
+    com = origin + axes @ np.array(bike.links[1].com)
+    assert (p.xH, p.zH) == pytest.approx((com[0], -com[2]), abs=1e-12)  # z down
+    assert p.c == pytest.approx(bike.geometry.trail) and p.lam == bike.geometry.steer_axis_tilt
+
+
+def test_round_trip_of_a_symmetric_table2_bicycle(bicycle):
+    sym = _symmetric_thesis(bicycle)
+    conv = benchmark_from_bicycle(sym)
+    assert conv.rear_wheel == "front wheel copy"
+    assert conv.dropped["com_y"] < 1e-12 and conv.dropped["products"] < 1e-12
+    back = bicycle_from_benchmark(conv.parameters)
+    for a, b in zip(sym.links, back.links, strict=True):
+        np.testing.assert_allclose([a.mass, *a.com, a.Ixx, a.Iyy, a.Izz, a.Ixy, a.Iyz, a.Izx],
+                                   [b.mass, *b.com, b.Ixx, b.Iyy, b.Izz, b.Ixy, b.Iyz, b.Izx],
+                                   atol=1e-12)
+
+
+def test_round_trip_from_benchmark_parameters():
+    """Equal wheels (ROBI has one radius): parameters -> ROBI bicycle -> the same parameters."""
+    data = benchmark_parameters().model_dump()
+    data.update(rR=data["rF"], mR=data["mF"], IRxx=data["IFxx"], IRyy=data["IFyy"])
+    p = type(benchmark_parameters())(**data)
+    again = benchmark_from_bicycle(bicycle_from_benchmark(p)).parameters
+    for k, v in p.model_dump().items():
+        assert getattr(again, k) == pytest.approx(v, rel=1e-10, abs=1e-12), k
+    assert LinearWhipple(again).weave_speed == pytest.approx(LinearWhipple(p).weave_speed,
+                                                             rel=1e-10)
+
+
+def test_unequal_wheels_cannot_become_a_robi_bicycle():
+    with pytest.raises(ValueError, match="ROBI needs equal wheel radii"):
+        bicycle_from_benchmark(benchmark_parameters())
+
+
+def test_whipple_self_stable_where_robi_is_not():
+    bike = robi.load("robi-components")
+    ds = compare(bike, np.linspace(0.5, 10.0, 96))
+    lo, hi = ds.attrs["weave_speed"], ds.attrs["capsize_speed"]
+    assert 0 < lo < hi
+    inside = (ds.speed > lo) & (ds.speed < hi)
+    assert bool(inside.any())
+    assert bool((ds.whipple_real.max("mode")[inside] < 0).all())
+    assert bool((ds.robi_real.max("mode") > 0).all())  # ROBI never self-stabilises
+    assert "Kelvin–Tait–Chetaev" in ds.attrs["explanation"]
