@@ -17,32 +17,31 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from robi import load
-from robi.control import Plant, lqr, simulate_controlled
+from robi.control import lqr
 from robi.inputs import compile_inputs
 from robi.integrate import rk
+from robi.models import model_of
+from robi.protocol import BicycleModel
+from robi.simulation import simulate_controlled
 from timing import median_time
 
 T_END, PERIOD, TOL = 10.0, 0.002, 1e-8
 SPEED = {"robi": 5.0, "whipple": 2.5}
 
 
-def _python_loop(plant: Plant, K: np.ndarray, speed: float) -> np.ndarray:
+def _python_loop(plant: BicycleModel, K: np.ndarray, speed: float) -> np.ndarray:
     prog = compile_inputs([0.0, 0.0, 0.0])
     args = prog.args.copy()
     ptuple = (prog.ops, args, prog.starts, prog.pool)
     y = plant.initial_state(speed, math.radians(10.0), 0.0, 0.0, 0.0)
-    sense, _ = plant.sense
+    sense, _ = plant.sensors
     N = y.size
-    work = rk.make_work(N // 2) if plant.model == "robi" else None
-    if plant.model == "whipple":
-        from robi.whipple.nonlinear import make_workspace
-
-        work = make_workspace()
-    zeros, tau, stack = np.zeros(N // 2), np.zeros(3), np.zeros(64)
+    dynamics = plant.dynamics
+    work, tau, stack = rk.workspace(dynamics), np.zeros(3), np.zeros(64)
     out = np.zeros((1, N))
 
     def f(t, yy):
-        rk.rhs_into(t, yy, out, 0, plant.dynamics, *ptuple, work, zeros, tau, stack)
+        rk.rhs_into(t, yy, out, 0, dynamics, *ptuple, work, tau, stack)
         return out[0].copy()
 
     integral = 0.0
@@ -61,15 +60,14 @@ def main() -> None:
     bike = load("robi-components")
     print(f"closed-loop 10 s runs, LQR sampled every {PERIOD * 1e3:g} ms, from 10° of lean")
     for model in ("robi", "whipple"):
-        plant = Plant(bike, model)
+        plant = model_of(bike, model)
         v = SPEED[model]
         ctrl = lqr(plant, v)
         t_ours, ds = median_time(lambda plant=plant, ctrl=ctrl, v=v: simulate_controlled(
-            plant, ctrl, T_END, v, lean0=math.radians(10.0), rtol=TOL, atol=TOL,
-            as_arrays=True), 5)
+            plant, ctrl, T_END, v, lean0=math.radians(10.0), rtol=TOL, atol=TOL), 5)
         t_peer, y_peer = median_time(lambda plant=plant, ctrl=ctrl, v=v: _python_loop(
             plant, ctrl.gains[0], v), 1)
-        lean_index = plant.sense[0][0]
+        lean_index = plant.sensors[0][0]
         diff = abs(float(ds["lean"][-1]) - float(y_peer[lean_index]))
         print(f"  {model:8s} compiled loop {t_ours * 1e3:8.1f} ms   Python loop + solve_ivp "
               f"{t_peer * 1e3:8.0f} ms   ratio {t_peer / t_ours:5.0f}x   final lean differs by "

@@ -26,9 +26,9 @@ from scipy.integrate import solve_ivp
 
 import robi
 from robi.arm.pinocchio_bridge import to_pinocchio
-from robi.arm.simulate import _output_times
 from robi.inputs import compile_inputs
 from robi.integrate import rk
+from robi.integrate._common import output_times
 from timing import median_time
 
 T_END, OMEGA0, TOL = 10.0, 60.0, 1e-9
@@ -44,20 +44,29 @@ fall.terminal, fall.direction = True, 1
 
 def main() -> None:
     model = robi.RobiModel(robi.load("thesis-2006"))
-    tab = rk.TABLEAUX["DOP853"]
     prog = compile_inputs(None)
-    ptuple = (prog.ops, prog.args, prog.starts, prog.pool)
-    times = _output_times(T_END, None, 0.01)
+    times = output_times(T_END, None, 0.01)
 
     def fast_integrate():
         return rk.integrate(
             Y0, 0.0, T_END, times, TOL, TOL, np.inf, 0.0, np.array([np.pi / 2]),
-            np.array([0]), tab.kind, tab.n_stages,
-            tab.error_order, tab.A, tab.B, tab.C, tab.E, tab.E3, tab.P, model.kernel.dynamics,
-            ptuple, 10**7)
+            np.array([0]), rk.TABLEAUX["DOP853"], model.dynamics, prog.arrays, 10**7)
 
     def fast_simulate():
-        return robi.simulate(model, T_END, OMEGA0, method="DOP853", rtol=TOL, atol=TOL)
+        """What a user of the thesis run reads: status, fall time, lean and steer."""
+        run = robi.simulate(model, T_END, OMEGA0, method="DOP853", rtol=TOL, atol=TOL)
+        run.attrs["status"], run.attrs["t_event"], run.lean, run.steer  # noqa: B018
+        return run
+
+    def every_output():
+        """The run with every output of spec §3 computed (joint terms, energies)."""
+        run = robi.simulate(model, T_END, OMEGA0, method="DOP853", rtol=TOL, atol=TOL)
+        run.variables  # noqa: B018
+        return run
+
+    def as_dataset():
+        return robi.simulate(model, T_END, OMEGA0, method="DOP853", rtol=TOL,
+                             atol=TOL).to_dataset()
 
     zero = np.zeros(3)
 
@@ -81,6 +90,8 @@ def main() -> None:
 
     t_int, r_int = median_time(fast_integrate, 51)
     t_sim, ds = median_time(fast_simulate, 31)
+    t_all, _ = median_time(every_output, 31)
+    t_ds, _ = median_time(as_dataset, 11)
     t_pin, sol_pin = median_time(pinocchio_aba, 5)
     t_ref, sol_ref = median_time(reference, 1)
     # the contenders compute the same trajectory
@@ -90,12 +101,15 @@ def main() -> None:
     print(f"10 s trajectory, thesis-2006, ω0 = {OMEGA0:g} rad/s, DOP853, rtol = atol = {TOL:g};"
           f" falls at t = {ds.attrs['t_event']:.4f} s ({ds.attrs['nfev']} RHS evaluations)")
     print(f"  (a) robi fast path, integration        {t_int * 1e3:9.3f} ms  (median of 51)")
-    print(f"  (a) robi.simulate incl. Dataset         {t_sim * 1e3:9.3f} ms  (median of 31)")
+    print(f"  (a) robi.simulate, lean/steer/status   {t_sim * 1e3:9.3f} ms  (median of 31)")
+    print(f"  (a) robi.simulate, every output        {t_all * 1e3:9.3f} ms  (median of 31)")
+    print(f"  (a) robi.simulate, as xarray Dataset   {t_ds * 1e3:9.3f} ms  (median of 11)")
     print(f"  (b) textbook L-E + solve_ivp            {t_ref * 1e3:9.1f} ms  "
           f"({sol_ref.nfev} evals)")
     print(f"  (c) Pinocchio ABA + solve_ivp           {t_pin * 1e3:9.1f} ms  "
           f"({sol_pin.nfev} evals)")
-    print(f"  ratio (c)/(a): {t_pin / t_int:7.1f}x  integration, {t_pin / t_sim:6.1f}x  simulate")
+    print(f"  ratio (c)/(a): {t_pin / t_int:7.1f}x  integration, {t_pin / t_sim:6.1f}x  simulate, "
+          f"{t_pin / t_all:6.1f}x  every output, {t_pin / t_ds:6.1f}x  Dataset")
     print(f"  ratio (b)/(a): {t_ref / t_int:7.0f}x  integration, {t_ref / t_sim:6.0f}x  simulate")
 
     exe = shutil.which("robi") or str(Path(sys.executable).with_name("robi"))

@@ -95,22 +95,20 @@ def main() -> None:
     y = np.array([q[0], q[1], q[2], q[3], q[5], q[6], q[7], u[3], u[5], u[6]])
     prog = compile_inputs(None)
     ptuple = (prog.ops, prog.args, prog.starts, prog.pool)
-    dyn = (bike.P, bike.nominal_pitch)
+    dyn = bike.dynamics
     n = 200_000
     t_loop, _ = median_time(lambda: _loop(y, dyn, ptuple, n), 5)
     t_api, _ = median_time(lambda: bike.accelerations(q, u), 2000)
-    tab = rk.TABLEAUX["DOP853"]
     t_eval = np.linspace(0.0, T_END, 1001)
 
     def integrate():
         return rk.integrate(
             y, 0.0, T_END, t_eval, TOL, TOL, np.inf, 0.0, np.array([1.0, 1.4]),
-            np.array([3, 5]), tab.kind, tab.n_stages, tab.error_order, tab.A, tab.B, tab.C,
-            tab.E, tab.E3, tab.P, dyn, ptuple, 10_000_000)
+            np.array([3, 5]), rk.TABLEAUX["DOP853"], dyn, ptuple, 10_000_000)
 
     t_int, res = median_time(integrate, 21)
     t_sim, _ = median_time(lambda: simulate_whipple(bike, T_END, SPEED, roll0=ROLL0,
-                                                    steer_rate0=0.3, as_arrays=True), 11)
+                                                    steer_rate0=0.3), 11)
     print(f"nonlinear Whipple bicycle (benchmark parameters, {SPEED} m/s)")
     print(f"  robi RHS, compiled loop          {t_loop / n * 1e6:8.3f} µs per evaluation")
     print(f"  robi accelerations() from Python {t_api * 1e6:8.3f} µs per call")

@@ -50,11 +50,11 @@ def test_compiled_sources_are_found_in_every_subpackage():
 
 
 def test_kernels_that_inline_others_are_cached_under_the_key():
-    from robi.control import controller as control
+    from robi.integrate import sampled
     from robi.study import sweep
     from robi.whipple import nonlinear
 
-    for dispatcher in (rk.integrate, control._closed_loop, sweep._batch,
+    for dispatcher in (rk.integrate, sampled.closed_loop, sweep._batch,
                        nonlinear.whipple_rhs_into):
         assert dispatcher._cache._cache_path.startswith(_jit.CACHE_DIR), dispatcher
 

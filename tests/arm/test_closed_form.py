@@ -40,7 +40,7 @@ def test_closed_form_matches_rnea_crba_and_lagrange_euler(rng):
 
 def test_model_uses_the_closed_form_kernel(model):
     assert model.kernel.closed_form.size == len(_kernel.PARAMETERS)
-    assert model.kernel.dynamics is model.kernel.closed_form
+    assert model.dynamics.P is model.kernel.closed_form
 
 
 def test_other_chains_are_refused(rng):

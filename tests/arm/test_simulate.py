@@ -21,17 +21,17 @@ def _sign_changes(x: np.ndarray) -> int:
 def test_energy_is_conserved_without_torques(model):
     ds = robi.simulate(model, 10.0, 100.0, method="DOP853", rtol=1e-12, atol=1e-12)
     assert ds.attrs["status"] == 0 and float(ds.time[-1]) == 10.0
-    E = ds.total_energy.values
+    E = ds.total_energy
     assert np.max(np.abs(E - E[0])) / abs(E[0]) <= 1e-9
     # and it is not trivially constant: energy flows between K and P, six orders above the drift
-    assert np.ptp(ds.potential_energy_total.values) > 0.1
+    assert np.ptp(ds.potential_energy_total) > 0.1
 
 
 def test_energy_is_conserved_through_a_fall(model):
     ds = robi.simulate(model, 10.0, 100.0, lean0=0.02, method="DOP853", rtol=1e-12, atol=1e-12)
     assert ds.attrs["status"] == 1
-    E = ds.total_energy.values
-    assert np.ptp(ds.potential_energy_total.values) > 150.0  # it fell: PE became KE
+    E = ds.total_energy
+    assert np.ptp(ds.potential_energy_total) > 150.0  # it fell: PE became KE
     assert np.max(np.abs(E - E[0])) / abs(E[0]) <= 1e-9
 
 
@@ -43,9 +43,9 @@ def test_work_energy_theorem_with_torques(model, method):
     ds = robi.simulate(model, 3.0, 60.0, lean0=0.005, torques=torques, method=method,
                        rtol=1e-11, atol=1e-11, output_dt=5e-4)
     assert ds.attrs["status"] == 0
-    power = (ds.torque.values * ds[["lean_rate", "steer_rate", "wheel_rate"]].to_array().values.T
+    power = (ds.torque * np.column_stack([ds.lean_rate, ds.steer_rate, ds.wheel_rate])
              ).sum(axis=1)
-    work = simpson(power, x=ds.time.values)
+    work = simpson(power, x=ds.time)
     dE = float(ds.total_energy[-1] - ds.total_energy[0])
     assert abs(work) > 1.0  # the torques do real work
     assert dE == pytest.approx(work, rel=1e-6)
@@ -63,7 +63,7 @@ def test_falls_as_in_the_spec_reproduction(model, omega0, fall_time, sign_change
     assert ds.attrs["status"] == 1
     assert ds.attrs["t_event"] == pytest.approx(fall_time, abs=0.006)
     assert abs(float(ds.lean[-1])) == pytest.approx(1.2, abs=1e-9)
-    assert _sign_changes(ds.lean_rate.values) == sign_changes
+    assert _sign_changes(ds.lean_rate) == sign_changes
     assert float(ds.wheel_rate[-1]) == pytest.approx(omega_end, abs=0.06)
 
 
@@ -71,14 +71,14 @@ def test_falls_as_in_the_spec_reproduction(model, omega0, fall_time, sign_change
 def test_slow_runs_fall_without_oscillating(model, omega0):
     ds = robi.simulate(model, 20.0, omega0)
     assert ds.attrs["status"] == 1
-    assert _sign_changes(ds.lean_rate.values[1:]) == 0
+    assert _sign_changes(ds.lean_rate[1:]) == 0
 
 
 @pytest.mark.parametrize("omega0", [40, 60])
 def test_fast_runs_oscillate_before_falling(model, omega0):
     ds = robi.simulate(model, 20.0, omega0)
     assert ds.attrs["status"] == 1
-    assert _sign_changes(ds.lean_rate.values) >= 3
+    assert _sign_changes(ds.lean_rate) >= 3
 
 
 def test_all_methods_and_engines_agree(model):
@@ -114,10 +114,10 @@ def test_dataset_holds_every_output_with_units(model):
                  "inertial", "gravity", "coriolis", "kinetic_energy", "potential_energy",
                  "kinetic_energy_total", "potential_energy_total", "total_energy"]:
         assert name in ds, name
-        assert ds[name].attrs["units"] and ds[name].attrs["long_name"]
-    assert ds.time.attrs["units"] == "s"
+        assert ds.units(name) and ds.variables[name][2]["long_name"]
+    assert ds.units("time") == "s"
     np.testing.assert_allclose(ds.speed, 0.355 * ds.wheel_rate)
-    np.testing.assert_array_equal(ds.torque.sel(joint="lean"), 0.5)
+    np.testing.assert_array_equal(ds.torque[:, list(ds.joint).index("lean")], 0.5)
     for key in ["bicycle_toml", "method", "rtol", "atol", "robi_version", "status", "message"]:
         assert key in ds.attrs
     assert robi.Bicycle.from_toml(ds.attrs["bicycle_toml"]) == model.bicycle
@@ -142,12 +142,12 @@ def test_fall_event_ends_the_run_at_the_fall_angle(model):
     assert ds.attrs["status"] == 1 and "fell" in ds.attrs["message"]
     assert abs(float(ds.lean[-1])) == pytest.approx(math.radians(45), abs=1e-9)
     assert float(ds.time[-1]) == pytest.approx(ds.attrs["t_event"])
-    assert np.all(np.abs(ds.lean.values[:-1]) < math.radians(45))
+    assert np.all(np.abs(ds.lean[:-1]) < math.radians(45))
 
 
 def test_initial_conditions_are_the_first_sample(model):
     ds = robi.simulate(model, 0.5, 25.0, lean0=0.1, steer0=-0.2, lean_rate0=0.3, steer_rate0=0.4)
-    first = ds.isel(time=0)
+    first = ds.to_dataset().isel(time=0)
     assert (float(first.lean), float(first.steer), float(first.lean_rate),
             float(first.steer_rate), float(first.wheel_rate)) == (0.1, -0.2, 0.3, 0.4, 25.0)
 
@@ -156,7 +156,7 @@ def test_netcdf_and_csv_round_trip(model, tmp_path):
     ds = robi.simulate(model, 1.0, 40.0, torques={"steer": "step:time=0.5,value=0.2"})
     robi.to_netcdf(ds, tmp_path / "run.nc")
     back = xr.open_dataset(tmp_path / "run.nc", engine="h5netcdf")
-    xr.testing.assert_allclose(back.load(), ds)
+    xr.testing.assert_allclose(back.load(), ds.to_dataset())
     assert back.lean.attrs["units"] == "rad"
     robi.to_csv(ds, tmp_path / "run.csv")
     header = (tmp_path / "run.csv").read_text().splitlines()[0].split(",")
@@ -218,9 +218,9 @@ def test_dense_output_and_fall_time_equal_scipys(model, method):
     assert ds.attrs["status"] == sol.status == 1
     assert ds.attrs["t_event"] == pytest.approx(sol.t_events[0][0], abs=1e-9)
     n = sol.t.size
-    np.testing.assert_allclose(ds.time.values[:n], sol.t)
-    np.testing.assert_allclose(ds.lean.values[:n], sol.y[0], atol=1e-10)
-    np.testing.assert_allclose(ds.steer_rate.values[:n], sol.y[4], atol=1e-9)
+    np.testing.assert_allclose(ds.time[:n], sol.t)
+    np.testing.assert_allclose(ds.lean[:n], sol.y[0], atol=1e-10)
+    np.testing.assert_allclose(ds.steer_rate[:n], sol.y[4], atol=1e-9)
 
 
 def test_too_many_steps_fail_the_run(model):
@@ -228,15 +228,20 @@ def test_too_many_steps_fail_the_run(model):
     assert ds.attrs["status"] == -1
 
 
-def test_run_data_and_dataset_write_the_same_files(model, tmp_path):
-    arrays = robi.simulate(model, 1.0, 40.0, torques={"lean": 0.2}, as_arrays=True)
+def test_a_run_and_its_dataset_write_the_same_files(model, tmp_path):
+    arrays = robi.simulate(model, 1.0, 40.0, torques={"lean": 0.2})
     ds = arrays.to_dataset()
-    xr.testing.assert_identical(ds, robi.simulate(model, 1.0, 40.0, torques={"lean": 0.2}))
+    xr.testing.assert_identical(ds, robi.simulate(model, 1.0, 40.0,
+                                                  torques={"lean": 0.2}).to_dataset())
     robi.to_netcdf(arrays, tmp_path / "a.nc")
     robi.to_netcdf(ds, tmp_path / "b.nc")
     a = xr.open_dataset(tmp_path / "a.nc", engine="h5netcdf").load()
     b = xr.open_dataset(tmp_path / "b.nc", engine="h5netcdf").load()
     xr.testing.assert_identical(a, b)
+    back = robi.read_netcdf(tmp_path / "a.nc")  # without xarray
+    assert set(back.variables) == set(arrays.variables) and set(back.attrs) == set(a.attrs)
+    assert back.attrs["bicycle_toml"] == arrays.attrs["bicycle_toml"]
+    np.testing.assert_array_equal(back.coriolis, arrays.coriolis)
     robi.to_csv(arrays, tmp_path / "a.csv")
     robi.to_csv(ds, tmp_path / "b.csv")
     assert (tmp_path / "a.csv").read_text() == (tmp_path / "b.csv").read_text()
@@ -246,14 +251,14 @@ def test_progress_reports_and_cancels():
     from robi import RobiModel, load, simulate
 
     model = RobiModel(load("thesis-2006"))
-    whole = simulate(model, 10.0, 60.0, method="DOP853", rtol=1e-10, atol=1e-10, as_arrays=True)
+    whole = simulate(model, 10.0, 60.0, method="DOP853", rtol=1e-10, atol=1e-10)
     seen: list[float] = []
     pieces = simulate(model, 10.0, 60.0, method="DOP853", rtol=1e-10, atol=1e-10,
-                      as_arrays=True, progress=seen.append)
+                      progress=seen.append)
     assert seen == sorted(seen) and 0 < seen[0] < seen[-1] < whole.attrs["t_event"]
     assert np.array_equal(pieces["time"][:-1], whole["time"][:-1])
     assert pieces.attrs["t_event"] == pytest.approx(whole.attrs["t_event"], abs=1e-7)
     assert np.max(np.abs(pieces["lean"][:-1] - whole["lean"][:-1])) < 1e-7
-    cancelled = simulate(model, 10.0, 60.0, as_arrays=True, progress=lambda t: t < 2.0)
+    cancelled = simulate(model, 10.0, 60.0, progress=lambda t: t < 2.0)
     assert cancelled.attrs["status"] == -2 and cancelled.attrs["message"] == "Cancelled."
     assert cancelled["time"][-1] == pytest.approx(2.0)

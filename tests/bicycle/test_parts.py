@@ -96,7 +96,7 @@ def test_rider_sits_on_the_saddle(built):
 def test_a_ridden_component_bicycle_simulates_and_conserves_energy(built):
     model = robi.RobiModel(built.with_rider())
     ds = robi.simulate(model, 3.0, 60.0, method="DOP853", rtol=1e-11, atol=1e-11)
-    E = ds.total_energy.values
+    E = ds.total_energy
     assert np.max(np.abs(E - E[0])) / E[0] < 1e-9
 
 

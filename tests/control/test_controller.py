@@ -9,15 +9,9 @@ import numpy as np
 import pytest
 
 from robi import load
-from robi.control import (
-    Controller,
-    Plant,
-    closed_loop_eigenvalues,
-    gain_scheduled,
-    lqr,
-    pid,
-    simulate_controlled,
-)
+from robi.control import Controller, closed_loop_eigenvalues, gain_scheduled, lqr, pid
+from robi.models import model_of
+from robi.simulation import simulate_controlled
 
 TEN_DEG = math.radians(10.0)
 HALF_DEG = math.radians(0.5)
@@ -31,9 +25,9 @@ def bike():
 @pytest.mark.parametrize("model, rider", [("robi", False), ("robi", True), ("whipple", False),
                                           ("whipple", True)])
 def test_lqr_closed_loop_eigenvalues_are_stable_at_the_design_speed(bike, model, rider):
-    plant = Plant(bike.with_rider(mass=50.5) if rider else bike, model)
+    plant = model_of(bike.with_rider(mass=50.5) if rider else bike, model)
     speed = 2.5
-    A, _ = plant.linear(speed)
+    A, _ = plant.linearise(speed)
     assert np.linalg.eigvals(A).real.max() > 0  # unstable without control
     ev = closed_loop_eigenvalues(plant, lqr(plant, speed), speed)
     assert ev.real.max() < -0.1
@@ -47,67 +41,61 @@ def _recovers(ds) -> bool:
 @pytest.mark.parametrize("model, speeds", [("robi", (2.0, 5.0, 8.0)),
                                            ("whipple", (1.5, 2.5, 3.0))])
 def test_from_ten_degrees_it_returns_within_half_a_degree_in_five_seconds(bike, model, speeds):
-    plant = Plant(bike, model)
+    plant = model_of(bike, model)
     for v in speeds:
-        controlled = simulate_controlled(plant, lqr(plant, v), 6.0, v, lean0=TEN_DEG,
-                                         as_arrays=True)
+        controlled = simulate_controlled(plant, lqr(plant, v), 6.0, v, lean0=TEN_DEG)
         assert _recovers(controlled), (model, v)
-        off = simulate_controlled(plant, None, 6.0, v, lean0=TEN_DEG, as_arrays=True)
+        off = simulate_controlled(plant, None, 6.0, v, lean0=TEN_DEG)
         assert off.attrs["status"] in (1, 2), (model, v)  # the same start falls
 
 
 def test_saturation_and_rate_limits_hold_at_every_sample(bike):
-    plant = Plant(bike, "whipple")
+    plant = model_of(bike, "whipple")
     ctrl = lqr(plant, 2.5).with_limits(limits=(1e9, 8.0, 1e9), rate_limits=(1e9, 200.0, 1e9))
-    ds = simulate_controlled(plant, ctrl, 6.0, 2.5, lean0=TEN_DEG, output_dt=ctrl.period,
-                             as_arrays=True)
+    ds = simulate_controlled(plant, ctrl, 6.0, 2.5, lean0=TEN_DEG, output_dt=ctrl.period)
     u = np.asarray(ds["control_torque"])[:, 1]
     assert np.max(np.abs(u)) <= 8.0 + 1e-12
     assert np.max(np.abs(u)) == pytest.approx(8.0)  # it did saturate
     assert np.max(np.abs(np.diff(u))) <= 200.0 * ctrl.period + 1e-9
     assert _recovers(ds)
-    unlimited = simulate_controlled(plant, lqr(plant, 2.5), 1.0, 2.5, lean0=TEN_DEG,
-                                    as_arrays=True)
+    unlimited = simulate_controlled(plant, lqr(plant, 2.5), 1.0, 2.5, lean0=TEN_DEG)
     assert np.max(np.abs(np.asarray(unlimited["control_torque"])[:, 1])) > 8.0
 
 
 def test_pid_steer_into_the_fall_and_lean_torque_pd(bike):
-    whipple = Plant(bike, "whipple")
+    whipple = model_of(bike, "whipple")
     # steer into the fall: positive lean (right) → steer right, i.e. positive steer torque
     ctrl = pid(kp=40.0, kd=20.0, actuator="steer")
-    ds = simulate_controlled(whipple, ctrl, 6.0, 2.5, lean0=TEN_DEG, as_arrays=True)
+    ds = simulate_controlled(whipple, ctrl, 6.0, 2.5, lean0=TEN_DEG)
     assert _recovers(ds)
-    wrong = simulate_controlled(whipple, pid(kp=-40.0, kd=-20.0), 6.0, 2.5, lean0=TEN_DEG,
-                                as_arrays=True)
+    wrong = simulate_controlled(whipple, pid(kp=-40.0, kd=-20.0), 6.0, 2.5, lean0=TEN_DEG)
     assert wrong.attrs["status"] in (1, 2)
-    robi = Plant(bike, "robi")
+    robi = model_of(bike, "robi")
     ds = simulate_controlled(robi, pid(kp=-2000.0, kd=-300.0, ki=-3000.0, actuator="lean"),
-                             6.0, 5.0, lean0=TEN_DEG, as_arrays=True)
+                             6.0, 5.0, lean0=TEN_DEG)
     assert _recovers(ds)
 
 
 def test_gain_schedule_covers_a_speed_range(bike):
-    plant = Plant(bike, "whipple")
+    plant = model_of(bike, "whipple")
     ctrl = gain_scheduled(plant, [1.0, 2.0, 3.0, 4.0, 6.0])
     assert ctrl.gain_at(2.5) == pytest.approx(0.5 * (ctrl.gains[1] + ctrl.gains[2]))
     for v in (1.2, 2.7, 5.0):
         assert closed_loop_eigenvalues(plant, ctrl, v).real.max() < 0, v
-        assert _recovers(simulate_controlled(plant, ctrl, 6.0, v, lean0=TEN_DEG,
-                                             as_arrays=True)), v
+        assert _recovers(simulate_controlled(plant, ctrl, 6.0, v, lean0=TEN_DEG)), v
 
 
 def test_speed_hold(bike):
-    plant = Plant(bike, "whipple")
+    plant = model_of(bike, "whipple")
     ctrl = lqr(plant, 4.0).with_speed_hold(5.0, kp=20.0, ki=10.0)
-    ds = simulate_controlled(plant, ctrl, 10.0, 4.0, lean0=0.02, as_arrays=True)
+    ds = simulate_controlled(plant, ctrl, 10.0, 4.0, lean0=0.02)
     assert ds["speed"][-1] == pytest.approx(5.0, rel=0.01)
-    assert np.min(np.asarray(ds["control_torque"])[:, 2]) < -1.0  # the drive pushed forward
-    robi = Plant(bike, "robi")
+    assert np.max(np.asarray(ds["control_torque"])[:, 2]) > 1.0  # the drive pushed forward
+    robi = model_of(bike, "robi")
     hold = lqr(robi, 5.0).with_speed_hold(5.0, kp=5.0, ki=5.0)
     brake = {"wheel": -0.3}
-    held = simulate_controlled(robi, hold, 10.0, 5.0, disturbances=brake, as_arrays=True)
-    free = simulate_controlled(robi, lqr(robi, 5.0), 10.0, 5.0, disturbances=brake,
-                               as_arrays=True)
+    held = simulate_controlled(robi, hold, 10.0, 5.0, disturbances=brake)
+    free = simulate_controlled(robi, lqr(robi, 5.0), 10.0, 5.0, disturbances=brake)
     assert held["speed"][-1] == pytest.approx(5.0, rel=0.01)
     assert free["speed"][-1] < 4.5  # the brake slows it without the hold
 
@@ -119,9 +107,8 @@ def test_a_lateral_push_and_a_steer_kick_are_recovered(bike):
                                                      "start=1",
                                              "steer": "pulse:amplitude=5,period=100,width=0.1,"
                                                       "start=3"})):
-        plant = Plant(bike, model)
-        ds = simulate_controlled(plant, lqr(plant, v), 9.0, v, disturbances=dist,
-                                 as_arrays=True)
+        plant = model_of(bike, model)
+        ds = simulate_controlled(plant, lqr(plant, v), 9.0, v, disturbances=dist)
         lean = np.abs(np.asarray(ds["lean"]))
         t = np.asarray(ds["time"])
         assert lean[(t > 1) & (t < 3)].max() > math.radians(1.0)  # the push did push
@@ -131,37 +118,32 @@ def test_a_lateral_push_and_a_steer_kick_are_recovered(bike):
 
 
 def test_sensor_noise_is_seeded_and_delay_is_tolerated(bike):
-    plant = Plant(bike, "whipple")
+    plant = model_of(bike, "whipple")
     base = lqr(plant, 2.5)
     a = simulate_controlled(plant, base.with_sensors((1e-3, 1e-3, 1e-2, 1e-2, 0.0), delay=5,
-                                                     seed=1), 6.0, 2.5, lean0=TEN_DEG,
-                            as_arrays=True)
+                                                     seed=1), 6.0, 2.5, lean0=TEN_DEG)
     b = simulate_controlled(plant, base.with_sensors((1e-3, 1e-3, 1e-2, 1e-2, 0.0), delay=5,
-                                                     seed=1), 6.0, 2.5, lean0=TEN_DEG,
-                            as_arrays=True)
+                                                     seed=1), 6.0, 2.5, lean0=TEN_DEG)
     c = simulate_controlled(plant, base.with_sensors((1e-3, 1e-3, 1e-2, 1e-2, 0.0), delay=5,
-                                                     seed=2), 6.0, 2.5, lean0=TEN_DEG,
-                            as_arrays=True)
+                                                     seed=2), 6.0, 2.5, lean0=TEN_DEG)
     assert np.array_equal(a["lean"], b["lean"]) and not np.array_equal(a["lean"], c["lean"])
     assert _recovers(a)
-    late = simulate_controlled(plant, base.with_sensors(delay=150), 6.0, 2.5, lean0=TEN_DEG,
-                               as_arrays=True)
+    late = simulate_controlled(plant, base.with_sensors(delay=150), 6.0, 2.5, lean0=TEN_DEG)
     assert not _recovers(late)  # 0.3 s of delay is too much: the delay is real
 
 
 def test_a_step_in_the_rider_position(bike):
     rider = bike.with_rider(mass=50.5)
-    plant = Plant(rider, "robi")
+    plant = model_of(rider, "robi")
     ctrl = lqr(plant, 5.0)
-    still = simulate_controlled(plant, ctrl, 6.0, 5.0, as_arrays=True)
-    moved = simulate_controlled(plant, ctrl, 6.0, 5.0, rider_shift=(1.0, (0.0, 0.05, 0.0)),
-                                as_arrays=True)
+    still = simulate_controlled(plant, ctrl, 6.0, 5.0)
+    moved = simulate_controlled(plant, ctrl, 6.0, 5.0, rider_shift=(1.0, (0.0, 0.05, 0.0)))
     t = np.asarray(moved["time"])
     dev = np.abs(np.asarray(moved["lean"]) - np.asarray(still["lean"]))
     assert dev[t < 1.0].max() < 1e-12 and dev[(t > 1) & (t < 3)].max() > 1e-4
     assert moved.attrs["status"] == 0 and abs(moved["lean"][-1]) < HALF_DEG  # the integral
     with pytest.raises(Exception, match="no rider"):
-        simulate_controlled(Plant(bike, "robi"), ctrl, 1.0, 5.0, rider_shift=(0.5, (0, 0.1, 0)))
+        simulate_controlled(model_of(bike, "robi"), ctrl, 1.0, 5.0, rider_shift=(0.5, (0, 0.1, 0)))
 
 
 def test_bad_controllers_are_refused_by_name():
@@ -216,26 +198,24 @@ def test_control_cli(tmp_path):
 
 def test_controllers_plug_into_both_simulations(bike):
     from robi import RobiModel, simulate
-    from robi.whipple.nonlinear import WhippleBicycle
+    from robi.whipple.model import WhippleModel
     from robi.whipple.simulate import simulate_whipple
 
     model = RobiModel(bike)
-    ctrl = lqr(Plant(bike, "robi"), 5.0)
+    ctrl = lqr(model_of(bike, "robi"), 5.0)
     ds = simulate(model, 6.0, 5.0 / model.wheel_radius, lean0=TEN_DEG, controller=ctrl,
-                  torques={"steer": 0.0}, as_arrays=True)
+                  torques={"steer": 0.0})
     assert _recovers(ds)
-    whipple = WhippleBicycle()  # the benchmark bicycle, from its parameters
-    plant = Plant(None, "whipple", whipple_model=whipple)
-    ds = simulate_whipple(whipple, 6.0, 3.0, roll0=TEN_DEG, controller=lqr(plant, 3.0),
-                          torques={"roll": "pulse:amplitude=20,period=100,width=0.1,start=1"},
-                          as_arrays=True)
+    whipple = WhippleModel()  # the benchmark bicycle, from its parameters
+    ds = simulate_whipple(whipple, 6.0, 3.0, roll0=TEN_DEG, controller=lqr(whipple, 3.0),
+                          torques={"roll": "pulse:amplitude=20,period=100,width=0.1,start=1"})
     assert _recovers(ds)
-    assert simulate_whipple(whipple, 6.0, 3.0, roll0=TEN_DEG, as_arrays=True).attrs[
+    assert simulate_whipple(whipple, 6.0, 3.0, roll0=TEN_DEG).attrs[
         "status"] in (1, 2)
 
 
 def test_progress_and_cancel_of_a_controlled_run(bike):
-    plant = Plant(bike, "whipple")
+    plant = model_of(bike, "whipple")
     seen: list[float] = []
 
     def progress(t: float) -> bool:
@@ -243,7 +223,7 @@ def test_progress_and_cancel_of_a_controlled_run(bike):
         return len(seen) < 3  # cancel at the third report
 
     ds = simulate_controlled(plant, lqr(plant, 2.5).with_sensors(delay=1), 100.0, 2.5,
-                             lean0=0.1, progress=progress, as_arrays=True)
+                             lean0=0.1, progress=progress)
     assert ds.attrs["status"] == -2 and ds.attrs["message"] == "Cancelled.", ds.attrs
     assert len(seen) == 3 and seen == sorted(seen), seen
     assert seen[-1] <= ds["time"][-1] < 100.0, (ds["time"][-1], seen)

@@ -65,11 +65,11 @@ def test_fit_coefficient_recovers_each_form(kind, params):
 def test_fitting_a_full_run(model, omega0):
     ds = robi.simulate(model, 30.0, omega0, method="DOP853", rtol=1e-10, atol=1e-12,
                        output_dt=0.005)
-    keep = np.abs(ds.lean.values) < 0.2
+    keep = np.abs(ds.lean) < 0.2
     b, w = growth_rate_and_frequency(lean_steer_eigenvalues(model, omega0))
-    f = fit_run(ds.time.values[keep], ds.lean.values[keep], b0=b[0], omega0=w[0])
+    f = fit_run(ds.time[keep], ds.lean[keep], b0=b[0], omega0=w[0])
     assert f["omega"] == pytest.approx(w[0], rel=0.02)  # the oscillation is the linear one
-    assert f["rmse"] < 0.05 * np.max(np.abs(ds.lean.values[keep]))
+    assert f["rmse"] < 0.05 * np.max(np.abs(ds.lean[keep]))
 
 
 def test_bad_coefficient_functions_are_refused():

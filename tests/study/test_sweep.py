@@ -24,7 +24,7 @@ def test_batch_agrees_with_single_runs(model):
         if ds.attrs["status"] == 1:
             assert row[cols.index("time_to_fall")] == pytest.approx(ds.attrs["t_event"],
                                                                     rel=1e-12)
-        lr = ds.lean_rate.values
+        lr = ds.lean_rate
         s = np.sign(lr[np.abs(lr) > 1e-12])
         assert row[cols.index("sign_changes")] == np.sum(s[1:] != s[:-1])
         assert row[cols.index("final_wheel_rate")] == pytest.approx(float(ds.wheel_rate[-1]))
@@ -85,7 +85,7 @@ def test_series_stream_to_disk(bicycle, tmp_path):
                         atol=1e-9, output_dt=0.01)
     row = int(np.argmax(series.initial_state.values[:, 5] == 60.0))
     np.testing.assert_allclose(series.lean.values[row, : len(one.time) - 1],
-                               one.lean.values[:-1], atol=1e-12)
+                               one.lean[:-1], atol=1e-12)
     assert np.isnan(series.lean.values[0, -1])  # 20 rad/s fell before 5 s: NaN after
     assert ds.attrs["chunks"] == 2
 

@@ -61,8 +61,7 @@ def test_accelerations_check_their_arguments(bike):
 
 @pytest.mark.parametrize("speed, roll0", [(5.0, 0.05), (3.0, 0.02), (1.5, 0.05)])
 def test_energy_is_conserved_without_inputs(bike, speed, roll0):
-    ds = simulate_whipple(bike, 10.0, speed, roll0=roll0, rtol=1e-11, atol=1e-11,
-                          as_arrays=True)
+    ds = simulate_whipple(bike, 10.0, speed, roll0=roll0, rtol=1e-11, atol=1e-11)
     energy = ds["total_energy"]
     assert np.ptp(energy) / abs(energy[0]) < 1e-9
     assert ds.attrs["status"] in (0, 1, 2)  # ran on, fell, or turned the fork to its limit
@@ -76,7 +75,7 @@ def test_work_energy_with_torques(bike):
     torques = {"roll": "0.5*sin(3*t)", "steer": "0.3*cos(2*t) - 2*steer_rate",
                "drive": "1 + tanh(5*(t - 1))"}
     ds = simulate_whipple(bike, 4.0, 4.5, roll0=0.02, torques=torques, rtol=1e-11, atol=1e-11,
-                          output_dt=1e-3, as_arrays=True)
+                          output_dt=1e-3)
     assert ds.attrs["status"] == 0
     T = ds["torque"]
     power = T[:, 0] * ds["lean_rate"] + T[:, 1] * ds["steer_rate"] + T[:, 2] * ds[
@@ -131,16 +130,17 @@ def test_rolling_without_slip_by_independent_kinematics(bike):
     are at rest, the front contact is on the ground, the pitch residual is below 1e-10."""
     torques = {"roll": "0.4*sin(2*t)", "steer": "0.2*sin(5*t)", "drive": 1.0}
     ds = simulate_whipple(bike, 3.0, 4.0, roll0=0.1, steer0=0.05, torques=torques,
-                          output_dt=0.05, as_arrays=True)
+                          output_dt=0.05)
     assert ds.attrs["status"] == 0
     assert np.max(np.abs(ds["pitch_residual"])) < 1e-10
     names = ["x_rear", "y_rear", "yaw", "lean", "pitch", "rear_wheel_angle", "steer",
              "front_wheel_angle"]
     rR, rF = bike.params.rR, bike.params.rF
     eps = 1e-6
+    moore = np.array([1, 1, 1, 1, 1, -1, 1, -1])  # the wheels turn negatively rolling forward
     for k in range(0, len(ds["time"]), 3):
-        q = np.array([ds[n][k] for n in names])
-        u = bike.dependent_speeds(q, [ds["lean_rate"][k], ds["rear_wheel_rate"][k],
+        q = moore * np.array([ds[n][k] for n in names])
+        u = bike.dependent_speeds(q, [ds["lean_rate"][k], -ds["rear_wheel_rate"][k],
                                       ds["steer_rate"][k]])
         D, F, dn, do, fo, g = _geometry(q, bike.P)
         Dp, Fp, dnp, dop, fop, _ = _geometry(q + eps * u, bike.P)
@@ -150,7 +150,7 @@ def test_rolling_without_slip_by_independent_kinematics(bike):
         assert np.max(np.abs(v_rear)) < 1e-8 * max(1.0, rR)
         assert np.max(np.abs(v_front)) < 1e-8
         assert abs((fo + rF * g)[2]) < 1e-10  # the front contact is on the ground
-        assert np.linalg.norm((dnp - dnm) / (2 * eps)) > 3.0  # and the bicycle is moving
+        assert (dnp - dnm)[0] / (2 * eps) > 3.0  # and the bicycle is moving forward (yaw ≈ 0)
 
 
 @pytest.mark.parametrize("speed", [1.0, 3.0, 4.6, 6.0, 9.0])
@@ -202,8 +202,7 @@ def test_small_perturbations_grow_at_the_linear_eigenvalues(bike, speed, mode):
     x0 = 1e-6 * x0 / np.max(np.abs(x0[:2]))
     duration = min(4.0, 3.0 / max(abs(lam.real), 0.3))
     ds = simulate_whipple(bike, duration, speed, roll0=x0[0], steer0=x0[1], roll_rate0=x0[2],
-                          steer_rate0=x0[3], rtol=1e-12, atol=1e-15, output_dt=0.01,
-                          as_arrays=True)
+                          steer_rate0=x0[3], rtol=1e-12, atol=1e-15, output_dt=0.01)
     t, roll = ds["time"], ds["lean"]
     if mode == "weave":
         def resid(p):
@@ -231,22 +230,22 @@ def test_exactly_zero_steer_is_no_singularity(bike):
     for tiny in (1e-12, -1e-12):
         qs, us = bike.upright(speed=5.0, steer=tiny)
         assert np.max(np.abs(bike.accelerations(qs, us) - ud0)) < 1e-9
-    ds = simulate_whipple(bike, 10.0, 5.0, as_arrays=True)
+    ds = simulate_whipple(bike, 10.0, 5.0)
     assert ds.attrs["status"] == 0
     assert np.all(np.isfinite(ds["lean_acceleration"]))
     assert np.max(np.abs(ds["lean"])) < 1e-14 and np.max(np.abs(ds["steer"])) < 1e-14
     # and a weave run crosses zero steer several times without trouble
-    ds = simulate_whipple(bike, 10.0, 5.0, steer_rate0=0.5, as_arrays=True)
+    ds = simulate_whipple(bike, 10.0, 5.0, steer_rate0=0.5)
     crossings = np.count_nonzero(np.diff(np.sign(ds["steer"])) != 0)
     assert crossings >= 4 and ds.attrs["status"] == 0
 
 
 def test_below_the_weave_speed_it_falls_and_above_it_recovers(bike):
-    slow = simulate_whipple(bike, 10.0, 2.0, roll0=0.05, as_arrays=True)
+    slow = simulate_whipple(bike, 10.0, 2.0, roll0=0.05)
     assert slow.attrs["status"] == 1 and abs(slow["lean"][-1]) == pytest.approx(1.0)
-    weaving = simulate_whipple(bike, 10.0, 3.5, roll0=0.05, as_arrays=True)  # weave unstable
+    weaving = simulate_whipple(bike, 10.0, 3.5, roll0=0.05)  # weave unstable
     assert np.max(np.abs(weaving["lean"][-100:])) > 3 * 0.05
-    fast = simulate_whipple(bike, 10.0, 5.0, roll0=0.05, as_arrays=True)
+    fast = simulate_whipple(bike, 10.0, 5.0, roll0=0.05)
     assert fast.attrs["status"] == 0 and abs(fast["lean"][-1]) < 0.01
 
 

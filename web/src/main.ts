@@ -77,7 +77,10 @@ function download(name: string, text: string, type = "text/plain"): void {
 // ------------------------------------------------------------------ runs -------------------
 function runRequest(): Record<string, unknown> {
   const req: Record<string, any> = { name: ($("run-name") as HTMLInputElement).value, model: ($("model") as HTMLSelectElement).value, bicycle: form.value };
+  // the start's speed is ω0 for ROBI and a speed for the others: send only the field shown
+  const hidden = req.model === "robi" ? ".whipple-only" : ".robi-only";
   document.querySelectorAll<HTMLInputElement | HTMLSelectElement>("[data-run]").forEach((el) => {
+    if (el.closest(hidden)) return;
     const [group, key] = el.dataset.run!.split(".");
     req[group] ??= {};
     req[group][key] = group === "torques" || el instanceof HTMLSelectElement ? el.value : parseValue(el.value);

@@ -330,12 +330,6 @@ class ChainKernel:
         """(dh, mass, com, inertia, gravity), the order the kernels take them."""
         return (self.dh, self.mass, self.com, self.inertia, self.gravity)
 
-    @property
-    def dynamics(self) -> np.ndarray | tuple:
-        """What the integrator's right-hand side takes: the parameter vector P of the generated
-        closed-form kernel (when this chain has one), else ``args`` for RNEA/CRBA."""
-        return self.closed_form if self.closed_form.size else self.args
-
     def _q(self, x) -> np.ndarray:
         x = np.ascontiguousarray(x, dtype=float)
         if x.shape != (self.n,):

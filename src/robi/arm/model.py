@@ -19,19 +19,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import ClassVar
 
 import numpy as np
 
 from robi.arm import _kernel, kernels
 from robi.arm.chain import DHChain
+from robi.arm.outputs import JOINTS, LINKS, robi_run
+from robi.arm.rhs import ChainDynamics, ClosedFormDynamics, dynamics_of
 from robi.bicycle import Bicycle
+from robi.inputs import InputProgram
+from robi.integrate import rk
+from robi.integrate._common import MESSAGES, finite
+from robi.integrate.result import Run
 
-__all__ = ["JOINTS", "RobiModel", "robi_dh_table"]
-
-#: Joint names in chain order, as used in results and inputs.
-JOINTS = ("lean", "steer", "wheel")
-#: Link names in chain order.
-LINKS = ("rear_part", "front_part", "front_wheel")
+__all__ = ["JOINTS", "LINKS", "RobiModel", "robi_dh_table"]
 
 
 def robi_dh_table(wheel_radius: float, wheelbase: float, steer_axis_tilt: float,
@@ -95,6 +97,22 @@ class RobiModel:
     >>> round(float(m.mass_matrix(np.zeros(3))[0, 0]), 5)
     10.19073
     """
+
+    #: the model interface (robi.protocol.BicycleModel)
+    kind: ClassVar[str] = "robi"
+    title: ClassVar[str] = "ROBI: the thesis' bicycle as a 3-link robot arm (no ground contact)"
+    state: ClassVar[tuple[str, ...]] = ("lean", "steer", "wheel_angle", "lean_rate",
+                                        "steer_rate", "wheel_rate")
+    state_units: ClassVar[tuple[str, ...]] = ("rad", "rad", "rad", "rad/s", "rad/s", "rad/s")
+    messages: ClassVar[dict[int, str]] = MESSAGES
+    #: ROBI balances with lean and steer torque (its steer alone cannot move a ground contact
+    #: under it) and a lean integral (a component bicycle's mass is off its mid-plane)
+    lqr_defaults: ClassVar[dict] = {"actuators": ("lean", "steer"),
+                                    "Q": (1000.0, 10.0, 10.0, 1.0), "R": 1e-3, "integral": 1e4}
+    #: a fixed PID on lean through the lean torque (gains N m/rad, N m s/rad, N m/(rad s))
+    pid_defaults: ClassVar[dict] = {"kp": -2000.0, "kd": -300.0, "ki": -3000.0,
+                                    "actuator": "lean"}
+    default_fall_angle: ClassVar[float] = math.pi / 2
 
     bicycle: Bicycle
     dh: np.ndarray = field(init=False)
@@ -173,6 +191,51 @@ class RobiModel:
             "potential_total": float(P.sum()),
             "total": float(K.sum() + P.sum()),
         }
+
+    # ------------------------------------------------------------- the model interface ------
+    @cached_property
+    def dynamics(self) -> ChainDynamics | ClosedFormDynamics:
+        """The compiled constants the integrator runs (the closed form)."""
+        return dynamics_of(self.kernel)
+
+    @property
+    def sensors(self) -> tuple[np.ndarray, float]:
+        """State indices of lean, steer, their rates and θ̇; the speed per θ̇ (R, m)."""
+        return np.array([0, 1, 3, 4, 5], dtype=np.int64), self.wheel_radius
+
+    def initial_state(self, speed: float, lean: float = 0.0, steer: float = 0.0,
+                      lean_rate: float = 0.0, steer_rate: float = 0.0) -> np.ndarray:
+        """y = [q, q̇] (rad, rad/s) of a start at ``speed`` (m/s): θ̇ = speed / R."""
+        return np.array([lean, steer, 0.0, lean_rate, steer_rate, speed / self.wheel_radius])
+
+    def events(self, fall_angle: float) -> tuple[np.ndarray, np.ndarray]:
+        """The fall: |lean| reaching ``fall_angle`` (rad, in (0, π])."""
+        fall_angle = finite("fall_angle", fall_angle, 0.0, math.pi, lo_open=True, unit=" rad")
+        return np.array([fall_angle]), rk.LEAN_EVENT
+
+    def input_view(self, Y: np.ndarray) -> np.ndarray:
+        """The state itself: [q, q̇]."""
+        return np.ascontiguousarray(Y)
+
+    def linearise(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) about upright at ``speed`` (m/s; θ̇ = speed/R) on (lean, steer, rates); B's
+        wheel column is zero (speed is decoupled at first order)."""
+        # the analytic Jacobian of robi.arm.linearise.linearise
+        rates = np.array([0.0, 0.0, speed / self.wheel_radius])
+        J = self.reference.linearisation(np.zeros(3), rates, np.zeros(3))
+        idx = [0, 1, 3, 4]
+        B = np.zeros((4, 3))
+        B[2:, :2] = np.linalg.inv(self.mass_matrix(np.zeros(3)))[:2, :2]
+        return J[np.ix_(idx, idx)], B
+
+    def outputs(self, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: dict,
+                torques: np.ndarray | None = None) -> Run:
+        """Every output of spec §3 (:func:`robi.arm.outputs.robi_run`)."""
+        return robi_run(self, T, Y, program, run, torques)
+
+    def with_bicycle(self, bicycle: Bicycle) -> RobiModel:
+        """ROBI of another bicycle."""
+        return RobiModel(bicycle)
 
     def describe(self) -> str:
         """A text report: DH table, link masses, COMs, inertias, D and c at upright."""

@@ -1,17 +1,9 @@
-"""Balance it: sampled-data controllers (PID, LQR, gain scheduling, speed hold) for any model."""
+"""Balance it: sampled-data controllers (PID, LQR, gain scheduling, speed hold) for any model,
+designed through the model interface (:mod:`robi.protocol`) and run by
+:func:`robi.simulation.simulate`."""
 
-from robi.control.controller import (
-    KINDS,
-    LQR_DEFAULTS,
-    Controller,
-    Plant,
-    closed_loop_eigenvalues,
-    gain_scheduled,
-    lqr,
-    make_controller,
-    pid,
-    simulate_controlled,
-)
+from robi.control.controller import STATE, Controller, pid
+from robi.control.design import KINDS, closed_loop_eigenvalues, gain_scheduled, lqr, make_controller
 
-__all__ = ["KINDS", "LQR_DEFAULTS", "Controller", "Plant", "closed_loop_eigenvalues",
-           "gain_scheduled", "lqr", "make_controller", "pid", "simulate_controlled"]
+__all__ = ["KINDS", "STATE", "Controller", "closed_loop_eigenvalues", "gain_scheduled", "lqr",
+           "make_controller", "pid"]

@@ -519,6 +519,11 @@ class InputProgram:
     #: torque that its input adds to (a controller rewrites it every period); else None
     slots: np.ndarray | None = None
 
+    @property
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(ops, args, starts, pool): the program as the compiled code takes it."""
+        return (self.ops, self.args, self.starts, self.pool)
+
     def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Torques (N m) of every joint at t (s) and state (q, q̇)."""
         stack = np.zeros(STACK_SIZE)

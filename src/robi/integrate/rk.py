@@ -1,4 +1,4 @@
-"""A compiled explicit Runge–Kutta integrator for chain dynamics (RK23, RK45, DOP853).
+"""A compiled explicit Runge–Kutta integrator for any model (RK23, RK45, DOP853).
 
 It does what :func:`scipy.integrate.solve_ivp` does for these methods — the same Butcher
 tableaux (SciPy's, see ``TABLEAUX``), the same error norms, step-size control (safety 0.9,
@@ -8,34 +8,36 @@ whole loop and the right-hand side run in numba with no Python call per step.
 
 It also locates terminal events: |y[event_index[e]]| reaching ``event_limit[e]`` (a fall: the
 lean reaching the fall angle), found by bisection on the continuous extension.
+
+The integrator knows no model. A model plugs in with :func:`register_dynamics`: its compiled
+constants are a named tuple of its own class (its ``dynamics``), and the right-hand side
+registered for that class is inlined when numba compiles the integrator for it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
-from numba import types
+from numba.core.errors import TypingError
 from numba.extending import overload
 
 from robi._jit import jit
-from robi.arm._kernel import robi_forward_dynamics
-from robi.arm.kernels import forward_dynamics_into, make_work
 from robi.inputs import STACK_SIZE, eval_program
 from robi.integrate import _tableaux
-from robi.whipple.nonlinear import make_workspace as whipple_workspace
-from robi.whipple.nonlinear import whipple_rhs_into
 
-__all__ = ["COMPILED_METHODS", "Tableau", "integrate", "rhs_into"]
+__all__ = ["COMPILED_METHODS", "TABLEAUX", "Tableau", "integrate", "register_dynamics",
+           "rhs_into", "run", "torques_batch", "workspace"]
 
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
-#: a DH chain's fall event watches state 0, the lean
+#: a fall event on state 0 (the lean, for models whose state starts with it)
 LEAN_EVENT = np.array([0], dtype=np.int64)
 
 
-@dataclass(frozen=True)
-class Tableau:
-    """Coefficients of one embedded RK pair and its continuous extension (from SciPy)."""
+class Tableau(NamedTuple):
+    """Coefficients of one embedded RK pair and its continuous extension (from SciPy); passed
+    to the compiled integrator as one object."""
 
     kind: int  # 0: RK23/RK45 polynomial P interpolant; 1: DOP853
     n_stages: int
@@ -58,95 +60,83 @@ COMPILED_METHODS = ("RK23", "RK45", "DOP853")
 #: not import scipy.integrate (a quarter of a second); a test holds the copy equal to SciPy's.
 TABLEAUX = {m: _tableau(_tableaux.TABLEAUX[m]) for m in COMPILED_METHODS}
 
-
-def _accelerations(dynamics, y, tau, work, zeros, out, row):  # pragma: no cover - overload
-    """q̈ into out[row, n:], by the kernel that ``dynamics`` (ChainKernel.dynamics) selects."""
-    raise NotImplementedError
+#: dynamics class -> (right-hand side, workspace), filled by the models' modules
+_MODELS: dict[type, tuple[Callable, Callable]] = {}
 
 
-@overload(_accelerations, inline="always")
-def _accelerations_impl(dynamics, y, tau, work, zeros, out, row):
-    # Chosen when numba compiles, from the argument's type, so the unused kernel is not even in
-    # the code: an array P is the generated closed-form ROBI kernel's parameter vector, a tuple
-    # (dh, mass, com, inertia, gravity) the RNEA/CRBA kernels' constants for any chain.
-    if isinstance(dynamics, types.Array):
-        def closed_form(dynamics, y, tau, work, zeros, out, row):
-            robi_forward_dynamics(y, tau, dynamics, out, row)
+def register_dynamics(cls: type, rhs: Callable, workspace: Callable) -> None:
+    """Plug a model into the integrator.
 
-        return closed_form
-
-    def generic(dynamics, y, tau, work, zeros, out, row):
-        dh, mass, com, inertia, gravity = dynamics
-        n = mass.shape[0]
-        forward_dynamics_into(y[:n], y[n:], tau, dh, mass, com, inertia, gravity, work, zeros,
-                              out[row, n:])
-
-    return generic
-
-
-def _chain_rhs(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack):
-    """out[row] = [q̇, q̈(t, q, q̇, τ(t, q, q̇))] for y = [q, q̇] (a DH chain)."""
-    n = tau.shape[0]
-    for i in range(n):
-        a = starts[i]
-        if starts[i + 1] == a + 1 and ops[a] == 0:  # a constant: skip the stack machine
-            tau[i] = args[a]
-        else:
-            tau[i] = eval_program(ops, args, a, starts[i + 1], pool, t, y, n, stack)
-    for i in range(n):
-        out[row, i] = y[n + i]
-    _accelerations(chain, y, tau, work, zeros, out, row)
+    Parameters
+    ----------
+    cls : type
+        The :func:`~collections.namedtuple` (or ``typing.NamedTuple``) class of the model's
+        compiled constants; the integrator is compiled once per class.
+    rhs : numba dispatcher
+        ``rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau, stack)`` writes
+        y'(t, y) into ``out[row]``: t in s, y the model's state, ``(ops, args, starts, pool)``
+        the torque programs (:func:`robi.inputs.eval_program`, one per actuator, evaluated into
+        ``tau`` in N m with ``stack`` as scratch), ``work`` its scratch memory. Compiled with
+        ``jit(inline=True)``.
+    workspace : numba dispatcher
+        ``workspace(dynamics)`` returns ``work`` (compiled).
+    """
+    _MODELS[cls] = (rhs, workspace)
 
 
-def _is_whipple(dynamics) -> bool:
-    """The Whipple model's dynamics: (P, nominal pitch); a chain's are an array or a 5-tuple."""
-    return isinstance(dynamics, types.BaseTuple) and len(dynamics) == 2
+def _registered(dynamics) -> tuple[Callable, Callable]:
+    entry = _MODELS.get(getattr(dynamics, "instance_class", None))
+    if entry is None:
+        raise TypingError(f"no model is registered for dynamics of type {dynamics}; see "
+                          "robi.integrate.rk.register_dynamics")
+    return entry
 
 
-def _rhs(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau,
+def workspace(dynamics):
+    """The scratch memory of the right-hand side registered for ``dynamics`` (for calling
+    :func:`rhs_into` from Python, e.g. under :func:`scipy.integrate.solve_ivp`)."""
+    entry = _MODELS.get(type(dynamics))
+    if entry is None:
+        raise TypeError(f"no model is registered for dynamics of type {type(dynamics).__name__}")
+    return entry[1](dynamics)
+
+
+def _rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau,
          stack):  # pragma: no cover - overload
-    """The right-hand side that the type of ``chain`` selects, when numba compiles."""
+    """The right-hand side registered for the class of ``dynamics``, chosen when numba
+    compiles."""
     raise NotImplementedError
 
 
 @overload(_rhs, inline="always")
-def _rhs_into_impl(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack):
-    if _is_whipple(chain):
-        def whipple(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack):
-            whipple_rhs_into(t, y, out, row, chain, ops, args, starts, pool, work, tau, stack)
+def _rhs_impl(t, y, out, row, dynamics, ops, args, starts, pool, work, tau, stack):
+    rhs = _registered(dynamics)[0]
 
-        return whipple
+    def impl(t, y, out, row, dynamics, ops, args, starts, pool, work, tau, stack):
+        rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau, stack)
 
-    def dh_chain(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack):
-        _chain_rhs(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack)
-
-    return dh_chain
-
-
-_chain_rhs = jit(inline=True)(_chain_rhs)
+    return impl
 
 
 @jit(inline=True)
-def rhs_into(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack):
-    """out[row] = y'(t, y) for the model that ``chain`` selects (a DH chain's
-    ChainKernel.dynamics, or the Whipple bicycle's (P, nominal pitch)).
+def rhs_into(t, y, out, row, dynamics, ops, args, starts, pool, work, tau, stack):
+    """out[row] = y'(t, y) for the model that registered the class of ``dynamics``.
 
     The hot path indexes rather than slices: every array view costs two atomic reference-count
     updates, which measured more than the arithmetic of a step here.
     """
-    _rhs(t, y, out, row, chain, ops, args, starts, pool, work, zeros, tau, stack)
+    _rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau, stack)
 
 
-def _workspace(chain, n):  # pragma: no cover - overload
-    """Scratch memory for one integration of the model that ``chain`` selects."""
+def _workspace(dynamics):  # pragma: no cover - overload
+    """Scratch memory for one integration of the model that ``dynamics`` selects."""
     raise NotImplementedError
 
 
 @overload(_workspace)
-def _workspace_impl(chain, n):
-    if _is_whipple(chain):
-        return lambda chain, n: whipple_workspace()
-    return lambda chain, n: make_work(n)
+def _workspace_impl(dynamics):
+    make = _registered(dynamics)[1]
+    return lambda dynamics: make(dynamics)
 
 
 @jit(inline=True)
@@ -212,8 +202,8 @@ def _dense(kind, x, h, y_old, K, P, F, out):
 
 @jit
 def integrate(  # noqa: C901
-    y0, t0, t_end, t_eval, rtol, atol, max_step, first_step, event_limit, event_index,
-    tab_kind, n_stages, error_order, A, B, C, E, E3, P, chain, prog, max_steps,
+    y0, t0, t_end, t_eval, rtol, atol, max_step, first_step, event_limit, event_index, tableau,
+    dynamics, prog, max_steps,
 ):
     """Integrate y' = f(t, y) from t0 to t_end.
 
@@ -223,10 +213,10 @@ def integrate(  # noqa: C901
     event_limit[e]), −1 step size too small or too many steps or non-finite state.
     """
     N = y0.shape[0]
-    n = N // 2
+    tab_kind, n_stages, error_order = tableau.kind, tableau.n_stages, tableau.error_order
+    A, B, C, E, E3, P = tableau.A, tableau.B, tableau.C, tableau.E, tableau.E3, tableau.P
     ops, args, starts, pool = prog
-    work = _workspace(chain, n)
-    zeros = np.zeros(n)
+    work = _workspace(dynamics)
     tau = np.zeros(starts.shape[0] - 1)
     stack = np.zeros(STACK_SIZE)
     n_ext = K_rows = n_stages + 1
@@ -251,7 +241,7 @@ def integrate(  # noqa: C901
     status = 0
 
     t = t0
-    rhs_into(t, y, K, 0, chain, ops, args, starts, pool, work, zeros, tau, stack)
+    rhs_into(t, y, K, 0, dynamics, ops, args, starts, pool, work, tau, stack)
     for i in range(N):
         f[i] = K[0, i]
     nfev += 1
@@ -275,7 +265,7 @@ def integrate(  # noqa: C901
         h0 = min(h0, interval)
         for i in range(N):
             ytmp[i] = y[i] + h0 * f[i]
-        rhs_into(t + h0, ytmp, K, 1, chain, ops, args, starts, pool, work, zeros, tau, stack)
+        rhs_into(t + h0, ytmp, K, 1, dynamics, ops, args, starts, pool, work, tau, stack)
         nfev += 1
         for i in range(N):
             err[i] = K[1, i] - f[i]
@@ -313,8 +303,8 @@ def integrate(  # noqa: C901
                 K[0, i] = f[i]
             for s in range(1, n_stages):
                 _stage_state(A, s, K, s, y, h, ytmp)
-                rhs_into(t + C[s] * h, ytmp, K, s, chain,
-                    ops, args, starts, pool, work, zeros, tau, stack)
+                rhs_into(t + C[s] * h, ytmp, K, s, dynamics, ops, args, starts, pool, work, tau,
+                         stack)
             _combine(B, K, n_stages, y_new)
             for i in range(N):
                 y_new[i] = y[i] + h * y_new[i]
@@ -323,8 +313,8 @@ def integrate(  # noqa: C901
                 if not np.isfinite(y_new[i]):
                     finite = False
             if finite:
-                rhs_into(t + h, y_new, K, n_stages, chain,
-                    ops, args, starts, pool, work, zeros, tau, stack)
+                rhs_into(t + h, y_new, K, n_stages, dynamics, ops, args, starts, pool, work, tau,
+                         stack)
                 nfev += n_stages
                 for i in range(N):
                     scale[i] = atol + max(abs(y[i]), abs(y_new[i])) * rtol
@@ -372,8 +362,8 @@ def integrate(  # noqa: C901
         if tab_kind == 1:
             for s in range(n_stages + 1, K_rows):
                 _stage_state(A, s, K, s, y, h, ytmp)
-                rhs_into(t_old + C[s] * h, ytmp, K, s, chain,
-                    ops, args, starts, pool, work, zeros, tau, stack)
+                rhs_into(t_old + C[s] * h, ytmp, K, s, dynamics, ops, args, starts, pool, work,
+                         tau, stack)
                 nfev += 1
             for i in range(N):
                 dy = y_new[i] - y[i]
@@ -455,12 +445,11 @@ def run(y0, t_end, times, rtol, atol, max_step, event_limit, event_index, method
     each restarting the step-size control from the state reached, and ``progress`` is called
     after each; a cancelled run ends with status −2 and the samples so far.
     """
-    tab = TABLEAUX[method]
+    tableau = TABLEAUX[method]
 
     def piece(y, t0, t1, sample_times, steps_left):
         return integrate(y, t0, t1, sample_times, rtol, atol, max_step, 0.0, event_limit,
-                         event_index, tab.kind, tab.n_stages, tab.error_order, tab.A, tab.B,
-                         tab.C, tab.E, tab.E3, tab.P, dynamics, prog, steps_left)
+                         event_index, tableau, dynamics, prog, steps_left)
 
     if progress is None:
         status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = piece(y0, 0.0, t_end, times,

@@ -33,21 +33,15 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from robi.bicycle import Bicycle
-from robi.control import (
-    Plant,
-    closed_loop_eigenvalues,
-    gain_scheduled,
-    lqr,
-    pid,
-    simulate_controlled,
-)
+from robi.control import closed_loop_eigenvalues, gain_scheduled, lqr, pid
+from robi.models import kinds, model_of
+from robi.protocol import BicycleModel
+from robi.simulation import simulate_controlled
 
 __all__ = ["CONTROLLERS", "ControlOptions", "controller_for", "run_control_study",
            "write_control_report"]
 
 CONTROLLERS = ("lqr", "scheduled", "pid")
-PID_GAINS = {"robi": {"kp": -2000.0, "kd": -300.0, "ki": -3000.0, "actuator": "lean"},
-             "whipple": {"kp": 40.0, "kd": 20.0, "actuator": "steer"}}
 
 
 @dataclass(frozen=True)
@@ -73,26 +67,26 @@ class ControlOptions:
             if c not in CONTROLLERS:
                 raise ValueError(f"controllers: {c!r}; allowed: {', '.join(CONTROLLERS)}")
         for m in self.models:
-            if m not in ("robi", "whipple"):
-                raise ValueError(f"models: {m!r}; allowed: robi, whipple")
+            if m not in kinds():
+                raise ValueError(f"models: {m!r}; allowed: {', '.join(kinds())}")
         if self.rider_mass <= 0:
             raise ValueError(f"rider_mass = {self.rider_mass!r}: allowed: a mass > 0 kg")
 
 
-def controller_for(name: str, plant: Plant, options: ControlOptions):
-    """The named controller for a plant."""
+def controller_for(name: str, plant: BicycleModel, options: ControlOptions):
+    """The named controller for a model (PID: the model's ``pid_defaults``)."""
     if name == "lqr":
         return lqr(plant, options.design_speed)
     if name == "scheduled":
         speeds = sorted(set(options.speeds) | {options.design_speed})
         return gain_scheduled(plant, speeds) if len(speeds) > 1 else lqr(plant, speeds[0])
-    g = PID_GAINS[plant.model]
+    g = plant.pid_defaults
     return pid(g["kp"], g["kd"], g.get("ki", 0.0), actuator=g["actuator"])
 
 
 def _recovers(plant, ctrl, v, lean0, opt: ControlOptions) -> bool:
     ds = simulate_controlled(plant, ctrl, opt.recover_time + 1.0, v, lean0=lean0,
-                             output_dt=0.02, as_arrays=True)
+                             output_dt=0.02)
     t, lean = ds["time"], ds["lean"]
     return ds.attrs["status"] == 0 and bool(np.max(np.abs(lean[t >= opt.recover_time]))
                                             <= opt.tolerance)
@@ -112,10 +106,9 @@ def _region(plant, ctrl, v, opt: ControlOptions) -> float:
 
 def _effort(plant, ctrl, v, opt: ControlOptions) -> tuple[np.ndarray, float]:
     ds = simulate_controlled(plant, ctrl, opt.recover_time + 1.0, v, lean0=opt.start_lean,
-                             output_dt=0.005, as_arrays=True)
+                             output_dt=0.005)
     u = np.asarray(ds["control_torque"])
-    wheel = "wheel_rate" if plant.model == "robi" else "rear_wheel_rate"
-    rates = np.column_stack([ds["lean_rate"], ds["steer_rate"], ds[wheel]])
+    rates = np.column_stack([ds["lean_rate"], ds["steer_rate"], ds["wheel_rate"]])
     power = np.abs(u * rates).sum(axis=1)
     t = ds["time"]
     energy = float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
@@ -138,9 +131,9 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
     tasks = []
     for a, model in enumerate(opt.models):
         for b, (_, bike) in enumerate(riders.items()):
-            plant = Plant(bike, model)
+            plant = model_of(bike, model)
             for s, v in enumerate(speeds):
-                A, _ = plant.linear(v)
+                A, _ = plant.linearise(v)
                 ev = np.linalg.eigvals(A)
                 ol[a, b, s] = ev[np.lexsort((ev.imag, ev.real))]
             for c, name in enumerate(opt.controllers):
@@ -224,14 +217,14 @@ def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str,
               lambda m, r, c: ds.energy.sel(model=m, rider=r, controller=c), yscale="log")
     fig = Figure(figsize=(11, 6))
     for k, model in enumerate(models):
-        plant = Plant(bicycle.without_rider(), model)
+        plant = model_of(bicycle.without_rider(), model)
         ax = fig.add_subplot(2, len(models), k + 1)
         ax2 = fig.add_subplot(2, len(models), len(models) + k + 1)
         for c in ds.controller.values:
             run = simulate_controlled(plant, controller_for(str(c), plant, opt), 6.0,
                                       opt.design_speed, disturbances={
                                           "lean": f"pulse:amplitude={opt.push},period=100,"
-                                                  "width=0.1,start=1"}, as_arrays=True)
+                                                  "width=0.1,start=1"})
             ax.plot(run["time"], np.degrees(run["lean"]), label=str(c))
             u = np.asarray(run["control_torque"])
             ax2.plot(run["time"], u[:, 0], label=f"{c}: lean torque")

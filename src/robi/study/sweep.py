@@ -44,12 +44,12 @@ SUMMARY = {"status": "1", "time_to_fall": "s", "sign_changes": "1", "max_abs_lea
 
 
 @jit(parallel=True)
-def _batch(Y0, t_end, times, rtol, atol, fall_angle, kind, n_stages, error_order, A, B, C, E,
-           E3, P, dynamics, prog, max_steps, out):  # pragma: no cover - compiled
+def _batch(Y0, t_end, times, rtol, atol, fall_angle, tableau, dynamics, prog, max_steps,
+           out):  # pragma: no cover - compiled
     for i in nb.prange(Y0.shape[0]):
         status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = rk.integrate(
             Y0[i], 0.0, t_end, times, rtol, atol, np.inf, 0.0, fall_angle, rk.LEAN_EVENT,
-            kind, n_stages, error_order, A, B, C, E, E3, P, dynamics, prog, max_steps)
+            tableau, dynamics, prog, max_steps)
         changes = 0
         last = 0.0
         biggest = 0.0
@@ -69,12 +69,12 @@ def _batch(Y0, t_end, times, rtol, atol, fall_angle, kind, n_stages, error_order
 
 
 @jit(parallel=True)
-def _batch_series(Y0, t_end, times, rtol, atol, fall_angle, kind, n_stages, error_order, A, B,
-                  C, E, E3, P, dynamics, prog, max_steps, series):  # pragma: no cover - compiled
+def _batch_series(Y0, t_end, times, rtol, atol, fall_angle, tableau, dynamics, prog, max_steps,
+                  series):  # pragma: no cover - compiled
     for i in nb.prange(Y0.shape[0]):
         status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = rk.integrate(
             Y0[i], 0.0, t_end, times, rtol, atol, np.inf, 0.0, fall_angle, rk.LEAN_EVENT,
-            kind, n_stages, error_order, A, B, C, E, E3, P, dynamics, prog, max_steps)
+            tableau, dynamics, prog, max_steps)
         for k in range(times.shape[0]):
             for j in range(6):
                 series[i, k, j] = Y_out[k, j] if k < n_out and t_out[k] == times[k] else np.nan
@@ -104,12 +104,10 @@ def _times(t_end: float, output_dt: float) -> np.ndarray:
 
 
 def _batch_args(model, Y0, t_end, method, rtol, atol, fall_angle, output_dt, torques, max_steps):
-    tab = rk.TABLEAUX[method]
     prog = compile_inputs(torques)
     return (Y0, float(t_end), _times(t_end, output_dt), float(rtol), float(atol),
-            np.array([float(fall_angle)]), tab.kind, tab.n_stages, tab.error_order, tab.A, tab.B,
-            tab.C, tab.E, tab.E3, tab.P, model.kernel.dynamics,
-            (prog.ops, prog.args, prog.starts, prog.pool), max_steps)
+            np.array([float(fall_angle)]), rk.TABLEAUX[method], model.dynamics, prog.arrays,
+            max_steps)
 
 
 def run_series(model: RobiModel, initial: np.ndarray, t_end: float, method: str = "DOP853",

@@ -35,6 +35,7 @@ from robi.arm.model import RobiModel
 from robi.arm.simulate import simulate
 from robi.bicycle import Bicycle
 from robi.bicycle.parts import Rider
+from robi.integrate.result import Run
 from robi.study.fit import (
     THESIS_2006,
     CoefficientFunction,
@@ -67,18 +68,18 @@ def _sign_changes(x: np.ndarray) -> int:
     return int(np.sum(s[1:] != s[:-1]))
 
 
-def _one(model: RobiModel, omega0: float, opt: StudyOptions) -> tuple[dict, xr.Dataset]:
+def _one(model: RobiModel, omega0: float, opt: StudyOptions) -> tuple[dict, Run]:
     ds = simulate(model, opt.t_end, omega0, lean0=opt.lean0, method=opt.method,
                   rtol=opt.tolerance, atol=opt.tolerance, fall_angle=opt.fall_angle,
                   output_dt=opt.output_dt)
     b, w = growth_rate_and_frequency(lean_steer_eigenvalues(model, omega0))
-    keep = np.abs(ds.lean.values) < opt.fit_window
+    keep = np.abs(ds.lean) < opt.fit_window
     row = {"time_to_fall": ds.attrs["t_event"] if ds.attrs["status"] == 1 else math.nan,
-           "sign_changes": _sign_changes(ds.lean_rate.values),
+           "sign_changes": _sign_changes(ds.lean_rate),
            "growth_rate": float(b[0]), "frequency": float(w[0])}
     for angle, prefix in (("lean", "fit_"), ("steer", "steer_fit_")):
         try:
-            fit = fit_run(ds.time.values[keep], ds[angle].values[keep], b0=row["growth_rate"],
+            fit = fit_run(ds.time[keep], ds[angle][keep], b0=row["growth_rate"],
                           omega0=max(row["frequency"], 0.1))
         except ValueError:
             fit = dict.fromkeys(("A", "omega", "a", "b", "rmse"), math.nan)
@@ -146,8 +147,8 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None
                                                     ("A", "omega", "a", "b")}, angle)
             for ds in runs[case]:
                 k = int(np.argmin(np.abs(omegas - ds.attrs["omega0"])))
-                keep = np.abs(ds.lean.values) < opt.fit_window
-                t, x = ds.time.values[keep], ds[angle].values[keep]
+                keep = np.abs(ds.lean) < opt.fit_window
+                t, x = ds.time[keep], ds[angle][keep]
                 v0 = R * omegas[k]
                 for name, funcs in (("fitted", fitted), ("thesis", getattr(THESIS_2006, angle))):
                     if funcs is not None:

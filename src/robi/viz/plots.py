@@ -9,11 +9,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure  # no pyplot: no GUI backend, and a faster import
 
-if TYPE_CHECKING:  # runs are Datasets or robi.arm.simulate.RunData; xarray is not needed here
+if TYPE_CHECKING:  # runs are robi.Run or xarray Datasets; xarray is not needed here
     import xarray as xr
 
-__all__ = ["draw_bicycle", "plot_comparison", "plot_eigenvalues", "plot_run", "plot_runs",
-           "plot_whipple_run"]
+__all__ = ["FIGURES", "draw_bicycle", "plot_any_run", "plot_comparison", "plot_eigenvalues",
+           "plot_model_run", "plot_run", "plot_runs", "plot_whipple_run"]
 
 
 def _label(ds) -> str:
@@ -22,7 +22,7 @@ def _label(ds) -> str:
 
 def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Path:
     """Lean, steer, wheel rate, lean/steer rates and energies of one or more runs (Datasets or
-    :class:`robi.arm.simulate.RunData`), overlaid. Returns the path of the PNG written.
+    :class:`robi.Run`), overlaid. Returns the path of the PNG written.
     """
     fig = Figure(figsize=(11, 9))
     axes = fig.subplots(3, 2, sharex=True)
@@ -66,7 +66,7 @@ def plot_run(ds, path: str | Path) -> Path:
 
 def plot_whipple_run(ds, path: str | Path, title: str | None = None) -> Path:
     """Roll, steer, speed, rates, energy and the contact paths (top view) of one nonlinear
-    Whipple run (a Dataset or :class:`robi.arm.simulate.RunData`). Returns the PNG's path."""
+    Whipple run (a Dataset or :class:`robi.Run`). Returns the PNG's path."""
     def get(name):
         return np.asarray(ds[name])
 
@@ -252,3 +252,45 @@ def plot_comparison(ds: xr.Dataset, path: str | Path) -> Path:
     path = Path(path)
     fig.savefig(path, dpi=110)
     return path
+
+
+def plot_any_run(run, path: str | Path, title: str | None = None) -> Path:
+    """Lean, steer, speed, their rates and the torques of a run of any model. Returns the
+    PNG's path."""
+    fig = Figure(figsize=(11, 9))
+    axes = fig.subplots(3, 2, sharex=True)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.94, hspace=0.12, wspace=0.22)
+    t = np.asarray(run["time"])
+    for a, name in zip(axes.ravel()[:5], ("lean", "steer", "speed", "lean_rate", "steer_rate"),
+                       strict=True):
+        a.plot(t, np.asarray(run[name]))
+        a.set_ylabel(f"{name.replace('_', ' ')} / ({_units(run, name)})")
+    torque = np.asarray(run["torque"])
+    for j, label in enumerate(("lean", "steer", "wheel")):
+        axes[2, 1].plot(t, torque[:, j], label=label)
+    axes[2, 1].set_ylabel("torque / (N m)")
+    axes[2, 1].legend(fontsize=8)
+    for a in axes.ravel():
+        a.grid(True, alpha=0.3)
+    for a in axes[-1]:
+        a.set_xlabel("time t / s")
+    fig.suptitle(title or run.attrs.get("title", ""))
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def _units(run, name: str) -> str:
+    return run.units(name) if hasattr(run, "units") else run[name].attrs.get("units", "")
+
+
+#: model kind → its standard figure of one run, figure(run, path, title)
+FIGURES = {"robi": lambda run, path, title=None: plot_runs([run], path, title=title),
+           "whipple": plot_whipple_run}
+
+
+def plot_model_run(run, path: str | Path, title: str | None = None) -> Path:
+    """The standard figure of one run of any model (:data:`FIGURES`, else
+    :func:`plot_any_run`)."""
+    return FIGURES.get(run.attrs.get("model"), plot_any_run)(run, path, title=title)
+

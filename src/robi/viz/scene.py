@@ -18,8 +18,11 @@ from robi.arm.model import RobiModel
 from robi.bicycle import Bicycle
 from robi.bicycle.bodies import Annulus, Cuboid, HollowCylinder, PointMass, SolidCylinder
 from robi.bicycle.geometry import dh_frames_at_rest
+from robi.whipple import _kernel as whipple_kernel
+from robi.whipple.model import WhippleModel
 
-__all__ = ["link_motions", "scene_parts", "whipple_body_poses", "whipple_scene"]
+__all__ = ["SCENES", "link_motions", "register_scene", "robi_scene", "run_scene", "scene_parts",
+           "still_scene", "whipple_body_poses", "whipple_scene"]
 
 _COLOURS = {"mild_steel": "#8a949e", "chromoly_steel": "#7d8b99", "aluminium": "#c7ccd1",
             "titanium": "#a8a29a", "carbon_fibre_composite": "#333a40", "wood": "#9c6b3c",
@@ -137,9 +140,7 @@ def _rot(axis: int, a: float) -> np.ndarray:
 def whipple_body_poses(P: np.ndarray, q: np.ndarray) -> np.ndarray:
     """4×4 poses (Meijaard's axes) of the rear frame, rear wheel, front frame and front wheel
     at Moore's coordinates q (8), from Moore's lengths in the parameter vector P."""
-    from robi.whipple import _kernel as K
-
-    p = dict(zip(K.PARAMETERS, P, strict=True))
+    p = dict(zip(whipple_kernel.PARAMETERS, P, strict=True))
     B = _rot(2, q[2]) @ _rot(0, q[3])
     C = B @ _rot(1, q[4])
     E = C @ _rot(2, q[6])
@@ -155,10 +156,7 @@ def whipple_body_poses(P: np.ndarray, q: np.ndarray) -> np.ndarray:
 def whipple_scene(bicycle: Bicycle, ds, idx: np.ndarray) -> tuple[list[dict], np.ndarray]:
     """Parts and per-frame motions (n, 4, 4, 4) for a Whipple run of ``bicycle``: bodies 0 rear
     frame (rider included), 1 rear wheel, 2 front frame, 3 front wheel; design axes."""
-    from robi.whipple.convert import benchmark_from_bicycle
-    from robi.whipple.nonlinear import WhippleBicycle
-
-    model = WhippleBicycle(benchmark_from_bicycle(bicycle).parameters)
+    model = WhippleModel.from_bicycle(bicycle)
     parts = []
     for part in scene_parts(bicycle):
         body = {0: 0, 1: 2, 2: 3}[part["link"]]
@@ -168,6 +166,7 @@ def whipple_scene(bicycle: Bicycle, ds, idx: np.ndarray) -> tuple[list[dict], np
     names = ("x_rear", "y_rear", "yaw", "lean", "pitch", "rear_wheel_angle", "steer",
              "front_wheel_angle")
     Q = np.column_stack([np.asarray(ds[n])[idx] for n in names])
+    Q[:, [5, 7]] *= -1.0  # Moore's wheel angles turn negatively rolling forward
     rest = whipple_body_poses(model.P, model.configuration())
     inv_rest = [np.linalg.inv(T) for T in rest]
     out = np.zeros((len(idx), 4, 4, 4))
@@ -176,3 +175,33 @@ def whipple_scene(bicycle: Bicycle, ds, idx: np.ndarray) -> tuple[list[dict], np
         for b in range(4):
             out[k, b] = _DESIGN @ poses[b] @ inv_rest[b] @ _DESIGN
     return parts, out
+
+
+# ---------------------------------------------------------------- any run --------------------
+def robi_scene(bicycle: Bicycle, run, idx: np.ndarray) -> tuple[list[dict], np.ndarray]:
+    """Parts and per-frame link motions (n, 3, 4, 4) of a ROBI run of ``bicycle``."""
+    q = np.column_stack([np.asarray(run[k])[idx] for k in ("lean", "steer", "wheel_angle")])
+    return scene_parts(bicycle), link_motions(RobiModel(bicycle), q)
+
+
+def still_scene(bicycle: Bicycle, run, idx: np.ndarray) -> tuple[list[dict], np.ndarray]:
+    """The scene of a model that has none of its own: the bicycle's parts, standing still."""
+    parts = scene_parts(bicycle)
+    n_links = 1 + max((p["link"] for p in parts), default=0)
+    return parts, np.tile(np.eye(4), (len(idx), n_links, 1, 1))
+
+
+#: model kind → scene(bicycle, run, sample indices) -> (parts, motions)
+SCENES = {"robi": robi_scene, "whipple": whipple_scene}
+
+
+def register_scene(kind: str, scene) -> None:
+    """Give the model ``kind`` (robi.models) a 3D scene of its own."""
+    SCENES[kind] = scene
+
+
+def run_scene(bicycle: Bicycle, run, idx: np.ndarray) -> tuple[list[dict], np.ndarray]:
+    """The 3D scene of a run (parts, per-frame motions) by its model's scene, or
+    :func:`still_scene`."""
+    return SCENES.get(run.attrs.get("model"), still_scene)(bicycle, run, idx)
+

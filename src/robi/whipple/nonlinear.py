@@ -34,15 +34,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
 from robi._jit import jit
 from robi.inputs import eval_program
+from robi.integrate.rk import register_dynamics
 from robi.whipple import _kernel as K
 from robi.whipple.linear import BenchmarkParameters, benchmark_parameters
 
-__all__ = ["DEPENDENT", "INDEPENDENT", "STATE", "WhippleBicycle", "moore_parameters"]
+__all__ = ["DEPENDENT", "INDEPENDENT", "STATE", "WhippleBicycle", "WhippleDynamics",
+           "moore_parameters"]
 
 #: indices (0-based) into u = (u1 … u8) of the dependent and independent speeds
 DEPENDENT = (0, 1, 2, 4, 7)
@@ -291,17 +294,19 @@ def state_to_q(y, pitch_guess, P, q):
 @jit(inline=True)
 def whipple_rhs_into(t, y, out, row, dynamics, ops, args, starts, pool, W, tau, stack):
     """out[row] = y'(t, y) for the integrated state y (:data:`STATE`); ``dynamics`` is
-    (P, pitch guess). Torque inputs are programs for (lean, steer, wheel) = (T4, T7, T6), reading
-    the state as lean = q4, steer = q7, wheel = q6 and their rates u4, u7, u6."""
+    (P, pitch guess). Torque inputs are programs for the actuators (lean, steer, wheel) =
+    (T4, T7, −T6) — a positive wheel torque drives forward, as in every model — reading the
+    state as lean = q4, steer = q7, wheel = −q6 and their rates u4, u7, −u6 (the axles point
+    right: rolling forward turns the wheels negatively about them)."""
     P, pitch_guess = dynamics
     q, T, s = W[9], W[10], W[11]
     state_to_q(y, pitch_guess, P, q)
     s[0] = y[3]
     s[1] = y[5]
-    s[2] = y[4]
+    s[2] = -y[4]
     s[3] = y[7]
     s[4] = y[9]
-    s[5] = y[8]
+    s[5] = -y[8]
     for i in range(3):
         a = starts[i]
         if starts[i + 1] == a + 1 and ops[a] == 0:  # a constant: skip the stack machine
@@ -309,7 +314,7 @@ def whipple_rhs_into(t, y, out, row, dynamics, ops, args, starts, pool, W, tau, 
         else:
             tau[i] = eval_program(ops, args, a, starts[i + 1], pool, t, s, 3, stack)
     T[0] = tau[0]
-    T[1] = tau[2]
+    T[1] = -tau[2]
     T[2] = tau[1]
     ui = s[3:6]  # the inputs are evaluated: reuse the rates' slots for (u4, u6, u7)
     ui[0] = y[7]
@@ -325,6 +330,22 @@ def whipple_rhs_into(t, y, out, row, dynamics, ops, args, starts, pool, W, tau, 
 
 
 _Q_OF_STATE_ = np.array(_Q_OF_STATE, dtype=np.int64)
+
+
+class WhippleDynamics(NamedTuple):
+    """The compiled constants the integrator runs: Moore's parameter vector P and the pitch
+    (rad) Newton's method starts from."""
+
+    P: np.ndarray
+    nominal_pitch: float
+
+
+@jit
+def _rhs_workspace(dynamics):
+    return make_workspace()
+
+
+register_dynamics(WhippleDynamics, whipple_rhs_into, _rhs_workspace)
 
 
 @jit
@@ -373,6 +394,11 @@ class WhippleBicycle:
         self.params = params if params is not None else benchmark_parameters()
         self.P = moore_parameters(self.params)
         self.nominal_pitch = float(self.params.lam)
+
+    @property
+    def dynamics(self) -> WhippleDynamics:
+        """The compiled constants the integrator runs (:class:`WhippleDynamics`)."""
+        return WhippleDynamics(self.P, self.nominal_pitch)
 
     # --- configuration -----------------------------------------------------------------
     def pitch(self, roll: float, steer: float, guess: float | None = None) -> float:

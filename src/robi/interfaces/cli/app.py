@@ -85,8 +85,8 @@ HoldOpt = Annotated[str, typer.Option(help="hold this speed (m/s) with the wheel
                                       "empty: no")]
 
 
-def _controller(kind, plant_of, speed, design_speed, kp, kd, ki, actuator, limits, hold):
-    """The controller the options name (None for 'none'); ``plant_of()`` builds the plant."""
+def _controller(kind, model, speed, design_speed, kp, kd, ki, actuator, limits, hold):
+    """The controller the options name for ``model`` (None for 'none')."""
     from robi.control import KINDS, make_controller
 
     if kind not in KINDS:
@@ -108,7 +108,7 @@ def _controller(kind, plant_of, speed, design_speed, kp, kd, ki, actuator, limit
             held = float(hold)
         except ValueError:
             raise ValueError(f"--speed-hold = {hold!r}: allowed: a speed (m/s)") from None
-    return make_controller(kind, plant_of(), speed, design_speed or None, kp, kd, ki, actuator,
+    return make_controller(kind, model, speed, design_speed or None, kp, kd, ki, actuator,
                            lim, held)
 
 
@@ -154,7 +154,7 @@ def simulate(
     'pulse:amplitude=A,period=P,width=W[,start=T]', 'table:T0=V0;T1=V1;...' or an expression of
     t, lean, steer, wheel, lean_rate, steer_rate, wheel_rate, e.g. '-30*lean - 5*lean_rate'.
     """
-    from robi.arm.simulate import simulate as run_sim
+    from robi.arm.simulate import simulate
 
     if out.suffix not in (".nc", ".csv"):
         _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
@@ -162,14 +162,12 @@ def simulate(
         model = _model(bicycle, rider_mass, rider_yeadon)
         torques = {"lean": _torque_text(lean_torque), "steer": _torque_text(steer_torque),
                    "wheel": _torque_text(wheel_torque)}
-        from robi.control import Plant
-
-        ctrl = _controller(controller, lambda: Plant(model.bicycle, "robi"),
-                           omega0 * model.wheel_radius, design_speed, kp, kd, ki, actuator,
-                           limits, speed_hold)
-        ds = run_sim(model, t_end, omega0, lean0, steer0, lean_rate0, steer_rate0, torques=torques,
-                     method=method, rtol=rtol, atol=atol, fall_angle=fall_angle,
-                     output_dt=output_dt, engine=engine, as_arrays=True, controller=ctrl)
+        ctrl = _controller(controller, model, omega0 * model.wheel_radius, design_speed, kp, kd,
+                           ki, actuator, limits, speed_hold)
+        ds = simulate(model, t_end, omega0, lean0, steer0, lean_rate0, steer_rate0,
+                      torques=torques, method=method, rtol=rtol, atol=atol,
+                      fall_angle=fall_angle, output_dt=output_dt, engine=engine,
+                      controller=ctrl)
     except ValueError as exc:
         _fail(exc)
     from robi.viz.plots import plot_run
@@ -186,11 +184,12 @@ def simulate(
 def _write_run(ds, out: Path, png: Path | None, plot) -> list[Path]:
     """Write a run to ``out`` (.nc or .csv) and, unless ``png`` is None, ``plot(ds, png)``;
     the paths written. A failure to write exits 2."""
-    from robi.arm.simulate import to_csv, to_netcdf
-
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        (to_csv if out.suffix == ".csv" else to_netcdf)(ds, out)
+        if out.suffix == ".csv":
+            ds.to_csv(out)
+        else:
+            ds.to_netcdf(out)
         written = [out]
         if png is not None:
             written.append(plot(ds, png))
@@ -241,8 +240,7 @@ def demo(
     out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path("out"),
 ) -> None:
     """Simulate a bicycle from upright at a few speeds; write NetCDF runs and figures."""
-    from robi.arm.simulate import simulate as run_sim
-    from robi.arm.simulate import to_netcdf
+    from robi.arm.simulate import simulate
     from robi.viz.plots import plot_run, plot_runs
 
     try:
@@ -251,17 +249,17 @@ def demo(
         _fail(ValueError(f"--omega0 = {omega0!r}: allowed: comma-separated numbers (rad/s)"))
     try:
         model = _model(bicycle)
-        runs = [run_sim(model, t_end, w, method="DOP853", rtol=1e-9, atol=1e-9) for w in speeds]
+        runs = [simulate(model, t_end, w, method="DOP853", rtol=1e-9, atol=1e-9) for w in speeds]
     except ValueError as exc:
         _fail(exc)
     out.mkdir(parents=True, exist_ok=True)
     for w, ds in zip(speeds, runs, strict=True):
         stem = out / f"{model.bicycle.name}-omega{w:g}"
-        to_netcdf(ds, stem.with_suffix(".nc"))
+        ds.to_netcdf(stem.with_suffix(".nc"))
         plot_run(ds, stem.with_suffix(".png"))
         a = ds.attrs
         fall = f"falls at {a['t_event']:.3f} s" if a["status"] == 1 else "still up"
-        e = ds.total_energy.values
+        e = ds.total_energy
         typer.echo(f"ω0 = {w:6g} rad/s ({model.wheel_radius * w:6.2f} m/s): {fall}; "
                    f"energy drift {abs(e - e[0]).max():.2e} J")
     overview = plot_runs(runs, out / f"{model.bicycle.name}-speeds.png",
@@ -472,7 +470,8 @@ def whipple_run(
     steer_rate0: Annotated[float, _num("initial steer rate (rad/s)")] = 0.0,
     roll_torque: Annotated[str, typer.Option(help="roll torque input (N m)")] = "0",
     steer_torque: Annotated[str, typer.Option(help="steer torque input (N m)")] = "0",
-    drive_torque: Annotated[str, typer.Option(help="rear wheel drive torque input (N m)")] = "0",
+    drive_torque: Annotated[str, typer.Option(
+        help="rear wheel drive torque input (N m; positive speeds up)")] = "0",
     method: Annotated[str, typer.Option(help="RK45, RK23 or DOP853")] = "DOP853",
     rtol: Annotated[float, _num("relative tolerance")] = 1e-9,
     atol: Annotated[float, _num("absolute tolerance")] = 1e-9,
@@ -497,23 +496,21 @@ def whipple_run(
     Torque inputs take the forms of 'robi simulate'; expressions read lean (roll), steer,
     wheel (rear wheel angle) and their rates, e.g. '-50*lean - 5*lean_rate'.
     """
-    from robi.whipple.nonlinear import WhippleBicycle
+    from robi.whipple.model import WhippleModel
     from robi.whipple.simulate import simulate_whipple
 
     if out.suffix not in (".nc", ".csv"):
         _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
     try:
-        model = WhippleBicycle(_benchmark_params(bicycle))
+        model = WhippleModel(_benchmark_params(bicycle))
         torques = {"roll": _torque_text(roll_torque), "steer": _torque_text(steer_torque),
                    "drive": _torque_text(drive_torque)}
-        from robi.control import Plant
-
-        ctrl = _controller(controller, lambda: Plant(None, "whipple", whipple_model=model),
-                           speed, design_speed, kp, kd, ki, actuator, limits, speed_hold)
+        ctrl = _controller(controller, model, speed, design_speed, kp, kd, ki, actuator, limits,
+                           speed_hold)
         ds = simulate_whipple(model, t_end, speed, roll0, steer0, roll_rate0, steer_rate0,
                               torques=torques, method=method, rtol=rtol, atol=atol,
                               fall_angle=fall_angle, steer_limit=steer_limit,
-                              output_dt=output_dt, as_arrays=True, controller=ctrl)
+                              output_dt=output_dt, controller=ctrl)
     except ValueError as exc:
         _fail(exc)
     from robi.viz.plots import plot_whipple_run
@@ -629,7 +626,7 @@ def sweep(
 ) -> None:
     """Run every combination of a parameter grid; write the summaries (one dimension per
     parameter) as NetCDF."""
-    from robi.arm.simulate import to_netcdf
+    from robi.integrate.result import to_netcdf
     from robi.study.sweep import sweep as run_sweep
 
     try:

@@ -254,20 +254,14 @@ def create_app(data_dir: str | Path, workers: int | None = None,
     @app.get("/api/runs/{run_id}/scene", tags=["runs"])
     def scene(run_id: RunId, max_frames: Annotated[int, Query(ge=2, le=20_000)] = 2000) -> dict:
         """The bicycle's parts (design frame at rest) and, per frame, each link's 4×4 motion."""
-        from robi.viz.scene import link_motions, scene_parts, whipple_scene
+        from robi.viz.scene import run_scene
 
         row = _row(run_id)
         bike = WebBicycle.model_validate(row["request"]["bicycle"])
         ds = _rundata(run_id)
         idx = _subsample(ds.sizes["time"], max_frames)
         t = ds["time"][idx]
-        if row["model"] == "whipple":
-            parts, motions = whipple_scene(bike, ds, idx)
-        else:
-            from robi.arm.model import RobiModel
-
-            q = np.column_stack([ds[k][idx] for k in ("lean", "steer", "wheel_angle")])
-            parts, motions = scene_parts(bike), link_motions(RobiModel(bike), q)
+        parts, motions = run_scene(bike, ds, idx)
         return {"time": t.tolist(), "parts": parts,
                 "motions": np.round(motions.reshape(len(t), motions.shape[1], 16), 7).tolist()}
 
@@ -286,19 +280,14 @@ def create_app(data_dir: str | Path, workers: int | None = None,
                                 filename=f"{stem}.nc")
         out = path.with_suffix(f".{fmt}")
         if not out.exists():
-            from robi.arm.simulate import to_csv
-
             ds = _rundata(run_id)
             if fmt == "csv":
-                to_csv(ds, out)
+                ds.to_csv(out)
             else:
-                from robi.viz import plots
+                from robi.viz.plots import plot_model_run
 
                 tmp = out.with_name(out.stem + ".tmp.png")
-                if row["model"] == "whipple":
-                    plots.plot_whipple_run(ds, tmp, title=row["name"])
-                else:
-                    plots.plot_runs([ds], tmp, title=row["name"])
+                plot_model_run(ds, tmp, title=row["name"])
                 tmp.replace(out)
         return FileResponse(out, media_type="text/csv" if fmt == "csv" else "image/png",
                             filename=f"{stem}.{fmt}")
@@ -323,13 +312,14 @@ def create_app(data_dir: str | Path, workers: int | None = None,
         if body.controller.kind != "none":
             from robi import control
             from robi.interfaces.web.jobs import build_controller
+            from robi.models import model_of
 
-            plant = control.Plant(body.bicycle, body.model)
+            model = model_of(body.bicycle, body.model)
             design = body.controller.design_speed or body.speed_max / 2
-            ctrl = build_controller(body.controller, plant, design)
+            ctrl = build_controller(body.controller, model, design)
             cl = np.full((speeds.size, 5), np.nan, complex)
             for k, v in enumerate(speeds):
-                ev = control.closed_loop_eigenvalues(plant, ctrl, max(v, 1e-3))
+                ev = control.closed_loop_eigenvalues(model, ctrl, max(v, 1e-3))
                 cl[k, :ev.size] = ev
             out["closed_loop_real"] = _finite_list(cl.real)
             out["closed_loop_model"] = body.model
@@ -343,14 +333,15 @@ def create_app(data_dir: str | Path, workers: int | None = None,
         open-loop eigenvalues (1/s) of the linearised bicycle."""
         from robi import control
         from robi.interfaces.web.jobs import build_controller
+        from robi.models import model_of
 
-        plant = control.Plant(body.bicycle, body.model)
-        ctrl = build_controller(body.controller, plant, body.speed)
+        model = model_of(body.bicycle, body.model)
+        ctrl = build_controller(body.controller, model, body.speed)
         if ctrl is None:
             raise _unprocessable(["body", "controller", "kind"], "kind = 'none' has no gains; "
                                  "allowed: lqr, scheduled, pid")
-        ev = control.closed_loop_eigenvalues(plant, ctrl, body.speed)
-        A, _ = plant.linear(body.speed)
+        ev = control.closed_loop_eigenvalues(model, ctrl, body.speed)
+        A, _ = model.linearise(body.speed)
         ol = np.linalg.eigvals(A)
         return {"name": ctrl.name, "gains": _finite_list(ctrl.gain_at(body.speed)),
                 "closed_loop": {"real": _finite_list(ev.real), "imag": _finite_list(ev.imag)},
@@ -376,7 +367,7 @@ def create_app(data_dir: str | Path, workers: int | None = None,
         return row
 
     def _rundata(run_id: str):
-        from robi.arm.simulate import read_netcdf
+        from robi.integrate.result import read_netcdf
 
         cached = jobs.results.get(run_id)
         if cached is not None:

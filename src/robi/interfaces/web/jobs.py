@@ -44,7 +44,7 @@ class Jobs:
         self.pool = ThreadPoolExecutor(max_workers=workers or max(2, os.cpu_count() or 2),
                                        thread_name_prefix="robi-run")
         self.active: dict[str, _Job] = {}
-        self.results: OrderedDict[str, object] = OrderedDict()  # recent runs' RunData
+        self.results: OrderedDict[str, object] = OrderedDict()  # recent runs (robi.Run)
         self._file_locks: dict[str, threading.Lock] = {}
         self._lock = threading.Lock()
 
@@ -83,7 +83,7 @@ class Jobs:
             from robi.bicycle import load
 
             simulate(RobiModel(load("thesis-2006")), 0.05, 10.0, method="DOP853",
-                     as_arrays=True, progress=lambda t: True)
+                     progress=lambda t: True)
 
         self.pool.submit(warm)
 
@@ -111,8 +111,6 @@ class Jobs:
 
     # ------------------------------------------------------------------ the work ---------
     def _run(self, job: _Job) -> None:
-        from robi.arm.simulate import to_netcdf
-
         job.status, job.started = "running", time.perf_counter()
         self.store.update(job.id, status="running")
         req = job.request
@@ -141,45 +139,30 @@ class Jobs:
             # next start marks interrupted (RunStore).
             with self.file_lock(job.id):
                 self._finish(job, state, message, summary, release=False)
-                to_netcdf(data, self.store.path(job.id))
+                data.to_netcdf(self.store.path(job.id))
             self._release(job)
         except Exception as exc:  # noqa: BLE001 - any failure is reported on the run
             self._finish(job, "failed", f"{type(exc).__name__}: {exc}", {})
 
     @staticmethod
     def _simulate(req: RunRequest, progress):
+        """The run a request asks for, on the model it names (:func:`robi.models.model_of`);
+        with a controller its torque inputs are disturbances."""
+        from robi.models import model_of
+        from robi.simulation import simulate
+
         s, i = req.solver, req.initial
-        bicycle = req.bicycle
-        if req.controller.kind != "none":
-            data = _controlled(req, progress)
-        elif req.model == "whipple":
-            from robi.whipple.convert import benchmark_from_bicycle
-            from robi.whipple.nonlinear import WhippleBicycle
-            from robi.whipple.simulate import simulate_whipple
-
-            torques = req.torques.as_inputs()
-            model = WhippleBicycle(benchmark_from_bicycle(bicycle).parameters)
-            data = simulate_whipple(
-                model, s.t_end, i.speed, i.lean0, i.steer0, i.lean_rate0, i.steer_rate0,
-                torques={"roll": torques["lean"], "steer": torques["steer"],
-                         "drive": torques["wheel"]},
-                method=s.method, rtol=s.rtol, atol=s.atol,
-                fall_angle=s.fall_angle if s.fall_angle <= 1.5 else 1.0,
-                output_dt=s.output_dt, max_steps=LIMITS["max_steps"], as_arrays=True,
-                progress=progress)
-        else:
-            from robi.arm.model import RobiModel
-            from robi.arm.simulate import simulate
-
-            data = simulate(RobiModel(bicycle), s.t_end, i.omega0, i.lean0, i.steer0,
-                            i.lean_rate0, i.steer_rate0, torques=req.torques.as_inputs(),
-                            method=s.method, rtol=s.rtol, atol=s.atol,
-                            fall_angle=s.fall_angle, output_dt=s.output_dt,
-                            max_steps=LIMITS["max_steps"], as_arrays=True, progress=progress)
-        data.attrs["bicycle_toml"] = bicycle.to_toml()  # every model's file names its bicycle
-        data.attrs["bicycle_name"] = bicycle.name
-        if req.model == "robi":  # a controlled run's figure labels it by ω0 too
-            data.attrs.setdefault("omega0", i.omega0)
+        model = model_of(req.bicycle, req.model)
+        speed = _speed(req)
+        controller = (build_controller(req.controller, model, speed)
+                      if req.controller.kind != "none" else None)
+        data = simulate(model, s.t_end, speed, i.lean0, i.steer0, i.lean_rate0, i.steer_rate0,
+                        torques=req.torques.as_inputs(), controller=controller, method=s.method,
+                        rtol=s.rtol, atol=s.atol, fall_angle=s.fall_angle,
+                        output_dt=s.output_dt, max_steps=LIMITS["max_steps"], progress=progress)
+        data.attrs["bicycle_toml"] = req.bicycle.to_toml()  # every model's file names its bicycle
+        data.attrs["bicycle_name"] = req.bicycle.name
+        data.attrs.setdefault("omega0", i.omega0)
         return data
 
     def _finish(self, job: _Job, status: str, message: str, summary: dict,
@@ -196,10 +179,19 @@ class Jobs:
             self.active.pop(job.id, None)
 
 
+def _speed(req: RunRequest) -> float:
+    """The start's forward speed (m/s): ``initial.speed``, or ω0·R when only ω0 is given."""
+    i = req.initial
+    if "speed" in i.model_fields_set or "omega0" not in i.model_fields_set:
+        return i.speed
+    return i.omega0 * req.bicycle.geometry.wheel_radius
+
+
 def _default_name(req: RunRequest) -> str:
     """A run's name when none is given: what tells it apart in a list of runs."""
     i = req.initial
-    start = f"v0 {i.speed:g} m/s" if req.model == "whipple" else f"ω0 {i.omega0:g} rad/s"
+    start = (f"v0 {_speed(req):g} m/s" if "omega0" not in i.model_fields_set
+             else f"ω0 {i.omega0:g} rad/s")
     parts = [req.bicycle.name, req.model, start]
     if i.lean0:
         parts.append(f"lean0 {i.lean0:g} rad")
@@ -211,29 +203,13 @@ def _default_name(req: RunRequest) -> str:
     return ", ".join(parts)
 
 
-def build_controller(spec, plant, speed: float):
-    """The :class:`robi.control.Controller` a request's controller spec names."""
+def build_controller(spec, model, speed: float):
+    """The :class:`robi.control.Controller` a request's controller spec names, for ``model``."""
     from robi.control import make_controller
 
-    return make_controller(spec.kind, plant, speed, spec.design_speed, spec.kp, spec.kd,
+    return make_controller(spec.kind, model, speed, spec.design_speed, spec.kp, spec.kd,
                            spec.ki, spec.actuator, spec.limits, spec.speed_hold, spec.period,
                            spec.noise, spec.delay, spec.seed)
-
-
-def _controlled(req: RunRequest, progress):
-    """A run under a controller (:func:`robi.control.simulate_controlled`); the torque inputs
-    are its disturbances."""
-    from robi import control
-
-    s, i = req.solver, req.initial
-    plant = control.Plant(req.bicycle, req.model)
-    speed = i.speed if req.model == "whipple" else i.omega0 * req.bicycle.geometry.wheel_radius
-    ctrl = build_controller(req.controller, plant, speed)
-    return control.simulate_controlled(
-        plant, ctrl, s.t_end, speed, i.lean0, i.steer0, i.lean_rate0, i.steer_rate0,
-        disturbances=req.torques.as_inputs(), method=s.method, rtol=s.rtol, atol=s.atol,
-        fall_angle=s.fall_angle, output_dt=s.output_dt, max_steps=LIMITS["max_steps"],
-        as_arrays=True, progress=progress)
 
 
 def _summary(data, wall: float) -> dict:

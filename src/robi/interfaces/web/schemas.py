@@ -7,12 +7,13 @@ tolerances, steps, text lengths. Every bad value is answered 422 with its field'
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from robi.bicycle.description import Bicycle, _lists_to_tuples
 from robi.inputs import InputError, compile_inputs
+from robi.models import kinds
 
 __all__ = ["LIMITS", "BicycleBody", "ControllerSpec", "DesignRequest", "Initial", "RunRequest",
            "Solver", "StabilityRequest", "TomlBody", "Torques"]
@@ -62,7 +63,8 @@ class TomlBody(BaseModel):
 
 
 class Initial(BaseModel):
-    """The start (rad, rad/s; ω0 for ROBI, speed in m/s for the Whipple bicycle)."""
+    """The start (rad, rad/s): its forward speed is ``speed`` (m/s), or ω0·R when only ``omega0``
+    (rad/s, ROBI's front-wheel rate) is given."""
 
     model_config = STRICT
     lean0: float = Field(0.0, ge=-1.4, le=1.4, description="lean (rad)")
@@ -70,8 +72,9 @@ class Initial(BaseModel):
     lean_rate0: float = Field(0.0, ge=-100.0, le=100.0, description="lean rate (rad/s)")
     steer_rate0: float = Field(0.0, ge=-100.0, le=100.0, description="steer rate (rad/s)")
     omega0: float = Field(40.0, ge=-1000.0, le=1000.0,
-                          description="ROBI: front-wheel rate (rad/s)")
-    speed: float = Field(5.0, ge=-50.0, le=50.0, description="Whipple: forward speed (m/s)")
+                          description="front-wheel rate (rad/s); the speed is ω0·R unless "
+                                      "speed is given")
+    speed: float = Field(5.0, ge=-50.0, le=50.0, description="forward speed (m/s)")
 
 
 class Torques(BaseModel):
@@ -163,12 +166,23 @@ class ControllerSpec(BaseModel):
         return v
 
 
+def _registered(kind: str) -> str:
+    if kind not in kinds():
+        raise ValueError(f"model = {kind!r}: allowed: {', '.join(kinds())}")
+    return kind
+
+
+#: a registered model's name (robi.models)
+ModelKind = Annotated[str, Field(max_length=32, description="a model of robi.models: "
+                                 "robi, whipple, …"), AfterValidator(_registered)]
+
+
 class RunRequest(BaseModel):
     """One simulation: a bicycle, a model, a start, torque inputs and solver settings."""
 
     model_config = STRICT
     name: str = Field("", max_length=120)
-    model: Literal["robi", "whipple"] = "robi"
+    model: ModelKind = "robi"
     bicycle: WebBicycle
     initial: Initial = Initial()
     torques: Torques = Torques()
@@ -188,7 +202,7 @@ class DesignRequest(BaseModel):
 
     model_config = STRICT
     bicycle: WebBicycle
-    model: Literal["robi", "whipple"] = "robi"
+    model: ModelKind = "robi"
     controller: ControllerSpec = ControllerSpec(kind="lqr")
     speed: float = Field(3.0, gt=0.0, le=50.0, description="m/s")
 
@@ -201,5 +215,4 @@ class StabilityRequest(BaseModel):
     speed_max: float = Field(10.0, gt=0.0, le=100.0, description="highest speed (m/s)")
     points: int = Field(200, ge=2, le=LIMITS["stability_points"])
     controller: ControllerSpec = ControllerSpec()
-    model: Literal["robi", "whipple"] = Field(
-        "robi", description="the model the controller's closed loop is computed for")
+    model: ModelKind = "robi"  # the model the controller's closed loop is computed for

@@ -1,0 +1,96 @@
+"""ROBI's run outputs (spec §3): the sampled states, the torques and, computed on first use, the
+accelerations, the joint terms D q̈, c and h, and the link energies."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robi._version import __version__
+from robi.arm.kernels import terms_batch
+from robi.inputs import InputProgram
+from robi.integrate import rk
+from robi.integrate.result import Run
+
+__all__ = ["JOINTS", "LINKS", "VARIABLES", "robi_run"]
+
+#: joint names in chain order (also the actuators: lean, steer and wheel torque)
+JOINTS = ("lean", "steer", "wheel")
+#: link names in chain order
+LINKS = ("rear_part", "front_part", "front_wheel")
+
+#: name → (long_name, units)
+VARIABLES = {
+    "lean": ("lean angle χ (positive: leaning right)", "rad"),
+    "steer": ("steer angle ψ (positive: front turns left)", "rad"),
+    "wheel_angle": ("front-wheel rotation angle θ", "rad"),
+    "lean_rate": ("lean rate dχ/dt", "rad/s"),
+    "steer_rate": ("steer rate dψ/dt", "rad/s"),
+    "wheel_rate": ("front-wheel angular velocity ω = dθ/dt", "rad/s"),
+    "lean_acceleration": ("lean acceleration", "rad/s^2"),
+    "steer_acceleration": ("steer acceleration", "rad/s^2"),
+    "wheel_acceleration": ("front-wheel angular acceleration", "rad/s^2"),
+    "speed": ("linear speed R·ω", "m/s"),
+    "torque": ("applied joint torque τ (lean, steer, speed torque)", "N m"),
+    "inertial": ("inertial term Σ_k D_ik q̈_k per joint", "N m"),
+    "gravity": ("gravity term c_i per joint", "N m"),
+    "coriolis": ("Coriolis and centrifugal term h_i per joint", "N m"),
+    "kinetic_energy": ("kinetic energy K_i per link", "J"),
+    "potential_energy": ("potential energy P_i per link (above the ground)", "J"),
+    "kinetic_energy_total": ("total kinetic energy", "J"),
+    "potential_energy_total": ("total potential energy", "J"),
+    "total_energy": ("total energy K + P", "J"),
+}
+
+
+def _entries(data: dict) -> dict:
+    return {k: ((dims,) if isinstance(dims, str) else dims, np.ascontiguousarray(v),
+                {"long_name": VARIABLES[k][0], "units": VARIABLES[k][1]})
+            for k, (dims, v) in data.items()}
+
+
+def robi_run(model, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: dict,
+             torques: np.ndarray | None = None) -> Run:
+    """Every output of spec §3 over ``time`` from sampled states Y = [q, q̇] at times T (s) of a
+    :class:`~robi.arm.model.RobiModel`; the torques are the program's at each sample unless
+    ``torques`` (N m, one row per sample) gives them."""
+    m = T.shape[0]
+    if torques is None:
+        torques = np.zeros((m, 3))
+        rk.torques_batch(T, Y, program.arrays, torques)
+    tau = np.ascontiguousarray(torques, dtype=float)
+
+    def terms() -> dict:
+        qdd, h, c = np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3))
+        K, P = np.zeros((m, 3)), np.zeros((m, 3))
+        terms_batch(Y, tau, *model.kernel.args, qdd, h, c, K, P)
+        return _entries({
+            "lean_acceleration": ("time", qdd[:, 0]), "steer_acceleration": ("time", qdd[:, 1]),
+            "wheel_acceleration": ("time", qdd[:, 2]),
+            "inertial": (("time", "joint"), tau - h - c),  # = D q̈
+            "gravity": (("time", "joint"), c), "coriolis": (("time", "joint"), h),
+            "kinetic_energy": (("time", "link"), K), "potential_energy": (("time", "link"), P),
+            "kinetic_energy_total": ("time", K.sum(1)),
+            "potential_energy_total": ("time", P.sum(1)),
+            "total_energy": ("time", K.sum(1) + P.sum(1)),
+        })
+
+    variables = _entries({
+        "lean": ("time", Y[:, 0]), "steer": ("time", Y[:, 1]), "wheel_angle": ("time", Y[:, 2]),
+        "lean_rate": ("time", Y[:, 3]), "steer_rate": ("time", Y[:, 4]),
+        "wheel_rate": ("time", Y[:, 5]), "speed": ("time", model.wheel_radius * Y[:, 5]),
+        "torque": (("time", "joint"), tau),
+    })
+    coords = {
+        "time": (("time",), T, {"long_name": "time", "units": "s"}),
+        "joint": (("joint",), np.array(JOINTS), {"long_name": "joint (lean χ, steer ψ, wheel θ)"}),
+        "link": (("link",), np.array(LINKS), {"long_name": "rigid link"}),
+    }
+    attrs = {
+        "title": f"ROBI simulation of bicycle {model.bicycle.name!r}", "model": "robi",
+        "bicycle_name": model.bicycle.name, "bicycle_toml": model.bicycle_toml,
+        "torque_lean": program.descriptions[0], "torque_steer": program.descriptions[1],
+        "torque_wheel": program.descriptions[2], "robi_version": __version__,
+        "wheel_radius_m": model.wheel_radius, "units": "SI; angles in rad",
+        **{k: (float(v) if isinstance(v, float) else v) for k, v in run.items()},
+    }
+    return Run(variables, coords, attrs, later=terms)

@@ -1,0 +1,107 @@
+"""Checks every simulate shares (the way SciPy's ``_ivp/common.py`` holds ``validate_tol`` and
+``validate_max_step``): finite numbers in a range, output times, step limits, method names. Each
+refusal names the field, the value and what is allowed."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from robi.inputs import InputError, InputProgram, compile_inputs
+
+__all__ = ["MAX_OUTPUT_POINTS", "MESSAGES", "SimulationError", "check_max_step",
+           "check_max_steps", "check_method", "check_tolerances", "finite", "output_times",
+           "torque_program"]
+
+MAX_OUTPUT_POINTS = 2_000_000
+#: status → message, as :func:`scipy.integrate.solve_ivp` words them (1: the first event)
+MESSAGES = {
+    0: "The solver successfully reached the end of the integration interval.",
+    1: "A termination event occurred: the bicycle fell (|lean| reached fall_angle).",
+    -1: "Integration step failed.",
+    -2: "Cancelled.",
+}
+
+
+class SimulationError(ValueError):
+    """A simulation request that cannot be run; the message names the field, value and rule."""
+
+
+def finite(name: str, value: object, lo: float = -math.inf, hi: float = math.inf,
+           lo_open: bool = False, unit: str = "") -> float:
+    """``value`` as a float if it is a number in [lo, hi] (or (lo, hi] with ``lo_open``), else
+    :class:`SimulationError`; ``unit`` (e.g. " rad") goes into the message."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise SimulationError(f"{name} = {value!r}: must be a number{unit}")
+    v = float(value)
+    ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and v <= hi
+    if not ok:
+        left = "(" if lo_open else "["
+        raise SimulationError(f"{name} = {value!r}: allowed: a finite number in {left}{lo}, {hi}]"
+                              f"{unit}")
+    return v
+
+
+def check_tolerances(rtol: float, atol: float) -> tuple[float, float]:
+    """(rtol, atol), rtol raised to 100 machine epsilons as SciPy does."""
+    rtol = finite("rtol", rtol, 0.0, 1.0, lo_open=True)
+    return max(rtol, 100 * np.finfo(float).eps), finite("atol", atol, 0.0, 1e3, lo_open=True)
+
+
+def check_max_step(max_step: float) -> float:
+    """The largest step (s): a number > 0, inf for none."""
+    if isinstance(max_step, bool) or not isinstance(max_step, int | float) or not max_step > 0:
+        raise SimulationError(f"max_step = {max_step!r}: allowed: a number > 0 s (inf: none)")
+    return float(max_step)
+
+
+def check_max_steps(max_steps: int) -> int:
+    """The most steps a run may take: a whole number ≥ 1."""
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+        raise SimulationError(f"max_steps = {max_steps!r}: allowed: a whole number ≥ 1")
+    return max_steps
+
+
+def check_method(method: str, allowed: Sequence[str]) -> str:
+    """``method`` if it is one of ``allowed``."""
+    if method not in allowed:
+        raise SimulationError(f"method = {method!r}: allowed: {', '.join(allowed)}")
+    return method
+
+
+def output_times(t_end: float, t_eval, output_dt: float) -> np.ndarray:
+    """The output times (s): ``t_eval`` checked, or every ``output_dt`` from 0 to ``t_end`` (and
+    ``t_end`` itself); at most :data:`MAX_OUTPUT_POINTS`."""
+    if t_eval is not None:
+        times = np.asarray(t_eval, dtype=float)
+        if times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times)):
+            raise SimulationError("t_eval: allowed: a non-empty 1-D list of finite times (s)")
+        if np.any(np.diff(times) <= 0) or times[0] < 0 or times[-1] > t_end:
+            raise SimulationError(f"t_eval: allowed: strictly increasing times in [0, {t_end}] s")
+    else:
+        dt = finite("output_dt", output_dt, 0.0, t_end, lo_open=True, unit=" s")
+        n = int(math.floor(t_end / dt + 1e-9))
+        if n + 2 > MAX_OUTPUT_POINTS:
+            raise SimulationError(
+                f"output_dt = {dt}: gives {n + 1} points; allowed: at most {MAX_OUTPUT_POINTS}"
+            )
+        times = np.minimum(np.arange(n + 1) * dt, t_end)
+        if t_end - times[-1] > 1e-9 * t_end:
+            times = np.append(times, t_end)
+    if times.size > MAX_OUTPUT_POINTS:
+        raise SimulationError(f"t_eval: {times.size} points; allowed: at most {MAX_OUTPUT_POINTS}")
+    return np.ascontiguousarray(times)
+
+
+def torque_program(torques, held: bool = False, field_name: str = "torques") -> InputProgram:
+    """The compiled torque inputs of the three actuators (lean, steer, wheel), refusals as
+    :class:`SimulationError`; ``held`` gives each a slot a controller rewrites (then
+    ``torques`` must be a mapping or None)."""
+    if held and torques is not None and not isinstance(torques, Mapping):
+        raise SimulationError(f"{field_name}: allowed: a mapping {{lean, steer, wheel: input}}")
+    try:
+        return compile_inputs(torques, n=3, held=held, field_name=field_name)
+    except InputError as exc:
+        raise SimulationError(str(exc)) from None

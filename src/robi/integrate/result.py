@@ -1,0 +1,201 @@
+"""The one result type of every simulate: :class:`Run`.
+
+A run is a set of named arrays over ``time`` (s), each with its dimensions, ``units`` and
+``long_name``, and metadata (``attrs``: the bicycle, the solver, status and message as in
+:func:`scipy.integrate.solve_ivp`, the start, the inputs, the package version). It is plain
+numpy, cheap to build; :meth:`Run.to_dataset` gives the ``xarray.Dataset``, and
+:meth:`Run.to_netcdf` and :meth:`Run.to_csv` write files atomically without importing xarray
+(whose import and search for a Dask scheduler cost about half a second). Outputs that cost a pass
+over every sample (joint terms, energies) may be computed on first use.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Run", "read_netcdf", "to_csv", "to_netcdf"]
+
+Entry = tuple[tuple[str, ...], np.ndarray, dict]
+
+
+class Run:
+    """A simulation's outputs (the way SciPy's ``OdeResult`` is one type whatever the method).
+
+    Parameters
+    ----------
+    variables : dict
+        name → (dims, values, attrs); attrs hold ``units`` and ``long_name``.
+    coords : dict
+        Dimension name → (dims, values, attrs): ``time`` (s) and any label axes.
+    attrs : dict
+        The run's metadata (numbers and text).
+    later : callable, optional
+        Returns further variables (same form) when one is first asked for: outputs that cost a
+        pass over every sample, computed only if read.
+
+    ``run["lean"]`` and ``run.lean`` give the array (rad); ``run.attrs["status"]`` the status.
+
+    >>> import robi
+    >>> run = robi.simulate(robi.RobiModel(robi.load("thesis-2006")), t_end=1.0, omega0=40.0)
+    >>> float(run.speed[0]), run["lean"].shape, run.units("speed")
+    (14.2, (101,), 'm/s')
+    """
+
+    def __init__(self, variables: dict[str, Entry], coords: dict[str, Entry], attrs: dict,
+                 later: Callable[[], dict[str, Entry]] | None = None) -> None:
+        self._variables, self.coords, self.attrs = dict(variables), dict(coords), dict(attrs)
+        self._later = later
+
+    @property
+    def variables(self) -> dict[str, Entry]:
+        """Every output: name → (dims, values, attrs)."""
+        if self._later is not None:
+            later, self._later = self._later, None
+            self._variables.update(later())
+        return self._variables
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name in self.coords:
+            return self.coords[name][1]
+        if name not in self._variables and name not in self.variables:
+            raise KeyError(f"{name!r}: no such output; outputs: {', '.join(self.variables)}")
+        return self._variables[name][1]
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            return self[name]
+        except KeyError:
+            raise AttributeError(f"Run has no output {name!r}") from None
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.coords or name in self._variables or name in self.variables
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.variables)
+
+    def __repr__(self) -> str:
+        a = self.attrs
+        return (f"<Run {a.get('title', '')!r}: {self.sizes.get('time', 0)} samples, status "
+                f"{a.get('status')} ({a.get('message', '')})>")
+
+    def dims(self, name: str) -> tuple[str, ...]:
+        """The dimensions of an output."""
+        return self.coords[name][0] if name in self.coords else self.variables[name][0]
+
+    def units(self, name: str) -> str:
+        """The units of an output ("" if it has none)."""
+        entry = self.coords.get(name) or self.variables[name]
+        return entry[2].get("units", "")
+
+    @property
+    def sizes(self) -> dict[str, int]:
+        """Dimension lengths."""
+        return {name: len(values) for name, (_, values, _) in self.coords.items()}
+
+    def add(self, name: str, dims: tuple[str, ...], values: np.ndarray, long_name: str,
+            units: str) -> None:
+        """Add (or replace) an output."""
+        self.variables[name] = (tuple(dims), np.ascontiguousarray(values),
+                                {"long_name": long_name, "units": units})
+
+    def to_dataset(self):
+        """The ``xarray.Dataset`` of every output and the metadata."""
+        import xarray as xr
+
+        ds = xr.Dataset(
+            {k: xr.Variable(dims, v, attrs) for k, (dims, v, attrs) in self.variables.items()},
+            coords={k: (dims, v, attrs) for k, (dims, v, attrs) in self.coords.items()},
+        )
+        ds.attrs.update(self.attrs)
+        return ds
+
+    @classmethod
+    def from_dataset(cls, ds) -> Run:
+        """The run of an in-memory ``xarray.Dataset``."""
+        def triple(var):
+            return (tuple(var.dims), var.values, dict(var.attrs))
+
+        return cls({k: triple(v) for k, v in ds.data_vars.items()},
+                   {k: triple(v) for k, v in ds.coords.items()}, dict(ds.attrs))
+
+    def to_netcdf(self, path: str | Path) -> None:
+        """Write NetCDF-4 (through h5netcdf), atomically; ``xarray.open_dataset`` reads it."""
+        import h5netcdf
+        import h5py
+
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp")
+        with h5netcdf.File(tmp, "w") as f:
+            f.dimensions = self.sizes
+            for name, (dims, values, attrs) in {**self.coords, **self.variables}.items():
+                values = np.asarray(values)
+                if values.dtype.kind in "UO":
+                    out = f.create_variable(str(name), dims, dtype=h5py.string_dtype())
+                    out[...] = values.astype(object)
+                else:
+                    out = f.create_variable(str(name), dims, data=values)
+                for key, value in attrs.items():
+                    out.attrs[key] = value
+            for key, value in self.attrs.items():
+                f.attrs[key] = value
+        tmp.replace(path)
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write CSV, atomically: one row per time, one column per output (units in the
+        header)."""
+        cols: dict[str, np.ndarray] = {"time [s]": self["time"]}
+        for name, (dims, values, attrs) in self.variables.items():
+            unit = attrs.get("units", "")
+            if tuple(dims) == ("time",):
+                cols[f"{name} [{unit}]"] = values
+            else:
+                for j, label in enumerate(self[dims[1]]):
+                    cols[f"{name}_{label} [{unit}]"] = values[:, j]
+        header = ",".join(cols)
+        table = np.column_stack(list(cols.values()))
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp")
+        np.savetxt(tmp, table, delimiter=",", header=header, comments="", fmt="%.12g")
+        tmp.replace(path)
+
+
+def _as_run(data) -> Run:
+    return data if isinstance(data, Run) else Run.from_dataset(data)
+
+
+def to_netcdf(data, path: str | Path) -> None:
+    """Write a run (a :class:`Run` or an ``xarray.Dataset``) to NetCDF-4, atomically."""
+    _as_run(data).to_netcdf(path)
+
+
+def to_csv(data, path: str | Path) -> None:
+    """Write a run (a :class:`Run` or an ``xarray.Dataset``) to CSV, atomically."""
+    _as_run(data).to_csv(path)
+
+
+def read_netcdf(path: str | Path) -> Run:
+    """A run written by :meth:`Run.to_netcdf` (or xarray), read back with h5netcdf (no xarray
+    import)."""
+    import h5netcdf
+
+    def value(v):
+        return v.item() if hasattr(v, "item") else v
+
+    with h5netcdf.File(path, "r") as f:
+        dims = set(f.dimensions)
+        coords, variables = {}, {}
+        for name, var in f.variables.items():
+            values = var[...]
+            if values.dtype.kind in "OS":
+                values = np.array([v.decode() if isinstance(v, bytes) else str(v)
+                                   for v in values])
+            attrs = {k: value(v) for k, v in var.attrs.items() if not k.startswith("_")}
+            entry = (tuple(var.dimensions), np.asarray(values), attrs)
+            (coords if name in dims else variables)[name] = entry
+        attrs = {k: value(v) for k, v in f.attrs.items() if not k.startswith("_")}
+    return Run(variables, coords, attrs)

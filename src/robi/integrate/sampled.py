@@ -1,0 +1,145 @@
+"""The sampled-data loop: a digital state feedback run every period beside the integrator, with
+its torques held in between (zero-order hold), all in compiled code and for any model.
+
+The controller's constants come packed (:attr:`robi.control.Controller.packed`); the model's
+sensors are given as indices into its state (``sense``: lean, steer, lean rate, steer rate,
+wheel rate) and the speed per unit wheel rate (``speed_scale``, m/rad).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from robi._jit import jit
+from robi.integrate import rk
+
+__all__ = ["closed_loop"]
+
+
+@jit
+def closed_loop(y0, t_end, rtol, atol, event_limit, event_index, tableau, dyn_a, dyn_b, t_switch,
+                prog, slots, sense, speed_scale, cf, gains, schedule, max_steps,
+                monitor):  # noqa: C901 - one loop, in order
+    """Integrate with the controller sampled every period; returns (status, t_event, T, Y, U,
+    n): the state and the controller's torques at every sample. ``monitor`` is shared with
+    the caller: monitor[1] is set to the time reached, and monitor[0] ≠ 0 cancels the run
+    (status −2) at the next sample."""
+    ops, args, starts, pool = prog
+    ref, u0, lim, rate, sigma = cf[0:5], cf[5:8], cf[8:11], cf[11:14], cf[14:19]
+    period, v_ref, kp_v, ki_v = cf[19], cf[20], cf[21], cf[22]
+    delay, seed = int(cf[23]), int(cf[24])
+    np.random.seed(seed)  # noqa: NPY002 - numba's own (per-thread) generator
+    n_samples = int(math.ceil(t_end / period - 1e-9))
+    N = y0.shape[0]
+    T = np.zeros(n_samples + 2)
+    Y = np.zeros((n_samples + 2, N))
+    U = np.zeros((n_samples + 2, 3))
+    buf = np.zeros((delay + 1, 5))
+    meas = np.zeros(5)
+    x = np.zeros(5)
+    u = np.zeros(3)
+    u_prev = u0.copy()
+    K = np.zeros((3, 5))
+    t_eval = np.zeros(1)
+    y = y0.copy()
+    integral = 0.0
+    v_integral = 0.0
+    status = 0
+    t_event = np.nan
+    steps = 0
+    n = 0
+    for k in range(n_samples + 1):
+        t0 = k * period
+        if t0 >= t_end - 1e-12 * t_end and k > 0:
+            break
+        monitor[1] = t0
+        if monitor[0] != 0.0:  # read after every integrate call: another thread may set it
+            status = -2
+            T[n] = t0
+            Y[n, :] = y
+            U[n, :] = u
+            n += 1
+            break
+        # measure
+        for i in range(4):
+            meas[i] = y[sense[i]] + (sigma[i] * np.random.randn()  # noqa: NPY002
+                                     if sigma[i] > 0 else 0.0)
+        meas[4] = speed_scale * y[sense[4]] + (sigma[4] * np.random.randn()  # noqa: NPY002
+                                               if sigma[4] > 0 else 0.0)
+        if k == 0:
+            for j in range(delay + 1):
+                buf[j, :] = meas
+        else:
+            for j in range(delay):
+                buf[j, :] = buf[j + 1, :]
+            buf[delay, :] = meas
+        for i in range(5):
+            x[i] = buf[0, i]
+        v = x[4]
+        x[4] = integral
+        # gains at the measured speed
+        m = schedule.shape[0]
+        if m == 1:
+            K[:, :] = gains[0]
+        else:
+            j = 0
+            while j < m - 2 and v > schedule[j + 1]:
+                j += 1
+            w = (v - schedule[j]) / (schedule[j + 1] - schedule[j])
+            w = min(1.0, max(0.0, w))
+            K[:, :] = (1.0 - w) * gains[j] + w * gains[j + 1]
+        for a in range(3):
+            acc = u0[a]
+            for s in range(5):
+                acc -= K[a, s] * (x[s] - ref[s])
+            u[a] = acc
+        if v_ref == v_ref:  # a speed hold
+            u[2] += kp_v * (v_ref - v) + ki_v * v_integral
+        saturated = False
+        for a in range(3):
+            if k > 0 and rate[a] < np.inf:
+                step = rate[a] * period
+                u[a] = min(u_prev[a] + step, max(u_prev[a] - step, u[a]))
+            if u[a] > lim[a]:
+                u[a] = lim[a]
+                saturated = True
+            elif u[a] < -lim[a]:
+                u[a] = -lim[a]
+                saturated = True
+            u_prev[a] = u[a]
+            args[slots[a]] = u[a]
+        T[n] = t0
+        Y[n, :] = y
+        U[n, :] = u
+        n += 1
+        if not saturated:  # conditional integration: no wind-up while saturated
+            integral += buf[0, 0] * period
+            if v_ref == v_ref:
+                v_integral += (v_ref - v) * period
+        t1 = min(t_end, t0 + period)
+        t_eval[0] = t1
+        dyn = dyn_a if t0 < t_switch else dyn_b
+        st, t_out, Y_out, n_out, t_ev, nfev, nacc, nrej = rk.integrate(
+            y, t0, t1, t_eval, rtol, atol, np.inf, period, event_limit, event_index, tableau,
+            dyn, prog, max_steps - steps)
+        steps += nacc + nrej
+        if n_out > 0:
+            for i in range(N):
+                y[i] = Y_out[n_out - 1, i]
+        if st != 0:
+            status = st
+            t_event = t_ev
+            T[n] = t_out[n_out - 1] if n_out > 0 else t0
+            Y[n, :] = y
+            U[n, :] = u
+            n += 1
+            break
+        if k == n_samples or t1 >= t_end:
+            T[n] = t1
+            Y[n, :] = y
+            U[n, :] = u
+            n += 1
+            break
+    return status, t_event, T, Y, U, n

@@ -1,0 +1,261 @@
+"""Run any model (:class:`robi.protocol.BicycleModel`): open loop through the compiled integrator,
+or under a controller through the sampled-data loop, with torque inputs, a rider shift and
+progress; every run is a :class:`~robi.integrate.result.Run`.
+
+The model-specific entry points (:func:`robi.simulate` for ROBI with its wheel rate ω0 and SciPy
+engines, :func:`robi.whipple.simulate.simulate_whipple`) call these.
+
+>>> import robi
+>>> from robi.models import model_of
+>>> whipple = model_of(robi.load("thesis-2006"), "whipple")  # self-stable 3.60–4.63 m/s
+>>> run = simulate(whipple, t_end=10.0, speed=4.0, lean0=0.05)
+>>> run.attrs["model"], run.units("lean"), bool(abs(run.lean[-1]) < 0.01)
+('whipple', 'rad', True)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from robi.control.controller import Controller
+from robi.integrate import rk, sampled
+from robi.integrate._common import (
+    SimulationError,
+    check_max_step,
+    check_max_steps,
+    check_method,
+    check_tolerances,
+    finite,
+    output_times,
+    torque_program,
+)
+from robi.integrate.result import Run
+from robi.protocol import BicycleModel
+
+__all__ = ["simulate", "simulate_controlled"]
+
+Progress = Callable[[float], bool | None]
+
+
+def _check_model(model: object) -> BicycleModel:
+    if not isinstance(model, BicycleModel):
+        raise SimulationError(f"model = {type(model).__name__}: must implement the model "
+                              "interface (robi.protocol.BicycleModel)")
+    return model
+
+
+def simulate(
+    model: BicycleModel,
+    t_end: float,
+    speed: float,
+    lean0: float = 0.0,
+    steer0: float = 0.0,
+    lean_rate0: float = 0.0,
+    steer_rate0: float = 0.0,
+    torques: Mapping[str, object] | Sequence[object] | None = None,
+    controller: Controller | None = None,
+    rider_shift: tuple[float, Sequence[float]] | None = None,
+    method: str = "DOP853",
+    rtol: float = 1e-8,
+    atol: float = 1e-9,
+    fall_angle: float | None = None,
+    t_eval: Sequence[float] | np.ndarray | None = None,
+    output_dt: float = 0.01,
+    max_step: float = math.inf,
+    max_steps: int = 10_000_000,
+    progress: Progress | None = None,
+) -> Run:
+    """Integrate ``model`` from a start.
+
+    Parameters
+    ----------
+    model : BicycleModel
+        Any model (:mod:`robi.models`).
+    t_end : float
+        End time (s), > 0.
+    speed : float
+        Initial forward speed (m/s).
+    lean0, steer0 : float
+        Initial lean and steer (rad, positive to the right).
+    lean_rate0, steer_rate0 : float
+        Their rates (rad/s).
+    torques : mapping or sequence, optional
+        Inputs on the actuators (:data:`robi.protocol.ACTUATORS`: ``lean``, ``steer``,
+        ``wheel``), each a number (N m), a :mod:`robi.inputs` input or text; with a controller
+        they are disturbances added to its torques.
+    controller : Controller, optional
+        Sampled state feedback (:mod:`robi.control`); see :func:`simulate_controlled`.
+    rider_shift : (float, (float, float, float)), optional
+        Move the rider by (dx, dy, dz) m in the design frame at time t (s).
+    method : str
+        "RK23", "RK45" or "DOP853".
+    rtol, atol : float
+        Tolerances as in :func:`scipy.integrate.solve_ivp`.
+    fall_angle : float, optional
+        The run stops when |lean| reaches it (rad); default the model's.
+    t_eval, output_dt : optional
+        Output times (s), or their spacing (s).
+    max_step : float
+        Largest step (s).
+    max_steps : int
+        Most steps.
+    progress : callable, optional
+        Called with the time reached (s) during the run; returning False cancels it (status
+        −2, keeping what it reached).
+
+    Returns
+    -------
+    Run
+        Every output of the model over ``time`` (s), with units.
+    """
+    model = _check_model(model)
+    fall = model.default_fall_angle if fall_angle is None else fall_angle
+    if controller is not None or rider_shift is not None:
+        if t_eval is not None:
+            raise SimulationError("t_eval: a controlled run is sampled every output_dt")
+        return simulate_controlled(
+            model, controller, t_end, speed, lean0, steer0, lean_rate0, steer_rate0,
+            disturbances=torques, rider_shift=rider_shift, method=method, rtol=rtol, atol=atol,
+            fall_angle=fall, output_dt=output_dt, max_steps=max_steps, progress=progress)
+    t_end = finite("t_end", t_end, 0.0, 1e6, lo_open=True, unit=" s")
+    speed = finite("speed", speed, -1e5, 1e5, unit=" m/s")
+    start = [finite(k, v, -1e3, 1e3, unit=" rad") for k, v in (("lean0", lean0),
+                                                               ("steer0", steer0))]
+    rates = [finite(k, v, -1e5, 1e5, unit=" rad/s")
+             for k, v in (("lean_rate0", lean_rate0), ("steer_rate0", steer_rate0))]
+    rtol, atol = check_tolerances(rtol, atol)
+    max_step, max_steps = check_max_step(max_step), check_max_steps(max_steps)
+    check_method(method, rk.COMPILED_METHODS)
+    limits, indices = model.events(fall)
+    program = torque_program(torques, held=False, field_name="torques")
+    times = output_times(t_end, t_eval, output_dt)
+    try:
+        y0 = model.initial_state(speed, start[0], start[1], rates[0], rates[1])
+    except ValueError as exc:
+        raise SimulationError(f"lean0, steer0 = {lean0!r}, {steer0!r}: {exc}") from None
+    status, T, Y, t_event, stats = rk.run(
+        y0, t_end, times, rtol, atol, max_step, limits, indices, method, model.dynamics,
+        program.arrays, max_steps, progress=progress)
+    run = {"model": model.kind, "method": method, "rtol": rtol, "atol": atol,
+           "fall_angle": float(limits[0]), "t_end": t_end, "status": int(status),
+           "message": model.messages[int(status)], "t_event": float(t_event), **stats,
+           "speed0": speed, "lean0": start[0], "steer0": start[1], "lean_rate0": rates[0],
+           "steer_rate0": rates[1]}
+    return model.outputs(T, Y, program, run)
+
+
+def _moved_rider(model: BicycleModel, delta: np.ndarray) -> BicycleModel:
+    """The model with its bicycle's rider moved by ``delta`` (m, design frame)."""
+    bicycle = model.bicycle
+    rider = bicycle.rider if bicycle is not None else None
+    if rider is None:
+        raise SimulationError("rider_shift: the bicycle has no rider to move")
+    if rider.position is not None:
+        position = np.asarray(rider.position)
+    elif rider.yeadon_measurements is None:  # a cuboid: its centre
+        position = bicycle.rider_body().placement.position
+    else:  # a Yeadon rider's position is its hip joint, which only the file's build knows
+        raise SimulationError("rider_shift: give the Yeadon rider a position (its hip "
+                              "joint, m) to move it from")
+    return model.with_bicycle(bicycle.with_rider(rider.model_copy(update={
+        "position": tuple(float(v) for v in position + delta)})))
+
+
+def _watched(loop_args: tuple, progress: Progress | None, monitor: np.ndarray):
+    """The compiled loop's result; with ``progress`` it runs on a thread (it releases the GIL)
+    while this one reports the time reached about every 0.05 s and cancels when told."""
+    if progress is None:
+        return sampled.closed_loop(*loop_args)
+    with ThreadPoolExecutor(1, thread_name_prefix="robi-control") as pool:
+        future = pool.submit(sampled.closed_loop, *loop_args)
+        while True:
+            try:
+                return future.result(timeout=0.05)
+            except TimeoutError:
+                if progress(float(monitor[1])) is False:
+                    monitor[0] = 1.0  # the loop stops at its next sample
+                    return future.result()
+
+
+def simulate_controlled(
+    model: BicycleModel,
+    controller: Controller | None,
+    t_end: float,
+    speed: float,
+    lean0: float = 0.0,
+    steer0: float = 0.0,
+    lean_rate0: float = 0.0,
+    steer_rate0: float = 0.0,
+    disturbances: Mapping[str, object] | None = None,
+    rider_shift: tuple[float, Sequence[float]] | None = None,
+    method: str = "DOP853",
+    rtol: float = 1e-8,
+    atol: float = 1e-9,
+    fall_angle: float = 1.0,
+    output_dt: float = 0.01,
+    max_steps: int = 10_000_000,
+    progress: Progress | None = None,
+) -> Run:
+    """Run ``model`` under ``controller`` (None: no control) from the given start: speed
+    (m/s), lean and steer (rad), their rates (rad/s).
+
+    ``progress``, if given, is called about every 0.05 s of wall time with the simulated time
+    reached (s); returning False cancels the run (status −2), keeping what it reached.
+
+    ``disturbances`` adds torque inputs (N m; numbers, :mod:`robi.inputs` inputs or text) to the
+    actuators, e.g. ``{"lean": "pulse:amplitude=50,period=100,width=0.1,start=1"}`` for a
+    lateral push. ``rider_shift = (t, (dx, dy, dz))`` moves the rider (which the bicycle must
+    have) by (dx, dy, dz) m in the design frame at time t (s). The run has
+    ``control_torque`` (the controller's part) and ``torque`` (the total), sampled every
+    ``output_dt`` s.
+    """
+    model = _check_model(model)
+    t_end = finite("t_end", t_end, 0.0, 1e4, lo_open=True, unit=" s")
+    speed = finite("speed", speed, -100.0, 100.0, unit=" m/s")
+    start = [finite(k, v, -1.4, 1.4, unit=" rad") for k, v in (("lean0", lean0),
+                                                               ("steer0", steer0))]
+    rates = [finite(k, v, -100.0, 100.0, unit=" rad/s")
+             for k, v in (("lean_rate0", lean_rate0), ("steer_rate0", steer_rate0))]
+    limits, indices = model.events(fall_angle)
+    check_method(method, rk.COMPILED_METHODS)
+    times = output_times(t_end, None, output_dt)
+    ctrl = controller if controller is not None else Controller(np.zeros((3, 5)), name="off")
+    prog = torque_program(disturbances, held=True, field_name="disturbances")
+    y0 = model.initial_state(speed, start[0], start[1], rates[0], rates[1])
+    after, t_switch = model, math.inf
+    if rider_shift is not None:
+        t_switch = float(rider_shift[0])
+        after = _moved_rider(model, np.asarray(rider_shift[1], float))
+    sense, scale = model.sensors
+    cf, gains, schedule = ctrl.packed
+    monitor = np.zeros(2)
+    loop_args = (y0, t_end, max(rtol, 1e-13), atol, limits, indices, rk.TABLEAUX[method],
+                 model.dynamics, after.dynamics, t_switch,
+                 (prog.ops, prog.args.copy(), prog.starts, prog.pool), prog.slots, sense, scale,
+                 cf, gains, schedule, max_steps, monitor)
+    status, t_event, T, Y, U, n = _watched(loop_args, progress, monitor)
+    T, Y, U = T[:n], Y[:n], U[:n]
+    # outputs every output_dt (and the final sample): the controller's torque is held
+    keep = np.unique(np.concatenate([np.searchsorted(T, times[times <= T[-1]] - 1e-12),
+                                     [n - 1]]))
+    keep = keep[keep < n]
+    Ts, Ys, Us = T[keep], Y[keep], U[keep]
+    dist_args = prog.args.copy()
+    dist_args[prog.slots] = 0.0
+    dist = np.zeros_like(Us)
+    rk.torques_batch(Ts, model.input_view(Ys), (prog.ops, dist_args, prog.starts, prog.pool),
+                     dist)
+    run = {"controller": ctrl.name, "model": model.kind, "status": int(status),
+           "message": model.messages[int(status)], "t_event": float(t_event), "method": method,
+           "rtol": rtol, "atol": atol, "t_end": t_end, "speed0": speed, "lean0": start[0],
+           "steer0": start[1], "lean_rate0": rates[0], "steer_rate0": rates[1],
+           "control_period": ctrl.period, "fall_angle": float(limits[0])}
+    data = model.outputs(Ts, Ys, prog, run, torques=Us + dist)
+    dims = data.dims("torque")
+    data.add("control_torque", dims, Us, "controller torque (lean, steer, wheel)", "N m")
+    data.add("disturbance_torque", dims, dist, "disturbance torque (lean, steer, wheel)", "N m")
+    return data

@@ -1,0 +1,105 @@
+"""The nonlinear Whipple bicycle as a model of the model interface (:mod:`robi.protocol`)."""
+
+from __future__ import annotations
+
+import math
+from typing import ClassVar
+
+import numpy as np
+
+from robi.bicycle import Bicycle
+from robi.inputs import InputProgram
+from robi.integrate._common import MESSAGES, finite
+from robi.integrate.result import Run
+from robi.whipple.convert import benchmark_from_bicycle
+from robi.whipple.linear import BenchmarkParameters, LinearWhipple
+from robi.whipple.nonlinear import WhippleBicycle
+from robi.whipple.outputs import input_view, whipple_run
+
+__all__ = ["WHIPPLE_MESSAGES", "WhippleModel"]
+
+WHIPPLE_MESSAGES = {**MESSAGES,
+                    1: "A termination event occurred: the bicycle fell (|roll| reached "
+                       "fall_angle).",
+                    2: "A termination event occurred: |steer| reached steer_limit."}
+#: beyond this lean (rad) a knife-edge bicycle lies on the ground: fall angles are capped here
+MAX_FALL_ANGLE = 1.5
+
+
+class WhippleModel(WhippleBicycle):
+    """The nonlinear Whipple bicycle (:class:`~robi.whipple.nonlinear.WhippleBicycle`) with the
+    model interface: from benchmark parameters, or (:meth:`from_bicycle`) from a bicycle
+    description, which it then keeps (a rider can be moved).
+
+    ``steer_limit`` (rad, in (0, 1.5]) ends a run when |steer| reaches it: near 92° (benchmark
+    bicycle) Moore's independent speeds stop being independent, and no fork turns that far.
+    """
+
+    kind: ClassVar[str] = "whipple"
+    title: ClassVar[str] = "the nonlinear Whipple bicycle (rolling, knife-edge wheels)"
+    state: ClassVar[tuple[str, ...]] = ("x_rear", "y_rear", "yaw", "lean", "rear_wheel_angle_q6",
+                                        "steer", "front_wheel_angle_q8", "lean_rate",
+                                        "rear_wheel_rate_u6", "steer_rate")
+    state_units: ClassVar[tuple[str, ...]] = ("m", "m", "rad", "rad", "rad", "rad", "rad",
+                                              "rad/s", "rad/s", "rad/s")
+    messages: ClassVar[dict[int, str]] = WHIPPLE_MESSAGES
+    #: a rider balances a bicycle with steer torque alone
+    lqr_defaults: ClassVar[dict] = {"actuators": ("steer",), "Q": (100.0, 10.0, 1.0, 1.0),
+                                    "R": 0.01, "integral": 0.0}
+    #: a fixed PD on lean through the steer torque: steer into the fall
+    pid_defaults: ClassVar[dict] = {"kp": 40.0, "kd": 20.0, "actuator": "steer"}
+    default_fall_angle: ClassVar[float] = 1.0
+
+    def __init__(self, params: BenchmarkParameters | None = None,
+                 bicycle: Bicycle | None = None, steer_limit: float = 1.4) -> None:
+        super().__init__(params)
+        self.bicycle = bicycle
+        self.steer_limit = finite("steer_limit", steer_limit, 0.0, 1.5, lo_open=True,
+                                  unit=" rad")
+
+    @classmethod
+    def from_bicycle(cls, bicycle: Bicycle) -> WhippleModel:
+        """The Whipple bicycle of a ROBI bicycle description
+        (:func:`robi.whipple.convert.benchmark_from_bicycle`)."""
+        return cls(benchmark_from_bicycle(bicycle).parameters, bicycle=bicycle)
+
+    @property
+    def sensors(self) -> tuple[np.ndarray, float]:
+        """State indices of roll, steer, their rates and u6; speed per u6 (−r_R, m)."""
+        return np.array([3, 5, 7, 9, 8], dtype=np.int64), -self.params.rR
+
+    def initial_state(self, speed: float, lean: float = 0.0, steer: float = 0.0,
+                      lean_rate: float = 0.0, steer_rate: float = 0.0) -> np.ndarray:
+        """The integrated state (pitch and dependent speeds solved) of a start at ``speed``
+        (m/s, rear contact)."""
+        q, u = self.upright(speed, lean, steer, lean_rate, steer_rate)
+        return np.array([q[0], q[1], q[2], q[3], q[5], q[6], q[7], u[3], u[5], u[6]])
+
+    def events(self, fall_angle: float) -> tuple[np.ndarray, np.ndarray]:
+        """The fall (|roll| reaching ``fall_angle`` rad, in (0, π], capped at 1.5 rad where the
+        bicycle lies on the ground) and |steer| reaching ``steer_limit``."""
+        fall_angle = finite("fall_angle", fall_angle, 0.0, math.pi, lo_open=True, unit=" rad")
+        return (np.array([min(fall_angle, MAX_FALL_ANGLE), self.steer_limit]),
+                np.array([3, 5], dtype=np.int64))
+
+    def input_view(self, Y: np.ndarray) -> np.ndarray:
+        """(lean, steer, wheel, rates) = (q4, q7, −q6, u4, u7, −u6)."""
+        return input_view(Y)
+
+    def linearise(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) of the linear benchmark model (Meijaard et al. 2007) at ``speed`` (m/s); B's
+        lean and steer columns are M⁻¹, its wheel column zero."""
+        lin = LinearWhipple(self.params)
+        B = np.zeros((4, 3))
+        B[2:, :2] = np.linalg.inv(lin.matrices[0])
+        return lin.state_matrix(speed), B
+
+    def outputs(self, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: dict,
+                torques: np.ndarray | None = None) -> Run:
+        """Every output (:func:`robi.whipple.outputs.whipple_run`)."""
+        return whipple_run(self, T, Y, program, run, torques)
+
+    def with_bicycle(self, bicycle: Bicycle) -> WhippleModel:
+        """The Whipple bicycle of another description."""
+        return WhippleModel(benchmark_from_bicycle(bicycle).parameters, bicycle=bicycle,
+                            steer_limit=self.steer_limit)

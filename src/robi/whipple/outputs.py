@@ -1,0 +1,102 @@
+"""The nonlinear Whipple bicycle's run outputs, in the one sign convention: contact paths,
+Moore's coordinates and rates with the wheels' turned to positive-forward, speed, torques on the
+actuators (lean, steer, wheel; a positive wheel torque drives forward), energies and the
+holonomic residual."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robi._version import __version__
+from robi.inputs import InputProgram
+from robi.integrate import rk
+from robi.integrate.result import Run
+from robi.whipple.nonlinear import WhippleBicycle, samples
+
+__all__ = ["TORQUES", "VARIABLES", "input_view", "whipple_run"]
+
+#: the torque dimension's labels: roll torque T4, steer torque T7, drive torque −T6 (N m)
+TORQUES = ("roll", "steer", "drive")
+
+#: name → (long_name, units)
+VARIABLES = {
+    "x_rear": ("rear contact x (q1)", "m"), "y_rear": ("rear contact y (q2)", "m"),
+    "x_front": ("front contact x", "m"), "y_front": ("front contact y", "m"),
+    "yaw": ("yaw, heading of the rear frame (q3)", "rad"),
+    "lean": ("roll φ of the rear frame, positive to the right (q4)", "rad"),
+    "pitch": ("rear frame pitch (q5)", "rad"),
+    "rear_wheel_angle": ("rear wheel angle, positive rolling forward (−q6)", "rad"),
+    "steer": ("steer angle δ, positive to the right (q7)", "rad"),
+    "front_wheel_angle": ("front wheel angle, positive rolling forward (−q8)", "rad"),
+    "yaw_rate": ("yaw rate (u3)", "rad/s"), "lean_rate": ("roll rate (u4)", "rad/s"),
+    "pitch_rate": ("pitch rate (u5)", "rad/s"),
+    "rear_wheel_rate": ("rear wheel rate, positive rolling forward (−u6)", "rad/s"),
+    "steer_rate": ("steer rate (u7)", "rad/s"),
+    "wheel_rate": ("driven (rear) wheel rate, positive rolling forward (−u6)", "rad/s"),
+    "front_wheel_rate": ("front wheel rate, positive rolling forward (−u8)", "rad/s"),
+    "lean_acceleration": ("roll acceleration (u̇4)", "rad/s^2"),
+    "steer_acceleration": ("steer acceleration (u̇7)", "rad/s^2"),
+    "speed": ("forward speed of the rear contact", "m/s"),
+    "torque": ("input torque (roll T4, steer T7, drive −T6: positive drives forward)", "N m"),
+    "kinetic_energy": ("kinetic energy", "J"),
+    "potential_energy": ("gravitational potential energy (zero: mass centres on the ground)",
+                         "J"),
+    "total_energy": ("kinetic + potential energy", "J"),
+    "pitch_residual": ("front contact height above the ground (holonomic residual)", "m"),
+}
+
+
+def input_view(Y: np.ndarray) -> np.ndarray:
+    """The torque inputs' view of integrator states Y: (lean, steer, wheel) = (q4, q7, −q6) and
+    their rates (u4, u7, −u6), as :func:`robi.whipple.nonlinear.whipple_rhs_into` builds it."""
+    out = np.zeros((Y.shape[0], 6))
+    out[:, 0], out[:, 1], out[:, 2] = Y[:, 3], Y[:, 5], -Y[:, 4]
+    out[:, 3], out[:, 4], out[:, 5] = Y[:, 7], Y[:, 9], -Y[:, 8]
+    return out
+
+
+def whipple_run(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, program: InputProgram,
+                run: dict, torques: np.ndarray | None = None) -> Run:
+    """Every output over ``time`` from sampled integrator states Y (see
+    :data:`robi.whipple.nonlinear.STATE`) at times T (s); torques on the actuators (lean,
+    steer, wheel; N m) from the program unless ``torques`` gives them per sample."""
+    m = T.shape[0]
+    if torques is None:
+        torques = np.zeros((m, 3))
+        rk.torques_batch(T, input_view(Y), program.arrays, torques)
+    tau = np.ascontiguousarray(torques, dtype=float)
+    kernel_T = np.ascontiguousarray(np.column_stack([tau[:, 0], -tau[:, 2], tau[:, 1]]))
+    q, u, ud = np.zeros((m, 8)), np.zeros((m, 8)), np.zeros((m, 8))
+    energy, points = np.zeros((m, 3)), np.zeros((m, 5, 3))
+    samples(Y, kernel_T, model.P, model.nominal_pitch, q, u, ud, energy, points)
+    data = {
+        "x_rear": q[:, 0], "y_rear": q[:, 1], "x_front": points[:, 0, 0],
+        "y_front": points[:, 0, 1], "yaw": q[:, 2], "lean": q[:, 3], "pitch": q[:, 4],
+        "rear_wheel_angle": -q[:, 5], "steer": q[:, 6], "front_wheel_angle": -q[:, 7],
+        "yaw_rate": u[:, 2], "lean_rate": u[:, 3], "pitch_rate": u[:, 4],
+        "rear_wheel_rate": -u[:, 5], "steer_rate": u[:, 6], "front_wheel_rate": -u[:, 7],
+        "wheel_rate": -u[:, 5],
+        "lean_acceleration": ud[:, 3], "steer_acceleration": ud[:, 6],
+        "speed": u[:, 0] * np.cos(q[:, 2]) + u[:, 1] * np.sin(q[:, 2]),
+        "kinetic_energy": energy[:, 0], "potential_energy": energy[:, 1],
+        "total_energy": energy[:, 0] + energy[:, 1], "pitch_residual": -energy[:, 2],
+    }
+    variables = {k: (("time",), np.ascontiguousarray(v),
+                     {"long_name": VARIABLES[k][0], "units": VARIABLES[k][1]})
+                 for k, v in data.items()}
+    variables["torque"] = (("time", "input"), tau,
+                           {"long_name": VARIABLES["torque"][0], "units": "N m"})
+    coords = {"time": (("time",), T, {"long_name": "time", "units": "s"}),
+              "input": (("input",), np.array(TORQUES), {"long_name": "torque input"})}
+    attrs = {"title": "nonlinear Whipple bicycle (Moore's coordinates)", "model": "whipple",
+             "benchmark_parameters": model.params.model_dump_json(),
+             "torque_roll": program.descriptions[0], "torque_steer": program.descriptions[1],
+             "torque_drive": program.descriptions[2], "robi_version": __version__,
+             "units": "SI; angles in rad; ground axes x forward, y right, z down",
+             **{k: (float(v) if isinstance(v, float) else v) for k, v in run.items()}}
+    if hasattr(model, "steer_limit"):
+        attrs["steer_limit"] = model.steer_limit
+    bicycle = getattr(model, "bicycle", None)
+    if bicycle is not None:  # every model's file names its bicycle
+        attrs["bicycle_name"], attrs["bicycle_toml"] = bicycle.name, bicycle.to_toml()
+    return Run(variables, coords, attrs)
