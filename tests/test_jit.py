@@ -71,3 +71,54 @@ def test_nothing_but_the_decorator_module_calls_numba_jit():
                     a.name in ("njit", "jit") for a in node.names):
                 offenders.append(f"{path.relative_to(PACKAGE)}:{node.lineno}")
     assert offenders == []
+
+
+def test_a_model_from_outside_the_package_does_not_poison_the_shared_cache(tmp_path):
+    """A user's model (a type from their own module) compiles the integrator in their process;
+    another process, without that module, still loads the package's cached kernels."""
+    import subprocess
+    import sys
+    import textwrap
+
+    (tmp_path / "user").mkdir()
+    user = tmp_path / "user" / "my_model.py"
+    user.write_text(textwrap.dedent('''
+        from typing import NamedTuple
+        import numpy as np
+        from robi._jit import jit
+        from robi.inputs import compile_inputs
+        from robi.integrate import rk
+
+        class Decay(NamedTuple):
+            k: np.ndarray
+
+        @jit(inline=True)
+        def rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau, stack):
+            out[row, 0] = -dynamics.k[0] * y[0]
+
+        @jit
+        def workspace(dynamics):
+            return np.zeros(1)
+
+        rk.register_dynamics(Decay, rhs, workspace)
+        out = rk.run(np.ones(1), 1.0, np.array([1.0]), 1e-9, 1e-9, np.inf, np.array([2.0]),
+                     rk.LEAN_EVENT, "DOP853", Decay(np.array([1.0])),
+                     compile_inputs(None, n=1).arrays, 10_000)
+        assert abs(out[2][-1, 0] - np.exp(-1.0)) < 1e-8
+    '''))
+    probe = ("import robi; from robi.integrate import rk; "
+             "r = robi.simulate(robi.RobiModel(robi.load('thesis-2006')), 0.5, 40.0,"
+             " method='DOP853'); assert r.attrs['status'] == 0; "
+             "print(sum(rk.integrate.stats.cache_hits.values()), "
+             "sum(rk.integrate.stats.cache_misses.values()))")
+
+    def hits_and_misses() -> list[int]:
+        elsewhere = tmp_path / "elsewhere"  # where my_model cannot be imported
+        elsewhere.mkdir(exist_ok=True)
+        out = subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True,
+                             text=True, cwd=elsewhere).stdout
+        return [int(v) for v in out.split()]
+
+    hits_and_misses()  # the package's own kernels are in the cache
+    subprocess.run([sys.executable, "-c", "import my_model"], check=True, cwd=user.parent)
+    assert hits_and_misses() == [1, 0]  # read from the index the user's run left behind

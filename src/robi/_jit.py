@@ -9,6 +9,11 @@ to any of them gives a new folder.
 
 Every module that compiles imports :func:`jit` from here; nothing else in the package calls
 ``numba.njit`` (a test holds this).
+
+Only the package's own specialisations are cached: a function compiled for a type defined
+outside the package (a model a user registers from a script, see :mod:`robi.protocol`) is
+compiled in that process and not written to the shared index, which every later process would
+have to unpickle — and could not, without the user's module.
 """
 
 from __future__ import annotations
@@ -19,6 +24,8 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numba
+from numba.core import sigutils
+from numba.core.caching import FunctionCache
 
 __all__ = ["CACHE_DIR", "cache_key", "compiled_sources", "jit"]
 
@@ -57,6 +64,39 @@ def _cache_dir() -> str:
 CACHE_DIR = _cache_dir()
 
 
+def _foreign(ty) -> bool:
+    """Whether a numba type involves a class from outside the package (a user's model)."""
+    cls = getattr(ty, "instance_class", None)
+    if cls is not None and cls.__module__.partition(".")[0] != "robi":
+        return True
+    return any(_foreign(t) for t in getattr(ty, "types", ()))
+
+
+class _PackageCache(FunctionCache):
+    """numba's file cache, for the package's own signatures only (see the module docstring);
+    an index it cannot read is a cache miss, not an error."""
+
+    @staticmethod
+    def _own(sig) -> bool:
+        args, _ = sigutils.normalize_signature(sig)
+        return not any(_foreign(t) for t in args)
+
+    def load_overload(self, sig, target_context):
+        if not self._own(sig):
+            return None
+        try:
+            return super().load_overload(sig, target_context)
+        except (ImportError, AttributeError, EOFError, ValueError):  # an unreadable index
+            return None
+
+    def save_overload(self, sig, data):
+        if self._own(sig):
+            try:
+                super().save_overload(sig, data)
+            except (ImportError, AttributeError, EOFError, ValueError):
+                pass  # an unreadable index: this specialisation stays in memory only
+
+
 def jit(fn: Callable | None = None, *, inline: bool = False, parallel: bool = False):
     """Compile ``fn`` with ROBI's numba options: nopython, cached under :data:`CACHE_DIR`,
     without the GIL, numpy's error model (a division by zero gives inf or nan, as in numpy);
@@ -68,12 +108,14 @@ def jit(fn: Callable | None = None, *, inline: bool = False, parallel: bool = Fa
     True
     """
     def decorate(f: Callable):
+        dispatcher = numba.njit(nogil=True, error_model="numpy", parallel=parallel,
+                                inline="always" if inline else "never")(f)
         previous = numba.config.CACHE_DIR
-        numba.config.CACHE_DIR = CACHE_DIR  # read when the dispatcher's cache is set up
+        numba.config.CACHE_DIR = CACHE_DIR  # read when the cache finds its folder
         try:
-            return numba.njit(cache=True, nogil=True, error_model="numpy", parallel=parallel,
-                              inline="always" if inline else "never")(f)
+            dispatcher._cache = _PackageCache(dispatcher.py_func)  # what cache=True would set
         finally:
             numba.config.CACHE_DIR = previous
+        return dispatcher
 
     return decorate if fn is None else decorate(fn)

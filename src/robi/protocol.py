@@ -104,8 +104,9 @@ class BicycleModel(Protocol):
 
     def events(self, fall_angle: float) -> tuple[np.ndarray, np.ndarray]:
         """Terminal events (limits, state indices): a run stops when |y[index]| reaches the
-        limit. The first is the fall, |lean| reaching ``fall_angle`` (rad); the model checks
-        the value's range (SimulationError)."""
+        limit. The first is the fall, |lean| reaching ``fall_angle`` (rad, any value in
+        (0, π] is accepted, else SimulationError); a model may cap it where its geometry stops
+        describing a bicycle (the Whipple bicycle lies on the ground at 1.5 rad)."""
         ...
 
     def input_view(self, Y: np.ndarray) -> np.ndarray:

@@ -77,7 +77,8 @@ def test_analytic_linearisation_of_random_chains_at_general_states(rng):
 def test_linearisation_matches_the_model_terms(model):
     """The Jacobian's stiffness and gyroscopic blocks are −D⁻¹K and −D⁻¹G from the L-E terms."""
     omega0 = 40.0
-    J = linearise(model, omega0)
+    s = np.tile(model.THESIS_SIGN, 2)  # the L-E terms are the DH chain's: its signs
+    J = s[:, None] * linearise(model, omega0) * s
     ref = model.reference
     D = ref.mass_matrix(np.zeros(3))[:2, :2]
     eps = 1e-6

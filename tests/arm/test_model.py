@@ -14,6 +14,27 @@ Q1 = np.array([0.2, -0.3, 0.7])
 QD1 = np.array([0.5, -1.0, 30.0])
 
 
+class _ThesisSigns:
+    """The model seen in the spec's sign convention (its check values are the thesis' DH chain's:
+    steer positive to the left), converting at that edge; the model itself has steer positive
+    to the right."""
+
+    def __init__(self, model: robi.RobiModel) -> None:
+        self.model, self.s = model, model.THESIS_SIGN
+
+    def mass_matrix(self, q):
+        return self.s[:, None] * self.model.mass_matrix(self.s * q) * self.s
+
+    def gravity_torque(self, q):
+        return self.s * self.model.gravity_torque(self.s * q)
+
+    def bias(self, q, qd):
+        return self.s * self.model.bias(self.s * q, self.s * qd)
+
+    def energies(self, q, qd):
+        return self.model.energies(self.s * q, self.s * qd)
+
+
 def test_dh_table_follows_the_spec(model):
     R, alpha = 0.355, math.radians(20)
     expected = [
@@ -65,7 +86,7 @@ def test_fork_offset_keeps_the_axle_in_place_and_sets_the_trail(alpha, offset):
 
 @pytest.mark.parametrize("path", ["fast", "reference"])
 def test_check_values_at_upright(model, path):
-    m = model if path == "fast" else model.reference
+    m = _ThesisSigns(model) if path == "fast" else model.reference
     D = m.mass_matrix(np.zeros(3))
     np.testing.assert_allclose(
         D, [[10.19073, -0.00147, 0], [-0.00147, 0.16160, 0], [0, 0, 0.2527]], atol=6e-6)
@@ -87,7 +108,8 @@ def test_coriolis_coefficients_at_upright(model):
 
 def test_gravity_stiffness_at_upright(model):
     eps = 1e-6
-    K = np.array([(model.gravity_torque(eps * e) - model.gravity_torque(-eps * e))[:2] / (2 * eps)
+    m = _ThesisSigns(model)
+    K = np.array([(m.gravity_torque(eps * e) - m.gravity_torque(-eps * e))[:2] / (2 * eps)
                   for e in np.eye(3)[:2]]).T
     np.testing.assert_allclose(K, [[-156.27, -0.5024], [-0.5024, 0.1718]], atol=6e-3)
     assert np.linalg.det(K) == pytest.approx(-27.1, abs=0.06)
@@ -95,7 +117,7 @@ def test_gravity_stiffness_at_upright(model):
 
 @pytest.mark.parametrize("path", ["fast", "reference"])
 def test_check_values_at_a_general_state(model, path):
-    m = model if path == "fast" else model.reference
+    m = _ThesisSigns(model) if path == "fast" else model.reference
     np.testing.assert_allclose(
         m.mass_matrix(Q1),
         [[10.20043, -0.00388, 0.07017], [-0.00388, 0.1616, 0], [0.07017, 0, 0.2527]], atol=6e-6)
@@ -104,7 +126,7 @@ def test_check_values_at_a_general_state(model, path):
 
 
 def test_check_energies(model):
-    e = model.energies(Q1, QD1)
+    e = _ThesisSigns(model).energies(Q1, QD1)
     assert e["kinetic_total"] == pytest.approx(116.1254, abs=6e-5)
     assert e["potential_total"] == pytest.approx(152.9688, abs=6e-5)
     e0 = model.energies(np.zeros(3), np.array([0, 0, 10.0]))
@@ -142,9 +164,22 @@ def test_wheel_angle_is_cyclic_and_wheelbase_has_no_effect(bicycle, model, rng):
 def test_fast_path_and_reference_agree_on_the_bicycle(model, rng):
     for _ in range(50):
         q, qd, tau = rng.uniform(-2, 2, 3), rng.normal(0, 5, 3), rng.normal(0, 5, 3)
-        np.testing.assert_allclose(model.forward_dynamics(q, qd, tau),
+        chain = model.to_chain  # the reference chain's (thesis DH) signs
+        np.testing.assert_allclose(chain(model.forward_dynamics(chain(q), chain(qd), chain(tau))),
                                    model.reference.forward_dynamics(q, qd, tau), rtol=1e-10,
                                    atol=1e-10)
+
+
+def test_the_model_steers_right_where_the_thesis_chain_steers_left(model, rng):
+    """One sign convention: the model's steer (and its rate, torque and acceleration) is the
+    DH chain's with the opposite sign; lean and wheel agree."""
+    q, qd, tau = rng.uniform(-1, 1, 3), rng.normal(0, 3, 3), rng.normal(0, 3, 3)
+    flip = np.array([1.0, -1.0, 1.0])
+    np.testing.assert_allclose(model.forward_dynamics(q, qd, tau),
+                               flip * model.reference.forward_dynamics(flip * q, flip * qd,
+                                                                       flip * tau), atol=1e-10)
+    assert not np.allclose(model.forward_dynamics(q, qd, tau),
+                           model.reference.forward_dynamics(q, qd, tau), atol=1e-6)
 
 
 def test_dh_table_function_matches_model(model):

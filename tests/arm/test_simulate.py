@@ -128,13 +128,14 @@ def test_terms_add_up_to_the_torque(model):
     total = ds.inertial + ds.gravity + ds.coriolis
     np.testing.assert_allclose(total, ds.torque, atol=1e-10)
     k = 57
-    q = np.array([ds.lean[k], ds.steer[k], ds.wheel_angle[k]])
-    qd = np.array([ds.lean_rate[k], ds.steer_rate[k], ds.wheel_rate[k]])
-    qdd = np.array([ds.lean_acceleration[k], ds.steer_acceleration[k], ds.wheel_acceleration[k]])
+    chain = model.to_chain  # the textbook chain runs in the thesis' DH signs
+    q = chain([ds.lean[k], ds.steer[k], ds.wheel_angle[k]])
+    qd = chain([ds.lean_rate[k], ds.steer_rate[k], ds.wheel_rate[k]])
+    qdd = chain([ds.lean_acceleration[k], ds.steer_acceleration[k], ds.wheel_acceleration[k]])
     ref = model.reference
-    np.testing.assert_allclose(ds.inertial[k], ref.mass_matrix(q) @ qdd, atol=1e-9)
-    np.testing.assert_allclose(ds.gravity[k], ref.gravity_torque(q), atol=1e-10)
-    np.testing.assert_allclose(ds.coriolis[k], ref.bias(q, qd), atol=1e-10)
+    np.testing.assert_allclose(chain(ds.inertial[k]), ref.mass_matrix(q) @ qdd, atol=1e-9)
+    np.testing.assert_allclose(chain(ds.gravity[k]), ref.gravity_torque(q), atol=1e-10)
+    np.testing.assert_allclose(chain(ds.coriolis[k]), ref.bias(q, qd), atol=1e-10)
 
 
 def test_fall_event_ends_the_run_at_the_fall_angle(model):

@@ -9,9 +9,12 @@ and z0 forward along the ground line (the lean axis); gravity (−g, 0, 0) in fr
     2 steer ψ         +π/2          R / cos α         0   +π/2
     3 wheel θ         0             0                 0   0
 
-Positive senses: χ > 0 leans right, ψ > 0 turns the front of the wheel left, θ̇ > 0 rolls
-forward. The wheelbase w only moves the chain along the lean axis and has no effect on D, h, c or
-the energies (spec §4.3); it matters for drawing.
+Positive senses in these DH frames: χ > 0 leans right, ψ > 0 turns the front of the wheel left,
+θ̇ > 0 rolls forward. The model itself (its methods, runs, inputs and outputs) follows the one
+sign convention of every model, steer positive to the right: ψ_model = −ψ_DH, converted at its
+edge (:attr:`RobiModel.THESIS_SIGN`); ``model.reference`` and ``model.kernel`` are the chain in
+its own DH coordinates. The wheelbase w only moves the chain along the lean axis and has no
+effect on D, h, c or the energies (spec §4.3); it matters for drawing.
 """
 
 from __future__ import annotations
@@ -88,9 +91,11 @@ class RobiModel:
     """The 3-link Lagrange–Euler bicycle built from a :class:`~robi.bicycle.Bicycle`.
 
     Holds constants only; every method takes the state explicitly (q = (χ, ψ, θ) rad,
-    qd = rates rad/s, tau = (τ_χ, τ_ψ, τ_θ) N m). Methods use the compiled fast path
+    qd = rates rad/s, tau = (τ_χ, τ_ψ, τ_θ) N m), in the one sign convention: lean and steer
+    positive to the right, θ̇ > 0 rolling forward. Methods use the compiled fast path
     (:mod:`robi.arm.kernels`); ``model.reference`` is the textbook L-E chain
-    (:mod:`robi.arm.chain`).
+    (:mod:`robi.arm.chain`) in the thesis' DH coordinates (steer positive to the left;
+    :meth:`to_chain` converts).
 
     >>> from robi.bicycle import load
     >>> m = RobiModel(load("thesis-2006"))
@@ -113,6 +118,11 @@ class RobiModel:
     pid_defaults: ClassVar[dict] = {"kp": -2000.0, "kd": -300.0, "ki": -3000.0,
                                     "actuator": "lean"}
     default_fall_angle: ClassVar[float] = math.pi / 2
+
+    #: the thesis' DH chain's (lean, steer, wheel) = THESIS_SIGN × the model's: the model follows
+    #: the one sign convention (steer positive to the right), the chain's steer axis points up
+    #: (positive to the left); every method converts at this edge
+    THESIS_SIGN: ClassVar[np.ndarray] = np.array([1.0, -1.0, 1.0])
 
     bicycle: Bicycle
     dh: np.ndarray = field(init=False)
@@ -156,25 +166,36 @@ class RobiModel:
         """R (m): linear speed is R·θ̇."""
         return self.bicycle.geometry.wheel_radius
 
+    def to_chain(self, x: np.ndarray) -> np.ndarray:
+        """Joint values (angles, rates, accelerations or torques; 3, or (n, 3)) between the
+        model's sign convention and the thesis' DH chain (:attr:`reference`): the same map both
+        ways."""
+        x = np.asarray(x, dtype=float)
+        if x.shape[-1:] != (3,):
+            raise ValueError(f"joint values have shape {x.shape}; allowed: (3,) or (n, 3)")
+        return x * self.THESIS_SIGN
+
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """D(q), 3×3 (kg m²)."""
-        return self.kernel.mass_matrix(q)
+        s = self.THESIS_SIGN
+        return s[:, None] * self.kernel.mass_matrix(self.to_chain(q)) * s[None, :]
 
     def bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """h(q, q̇): Coriolis and centrifugal torques (N m)."""
-        return self.kernel.bias(q, qd)
+        return self.to_chain(self.kernel.bias(self.to_chain(q), self.to_chain(qd)))
 
     def gravity_torque(self, q: np.ndarray) -> np.ndarray:
         """c(q): gravity torques (N m)."""
-        return self.kernel.gravity_torque(q)
+        return self.to_chain(self.kernel.gravity_torque(self.to_chain(q)))
 
     def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """q̈ = D⁻¹(τ − h − c) (rad/s²), by the generated closed-form kernel the integrator
         uses (``robi.arm._kernel``)."""
         out = np.zeros((1, 6))
-        y = np.concatenate([self.kernel._q(q), self.kernel._q(qd)])
-        _kernel.robi_forward_dynamics(y, self.kernel._q(tau), self.kernel.closed_form, out, 0)
-        return out[0, 3:]
+        y = np.concatenate([self.kernel._q(self.to_chain(q)), self.kernel._q(self.to_chain(qd))])
+        _kernel.robi_forward_dynamics(y, self.kernel._q(self.to_chain(tau)),
+                                      self.kernel.closed_form, out, 0)
+        return self.to_chain(out[0, 3:])
 
     def energies(self, q: np.ndarray, qd: np.ndarray) -> dict[str, np.ndarray | float]:
         """Kinetic and potential energy per link and in total (J).
@@ -183,7 +204,7 @@ class RobiModel:
         ``potential_total`` and ``total``. Potential energy is m·g·(height of the COM) above
         the ground (the base origin).
         """
-        K, P = self.kernel.link_energies(q, qd)
+        K, P = self.kernel.link_energies(self.to_chain(q), self.to_chain(qd))
         return {
             "kinetic": K,
             "potential": P,
@@ -196,7 +217,7 @@ class RobiModel:
     @cached_property
     def dynamics(self) -> ChainDynamics | ClosedFormDynamics:
         """The compiled constants the integrator runs (the closed form)."""
-        return dynamics_of(self.kernel)
+        return dynamics_of(self.kernel, self.THESIS_SIGN)
 
     @property
     def sensors(self) -> tuple[np.ndarray, float]:
@@ -222,7 +243,8 @@ class RobiModel:
         wheel column is zero (speed is decoupled at first order)."""
         # the analytic Jacobian of robi.arm.linearise.linearise
         rates = np.array([0.0, 0.0, speed / self.wheel_radius])
-        J = self.reference.linearisation(np.zeros(3), rates, np.zeros(3))
+        s = np.tile(self.THESIS_SIGN, 2)
+        J = s[:, None] * self.reference.linearisation(np.zeros(3), rates, np.zeros(3)) * s
         idx = [0, 1, 3, 4]
         B = np.zeros((4, 3))
         B[2:, :2] = np.linalg.inv(self.mass_matrix(np.zeros(3)))[:2, :2]
@@ -251,7 +273,8 @@ class RobiModel:
             for row in self.link_inertia[i]:
                 lines.append("    [" + "  ".join(f"{v:10.5f}" for v in row) + "] kg m²")
         q0 = np.zeros(3)
-        lines += ["", "At upright (q = 0):", "  D(0) / kg m² ="]
+        lines += ["", "At upright (q = 0; model signs: lean and steer positive to the right):",
+                  "  D(0) / kg m² ="]
         for row in self.mass_matrix(q0):
             lines.append("    [" + "  ".join(f"{v:10.5f}" for v in row) + "]")
         c = ", ".join(f"{v:.5f}" for v in self.gravity_torque(q0))

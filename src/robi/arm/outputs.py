@@ -21,7 +21,7 @@ LINKS = ("rear_part", "front_part", "front_wheel")
 #: name → (long_name, units)
 VARIABLES = {
     "lean": ("lean angle χ (positive: leaning right)", "rad"),
-    "steer": ("steer angle ψ (positive: front turns left)", "rad"),
+    "steer": ("steer angle ψ (positive: front turns right)", "rad"),
     "wheel_angle": ("front-wheel rotation angle θ", "rad"),
     "lean_rate": ("lean rate dχ/dt", "rad/s"),
     "steer_rate": ("steer rate dψ/dt", "rad/s"),
@@ -62,7 +62,10 @@ def robi_run(model, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: di
     def terms() -> dict:
         qdd, h, c = np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3))
         K, P = np.zeros((m, 3)), np.zeros((m, 3))
-        terms_batch(Y, tau, *model.kernel.args, qdd, h, c, K, P)
+        s = model.THESIS_SIGN  # the kernels run on the DH chain's coordinates
+        terms_batch(np.ascontiguousarray(Y * np.tile(s, 2)), np.ascontiguousarray(tau * s),
+                    *model.kernel.args, qdd, h, c, K, P)
+        qdd, h, c = qdd * s, h * s, c * s
         return _entries({
             "lean_acceleration": ("time", qdd[:, 0]), "steer_acceleration": ("time", qdd[:, 1]),
             "wheel_acceleration": ("time", qdd[:, 2]),

@@ -32,15 +32,22 @@ class ChainDynamics(NamedTuple):
 
 
 class ClosedFormDynamics(NamedTuple):
-    """The parameter vector of the generated ROBI kernel (``_kernel.PARAMETERS``)."""
+    """The parameter vector of the generated ROBI kernel (``_kernel.PARAMETERS``) and, per
+    joint, the sign (±1) that turns the model's coordinates into the DH chain's: the state is
+    in the one sign convention (steer positive to the right), the kernel in the thesis' DH
+    frames (steer positive to the left)."""
 
     P: np.ndarray
+    sign: np.ndarray
 
 
-def dynamics_of(kernel: ChainKernel) -> ChainDynamics | ClosedFormDynamics:
-    """What the integrator runs for a chain: its closed form when it has one, else RNEA/CRBA."""
+def dynamics_of(kernel: ChainKernel,
+                sign: np.ndarray | None = None) -> ChainDynamics | ClosedFormDynamics:
+    """What the integrator runs for a chain: its closed form when it has one (with the joints'
+    ``sign``, default +1), else RNEA/CRBA in the chain's own coordinates."""
     if kernel.closed_form.size:
-        return ClosedFormDynamics(kernel.closed_form)
+        return ClosedFormDynamics(kernel.closed_form,
+                                  np.ones(3) if sign is None else np.asarray(sign, float))
     return ChainDynamics(*kernel.args)
 
 
@@ -76,17 +83,25 @@ def chain_workspace(dynamics):
 
 @jit(inline=True)
 def closed_form_rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau, stack):
-    """out[row] = [q̇, q̈] by the generated closed-form kernel (three joints)."""
+    """out[row] = [q̇, q̈] by the generated closed-form kernel (three joints); the torques are
+    evaluated on the model's state, the kernel runs on the chain's (``dynamics.sign``)."""
     _joint_torques(t, y, ops, args, starts, pool, tau, stack)
+    y_chain, tau_chain = work
+    s = dynamics.sign
     for i in range(3):
         out[row, i] = y[3 + i]
-    robi_forward_dynamics(y, tau, dynamics.P, out, row)
+        y_chain[i] = s[i] * y[i]
+        y_chain[3 + i] = s[i] * y[3 + i]
+        tau_chain[i] = s[i] * tau[i]
+    robi_forward_dynamics(y_chain, tau_chain, dynamics.P, out, row)
+    for i in range(3):
+        out[row, 3 + i] *= s[i]
 
 
 @jit
 def closed_form_workspace(dynamics):
-    """The closed form needs no scratch memory."""
-    return np.zeros(1)
+    """The chain's state and torques (scratch of :func:`closed_form_rhs`)."""
+    return np.zeros(6), np.zeros(3)
 
 
 register_dynamics(ChainDynamics, chain_rhs, chain_workspace)

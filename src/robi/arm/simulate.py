@@ -141,11 +141,12 @@ def _solve_scipy(model: RobiModel, y0, t_end, times, method, rtol, atol, max_ste
 
     n = 3
     if reference:
-        chain = model.reference
+        chain, to_chain = model.reference, model.to_chain
 
-        def fun(t, y):
-            tau = prog.evaluate(t, y[:n], y[n:])
-            return np.concatenate([y[n:], chain.forward_dynamics(y[:n], y[n:], tau)])
+        def fun(t, y):  # the inputs read the model's state; the chain runs in its own signs
+            tau = to_chain(prog.evaluate(t, y[:n], y[n:]))
+            qdd = chain.forward_dynamics(to_chain(y[:n]), to_chain(y[n:]), tau)
+            return np.concatenate([y[n:], to_chain(qdd)])
     else:
         dynamics = model.dynamics
         work = rk.workspace(dynamics)

@@ -15,7 +15,9 @@ Definitions used in the report (and here):
   rad (:mod:`robi.study.fit`), with its RMSE;
 * **fitted simplified model**: the per-run coefficients fitted across speeds in the thesis'
   forms (A, a, b: exp2; ω: poly1), for rider off and on; its RMSE and that of the thesis'
-  published model (:data:`robi.study.fit.THESIS_2006`) against each run over the same window.
+  published model (:data:`robi.study.fit.THESIS_2006`) against each run over the same window;
+* **steer in the fits**: in the thesis' own sign (positive when the front turns left), the one
+  its published model uses; the runs themselves follow the one convention (positive right).
 """
 
 from __future__ import annotations
@@ -68,6 +70,14 @@ def _sign_changes(x: np.ndarray) -> int:
     return int(np.sum(s[1:] != s[:-1]))
 
 
+def _in_thesis_signs(run: Run, angle: str) -> np.ndarray:
+    """A run's lean or steer (rad) in the thesis' own convention, the one its simplified model
+    was fitted in (steer positive when the front turns left): the edge where the thesis' numbers
+    meet the model's."""
+    index = ("lean", "steer").index(angle)
+    return RobiModel.THESIS_SIGN[index] * run[angle]
+
+
 def _one(model: RobiModel, omega0: float, opt: StudyOptions) -> tuple[dict, Run]:
     ds = simulate(model, opt.t_end, omega0, lean0=opt.lean0, method=opt.method,
                   rtol=opt.tolerance, atol=opt.tolerance, fall_angle=opt.fall_angle,
@@ -79,7 +89,7 @@ def _one(model: RobiModel, omega0: float, opt: StudyOptions) -> tuple[dict, Run]
            "growth_rate": float(b[0]), "frequency": float(w[0])}
     for angle, prefix in (("lean", "fit_"), ("steer", "steer_fit_")):
         try:
-            fit = fit_run(ds.time[keep], ds[angle][keep], b0=row["growth_rate"],
+            fit = fit_run(ds.time[keep], _in_thesis_signs(ds, angle)[keep], b0=row["growth_rate"],
                           omega0=max(row["frequency"], 0.1))
         except ValueError:
             fit = dict.fromkeys(("A", "omega", "a", "b", "rmse"), math.nan)
@@ -148,7 +158,7 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None
             for ds in runs[case]:
                 k = int(np.argmin(np.abs(omegas - ds.attrs["omega0"])))
                 keep = np.abs(ds.lean) < opt.fit_window
-                t, x = ds.time[keep], ds[angle][keep]
+                t, x = ds.time[keep], _in_thesis_signs(ds, angle)[keep]
                 v0 = R * omegas[k]
                 for name, funcs in (("fitted", fitted), ("thesis", getattr(THESIS_2006, angle))):
                     if funcs is not None:

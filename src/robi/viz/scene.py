@@ -107,9 +107,10 @@ def scene_parts(bicycle: Bicycle) -> list[dict]:
 
 
 def link_motions(model: RobiModel, q: np.ndarray) -> np.ndarray:
-    """M_i(q) for samples q (n, 3) (rad): shape (n, 3, 4, 4), design frame, so that a part of
-    link i at rest pose P sits at M_i(q) P."""
-    q = np.atleast_2d(np.asarray(q, float))
+    """M_i(q) for samples q (n, 3) (rad, the model's signs: steer positive to the right):
+    shape (n, 3, 4, 4), design frame, so that a part of link i at rest pose P sits at
+    M_i(q) P."""
+    q = model.to_chain(np.atleast_2d(np.asarray(q, float)))  # the DH chain's coordinates
     frames = dh_frames_at_rest(model.bicycle.geometry)
     rest = model.reference.transforms(np.zeros(3))[1:]  # frames 1..3 in frame 0
     # design frame ← frame 0, from frame 1 at rest: D_1 = B T_1(0)
