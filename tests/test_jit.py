@@ -10,7 +10,7 @@ from pathlib import Path
 import robi
 from robi import _jit
 from robi.arm import kernels
-from robi.inputs import language
+from robi.inputs import machine
 from robi.integrate import rk
 
 PACKAGE = Path(robi.__file__).parent
@@ -42,7 +42,7 @@ def test_editing_a_module_that_compiles_nothing_keeps_the_key(tmp_path):
 
 def test_compiled_sources_are_found_in_every_subpackage():
     found = {p.relative_to(PACKAGE).as_posix() for p in _jit.compiled_sources()}
-    for module in (rk, kernels, language):
+    for module in (rk, kernels, machine):
         assert Path(module.__file__).relative_to(PACKAGE).as_posix() in found
     from robi.whipple import nonlinear
 

@@ -35,13 +35,11 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from robi.bicycle import Bicycle
-from robi.inputs import InputProgram
+from robi.inputs import ACTUATORS, InputProgram
 from robi.integrate.result import Run
 
 __all__ = ["ACTUATORS", "SENSED", "BicycleModel"]
 
-#: the three torque inputs of every model, in this order (N m)
-ACTUATORS = ("lean", "steer", "wheel")
 #: what a controller measures, in this order: lean, steer (rad), their rates (rad/s), wheel rate
 SENSED = ("lean", "steer", "lean_rate", "steer_rate", "wheel_rate")
 

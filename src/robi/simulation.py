@@ -41,10 +41,16 @@ __all__ = ["simulate", "simulate_controlled"]
 Progress = Callable[[float], bool | None]
 
 
+_CHECKED: set[type] = set()
+
+
 def _check_model(model: object) -> BicycleModel:
-    if not isinstance(model, BicycleModel):
-        raise SimulationError(f"model = {type(model).__name__}: must implement the model "
-                              "interface (robi.protocol.BicycleModel)")
+    # a runtime Protocol check walks every member (60 µs): once per class is enough
+    if type(model) not in _CHECKED:
+        if not isinstance(model, BicycleModel):
+            raise SimulationError(f"model = {type(model).__name__}: must implement the model "
+                                  "interface (robi.protocol.BicycleModel)")
+        _CHECKED.add(type(model))
     return model
 
 

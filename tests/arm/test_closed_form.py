@@ -26,11 +26,12 @@ def test_closed_form_matches_rnea_crba_and_lagrange_euler(rng):
         chain = random_robi_chain(rng)
         P = closed_form_parameters(chain)
         generic = ChainKernel.from_chain(chain)
+        s = np.array(_kernel.SIGN, float)  # the kernel has the model's signs, the chain DH's
         for _ in range(5):
             q, qd, tau = rng.uniform(-3, 3, 3), rng.normal(0, 20, 3), rng.normal(0, 10, 3)
             out2 = np.zeros((2, 6))
-            _kernel.robi_forward_dynamics(np.concatenate([q, qd]), tau, P, out2, 1)
-            out = out2[1, 3:]
+            _kernel.robi_forward_dynamics(np.concatenate([s * q, s * qd]), s * tau, P, out2, 1)
+            out = s * out2[1, 3:]
             expected = generic.forward_dynamics(q, qd, tau)
             np.testing.assert_allclose(out, expected, rtol=1e-10, atol=1e-10 * np.abs(
                 expected).max())

@@ -33,6 +33,9 @@ PARAMETERS = (
     + ["gx", "gy", "gz"]
 )
 OUTPUT = Path(__file__).parents[1] / "arm" / "_kernel.py"
+#: the model's joint values = SIGN × the DH chain's (the one sign convention: steer positive to
+#: the right; the thesis' DH steer axis points up), applied in the kernel at no cost
+SIGN = (1, -1, 1)
 
 
 def _cross(a: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
@@ -122,23 +125,26 @@ def generate_source() -> str:
         "",
         f"PARAMETERS = {tuple(PARAMETERS)!r}",
         f"N_OPERATIONS = {n_ops}",
+        "#: the model's (lean, steer, wheel) = SIGN × the DH chain's",
+        f"SIGN = {SIGN!r}",
         "",
         "",
         '@jit',
         "def robi_forward_dynamics(y, tau, P, out, row):  # noqa: C901",
-        '    """q̈ = D⁻¹(τ − h − c) into out[row, 3:6] for y = [q, q̇] and parameters P."""',
+        '    """q̈ = D⁻¹(τ − h − c) into out[row, 3:6] for y = [q, q̇] and parameters P, in the',
+        "    model's signs (steer positive to the right: the DH chain's steer with the opposite",
+        '    sign, converted on the way in and out)."""',
     ]
     for i in range(N):
-        lines.append(f"    q{i} = y[{i}]")
-        lines.append(f"    qd{i} = y[{N + i}]")
+        sign = "-" if SIGN[i] < 0 else ""
+        lines.append(f"    q{i} = {sign}y[{i}]")
+        lines.append(f"    qd{i} = {sign}y[{N + i}]")
     for k, name in enumerate(PARAMETERS):
         lines.append(f"    {name} = P[{k}]")
     lines += body
     lines += [
         "    # Cholesky factor of D and two triangular solves, for r = τ − b",
-        "    r0 = tau[0] - b0",
-        "    r1 = tau[1] - b1",
-        "    r2 = tau[2] - b2",
+        *[f"    r{i} = {'-' if SIGN[i] < 0 else ''}tau[{i}] - b{i}" for i in range(N)],
         "    l00 = math.sqrt(D00)",
         "    l10 = D01 / l00",
         "    l20 = D02 / l00",
@@ -150,9 +156,8 @@ def generate_source() -> str:
         "    s2 = (r2 - l20 * s0 - l21 * s1) / l22",
         "    a2 = s2 / l22",
         "    a1 = (s1 - l21 * a2) / l11",
-        "    out[row, 3] = (s0 - l10 * a1 - l20 * a2) / l00",
-        "    out[row, 4] = a1",
-        "    out[row, 5] = a2",
+        *[f"    out[row, {3 + i}] = {'-' if SIGN[i] < 0 else ''}{a}" for i, a in
+          enumerate(("(s0 - l10 * a1 - l20 * a2) / l00", "a1", "a2"))],
         "",
     ]
     return "\n".join(lines)

@@ -7,15 +7,19 @@ from robi._jit import jit
 
 PARAMETERS = ('d1', 'd2', 'a2', 'cos_alpha1', 'sin_alpha1', 'm1', 'm2', 'm3', 'c1x', 'c1y', 'c1z', 'c2x', 'c2y', 'c2z', 'c3x', 'c3y', 'c3z', 'I1xx', 'I1xy', 'I1xz', 'I1yy', 'I1yz', 'I1zz', 'I2xx', 'I2xy', 'I2xz', 'I2yy', 'I2yz', 'I2zz', 'I3xx', 'I3xy', 'I3xz', 'I3yy', 'I3yz', 'I3zz', 'gx', 'gy', 'gz')
 N_OPERATIONS = 987
+#: the model's (lean, steer, wheel) = SIGN × the DH chain's
+SIGN = (1, -1, 1)
 
 
 @jit
 def robi_forward_dynamics(y, tau, P, out, row):  # noqa: C901
-    """q̈ = D⁻¹(τ − h − c) into out[row, 3:6] for y = [q, q̇] and parameters P."""
+    """q̈ = D⁻¹(τ − h − c) into out[row, 3:6] for y = [q, q̇] and parameters P, in the
+    model's signs (steer positive to the right: the DH chain's steer with the opposite
+    sign, converted on the way in and out)."""
     q0 = y[0]
     qd0 = y[3]
-    q1 = y[1]
-    qd1 = y[4]
+    q1 = -y[1]
+    qd1 = -y[4]
     q2 = y[2]
     qd2 = y[5]
     d1 = P[0]
@@ -318,7 +322,7 @@ def robi_forward_dynamics(y, tau, P, out, row):  # noqa: C901
     b2 = -x20*x250 - x236*x42 - x33*(x238 + x240 - x241 + x244 - x245 - x247 + x248)
     # Cholesky factor of D and two triangular solves, for r = τ − b
     r0 = tau[0] - b0
-    r1 = tau[1] - b1
+    r1 = -tau[1] - b1
     r2 = tau[2] - b2
     l00 = math.sqrt(D00)
     l10 = D01 / l00
@@ -332,5 +336,5 @@ def robi_forward_dynamics(y, tau, P, out, row):  # noqa: C901
     a2 = s2 / l22
     a1 = (s1 - l21 * a2) / l11
     out[row, 3] = (s0 - l10 * a1 - l20 * a2) / l00
-    out[row, 4] = a1
+    out[row, 4] = -a1
     out[row, 5] = a2

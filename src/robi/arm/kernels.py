@@ -14,32 +14,39 @@ allocates nothing. Units: SI and radians; base-frame vectors.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from robi._jit import jit
 
-__all__ = ["ChainKernel", "make_work"]
+__all__ = ["ChainKernel", "ChainWork", "make_work"]
 
 # small hot kernels are inlined into their callers: a call that passes the whole workspace
 # costs more than the arithmetic of a 3-link chain
 
 
+class ChainWork(NamedTuple):
+    """Scratch arrays of the RNEA/CRBA kernels for an n-joint chain, by name (base frame)."""
+
+    R: np.ndarray  # (n + 1, 3, 3) rotation of frame i in base
+    p: np.ndarray  # (n + 1, 3) origin of frame i in base
+    z: np.ndarray  # (n, 3) axis of joint i (z of frame i-1) in base
+    com_w: np.ndarray  # (n, 3) COM of link i in base
+    I_w: np.ndarray  # (n, 3, 3) inertia of link i about its COM, base axes
+    w: np.ndarray  # (n, 3) angular velocity of link i
+    wd: np.ndarray  # (n, 3) angular acceleration of link i
+    a_c: np.ndarray  # (n, 3) COM acceleration of link i (incl. −g)
+    D: np.ndarray  # (n, n) mass matrix / its Cholesky factor
+    b: np.ndarray  # (n,) right-hand side / solution
+
+
 @jit
 def make_work(n):
-    """Scratch arrays for an n-joint chain: (R, p, z, com_w, I_w, w, wd, a_c, D, b)."""
-    return (
-        np.zeros((n + 1, 3, 3)),  # R: rotation of frame i in base
-        np.zeros((n + 1, 3)),  # p: origin of frame i in base
-        np.zeros((n, 3)),  # z: axis of joint i (z of frame i-1) in base
-        np.zeros((n, 3)),  # com_w: COM of link i in base
-        np.zeros((n, 3, 3)),  # I_w: inertia of link i about its COM, base axes
-        np.zeros((n, 3)),  # w: angular velocity of link i
-        np.zeros((n, 3)),  # wd: angular acceleration of link i
-        np.zeros((n, 3)),  # a_c: COM acceleration of link i (incl. −g)
-        np.zeros((n, n)),  # D: mass matrix / its Cholesky factor
-        np.zeros(n),  # b: right-hand side / solution
-    )
+    """Scratch arrays for an n-joint chain (:class:`ChainWork`)."""
+    return ChainWork(np.zeros((n + 1, 3, 3)), np.zeros((n + 1, 3)), np.zeros((n, 3)),
+                     np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3)), np.zeros((n, 3)),
+                     np.zeros((n, 3)), np.zeros((n, n)), np.zeros(n))
 
 
 @jit(inline=True)
@@ -53,7 +60,7 @@ def kinematics(q, dh, com, inertia, work):
 
     ``dh`` rows are (theta_offset, d, a, alpha, cos alpha, sin alpha): see ``ChainKernel``.
     """
-    R, p, z, cw, Iw = work[0], work[1], work[2], work[3], work[4]
+    R, p, z, cw, Iw = work.R, work.p, work.z, work.com_w, work.I_w
     n = q.shape[0]
     for a in range(3):
         for b in range(3):
@@ -102,7 +109,7 @@ def rnea(qd, qdd, mass, gravity, work, tau):
 
     Pass gravity = 0 to leave out c, qd = 0 to leave out h.
     """
-    p, z, cw, Iw, w, wd, ac = work[1], work[2], work[3], work[4], work[5], work[6], work[7]
+    p, z, cw, Iw, w, wd, ac = work.p, work.z, work.com_w, work.I_w, work.w, work.wd, work.a_c
     n = qd.shape[0]
     w0 = w1 = w2 = 0.0
     e0 = e1 = e2 = 0.0
@@ -159,7 +166,7 @@ def crba(mass, work):
     D_ki (k ≤ i) is the momentum about joint axis k of links i..n turning at unit rate about
     joint axis i.
     """
-    p, z, cw, Iw, D = work[1], work[2], work[3], work[4], work[8]
+    p, z, cw, Iw, D = work.p, work.z, work.com_w, work.I_w, work.D
     n = mass.shape[0]
     M = 0.0
     s0 = s1 = s2 = 0.0  # first moment Σ m c
@@ -232,13 +239,13 @@ def forward_dynamics_into(q, qd, tau, dh, mass, com, inertia, gravity, work, zer
     for i in range(qdd.shape[0]):
         qdd[i] = tau[i] - qdd[i]
     crba(mass, work)
-    cholesky_solve(work[8], qdd)
+    cholesky_solve(work.D, qdd)
 
 
 @jit(inline=True)
 def energies_after_kinematics(qd, mass, gravity, work, K, P):
     """Per-link kinetic K_i = ½ m v_c² + ½ ωᵀ I ω and potential P_i = −m g·c_i (J)."""
-    p, z, cw, Iw = work[1], work[2], work[3], work[4]
+    p, z, cw, Iw = work.p, work.z, work.com_w, work.I_w
     n = qd.shape[0]
     w0 = w1 = w2 = 0.0
     v0 = v1 = v2 = 0.0  # velocity of the origin of frame i
@@ -275,7 +282,7 @@ def terms_batch(Y, tau, dh, mass, com, inertia, gravity, out_qdd, out_h, out_c, 
     work = make_work(n)
     zeros = np.zeros(n)
     g0 = np.zeros(3)
-    D, b = work[8], work[9]
+    D, b = work.D, work.b
     for k in range(Y.shape[0]):
         q = Y[k, :n]
         qd = Y[k, n:]
@@ -341,7 +348,7 @@ class ChainKernel:
         work = make_work(self.n)
         kinematics(self._q(q), self.dh, self.com, self.inertia, work)
         crba(self.mass, work)
-        return work[8].copy()
+        return work.D.copy()
 
     def inverse_dynamics(self, q, qd, qdd, with_gravity: bool = True) -> np.ndarray:
         """τ = D q̈ + h + c (N m); without c if ``with_gravity`` is False."""

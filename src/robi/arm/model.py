@@ -122,7 +122,7 @@ class RobiModel:
     #: the thesis' DH chain's (lean, steer, wheel) = THESIS_SIGN × the model's: the model follows
     #: the one sign convention (steer positive to the right), the chain's steer axis points up
     #: (positive to the left); every method converts at this edge
-    THESIS_SIGN: ClassVar[np.ndarray] = np.array([1.0, -1.0, 1.0])
+    THESIS_SIGN: ClassVar[np.ndarray] = np.array(_kernel.SIGN, dtype=float)
 
     bicycle: Bicycle
     dh: np.ndarray = field(init=False)
@@ -191,11 +191,10 @@ class RobiModel:
     def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """q̈ = D⁻¹(τ − h − c) (rad/s²), by the generated closed-form kernel the integrator
         uses (``robi.arm._kernel``)."""
-        out = np.zeros((1, 6))
-        y = np.concatenate([self.kernel._q(self.to_chain(q)), self.kernel._q(self.to_chain(qd))])
-        _kernel.robi_forward_dynamics(y, self.kernel._q(self.to_chain(tau)),
-                                      self.kernel.closed_form, out, 0)
-        return self.to_chain(out[0, 3:])
+        out = np.zeros((1, 6))  # the kernel takes and gives the model's signs
+        y = np.concatenate([self.kernel._q(q), self.kernel._q(qd)])
+        _kernel.robi_forward_dynamics(y, self.kernel._q(tau), self.kernel.closed_form, out, 0)
+        return out[0, 3:]
 
     def energies(self, q: np.ndarray, qd: np.ndarray) -> dict[str, np.ndarray | float]:
         """Kinetic and potential energy per link and in total (J).
@@ -217,7 +216,7 @@ class RobiModel:
     @cached_property
     def dynamics(self) -> ChainDynamics | ClosedFormDynamics:
         """The compiled constants the integrator runs (the closed form)."""
-        return dynamics_of(self.kernel, self.THESIS_SIGN)
+        return dynamics_of(self.kernel)
 
     @property
     def sensors(self) -> tuple[np.ndarray, float]:

@@ -7,14 +7,14 @@ import numpy as np
 
 from robi._version import __version__
 from robi.arm.kernels import terms_batch
-from robi.inputs import InputProgram
+from robi.inputs import ACTUATORS, InputProgram
 from robi.integrate import rk
 from robi.integrate.result import Run
 
 __all__ = ["JOINTS", "LINKS", "VARIABLES", "robi_run"]
 
-#: joint names in chain order (also the actuators: lean, steer and wheel torque)
-JOINTS = ("lean", "steer", "wheel")
+#: ROBI's joints in chain order: the actuators themselves (lean, steer, wheel)
+JOINTS = ACTUATORS
 #: link names in chain order
 LINKS = ("rear_part", "front_part", "front_wheel")
 

@@ -32,29 +32,23 @@ class ChainDynamics(NamedTuple):
 
 
 class ClosedFormDynamics(NamedTuple):
-    """The parameter vector of the generated ROBI kernel (``_kernel.PARAMETERS``) and, per
-    joint, the sign (±1) that turns the model's coordinates into the DH chain's: the state is
-    in the one sign convention (steer positive to the right), the kernel in the thesis' DH
-    frames (steer positive to the left)."""
+    """The parameter vector of the generated ROBI kernel (``_kernel.PARAMETERS``); the kernel
+    takes and gives the model's signs (``_kernel.SIGN``: steer positive to the right)."""
 
     P: np.ndarray
-    sign: np.ndarray
 
 
-def dynamics_of(kernel: ChainKernel,
-                sign: np.ndarray | None = None) -> ChainDynamics | ClosedFormDynamics:
-    """What the integrator runs for a chain: its closed form when it has one (with the joints'
-    ``sign``, default +1), else RNEA/CRBA in the chain's own coordinates."""
+def dynamics_of(kernel: ChainKernel) -> ChainDynamics | ClosedFormDynamics:
+    """What the integrator runs for a chain: its closed form when it has one (the model's
+    signs), else RNEA/CRBA (the chain's own coordinates)."""
     if kernel.closed_form.size:
-        return ClosedFormDynamics(kernel.closed_form,
-                                  np.ones(3) if sign is None else np.asarray(sign, float))
+        return ClosedFormDynamics(kernel.closed_form)
     return ChainDynamics(*kernel.args)
 
 
 @jit(inline=True)
-def _joint_torques(t, y, ops, args, starts, pool, tau, stack):
-    """τ_i of every joint's program at (t, y), skipping the stack machine for constants."""
-    n = tau.shape[0]
+def _joint_torques(t, y, ops, args, starts, pool, tau, stack, n):
+    """τ_i of the n joints' programs at (t, y), skipping the stack machine for constants."""
     for i in range(n):
         a = starts[i]
         if starts[i + 1] == a + 1 and ops[a] == 0:
@@ -65,9 +59,9 @@ def _joint_torques(t, y, ops, args, starts, pool, tau, stack):
 
 @jit(inline=True)
 def chain_rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau, stack):
-    """out[row] = [q̇, q̈(t, q, q̇, τ)] by RNEA/CRBA; ``work`` = (kernel workspace, zeros(n))."""
-    _joint_torques(t, y, ops, args, starts, pool, tau, stack)
+    """out[row] = [q̇, q̈(t, q, q̇, τ)] by RNEA/CRBA; ``work`` = (ChainWork, zeros(n))."""
     n = tau.shape[0]
+    _joint_torques(t, y, ops, args, starts, pool, tau, stack, n)
     for i in range(n):
         out[row, i] = y[n + i]
     forward_dynamics_into(y[:n], y[n:], tau, dynamics.dh, dynamics.mass, dynamics.com,
@@ -83,25 +77,25 @@ def chain_workspace(dynamics):
 
 @jit(inline=True)
 def closed_form_rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau, stack):
-    """out[row] = [q̇, q̈] by the generated closed-form kernel (three joints); the torques are
-    evaluated on the model's state, the kernel runs on the chain's (``dynamics.sign``)."""
-    _joint_torques(t, y, ops, args, starts, pool, tau, stack)
-    y_chain, tau_chain = work
-    s = dynamics.sign
+    """out[row] = [q̇, q̈] by the generated closed-form kernel (three joints, the model's
+    signs)."""
+    # the torque loop written out for three joints: through _joint_torques the whole
+    # integration measured 7–50 % slower (benchmarks/bench_simulate.py)
+    for i in range(3):
+        a = starts[i]
+        if starts[i + 1] == a + 1 and ops[a] == 0:
+            tau[i] = args[a]
+        else:
+            tau[i] = eval_program(ops, args, a, starts[i + 1], pool, t, y, 3, stack)
     for i in range(3):
         out[row, i] = y[3 + i]
-        y_chain[i] = s[i] * y[i]
-        y_chain[3 + i] = s[i] * y[3 + i]
-        tau_chain[i] = s[i] * tau[i]
-    robi_forward_dynamics(y_chain, tau_chain, dynamics.P, out, row)
-    for i in range(3):
-        out[row, 3 + i] *= s[i]
+    robi_forward_dynamics(y, tau, dynamics.P, out, row)
 
 
 @jit
 def closed_form_workspace(dynamics):
-    """The chain's state and torques (scratch of :func:`closed_form_rhs`)."""
-    return np.zeros(6), np.zeros(3)
+    """The closed form needs no scratch memory."""
+    return np.zeros(1)
 
 
 register_dynamics(ChainDynamics, chain_rhs, chain_workspace)

@@ -426,14 +426,20 @@ def integrate(  # noqa: C901
 
 @jit
 def torques_batch(T, Y, prog, out):
-    """τ at each sample (T[k], Y[k] = [q, q̇]) into out (N m)."""
+    """τ of each program (one per column of ``out``) at each sample (T[k], Y[k] = [q, q̇])
+    into out (N m)."""
     ops, args, starts, pool = prog
     n = Y.shape[1] // 2
     stack = np.zeros(STACK_SIZE)
-    for k in range(T.shape[0]):
-        for i in range(n):
-            out[k, i] = eval_program(ops, args, starts[i], starts[i + 1], pool, T[k], Y[k], n,
-                                     stack)
+    for i in range(out.shape[1]):
+        a = starts[i]
+        if starts[i + 1] == a + 1 and ops[a] == 0:  # a constant: no stack machine per sample
+            for k in range(T.shape[0]):
+                out[k, i] = args[a]
+        else:
+            for k in range(T.shape[0]):
+                out[k, i] = eval_program(ops, args, a, starts[i + 1], pool, T[k], Y[k], n,
+                                         stack)
 
 
 def run(y0, t_end, times, rtol, atol, max_step, event_limit, event_index, method, dynamics,

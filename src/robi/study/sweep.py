@@ -172,7 +172,11 @@ def open_series(store: str | Path) -> xr.Dataset:
 
 
 def _client(scheduler: str):
-    from distributed import Client, LocalCluster
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ValueError(f"scheduler = {scheduler!r}: a Dask cluster needs the sweep extra: "
+                         "pip install 'robi[sweep]'") from None
 
     if scheduler == "local":
         cluster = LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",

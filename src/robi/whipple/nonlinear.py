@@ -88,14 +88,32 @@ def moore_parameters(p: BenchmarkParameters) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ compiled core ------------
+class WhippleWork(NamedTuple):
+    """Scratch arrays of the compiled core (one set per thread), by name."""
+
+    u: np.ndarray  # speeds u (8)
+    ud: np.ndarray  # accelerations u̇ (8)
+    A: np.ndarray  # constraint matrix (5, 8)
+    M: np.ndarray  # mass matrix (8, 8)
+    f: np.ndarray  # forcing (8)
+    b: np.ndarray  # constraint right-hand side (5)
+    X: np.ndarray  # A_d⁻¹ [A_i | rhs] (5, 4)
+    MB: np.ndarray  # M B (8, 3)
+    R: np.ndarray  # projected system Bᵀ M B | rhs (3, 4)
+    q: np.ndarray  # coordinates (8)
+    T: np.ndarray  # torques (T4, T6, T7)
+    s: np.ndarray  # the inputs' view of the state (6)
+    LU: np.ndarray  # LU factors of A_d (5, 5)
+    perm: np.ndarray  # their row permutation (5)
+
+
 @jit
 def make_workspace():
-    """Scratch arrays for :func:`accelerations_into` (one set per thread): u, u̇, A, M, f, b,
-    X, MB, R, then q, the torque vector, the inputs' view of the state, and the LU factors
-    and row permutation of A_d."""
-    return (np.zeros(8), np.zeros(8), np.zeros((5, 8)), np.zeros((8, 8)), np.zeros(8),
-            np.zeros(5), np.zeros((5, 4)), np.zeros((8, 3)), np.zeros((3, 4)), np.zeros(8),
-            np.zeros(3), np.zeros(6), np.zeros((5, 5)), np.zeros(5, dtype=np.int64))
+    """Scratch arrays for :func:`accelerations_into` (:class:`WhippleWork`)."""
+    return WhippleWork(np.zeros(8), np.zeros(8), np.zeros((5, 8)), np.zeros((8, 8)), np.zeros(8),
+                       np.zeros(5), np.zeros((5, 4)), np.zeros((8, 3)), np.zeros((3, 4)),
+                       np.zeros(8), np.zeros(3), np.zeros(6), np.zeros((5, 5)),
+                       np.zeros(5, dtype=np.int64))
 
 
 @jit
@@ -196,11 +214,11 @@ def _lu_solve(LU, perm, rhs, out):
 
 @jit
 def dependent_speeds_into(q, ui, P, W):
-    """u (8, in W[0]) from the independent speeds ui = (u4, u6, u7) at a consistent q; leaves
-    X = A_d⁻¹ A_i in W[6][:, :3] (A_d: columns of A for the dependent speeds) and the LU
-    factors of A_d in W[12], W[13]."""
-    u, A, X, LU, perm = W[0], W[2], W[6], W[12], W[13]
-    col, sol = W[4], W[5]  # f and b: not yet in use
+    """u (8, in W.u) from the independent speeds ui = (u4, u6, u7) at a consistent q; leaves
+    X = A_d⁻¹ A_i in W.X[:, :3] (A_d: columns of A for the dependent speeds) and the LU
+    factors of A_d in W.LU, W.perm."""
+    u, A, X, LU, perm = W.u, W.A, W.X, W.LU, W.perm
+    col, sol = W.f, W.b  # f and b: not yet in use
     K.constraint_matrix(q, P, A)
     for r in range(5):
         for k in range(5):
@@ -227,7 +245,7 @@ INDEPENDENT_ = np.array(INDEPENDENT, dtype=np.int64)
 
 @jit
 def accelerations_into(q, ui, T, P, W):
-    """u (W[0]) and u̇ (W[1]) for a consistent q (pitch solved), independent speeds
+    """u (W.u) and u̇ (W.ud) for a consistent q (pitch solved), independent speeds
     ui = (u4, u6, u7) (rad/s) and torques T = (T4, T6, T7) (N m).
 
     Kane's equations of the constrained system: with u = B u_i, u̇ = B u̇_i + w from A u = 0
@@ -235,10 +253,10 @@ def accelerations_into(q, ui, T, P, W):
     (Bᵀ M B) u̇_i = Bᵀ (f − M w).
     """
     dependent_speeds_into(q, ui, P, W)
-    u, ud, M, f, b, X, MB, R = W[0], W[1], W[3], W[4], W[5], W[6], W[7], W[8]
+    u, ud, M, f, b, X, MB, R = W.u, W.ud, W.M, W.f, W.b, W.X, W.MB, W.R
     K.constraint_rate(q, u, P, b)
     # w_d = −A_d⁻¹ b, with the factors of A_d already made for the dependent speeds
-    _lu_solve(W[12], W[13], b, f)
+    _lu_solve(W.LU, W.perm, b, f)
     for r in range(5):
         X[r, 3] = -f[r]
     K.mass_forcing(q, u, T, P, M, f)
@@ -299,7 +317,7 @@ def whipple_rhs_into(t, y, out, row, dynamics, ops, args, starts, pool, W, tau, 
     state as lean = q4, steer = q7, wheel = −q6 and their rates u4, u7, −u6 (the axles point
     right: rolling forward turns the wheels negatively about them)."""
     P, pitch_guess = dynamics
-    q, T, s = W[9], W[10], W[11]
+    q, T, s = W.q, W.T, W.s
     state_to_q(y, pitch_guess, P, q)
     s[0] = y[3]
     s[1] = y[5]
@@ -321,7 +339,7 @@ def whipple_rhs_into(t, y, out, row, dynamics, ops, args, starts, pool, W, tau, 
     ui[1] = y[8]
     ui[2] = y[9]
     accelerations_into(q, ui, T, P, W)
-    u, ud = W[0], W[1]
+    u, ud = W.u, W.ud
     for k in range(7):
         out[row, k] = u[_Q_OF_STATE_[k]]
     out[row, 7] = ud[3]
@@ -373,9 +391,9 @@ def samples(Y, T, P, pitch_guess, out_q, out_u, out_ud, out_energy, out_points):
         ui[2] = Y[k, 9]
         accelerations_into(q, ui, T[k], P, W)
         out_q[k, :] = q
-        out_u[k, :] = W[0]
-        out_ud[k, :] = W[1]
-        out_energy[k, 0] = kinetic_energy(W[0], W[3])  # W[3]: the M that u̇ was solved with
+        out_u[k, :] = W.u
+        out_ud[k, :] = W.ud
+        out_energy[k, 0] = kinetic_energy(W.u, W.M)  # the M that u̇ was solved with
         out_energy[k, 1] = K.potential_energy(q, P)
         out_energy[k, 2] = K.pitch_residual(q, P)[0]
         K.points(q, P, out_points[k])
@@ -441,7 +459,7 @@ class WhippleBicycle:
         (u1, u2 m/s; u3, u5, u8 rad/s) that the rolling and pitch constraints require."""
         W = make_workspace()
         dependent_speeds_into(np.asarray(q, float), np.asarray(u_independent, float), self.P, W)
-        return W[0].copy()
+        return W.u.copy()
 
     def accelerations(self, q: Sequence[float], u: Sequence[float],
                       torques: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
@@ -461,7 +479,7 @@ class WhippleBicycle:
             raise ValueError(f"accelerations: torques must be (T4, T6, T7), got {torques!r}")
         W = make_workspace()
         accelerations_into(q, u[list(INDEPENDENT)], torques, self.P, W)
-        return W[1].copy()
+        return W.ud.copy()
 
     # --- checks and outputs --------------------------------------------------------------
     def constraint_residuals(self, q: Sequence[float], u: Sequence[float]) -> np.ndarray:

@@ -571,9 +571,13 @@ def serve(
                                          min=0, max=64)] = 0,
 ) -> None:
     """The web GUI and its JSON API (OpenAPI at /docs), at http://HOST:PORT/."""
-    import uvicorn
+    try:
+        import uvicorn
 
-    from robi.interfaces.web.app import STATIC, create_app
+        from robi.interfaces.web.app import STATIC, create_app
+    except ImportError as exc:
+        _fail(ValueError(f"robi serve needs the web extra ({exc.name} is missing): "
+                         "pip install 'robi[web]'"))
 
     try:
         app_ = create_app(data_dir, workers or None, warm_up=True)

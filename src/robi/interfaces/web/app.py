@@ -270,7 +270,7 @@ def create_app(data_dir: str | Path, workers: int | None = None,
         """The run as NetCDF, CSV or a PNG figure."""
         row = _row(run_id)
         path = store.path(run_id)
-        with jobs.file_lock(run_id):  # written just after the run is marked done
+        with jobs.file_lock(run_id):  # the file is written under this lock, before "done"
             exists = path.exists()
         if not exists:
             raise HTTPException(404, f"run {run_id} has no results ({row['status']})")

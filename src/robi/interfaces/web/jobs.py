@@ -134,12 +134,11 @@ class Jobs:
             summary = _summary(data, wall)
             self.remember(job.id, data)
             state = "cancelled" if status == -2 else "done"
-            # the results are served from memory at once; the file follows (atomically). A
-            # server stopped in between leaves a run marked done without its file, which the
-            # next start marks interrupted (RunStore).
+            # the file first (atomically), then the row: a run shown done has its results on
+            # disk, whenever the server is stopped
             with self.file_lock(job.id):
-                self._finish(job, state, message, summary, release=False)
                 data.to_netcdf(self.store.path(job.id))
+                self._finish(job, state, message, summary, release=False)
             self._release(job)
         except Exception as exc:  # noqa: BLE001 - any failure is reported on the run
             self._finish(job, "failed", f"{type(exc).__name__}: {exc}", {})

@@ -1,0 +1,185 @@
+"""The stack machine every torque input compiles to: opcodes, the compiled evaluator that runs
+inside the integrator's right-hand side, and the builder that emits programs. Units: t in s,
+angles in rad, rates in rad/s, torques in N m."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robi._jit import jit
+
+__all__ = ["BINARY_FUNCS", "OP", "STACK_SIZE", "TERNARY_FUNCS", "UNARY", "Builder", "InputError",
+           "eval_program"]
+
+
+class InputError(ValueError):
+    """A torque input that cannot be used; the message names the field, value and rule."""
+
+
+# ---------------------------------------------------------------- the stack machine ----------
+OP = {
+    "const": 0, "t": 1, "q": 2, "qd": 3,
+    "add": 10, "sub": 11, "mul": 12, "div": 13, "pow": 14, "neg": 15, "mod": 16,
+    "sin": 20, "cos": 21, "tan": 22, "exp": 23, "log": 24, "sqrt": 25, "abs": 26, "tanh": 27,
+    "atan": 28, "asin": 29, "acos": 30, "sinh": 31, "cosh": 32, "sign": 33, "floor": 34,
+    "ceil": 35, "heaviside": 36, "log10": 37,
+    "min": 40, "max": 41, "atan2": 42, "hypot": 43,
+    "lt": 50, "le": 51, "gt": 52, "ge": 53, "eq": 54, "ne": 55,
+    "where": 60, "clip": 61, "interp": 62,
+}
+UNARY = {k: OP[k] for k in ("sin", "cos", "tan", "exp", "log", "sqrt", "abs", "tanh", "atan",
+                             "asin", "acos", "sinh", "cosh", "sign", "floor", "ceil",
+                             "heaviside", "log10")}
+BINARY_FUNCS = {k: OP[k] for k in ("min", "max", "atan2", "hypot", "mod")}
+TERNARY_FUNCS = {"where": OP["where"], "clip": OP["clip"]}
+STACK_SIZE = 64
+
+
+@jit
+def eval_program(ops, args, start, stop, pool, t, y, n, stack):  # noqa: C901
+    """Evaluate the postfix program ops[start:stop] at time t (s) and state y = [q, q̇] (n
+    joints)."""
+    sp = 0
+    for k in range(start, stop):
+        op = ops[k]
+        if op == 0:
+            stack[sp] = args[k]
+            sp += 1
+        elif op == 1:
+            stack[sp] = t
+            sp += 1
+        elif op == 2:
+            stack[sp] = y[int(args[k])]
+            sp += 1
+        elif op == 3:
+            stack[sp] = y[n + int(args[k])]
+            sp += 1
+        elif op < 20:
+            b = stack[sp - 1]
+            a = stack[sp - 2]
+            if op == 15:
+                stack[sp - 1] = -b
+                continue
+            sp -= 1
+            if op == 10:
+                stack[sp - 1] = a + b
+            elif op == 11:
+                stack[sp - 1] = a - b
+            elif op == 12:
+                stack[sp - 1] = a * b
+            elif op == 13:
+                stack[sp - 1] = a / b  # ±inf or nan at b = 0 (numpy error model)
+            elif op == 14:
+                stack[sp - 1] = a**b
+            else:
+                stack[sp - 1] = a - b * np.floor(a / b)
+        elif op < 40:
+            x = stack[sp - 1]
+            if op == 20:
+                r = np.sin(x)
+            elif op == 21:
+                r = np.cos(x)
+            elif op == 22:
+                r = np.tan(x)
+            elif op == 23:
+                r = np.exp(x)
+            elif op == 24:
+                r = np.log(x) if x > 0 else (-np.inf if x == 0 else np.nan)
+            elif op == 25:
+                r = np.sqrt(x) if x >= 0 else np.nan
+            elif op == 26:
+                r = abs(x)
+            elif op == 27:
+                r = np.tanh(x)
+            elif op == 28:
+                r = np.arctan(x)
+            elif op == 29:
+                r = np.arcsin(x) if abs(x) <= 1 else np.nan
+            elif op == 30:
+                r = np.arccos(x) if abs(x) <= 1 else np.nan
+            elif op == 31:
+                r = np.sinh(x)
+            elif op == 32:
+                r = np.cosh(x)
+            elif op == 33:
+                r = 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
+            elif op == 34:
+                r = np.floor(x)
+            elif op == 35:
+                r = np.ceil(x)
+            elif op == 36:
+                r = 1.0 if x >= 0 else 0.0
+            else:
+                r = np.log10(x) if x > 0 else (-np.inf if x == 0 else np.nan)
+            stack[sp - 1] = r
+        elif op < 60:
+            b = stack[sp - 1]
+            a = stack[sp - 2]
+            sp -= 1
+            if op == 40:
+                r = min(a, b)
+            elif op == 41:
+                r = max(a, b)
+            elif op == 42:
+                r = np.arctan2(a, b)
+            elif op == 43:
+                r = np.hypot(a, b)
+            elif op == 50:
+                r = 1.0 if a < b else 0.0
+            elif op == 51:
+                r = 1.0 if a <= b else 0.0
+            elif op == 52:
+                r = 1.0 if a > b else 0.0
+            elif op == 53:
+                r = 1.0 if a >= b else 0.0
+            elif op == 54:
+                r = 1.0 if a == b else 0.0
+            else:
+                r = 1.0 if a != b else 0.0
+            stack[sp - 1] = r
+        elif op == 60:  # where(cond, a, b)
+            b = stack[sp - 1]
+            a = stack[sp - 2]
+            c = stack[sp - 3]
+            sp -= 2
+            stack[sp - 1] = a if c != 0.0 else b
+        elif op == 61:  # clip(x, lo, hi)
+            hi = stack[sp - 1]
+            lo = stack[sp - 2]
+            x = stack[sp - 3]
+            sp -= 2
+            stack[sp - 1] = min(max(x, lo), hi)
+        else:  # interp(x) over the table at pool[off]: npts, xs..., ys...
+            off = int(args[k])
+            npts = int(pool[off])
+            xs = pool[off + 1 : off + 1 + npts]
+            ys = pool[off + 1 + npts : off + 1 + 2 * npts]
+            stack[sp - 1] = np.interp(stack[sp - 1], xs, ys)
+    return stack[0]
+
+
+@dataclass
+class Builder:
+    """Accumulates (op, arg) pairs and a constant pool for tables."""
+
+    ops: list[int] = field(default_factory=list)
+    args: list[float] = field(default_factory=list)
+    pool: list[float] = field(default_factory=list)
+
+    def emit(self, name: str, arg: float = 0.0) -> None:
+        self.ops.append(OP[name])
+        self.args.append(float(arg))
+
+    def since(self, t0: float) -> None:
+        """Push t − t0."""
+        self.emit("t")
+        self.emit("const", t0)
+        self.emit("sub")
+
+    def table(self, xs: Sequence[float], ys: Sequence[float]) -> int:
+        off = len(self.pool)
+        self.pool += [float(len(xs)), *map(float, xs), *map(float, ys)]
+        return off
