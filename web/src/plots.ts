@@ -7,7 +7,7 @@ interface Panel { title: string; unit: string; series: string[]; perColumn?: boo
 const PANELS: Panel[] = [
   { title: "lean", unit: "rad", series: ["lean"] },
   { title: "steer", unit: "rad", series: ["steer"] },
-  { title: "wheel rate ω", unit: "rad/s", series: ["wheel_rate", "rear_wheel_rate"] },
+  { title: "wheel rate ω", unit: "rad/s", series: ["wheel_rate"] },  // every model: the driven wheel, positive forward
   { title: "speed", unit: "m/s", series: ["speed"] },
   { title: "lean and steer rates", unit: "rad/s", series: ["lean_rate", "steer_rate"] },
   { title: "input torques", unit: "N m", series: ["torque"], perColumn: true },

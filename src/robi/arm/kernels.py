@@ -345,18 +345,13 @@ class ChainKernel:
 
     def mass_matrix(self, q) -> np.ndarray:
         """D(q) (kg m²)."""
-        work = make_work(self.n)
-        kinematics(self._q(q), self.dh, self.com, self.inertia, work)
-        crba(self.mass, work)
-        return work.D.copy()
+        return _mass_matrix(self._q(q), self.dh, self.mass, self.com, self.inertia)
 
     def inverse_dynamics(self, q, qd, qdd, with_gravity: bool = True) -> np.ndarray:
         """τ = D q̈ + h + c (N m); without c if ``with_gravity`` is False."""
-        work, tau = make_work(self.n), np.zeros(self.n)
-        kinematics(self._q(q), self.dh, self.com, self.inertia, work)
         g = self.gravity if with_gravity else np.zeros(3)
-        rnea(self._q(qd), self._q(qdd), self.mass, g, work, tau)
-        return tau
+        return _inverse_dynamics(self._q(q), self._q(qd), self._q(qdd), self.dh, self.mass,
+                                 self.com, self.inertia, g)
 
     def bias(self, q, qd) -> np.ndarray:
         """h(q, q̇): Coriolis and centrifugal torques (N m)."""
@@ -369,15 +364,43 @@ class ChainKernel:
 
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
         """q̈ (rad/s²)."""
-        out = np.zeros(self.n)
-        forward_dynamics_into(
-            self._q(q), self._q(qd), self._q(tau), *self.args, make_work(self.n),
-            np.zeros(self.n), out,
-        )
-        return out
+        return _forward_dynamics(self._q(q), self._q(qd), self._q(tau), *self.args)
 
     def link_energies(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
         """Per-link kinetic and potential energies (J)."""
-        K, P = np.zeros(self.n), np.zeros(self.n)
-        link_energies_into(self._q(q), self._q(qd), *self.args, make_work(self.n), K, P)
-        return K, P
+        return _link_energies(self._q(q), self._q(qd), *self.args)
+
+
+# The Python API's entry points: each makes its workspace in compiled code (a workspace handed
+# to Python and back costs more than the computation).
+@jit
+def _mass_matrix(q, dh, mass, com, inertia):
+    work = make_work(mass.shape[0])
+    kinematics(q, dh, com, inertia, work)
+    crba(mass, work)
+    return work.D.copy()
+
+
+@jit
+def _inverse_dynamics(q, qd, qdd, dh, mass, com, inertia, gravity):
+    work, tau = make_work(mass.shape[0]), np.zeros(mass.shape[0])
+    kinematics(q, dh, com, inertia, work)
+    rnea(qd, qdd, mass, gravity, work, tau)
+    return tau
+
+
+@jit
+def _forward_dynamics(q, qd, tau, dh, mass, com, inertia, gravity):
+    n = mass.shape[0]
+    out = np.zeros(n)
+    forward_dynamics_into(q, qd, tau, dh, mass, com, inertia, gravity, make_work(n), np.zeros(n),
+                          out)
+    return out
+
+
+@jit
+def _link_energies(q, qd, dh, mass, com, inertia, gravity):
+    n = mass.shape[0]
+    K, P = np.zeros(n), np.zeros(n)
+    link_energies_into(q, qd, dh, mass, com, inertia, gravity, make_work(n), K, P)
+    return K, P

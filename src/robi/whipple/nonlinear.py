@@ -399,6 +399,23 @@ def samples(Y, T, P, pitch_guess, out_q, out_u, out_ud, out_energy, out_points):
         K.points(q, P, out_points[k])
 
 
+@jit
+def _dependent_speeds(q, ui, P):
+    """:func:`dependent_speeds_into` with its own workspace (for the Python API: a workspace
+    handed to Python costs more than the call)."""
+    W = make_workspace()
+    dependent_speeds_into(q, ui, P, W)
+    return W.u.copy()
+
+
+@jit
+def _accelerations(q, ui, T, P):
+    """:func:`accelerations_into` with its own workspace (see :func:`_dependent_speeds`)."""
+    W = make_workspace()
+    accelerations_into(q, ui, T, P, W)
+    return W.ud.copy()
+
+
 # ------------------------------------------------------------------ Python API ---------------
 class WhippleBicycle:
     """The nonlinear Whipple bicycle for one set of benchmark parameters (default: the
@@ -457,9 +474,7 @@ class WhippleBicycle:
     def dependent_speeds(self, q: Sequence[float], u_independent: Sequence[float]) -> np.ndarray:
         """u (8): the independent speeds (u4, u6, u7) (rad/s) with the dependent ones
         (u1, u2 m/s; u3, u5, u8 rad/s) that the rolling and pitch constraints require."""
-        W = make_workspace()
-        dependent_speeds_into(np.asarray(q, float), np.asarray(u_independent, float), self.P, W)
-        return W.u.copy()
+        return _dependent_speeds(np.asarray(q, float), np.asarray(u_independent, float), self.P)
 
     def accelerations(self, q: Sequence[float], u: Sequence[float],
                       torques: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
@@ -477,9 +492,7 @@ class WhippleBicycle:
         torques = np.asarray(torques, float)
         if torques.shape != (3,):
             raise ValueError(f"accelerations: torques must be (T4, T6, T7), got {torques!r}")
-        W = make_workspace()
-        accelerations_into(q, u[list(INDEPENDENT)], torques, self.P, W)
-        return W.ud.copy()
+        return _accelerations(q, u[list(INDEPENDENT)], torques, self.P)
 
     # --- checks and outputs --------------------------------------------------------------
     def constraint_residuals(self, q: Sequence[float], u: Sequence[float]) -> np.ndarray:
