@@ -53,8 +53,9 @@ class Run:
     def variables(self) -> dict[str, Entry]:
         """Every output: name → (dims, values, attrs)."""
         if self._later is not None:
-            later, self._later = self._later, None
-            self._variables.update(later())
+            extra = self._later()  # if it raises, the next read tries again
+            self._later = None
+            self._variables.update(extra)
         return self._variables
 
     def __getitem__(self, name: str) -> np.ndarray:

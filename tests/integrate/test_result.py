@@ -1,0 +1,68 @@
+"""The one result type: plain arrays with units, costly outputs computed on first read, files
+that xarray reads back."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import robi
+from robi.integrate.result import Run
+
+
+def _run(later=None) -> Run:
+    t = np.linspace(0.0, 1.0, 5)
+    return Run({"lean": (("time",), 0.1 * t, {"long_name": "lean", "units": "rad"})},
+               {"time": (("time",), t, {"units": "s"})}, {"status": 0}, later=later)
+
+
+def test_outputs_by_name_and_attribute_with_units():
+    run = _run()
+    np.testing.assert_array_equal(run["lean"], run.lean)
+    assert run.units("lean") == "rad" and run.units("time") == "s" and run.sizes == {"time": 5}
+    with pytest.raises(KeyError, match="no such output"):
+        run["steer"]
+    with pytest.raises(AttributeError):
+        run.steer  # noqa: B018
+
+
+def test_costly_outputs_are_computed_once_and_only_when_read():
+    calls = []
+
+    def later():
+        calls.append(1)
+        return {"energy": (("time",), np.ones(5), {"long_name": "energy", "units": "J"})}
+
+    run = _run(later)
+    run.lean  # noqa: B018
+    assert calls == []
+    assert run.units("energy") == "J" and "energy" in run
+    run.energy  # noqa: B018
+    assert calls == [1]
+
+
+def test_a_failing_later_output_is_tried_again_not_lost():
+    state = {"fail": True}
+
+    def later():
+        if state["fail"]:
+            raise RuntimeError("disk hiccup")
+        return {"energy": (("time",), np.ones(5), {"units": "J"})}
+
+    run = _run(later)
+    with pytest.raises(RuntimeError):
+        run.variables  # noqa: B018
+    state["fail"] = False
+    assert "energy" in run.variables
+
+
+def test_every_simulate_returns_a_run_whatever_the_options(model):
+    from robi.control import lqr
+    from robi.models import model_of
+    from robi.simulation import simulate
+
+    whipple = model_of(model.bicycle, "whipple")
+    runs = [robi.simulate(model, 0.2, 40.0), robi.simulate(model, 0.2, 40.0, method="Radau"),
+            robi.simulate(model, 0.2, 40.0, controller=lqr(model, 14.2)),
+            simulate(whipple, 0.2, 4.0), simulate(whipple, 0.2, 4.0, controller=lqr(whipple, 4))]
+    assert all(type(r) is Run for r in runs)
