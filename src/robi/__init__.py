@@ -1,5 +1,7 @@
-"""ROBI: bicycle dynamics as a 3-link Lagrange–Euler robot arm (lean, steer, front-wheel spin),
-beside the validated Whipple–Carvallo bicycle, under one model interface and one sign convention.
+"""ROBI: bicycle dynamics as a 3-link Lagrange–Euler robot arm (lean, steer, front-wheel spin).
+
+Beside it the validated Whipple–Carvallo bicycle, under one model interface and one sign
+convention.
 
 Public API::
 

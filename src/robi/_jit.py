@@ -41,7 +41,7 @@ def compiled_sources(root: Path = PACKAGE) -> list[Path]:
 
 
 def cache_key(root: Path = PACKAGE) -> str:
-    """A hash of the path and text of every compiled source under ``root`` (hex, 16 digits)."""
+    """Hash the path and text of every compiled source under ``root`` (16 hex digits)."""
     digest = hashlib.sha1()
     for path in compiled_sources(root):
         digest.update(path.relative_to(root).as_posix().encode())
@@ -73,8 +73,10 @@ def _foreign(ty) -> bool:
 
 
 class _PackageCache(FunctionCache):
-    """numba's file cache, for the package's own signatures only (see the module docstring);
-    an index it cannot read is a cache miss, not an error."""
+    """numba's file cache, for the package's own signatures only.
+
+    See the module docstring; an index it cannot read is a cache miss, not an error.
+    """
 
     @staticmethod
     def _own(sig) -> bool:
@@ -98,10 +100,19 @@ class _PackageCache(FunctionCache):
 
 
 def jit(fn: Callable | None = None, *, inline: bool = False, parallel: bool = False):
-    """Compile ``fn`` with ROBI's numba options: nopython, cached under :data:`CACHE_DIR`,
-    without the GIL, numpy's error model (a division by zero gives inf or nan, as in numpy);
-    ``inline=True`` inlines it into compiled callers (small hot kernels), ``parallel=True``
-    enables ``numba.prange``.
+    """Compile ``fn`` with ROBI's numba options.
+
+    Nopython, cached under :data:`CACHE_DIR`, without the GIL, numpy's error model (a
+    division by zero gives inf or nan, as in numpy).
+
+    Parameters
+    ----------
+    fn : callable, optional
+        The function; without it, a decorator.
+    inline : bool
+        Inline it into compiled callers (small hot kernels).
+    parallel : bool
+        Enable ``numba.prange``.
 
     >>> from robi.arm.kernels import make_work  # a function compiled with it
     >>> make_work._cache._cache_path.startswith(CACHE_DIR)

@@ -1,6 +1,8 @@
-"""The one place that names every model: a kind ("robi", "whipple", …) and a factory from a
-bicycle description. The CLI and the web app offer what is registered here; a new model is one
-:func:`register_model` call (see :mod:`robi.protocol` for what it implements).
+"""The one place that names every model.
+
+Each model has a kind ("robi", "whipple", …) and a factory from a bicycle description. The CLI
+and the web app offer what is registered here; a new model is one :func:`register_model` call
+(see :mod:`robi.protocol` for what it implements).
 
 >>> import robi
 >>> model_of(robi.load("thesis-2006"), "whipple").kind
@@ -32,12 +34,25 @@ def register_model(kind: str, factory: Callable[[Bicycle], BicycleModel]) -> Non
 
 
 def kinds() -> tuple[str, ...]:
-    """The registered models' names."""
+    """Name the registered models."""
     return tuple(_FACTORIES)
 
 
 def model_of(bicycle: Bicycle, kind: str = "robi") -> BicycleModel:
-    """The model ``kind`` of a bicycle description."""
+    """Build the model ``kind`` of a bicycle description.
+
+    Parameters
+    ----------
+    bicycle : Bicycle
+        The description (SI units).
+    kind : str
+        A registered model (:func:`kinds`).
+
+    Returns
+    -------
+    BicycleModel
+        The model.
+    """
     try:
         factory = _FACTORIES[kind]
     except KeyError:

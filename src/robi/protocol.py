@@ -89,42 +89,94 @@ class BicycleModel(Protocol):
     default_fall_angle: float
 
     @property
-    def dynamics(self) -> Any: ...
+    def dynamics(self) -> Any:
+        """The compiled constants (a named tuple of a registered class)."""
+        ...
 
     @property
-    def sensors(self) -> tuple[np.ndarray, float]: ...
+    def sensors(self) -> tuple[np.ndarray, float]:
+        """State indices of :data:`SENSED` and the speed per unit wheel-rate entry (m/rad)."""
+        ...
 
     def initial_state(self, speed: float, lean: float = 0.0, steer: float = 0.0,
                       lean_rate: float = 0.0, steer_rate: float = 0.0) -> np.ndarray:
-        """The integrated state (``state``) of a start at forward ``speed`` (m/s) with the
-        given lean and steer (rad) and rates (rad/s), constraints solved."""
+        """Give the integrated state (``state``) of a start, constraints solved.
+
+        Parameters
+        ----------
+        speed : float
+            Forward speed (m/s).
+        lean, steer : float
+            Lean and steer (rad, positive to the right).
+        lean_rate, steer_rate : float
+            Their rates (rad/s).
+
+        Returns
+        -------
+        ndarray
+            y0, in the units of ``state_units``.
+        """
         ...
 
     def events(self, fall_angle: float) -> tuple[np.ndarray, np.ndarray]:
-        """Terminal events (limits, state indices): a run stops when |y[index]| reaches the
-        limit. The first is the fall, |lean| reaching ``fall_angle`` (rad, any value in
-        (0, π] is accepted, else SimulationError); a model may cap it where its geometry stops
-        describing a bicycle (the Whipple bicycle lies on the ground at 1.5 rad)."""
+        """Give the terminal events: (limits, state indices).
+
+        A run stops when |y[index]| reaches the limit. The first is the fall, |lean| reaching
+        ``fall_angle`` (rad; any value in (0, π] is accepted, else SimulationError); a model may
+        cap it where its geometry stops describing a bicycle (the Whipple bicycle lies on the
+        ground at 1.5 rad).
+        """
         ...
 
     def input_view(self, Y: np.ndarray) -> np.ndarray:
-        """What torque programs read, per sample of states Y (m, len(state)): (m, 6) =
-        (lean, steer, wheel angle, lean rate, steer rate, wheel rate), rad and rad/s."""
+        """Give what torque programs read of states Y (m, len(state)).
+
+        Returns
+        -------
+        ndarray
+            (m, 6): lean, steer, wheel angle (rad), lean rate, steer rate, wheel rate (rad/s).
+        """
         ...
 
     def linearise(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
-        """(A 4×4, B 4×3) of ẋ = A x + B u about upright, straight running at ``speed``
-        (m/s): x = (lean, steer, lean rate, steer rate), u = the :data:`ACTUATORS` torques."""
+        """Linearise about upright, straight running.
+
+        Parameters
+        ----------
+        speed : float
+            Forward speed (m/s).
+
+        Returns
+        -------
+        A, B : ndarray
+            4×4 and 4×3 of ẋ = A x + B u, x = (lean, steer, lean rate, steer rate) in rad and
+            rad/s, u = the :data:`ACTUATORS` torques (N m).
+        """
         ...
 
     def outputs(self, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: dict,
                 torques: np.ndarray | None = None) -> Run:
-        """Every output of the sampled states Y at times T (s): a :class:`Run` with ``time``,
-        ``lean``, ``steer``, ``lean_rate``, ``steer_rate``, ``wheel_rate`` (the driven wheel,
-        positive forward), ``speed`` and ``torque`` (the :data:`ACTUATORS`, N m: ``torques``
-        per sample, or the program's) at least, and ``run`` in its metadata."""
+        """Build every output of the sampled states Y at times T (s).
+
+        Parameters
+        ----------
+        T, Y : ndarray
+            Sample times (s) and states.
+        program : InputProgram
+            The torque inputs (their torques at each sample unless ``torques`` is given).
+        run : dict
+            Metadata of the run (solver, status, start), copied into the attrs.
+        torques : ndarray, optional
+            The :data:`ACTUATORS` torques per sample (N m).
+
+        Returns
+        -------
+        Run
+            With ``time``, ``lean``, ``steer``, ``lean_rate``, ``steer_rate``, ``wheel_rate``
+            (the driven wheel, positive forward), ``speed`` and ``torque`` at least.
+        """
         ...
 
     def with_bicycle(self, bicycle: Bicycle) -> BicycleModel:
-        """The same kind of model for another bicycle (a rider moved, a part changed)."""
+        """Build the same kind of model for another bicycle (a rider moved, a part changed)."""
         ...

@@ -1,6 +1,8 @@
-"""Run any model (:class:`robi.protocol.BicycleModel`): open loop through the compiled integrator,
-or under a controller through the sampled-data loop, with torque inputs, a rider shift and
-progress; every run is a :class:`~robi.integrate.result.Run`.
+"""Run any model (:class:`robi.protocol.BicycleModel`), open or closed loop.
+
+Open loop through the compiled integrator, or under a controller through the sampled-data loop,
+with torque inputs, a rider shift and progress; every run is a
+:class:`~robi.integrate.result.Run`.
 
 The model-specific entry points (:func:`robi.simulate` for ROBI with its wheel rate ω0 and SciPy
 engines, :func:`robi.whipple.simulate.simulate_whipple`) call these.
@@ -155,7 +157,7 @@ def simulate(
 
 
 def _moved_rider(model: BicycleModel, delta: np.ndarray) -> BicycleModel:
-    """The model with its bicycle's rider moved by ``delta`` (m, design frame)."""
+    """Move the rider of the model's bicycle by ``delta`` (m, design frame)."""
     bicycle = model.bicycle
     rider = bicycle.rider if bicycle is not None else None
     if rider is None:
@@ -172,8 +174,11 @@ def _moved_rider(model: BicycleModel, delta: np.ndarray) -> BicycleModel:
 
 
 def _watched(loop_args: tuple, progress: Progress | None, monitor: np.ndarray):
-    """The compiled loop's result; with ``progress`` it runs on a thread (it releases the GIL)
-    while this one reports the time reached about every 0.05 s and cancels when told."""
+    """Run the compiled loop; with ``progress``, watch it.
+
+    The loop then runs on a thread (it releases the GIL) while this one reports the time
+    reached about every 0.05 s and cancels when told.
+    """
     if progress is None:
         return sampled.closed_loop(*loop_args)
     with ThreadPoolExecutor(1, thread_name_prefix="robi-control") as pool:
@@ -206,18 +211,48 @@ def simulate_controlled(
     max_steps: int = 10_000_000,
     progress: Progress | None = None,
 ) -> Run:
-    """Run ``model`` under ``controller`` (None: no control) from the given start: speed
-    (m/s), lean and steer (rad), their rates (rad/s).
+    """Run ``model`` under ``controller`` from a start.
 
-    ``progress``, if given, is called about every 0.05 s of wall time with the simulated time
-    reached (s); returning False cancels the run (status −2), keeping what it reached.
+    Parameters
+    ----------
+    model : BicycleModel
+        Any model.
+    controller : Controller or None
+        The sampled state feedback (None: no control).
+    t_end : float
+        End time (s), in (0, 1e4].
+    speed : float
+        Initial forward speed (m/s).
+    lean0, steer0 : float
+        Initial lean and steer (rad, positive to the right), within ±1.4.
+    lean_rate0, steer_rate0 : float
+        Their rates (rad/s).
+    disturbances : mapping, optional
+        Torque inputs (N m; numbers, :mod:`robi.inputs` inputs or text) added to the
+        actuators', e.g. ``{"lean": "pulse:amplitude=50,period=100,width=0.1,start=1"}`` for a
+        lateral push.
+    rider_shift : (float, (float, float, float)), optional
+        Move the rider (which the bicycle must have) by (dx, dy, dz) m in the design frame at
+        time t (s).
+    method : str
+        "RK23", "RK45" or "DOP853".
+    rtol, atol : float
+        Tolerances as in :func:`scipy.integrate.solve_ivp`.
+    fall_angle : float
+        The run stops when |lean| reaches it (rad).
+    output_dt : float
+        Output spacing (s).
+    max_steps : int
+        Most integration steps.
+    progress : callable, optional
+        Called about every 0.05 s of wall time with the simulated time reached (s); returning
+        False cancels the run (status −2), keeping what it reached.
 
-    ``disturbances`` adds torque inputs (N m; numbers, :mod:`robi.inputs` inputs or text) to the
-    actuators, e.g. ``{"lean": "pulse:amplitude=50,period=100,width=0.1,start=1"}`` for a
-    lateral push. ``rider_shift = (t, (dx, dy, dz))`` moves the rider (which the bicycle must
-    have) by (dx, dy, dz) m in the design frame at time t (s). The run has
-    ``control_torque`` (the controller's part) and ``torque`` (the total), sampled every
-    ``output_dt`` s.
+    Returns
+    -------
+    Run
+        The model's outputs with ``control_torque`` (the controller's part) and ``torque``
+        (the total, N m), sampled every ``output_dt`` s.
     """
     model = _check_model(model)
     t_end = finite("t_end", t_end, 0.0, 1e4, lo_open=True, unit=" s")

@@ -1,5 +1,6 @@
-"""Balance it: sampled-data controllers on lean, steer and wheel torque, for any model (the
-thesis' future work).
+"""Balance it: sampled-data controllers on lean, steer and wheel torque, for any model.
+
+The thesis' future work.
 
 A :class:`Controller` is a digital state feedback, run every ``period`` seconds with the torques
 held in between (zero-order hold), in compiled code beside the integrator:
@@ -73,6 +74,7 @@ class Controller:
     name: str = "controller"
 
     def __post_init__(self) -> None:
+        """Check every field (ValueError names it) and store the arrays' float copies."""
         K = np.asarray(self.gains, float)
         if K.ndim == 2:
             K = K[None]
@@ -104,7 +106,7 @@ class Controller:
 
     def with_limits(self, limits: Sequence[float] | None = None,
                     rate_limits: Sequence[float] | None = None) -> Controller:
-        """The same controller with saturation (N m) and rate limits (N m/s) per actuator."""
+        """Copy the controller with saturation (N m) and rate limits (N m/s) per actuator."""
         return replace(self, limits=np.asarray(limits if limits is not None else self.limits,
                                                float),
                        rate_limits=np.asarray(rate_limits if rate_limits is not None
@@ -139,10 +141,21 @@ class Controller:
 
 def pid(kp: float, kd: float = 0.0, ki: float = 0.0, actuator: str = "steer",
         name: str | None = None) -> Controller:
-    """PD or PID on the lean angle through one actuator: u = kp·lean + kd·lean rate +
-    ki·∫lean dt (N m per rad, rad/s, rad s). With the steer actuator and gains of the right
+    """Make a PD or PID on the lean angle through one actuator.
+
+    u = kp·lean + kd·lean rate + ki·∫lean dt. With the steer actuator and gains of the right
     sign this steers into the fall; with the lean actuator (negative gains) it pushes the
-    bicycle upright directly."""
+    bicycle upright directly.
+
+    Parameters
+    ----------
+    kp, kd, ki : float
+        Gains (N m/rad, N m s/rad, N m/(rad s)).
+    actuator : str
+        "lean", "steer" or "wheel".
+    name : str, optional
+        A label.
+    """
     if actuator not in ACTUATORS:
         raise ValueError(f"actuator = {actuator!r}: allowed: {', '.join(ACTUATORS)}")
     K = np.zeros((3, 5))

@@ -1,5 +1,7 @@
-"""Designing controllers on any model's linearisation (:meth:`BicycleModel.linearise`): LQR at a
-speed, gain scheduling over speed, closed-loop eigenvalues, and a controller by name."""
+"""Designing controllers on any model's linearisation (:meth:`BicycleModel.linearise`).
+
+LQR at a speed, gain scheduling over speed, closed-loop eigenvalues, and a controller by name.
+"""
 
 from __future__ import annotations
 
@@ -17,11 +19,29 @@ __all__ = ["KINDS", "closed_loop_eigenvalues", "gain_scheduled", "lqr", "make_co
 def lqr(model: BicycleModel, speed: float, actuators: Sequence[str] | None = None,
         Q: Sequence[float] | None = None, R: Sequence[float] | float | None = None,
         integral: float | None = None, name: str | None = None) -> Controller:
-    """LQR on the model linearised about upright at ``speed`` (m/s): minimises
-    ∫ xᵀ diag(Q) x + uᵀ diag(R) u dt over the chosen actuators (x = lean, steer, rates; units
-    1/rad², 1/(rad/s)², 1/(N m)²). ``integral`` > 0 adds the lean integral as a fifth state
-    with that weight (1/(rad s)²), which removes the steady lean of a bicycle whose mass is off
-    its mid-plane. Unset options take the model's ``lqr_defaults``."""
+    """Design an LQR on the model linearised about upright.
+
+    It minimises ∫ xᵀ diag(Q) x + uᵀ diag(R) u dt over the chosen actuators, x = (lean, steer,
+    rates). Unset options take the model's ``lqr_defaults``.
+
+    Parameters
+    ----------
+    model : BicycleModel
+        Any model.
+    speed : float
+        The design speed (m/s).
+    actuators : sequence of str, optional
+        "lean" and/or "steer".
+    Q : sequence of float, optional
+        State weights (1/rad², 1/rad², 1/(rad/s)², 1/(rad/s)²).
+    R : float or sequence of float, optional
+        Torque weights (1/(N m)²).
+    integral : float, optional
+        > 0 adds the lean integral as a fifth state with this weight (1/(rad s)²), which
+        removes the steady lean of a bicycle whose mass is off its mid-plane.
+    name : str, optional
+        A label.
+    """
     from scipy.linalg import solve_continuous_are
 
     d = model.lqr_defaults
@@ -63,11 +83,15 @@ def make_controller(kind: str, model: BicycleModel, speed: float, design_speed: 
                     limits: Sequence[float] | None = None, speed_hold: float | None = None,
                     period: float = 0.002, noise: Sequence[float] | None = None,
                     delay: int = 0, seed: int = 0) -> Controller | None:
-    """A controller by name, as the CLI and the web app ask for one: ``lqr`` at
-    ``design_speed`` (default: ``speed``, m/s), ``scheduled`` LQR over 0.5 m/s to twice the
-    speed, ``pid`` with the gains given, or ``none`` (None); then saturation ``limits`` (N m
-    per actuator), a ``speed_hold`` (m/s, PI gains 20 and 10) and sensors (``noise``: standard
-    deviations of lean, steer, their rates and speed; ``delay`` in periods; ``seed``)."""
+    """Make a controller by name, as the CLI and the web app ask for one.
+
+    ``lqr`` at ``design_speed`` (default: ``speed``, m/s), ``scheduled`` LQR over 0.5 m/s to
+    twice the speed, ``pid`` with the gains given (N m/rad, N m s/rad, N m/(rad s)) on
+    ``actuator``, or ``none`` (None); then saturation ``limits`` (N m per actuator), a
+    ``speed_hold`` (m/s, PI gains 20 and 10), the sampling ``period`` (s) and sensors
+    (``noise``: standard deviations of lean, steer (rad), their rates (rad/s) and speed (m/s);
+    ``delay`` in periods; ``seed``).
+    """
     if kind not in KINDS:
         raise ValueError(f"controller = {kind!r}: allowed: {', '.join(KINDS)}")
     if kind == "none":
@@ -91,8 +115,10 @@ def make_controller(kind: str, model: BicycleModel, speed: float, design_speed: 
 
 def closed_loop_eigenvalues(model: BicycleModel, controller: Controller,
                             speed: float) -> np.ndarray:
-    """Eigenvalues (1/s) of the linearised closed loop at ``speed`` (continuous time, without
-    sampling, noise or delay; the lean integral as a fifth state)."""
+    """Give the eigenvalues (1/s) of the linearised closed loop at ``speed`` (m/s).
+
+    Continuous time, without sampling, noise or delay; the lean integral as a fifth state.
+    """
     A, B = model.linearise(speed)
     K = controller.gain_at(speed)
     Acl = np.zeros((5, 5))

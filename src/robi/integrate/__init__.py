@@ -1,2 +1,5 @@
-"""Model-free numerics: the compiled Runge–Kutta integrator (``rk``), its tableaux, the
-sampled-control loop, the run result and the checks every simulate shares."""
+"""Model-free numerics.
+
+The compiled Runge–Kutta integrator (``rk``), its tableaux, the sampled-control loop
+(``sampled``), the run result (``result``) and the checks every simulate shares (``_common``).
+"""

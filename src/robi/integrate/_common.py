@@ -1,6 +1,9 @@
-"""Checks every simulate shares (the way SciPy's ``_ivp/common.py`` holds ``validate_tol`` and
-``validate_max_step``): finite numbers in a range, output times, step limits, method names. Each
-refusal names the field, the value and what is allowed."""
+"""Checks every simulate shares.
+
+As SciPy's ``_ivp/common.py`` holds ``validate_tol`` and ``validate_max_step``: finite numbers in
+a range, output times, step limits, method names. Each refusal names the field, the value and
+what is allowed.
+"""
 
 from __future__ import annotations
 
@@ -31,8 +34,11 @@ class SimulationError(ValueError):
 
 def finite(name: str, value: object, lo: float = -math.inf, hi: float = math.inf,
            lo_open: bool = False, unit: str = "") -> float:
-    """``value`` as a float if it is a number in [lo, hi] (or (lo, hi] with ``lo_open``), else
-    :class:`SimulationError`; ``unit`` (e.g. " rad") goes into the message."""
+    """Check that ``value`` is a number in [lo, hi] (or (lo, hi] with ``lo_open``).
+
+    Returns it as a float, else raises :class:`SimulationError`; ``unit`` (e.g. " rad") goes
+    into the message.
+    """
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
         raise SimulationError(f"{name} = {value!r}: must be a number{unit}")
     v = float(value)
@@ -51,29 +57,32 @@ def check_tolerances(rtol: float, atol: float) -> tuple[float, float]:
 
 
 def check_max_step(max_step: float) -> float:
-    """The largest step (s): a number > 0, inf for none."""
+    """Check the largest step (s): a number > 0, inf for none."""
     if isinstance(max_step, bool) or not isinstance(max_step, int | float) or not max_step > 0:
         raise SimulationError(f"max_step = {max_step!r}: allowed: a number > 0 s (inf: none)")
     return float(max_step)
 
 
 def check_max_steps(max_steps: int) -> int:
-    """The most steps a run may take: a whole number ≥ 1."""
+    """Check the most steps a run may take: a whole number ≥ 1."""
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
         raise SimulationError(f"max_steps = {max_steps!r}: allowed: a whole number ≥ 1")
     return max_steps
 
 
 def check_method(method: str, allowed: Sequence[str]) -> str:
-    """``method`` if it is one of ``allowed``."""
+    """Check that ``method`` is one of ``allowed``."""
     if method not in allowed:
         raise SimulationError(f"method = {method!r}: allowed: {', '.join(allowed)}")
     return method
 
 
 def output_times(t_end: float, t_eval, output_dt: float) -> np.ndarray:
-    """The output times (s): ``t_eval`` checked, or every ``output_dt`` from 0 to ``t_end`` (and
-    ``t_end`` itself); at most :data:`MAX_OUTPUT_POINTS`."""
+    """Give the output times (s).
+
+    ``t_eval`` checked, or every ``output_dt`` (s) from 0 to ``t_end`` (and ``t_end`` itself);
+    at most :data:`MAX_OUTPUT_POINTS`.
+    """
     if t_eval is not None:
         times = np.asarray(t_eval, dtype=float)
         if times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times)):
@@ -96,9 +105,11 @@ def output_times(t_end: float, t_eval, output_dt: float) -> np.ndarray:
 
 
 def torque_program(torques, held: bool = False, field_name: str = "torques") -> InputProgram:
-    """The compiled torque inputs of the three actuators (lean, steer, wheel), refusals as
-    :class:`SimulationError`; ``held`` gives each a slot a controller rewrites (then
-    ``torques`` must be a mapping or None)."""
+    """Compile the torque inputs of the three actuators (lean, steer, wheel; N m).
+
+    Refusals are :class:`SimulationError`; ``held`` gives each a slot a controller rewrites
+    (then ``torques`` must be a mapping or None).
+    """
     if held and torques is not None and not isinstance(torques, Mapping):
         raise SimulationError(f"{field_name}: allowed: a mapping {{lean, steer, wheel: input}}")
     try:

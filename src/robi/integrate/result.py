@@ -59,6 +59,7 @@ class Run:
         return self._variables
 
     def __getitem__(self, name: str) -> np.ndarray:
+        """Give an output's values (or a coordinate's), in its units."""
         if name in self.coords:
             return self.coords[name][1]
         if name not in self._variables and name not in self.variables:
@@ -66,6 +67,7 @@ class Run:
         return self._variables[name][1]
 
     def __getattr__(self, name: str) -> np.ndarray:
+        """Give an output's values: ``run.lean`` is ``run["lean"]``."""
         if name.startswith("_"):
             raise AttributeError(name)
         try:
@@ -74,22 +76,25 @@ class Run:
             raise AttributeError(f"Run has no output {name!r}") from None
 
     def __contains__(self, name: str) -> bool:
+        """Tell whether the run has this output or coordinate."""
         return name in self.coords or name in self._variables or name in self.variables
 
     def __iter__(self) -> Iterator[str]:
+        """Iterate over the outputs' names."""
         return iter(self.variables)
 
     def __repr__(self) -> str:
+        """Name the run, its samples and status."""
         a = self.attrs
         return (f"<Run {a.get('title', '')!r}: {self.sizes.get('time', 0)} samples, status "
                 f"{a.get('status')} ({a.get('message', '')})>")
 
     def dims(self, name: str) -> tuple[str, ...]:
-        """The dimensions of an output."""
+        """Give the dimensions of an output."""
         return self.coords[name][0] if name in self.coords else self.variables[name][0]
 
     def units(self, name: str) -> str:
-        """The units of an output ("" if it has none)."""
+        """Give the units of an output ("" if it has none)."""
         entry = self.coords.get(name) or self.variables[name]
         return entry[2].get("units", "")
 
@@ -105,7 +110,7 @@ class Run:
                                 {"long_name": long_name, "units": units})
 
     def to_dataset(self):
-        """The ``xarray.Dataset`` of every output and the metadata."""
+        """Build the ``xarray.Dataset`` of every output and the metadata."""
         import xarray as xr
 
         ds = xr.Dataset(
@@ -117,7 +122,7 @@ class Run:
 
     @classmethod
     def from_dataset(cls, ds) -> Run:
-        """The run of an in-memory ``xarray.Dataset``."""
+        """Make the run of an in-memory ``xarray.Dataset``."""
         def triple(var):
             return (tuple(var.dims), var.values, dict(var.attrs))
 
@@ -147,8 +152,10 @@ class Run:
         tmp.replace(path)
 
     def to_csv(self, path: str | Path) -> None:
-        """Write CSV, atomically: one row per time, one column per output (units in the
-        header)."""
+        """Write CSV, atomically.
+
+        One row per time, one column per output (units in the header).
+        """
         cols: dict[str, np.ndarray] = {"time [s]": self["time"]}
         for name, (dims, values, attrs) in self.variables.items():
             unit = attrs.get("units", "")
@@ -180,8 +187,10 @@ def to_csv(data, path: str | Path) -> None:
 
 
 def read_netcdf(path: str | Path) -> Run:
-    """A run written by :meth:`Run.to_netcdf` (or xarray), read back with h5netcdf (no xarray
-    import)."""
+    """Read back a run written by :meth:`Run.to_netcdf` (or xarray).
+
+    Through h5netcdf, without importing xarray.
+    """
     import h5netcdf
 
     def value(v):

@@ -36,8 +36,10 @@ LEAN_EVENT = np.array([0], dtype=np.int64)
 
 
 class Tableau(NamedTuple):
-    """Coefficients of one embedded RK pair and its continuous extension (from SciPy); passed
-    to the compiled integrator as one object."""
+    """Coefficients of one embedded RK pair and its continuous extension (from SciPy).
+
+    Passed to the compiled integrator as one object.
+    """
 
     kind: int  # 0: RK23/RK45 polynomial P interpolant; 1: DOP853
     n_stages: int
@@ -93,8 +95,10 @@ def _registered(dynamics) -> tuple[Callable, Callable]:
 
 
 def workspace(dynamics):
-    """The scratch memory of the right-hand side registered for ``dynamics`` (for calling
-    :func:`rhs_into` from Python, e.g. under :func:`scipy.integrate.solve_ivp`)."""
+    """Make the scratch memory of the right-hand side registered for ``dynamics``.
+
+    For calling :func:`rhs_into` from Python, e.g. under :func:`scipy.integrate.solve_ivp`.
+    """
     entry = _MODELS.get(type(dynamics))
     if entry is None:
         raise TypeError(f"no model is registered for dynamics of type {type(dynamics).__name__}")
@@ -103,8 +107,10 @@ def workspace(dynamics):
 
 def _rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau,
          stack):  # pragma: no cover - overload
-    """The right-hand side registered for the class of ``dynamics``, chosen when numba
-    compiles."""
+    """Evaluate the right-hand side registered for the class of ``dynamics``.
+
+    Chosen when numba compiles.
+    """
     raise NotImplementedError
 
 
@@ -141,7 +147,7 @@ def _workspace_impl(dynamics):
 
 @jit(inline=True)
 def _combine(w, K, rows, out):
-    """out = Σ_{j<rows} w[j]·K[j] (stage-weighted sum), skipping zero weights."""
+    """Out = Σ_{j<rows} w[j]·K[j] (stage-weighted sum), skipping zero weights."""
     for i in range(out.shape[0]):
         out[i] = 0.0
     for j in range(rows):
@@ -153,7 +159,7 @@ def _combine(w, K, rows, out):
 
 @jit(inline=True)
 def _stage_state(W, s, K, rows, y, h, out):
-    """out = y + h·Σ_{j<rows} W[s, j]·K[j] (the state at which stage s is evaluated)."""
+    """Out = y + h·Σ_{j<rows} W[s, j]·K[j] (the state at which stage s is evaluated)."""
     for i in range(out.shape[0]):
         out[i] = 0.0
     for j in range(rows):
@@ -426,8 +432,10 @@ def integrate(  # noqa: C901
 
 @jit
 def torques_batch(T, Y, prog, out):
-    """τ of each program (one per column of ``out``) at each sample (T[k], Y[k] = [q, q̇])
-    into out (N m)."""
+    """Evaluate each program (one per column of ``out``) at each sample (T[k], Y[k]).
+
+    Y[k] is the inputs' view of the state, [q, q̇]; the torques (N m) go into ``out``.
+    """
     ops, args, starts, pool = prog
     n = Y.shape[1] // 2
     stack = np.zeros(STACK_SIZE)

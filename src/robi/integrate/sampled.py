@@ -1,5 +1,7 @@
-"""The sampled-data loop: a digital state feedback run every period beside the integrator, with
-its torques held in between (zero-order hold), all in compiled code and for any model.
+"""The sampled-data loop, for any model, in compiled code.
+
+A digital state feedback runs every period beside the integrator, with its torques held in
+between (zero-order hold).
 
 The controller's constants come packed (:attr:`robi.control.Controller.packed`); the model's
 sensors are given as indices into its state (``sense``: lean, steer, lean rate, steer rate,
@@ -22,10 +24,12 @@ __all__ = ["closed_loop"]
 def closed_loop(y0, t_end, rtol, atol, event_limit, event_index, tableau, dyn_a, dyn_b, t_switch,
                 prog, slots, sense, speed_scale, cf, gains, schedule, max_steps,
                 monitor):  # noqa: C901 - one loop, in order
-    """Integrate with the controller sampled every period; returns (status, t_event, T, Y, U,
-    n): the state and the controller's torques at every sample. ``monitor`` is shared with
-    the caller: monitor[1] is set to the time reached, and monitor[0] ≠ 0 cancels the run
-    (status −2) at the next sample."""
+    """Integrate with the controller sampled every period.
+
+    Returns (status, t_event, T, Y, U, n): the state and the controller's torques (N m) at
+    every sample. ``monitor`` is shared with the caller: monitor[1] is set to the time reached
+    (s), and monitor[0] ≠ 0 cancels the run (status −2) at the next sample.
+    """
     ops, args, starts, pool = prog
     ref, u0, lim, rate, sigma = cf[0:5], cf[5:8], cf[8:11], cf[11:14], cf[14:19]
     period, v_ref, kp_v, ki_v = cf[19], cf[20], cf[21], cf[22]
