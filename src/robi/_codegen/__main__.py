@@ -1,5 +1,8 @@
-"""``python -m robi._codegen``: rewrite every generated module (the closed-form ROBI kernel, the
-Whipple kernel and the copy of SciPy's tableaux) from its generator."""
+"""``python -m robi._codegen``.
+
+Rewrite every generated module (the closed-form ROBI kernel, the Whipple kernel and the copy of
+SciPy's tableaux) from its generator.
+"""
 
 from __future__ import annotations
 

@@ -110,7 +110,7 @@ def _derive():
 
 
 def generate_source() -> str:
-    """The text of ``robi/arm/_kernel.py``."""
+    """Return the text of ``robi/arm/_kernel.py``."""
     P, q, qd, D, b = _derive()
     outputs = [D[0, 0], D[0, 1], D[0, 2], D[1, 1], D[1, 2], D[2, 2], *b]
     names = ["D00", "D01", "D02", "D11", "D12", "D22", "b0", "b1", "b2"]

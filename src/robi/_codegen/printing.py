@@ -10,8 +10,11 @@ __all__ = ["straight_line"]
 
 def straight_line(exprs: list, targets: list[str],
                   symbol_prefix: str = "x") -> tuple[list[str], int]:
-    """Indented numba/Python lines computing ``targets[k] = exprs[k]`` after common-subexpression
-    elimination (temporaries ``x0, x1, …``), and the number of operations they do."""
+    """Print ``targets[k] = exprs[k]`` as indented straight-line numba/Python code.
+
+    After common-subexpression elimination (temporaries ``x0, x1, …``); returns the lines and the
+    number of operations they do.
+    """
     replacements, reduced = sp.cse(list(exprs), symbols=sp.numbered_symbols(symbol_prefix),
                                    optimizations="basic")
     printer = PythonCodePrinter({"standard": "python3"})

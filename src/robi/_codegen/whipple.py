@@ -118,7 +118,7 @@ def _derive() -> dict:
 
 
 def generate_source() -> str:
-    """The text of ``robi/whipple/_kernel.py``."""
+    """Return the text of ``robi/whipple/_kernel.py``."""
     d = _derive()
     head = [f"    {name} = P[{k}]" for k, name in enumerate(PARAMETERS)]
     qa = [f"    q{i + 1} = q[{i}]" for i in range(8)]

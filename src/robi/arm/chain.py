@@ -25,7 +25,7 @@ Q = np.array([[0.0, -1.0, 0, 0], [1.0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]])
 
 
 def dh_transform(q: float, theta_offset: float, d: float, a: float, alpha: float) -> np.ndarray:
-    """The 4×4 homogeneous transform Rz(q + θ)·Tz(d)·Tx(a)·Rx(α) (angles rad, lengths m).
+    """Return the 4×4 homogeneous transform Rz(q + θ)·Tz(d)·Tx(a)·Rx(α) (angles rad, lengths m).
 
     >>> np.allclose(dh_transform(0.0, 0.0, 1.0, 0.0, 0.0)[:3, 3], [0, 0, 1])
     True
@@ -64,7 +64,8 @@ def pseudo_inertia(mass: float, com: np.ndarray, inertia_com: np.ndarray) -> np.
 class DHChain:
     """A fixed-base serial chain of n revolute joints in standard DH form.
 
-    Attributes:
+    Attributes
+    ----------
         dh: (n, 4) rows (theta_offset rad, d m, a m, alpha rad).
         link_mass: (n,) kg.
         link_com: (n, 3) centre of mass of link i in frame i (m).
@@ -80,6 +81,7 @@ class DHChain:
     J: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        """Check the shapes (ValueError names the field) and precompute the pseudo-inertias."""
         for name, shape in (
             ("dh", (self.n, 4)),
             ("link_mass", (self.n,)),
@@ -164,8 +166,9 @@ class DHChain:
         return out
 
     def linearisation(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """The exact Jacobian ∂(q̇, q̈)/∂(q, q̇) (2n × 2n) of the L-E equations at a state, from
-        U, U2 and U3 (no differencing):
+        """Return the exact Jacobian ∂(q̇, q̈)/∂(q, q̇) (2n × 2n) of the L-E equations at a state.
+
+        From U, U2 and U3 (no differencing):
 
         ∂q̈/∂q_l = −D⁻¹(∂D/∂q_l q̈ + ∂h/∂q_l + ∂c/∂q_l),   ∂q̈/∂q̇ = −D⁻¹ ∂h/∂q̇.
         """
@@ -252,8 +255,10 @@ class DHChain:
         return self.mass_matrix(q) @ qdd + self.bias(q, qd) + self.gravity_torque(q)
 
     def link_energies(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Per-link kinetic K_i = ½ Σ_pr Tr(U_ip J_i U_irᵀ) q̇_p q̇_r and potential
-        P_i = −m_i g·(⁰A_i r̄_i) energies (J), each shape (n,)."""
+        """Give the per-link kinetic and potential energies (J), each shape (n,).
+
+        K_i = ½ Σ_pr Tr(U_ip J_i U_irᵀ) q̇_p q̇_r and P_i = −m_i g·(⁰A_i r̄_i).
+        """
         U, T, n = self.U(q), self.transforms(q), self.n
         g = np.append(self.gravity, 0.0)
         K, P = np.zeros(n), np.zeros(n)

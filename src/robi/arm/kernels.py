@@ -316,8 +316,11 @@ class ChainKernel:
 
     @classmethod
     def from_chain(cls, chain, closed_form: np.ndarray | None = None) -> ChainKernel:
-        """From a :class:`robi.arm.chain.DHChain`; ``closed_form`` is the parameter vector of the
-        generated ROBI kernel when the chain has the ROBI structure."""
+        """From a :class:`robi.arm.chain.DHChain`.
+
+        ``closed_form`` is the parameter vector of the generated ROBI kernel when the chain has the
+        ROBI structure.
+        """
         arr = np.ascontiguousarray
         dh = np.asarray(chain.dh, float)
         dh6 = np.column_stack([dh, np.cos(dh[:, 3]), np.sin(dh[:, 3])])

@@ -25,8 +25,10 @@ _LEAN_STEER = [0, 1, 3, 4]
 
 def linearise(model: RobiModel, omega0: float, method: str = "analytic",
               step: float = 1e-4) -> np.ndarray:
-    """The 6×6 Jacobian ∂f/∂y at upright with θ̇ = ω0 (rad/s), zero torques (1/s, 1/s²);
-    ``method`` "analytic" (default) or "numeric" (central differences with ``step``)."""
+    """Return the 6×6 Jacobian ∂f/∂y at upright with θ̇ = ω0 (rad/s), zero torques (1/s, 1/s²).
+
+    ``method`` "analytic" (default) or "numeric" (central differences with ``step``).
+    """
     y0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, float(omega0)])
     tau = np.zeros(3)
     if method == "analytic":  # on the DH chain, then in the model's signs
@@ -47,8 +49,10 @@ def linearise(model: RobiModel, omega0: float, method: str = "analytic",
 
 
 def lean_steer_eigenvalues(model: RobiModel, omega0: np.ndarray | float) -> np.ndarray:
-    """Eigenvalues (1/s) of the lean/steer block at each ω0 (rad/s): shape (n, 4), sorted by
-    real part."""
+    """Eigenvalues (1/s) of the lean/steer block at each ω0 (rad/s).
+
+    Shape (n, 4), sorted by real part.
+    """
     speeds = np.atleast_1d(np.asarray(omega0, float))
     out = np.zeros((speeds.size, 4), complex)
     for i, w in enumerate(speeds):
@@ -58,7 +62,10 @@ def lean_steer_eigenvalues(model: RobiModel, omega0: np.ndarray | float) -> np.n
 
 
 def growth_rate_and_frequency(ev: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per row of eigenvalues: the largest real part b (1/s) and the largest |imaginary part| ω
-    (rad/s), the quantities of the thesis' curve fit (spec §10)."""
+    """Per row of eigenvalues.
+
+    The largest real part b (1/s) and the largest |imaginary part| ω (rad/s), the quantities of the
+    thesis' curve fit (spec §10).
+    """
     ev = np.atleast_2d(ev)
     return ev.real.max(axis=1), np.abs(ev.imag).max(axis=1)

@@ -41,7 +41,7 @@ __all__ = ["JOINTS", "LINKS", "RobiModel", "robi_dh_table"]
 
 def robi_dh_table(wheel_radius: float, wheelbase: float, steer_axis_tilt: float,
                   fork_offset: float = 0.0) -> np.ndarray:
-    """The 3×4 DH table (theta_offset rad, d m, a m, alpha rad) of spec §4.2.
+    """Return the 3×4 DH table (theta_offset rad, d m, a m, alpha rad) of spec §4.2.
 
     With the spec's zero fork offset e, d_1 = w + R·tan α and d_2 = R / cos α. ROBI adds a fork
     offset e (m, the axle ahead of the steer axis, perpendicular to it): the wheel centre is then
@@ -63,7 +63,7 @@ def robi_dh_table(wheel_radius: float, wheelbase: float, steer_axis_tilt: float,
 
 
 def closed_form_parameters(chain: DHChain) -> np.ndarray:
-    """The parameter vector of the generated ROBI kernel (names: ``_kernel.PARAMETERS``).
+    """Return the parameter vector of the generated ROBI kernel (names: ``_kernel.PARAMETERS``).
 
     Raises ValueError if the chain lacks the ROBI structure the kernel was derived for.
     """
@@ -134,6 +134,7 @@ class RobiModel:
     kernel: kernels.ChainKernel = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        """Build the chain's constants from the bicycle (read-only arrays) and its kernels."""
         b, geo = self.bicycle, self.bicycle.geometry
         values = {
             "dh": robi_dh_table(geo.wheel_radius, geo.wheelbase, geo.steer_axis_tilt,
@@ -167,9 +168,11 @@ class RobiModel:
         return self.bicycle.geometry.wheel_radius
 
     def to_chain(self, x: np.ndarray) -> np.ndarray:
-        """Joint values (angles, rates, accelerations or torques; 3, or (n, 3)) between the
-        model's sign convention and the thesis' DH chain (:attr:`reference`): the same map both
-        ways."""
+        """Convert joint values between the model's signs and the thesis' DH chain's.
+
+        Angles, rates, accelerations or torques, shape (3,) or (n, 3); the same map both ways
+        (the chain is :attr:`reference`).
+        """
         x = np.asarray(x, dtype=float)
         if x.shape[-1:] != (3,):
             raise ValueError(f"joint values have shape {x.shape}; allowed: (3,) or (n, 3)")
@@ -189,8 +192,10 @@ class RobiModel:
         return self.to_chain(self.kernel.gravity_torque(self.to_chain(q)))
 
     def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """q̈ = D⁻¹(τ − h − c) (rad/s²), by the generated closed-form kernel the integrator
-        uses (``robi.arm._kernel``)."""
+        """q̈ = D⁻¹(τ − h − c) (rad/s²).
+
+        By the generated closed-form kernel the integrator uses (``robi.arm._kernel``).
+        """
         out = np.zeros((1, 6))  # the kernel takes and gives the model's signs
         y = np.concatenate([self.kernel._q(q), self.kernel._q(qd)])
         _kernel.robi_forward_dynamics(y, self.kernel._q(tau), self.kernel.closed_form, out, 0)
@@ -225,21 +230,23 @@ class RobiModel:
 
     def initial_state(self, speed: float, lean: float = 0.0, steer: float = 0.0,
                       lean_rate: float = 0.0, steer_rate: float = 0.0) -> np.ndarray:
-        """y = [q, q̇] (rad, rad/s) of a start at ``speed`` (m/s): θ̇ = speed / R."""
+        """Give y = [q, q̇] (rad, rad/s) of a start at ``speed`` (m/s): θ̇ = speed / R."""
         return np.array([lean, steer, 0.0, lean_rate, steer_rate, speed / self.wheel_radius])
 
     def events(self, fall_angle: float) -> tuple[np.ndarray, np.ndarray]:
-        """The fall: |lean| reaching ``fall_angle`` (rad, in (0, π])."""
+        """Return the fall: |lean| reaching ``fall_angle`` (rad, in (0, π])."""
         fall_angle = finite("fall_angle", fall_angle, 0.0, math.pi, lo_open=True, unit=" rad")
         return np.array([fall_angle]), rk.LEAN_EVENT
 
     def input_view(self, Y: np.ndarray) -> np.ndarray:
-        """The state itself: [q, q̇]."""
+        """Return the state itself: [q, q̇]."""
         return np.ascontiguousarray(Y)
 
     def linearise(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
-        """(A, B) about upright at ``speed`` (m/s; θ̇ = speed/R) on (lean, steer, rates); B's
-        wheel column is zero (speed is decoupled at first order)."""
+        """Return (A, B) about upright at ``speed`` (m/s; θ̇ = speed/R) on (lean, steer, rates).
+
+        B's wheel column is zero (speed is decoupled at first order).
+        """
         # the analytic Jacobian of robi.arm.linearise.linearise
         rates = np.array([0.0, 0.0, speed / self.wheel_radius])
         s = np.tile(self.THESIS_SIGN, 2)
@@ -259,7 +266,7 @@ class RobiModel:
         return RobiModel(bicycle)
 
     def describe(self) -> str:
-        """A text report: DH table, link masses, COMs, inertias, D and c at upright."""
+        """Return a text report: DH table, link masses, COMs, inertias, D and c at upright."""
         lines = [f"ROBI model of bicycle {self.bicycle.name!r}", "", "DH table (standard DH):"]
         lines.append(f"  {'joint':<6} {'theta_offset/rad':>16} {'d/m':>10} {'a/m':>8} "
                      f"{'alpha/rad':>10}")

@@ -1,5 +1,8 @@
-"""ROBI's run outputs (spec §3): the sampled states, the torques and, computed on first use, the
-accelerations, the joint terms D q̈, c and h, and the link energies."""
+"""ROBI's run outputs (spec §3).
+
+The sampled states, the torques and, computed on first use, the accelerations, the joint terms D q̈,
+c and h, and the link energies.
+"""
 
 from __future__ import annotations
 
@@ -50,9 +53,11 @@ def _entries(data: dict) -> dict:
 
 def robi_run(model, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: dict,
              torques: np.ndarray | None = None) -> Run:
-    """Every output of spec §3 over ``time`` from sampled states Y = [q, q̇] at times T (s) of a
-    :class:`~robi.arm.model.RobiModel`; the torques are the program's at each sample unless
-    ``torques`` (N m, one row per sample) gives them."""
+    """Build every output of spec §3 of a :class:`~robi.arm.model.RobiModel` run.
+
+    From sampled states Y = [q, q̇] at times T (s); the torques are the program's at each
+    sample unless ``torques`` (N m, one row per sample) gives them.
+    """
     m = T.shape[0]
     if torques is None:
         torques = np.zeros((m, 3))

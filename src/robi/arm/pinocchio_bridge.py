@@ -12,7 +12,9 @@ __all__ = ["to_pinocchio"]
 
 
 def to_pinocchio(chain: DHChain):
-    """The same chain as a ``pinocchio.Model``: joint i is a revolute-z joint in DH frame i−1.
+    """Return the same chain as a ``pinocchio.Model``.
+
+    Joint i is a revolute-z joint in DH frame i−1.
 
     Link inertias are moved from DH frame i into the joint frame with the constant part of the
     DH transform, Rz(θ_i)·Tz(d_i)·Tx(a_i)·Rx(α_i); gravity is copied.

@@ -32,15 +32,20 @@ class ChainDynamics(NamedTuple):
 
 
 class ClosedFormDynamics(NamedTuple):
-    """The parameter vector of the generated ROBI kernel (``_kernel.PARAMETERS``); the kernel
-    takes and gives the model's signs (``_kernel.SIGN``: steer positive to the right)."""
+    """The parameter vector of the generated ROBI kernel (``_kernel.PARAMETERS``).
+
+    The kernel takes and gives the model's signs (``_kernel.SIGN``: steer positive to the right).
+    """
 
     P: np.ndarray
 
 
 def dynamics_of(kernel: ChainKernel) -> ChainDynamics | ClosedFormDynamics:
-    """What the integrator runs for a chain: its closed form when it has one (the model's
-    signs), else RNEA/CRBA (the chain's own coordinates)."""
+    """Return what the integrator runs for a chain.
+
+    Its closed form when it has one (the model's signs), else RNEA/CRBA (the chain's own
+    coordinates).
+    """
     if kernel.closed_form.size:
         return ClosedFormDynamics(kernel.closed_form)
     return ChainDynamics(*kernel.args)
@@ -77,8 +82,7 @@ def chain_workspace(dynamics):
 
 @jit(inline=True)
 def closed_form_rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau, stack):
-    """out[row] = [q̇, q̈] by the generated closed-form kernel (three joints, the model's
-    signs)."""
+    """out[row] = [q̇, q̈] by the generated closed-form kernel (three joints, model's signs)."""
     # the torque loop written out for three joints: through _joint_torques the whole
     # integration measured 7–50 % slower (benchmarks/bench_simulate.py)
     for i in range(3):
@@ -94,7 +98,7 @@ def closed_form_rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau
 
 @jit
 def closed_form_workspace(dynamics):
-    """The closed form needs no scratch memory."""
+    """Make no scratch memory: the closed form needs none."""
     return np.zeros(1)
 
 

@@ -83,7 +83,8 @@ def simulate(
         controller: a :class:`robi.control.Controller` sampled along the run; ``torques`` then
             add to its torques (disturbances). See :func:`robi.simulation.simulate_controlled`.
 
-    Returns:
+    Returns
+    -------
         A :class:`~robi.Run` over ``time`` (s) with every output of spec §3; see the README.
 
     >>> from robi import load, RobiModel

@@ -48,6 +48,7 @@ class Material:
     density: float
 
     def __post_init__(self) -> None:
+        """Check the density; a ShapeError says what is refused."""
         if not (math.isfinite(self.density) and self.density > 0):
             raise ShapeError(f"density = {self.density!r}: must be a finite number > 0 kg/m³")
 
@@ -78,7 +79,7 @@ class MassProperties:
     inertia: np.ndarray
 
     def transformed(self, rotation: np.ndarray, position: np.ndarray) -> MassProperties:
-        """The same body seen from a frame in which this frame has the given rotation and origin."""
+        """Express the body in a frame where this one has the given rotation and origin."""
         R = np.asarray(rotation, float)
         return MassProperties(self.mass, R @ self.com + np.asarray(position, float),
                               R @ self.inertia @ R.T)
@@ -90,7 +91,7 @@ class MassProperties:
 
 
 def combine(parts: list[MassProperties]) -> MassProperties:
-    """The mass properties of rigidly joined parts given in one frame."""
+    """Return the mass properties of rigidly joined parts given in one frame."""
     mass = sum(p.mass for p in parts)
     if mass <= 0:
         raise ShapeError("combine: total mass must be > 0 kg")
@@ -110,6 +111,7 @@ class Shape:
     """A homogeneous solid; subclasses give volume and unit-density inertia about the COM."""
 
     def volume(self) -> float:  # pragma: no cover - interface
+        """Return the volume (m³)."""
         raise NotImplementedError
 
     def unit_inertia(self) -> np.ndarray:
@@ -126,6 +128,7 @@ class HollowCylinder(Shape):
     wall: float
 
     def __post_init__(self) -> None:
+        """Check the dimensions; a ShapeError names the one refused."""
         _positive("length", self.length)
         _positive("outer_radius", self.outer_radius)
         _positive("wall", self.wall)
@@ -139,9 +142,11 @@ class HollowCylinder(Shape):
         return self.outer_radius - self.wall
 
     def volume(self) -> float:
+        """Return the volume (m³)."""
         return math.pi * (self.outer_radius**2 - self.inner_radius**2) * self.length
 
     def unit_inertia(self) -> np.ndarray:
+        """Return the inertia per unit mass about the centre, local axes (m²)."""
         r2 = self.outer_radius**2 + self.inner_radius**2
         axial = r2 / 2
         transverse = (3 * r2 + self.length**2) / 12
@@ -168,13 +173,16 @@ class SolidCylinder(Shape):
     radius: float
 
     def __post_init__(self) -> None:
+        """Check the dimensions; a ShapeError names the one refused."""
         _positive("length", self.length)
         _positive("radius", self.radius)
 
     def volume(self) -> float:
+        """Return the volume (m³)."""
         return math.pi * self.radius**2 * self.length
 
     def unit_inertia(self) -> np.ndarray:
+        """Return the inertia per unit mass about the centre, local axes (m²)."""
         transverse = (3 * self.radius**2 + self.length**2) / 12
         return np.diag([transverse, transverse, self.radius**2 / 2])
 
@@ -196,13 +204,16 @@ class Cuboid(Shape):
     lz: float
 
     def __post_init__(self) -> None:
+        """Check the dimensions; a ShapeError names the one refused."""
         for k in ("lx", "ly", "lz"):
             _positive(k, getattr(self, k))
 
     def volume(self) -> float:
+        """Return the volume (m³)."""
         return self.lx * self.ly * self.lz
 
     def unit_inertia(self) -> np.ndarray:
+        """Return the inertia per unit mass about the centre, local axes (m²)."""
         x, y, z = self.lx**2, self.ly**2, self.lz**2
         return np.diag([y + z, x + z, x + y]) / 12
 
@@ -214,18 +225,21 @@ class PointMass(Shape):
     mass: float
 
     def __post_init__(self) -> None:
+        """Check the dimensions; a ShapeError names the one refused."""
         if not (math.isfinite(self.mass) and self.mass > 0):
             raise ShapeError(f"mass = {self.mass!r}: must be a finite number > 0 kg")
 
     def volume(self) -> float:
+        """Return the volume (m³)."""
         return 0.0
 
     def unit_inertia(self) -> np.ndarray:
+        """Return the inertia per unit mass about the centre, local axes (m²)."""
         return np.zeros((3, 3))
 
 
 def rotation_z_to(axis: np.ndarray) -> np.ndarray:
-    """A rotation matrix that turns local z onto ``axis`` (any length > 0)."""
+    """Return a rotation matrix that turns local z onto ``axis`` (any length > 0)."""
     a = np.asarray(axis, float)
     n = np.linalg.norm(a)
     if not n > 0:
@@ -246,13 +260,13 @@ class Placement:
 
     @classmethod
     def between(cls, start: np.ndarray, end: np.ndarray) -> Placement:
-        """A shape whose local z runs from ``start`` to ``end`` (its mid-point at the centre)."""
+        """Place a shape so that its local z runs from ``start`` to ``end`` (mid-point centre)."""
         s, e = np.asarray(start, float), np.asarray(end, float)
         return cls((s + e) / 2, rotation_z_to(e - s))
 
     @classmethod
     def along(cls, centre: np.ndarray, axis: np.ndarray) -> Placement:
-        """A shape centred at ``centre`` with its local z along ``axis``."""
+        """Return a shape centred at ``centre`` with its local z along ``axis``."""
         return cls(np.asarray(centre, float), rotation_z_to(axis))
 
 
@@ -266,7 +280,7 @@ class Body:
     name: str = ""
 
     def mass(self) -> float:
-        """kg."""
+        """Return the mass (kg)."""
         if isinstance(self.shape, PointMass):
             return self.shape.mass
         if self.material is None:

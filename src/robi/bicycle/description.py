@@ -66,7 +66,8 @@ class BicycleError(ValueError):
 class LinkInertia(BaseModel):
     """Mass, centre of mass and inertia of one rigid link, in the link's DH frame.
 
-    Attributes:
+    Attributes
+    ----------
         mass: link mass (kg), > 0.
         com: centre of mass (x̄, ȳ, z̄) in the link's DH frame (m).
         Ixx, Iyy, Izz: moments of inertia about the DH frame origin (kg m²).
@@ -139,8 +140,11 @@ class LinkInertia(BaseModel):
 
 
 class Bicycle(BaseModel):
-    """A ROBI bicycle: geometry, gravity, the three links — given directly (as the thesis' Table
-    2) or built from components — and an optional rigid rider on the rear part."""
+    """A ROBI bicycle: geometry, gravity, the three links and an optional rider.
+
+    The links are given directly (as the thesis' Table 2) or built from components; the rider is
+    rigid, on the rear part.
+    """
 
     model_config = _STRICT
 
@@ -193,27 +197,29 @@ class Bicycle(BaseModel):
         return {**MATERIALS, **{k: Material(k, v) for k, v in self.materials.items()}}
 
     def parts(self) -> list[PlacedPart]:
-        """The placed components at rest, in the design frame (empty for a links-only file)."""
+        """Place the components at rest in the design frame (empty for a links-only file)."""
         if self.components is None or self.frame is None:
             return []
         return build_parts(self.geometry, self.frame, self.components, self.material_table())
 
     def rider_body(self) -> Body | None:
-        """The cuboid rider's block in the design frame (None without one)."""
+        """Return the cuboid rider's block in the design frame (None without one)."""
         if self.rider is None:
             return None
         return rider_body(self.rider, self.geometry, self.frame, self.components)
 
     def rider_mass_properties(self) -> MassProperties | None:
-        """The rider's mass, COM and inertia about it, design frame (None without a rider)."""
+        """Give the rider's mass, COM and inertia about it, design frame (None without one)."""
         if self.rider is None:
             return None
         return rider_mass_properties(self.rider, self.geometry, self.frame, self.components)
 
     @cached_property
     def links(self) -> tuple[LinkInertia, LinkInertia, LinkInertia]:
-        """The three links in chain order (rear part with the rider, front part, front wheel),
-        each in its own DH frame."""
+        """The three links in chain order (rear part with the rider, front part, front wheel).
+
+        Each in its own DH frame.
+        """
         if self.components is not None and self.frame is not None:
             props = link_mass_properties(self.geometry, self.parts())
         else:
@@ -228,7 +234,7 @@ class Bicycle(BaseModel):
         return tuple(LinkInertia.from_mass_properties(p) for p in props)
 
     def with_rider(self, rider: Rider | None = None, **fields: Any) -> Bicycle:
-        """A new description with a rider (``Rider(**fields)`` unless one is given).
+        """Return a new description with a rider (``Rider(**fields)`` unless one is given).
 
         >>> load("thesis-2006").with_rider(mass=60.0).links[0].mass
         82.9029
@@ -239,13 +245,13 @@ class Bicycle(BaseModel):
         return Bicycle.from_dict(data, source=self.name)
 
     def without_rider(self) -> Bicycle:
-        """A new description with no rider."""
+        """Return a new description with no rider."""
         data = self.model_dump(mode="python", exclude_none=True)
         data.pop("rider", None)
         return Bicycle.from_dict(data, source=self.name)
 
     def to_toml(self) -> str:
-        """This bicycle as TOML text."""
+        """Return this bicycle as TOML text."""
         return tomli_w.dumps(self.model_dump(mode="json", exclude_none=True))
 
     @classmethod
@@ -298,7 +304,7 @@ def format_validation_error(exc: ValidationError, source: str) -> str:
 
 
 def bicycle_json_schema() -> dict[str, Any]:
-    """The JSON Schema of a bicycle description (the GUI's form is generated from it)."""
+    """Return the JSON Schema of a bicycle description (the GUI's form is generated from it)."""
     return Bicycle.model_json_schema()
 
 

@@ -88,7 +88,7 @@ class Geometry(BaseModel):
         return math.pi / 2 - self.steer_axis_tilt
 
     def steer_axis_point(self, height: float) -> np.ndarray:
-        """The point of the steer axis at ``height`` (m) above the ground, design frame (m)."""
+        """Give the point (design frame, m) of the steer axis at ``height`` (m) above ground."""
         a = self.steer_axis_tilt
         ground = np.array([self.wheelbase + self.trail, 0.0, 0.0])
         return ground + height / math.cos(a) * self.steer_axis

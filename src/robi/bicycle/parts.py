@@ -176,8 +176,9 @@ class FrameGeometry(BaseModel):
 
 
 class Rider(BaseModel):
-    """A rigid rider fixed to the rear part: the thesis' cuboid of human density (spec §6), or a
-    Yeadon human from a measurement file.
+    """A rigid rider fixed to the rear part.
+
+    The thesis' cuboid of human density (spec §6), or a Yeadon human from a measurement file.
 
     Cuboid: the size is ``size`` (fore-aft, lateral, height; m) if given, else the block with
     these ``proportions`` whose volume is mass/density; the mass is 50.5 kg unless given. The
@@ -209,7 +210,7 @@ class Rider(BaseModel):
         return 50.5 if self.mass is None else self.mass
 
     def dimensions(self) -> tuple[float, float, float]:
-        """The block's edges (m)."""
+        """Return the block's edges (m)."""
         if self.size is not None:
             if min(self.size) <= 0:
                 raise BuildError(f"rider.size = {self.size!r}: every edge must be > 0 m")
@@ -357,7 +358,7 @@ def build_parts(geometry: Geometry, frame: FrameGeometry, parts: Components,
 
 
 def _bottom_bracket(geometry: Geometry, frame: FrameGeometry) -> np.ndarray:
-    """The bottom bracket, a chain stay from the rear axle at its height (design frame, m)."""
+    """Place the bottom bracket: a chain stay from the rear axle at its height (design frame, m)."""
     drop = geometry.wheel_radius - frame.bottom_bracket_height
     if frame.chainstay_length <= abs(drop):
         raise BuildError(f"frame.chainstay_length = {frame.chainstay_length!r}: must exceed the "
@@ -367,14 +368,14 @@ def _bottom_bracket(geometry: Geometry, frame: FrameGeometry) -> np.ndarray:
 
 
 def _saddle_top(geometry: Geometry, frame: FrameGeometry) -> np.ndarray:
-    """The top centre of the saddle (design frame, m)."""
+    """Return the top centre of the saddle (design frame, m)."""
     bb = _bottom_bracket(geometry, frame)
     return np.array([bb[0] - frame.seat_setback, 0.0, frame.seat_height])
 
 
 def rider_body(rider: Rider, geometry: Geometry, frame: FrameGeometry | None,
                parts: Components | None) -> Body | None:
-    """The cuboid rider's block placed in the design frame (None for a Yeadon rider)."""
+    """Return the cuboid rider's block placed in the design frame (None for a Yeadon rider)."""
     if rider.yeadon_measurements is not None:
         return None
     lx, ly, lz = rider.dimensions()
@@ -396,7 +397,7 @@ SEATED = {"PJ1extension": -math.pi / 2, "PK1extension": -math.pi / 2,
 
 def rider_mass_properties(rider: Rider, geometry: Geometry, frame: FrameGeometry | None,
                           parts: Components | None) -> MassProperties:
-    """The rider's mass, COM and inertia about the COM in the design frame."""
+    """Return the rider's mass, COM and inertia about the COM in the design frame."""
     if rider.yeadon_measurements is None:
         return rider_body(rider, geometry, frame, parts).mass_properties()
     human = yeadon_human(rider)
@@ -413,7 +414,7 @@ def rider_mass_properties(rider: Rider, geometry: Geometry, frame: FrameGeometry
 
 
 def yeadon_human(rider: Rider):
-    """A ``yeadon.Human`` from the rider's files (its printed notes are kept off the terminal)."""
+    """Build a ``yeadon.Human`` from the rider's files (its printed notes kept off the terminal)."""
     import contextlib
     import io
     import warnings

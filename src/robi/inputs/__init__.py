@@ -1,5 +1,7 @@
-"""The torque-input language: numbers, input kinds and safe expressions of time and state,
-compiled to one small stack machine that runs inside the integrator (never ``eval``).
+"""The torque-input language.
+
+Numbers, input kinds and safe expressions of time and state, compiled to one small stack machine
+that runs inside the integrator (never ``eval``).
 
 Every input kind — constant, step, ramp, sine, pulse train, piecewise-linear table and an
 arithmetic expression of ``t`` and the state — compiles to the same postfix program, evaluated by

@@ -1,6 +1,8 @@
-"""Safe expressions of ``t`` and the state, read with Python's :mod:`ast` parser only (nothing
-is ever evaluated by Python): each node is checked against a whitelist and translated to the
-stack machine, so user text can never run code."""
+"""Safe expressions of ``t`` and the state.
+
+Read with Python's :mod:`ast` parser only (nothing is ever evaluated by Python): each node is
+checked against a whitelist and translated to the stack machine, so user text can never run code.
+"""
 
 from __future__ import annotations
 
@@ -47,6 +49,7 @@ class Expression(Input):
     _tree: ast.expr = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        """Parse and check the text; an InputError says what is refused."""
         if not isinstance(self.text, str) or not self.text.strip():
             raise InputError(f"expression = {self.text!r}: must be a non-empty string")
         if len(self.text) > MAX_EXPRESSION_LENGTH:
@@ -64,9 +67,11 @@ class Expression(Input):
             raise InputError(f"expression = {self.text!r}: nested too deeply")
 
     def describe(self) -> str:
+        """Return the text form."""
         return self.text
 
     def emit(self, b: Builder) -> None:
+        """Emit the postfix program into ``b``."""
         self._emit(self._tree, b)
 
     def _fail(self, node: ast.AST, what: str) -> InputError:

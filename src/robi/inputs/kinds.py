@@ -1,5 +1,8 @@
-"""The input kinds: constant, step, ramp, sine, pulse train and piecewise-linear table (N m of
-t in s), each emitting its postfix program."""
+"""The input kinds.
+
+Constant, step, ramp, sine, pulse train and piecewise-linear table (N m of t in s), each emitting
+its postfix program.
+"""
 
 from __future__ import annotations
 
@@ -18,14 +21,15 @@ class Input:
     """Base of all torque inputs: something that compiles to a postfix program."""
 
     def emit(self, b: Builder) -> None:  # pragma: no cover - interface
+        """Emit the postfix program into ``b``."""
         raise NotImplementedError
 
     def describe(self) -> str:
-        """A short text form (used in result metadata)."""
+        """Return a short text form (used in result metadata)."""
         return repr(self)
 
     def evaluate(self, t: float, q: Sequence[float], qd: Sequence[float]) -> float:
-        """The torque (N m) at time t (s) and state (q rad, q̇ rad/s)."""
+        """Return the torque (N m) at time t (s) and state (q rad, q̇ rad/s)."""
         b = Builder()
         self.emit(b)
         y = np.concatenate([np.asarray(q, float), np.asarray(qd, float)])
@@ -47,9 +51,11 @@ class Constant(Input):
     value: float
 
     def __post_init__(self) -> None:
+        """Check the fields; an InputError names the one refused."""
         _finite("value", self.value)
 
     def emit(self, b: Builder) -> None:
+        """Emit the postfix program into ``b``."""
         b.emit("const", self.value)
 
 
@@ -62,10 +68,12 @@ class Step(Input):
     initial: float = 0.0
 
     def __post_init__(self) -> None:
+        """Check the fields; an InputError names the one refused."""
         for k in ("time", "value", "initial"):
             _finite(k, getattr(self, k))
 
     def emit(self, b: Builder) -> None:
+        """Emit the postfix program into ``b``."""
         b.emit("const", self.initial)
         b.emit("const", self.value - self.initial)
         b.since(self.time)
@@ -76,8 +84,10 @@ class Step(Input):
 
 @dataclass(frozen=True)
 class Ramp(Input):
-    """τ = initial + slope·clip(t − start, 0, end − start): rises at ``slope`` (N m/s) from
-    ``start`` (s) and holds from ``end`` (s; default never)."""
+    """τ = initial + slope·clip(t − start, 0, end − start).
+
+    Rises at ``slope`` (N m/s) from ``start`` (s) and holds from ``end`` (s; default never).
+    """
 
     start: float
     slope: float
@@ -85,12 +95,14 @@ class Ramp(Input):
     initial: float = 0.0
 
     def __post_init__(self) -> None:
+        """Check the fields; an InputError names the one refused."""
         for k in ("start", "slope", "initial"):
             _finite(k, getattr(self, k))
         if not (self.end > self.start):
             raise InputError(f"end = {self.end!r}: must be later than start = {self.start!r}")
 
     def emit(self, b: Builder) -> None:
+        """Emit the postfix program into ``b``."""
         b.emit("const", self.initial)
         b.emit("const", self.slope)
         b.since(self.start)
@@ -111,10 +123,12 @@ class Sine(Input):
     offset: float = 0.0
 
     def __post_init__(self) -> None:
+        """Check the fields; an InputError names the one refused."""
         for k in ("amplitude", "frequency", "phase", "offset"):
             _finite(k, getattr(self, k))
 
     def emit(self, b: Builder) -> None:
+        """Emit the postfix program into ``b``."""
         b.emit("const", self.offset)
         b.emit("const", self.amplitude)
         b.emit("const", 2 * math.pi * self.frequency)
@@ -129,8 +143,11 @@ class Sine(Input):
 
 @dataclass(frozen=True)
 class PulseTrain(Input):
-    """Rectangular pulses: ``amplitude`` (N m) for ``width`` s out of every ``period`` s, from
-    ``start`` (s); ``base`` otherwise."""
+    """Rectangular pulses.
+
+    ``amplitude`` (N m) for ``width`` s out of every ``period`` s, from ``start`` (s); ``base``
+    otherwise.
+    """
 
     amplitude: float
     period: float
@@ -139,6 +156,7 @@ class PulseTrain(Input):
     base: float = 0.0
 
     def __post_init__(self) -> None:
+        """Check the fields; an InputError names the one refused."""
         for k in ("amplitude", "period", "width", "start", "base"):
             _finite(k, getattr(self, k))
         if self.period <= 0:
@@ -147,6 +165,7 @@ class PulseTrain(Input):
             raise InputError(f"width = {self.width!r}: must be in (0, period = {self.period}] s")
 
     def emit(self, b: Builder) -> None:
+        """Emit the postfix program into ``b``."""
         # base + (amplitude − base)·H(t − start)·[mod(t − start, period) < width]
         b.emit("const", self.base)
         b.emit("const", self.amplitude - self.base)
@@ -164,13 +183,16 @@ class PulseTrain(Input):
 
 @dataclass(frozen=True)
 class PiecewiseLinear(Input):
-    """Linear interpolation in a table of ``times`` (s, increasing) and ``values`` (N m); the
-    end values hold outside the table."""
+    """Linear interpolation in a table of ``times`` (s, increasing) and ``values`` (N m).
+
+    The end values hold outside the table.
+    """
 
     times: tuple[float, ...]
     values: tuple[float, ...]
 
     def __post_init__(self) -> None:
+        """Check the fields; an InputError names the one refused."""
         times = tuple(_finite("times", v) for v in self.times)
         values = tuple(_finite("values", v) for v in self.values)
         if len(times) < 1 or len(times) != len(values):
@@ -184,6 +206,7 @@ class PiecewiseLinear(Input):
         object.__setattr__(self, "values", values)
 
     def emit(self, b: Builder) -> None:
+        """Emit the postfix program into ``b``."""
         off = b.table(self.times, self.values)
         b.emit("t")
         b.emit("interp", off)

@@ -1,6 +1,8 @@
-"""The stack machine every torque input compiles to: opcodes, the compiled evaluator that runs
-inside the integrator's right-hand side, and the builder that emits programs. Units: t in s,
-angles in rad, rates in rad/s, torques in N m."""
+"""The stack machine every torque input compiles to.
+
+Opcodes, the compiled evaluator that runs inside the integrator's right-hand side, and the builder
+that emits programs. Units: t in s, angles in rad, rates in rad/s, torques in N m.
+"""
 
 from __future__ import annotations
 
@@ -40,8 +42,7 @@ STACK_SIZE = 64
 
 @jit
 def eval_program(ops, args, start, stop, pool, t, y, n, stack):  # noqa: C901
-    """Evaluate the postfix program ops[start:stop] at time t (s) and state y = [q, q̇] (n
-    joints)."""
+    """Evaluate the program ops[start:stop] at time t (s) and state y = [q, q̇] (n joints)."""
     sp = 0
     for k in range(start, stop):
         op = ops[k]
@@ -170,6 +171,7 @@ class Builder:
     pool: list[float] = field(default_factory=list)
 
     def emit(self, name: str, arg: float = 0.0) -> None:
+        """Append one instruction: the opcode's name and its argument."""
         self.ops.append(OP[name])
         self.args.append(float(arg))
 
@@ -180,6 +182,7 @@ class Builder:
         self.emit("sub")
 
     def table(self, xs: Sequence[float], ys: Sequence[float]) -> int:
+        """Add a table (xs, ys) to the constant pool; return its offset."""
         off = len(self.pool)
         self.pool += [float(len(xs)), *map(float, xs), *map(float, ys)]
         return off

@@ -1,6 +1,8 @@
-"""Studies over the models: the thesis' study (``thesis``), sweeps on a Dask cluster
-(``sweep``), the simplified-model fits (``fit``), the control study (``control``) and ROBI beside
-the Whipple bicycle (``compare``)."""
+"""Studies over the models.
+
+The thesis' study (``thesis``), sweeps on a Dask cluster (``sweep``), the simplified-model fits
+(``fit``), the control study (``control``) and ROBI beside the Whipple bicycle (``compare``).
+"""
 
 from robi.study.thesis import StudyOptions, run_study, write_report
 

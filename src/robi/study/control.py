@@ -1,5 +1,7 @@
-"""The controllers compared: closed-loop eigenvalues, region of attraction, torque and energy,
-against speed, with and without the rider, for ROBI and the Whipple bicycle (``robi control``).
+"""The controllers compared.
+
+Closed-loop eigenvalues, region of attraction, torque and energy, against speed, with and without
+the rider, for ROBI and the Whipple bicycle (``robi control``).
 
 * **closed-loop eigenvalues** (1/s): of the linearised closed loop at each speed
   (:func:`robi.control.closed_loop_eigenvalues`), beside the open loop's;
@@ -61,6 +63,7 @@ class ControlOptions:
     push: float = 100.0  # N m of lean torque for 0.1 s at t = 1 s
 
     def __post_init__(self) -> None:
+        """Check the options; a ValueError names the one refused."""
         if not self.speeds or any(not (0 < v <= 50) for v in self.speeds):
             raise ValueError(f"speeds = {self.speeds!r}: allowed: speeds in (0, 50] m/s")
         for c in self.controllers:
@@ -74,7 +77,7 @@ class ControlOptions:
 
 
 def controller_for(name: str, plant: BicycleModel, options: ControlOptions):
-    """The named controller for a model (PID: the model's ``pid_defaults``)."""
+    """Return the named controller for a model (PID: the model's ``pid_defaults``)."""
     if name == "lqr":
         return lqr(plant, options.design_speed)
     if name == "scheduled":
@@ -262,7 +265,8 @@ def write_control_report(ds: xr.Dataset, folder: str | Path, bicycle: Bicycle,
     out.to_netcdf(folder / "control.nc.tmp", engine="h5netcdf")
     (folder / "control.nc.tmp").replace(folder / "control.nc")
     figs = _figures(ds, bicycle, opt)
-    doc = html.escape(" ".join((__doc__ or "").split("\n\n", 1)[1].split()))
+    # the definitions: the docstring after its summary and the paragraph that sums it up
+    doc = html.escape(" ".join((__doc__ or "").split("\n\n", 2)[2].split()))
     parts = ["<!doctype html><html><head><meta charset='utf-8'>",
              f"<title>ROBI control: {html.escape(ds.attrs['bicycle_name'])}</title>",
              "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"

@@ -39,6 +39,7 @@ class CoefficientFunction:
     params: tuple[float, ...]
 
     def __post_init__(self) -> None:
+        """Check the form and its number of parameters."""
         if self.kind not in KINDS:
             raise ValueError(f"kind = {self.kind!r}: allowed: {', '.join(KINDS)}")
         if len(self.params) != KINDS[self.kind]:
@@ -46,6 +47,7 @@ class CoefficientFunction:
                              f"got {len(self.params)}")
 
     def __call__(self, v0: np.ndarray | float) -> np.ndarray:
+        """Evaluate the coefficient at initial speeds v0 (m/s)."""
         return _evaluate(self.kind, np.asarray(self.params, float), np.asarray(v0, float))
 
 
@@ -62,7 +64,10 @@ class SimplifiedModel:
     steer: dict[str, CoefficientFunction]
 
     def coefficients(self, angle: str, v0: float) -> dict[str, float]:
-        """A (rad), omega (rad/s), a (rad), b (1/s) of ``angle`` ("lean" or "steer") at v0."""
+        """Give A (rad), omega (rad/s), a (rad) and b (1/s) of ``angle`` at v0 (m/s).
+
+        ``angle`` is "lean" or "steer".
+        """
         if angle not in ("lean", "steer"):
             raise ValueError(f"angle = {angle!r}: allowed: lean, steer")
         return {k: float(f(v0)) for k, f in getattr(self, angle).items()}

@@ -84,8 +84,11 @@ def run_batch(model: RobiModel, initial: np.ndarray, t_end: float, method: str =
               rtol: float = 1e-9, atol: float = 1e-9, fall_angle: float = math.pi / 2,
               output_dt: float = 0.01, torques=None, max_steps: int = 10_000_000
               ) -> np.ndarray:
-    """Summaries (columns as :data:`SUMMARY`) of runs from each row of ``initial`` =
-    (χ, ψ, θ, χ̇, ψ̇, θ̇) (rad, rad/s); sign changes and |lean| are read every ``output_dt``."""
+    """Summarise a run from each row of ``initial`` (columns as :data:`SUMMARY`).
+
+    Rows are (χ, ψ, θ, χ̇, ψ̇, θ̇) (rad, rad/s), in the model's signs; sign changes and |lean|
+    are read every ``output_dt`` (s).
+    """
     if method not in rk.COMPILED_METHODS:
         raise ValueError(f"method = {method!r}: allowed: {', '.join(rk.COMPILED_METHODS)}")
     Y0 = np.ascontiguousarray(initial, dtype=float)
@@ -140,8 +143,10 @@ def _with_field(bicycle: Bicycle, path: str, value: float) -> Bicycle:
 
 def _chunk_task(bicycle_toml: str, Y0: np.ndarray, t_end: float, options: dict,
                 series_path: str | None) -> np.ndarray:
-    """One chunk of runs of one bicycle: their summaries (and their series, written to
-    ``series_path``). Runs on a Dask worker or here."""
+    """Run one chunk of runs of one bicycle: their summaries, and series to ``series_path``.
+
+    Runs on a Dask worker or here.
+    """
     model = RobiModel(Bicycle.from_toml(bicycle_toml))
     summary = run_batch(model, Y0, t_end, **options)
     if series_path is not None:
@@ -164,7 +169,7 @@ def _write_atomic(ds: xr.Dataset, path: Path) -> None:
 
 
 def open_series(store: str | Path) -> xr.Dataset:
-    """The full time series a ``keep_series`` sweep wrote, opened lazily (dask arrays)."""
+    """Return the full time series a ``keep_series`` sweep wrote, opened lazily (dask arrays)."""
     files = sorted(Path(store).glob("series-*.nc"))
     if not files:
         raise ValueError(f"store = {str(store)!r}: holds no series (run with keep_series=True)")

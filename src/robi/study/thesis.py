@@ -1,5 +1,7 @@
-"""The thesis' study in one call: velocity sweeps with and without a rider, regimes, onset,
-linear growth rates, the simplified model fitted to every run, an HTML report and NetCDF data.
+"""The thesis' study in one call.
+
+Velocity sweeps with and without a rider, regimes, onset, linear growth rates, the simplified model
+fitted to every run, an HTML report and NetCDF data.
 
 Definitions used in the report (and here):
 
@@ -71,9 +73,11 @@ def _sign_changes(x: np.ndarray) -> int:
 
 
 def _in_thesis_signs(run: Run, angle: str) -> np.ndarray:
-    """A run's lean or steer (rad) in the thesis' own convention, the one its simplified model
-    was fitted in (steer positive when the front turns left): the edge where the thesis' numbers
-    meet the model's."""
+    """Return a run's lean or steer (rad) in the thesis' own convention.
+
+    The one its simplified model was fitted in (steer positive when the front turns left): the edge
+    where the thesis' numbers meet the model's.
+    """
     index = ("lean", "steer").index(angle)
     return RobiModel.THESIS_SIGN[index] * run[angle]
 
@@ -107,8 +111,11 @@ def _onset(omegas: np.ndarray, oscillatory: np.ndarray) -> float:
 
 def run_study(bicycle: Bicycle, options: StudyOptions | None = None
               ) -> tuple[xr.Dataset, dict[str, list[xr.Dataset]]]:
-    """Run the sweeps without and with the rider; per-speed results as a Dataset over
-    (``rider``, ``omega0``) and every run's time series."""
+    """Run the sweeps without and with the rider.
+
+    Returns the per-speed results as a Dataset over (``rider``, ``omega0``) and every run's time
+    series.
+    """
     opt = options or StudyOptions()
     cases = {"off": bicycle.without_rider(),
              "on": bicycle.without_rider().with_rider(opt.rider)}
@@ -179,8 +186,11 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None
 
 def _fit_coefficients(v0: np.ndarray, coeffs: dict[str, np.ndarray], angle: str
                       ) -> dict[str, CoefficientFunction] | None:
-    """Coefficient functions of v0 in the thesis' forms (steer A: three Gaussians, which needs
-    ten speeds) through the per-run fits; None if there are too few or a fit fails."""
+    """Fit the coefficient functions of v0 in the thesis' forms through the per-run fits.
+
+    Steer A takes three Gaussians, which need ten speeds; None if there are too few or a fit
+    fails.
+    """
     ok = np.all([np.isfinite(c) for c in coeffs.values()], axis=0)
     forms = {"A": "exp2", "omega": "poly1", "a": "exp2", "b": "exp2"}
     if angle == "steer":
@@ -309,14 +319,18 @@ def _comparison_section(bicycle: Bicycle, v_max: float, folder: Path) -> list[st
 
 def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str | Path,
                  bicycle: Bicycle | None = None) -> Path:
-    """Write ``report.html`` (self-contained: figures embedded) and ``study.nc``; returns the
-    report's path. With ``bicycle``, a section compares ROBI with the Whipple model of it."""
+    """Write ``report.html`` (self-contained: figures embedded) and ``study.nc``.
+
+    Returns the report's path. With ``bicycle``, a section compares ROBI with the Whipple model of
+    it.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     res.to_netcdf(folder / "study.nc", engine="h5netcdf")
     figs = _figures(res, runs)
     a = res.attrs
-    doc = html.escape(" ".join((__doc__ or "").split("\n\n", 1)[1].split()))
+    # the definitions: the docstring after its summary and the paragraph that sums it up
+    doc = html.escape(" ".join((__doc__ or "").split("\n\n", 2)[2].split()))
 
     def onset(x: float) -> str:
         return "none in the range" if not np.isfinite(x) else f"{x:g} rad/s"

@@ -21,8 +21,9 @@ def _label(ds) -> str:
 
 
 def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Path:
-    """Lean, steer, wheel rate, lean/steer rates and energies of one or more runs (Datasets or
-    :class:`robi.Run`), overlaid. Returns the path of the PNG written.
+    """Plot one or more runs overlaid: lean, steer, wheel rate, their rates and energies.
+
+    Runs are :class:`robi.Run` or Datasets. Returns the path of the PNG written.
     """
     fig = Figure(figsize=(11, 9))
     axes = fig.subplots(3, 2, sharex=True)
@@ -60,13 +61,16 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Pat
 
 
 def plot_run(ds, path: str | Path) -> Path:
-    """The standard figure of one run (see :func:`plot_runs`)."""
+    """Return the standard figure of one run (see :func:`plot_runs`)."""
     return plot_runs([ds], path)
 
 
 def plot_whipple_run(ds, path: str | Path, title: str | None = None) -> Path:
-    """Roll, steer, speed, rates, energy and the contact paths (top view) of one nonlinear
-    Whipple run (a Dataset or :class:`robi.Run`). Returns the PNG's path."""
+    """Plot one nonlinear Whipple run: roll, steer, speed, rates, energy and contact paths.
+
+    The run is a :class:`robi.Run` or a Dataset; the paths are a top view. Returns the PNG's
+    path.
+    """
     def get(name):
         return np.asarray(ds[name])
 
@@ -108,8 +112,9 @@ def _ellipse_points(S: np.ndarray, centre: np.ndarray, n: int = 60) -> np.ndarra
 
 
 def draw_bicycle(bicycle, path: str | Path) -> Path:
-    """Side view (x forward, z up) and top view (x forward, y left) of a bicycle at rest: its
-    parts, the steer axis, each link's centre of mass and its ellipse of gyration.
+    """Side view (x forward, z up) and top view (x forward, y left) of a bicycle at rest.
+
+    Its parts, the steer axis, each link's centre of mass and its ellipse of gyration.
 
     The ellipse of gyration of a link has the semi-axes of its radii of gyration: the projection
     of {x : xᵀ S⁻¹ x = 1}, S = (½ tr I − I)/m (second moments about the COM per unit mass).
@@ -198,8 +203,10 @@ def _rect(cx: float, cy: float, wx: float, wy: float, colour: str, alpha: float 
 
 def plot_eigenvalues(omega: np.ndarray, results: dict[str, np.ndarray], path: str | Path,
                      title: str = "", xlabel: str = "front-wheel rate ω0 / (rad/s)") -> Path:
-    """Real and imaginary parts of eigenvalues (1/s) against wheel rate ω0 (rad/s) or another
-    abscissa, one colour per case (e.g. rider off and on)."""
+    """Plot the real and imaginary parts of eigenvalues (1/s) against wheel rate ω0 (rad/s).
+
+    Or another abscissa; one colour per case (e.g. rider off and on).
+    """
     fig = Figure(figsize=(10, 7))
     re, im = fig.subplots(2, 1, sharex=True)
     fig.subplots_adjust(left=0.09, right=0.98, bottom=0.08, top=0.93, hspace=0.08)
@@ -222,9 +229,11 @@ def plot_eigenvalues(omega: np.ndarray, results: dict[str, np.ndarray], path: st
 
 
 def plot_comparison(ds: xr.Dataset, path: str | Path) -> Path:
-    """ROBI's and the Whipple model's eigenvalues against speed (a
-    :func:`robi.study.compare.compare` Dataset), the Whipple bicycle's self-stable speed range
-    shaded."""
+    """Plot ROBI's and the Whipple model's eigenvalues against speed.
+
+    From a :func:`robi.study.compare.compare` Dataset; the Whipple bicycle's self-stable speed
+    range shaded.
+    """
     fig = Figure(figsize=(10, 7))
     re, im = fig.subplots(2, 1, sharex=True)
     fig.subplots_adjust(left=0.09, right=0.98, bottom=0.08, top=0.92, hspace=0.08)
@@ -255,8 +264,10 @@ def plot_comparison(ds: xr.Dataset, path: str | Path) -> Path:
 
 
 def plot_any_run(run, path: str | Path, title: str | None = None) -> Path:
-    """Lean, steer, speed, their rates and the torques of a run of any model. Returns the
-    PNG's path."""
+    """Lean, steer, speed, their rates and the torques of a run of any model.
+
+    Returns the PNG's path.
+    """
     fig = Figure(figsize=(11, 9))
     axes = fig.subplots(3, 2, sharex=True)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.94, hspace=0.12, wspace=0.22)
@@ -290,7 +301,6 @@ FIGURES = {"robi": lambda run, path, title=None: plot_runs([run], path, title=ti
 
 
 def plot_model_run(run, path: str | Path, title: str | None = None) -> Path:
-    """The standard figure of one run of any model (:data:`FIGURES`, else
-    :func:`plot_any_run`)."""
+    """Draw the standard figure of one run of any model (:data:`FIGURES`, else any run's)."""
     return FIGURES.get(run.attrs.get("model"), plot_any_run)(run, path, title=title)
 

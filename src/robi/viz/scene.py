@@ -42,8 +42,10 @@ def _colour(material: str, link: int) -> str:
 
 
 def _ellipsoid_axes(mass: float, inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Semi-axes (m) and axes (columns) of the uniform solid ellipsoid with this inertia about
-    its centre: I_a = m (b² + c²) / 5 and so on."""
+    """Give the semi-axes (m) and axes (columns) of the uniform ellipsoid of this inertia.
+
+    About its centre: I_a = m (b² + c²) / 5 and so on.
+    """
     w, V = np.linalg.eigh(inertia)
     total = w.sum() / 2
     semi = np.sqrt(np.maximum(5.0 / mass * (total - w), 1e-8))
@@ -51,7 +53,7 @@ def _ellipsoid_axes(mass: float, inertia: np.ndarray) -> tuple[np.ndarray, np.nd
 
 
 def scene_parts(bicycle: Bicycle) -> list[dict]:
-    """The visible parts of ``bicycle`` (rider included), in the design frame at rest."""
+    """Return the visible parts of ``bicycle`` (rider included), in the design frame at rest."""
     out: list[dict] = []
     for part in bicycle.parts():
         body, shape = part.body, part.body.shape
@@ -107,9 +109,10 @@ def scene_parts(bicycle: Bicycle) -> list[dict]:
 
 
 def link_motions(model: RobiModel, q: np.ndarray) -> np.ndarray:
-    """M_i(q) for samples q (n, 3) (rad, the model's signs: steer positive to the right):
-    shape (n, 3, 4, 4), design frame, so that a part of link i at rest pose P sits at
-    M_i(q) P."""
+    """M_i(q) for samples q (n, 3) (rad, the model's signs: steer positive to the right).
+
+    Shape (n, 3, 4, 4), design frame, so that a part of link i at rest pose P sits at M_i(q) P.
+    """
     q = model.to_chain(np.atleast_2d(np.asarray(q, float)))  # the DH chain's coordinates
     frames = dh_frames_at_rest(model.bicycle.geometry)
     rest = model.reference.transforms(np.zeros(3))[1:]  # frames 1..3 in frame 0
@@ -139,8 +142,11 @@ def _rot(axis: int, a: float) -> np.ndarray:
 
 
 def whipple_body_poses(P: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """4×4 poses (Meijaard's axes) of the rear frame, rear wheel, front frame and front wheel
-    at Moore's coordinates q (8), from Moore's lengths in the parameter vector P."""
+    """Give the 4×4 poses (Meijaard's axes) of the four bodies at Moore's coordinates q (8).
+
+    Rear frame, rear wheel, front frame and front wheel, from Moore's lengths in the parameter
+    vector P.
+    """
     p = dict(zip(whipple_kernel.PARAMETERS, P, strict=True))
     B = _rot(2, q[2]) @ _rot(0, q[3])
     C = B @ _rot(1, q[4])
@@ -155,8 +161,10 @@ def whipple_body_poses(P: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 
 def whipple_scene(bicycle: Bicycle, ds, idx: np.ndarray) -> tuple[list[dict], np.ndarray]:
-    """Parts and per-frame motions (n, 4, 4, 4) for a Whipple run of ``bicycle``: bodies 0 rear
-    frame (rider included), 1 rear wheel, 2 front frame, 3 front wheel; design axes."""
+    """Parts and per-frame motions (n, 4, 4, 4) for a Whipple run of ``bicycle``.
+
+    Bodies 0 rear frame (rider included), 1 rear wheel, 2 front frame, 3 front wheel; design axes.
+    """
     model = WhippleModel.from_bicycle(bicycle)
     parts = []
     for part in scene_parts(bicycle):
@@ -186,7 +194,7 @@ def robi_scene(bicycle: Bicycle, run, idx: np.ndarray) -> tuple[list[dict], np.n
 
 
 def still_scene(bicycle: Bicycle, run, idx: np.ndarray) -> tuple[list[dict], np.ndarray]:
-    """The scene of a model that has none of its own: the bicycle's parts, standing still."""
+    """Return the scene of a model that has none of its own: the bicycle's parts, standing still."""
     parts = scene_parts(bicycle)
     n_links = 1 + max((p["link"] for p in parts), default=0)
     return parts, np.tile(np.eye(4), (len(idx), n_links, 1, 1))
@@ -202,7 +210,9 @@ def register_scene(kind: str, scene) -> None:
 
 
 def run_scene(bicycle: Bicycle, run, idx: np.ndarray) -> tuple[list[dict], np.ndarray]:
-    """The 3D scene of a run (parts, per-frame motions) by its model's scene, or
-    :func:`still_scene`."""
+    """Build the 3D scene of a run (parts, per-frame motions).
+
+    By its model's scene (:data:`SCENES`), or :func:`still_scene`.
+    """
     return SCENES.get(run.attrs.get("model"), still_scene)(bicycle, run, idx)
 

@@ -29,7 +29,7 @@ TO_BENCHMARK = np.diag([1.0, -1.0, -1.0])
 
 
 def subtract(whole: MassProperties, part: MassProperties) -> MassProperties:
-    """The rest of a rigid body once ``part`` is taken out of it (same frame)."""
+    """Return the rest of a rigid body once ``part`` is taken out of it (same frame)."""
     mass = whole.mass - part.mass
     if mass <= 0:
         raise ValueError(f"subtract: the part ({part.mass:.4g} kg) is not lighter than the whole "
@@ -59,7 +59,7 @@ def _design_links(bicycle: Bicycle) -> list[MassProperties]:
 
 
 def benchmark_from_bicycle(bicycle: Bicycle) -> Conversion:
-    """The benchmark parameters of a ROBI bicycle (rider included in the rear body).
+    """Return the benchmark parameters of a ROBI bicycle (rider included in the rear body).
 
     >>> from robi import load
     >>> conv = benchmark_from_bicycle(load("robi-components"))
@@ -113,7 +113,9 @@ def _mp(mass: float, x: float, z: float, Ixx: float, Iyy: float, Izz: float, Ixz
 
 
 def bicycle_from_benchmark(p: BenchmarkParameters, name: str = "from-benchmark") -> Bicycle:
-    """A links-only ROBI bicycle with the benchmark bicycle's bodies (rear wheel in the rear part).
+    """Build a links-only ROBI bicycle of the benchmark bicycle's bodies.
+
+    The rear wheel goes into the rear part.
 
     ROBI has one wheel radius, so rR must equal rF.
     """

@@ -59,7 +59,7 @@ class BenchmarkParameters(BaseModel):
 
 
 def benchmark_parameters() -> BenchmarkParameters:
-    """The benchmark bicycle's published (exact) parameters (Meijaard et al. 2007, Table 1)."""
+    """Give the benchmark bicycle's published, exact parameters (Meijaard et al. 2007, Tab. 1)."""
     path = Path(__file__).with_name("meijaard2007.json")
     return BenchmarkParameters(**json.loads(path.read_text(encoding="utf-8")))
 

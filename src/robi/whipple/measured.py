@@ -1,7 +1,9 @@
-"""Measured bicycles as benchmark parameters, read from the data the ``bicycleparameters``
-package ships (Moore's measurements: Browser, Crescendo, Fisher, Pista, Rigid, Silver, Yellow,
-…). The benchmark bicycle itself comes from the published exact values
-(:func:`robi.whipple.benchmark_parameters`), not from that package's rounded Benchmark file.
+"""Measured bicycles as benchmark parameters.
+
+Read from the data the ``bicycleparameters`` package ships (Moore's measurements: Browser,
+Crescendo, Fisher, Pista, Rigid, Silver, Yellow, …). The benchmark bicycle itself comes from the
+published exact values (:func:`robi.whipple.benchmark_parameters`), not from that package's rounded
+Benchmark file.
 
 Files hold lines ``name = value+/-uncertainty``; the nominal values are used and the
 uncertainties are returned beside them.
@@ -34,8 +36,10 @@ def measured_bicycles() -> list[str]:
 
 
 def measured_parameters(name: str) -> tuple[BenchmarkParameters, dict[str, float]]:
-    """(parameters, uncertainties) of a measured bicycle; "Benchmark" is the published set (no
-    uncertainties)."""
+    """(parameters, uncertainties) of a measured bicycle.
+
+    "Benchmark" is the published set (no uncertainties).
+    """
     if name == "Benchmark":
         return benchmark_parameters(), {}
     folder = _data_dir()

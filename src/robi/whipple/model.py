@@ -27,9 +27,10 @@ MAX_FALL_ANGLE = 1.5
 
 
 class WhippleModel(WhippleBicycle):
-    """The nonlinear Whipple bicycle (:class:`~robi.whipple.nonlinear.WhippleBicycle`) with the
-    model interface: from benchmark parameters, or (:meth:`from_bicycle`) from a bicycle
-    description, which it then keeps (a rider can be moved).
+    """The nonlinear Whipple bicycle with the model interface.
+
+    A :class:`~robi.whipple.nonlinear.WhippleBicycle` from benchmark parameters, or
+    (:meth:`from_bicycle`) from a bicycle description, which it then keeps (a rider can be moved).
 
     ``steer_limit`` (rad, in (0, 1.5]) ends a run when |steer| reaches it: near 92° (benchmark
     bicycle) Moore's independent speeds stop being independent, and no fork turns that far.
@@ -59,8 +60,10 @@ class WhippleModel(WhippleBicycle):
 
     @classmethod
     def from_bicycle(cls, bicycle: Bicycle) -> WhippleModel:
-        """The Whipple bicycle of a ROBI bicycle description
-        (:func:`robi.whipple.convert.benchmark_from_bicycle`)."""
+        """Build the Whipple bicycle of a ROBI bicycle description.
+
+        Through :func:`robi.whipple.convert.benchmark_from_bicycle`.
+        """
         return cls(benchmark_from_bicycle(bicycle).parameters, bicycle=bicycle)
 
     @property
@@ -70,14 +73,19 @@ class WhippleModel(WhippleBicycle):
 
     def initial_state(self, speed: float, lean: float = 0.0, steer: float = 0.0,
                       lean_rate: float = 0.0, steer_rate: float = 0.0) -> np.ndarray:
-        """The integrated state (pitch and dependent speeds solved) of a start at ``speed``
-        (m/s, rear contact)."""
+        """Give the integrated state of a start at ``speed`` (m/s, rear contact).
+
+        The pitch and the dependent speeds are solved.
+        """
         q, u = self.upright(speed, lean, steer, lean_rate, steer_rate)
         return np.array([q[0], q[1], q[2], q[3], q[5], q[6], q[7], u[3], u[5], u[6]])
 
     def events(self, fall_angle: float) -> tuple[np.ndarray, np.ndarray]:
-        """The fall (|roll| reaching ``fall_angle`` rad, in (0, π], capped at 1.5 rad where the
-        bicycle lies on the ground) and |steer| reaching ``steer_limit``."""
+        """Give the terminal events: the fall, and |steer| reaching ``steer_limit``.
+
+        The fall is |roll| reaching ``fall_angle`` (rad, in (0, π]), capped at 1.5 rad where the
+        bicycle lies on the ground.
+        """
         fall_angle = finite("fall_angle", fall_angle, 0.0, math.pi, lo_open=True, unit=" rad")
         return (np.array([min(fall_angle, MAX_FALL_ANGLE), self.steer_limit]),
                 np.array([3, 5], dtype=np.int64))
@@ -87,8 +95,10 @@ class WhippleModel(WhippleBicycle):
         return input_view(Y)
 
     def linearise(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
-        """(A, B) of the linear benchmark model (Meijaard et al. 2007) at ``speed`` (m/s); B's
-        lean and steer columns are M⁻¹, its wheel column zero."""
+        """Return (A, B) of the linear benchmark model (Meijaard et al. 2007) at ``speed`` (m/s).
+
+        B's lean and steer columns are M⁻¹, its wheel column zero.
+        """
         lin = LinearWhipple(self.params)
         B = np.zeros((4, 3))
         B[2:, :2] = np.linalg.inv(lin.matrices[0])
@@ -100,6 +110,6 @@ class WhippleModel(WhippleBicycle):
         return whipple_run(self, T, Y, program, run, torques)
 
     def with_bicycle(self, bicycle: Bicycle) -> WhippleModel:
-        """The Whipple bicycle of another description."""
+        """Return the Whipple bicycle of another description."""
         return WhippleModel(benchmark_from_bicycle(bicycle).parameters, bicycle=bicycle,
                             steer_limit=self.steer_limit)

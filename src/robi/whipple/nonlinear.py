@@ -56,17 +56,21 @@ _Q_OF_STATE = (0, 1, 2, 3, 5, 6, 7)
 
 
 def moore_parameters(p: BenchmarkParameters) -> np.ndarray:
-    """Meijaard's 25 benchmark parameters as the kernel's parameter vector (Moore's d1, d2, d3,
-    l1 … l4 and the inertias in the rear-frame and front-frame axes C and E); see
-    :data:`robi.whipple._kernel.PARAMETERS`."""
+    """Convert Meijaard's 25 benchmark parameters into the kernel's parameter vector.
+
+    Moore's d1, d2, d3, l1 … l4 and the inertias in the rear-frame and front-frame axes C and E;
+    see :data:`robi.whipple._kernel.PARAMETERS`.
+    """
     sl, cl = math.sin(p.lam), math.cos(p.lam)
     d1 = (p.w + p.c) * cl - p.rR * sl  # rear wheel centre to steer axis, perpendicular
     d2 = p.w * sl + (p.rR - p.rF) * cl  # along the steer axis between the two perpendiculars
     d3 = -p.c * cl + p.rF * sl  # steer axis to front wheel centre (the fork offset)
 
     def axes(x: float, z: float) -> tuple[float, float]:
-        """(x, z) in the benchmark axes as (c1, c3) components: c1 = (cos λ, −sin λ),
-        c3 = (sin λ, cos λ) in (x, z)."""
+        """(x, z) in the benchmark axes as (c1, c3) components.
+
+        c1 = (cos λ, −sin λ), c3 = (sin λ, cos λ) in (x, z).
+        """
         return x * cl - z * sl, x * sl + z * cl
 
     def tensor(ixx: float, iyy: float, izz: float, ixz: float) -> tuple[float, ...]:
@@ -118,8 +122,10 @@ def make_workspace():
 
 @jit
 def _newton_pitch(q, P):
-    """Newton's method on q[4] (the pitch, starting from its value in q) so that the front
-    wheel touches the ground."""
+    """Solve for the pitch q[4] by Newton's method, from its value in q.
+
+    So that the front wheel touches the ground.
+    """
     for _ in range(50):
         h, dh = K.pitch_residual(q, P)
         step = h / dh
@@ -167,8 +173,10 @@ def _gauss(Mat, n, m):
 
 @jit
 def _lu(LU, perm):
-    """LU factors of the square LU in place (partial pivoting, unit lower triangle), the row
-    order in perm."""
+    """LU factors of the square LU in place (partial pivoting, unit lower triangle).
+
+    The row order in perm.
+    """
     n = LU.shape[0]
     for k in range(n):
         perm[k] = k
@@ -198,7 +206,7 @@ def _lu(LU, perm):
 
 @jit
 def _lu_solve(LU, perm, rhs, out):
-    """out = LU⁻¹ rhs with the factors of :func:`_lu` (rhs and out of length n)."""
+    """Solve into out = LU⁻¹ rhs with the factors of :func:`_lu` (rhs, out of length n)."""
     n = LU.shape[0]
     for i in range(n):
         acc = rhs[perm[i]]
@@ -214,9 +222,11 @@ def _lu_solve(LU, perm, rhs, out):
 
 @jit
 def dependent_speeds_into(q, ui, P, W):
-    """u (8, in W.u) from the independent speeds ui = (u4, u6, u7) at a consistent q; leaves
-    X = A_d⁻¹ A_i in W.X[:, :3] (A_d: columns of A for the dependent speeds) and the LU
-    factors of A_d in W.LU, W.perm."""
+    """Solve u (8, in W.u) from the independent speeds ui = (u4, u6, u7) at a consistent q.
+
+    Leaves X = A_d⁻¹ A_i in W.X[:, :3] (A_d: columns of A for the dependent speeds) and the LU
+    factors of A_d in W.LU, W.perm.
+    """
     u, A, X, LU, perm = W.u, W.A, W.X, W.LU, W.perm
     col, sol = W.f, W.b  # f and b: not yet in use
     K.constraint_matrix(q, P, A)
@@ -245,8 +255,9 @@ INDEPENDENT_ = np.array(INDEPENDENT, dtype=np.int64)
 
 @jit
 def accelerations_into(q, ui, T, P, W):
-    """u (W.u) and u̇ (W.ud) for a consistent q (pitch solved), independent speeds
-    ui = (u4, u6, u7) (rad/s) and torques T = (T4, T6, T7) (N m).
+    """Solve u (W.u) and u̇ (W.ud) for a consistent q (pitch solved).
+
+    Independent speeds ui = (u4, u6, u7) (rad/s) and torques T = (T4, T6, T7) (N m).
 
     Kane's equations of the constrained system: with u = B u_i, u̇ = B u̇_i + w from A u = 0
     and A u̇ + Ȧu = 0, the generalised forces projected on the independent speeds give
@@ -296,8 +307,10 @@ def accelerations_into(q, ui, T, P, W):
 
 @jit
 def state_to_q(y, pitch_guess, P, q):
-    """q (8) from the integrated state y (see :data:`STATE`), the pitch solved from
-    ``pitch_guess``."""
+    """Complete q (8) from the integrated state y (see :data:`STATE`).
+
+    The pitch solved from ``pitch_guess``.
+    """
     q[0] = y[0]
     q[1] = y[1]
     q[2] = y[2]
@@ -311,11 +324,13 @@ def state_to_q(y, pitch_guess, P, q):
 
 @jit(inline=True)
 def whipple_rhs_into(t, y, out, row, dynamics, ops, args, starts, pool, W, tau, stack):
-    """out[row] = y'(t, y) for the integrated state y (:data:`STATE`); ``dynamics`` is
-    (P, pitch guess). Torque inputs are programs for the actuators (lean, steer, wheel) =
-    (T4, T7, −T6) — a positive wheel torque drives forward, as in every model — reading the
-    state as lean = q4, steer = q7, wheel = −q6 and their rates u4, u7, −u6 (the axles point
-    right: rolling forward turns the wheels negatively about them)."""
+    """out[row] = y'(t, y) for the integrated state y (:data:`STATE`).
+
+    ``dynamics`` is (P, pitch guess). Torque inputs are programs for the actuators (lean, steer,
+    wheel) = (T4, T7, −T6) — a positive wheel torque drives forward, as in every model — reading the
+    state as lean = q4, steer = q7, wheel = −q6 and their rates u4, u7, −u6 (the axles point right:
+    rolling forward turns the wheels negatively about them).
+    """
     P, pitch_guess = dynamics
     q, T, s = W.q, W.T, W.s
     state_to_q(y, pitch_guess, P, q)
@@ -351,8 +366,10 @@ _Q_OF_STATE_ = np.array(_Q_OF_STATE, dtype=np.int64)
 
 
 class WhippleDynamics(NamedTuple):
-    """The compiled constants the integrator runs: Moore's parameter vector P and the pitch
-    (rad) Newton's method starts from."""
+    """The compiled constants the integrator runs.
+
+    Moore's parameter vector P and the pitch (rad) Newton's method starts from.
+    """
 
     P: np.ndarray
     nominal_pitch: float
@@ -378,9 +395,11 @@ def kinetic_energy(u, M):
 
 @jit
 def samples(Y, T, P, pitch_guess, out_q, out_u, out_ud, out_energy, out_points):
-    """Per sample k of the state rows Y[k] and torques T[k]: q, u, u̇ (8 each), (kinetic
-    energy J, potential energy J, front contact height below the ground m) and the ground
-    positions of :func:`_kernel.points`."""
+    """Per sample k of the state rows Y[k] and torques T[k].
+
+    Q, u, u̇ (8 each), (kinetic energy J, potential energy J, front contact height below the ground
+    m) and the ground positions of :func:`_kernel.points`.
+    """
     W = make_workspace()
     q = np.zeros(8)
     ui = np.zeros(3)
@@ -401,8 +420,10 @@ def samples(Y, T, P, pitch_guess, out_q, out_u, out_ud, out_energy, out_points):
 
 @jit
 def _dependent_speeds(q, ui, P):
-    """:func:`dependent_speeds_into` with its own workspace (for the Python API: a workspace
-    handed to Python costs more than the call)."""
+    """Run :func:`dependent_speeds_into` with its own workspace.
+
+    For the Python API: a workspace handed to Python costs more than the call.
+    """
     W = make_workspace()
     dependent_speeds_into(q, ui, P, W)
     return W.u.copy()
@@ -410,7 +431,7 @@ def _dependent_speeds(q, ui, P):
 
 @jit
 def _accelerations(q, ui, T, P):
-    """:func:`accelerations_into` with its own workspace (see :func:`_dependent_speeds`)."""
+    """Run :func:`accelerations_into` with its own workspace (see :func:`_dependent_speeds`)."""
     W = make_workspace()
     accelerations_into(q, ui, T, P, W)
     return W.ud.copy()
@@ -418,8 +439,9 @@ def _accelerations(q, ui, T, P):
 
 # ------------------------------------------------------------------ Python API ---------------
 class WhippleBicycle:
-    """The nonlinear Whipple bicycle for one set of benchmark parameters (default: the
-    benchmark bicycle of Meijaard et al. 2007).
+    """The nonlinear Whipple bicycle for one set of benchmark parameters.
+
+    By default the benchmark bicycle of Meijaard et al. (2007).
 
     Coordinates q (8) and speeds u (8) in Moore's order (module docstring); every array is SI
     and rad.
@@ -437,7 +459,7 @@ class WhippleBicycle:
 
     # --- configuration -----------------------------------------------------------------
     def pitch(self, roll: float, steer: float, guess: float | None = None) -> float:
-        """The rear-frame pitch q5 (rad) at which the front wheel touches the ground."""
+        """Return the rear-frame pitch q5 (rad) at which the front wheel touches the ground."""
         q = np.zeros(8)
         q[3], q[6] = roll, steer
         q[4] = self.nominal_pitch if guess is None else guess
@@ -449,21 +471,25 @@ class WhippleBicycle:
 
     def configuration(self, roll: float = 0.0, steer: float = 0.0, *, x: float = 0.0,
                       y: float = 0.0, yaw: float = 0.0) -> np.ndarray:
-        """q (8) with the pitch solved; wheel angles zero."""
+        """Give q (8) with the pitch solved; wheel angles zero."""
         return np.array([x, y, yaw, roll, self.pitch(roll, steer), 0.0, steer, 0.0])
 
     def upright(self, speed: float, roll: float = 0.0, steer: float = 0.0,
                 roll_rate: float = 0.0, steer_rate: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """(q, u) for forward speed ``speed`` (m/s, at the rear contact) and the given roll,
-        steer (rad) and their rates (rad/s)."""
+        """Give (q, u) of a start at forward speed ``speed`` (m/s, rear contact).
+
+        With the given roll and steer (rad) and their rates (rad/s).
+        """
         q = self.configuration(roll, steer)
         u6 = self.rear_wheel_rate(q, speed, roll_rate, steer_rate)
         return q, self.dependent_speeds(q, [roll_rate, u6, steer_rate])
 
     def rear_wheel_rate(self, q: Sequence[float], speed: float, roll_rate: float = 0.0,
                         steer_rate: float = 0.0) -> float:
-        """u6 (rad/s) giving forward speed ``speed`` (m/s) at the rear contact: v = −r_R(u5+u6),
-        with the pitch rate u5 that the roll and steer rates imply."""
+        """u6 (rad/s) giving forward speed ``speed`` (m/s) at the rear contact.
+
+        v = −r_R(u5+u6), with the pitch rate u5 that the roll and steer rates imply.
+        """
         u_no_spin = self.dependent_speeds(q, [roll_rate, 0.0, steer_rate])
         u_spin = self.dependent_speeds(q, [roll_rate, 1.0, steer_rate])
         du5 = u_spin[4] - u_no_spin[4]  # u5 is linear in u6
@@ -472,15 +498,20 @@ class WhippleBicycle:
 
     # --- speeds and accelerations -----------------------------------------------------------
     def dependent_speeds(self, q: Sequence[float], u_independent: Sequence[float]) -> np.ndarray:
-        """u (8): the independent speeds (u4, u6, u7) (rad/s) with the dependent ones
-        (u1, u2 m/s; u3, u5, u8 rad/s) that the rolling and pitch constraints require."""
+        """Give u (8): the independent speeds (u4, u6, u7) and the dependent ones.
+
+        The dependent speeds (u1, u2 m/s; u3, u5, u8 rad/s) are those the rolling and pitch
+        constraints require; the independent ones are in rad/s.
+        """
         return _dependent_speeds(np.asarray(q, float), np.asarray(u_independent, float), self.P)
 
     def accelerations(self, q: Sequence[float], u: Sequence[float],
                       torques: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
-        """u̇ (8) for the configuration q (8; its pitch q5 must satisfy the contact constraint)
-        and speeds u (8; only the independent u4, u6, u7 are read, the others follow from the
-        constraints), with torques (T4 roll, T6 rear drive, T7 steer) in N m.
+        """Give u̇ (8) at the configuration q and speeds u, under torques (N m).
+
+        q (8): its pitch q5 must satisfy the contact constraint; u (8): only the independent
+        u4, u6, u7 are read, the others follow from the constraints; torques: T4 roll, T6 rear
+        drive, T7 steer (Moore's signs).
 
         Units: u̇1, u̇2 m/s², the others rad/s².
         """
@@ -520,9 +551,11 @@ class WhippleBicycle:
         return q[:2].copy(), out[0, :2].copy()
 
     def state_matrix(self, speed: float, h: float = 1e-6) -> np.ndarray:
-        """The 4×4 A of x = (roll, steer, roll rate, steer rate) about upright straight running
-        at ``speed`` (m/s), by central differences of the nonlinear equations — to compare
-        with :class:`robi.whipple.LinearWhipple`."""
+        """Linearise numerically: the 4×4 A of x = (roll, steer, roll rate, steer rate).
+
+        About upright straight running at ``speed`` (m/s), by central differences of the
+        nonlinear equations — to compare with :class:`robi.whipple.LinearWhipple`.
+        """
         base = np.array([0.0, 0.0, 0.0, 0.0])
         A = np.zeros((4, 4))
         for j in range(4):

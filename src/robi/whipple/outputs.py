@@ -1,7 +1,9 @@
-"""The nonlinear Whipple bicycle's run outputs, in the one sign convention: contact paths,
-Moore's coordinates and rates with the wheels' turned to positive-forward, speed, torques on the
-actuators (lean, steer, wheel; a positive wheel torque drives forward), energies and the
-holonomic residual."""
+"""The nonlinear Whipple bicycle's run outputs, in the one sign convention.
+
+Contact paths, Moore's coordinates and rates with the wheels' turned to positive-forward, speed,
+torques on the actuators (lean, steer, wheel; a positive wheel torque drives forward), energies and
+the holonomic residual.
+"""
 
 from __future__ import annotations
 
@@ -47,8 +49,11 @@ VARIABLES = {
 
 
 def input_view(Y: np.ndarray) -> np.ndarray:
-    """The torque inputs' view of integrator states Y: (lean, steer, wheel) = (q4, q7, −q6) and
-    their rates (u4, u7, −u6), as :func:`robi.whipple.nonlinear.whipple_rhs_into` builds it."""
+    """Give the torque inputs' view of integrator states Y.
+
+    The view is (lean, steer, wheel) = (q4, q7, −q6) and their rates (u4, u7, −u6), as
+    :func:`robi.whipple.nonlinear.whipple_rhs_into` builds it.
+    """
     out = np.zeros((Y.shape[0], 6))
     out[:, 0], out[:, 1], out[:, 2] = Y[:, 3], Y[:, 5], -Y[:, 4]
     out[:, 3], out[:, 4], out[:, 5] = Y[:, 7], Y[:, 9], -Y[:, 8]
@@ -57,9 +62,12 @@ def input_view(Y: np.ndarray) -> np.ndarray:
 
 def whipple_run(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, program: InputProgram,
                 run: dict, torques: np.ndarray | None = None) -> Run:
-    """Every output over ``time`` from sampled integrator states Y (see
-    :data:`robi.whipple.nonlinear.STATE`) at times T (s); torques on the actuators (lean,
-    steer, wheel; N m) from the program unless ``torques`` gives them per sample."""
+    """Build every output of a Whipple run over ``time``.
+
+    From sampled integrator states Y (see :data:`robi.whipple.nonlinear.STATE`) at times T (s);
+    torques on the actuators (lean, steer, wheel; N m) from the program unless ``torques`` gives
+    them per sample.
+    """
     m = T.shape[0]
     if torques is None:
         torques = np.zeros((m, 3))

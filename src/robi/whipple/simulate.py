@@ -81,7 +81,8 @@ def simulate_whipple(
         controller: a :class:`robi.control.Controller`; ``torques`` then act as disturbances
             (see :func:`robi.control.simulate_controlled`).
 
-    Returns:
+    Returns
+    -------
         A :class:`~robi.Run` over ``time`` (s): coordinates, rates, speed, the rear and front
         contact paths, torques and energies, each with ``units`` and ``long_name``.
     """
@@ -114,8 +115,7 @@ def simulate_whipple(
 
 
 def _joint_inputs(torques) -> dict | None:
-    """The Whipple inputs (roll, steer, drive) as the input compiler's joints (lean, steer,
-    wheel)."""
+    """Rename the Whipple inputs (roll, steer, drive) to the actuators (lean, steer, wheel)."""
     if isinstance(torques, Mapping):
         unknown = set(torques) - set(TORQUES)
         if unknown:

@@ -182,8 +182,10 @@ def simulate(
 
 
 def _write_run(ds, out: Path, png: Path | None, plot) -> list[Path]:
-    """Write a run to ``out`` (.nc or .csv) and, unless ``png`` is None, ``plot(ds, png)``;
-    the paths written. A failure to write exits 2."""
+    """Write a run to ``out`` (.nc or .csv) and, unless ``png`` is None, ``plot(ds, png)``.
+
+    Returns the paths written; a failure to write exits 2.
+    """
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         if out.suffix == ".csv":
@@ -383,8 +385,11 @@ def study(
         "10,20,30,40,50,60,70,80,90,100,110,120"),
     out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path("study"),
 ) -> None:
-    """The thesis' study: velocity sweeps without and with a rider, regimes, onset, linear
-    growth rates, the simplified model fitted to each run; writes report.html and study.nc."""
+    """The thesis' study; writes report.html and study.nc.
+
+    Velocity sweeps without and with a rider, regimes, onset, linear growth rates, the simplified
+    model fitted to each run.
+    """
     from robi.bicycle.parts import Rider
     from robi.study.thesis import StudyOptions, run_study, write_report
 
@@ -539,8 +544,11 @@ def control(
                                             min=1, max=30)] = 7,
     out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path("control"),
 ) -> None:
-    """Controllers compared: closed-loop eigenvalues, region of attraction, torque and energy
-    against speed, rider off and on, ROBI and Whipple; writes control.html and control.nc."""
+    """Controllers compared; writes control.html and control.nc.
+
+    Closed-loop eigenvalues, region of attraction, torque and energy against speed, rider off and
+    on, ROBI and Whipple.
+    """
     from robi.study.control import ControlOptions, run_control_study, write_control_report
 
     try:
@@ -628,8 +636,10 @@ def sweep(
     out: Annotated[Path, typer.Option("--out", "-o", help="summary NetCDF file")] = Path(
         "robi-sweep.nc"),
 ) -> None:
-    """Run every combination of a parameter grid; write the summaries (one dimension per
-    parameter) as NetCDF."""
+    """Run every combination of a parameter grid; write the summaries as NetCDF.
+
+    One dimension per parameter.
+    """
     from robi.integrate.result import to_netcdf
     from robi.study.sweep import sweep as run_sweep
 

@@ -1,5 +1,6 @@
-"""The web app: a FastAPI JSON API (OpenAPI at ``/openapi.json``, docs at ``/docs``) and the
-built front end at ``/``.
+"""The web app: a FastAPI JSON API and the built front end at ``/``.
+
+OpenAPI at ``/openapi.json``, docs at ``/docs``.
 
 Every bad request is answered 422 with the field's location and message; a request body over
 the size limit 413; a full run queue 429. Simulations run on a thread pool
@@ -42,8 +43,10 @@ RunId = Annotated[str, PathParam(pattern=r"^[0-9a-f]{16}$", description="run id"
 
 
 class _BodyLimit:
-    """ASGI middleware: refuse request bodies over ``limit`` bytes (413), whether or not they
-    announce their length."""
+    """ASGI middleware: refuse request bodies over ``limit`` bytes (413).
+
+    Whether or not they announce their length.
+    """
 
     def __init__(self, app, limit: int) -> None:
         self.app, self.limit = app, limit
@@ -164,8 +167,10 @@ def create_app(data_dir: str | Path, workers: int | None = None,
 
     @app.post("/api/bicycle/properties", tags=["bicycles"])
     def properties(body: BicycleBody) -> dict:
-        """Link masses (kg), centres of mass (m) and inertias (kg m²), the parts and the 3D
-        scene of a bicycle description; 422 names what is wrong with it."""
+        """Link masses, centres of mass and inertias, the parts and the 3D scene of a bicycle.
+
+        Units kg, m, kg m²; 422 names what is wrong with the description.
+        """
         return _bicycle_summary(body.bicycle)
 
     @app.post("/api/bicycle/toml", tags=["bicycles"])
@@ -204,8 +209,10 @@ def create_app(data_dir: str | Path, workers: int | None = None,
 
     @app.get("/api/runs/{run_id}", tags=["runs"])
     async def run(run_id: RunId, wait: Annotated[float, Query(ge=0.0, le=2.0)] = 0.0) -> dict:
-        """A run's status, progress (0–1), request and summary. With ``wait`` (s), answers as
-        soon as the run finishes or after that long (long polling)."""
+        """A run's status, progress (0–1), request and summary.
+
+        With ``wait`` (s), answers as soon as the run finishes or after that long (long polling).
+        """
         loop = asyncio.get_running_loop()
         deadline, pause = loop.time() + wait, 0.001
         while ((jobs.progress(run_id) or ("",))[0] in ("queued", "running")
@@ -295,8 +302,11 @@ def create_app(data_dir: str | Path, workers: int | None = None,
     # ------------------------------------------------------------------ analysis -----------
     @app.post("/api/stability", tags=["analysis"])
     def stability(body: StabilityRequest) -> dict:
-        """Eigenvalues (1/s) against forward speed (m/s): ROBI at ω = v/R and the linear
-        Whipple model of the same bicycle, with the Whipple weave and capsize speeds."""
+        """Eigenvalues (1/s) against forward speed (m/s).
+
+        ROBI at ω = v/R and the linear Whipple model of the same bicycle, with the Whipple weave
+        and capsize speeds.
+        """
         from robi.study.compare import EXPLANATION, compare
 
         speeds = np.linspace(0.0, body.speed_max, body.points)
@@ -328,9 +338,12 @@ def create_app(data_dir: str | Path, workers: int | None = None,
 
     @app.post("/api/control/design", tags=["analysis"])
     def design(body: DesignRequest) -> dict:
-        """A controller at a speed (m/s): its gain matrix K (rows lean, steer, wheel torque;
-        columns lean, steer, lean rate, steer rate, lean integral) and the closed-loop and
-        open-loop eigenvalues (1/s) of the linearised bicycle."""
+        """A controller at a speed (m/s): its gains and eigenvalues.
+
+        The gain matrix K (rows lean, steer, wheel torque; columns lean, steer, lean rate, steer
+        rate, lean integral) and the closed-loop and open-loop eigenvalues (1/s) of the
+        linearised bicycle.
+        """
         from robi import control
         from robi.interfaces.web.jobs import build_controller
         from robi.models import model_of

@@ -101,8 +101,10 @@ class Jobs:
         return True
 
     def stop_all(self, timeout: float = 30.0) -> None:
-        """Cancel every active run and wait (up to ``timeout`` s) until they have ended; the
-        pool stays ready for new runs (an ASGI app may be started and stopped many times)."""
+        """Cancel every active run and wait (up to ``timeout`` s) until they have ended.
+
+        The pool stays ready for new runs (an ASGI app may be started and stopped many times).
+        """
         for job in list(self.active.values()):
             job.cancel.set()
         end = time.monotonic() + timeout
@@ -145,8 +147,10 @@ class Jobs:
 
     @staticmethod
     def _simulate(req: RunRequest, progress):
-        """The run a request asks for, on the model it names (:func:`robi.models.model_of`);
-        with a controller its torque inputs are disturbances."""
+        """Run what a request asks for, on the model it names (:func:`robi.models.model_of`).
+
+        With a controller its torque inputs are disturbances.
+        """
         from robi.models import model_of
         from robi.simulation import simulate
 

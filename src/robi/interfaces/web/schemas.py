@@ -63,8 +63,11 @@ class TomlBody(BaseModel):
 
 
 class Initial(BaseModel):
-    """The start (rad, rad/s): its forward speed is ``speed`` (m/s), or ω0·R when only ``omega0``
-    (rad/s, ROBI's front-wheel rate) is given."""
+    """The start (rad, rad/s).
+
+    Its forward speed is ``speed`` (m/s), or ω0·R when only ``omega0`` (rad/s, ROBI's front-wheel
+    rate) is given.
+    """
 
     model_config = STRICT
     lean0: float = Field(0.0, ge=-1.4, le=1.4, description="lean (rad)")
