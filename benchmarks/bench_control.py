@@ -1,7 +1,7 @@
 """Closed-loop runs: ROBI's compiled sampled-data loop beside the same loop written in Python.
 
 A 10 s run from 10° of lean under LQR sampled every 2 ms (5,000 samples), for ROBI and the
-Whipple bicycle (robi-components). Ours: ``robi.control.simulate_controlled`` (controller,
+Whipple bicycle (robi-components). Ours: ``robi.simulation.simulate_controlled`` (controller,
 integrator and right-hand side all compiled). The peer: the textbook way — a Python loop that
 computes the controller's torques each period and calls ``scipy.integrate.solve_ivp`` (DOP853,
 same tolerances) over the period with the torques held, on the *same* compiled right-hand side

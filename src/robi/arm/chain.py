@@ -45,9 +45,14 @@ def dh_transform(q: float, theta_offset: float, d: float, a: float, alpha: float
 def pseudo_inertia(mass: float, com: np.ndarray, inertia_com: np.ndarray) -> np.ndarray:
     """Fu's 4×4 pseudo-inertia J = ∫ r̃ r̃ᵀ dm (r̃ = [x, y, z, 1]) about the frame origin.
 
-    Args:
-        mass: kg. com: centre of mass in the link frame (m). inertia_com: inertia tensor about
-            the centre of mass in the link frame's axes (kg m²).
+    Parameters
+    ----------
+    mass : float
+        Mass (kg).
+    com : array_like
+        Centre of mass in the link frame (m).
+    inertia_com : array_like
+        Inertia tensor about the centre of mass in the link frame's axes (kg m²).
     """
     com = np.asarray(com, dtype=float)
     inertia_o = inertia_com + mass * (com @ com * np.eye(3) - np.outer(com, com))

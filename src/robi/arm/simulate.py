@@ -61,27 +61,42 @@ def simulate(
 ) -> Run:
     """Integrate the ROBI bicycle from an initial state.
 
-    Args:
-        model: the bicycle model.
-        t_end: end time (s), > 0.
-        omega0: initial front-wheel angular velocity θ̇(0) (rad/s); linear speed is R·θ̇.
-        lean0, steer0: initial lean χ and steer ψ (rad).
-        lean_rate0, steer_rate0: their rates (rad/s).
-        torques: inputs on the joints — None (all zero), a mapping ``{"lean": ..., "steer": ...,
-            "wheel": ...}`` or a 3-sequence; each a number (N m), a :mod:`robi.inputs` input, or
-            text for :func:`robi.inputs.parse_input`.
-        method: "RK45", "RK23" (the thesis' ode45/ode23), "DOP853", "Radau" or "LSODA".
-        rtol, atol: tolerances as in :func:`scipy.integrate.solve_ivp`.
-        fall_angle: terminal event when |lean| reaches it (rad), in (0, π]; default π/2.
-        t_eval: output times (s); default every ``output_dt`` s from 0 to ``t_end``.
-        max_step: largest step (s).
-        engine: "auto" (compiled for RK methods, SciPy otherwise), "compiled", "scipy" or
-            "reference" (SciPy on the textbook L-E equations).
-        progress: a callable given the time reached (s) about 20 times during a compiled run;
-            returning False cancels it (status −2). The run is then integrated in 20 pieces,
-            each restarting the step-size control (results agree to the tolerances).
-        controller: a :class:`robi.control.Controller` sampled along the run; ``torques`` then
-            add to its torques (disturbances). See :func:`robi.simulation.simulate_controlled`.
+    Parameters
+    ----------
+    model
+        The bicycle model.
+    t_end
+        End time (s), > 0.
+    omega0
+        Initial front-wheel angular velocity θ̇(0) (rad/s); linear speed is R·θ̇.
+    lean0, steer0
+        Initial lean χ and steer ψ (rad).
+    lean_rate0, steer_rate0
+        Their rates (rad/s).
+    torques
+        Inputs on the joints — None (all zero), a mapping ``{"lean": ..., "steer": ..., "wheel":
+        ...}`` or a 3-sequence; each a number (N m), a :mod:`robi.inputs` input, or text for
+        :func:`robi.inputs.parse_input`.
+    method
+        "RK45", "RK23" (the thesis' ode45/ode23), "DOP853", "Radau" or "LSODA".
+    rtol, atol
+        Tolerances as in :func:`scipy.integrate.solve_ivp`.
+    fall_angle
+        Terminal event when |lean| reaches it (rad), in (0, π]; default π/2.
+    t_eval
+        Output times (s); default every ``output_dt`` s from 0 to ``t_end``.
+    max_step
+        Largest step (s).
+    engine
+        "auto" (compiled for RK methods, SciPy otherwise), "compiled", "scipy" or "reference" (SciPy
+        on the textbook L-E equations).
+    progress
+        A callable given the time reached (s) about 20 times during a compiled run; returning False
+        cancels it (status −2). The run is then integrated in 20 pieces, each restarting the
+        step-size control (results agree to the tolerances).
+    controller
+        A :class:`robi.control.Controller` sampled along the run; ``torques`` then add to its
+        torques (disturbances). See :func:`robi.simulation.simulate_controlled`.
 
     Returns
     -------

@@ -41,21 +41,33 @@ STATE = ("lean", "steer", "lean_rate", "steer_rate", "lean_integral")
 class Controller:
     """A sampled state-feedback controller (see the module docstring).
 
-    Args:
-        gains: K, shape (3, 5) or (n, 3, 5) for a schedule over ``schedule`` speeds (m/s);
-            rows are the actuators (lean, steer, wheel), columns :data:`STATE`.
-        schedule: the speeds (m/s) of a gain schedule, increasing; K is interpolated linearly
-            (held constant outside).
-        reference: x_ref (5): the state the controller drives to (default upright, zero).
-        offset: u0 (3, N m).
-        limits: saturation |u_i| ≤ limits_i (N m); inf: none.
-        rate_limits: |du_i/dt| ≤ rate_limits_i (N m/s); inf: none.
-        period: the sampling period (s).
-        noise: standard deviations of the measured lean, steer (rad), rates (rad/s) and speed
-            (m/s), Gaussian, from ``seed``.
-        delay: the measurement is this many periods old.
-        speed_ref, speed_kp, speed_ki: the speed hold on the wheel torque (m/s, N m s/m, N m/m).
-        name: a label.
+    Parameters
+    ----------
+    gains
+        K, shape (3, 5) or (n, 3, 5) for a schedule over ``schedule`` speeds (m/s); rows are the
+        actuators (lean, steer, wheel), columns :data:`STATE`.
+    schedule
+        The speeds (m/s) of a gain schedule, increasing; K is interpolated linearly (held constant
+        outside).
+    reference
+        x_ref (5): the state the controller drives to (default upright, zero).
+    offset
+        u0 (3, N m).
+    limits
+        Saturation |u_i| ≤ limits_i (N m); inf: none.
+    rate_limits
+        |du_i/dt| ≤ rate_limits_i (N m/s); inf: none.
+    period
+        The sampling period (s).
+    noise
+        Standard deviations of the measured lean, steer (rad), rates (rad/s) and speed (m/s),
+        Gaussian, from ``seed``.
+    delay
+        The measurement is this many periods old.
+    speed_ref, speed_kp, speed_ki
+        The speed hold on the wheel torque (m/s, N m s/m, N m/m).
+    name
+        A label.
     """
 
     gains: np.ndarray

@@ -55,31 +55,45 @@ def simulate_whipple(
 ) -> Run:
     """Integrate the nonlinear Whipple bicycle from an initial state.
 
-    Args:
-        model: the bicycle (:class:`~robi.whipple.model.WhippleModel`, or a
-            :class:`~robi.whipple.nonlinear.WhippleBicycle` of benchmark parameters).
-        t_end: end time (s), > 0.
-        speed: initial forward speed of the rear contact (m/s).
-        roll0, steer0: initial roll (lean) φ and steer δ (rad; positive to the right).
-        roll_rate0, steer_rate0: their rates (rad/s).
-        torques: None (all zero), a mapping ``{"roll": ..., "steer": ..., "drive": ...}`` (the
-            actuators lean, steer and wheel) or a 3-sequence in that order;
-            each a number (N m), a :mod:`robi.inputs` input or text. A positive drive torque
-            speeds the bicycle up. Expressions read ``lean`` (q4), ``steer`` (q7), ``wheel``
-            (the rear wheel, −q6: positive forward) and their rates.
-        method: "RK45", "RK23" or "DOP853".
-        rtol, atol: tolerances as in :func:`scipy.integrate.solve_ivp`.
-        fall_angle: terminal event when |roll| reaches it (rad), in (0, 1.5]; default 1 rad
-            (57°): beyond it a falling bicycle soon lies on the ground, where the contact
-            geometry of knife-edge wheels stops describing a bicycle.
-        steer_limit: terminal event when |steer| reaches it (rad), in (0, 1.5]; default 1.4 rad
-            (80°). Near 92° (benchmark bicycle) Moore's independent speeds (roll, rear wheel,
-            steer rates) stop being independent: the rolling constraints no longer fix the
-            others from them, and no real fork turns that far.
-        t_eval, output_dt: output times (s), as in :func:`robi.simulate`.
-        progress: as in :func:`robi.simulate` (called with the time reached; False cancels).
-        controller: a :class:`robi.control.Controller`; ``torques`` then act as disturbances
-            (see :func:`robi.control.simulate_controlled`).
+    Parameters
+    ----------
+    model
+        The bicycle (:class:`~robi.whipple.model.WhippleModel`, or a
+        :class:`~robi.whipple.nonlinear.WhippleBicycle` of benchmark parameters).
+    t_end
+        End time (s), > 0.
+    speed
+        Initial forward speed of the rear contact (m/s).
+    roll0, steer0
+        Initial roll (lean) φ and steer δ (rad; positive to the right).
+    roll_rate0, steer_rate0
+        Their rates (rad/s).
+    torques
+        None (all zero), a mapping ``{"roll": ..., "steer": ..., "drive": ...}`` (the actuators
+        lean, steer and wheel) or a 3-sequence in that order; each a number (N m), a
+        :mod:`robi.inputs` input or text. A positive drive torque speeds the bicycle up. Expressions
+        read ``lean`` (q4), ``steer`` (q7), ``wheel`` (the rear wheel, −q6: positive forward) and
+        their rates.
+    method
+        "RK45", "RK23" or "DOP853".
+    rtol, atol
+        Tolerances as in :func:`scipy.integrate.solve_ivp`.
+    fall_angle
+        Terminal event when |roll| reaches it (rad), in (0, 1.5]; default 1 rad (57°): beyond it a
+        falling bicycle soon lies on the ground, where the contact geometry of knife-edge wheels
+        stops describing a bicycle.
+    steer_limit
+        Terminal event when |steer| reaches it (rad), in (0, 1.5]; default 1.4 rad (80°). Near 92°
+        (benchmark bicycle) Moore's independent speeds (roll, rear wheel, steer rates) stop being
+        independent: the rolling constraints no longer fix the others from them, and no real fork
+        turns that far.
+    t_eval, output_dt
+        Output times (s), as in :func:`robi.simulate`.
+    progress
+        As in :func:`robi.simulate` (called with the time reached; False cancels).
+    controller
+        A :class:`robi.control.Controller`; ``torques`` then act as disturbances (see
+        :func:`robi.simulation.simulate_controlled`).
 
     Returns
     -------
