@@ -30,6 +30,7 @@ from robi.integrate._common import (
     check_max_step,
     check_max_steps,
     check_method,
+    check_start,
     check_tolerances,
     finite,
     output_times,
@@ -131,10 +132,7 @@ def simulate(
             fall_angle=fall, output_dt=output_dt, max_steps=max_steps, progress=progress)
     t_end = finite("t_end", t_end, 0.0, 1e6, lo_open=True, unit=" s")
     speed = finite("speed", speed, -1e5, 1e5, unit=" m/s")
-    start = [finite(k, v, -1e3, 1e3, unit=" rad") for k, v in (("lean0", lean0),
-                                                               ("steer0", steer0))]
-    rates = [finite(k, v, -1e5, 1e5, unit=" rad/s")
-             for k, v in (("lean_rate0", lean_rate0), ("steer_rate0", steer_rate0))]
+    start, rates = check_start(lean0, steer0, lean_rate0, steer_rate0)
     rtol, atol = check_tolerances(rtol, atol)
     max_step, max_steps = check_max_step(max_step), check_max_steps(max_steps)
     check_method(method, rk.COMPILED_METHODS)
@@ -257,10 +255,7 @@ def simulate_controlled(
     model = _check_model(model)
     t_end = finite("t_end", t_end, 0.0, 1e4, lo_open=True, unit=" s")
     speed = finite("speed", speed, -100.0, 100.0, unit=" m/s")
-    start = [finite(k, v, -1.4, 1.4, unit=" rad") for k, v in (("lean0", lean0),
-                                                               ("steer0", steer0))]
-    rates = [finite(k, v, -100.0, 100.0, unit=" rad/s")
-             for k, v in (("lean_rate0", lean_rate0), ("steer_rate0", steer_rate0))]
+    start, rates = check_start(lean0, steer0, lean_rate0, steer_rate0, angle=1.4, rate=100.0)
     limits, indices = model.events(fall_angle)
     check_method(method, rk.COMPILED_METHODS)
     times = output_times(t_end, None, output_dt)

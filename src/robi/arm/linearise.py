@@ -29,11 +29,10 @@ def linearise(model: RobiModel, omega0: float, method: str = "analytic",
 
     ``method`` "analytic" (default) or "numeric" (central differences with ``step``).
     """
+    if method == "analytic":
+        return model.jacobian(omega0)
     y0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, float(omega0)])
     tau = np.zeros(3)
-    if method == "analytic":  # on the DH chain, then in the model's signs
-        s = np.tile(model.THESIS_SIGN, 2)
-        return s[:, None] * model.reference.linearisation(y0[:3], y0[3:], tau) * s
     if method != "numeric":
         raise ValueError(f"method = {method!r}: allowed: analytic, numeric")
 

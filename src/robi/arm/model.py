@@ -242,15 +242,22 @@ class RobiModel:
         """Return the state itself: [q, q̇]."""
         return np.ascontiguousarray(Y)
 
+    def jacobian(self, omega0: float) -> np.ndarray:
+        """Give the exact 6×6 Jacobian ∂f/∂y at upright with θ̇ = ω0 (rad/s), zero torques.
+
+        From the L-E terms of the DH chain (:meth:`robi.arm.chain.DHChain.linearisation`), in the
+        model's signs; units 1/s and 1/s².
+        """
+        s = np.tile(self.THESIS_SIGN, 2)
+        rates = np.array([0.0, 0.0, float(omega0)])
+        return s[:, None] * self.reference.linearisation(np.zeros(3), rates, np.zeros(3)) * s
+
     def linearise(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
         """Return (A, B) about upright at ``speed`` (m/s; θ̇ = speed/R) on (lean, steer, rates).
 
         B's wheel column is zero (speed is decoupled at first order).
         """
-        # the analytic Jacobian of robi.arm.linearise.linearise
-        rates = np.array([0.0, 0.0, speed / self.wheel_radius])
-        s = np.tile(self.THESIS_SIGN, 2)
-        J = s[:, None] * self.reference.linearisation(np.zeros(3), rates, np.zeros(3)) * s
+        J = self.jacobian(speed / self.wheel_radius)
         idx = [0, 1, 3, 4]
         B = np.zeros((4, 3))
         B[2:, :2] = np.linalg.inv(self.mass_matrix(np.zeros(3)))[:2, :2]

@@ -25,6 +25,7 @@ from robi.integrate._common import (
     check_max_step,
     check_max_steps,
     check_method,
+    check_start,
     check_tolerances,
     finite,
     output_times,
@@ -129,9 +130,7 @@ def simulate(
         run.attrs.update(engine=engine, omega0=omega0)
         return run
     t_end = finite("t_end", t_end, 0.0, 1e6, lo_open=True, unit=" s")
-    init = [finite(k, v, -1e3, 1e3) for k, v in (("lean0", lean0), ("steer0", steer0))]
-    rates = [finite(k, v, -1e5, 1e5) for k, v in (("lean_rate0", lean_rate0),
-                                                   ("steer_rate0", steer_rate0))]
+    init, rates = check_start(lean0, steer0, lean_rate0, steer_rate0)
     rtol, atol = check_tolerances(rtol, atol)
     max_step, max_steps = check_max_step(max_step), check_max_steps(max_steps)
     limits, _ = model.events(fall_angle)

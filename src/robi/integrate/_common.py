@@ -14,7 +14,7 @@ import numpy as np
 
 from robi.inputs import InputError, InputProgram, compile_inputs
 
-__all__ = ["MAX_OUTPUT_POINTS", "MESSAGES", "SimulationError", "check_max_step",
+__all__ = ["MAX_OUTPUT_POINTS", "MESSAGES", "SimulationError", "check_max_step", "check_start",
            "check_max_steps", "check_method", "check_tolerances", "finite", "output_times",
            "torque_program"]
 
@@ -48,6 +48,19 @@ def finite(name: str, value: object, lo: float = -math.inf, hi: float = math.inf
         raise SimulationError(f"{name} = {value!r}: allowed: a finite number in {left}{lo}, {hi}]"
                               f"{unit}")
     return v
+
+
+def check_start(lean0: float, steer0: float, lean_rate0: float, steer_rate0: float,
+                angle: float = 1e3, rate: float = 1e5) -> tuple[list[float], list[float]]:
+    """Check a start: lean and steer within ±``angle`` (rad), their rates within ±``rate``.
+
+    Returns ([lean0, steer0], [lean_rate0, steer_rate0]) as floats (rad, rad/s).
+    """
+    start = [finite(k, v, -angle, angle, unit=" rad") for k, v in (("lean0", lean0),
+                                                                   ("steer0", steer0))]
+    rates = [finite(k, v, -rate, rate, unit=" rad/s")
+             for k, v in (("lean_rate0", lean_rate0), ("steer_rate0", steer_rate0))]
+    return start, rates
 
 
 def check_tolerances(rtol: float, atol: float) -> tuple[float, float]:
