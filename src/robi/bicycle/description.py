@@ -41,6 +41,7 @@ from robi.bicycle.parts import (
     rider_body,
     rider_mass_properties,
 )
+from robi.bicycle.toml_limits import MAX_CHARS, TomlTooComplex, check_toml_shape
 
 __all__ = [
     "Bicycle",
@@ -258,7 +259,10 @@ class Bicycle(BaseModel):
     def from_toml(cls, text: str, source: str = "<string>") -> Bicycle:
         """Parse and validate TOML text; raise :class:`BicycleError` naming any bad field."""
         try:
+            check_toml_shape(text)
             data = tomllib.loads(text)
+        except TomlTooComplex as exc:
+            raise BicycleError(f"{source}: {exc}") from None
         except tomllib.TOMLDecodeError as exc:
             raise BicycleError(f"{source}: not valid TOML: {exc}") from None
         return cls.from_dict(data, source)
@@ -335,6 +339,10 @@ def load(name_or_path: str | Path) -> Bicycle:
                 + ", ".join(list_presets())
             )
     try:
+        size = path.stat().st_size
+        if size > MAX_CHARS * 4:  # UTF-8: at most 4 bytes a character
+            raise BicycleError(f"bicycle = {text_name!r}: the file has {size} bytes; allowed: "
+                               f"at most {MAX_CHARS * 4}")
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise BicycleError(f"bicycle = {text_name!r}: cannot read: {exc}") from None
