@@ -130,3 +130,57 @@ def test_compile_inputs_by_name_and_by_position():
         compile_inputs([1.0, 2.0])
     with pytest.raises(InputError, match="torques.lean"):
         compile_inputs({"lean": object()})
+
+
+def _nested(depth: int) -> str:
+    """An expression that needs ``depth`` stack slots: t+(t+(t+ … t))."""
+    return "t+(" * (depth - 1) + "t" + ")" * (depth - 1)
+
+
+def test_stack_depth_counts_the_held_torque_a_controlled_run_adds():
+    from robi.inputs import STACK_SIZE, eval_program
+    from robi.inputs.expression import MAX_DEPTH
+    from robi.inputs.machine import program_depth
+
+    deepest = _nested(MAX_DEPTH)
+    assert program_depth(_ops(deepest)) == MAX_DEPTH
+    for held in (False, True):
+        prog = compile_inputs({"steer": deepest}, held=held)
+        start, stop = prog.starts[1], prog.starts[2]
+        assert program_depth(prog.ops[start:stop]) <= STACK_SIZE
+        # the interpreted machine (numpy bounds-checks) on a stack of exactly STACK_SIZE slots
+        value = eval_program.py_func(prog.ops, prog.args, start, stop, prog.pool, 0.5,
+                                     np.zeros(6), 3, np.zeros(STACK_SIZE))
+        assert value == pytest.approx(0.5 * MAX_DEPTH)
+    # one slot more is refused when the text is read: before, 64 was accepted and a
+    # controlled run wrote its 65th value past the end of the 64-slot stack
+    with pytest.raises(InputError, match=f"needs {MAX_DEPTH + 1} stack slots; allowed: at most "
+                       f"{MAX_DEPTH}"):
+        Expression(_nested(MAX_DEPTH + 1))
+    with pytest.raises(InputError, match="needs 64 stack slots"):
+        Expression(_nested(64))
+
+
+def _ops(text: str) -> list[int]:
+    from robi.inputs.machine import Builder
+
+    b = Builder()
+    Expression(text).emit(b)
+    return b.ops
+
+
+@pytest.mark.parametrize("text, message", [
+    ("-" * 341 + "t", "nested 201 levels deep; allowed: at most 200"),  # was RecursionError
+    ("-(" * 600 + "t" + ")" * 600, "syntax error: too many nested parentheses"),
+    ("9" * 309, "309 digits is too large"),                          # was OverflowError
+    ("t*" + "9" * 400, "400 digits is too large"),
+    ("1e999*t", "too large"),
+])
+def test_short_inputs_that_crashed_the_parser_are_refused_in_words(text, message):
+    with pytest.raises(InputError, match=message) as err:
+        parse_input(text)
+    assert len(str(err.value)) < 1000  # the text is quoted shortened
+
+
+def test_a_long_unary_chain_within_the_limit_still_works():
+    assert Expression("-" * 198 + "t").evaluate(2.0, Z, Z) == 2.0

@@ -18,9 +18,10 @@ from robi.inputs.machine import (
     UNARY,
     Builder,
     InputError,
+    program_depth,
 )
 
-__all__ = ["MAX_EXPRESSION_LENGTH", "Expression"]
+__all__ = ["MAX_DEPTH", "MAX_EXPRESSION_LENGTH", "MAX_NESTING", "Expression"]
 
 
 _VARIABLES = {
@@ -34,6 +35,11 @@ _BINOPS = {ast.Add: "add", ast.Sub: "sub", ast.Mult: "mul", ast.Div: "div", ast.
 _CMPOPS = {ast.Lt: "lt", ast.LtE: "le", ast.Gt: "gt", ast.GtE: "ge", ast.Eq: "eq",
            ast.NotEq: "ne"}
 MAX_EXPRESSION_LENGTH = 2000
+#: the deepest syntax tree (operators, calls and operands nested in one another)
+MAX_NESTING = 200
+#: the most stack slots an expression may use: one of the machine's is kept for the held
+#: torque a controlled run adds beneath every input (robi.inputs.program.compile_inputs)
+MAX_DEPTH = STACK_SIZE - 1
 
 
 @dataclass(frozen=True)
@@ -59,12 +65,28 @@ class Expression(Input):
         try:
             tree = ast.parse(self.text.strip(), mode="eval").body
         except SyntaxError as exc:
-            raise InputError(f"expression = {self.text!r}: syntax error: {exc.msg}") from None
+            raise InputError(f"expression = {self._short()}: syntax error: {exc.msg}") from None
+        except (RecursionError, MemoryError):  # the parser's own limit on nesting
+            raise self._too_deep(MAX_NESTING + 1) from None
+        nesting = _nesting(tree)
+        if nesting > MAX_NESTING:  # before the recursive translation below
+            raise self._too_deep(nesting)
         object.__setattr__(self, "_tree", tree)
-        self.emit(Builder())  # validate now, not at run time
-        depth = _stack_depth(tree)
-        if depth > STACK_SIZE:
-            raise InputError(f"expression = {self.text!r}: nested too deeply")
+        b = Builder()
+        self.emit(b)  # validate now, not at run time
+        slots = program_depth(b.ops)
+        if slots > MAX_DEPTH:
+            raise InputError(f"expression = {self._short()}: needs {slots} stack slots; "
+                             f"allowed: at most {MAX_DEPTH} (nest fewer operations)")
+
+    def _short(self) -> str:
+        """Quote the text for a message (a long one cut in the middle)."""
+        text = self.text
+        return repr(text) if len(text) <= 80 else repr(text[:40] + " … " + text[-30:])
+
+    def _too_deep(self, nesting: int) -> InputError:
+        return InputError(f"expression = {self._short()}: nested {nesting} levels deep; "
+                          f"allowed: at most {MAX_NESTING}")
 
     def describe(self) -> str:
         """Return the text form."""
@@ -75,13 +97,22 @@ class Expression(Input):
         self._emit(self._tree, b)
 
     def _fail(self, node: ast.AST, what: str) -> InputError:
-        return InputError(f"expression = {self.text!r}: {what} is not allowed; {_ALLOWED}")
+        return InputError(f"expression = {self._short()}: {what} is not allowed; {_ALLOWED}")
 
     def _emit(self, node: ast.AST, b: Builder) -> None:  # noqa: C901
         if isinstance(node, ast.Constant):
             if isinstance(node.value, bool) or not isinstance(node.value, int | float):
                 raise self._fail(node, f"the constant {node.value!r}")
-            b.emit("const", float(node.value))
+            try:
+                value = float(node.value)
+            except OverflowError:  # an integer literal past the largest float
+                value = math.inf
+            if not math.isfinite(value):
+                raise InputError(f"expression = {self._short()}: a number of "
+                                 f"{len(str(node.value)) if isinstance(node.value, int) else 'inf'}"
+                                 " digits is too large; allowed: numbers of magnitude below "
+                                 "1.8e308")
+            b.emit("const", value)
         elif isinstance(node, ast.Name):
             if node.id in _VARIABLES:
                 kind, idx = _VARIABLES[node.id]
@@ -115,7 +146,7 @@ class Expression(Input):
                 raise self._fail(node, f"the function {name!r}")
             if nargs != table[1]:
                 raise InputError(
-                    f"expression = {self.text!r}: {name}() takes {table[1]} argument(s), "
+                    f"expression = {self._short()}: {name}() takes {table[1]} argument(s), "
                     f"got {nargs}"
                 )
             for a in node.args:
@@ -133,8 +164,12 @@ _ALLOWED = (
 )
 
 
-def _stack_depth(node: ast.AST) -> int:
-    children = list(ast.iter_child_nodes(node))
-    if not children:
-        return 1
-    return max(_stack_depth(c) + i for i, c in enumerate(children))
+def _nesting(tree: ast.AST) -> int:
+    """Count the levels of the syntax tree, without recursion."""
+    deepest, todo = 0, [(tree, 1)]
+    while todo:
+        node, level = todo.pop()
+        deepest = max(deepest, level)
+        if level <= MAX_NESTING:  # no need to walk further down than the limit
+            todo.extend((child, level + 1) for child in ast.iter_child_nodes(node))
+    return deepest

@@ -14,7 +14,7 @@ import numpy as np
 from robi._jit import jit
 
 __all__ = ["BINARY_FUNCS", "OP", "STACK_SIZE", "TERNARY_FUNCS", "UNARY", "Builder", "InputError",
-           "eval_program"]
+           "eval_program", "program_depth"]
 
 
 class InputError(ValueError):
@@ -160,6 +160,31 @@ def eval_program(ops, args, start, stop, pool, t, y, n, stack):  # noqa: C901
             ys = pool[off + 1 + npts : off + 1 + 2 * npts]
             stack[sp - 1] = np.interp(stack[sp - 1], xs, ys)
     return stack[0]
+
+
+def program_depth(ops: Sequence[int]) -> int:
+    """Count the stack slots a program uses at its deepest: what :func:`eval_program` writes.
+
+    Parameters
+    ----------
+    ops : sequence of int
+        Opcodes (:data:`OP`).
+
+    Returns
+    -------
+    int
+        The largest number of values on the stack at once.
+    """
+    sp = deepest = 0
+    for op in ops:
+        sp += _STACK_EFFECT[op]
+        deepest = max(deepest, sp)
+    return deepest
+
+
+#: how each opcode changes the stack's height
+_STACK_EFFECT = {code: (1 if code < 10 else 0 if code == 15 or 20 <= code < 40 or code == 62
+                        else -2 if code in (60, 61) else -1) for code in OP.values()}
 
 
 @dataclass

@@ -19,7 +19,7 @@ from robi.inputs.kinds import (
     Step,
     _finite,
 )
-from robi.inputs.machine import STACK_SIZE, Builder, InputError, eval_program
+from robi.inputs.machine import STACK_SIZE, Builder, InputError, eval_program, program_depth
 
 __all__ = ["ACTUATORS", "InputProgram", "compile_inputs", "parse_input"]
 
@@ -111,6 +111,11 @@ def compile_inputs(
         inp.emit(b)
         if held:
             b.emit("add")
+        need = program_depth(b.ops[starts[-1]:])
+        if need > STACK_SIZE:  # every evaluation would write past the machine's stack
+            raise InputError(f"{field_name}.{name}: needs {need} stack slots"
+                             f"{' with the held torque' if held else ''}; allowed: at most "
+                             f"{STACK_SIZE}")
         starts.append(len(b.ops))
         descr.append(f"held + {inp.describe()}" if held else inp.describe())
     return InputProgram(
