@@ -157,7 +157,7 @@ def test_a_controller_designed_on_it_holds_it_up(toy):
 
 
 def test_it_runs_through_the_web_api(toy, tmp_path):
-    with TestClient(create_app(tmp_path)) as c:
+    with TestClient(create_app(tmp_path), base_url="http://127.0.0.1") as c:
         bicycle = c.get("/api/presets/thesis-2006").json()
         body = {"model": "pendulum", "bicycle": bicycle,
                 "initial": {"speed": 3.0, "lean0": 0.1}, "controller": {"kind": "lqr"},

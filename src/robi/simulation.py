@@ -24,6 +24,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from robi.control.controller import Controller
+from robi.inputs import ACTUATORS
 from robi.integrate import rk, sampled
 from robi.integrate._common import (
     SimulationError,
@@ -146,9 +147,13 @@ def simulate(
     status, T, Y, t_event, stats = rk.run(
         y0, t_end, times, rtol, atol, max_step, limits, indices, method, model.dynamics,
         program.arrays, max_steps, progress=progress)
+    message = model.messages[int(status)]
+    if status == -1:
+        message = _why_it_stopped(model, T, Y, program.arrays, None, max_steps,
+                                  stats["n_steps"] + stats["n_rejected"])
     run = {"model": model.kind, "method": method, "rtol": rtol, "atol": atol,
            "fall_angle": float(limits[0]), "t_end": t_end, "status": int(status),
-           "message": model.messages[int(status)], "t_event": float(t_event), **stats,
+           "message": message, "t_event": float(t_event), **stats,
            "speed0": speed, "lean0": start[0], "steer0": start[1], "lean_rate0": rates[0],
            "steer_rate0": rates[1]}
     return model.outputs(T, Y, program, run)
@@ -169,6 +174,37 @@ def _moved_rider(model: BicycleModel, delta: np.ndarray) -> BicycleModel:
                               "joint, m) to move it from")
     return model.with_bicycle(bicycle.with_rider(rider.model_copy(update={
         "position": tuple(float(v) for v in position + delta)})))
+
+
+def _why_it_stopped(model: BicycleModel, T: np.ndarray, Y: np.ndarray, program,
+                    torques: np.ndarray | None, max_steps: int, steps: int | None) -> str:
+    """Say in words why an integration failed (status −1), and when.
+
+    A torque that became infinite or NaN, the step limit, or a step size that fell below the
+    smallest one the time allows (the motion too fast or singular for the tolerances).
+    """
+    if not len(T):
+        return "The integration failed at the start."
+    t = float(T[-1])
+    if torques is None:
+        torques = np.zeros((1, 3))
+        rk.torques_batch(T[-1:], model.input_view(Y[-1:]), program, torques)
+    bad = [(name, float(v)) for name, v in zip(ACTUATORS, np.asarray(torques)[-1], strict=False)
+           if not math.isfinite(v)]
+    if bad:
+        what = ", ".join(f"{name} = {v}" for name, v in bad)
+        kind = "infinite" if all(math.isinf(v) for _, v in bad) else "not a number"
+        return (f"A torque became {kind} at t = {t:.6g} s ({what} N m), so the integration "
+                "stopped there.")
+    if steps is not None and steps >= max_steps:
+        return (f"The step limit of {max_steps:,} steps was reached at t = {t:.6g} s "
+                "(raise max_steps, or loosen rtol and atol).")
+    if steps is None:
+        return (f"The integration stopped at t = {t:.6g} s: the step limit of {max_steps:,} "
+                "steps was reached or the step size became too small for the tolerances.")
+    return (f"The step size became too small at t = {t:.6g} s: the motion is too fast or "
+            "singular there for the tolerances (loosen rtol and atol, or look for a torque "
+            "that grows without bound).")
 
 
 def _watched(loop_args: tuple, progress: Progress | None, monitor: np.ndarray):
@@ -285,8 +321,11 @@ def simulate_controlled(
     dist = np.zeros_like(Us)
     rk.torques_batch(Ts, model.input_view(Ys), (prog.ops, dist_args, prog.starts, prog.pool),
                      dist)
+    message = model.messages[int(status)]
+    if status == -1:
+        message = _why_it_stopped(model, Ts, Ys, None, Us + dist, max_steps, None)
     run = {"controller": ctrl.name, "model": model.kind, "status": int(status),
-           "message": model.messages[int(status)], "t_event": float(t_event), "method": method,
+           "message": message, "t_event": float(t_event), "method": method,
            "rtol": rtol, "atol": atol, "t_end": t_end, "speed0": speed, "lean0": start[0],
            "steer0": start[1], "lean_rate0": rates[0], "steer_rate0": rates[1],
            "control_period": ctrl.period, "fall_angle": float(limits[0])}

@@ -169,7 +169,26 @@ def test_netcdf_and_csv_round_trip(model, tmp_path):
 @pytest.mark.parametrize("method", ["RK45", "DOP853"])
 def test_a_nan_torque_fails_the_run_instead_of_hanging(model, method):
     ds = robi.simulate(model, 1.0, 40.0, torques={"lean": "sqrt(-1 - t)"}, method=method)
-    assert ds.attrs["status"] == -1 and ds.attrs["message"] == "Integration step failed."
+    assert ds.attrs["status"] == -1
+    assert ds.attrs["message"] == ("A torque became not a number at t = 0 s (lean = nan N m), "
+                                   "so the integration stopped there.")
+
+
+def test_a_failed_run_says_why_and_when(model):
+    from robi.control import make_controller
+    from robi.simulation import simulate
+
+    ds = robi.simulate(model, 1.0, 40.0, torques={"steer": "1/0"})
+    assert ds.attrs["message"].startswith("A torque became infinite at t = 0 s (steer = inf")
+    ds = robi.simulate(model, 5.0, 40.0, max_steps=20)
+    t = float(ds.time[-1])
+    assert 0 < t < 5 and ds.attrs["message"] == (
+        f"The step limit of 20 steps was reached at t = {t:.6g} s (raise max_steps, or loosen "
+        "rtol and atol).")
+    ctrl = make_controller("lqr", model, 5.0)
+    ds = simulate(model, 2.0, 5.0, torques={"lean": "1/0"}, controller=ctrl)
+    assert ds.attrs["status"] == -1
+    assert ds.attrs["message"].startswith("A torque became infinite at t = 0 s (lean = inf")
 
 
 def test_t_eval_is_respected(model):

@@ -15,7 +15,7 @@ from robi.interfaces.web.app import create_app
 
 @pytest.fixture(scope="module")
 def components() -> dict:
-    with TestClient(create_app(_tmp())) as c:
+    with TestClient(create_app(_tmp()), base_url="http://127.0.0.1") as c:
         return c.get("/api/presets/robi-components").json()
 
 
@@ -27,7 +27,7 @@ def _tmp():
 
 @pytest.fixture()
 def client(tmp_path):
-    with TestClient(create_app(tmp_path)) as c:
+    with TestClient(create_app(tmp_path), base_url="http://127.0.0.1") as c:
         yield c
 
 
@@ -76,7 +76,7 @@ def test_bad_values_are_422_with_the_field(client, components):
     assert r.status_code == 422 and r.json()["detail"][0]["loc"][-1] == "t_end"
     r = client.post("/api/runs", json={"bicycle": components,
                                        "solver": {"t_end": 100, "output_dt": 1e-4}})
-    assert r.status_code == 422 and "output points" in r.text
+    assert r.status_code == 422 and "output intervals; allowed: at most 100,000" in r.text
     yeadon = copy.deepcopy(components)
     yeadon["rider"] = {"yeadon_measurements": "/etc/passwd"}
     r = client.post("/api/bicycle/properties", json={"bicycle": yeadon})
@@ -182,7 +182,7 @@ def test_wall_time_limit(client, components, monkeypatch):
 
 
 def test_runs_survive_a_restart_and_unfinished_ones_are_marked(tmp_path, components):
-    with TestClient(create_app(tmp_path)) as c:
+    with TestClient(create_app(tmp_path), base_url="http://127.0.0.1") as c:
         run_id = c.post("/api/runs", json={"bicycle": components, "name": "keep me"}).json()["id"]
         assert _wait(c, run_id)["status"] == "done"
     db = sqlite3.connect(tmp_path / "runs.sqlite")
@@ -190,7 +190,7 @@ def test_runs_survive_a_restart_and_unfinished_ones_are_marked(tmp_path, compone
                "('00000000000000aa', 0, 'was running', 'robi', 'running', '{}')")
     db.commit()
     db.close()
-    with TestClient(create_app(tmp_path)) as c:
+    with TestClient(create_app(tmp_path), base_url="http://127.0.0.1") as c:
         rows = {r["id"]: r for r in c.get("/api/runs").json()}
         assert rows[run_id]["status"] == "done" and rows[run_id]["name"] == "keep me"
         assert rows["00000000000000aa"]["status"] == "interrupted"

@@ -8,9 +8,10 @@ import schemathesis
 from hypothesis import HealthCheck, settings
 from schemathesis.checks import not_a_server_error
 
-from robi.interfaces.web.app import create_app
+from robi.interfaces.web.app import LOOPBACK_HOSTS, create_app
 
-app = create_app(tempfile.mkdtemp(prefix="robi-fuzz-"))
+# schemathesis calls the app as http://testserver
+app = create_app(tempfile.mkdtemp(prefix="robi-fuzz-"), allowed_hosts=(*LOOPBACK_HOSTS, "testserver"))
 schema = schemathesis.openapi.from_asgi("/openapi.json", app)
 
 

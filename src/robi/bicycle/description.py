@@ -19,15 +19,17 @@ from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Sequence
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 import tomli_w
 from pydantic import BaseModel, Field, ValidationError, model_validator
 
+from robi._files import write_atomic
 from robi.bicycle.bodies import MATERIALS, Body, MassProperties, Material, ShapeError, combine
 from robi.bicycle.geometry import STRICT, Geometry, dh_frames_at_rest, to_frame
 from robi.bicycle.parts import (
@@ -59,6 +61,19 @@ __all__ = [
 
 _STRICT = STRICT
 
+# plausibility bounds: generous for any bicycle on any planet, and far from overflow
+#: heaviest link (kg)
+MAX_LINK_MASS = 10_000.0
+#: largest moment or product of inertia (kg m²)
+MAX_INERTIA = 100_000.0
+#: strongest gravity (m/s²): Jupiter's is 24.8
+MAX_GRAVITY = 100.0
+#: material densities allowed (kg/m³): from foams to osmium (22,590)
+DENSITY_RANGE = (1.0, 30_000.0)
+#: longest bicycle name (characters)
+MAX_NAME = 120
+Coordinate = Annotated[float, Field(ge=-100.0, le=100.0, description="m")]
+
 
 class BicycleError(ValueError):
     """A bicycle description that cannot be used; the message names field, value and rule."""
@@ -81,16 +96,22 @@ class LinkInertia(BaseModel):
 
     model_config = _STRICT
 
-    mass: float = Field(gt=0.0, description="link mass (kg)")
-    com: tuple[float, float, float] = Field(
+    mass: float = Field(gt=0.0, le=MAX_LINK_MASS, description="link mass (kg)")
+    com: tuple[Coordinate, Coordinate, Coordinate] = Field(
         description="centre of mass (x̄, ȳ, z̄) in the link's DH frame (m)"
     )
-    Ixx: float = Field(ge=0.0, description="∫(y²+z²)dm about the frame origin (kg m²)")
-    Iyy: float = Field(ge=0.0, description="∫(x²+z²)dm about the frame origin (kg m²)")
-    Izz: float = Field(ge=0.0, description="∫(x²+y²)dm about the frame origin (kg m²)")
-    Ixy: float = Field(0.0, description="∫xy dm about the frame origin (kg m²)")
-    Iyz: float = Field(0.0, description="∫yz dm about the frame origin (kg m²)")
-    Izx: float = Field(0.0, description="∫zx dm about the frame origin (kg m²)")
+    Ixx: float = Field(ge=0.0, le=MAX_INERTIA,
+                       description="∫(y²+z²)dm about the frame origin (kg m²)")
+    Iyy: float = Field(ge=0.0, le=MAX_INERTIA,
+                       description="∫(x²+z²)dm about the frame origin (kg m²)")
+    Izz: float = Field(ge=0.0, le=MAX_INERTIA,
+                       description="∫(x²+y²)dm about the frame origin (kg m²)")
+    Ixy: float = Field(0.0, ge=-MAX_INERTIA, le=MAX_INERTIA,
+                       description="∫xy dm about the frame origin (kg m²)")
+    Iyz: float = Field(0.0, ge=-MAX_INERTIA, le=MAX_INERTIA,
+                       description="∫yz dm about the frame origin (kg m²)")
+    Izx: float = Field(0.0, ge=-MAX_INERTIA, le=MAX_INERTIA,
+                       description="∫zx dm about the frame origin (kg m²)")
 
     def inertia_about_origin(self) -> np.ndarray:
         """Inertia tensor (3×3, kg m²) about the DH frame origin, in the frame's axes."""
@@ -149,9 +170,10 @@ class Bicycle(BaseModel):
 
     model_config = _STRICT
 
-    name: str = Field(min_length=1, description="short name")
-    description: str = Field("", description="free text")
-    gravity: float = Field(9.81, gt=0.0, description="gravitational acceleration g (m/s²)")
+    name: str = Field(min_length=1, max_length=MAX_NAME, description="short name")
+    description: str = Field("", max_length=4000, description="free text")
+    gravity: float = Field(9.81, gt=0.0, le=MAX_GRAVITY,
+                           description="gravitational acceleration g (m/s²)")
     geometry: Geometry
     rear_part: LinkInertia | None = Field(None, description="link 1, in DH frame 1")
     front_part: LinkInertia | None = Field(None, description="link 2, in DH frame 2")
@@ -159,7 +181,8 @@ class Bicycle(BaseModel):
     frame: FrameGeometry | None = Field(None, description="where the components go")
     components: Components | None = Field(None, description="Table 1's parts")
     materials: dict[str, float] = Field(
-        default_factory=dict, description="extra or overriding materials: name -> kg/m³")
+        default_factory=dict, max_length=100,
+        description="extra or overriding materials: name -> kg/m³")
     rider: Rider | None = Field(None, description="a rigid rider fixed to the rear part")
 
     @model_validator(mode="after")
@@ -175,9 +198,17 @@ class Bicycle(BaseModel):
                              "components")
         if built and (self.components is None or self.frame is None):
             raise ValueError("frame and components: give both")
+        if not self.name.isprintable():
+            raise ValueError(f"name = {self.name[:60]!r}: allowed: printable text (no control "
+                             "characters)")
+        lo, hi = DENSITY_RANGE
         for name, density in self.materials.items():
-            if not (math.isfinite(density) and density > 0):
-                raise ValueError(f"materials.{name} = {density!r}: must be a density > 0 kg/m³")
+            if not 1 <= len(name) <= 64 or not name.isprintable():
+                raise ValueError(f"materials: the name {name[:70]!r} is not allowed; allowed: "
+                                 "1 to 64 printable characters")
+            if not (math.isfinite(density) and lo <= density <= hi):
+                raise ValueError(f"materials.{name} = {density!r}: allowed: a density from "
+                                 f"{lo:g} to {hi:,.0f} kg/m³")
         try:
             links = self.links  # build now, so errors show at load
         except (BuildError, ShapeError) as exc:
@@ -303,8 +334,42 @@ def format_validation_error(exc: ValidationError, source: str) -> str:
         if err["type"] == "missing":
             lines.append(f"  {loc}: missing; this field is required")
             continue
-        lines.append(f"  {loc} = {err.get('input')!r}: {msg}")
+        about = field_description(Bicycle, err["loc"])
+        lines.append(f"  {loc} = {err.get('input')!r}: {msg}" + (f" ({about})" if about else ""))
     return "\n".join(lines)
+
+
+def field_description(model: type[BaseModel], loc: Sequence[str | int]) -> str | None:
+    """Give the description (with its unit) of the field at ``loc`` in a pydantic model.
+
+    Parameters
+    ----------
+    model : type
+        The model class the location starts in.
+    loc : sequence of str or int
+        A validation error's location (field names; tuple indices are passed over).
+
+    Returns
+    -------
+    str or None
+        E.g. "gravitational acceleration g (m/s²)"; None if the location names no field.
+    """
+    import typing
+
+    cls, description = model, None
+    for part in loc:
+        if isinstance(part, int) or cls is None:
+            continue
+        info = getattr(cls, "model_fields", {}).get(part)
+        if info is None:
+            return None
+        description = info.description
+        nested = None
+        for candidate in (info.annotation, *typing.get_args(info.annotation)):
+            if isinstance(candidate, type) and issubclass(candidate, BaseModel):
+                nested = candidate
+        cls = nested
+    return description
 
 
 def bicycle_json_schema() -> dict[str, Any]:
@@ -351,7 +416,4 @@ def load(name_or_path: str | Path) -> Bicycle:
 
 def save(bicycle: Bicycle, path: str | Path) -> None:
     """Write a bicycle to a TOML file, atomically (an existing file is replaced whole or kept)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(bicycle.to_toml(), encoding="utf-8")
-    tmp.replace(path)
+    write_atomic(path, bicycle.to_toml().encode("utf-8"))

@@ -22,7 +22,9 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 __all__ = ["Geometry", "dh_frames_at_rest", "to_frame"]
 
-STRICT = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
+# every text of a description is bounded (file paths, material names); a name more tightly
+STRICT = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True,
+                    str_max_length=4096)
 #: a bicycle's lengths: positive, and at most 100 m (beyond that the arithmetic of inertias
 #: overflows long before the numbers mean a bicycle)
 Length = Annotated[float, Field(gt=0.0, le=100.0, description="metres")]

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
 from pydantic import BaseModel, Field
@@ -175,6 +176,9 @@ class FrameGeometry(BaseModel):
     hub_width: Length = Field(description="axle length between the dropouts / fork blades (m)")
 
 
+RiderLength = Annotated[float, Field(le=5.0, description="m")]
+Offset = Annotated[float, Field(ge=-10.0, le=10.0, description="m")]
+
 class Rider(BaseModel):
     """A rigid rider fixed to the rear part.
 
@@ -194,12 +198,16 @@ class Rider(BaseModel):
     """
 
     model_config = STRICT
-    mass: float | None = Field(None, gt=0.0, description="kg (cuboid default 50.5)")
-    density: float = Field(1000.0, gt=0.0, description="kg/m³ (human body)")
+    mass: float | None = Field(None, gt=0.0, le=500.0,
+                               description="rider mass (kg); the cuboid's default is 50.5")
+    density: float = Field(1000.0, ge=500.0, le=2000.0,
+                           description="rider density (kg/m³), a human body's 1000")
     proportions: tuple[float, float, float] = Field(
         (0.30, 0.35, 0.48), description="fore-aft : lateral : height")
-    size: tuple[float, float, float] | None = Field(None, description="(m)")
-    position: tuple[float, float, float] | None = Field(None, description="centre (m)")
+    size: tuple[RiderLength, RiderLength, RiderLength] | None = Field(
+        None, description="(m; each at most 5)")
+    position: tuple[Offset, Offset, Offset] | None = Field(
+        None, description="centre (m; each within ±10)")
     yeadon_measurements: str | None = Field(None, description="Yeadon measurement file")
     yeadon_configuration: str | None = Field(None, description="Yeadon joint-angle file")
     hip_height: float = Field(0.10, ge=0.0, description="hip joint above the saddle top (m)")

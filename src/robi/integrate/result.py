@@ -11,12 +11,16 @@ over every sample (joint terms, energies) may be computed on first use.
 
 from __future__ import annotations
 
+import errno
+import io
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Run", "read_netcdf", "to_csv", "to_netcdf"]
+from robi._files import write_atomic
+
+__all__ = ["DamagedFile", "Run", "read_netcdf", "save_dataset", "to_csv", "to_netcdf"]
 
 Entry = tuple[tuple[str, ...], np.ndarray, dict]
 
@@ -130,26 +134,39 @@ class Run:
                    {k: triple(v) for k, v in ds.coords.items()}, dict(ds.attrs))
 
     def to_netcdf(self, path: str | Path) -> None:
-        """Write NetCDF-4 (through h5netcdf), atomically; ``xarray.open_dataset`` reads it."""
+        """Write NetCDF-4 (through h5netcdf), atomically; ``xarray.open_dataset`` reads it.
+
+        Every array carries HDF5's Fletcher-32 checksum and the file's metadata its own
+        (HDF5's newest format), so a damaged file is refused when read
+        (:class:`DamagedFile`), never served with wrong values. The file is built in memory
+        and saved by :func:`robi._files.write_atomic`: a full disk raises
+        :class:`robi._files.SaveError` and leaves any previous file as it was.
+        """
+        write_atomic(path, self.to_netcdf_bytes())
+
+    def to_netcdf_bytes(self) -> bytes:
+        """Give the NetCDF-4 file's bytes (what :meth:`to_netcdf` saves)."""
         import h5netcdf
         import h5py
 
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        with h5netcdf.File(tmp, "w") as f:
+        buffer = io.BytesIO()
+        with h5netcdf.File(buffer, "w", libver="latest") as f:
             f.dimensions = self.sizes
             for name, (dims, values, attrs) in {**self.coords, **self.variables}.items():
                 values = np.asarray(values)
                 if values.dtype.kind in "UO":
                     out = f.create_variable(str(name), dims, dtype=h5py.string_dtype())
                     out[...] = values.astype(object)
+                elif values.ndim and values.size:
+                    out = f.create_variable(str(name), dims, data=values, chunks=values.shape,
+                                            fletcher32=True)
                 else:
                     out = f.create_variable(str(name), dims, data=values)
                 for key, value in attrs.items():
                     out.attrs[key] = value
             for key, value in self.attrs.items():
                 f.attrs[key] = value
-        tmp.replace(path)
+        return buffer.getvalue()
 
     def to_csv(self, path: str | Path) -> None:
         """Write CSV, atomically.
@@ -166,10 +183,14 @@ class Run:
                     cols[f"{name}_{label} [{unit}]"] = values[:, j]
         header = ",".join(cols)
         table = np.column_stack(list(cols.values()))
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        np.savetxt(tmp, table, delimiter=",", header=header, comments="", fmt="%.12g")
-        tmp.replace(path)
+        write_atomic(path, lambda f: np.savetxt(f, table, delimiter=",", header=header,
+                                                comments="", fmt="%.12g", encoding="utf-8"))
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the arrays computed so far."""
+        return sum(np.asarray(v).nbytes for _, v, _ in (*self.coords.values(),
+                                                        *self._variables.values()))
 
 
 def _as_run(data) -> Run:
@@ -181,31 +202,74 @@ def to_netcdf(data, path: str | Path) -> None:
     _as_run(data).to_netcdf(path)
 
 
+def save_dataset(ds, path: str | Path) -> None:
+    """Save an ``xarray.Dataset`` as NetCDF-4, atomically, with checksums on its arrays.
+
+    For the studies' and sweeps' datasets; a full disk raises :class:`robi._files.SaveError`.
+    """
+    encoding = {name: {"fletcher32": True, "chunksizes": var.shape}
+                for name, var in ds.variables.items()
+                if var.ndim and var.size and var.dtype.kind in "biufc"}
+    write_atomic(path, ds.to_netcdf(engine="h5netcdf", encoding=encoding))
+
+
 def to_csv(data, path: str | Path) -> None:
     """Write a run (a :class:`Run` or an ``xarray.Dataset``) to CSV, atomically."""
     _as_run(data).to_csv(path)
 
 
+class DamagedFile(ValueError):
+    """A results file that cannot be read back as written (truncated, garbled, not ours)."""
+
+
 def read_netcdf(path: str | Path) -> Run:
     """Read back a run written by :meth:`Run.to_netcdf` (or xarray).
 
-    Through h5netcdf, without importing xarray.
+    Through h5netcdf, without importing xarray. Arrays with checksums are verified as they are
+    read.
+
+    Raises
+    ------
+    DamagedFile
+        The file is truncated, garbled or not a NetCDF-4 file (the reason in words).
+    FileNotFoundError
+        There is no such file.
     """
     import h5netcdf
 
     def value(v):
         return v.item() if hasattr(v, "item") else v
 
-    with h5netcdf.File(path, "r") as f:
-        dims = set(f.dimensions)
-        coords, variables = {}, {}
-        for name, var in f.variables.items():
-            values = var[...]
-            if values.dtype.kind in "OS":
-                values = np.array([v.decode() if isinstance(v, bytes) else str(v)
-                                   for v in values])
-            attrs = {k: value(v) for k, v in var.attrs.items() if not k.startswith("_")}
-            entry = (tuple(var.dimensions), np.asarray(values), attrs)
-            (coords if name in dims else variables)[name] = entry
-        attrs = {k: value(v) for k, v in f.attrs.items() if not k.startswith("_")}
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(errno.ENOENT, "no such results file", path.name)
+    try:
+        with h5netcdf.File(path, "r") as f:
+            dims = set(f.dimensions)
+            coords, variables = {}, {}
+            for name, var in f.variables.items():
+                values = var[...]
+                if values.dtype.kind in "OS":
+                    values = np.array([v.decode() if isinstance(v, bytes) else str(v)
+                                       for v in values])
+                attrs = {k: value(v) for k, v in var.attrs.items() if not k.startswith("_")}
+                entry = (tuple(var.dimensions), np.asarray(values), attrs)
+                (coords if name in dims else variables)[name] = entry
+            attrs = {k: value(v) for k, v in f.attrs.items() if not k.startswith("_")}
+    except (OSError, KeyError, ValueError, RuntimeError, TypeError, IndexError,
+            UnicodeDecodeError) as exc:
+        raise DamagedFile(f"{path.name} is damaged or not a NetCDF-4 results file "
+                          f"({_hdf5_reason(exc)})") from None
+    if "time" not in coords:
+        raise DamagedFile(f"{path.name} is not a ROBI results file (it has no time axis)")
     return Run(variables, coords, attrs)
+
+
+def _hdf5_reason(exc: Exception) -> str:
+    """HDF5's message in short: what failed, without paths."""
+    text = str(exc).split("(", 1)[0].strip() or type(exc).__name__
+    if "checksum" in str(exc).lower() or "filter returned failure" in str(exc):
+        return "a checksum does not match: its contents were changed after it was written"
+    if "truncated" in str(exc).lower() or "eof" in str(exc).lower():
+        return "it is truncated"
+    return text[:200]

@@ -34,8 +34,10 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
+from robi._files import write_atomic
 from robi.bicycle import Bicycle
 from robi.control import closed_loop_eigenvalues, gain_scheduled, lqr, pid
+from robi.integrate.result import save_dataset
 from robi.models import kinds, model_of
 from robi.protocol import BicycleModel
 from robi.simulation import simulate_controlled
@@ -262,8 +264,7 @@ def write_control_report(ds: xr.Dataset, folder: str | Path, bicycle: Bicycle,
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out = ds.copy()
-    out.to_netcdf(folder / "control.nc.tmp", engine="h5netcdf")
-    (folder / "control.nc.tmp").replace(folder / "control.nc")
+    save_dataset(out, folder / "control.nc")
     figs = _figures(ds, bicycle, opt)
     # the definitions: the docstring after its summary and the paragraph that sums it up
     doc = html.escape(" ".join((__doc__ or "").split("\n\n", 2)[2].split()))
@@ -288,7 +289,5 @@ def write_control_report(ds: xr.Dataset, folder: str | Path, bicycle: Bicycle,
               + "</pre>", f"<pre>{html.escape(ds.attrs['bicycle_toml'])}</pre>",
               "</body></html>"]
     path = folder / "control.html"
-    tmp = path.with_name("control.html.tmp")
-    tmp.write_text("\n".join(parts), encoding="utf-8")
-    tmp.replace(path)
+    write_atomic(path, "\n".join(parts).encode("utf-8"))
     return path

@@ -28,11 +28,13 @@ import numba as nb
 import numpy as np
 import xarray as xr
 
+from robi._files import write_atomic
 from robi._jit import jit
 from robi.arm.model import RobiModel
 from robi.bicycle import Bicycle
 from robi.inputs import compile_inputs
 from robi.integrate import rk
+from robi.integrate.result import save_dataset
 
 __all__ = ["INITIAL", "SUMMARY", "open_series", "run_batch", "sweep"]
 
@@ -163,9 +165,7 @@ def _chunk_task(bicycle_toml: str, Y0: np.ndarray, t_end: float, options: dict,
 
 
 def _write_atomic(ds: xr.Dataset, path: Path) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    ds.to_netcdf(tmp, engine="h5netcdf")
-    tmp.replace(path)
+    save_dataset(ds, path)
 
 
 def open_series(store: str | Path) -> xr.Dataset:
@@ -253,8 +253,8 @@ def sweep(bicycle: Bicycle, grid: Mapping[str, Sequence[float]], t_end: float = 
         if meta.exists() and json.loads(meta.read_text(encoding="utf-8")).get("key") != key:
             raise ValueError(f"store = {str(folder)!r}: holds a different sweep; use a new "
                              "folder")
-        meta.write_text(json.dumps({"key": key, "grid": names, "chunks": len(tasks)}),
-                        encoding="utf-8")
+        write_atomic(meta, json.dumps({"key": key, "grid": names, "chunks": len(tasks)})
+                     .encode("utf-8"))
         for i in range(len(tasks)):
             f = folder / f"chunk-{i:06d}.npy"
             if f.exists() and (not keep_series or (folder / f"series-{i:06d}.nc").exists()):
@@ -269,9 +269,7 @@ def sweep(bicycle: Bicycle, grid: Mapping[str, Sequence[float]], t_end: float = 
     def finish(i: int, summary: np.ndarray) -> None:
         done[i] = summary
         if folder is not None:
-            tmp = folder / f"chunk-{i:06d}.tmp.npy"
-            np.save(tmp, summary)
-            tmp.replace(folder / f"chunk-{i:06d}.npy")
+            write_atomic(folder / f"chunk-{i:06d}.npy", lambda f: np.save(f, summary))
         if bar is not None:
             bar.update(1)
 

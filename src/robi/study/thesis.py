@@ -34,12 +34,13 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from robi._files import write_atomic
 from robi.arm.linearise import growth_rate_and_frequency, lean_steer_eigenvalues
 from robi.arm.model import RobiModel
 from robi.arm.simulate import simulate
 from robi.bicycle import Bicycle
 from robi.bicycle.parts import Rider
-from robi.integrate.result import Run
+from robi.integrate.result import Run, save_dataset
 from robi.study.fit import (
     THESIS_2006,
     CoefficientFunction,
@@ -326,7 +327,7 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    res.to_netcdf(folder / "study.nc", engine="h5netcdf")
+    save_dataset(res, folder / "study.nc")
     figs = _figures(res, runs)
     a = res.attrs
     # the definitions: the docstring after its summary and the paragraph that sums it up
@@ -363,7 +364,5 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
               f"{a['lean0_rad']:g} rad; rider {html.escape(a['rider'])}</p>",
               f"<pre>{html.escape(a['bicycle_toml'])}</pre>", "</body></html>"]
     path = folder / "report.html"
-    tmp = path.with_name("report.html.tmp")
-    tmp.write_text("\n".join(parts), encoding="utf-8")
-    tmp.replace(path)
+    write_atomic(path, "\n".join(parts).encode("utf-8"))
     return path

@@ -9,11 +9,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure  # no pyplot: no GUI backend, and a faster import
 
+from robi._files import write_atomic
+
 if TYPE_CHECKING:  # runs are robi.Run or xarray Datasets; xarray is not needed here
     import xarray as xr
 
 __all__ = ["FIGURES", "draw_bicycle", "plot_any_run", "plot_comparison", "plot_eigenvalues",
-           "plot_model_run", "plot_run", "plot_runs", "plot_whipple_run"]
+           "plot_model_run", "plot_run", "plot_runs", "plot_whipple_run", "save_figure"]
 
 
 def _label(ds) -> str:
@@ -56,7 +58,7 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Pat
     fig.suptitle(title or f"ROBI, bicycle {first.attrs.get('bicycle_name', '?')!r}, "
                  f"{first.attrs.get('method', '')}")
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     return path
 
 
@@ -99,7 +101,7 @@ def plot_whipple_run(ds, path: str | Path, title: str | None = None) -> Path:
     fig.suptitle(title or f"nonlinear Whipple bicycle, v0 = {at.get('speed0', 0):g} m/s, "
                  f"{at.get('message', '')}", fontsize=10)
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     return path
 
 
@@ -191,7 +193,7 @@ def draw_bicycle(bicycle, path: str | Path) -> Path:
     top.set_title("top view")
     fig.suptitle(f"bicycle {bicycle.name!r}: parts, link centres of mass and ellipses of gyration")
     path = Path(path)
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     return path
 
 
@@ -224,7 +226,7 @@ def plot_eigenvalues(omega: np.ndarray, results: dict[str, np.ndarray], path: st
     re.legend(markerscale=5)
     fig.suptitle(title)
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     return path
 
 
@@ -259,7 +261,7 @@ def plot_comparison(ds: xr.Dataset, path: str | Path) -> Path:
     re.legend(markerscale=5, fontsize=8)
     fig.suptitle(f"{ds.attrs.get('bicycle_name', '')}: ROBI and Whipple eigenvalues")
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     return path
 
 
@@ -287,7 +289,7 @@ def plot_any_run(run, path: str | Path, title: str | None = None) -> Path:
         a.set_xlabel("time t / s")
     fig.suptitle(title or run.attrs.get("title", ""))
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     return path
 
 
@@ -304,3 +306,19 @@ def plot_model_run(run, path: str | Path, title: str | None = None) -> Path:
     """Draw the standard figure of one run of any model (:data:`FIGURES`, else any run's)."""
     return FIGURES.get(run.attrs.get("model"), plot_any_run)(run, path, title=title)
 
+
+def save_figure(fig, path: str | Path, dpi: int = 110) -> None:
+    """Save a figure atomically (:func:`robi._files.write_atomic`), its format from the suffix.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or Path
+        The file (``.png``, ``.svg``, ``.pdf``, …).
+    dpi : int
+        Dots per inch (raster formats).
+    """
+    path = Path(path)
+    fmt = path.suffix.lstrip(".").lower() or "png"
+    write_atomic(path, lambda f: fig.savefig(f, format=fmt, dpi=dpi))

@@ -282,9 +282,12 @@ def _eigen_csv(path: Path, axes: dict, eigenvalues: dict) -> None:
         for j in range(ev.shape[1]):
             header += [f"{tag}_re{j} [1/s]", f"{tag}_im{j} [1/s]"]
             cols += [ev[:, j].real, ev[:, j].imag]
+    from robi._files import write_atomic
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    np.savetxt(path, np.column_stack(cols), delimiter=",", header=",".join(header), comments="",
-               fmt="%.10g")
+    table = np.column_stack(cols)
+    write_atomic(path, lambda f: np.savetxt(f, table, delimiter=",", header=",".join(header),
+                                            comments="", fmt="%.10g", encoding="utf-8"))
 
 
 @app.command()

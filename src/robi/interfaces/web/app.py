@@ -3,16 +3,21 @@
 OpenAPI at ``/openapi.json``, docs at ``/docs``.
 
 Every bad request is answered 422 with the field's location and message; a request body over
-the size limit 413; a full run queue 429. Simulations run on a thread pool
-(:mod:`robi.interfaces.web.jobs`); runs persist in the data folder
-(:mod:`robi.interfaces.web.store`).
+the size limit 413 (announced or chunked); a full run queue, or too many analyses at once, 429;
+a request whose ``Host`` is not allowed (DNS rebinding against a loopback server) 400; a run
+whose results file is damaged, or a full disk, 409. Nothing the server holds is answered 5xx.
+Simulations run on a thread pool (:mod:`robi.interfaces.web.jobs`); runs persist in the data
+folder (:mod:`robi.interfaces.web.store`).
 """
 
 from __future__ import annotations
 
 import asyncio
 import math
-from contextlib import asynccontextmanager
+import os
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import asynccontextmanager, contextmanager
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -20,10 +25,11 @@ import numpy as np
 from fastapi import FastAPI, HTTPException, Query, Request
 from fastapi import Path as PathParam
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import FileResponse, HTMLResponse, JSONResponse
+from fastapi.responses import HTMLResponse, JSONResponse, Response, StreamingResponse
 from fastapi.staticfiles import StaticFiles
 from pydantic import ValidationError
 
+from robi._files import SaveError
 from robi.interfaces.web.jobs import Jobs, QueueFull
 from robi.interfaces.web.schemas import (
     LIMITS,
@@ -34,9 +40,12 @@ from robi.interfaces.web.schemas import (
     TomlBody,
     WebBicycle,
 )
-from robi.interfaces.web.store import RunStore
+from robi.interfaces.web.store import RunStore, StoreUnavailable
 
-__all__ = ["STATIC", "create_app"]
+__all__ = ["LOOPBACK_HOSTS", "STATIC", "create_app"]
+
+#: the names a loopback server answers to (any port); others are refused (DNS rebinding)
+LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
 
 STATIC = Path(__file__).with_name("static")
 RunId = Annotated[str, PathParam(pattern=r"^[0-9a-f]{16}$", description="run id")]
@@ -45,7 +54,8 @@ RunId = Annotated[str, PathParam(pattern=r"^[0-9a-f]{16}$", description="run id"
 class _BodyLimit:
     """ASGI middleware: refuse request bodies over ``limit`` bytes (413).
 
-    Whether or not they announce their length.
+    Whether or not they announce their length: a body sent in chunks is read (up to the limit)
+    before the app sees it, so going past the limit is a 413, not an error inside the app.
     """
 
     def __init__(self, app, limit: int) -> None:
@@ -56,33 +66,99 @@ class _BodyLimit:
             return await self.app(scope, receive, send)
         for name, value in scope.get("headers", []):
             if name == b"content-length" and value.isdigit() and int(value) > self.limit:
-                return await _too_large(send, self.limit)
-        seen = 0
-
-        async def limited():
-            nonlocal seen
+                return await _json_error(send, 413, "request body too large; allowed: at most "
+                                         f"{self.limit} bytes")
+        if scope.get("method") not in ("POST", "PUT", "PATCH"):
+            return await self.app(scope, receive, send)
+        chunks, seen = [], 0
+        while True:
             message = await receive()
-            seen += len(message.get("body", b""))
+            if message["type"] != "http.request":  # the client went away
+                return None
+            chunk = message.get("body", b"")
+            seen += len(chunk)
             if seen > self.limit:
-                raise _TooLarge
-            return message
+                return await _json_error(send, 413, "request body too large; allowed: at most "
+                                         f"{self.limit} bytes")
+            chunks.append(chunk)
+            if not message.get("more_body", False):
+                break
+        body, replayed = b"".join(chunks), False
 
-        try:
-            await self.app(scope, limited, send)
-        except _TooLarge:
-            await _too_large(send, self.limit)
+        async def replay():
+            nonlocal replayed
+            if not replayed:
+                replayed = True
+                return {"type": "http.request", "body": body, "more_body": False}
+            return await receive()
+
+        return await self.app(scope, replay, send)
 
 
-class _TooLarge(Exception):
-    pass
+class _HostAllowList:
+    """ASGI middleware: answer only requests whose ``Host`` is one of ``hosts`` (any port).
+
+    A loopback server is safe from other machines but not from a web page that rebinds its
+    own name to 127.0.0.1; such a page's requests carry its name as ``Host`` and are refused.
+    """
+
+    def __init__(self, app, hosts: Sequence[str]) -> None:
+        self.app = app
+        self.hosts = {h.lower().strip("[]") for h in hosts}
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] not in ("http", "websocket") or "*" in self.hosts:
+            return await self.app(scope, receive, send)
+        host = ""
+        for name, value in scope.get("headers", []):
+            if name == b"host":
+                host = value.decode("latin-1")
+                break
+        name = _host_name(host)
+        if name in self.hosts:
+            return await self.app(scope, receive, send)
+        if scope["type"] != "http":
+            return await send({"type": "websocket.close", "code": 1008})
+        shown = repr(host[:100])
+        return await _json_error(send, 400, f"Host {shown} is not allowed; allowed: "
+                                 f"{', '.join(sorted(self.hosts))} (robi serve --allow-host "
+                                 "adds names)")
 
 
-async def _too_large(send, limit: int) -> None:
-    body = (f'{{"detail": "request body too large; allowed: at most {limit} bytes"}}').encode()
-    await send({"type": "http.response.start", "status": 413,
+def _host_name(host: str) -> str:
+    """The name in a Host header, without its port ("[::1]:8000" → "::1")."""
+    host = host.strip().lower()
+    if host.startswith("["):
+        return host[1:].split("]", 1)[0]
+    return host.rsplit(":", 1)[0] if host.count(":") == 1 else host
+
+
+async def _json_error(send, status: int, detail: str) -> None:
+    import json
+
+    body = json.dumps({"detail": detail}).encode()
+    await send({"type": "http.response.start", "status": status,
                 "headers": [(b"content-type", b"application/json"),
                             (b"content-length", str(len(body)).encode())]})
     await send({"type": "http.response.body", "body": body})
+
+
+class _Busy:
+    """At most ``n`` expensive requests at once; past that, 429 at once (nothing queues)."""
+
+    def __init__(self, n: int) -> None:
+        self.n, self._sem = n, threading.BoundedSemaphore(n)
+
+    @contextmanager
+    def slot(self, what: str) -> Iterator[None]:
+        if not self._sem.acquire(blocking=False):
+            raise HTTPException(429, f"{self.n} analyses are running; allowed: at most {self.n} "
+                                f"at once ({what}); try again shortly",
+                                headers={"Retry-After": "1"})
+        try:
+            yield
+        finally:
+            self._sem.release()
 
 
 def _finite_list(a: np.ndarray) -> list:
@@ -120,11 +196,25 @@ def _bicycle_summary(bike) -> dict:
                       "x forward, y left, z up)", "inertia": "kg m² about the COM, DH-frame axes"}}
 
 
-def create_app(data_dir: str | Path, workers: int | None = None,
-               warm_up: bool = False) -> FastAPI:
-    """The app, keeping its runs in ``data_dir``; ``warm_up`` loads the compiled code at start."""
+def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool = False,
+               allowed_hosts: Sequence[str] = LOOPBACK_HOSTS) -> FastAPI:
+    """Make the app, keeping its runs in ``data_dir``.
+
+    Parameters
+    ----------
+    data_dir : str or Path
+        The data folder (:class:`robi.interfaces.web.store.RunStore`).
+    workers : int, optional
+        Simulation threads (default: one per core, at least 2).
+    warm_up : bool
+        Load the compiled code at start, so the first run is quick.
+    allowed_hosts : sequence of str
+        The ``Host`` names answered (any port); ``("*",)`` answers any. The default suits a
+        server bound to loopback.
+    """
     store = RunStore(data_dir)
     jobs = Jobs(store, workers)
+    busy = _Busy(LIMITS["analyses_at_once"])
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
@@ -132,12 +222,14 @@ def create_app(data_dir: str | Path, workers: int | None = None,
             jobs.warm_up()
         yield
         jobs.stop_all()  # runs cut short are kept as cancelled, with what they had reached
+        store.checkpoint()
 
     app = FastAPI(title="ROBI", version="0.1.0", lifespan=lifespan,
                   description="Bicycle dynamics: the thesis' ROBI model and the Whipple bicycle. "
                   "SI units and radians throughout.")
     app.state.store, app.state.jobs = store, jobs
     app.add_middleware(_BodyLimit, limit=LIMITS["body_bytes"])
+    app.add_middleware(_HostAllowList, hosts=tuple(allowed_hosts))
 
     @app.exception_handler(RequestValidationError)
     async def _invalid(request: Request, exc: RequestValidationError):
@@ -145,11 +237,10 @@ def create_app(data_dir: str | Path, workers: int | None = None,
 
     # ------------------------------------------------------------------ bicycles ------------
     @app.get("/api/presets", tags=["bicycles"])
-    def presets() -> list[dict]:
+    async def presets() -> list[dict]:
         """The bundled bicycles."""
-        from robi.bicycle import list_presets, load
-
-        return [{"name": n, "description": load(n).description} for n in list_presets()]
+        # on the event loop from a list made once: quick even while every thread is busy
+        return _preset_list()
 
     @app.get("/api/presets/{name}", tags=["bicycles"])
     def preset(name: Annotated[str, PathParam(max_length=64)]) -> dict:
@@ -197,15 +288,36 @@ def create_app(data_dir: str | Path, workers: int | None = None,
             run_id = jobs.submit(request)
         except QueueFull as exc:
             raise HTTPException(429, str(exc)) from None
+        except StoreUnavailable as exc:
+            raise HTTPException(409, str(exc)) from None
         return {"id": run_id, "status": "queued"}
 
     @app.get("/api/runs", tags=["runs"])
-    def runs() -> list[dict]:
-        """Every stored run, newest first."""
-        out = store.list()
+    def runs(response: Response,
+             limit: Annotated[int, Query(ge=1, le=500, description="runs per page")] = 500,
+             offset: Annotated[int, Query(ge=0, le=10**9, description="runs to skip")] = 0,
+             ) -> list[dict]:
+        """Stored runs, newest first, a page at a time.
+
+        The ``X-Total-Count`` header says how many there are, and a ``Link`` header with
+        ``rel="next"`` gives the next page while there is one.
+        """
+        out = store.list(limit, offset)
+        total = store.count()
+        response.headers["X-Total-Count"] = str(total)
+        if offset + len(out) < total:
+            response.headers["Link"] = (f'</api/runs?limit={limit}&offset={offset + limit}>; '
+                                        'rel="next"')
         for row in out:
             _live(row)
         return out
+
+    @app.get("/api/health", tags=["runs"])
+    def health() -> dict:
+        """Whether new runs can be saved (``problem``, in words) and what the start repaired."""
+        return {"ok": store.problem is None, "problem": store.problem,
+                "repairs": store.repairs, "runs": store.count(),
+                "cached_bytes": jobs.cached_bytes}
 
     @app.get("/api/runs/{run_id}", tags=["runs"])
     async def run(run_id: RunId, wait: Annotated[float, Query(ge=0.0, le=2.0)] = 0.0) -> dict:
@@ -233,9 +345,12 @@ def create_app(data_dir: str | Path, workers: int | None = None,
         row = _row(run_id)
         if row["status"] in ("queued", "running"):
             raise HTTPException(409, "the run is still going: cancel it first")
-        for suffix in (".csv", ".png"):
-            store.path(run_id).with_suffix(suffix).unlink(missing_ok=True)
-        store.delete(run_id)
+        with jobs.file_lock(run_id):  # no file of the run is being written meanwhile
+            jobs.forget(run_id)
+            try:
+                store.delete(run_id)
+            except StoreUnavailable as exc:
+                raise HTTPException(409, str(exc)) from None
         return {"id": run_id, "deleted": True}
 
     @app.get("/api/runs/{run_id}/data", tags=["runs"])
@@ -277,27 +392,31 @@ def create_app(data_dir: str | Path, workers: int | None = None,
         """The run as NetCDF, CSV or a PNG figure."""
         row = _row(run_id)
         path = store.path(run_id)
-        with jobs.file_lock(run_id):  # the file is written under this lock, before "done"
-            exists = path.exists()
-        if not exists:
-            raise HTTPException(404, f"run {run_id} has no results ({row['status']})")
         stem = _safe_name(row["name"]) or run_id
-        if fmt == "nc":
-            return FileResponse(path, media_type="application/x-netcdf",
-                                filename=f"{stem}.nc")
         out = path.with_suffix(f".{fmt}")
-        if not out.exists():
-            ds = _rundata(run_id)
-            if fmt == "csv":
-                ds.to_csv(out)
-            else:
-                from robi.viz.plots import plot_model_run
+        ds = None if fmt == "nc" or out.exists() else _rundata(run_id)
+        # under the run's lock: its results are written (before "done") and deleted under it,
+        # so a file made here for a run deleted meanwhile is not left behind
+        with jobs.file_lock(run_id):
+            if store.get(run_id) is None:
+                raise HTTPException(404, f"no run {run_id}")
+            if not path.exists():
+                raise HTTPException(404, f"run {run_id} has no results ({row['status']})")
+            try:
+                if ds is not None and fmt == "csv":
+                    ds.to_csv(out)
+                elif ds is not None:
+                    from robi.viz.plots import plot_model_run
 
-                tmp = out.with_name(out.stem + ".tmp.png")
-                plot_model_run(ds, tmp, title=row["name"])
-                tmp.replace(out)
-        return FileResponse(out, media_type="text/csv" if fmt == "csv" else "image/png",
-                            filename=f"{stem}.{fmt}")
+                    plot_model_run(ds, out, title=row["name"])
+            except SaveError as exc:
+                raise HTTPException(409, f"the {fmt.upper()} file could not be made: "
+                                    f"{exc.reason}") from None
+            handle = out.open("rb")  # open now: a delete after this leaves the stream whole
+        media = {"nc": "application/x-netcdf", "csv": "text/csv", "png": "image/png"}[fmt]
+        size = os.fstat(handle.fileno()).st_size
+        return StreamingResponse(_stream(handle), media_type=media, headers={
+            "Content-Disposition": _attachment(f"{stem}.{fmt}"), "Content-Length": str(size)})
 
     # ------------------------------------------------------------------ analysis -----------
     @app.post("/api/stability", tags=["analysis"])
@@ -307,6 +426,10 @@ def create_app(data_dir: str | Path, workers: int | None = None,
         ROBI at ω = v/R and the linear Whipple model of the same bicycle, with the Whipple weave
         and capsize speeds.
         """
+        with busy.slot("eigenvalues against speed"):
+            return _stability(body)
+
+    def _stability(body: StabilityRequest) -> dict:
         from robi.study.compare import EXPLANATION, compare
 
         speeds = np.linspace(0.0, body.speed_max, body.points)
@@ -344,6 +467,10 @@ def create_app(data_dir: str | Path, workers: int | None = None,
         rate, lean integral) and the closed-loop and open-loop eigenvalues (1/s) of the
         linearised bicycle.
         """
+        with busy.slot("a controller design"):
+            return _design(body)
+
+    def _design(body: DesignRequest) -> dict:
         from robi import control
         from robi.interfaces.web.jobs import build_controller
         from robi.models import model_of
@@ -374,22 +501,30 @@ def create_app(data_dir: str | Path, workers: int | None = None,
         return row
 
     def _live(row: dict) -> dict:
+        unsaved = jobs.unsaved.get(row["id"])
+        if unsaved is not None:  # the outcome the index could not be told (a full disk)
+            row.update(unsaved)
         live = jobs.progress(row["id"])
         if live is not None:
             row["status"], row["progress"] = live
         return row
 
     def _rundata(run_id: str):
-        from robi.integrate.result import read_netcdf
+        from robi.integrate.result import DamagedFile, read_netcdf
 
+        row = _row(run_id)  # first: a deleted run is not served from memory
         cached = jobs.results.get(run_id)
         if cached is not None:
             return cached
-        row = _row(run_id)
         path = store.path(run_id)
-        if not path.exists():
-            raise HTTPException(409, f"run {run_id} has no results yet ({row['status']})")
-        run = read_netcdf(path)
+        try:
+            run = read_netcdf(path)
+        except FileNotFoundError:
+            raise HTTPException(409, f"run {run_id} has no results yet "
+                                f"({row['status']})") from None
+        except DamagedFile as exc:
+            raise HTTPException(409, f"run {run_id}'s results cannot be read, so they are not "
+                                f"served: {exc}") from None
         jobs.remember(run_id, run)
         return run
 
@@ -403,6 +538,33 @@ def create_app(data_dir: str | Path, workers: int | None = None,
                     "<a href='/docs'>/docs</a>.</p>")
 
     return app
+
+
+def _attachment(filename: str) -> str:
+    """A Content-Disposition for a download (RFC 6266: an ASCII name and the UTF-8 one)."""
+    from urllib.parse import quote
+
+    ascii_name = filename.encode("ascii", "replace").decode().replace("?", "_")
+    return f"attachment; filename=\"{ascii_name}\"; filename*=UTF-8''{quote(filename)}"
+
+
+def _stream(handle, size: int = 1 << 16) -> Iterator[bytes]:
+    """Read an open file in pieces, then close it."""
+    with handle:
+        while chunk := handle.read(size):
+            yield chunk
+
+
+_PRESETS: list[dict] = []
+
+
+def _preset_list() -> list[dict]:
+    """The bundled bicycles' names and descriptions (read once)."""
+    if not _PRESETS:
+        from robi.bicycle import list_presets, load
+
+        _PRESETS.extend({"name": n, "description": load(n).description} for n in list_presets())
+    return _PRESETS
 
 
 def _subsample(n: int, m: int) -> np.ndarray:
@@ -420,10 +582,24 @@ def _unprocessable(loc: list, msg: str) -> HTTPException:
 
 
 def _clean(errors) -> list[dict]:
-    """Validation errors as JSON (pydantic's may carry exception objects in ``ctx``)."""
+    """Validation errors as JSON (pydantic's may carry exception objects in ``ctx``).
+
+    A bound's message also names the value given and what the field is, with its unit.
+    """
+    from robi.bicycle.description import field_description
+
     out = []
     for e in errors:
-        item = {"loc": list(e.get("loc", ())), "msg": str(e.get("msg", "")),
-                "type": str(e.get("type", ""))}
-        out.append(item)
+        loc = list(e.get("loc", ()))
+        msg = str(e.get("msg", ""))
+        if e.get("type") in _BOUNDS and loc[:1] == ["body"]:
+            about = next((d for m in _REQUESTS if (d := field_description(m, loc[1:]))), None)
+            shown = repr(e.get("input"))[:80]
+            msg = f"{msg} (got {shown}" + (f"; the field is {about})" if about else ")")
+        out.append({"loc": loc, "msg": msg[:2000], "type": str(e.get("type", ""))})
     return out
+
+
+_BOUNDS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal",
+           "string_too_long", "string_too_short", "too_long", "too_short"}
+_REQUESTS = (RunRequest, StabilityRequest, DesignRequest, BicycleBody, TomlBody)

@@ -8,6 +8,7 @@ has run longer than the wall-time limit.
 
 from __future__ import annotations
 
+import logging
 import os
 import threading
 import time
@@ -16,10 +17,13 @@ from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
+from robi._files import SaveError
 from robi.interfaces.web.schemas import LIMITS, RunRequest
-from robi.interfaces.web.store import RunStore
+from robi.interfaces.web.store import META_ATTR, RunStore, StoreUnavailable, row_attr
 
-__all__ = ["Jobs", "QueueFull"]
+__all__ = ["Jobs", "QueueFull", "run_failure_words"]
+
+log = logging.getLogger("robi.web")
 
 
 class QueueFull(RuntimeError):
@@ -34,6 +38,8 @@ class _Job:
     progress: float = 0.0
     status: str = "queued"
     started: float = 0.0
+    created: float = 0.0
+    name: str = ""
 
 
 class Jobs:
@@ -45,6 +51,9 @@ class Jobs:
                                        thread_name_prefix="robi-run")
         self.active: dict[str, _Job] = {}
         self.results: OrderedDict[str, object] = OrderedDict()  # recent runs (robi.Run)
+        self._cached_bytes = 0
+        # a run's final status when the index could not be written (a full disk)
+        self.unsaved: dict[str, dict] = {}
         self._file_locks: dict[str, threading.Lock] = {}
         self._lock = threading.Lock()
 
@@ -53,13 +62,39 @@ class Jobs:
         with self._lock:
             return self._file_locks.setdefault(run_id, threading.Lock())
 
-    def remember(self, run_id: str, data, keep: int = 32) -> None:
-        """Keep a run's results in memory (the ``keep`` most recent)."""
+    def remember(self, run_id: str, data, keep: int | None = None,
+                 max_bytes: int | None = None) -> None:
+        """Keep a run's results in memory, the most recent first.
+
+        At most ``keep`` runs and ``max_bytes`` bytes (:data:`LIMITS`' ``cache_runs`` and
+        ``cache_bytes``); a run larger than that is read from its file each time.
+        """
+        keep = LIMITS["cache_runs"] if keep is None else keep
+        max_bytes = LIMITS["cache_bytes"] if max_bytes is None else max_bytes
+        size = _nbytes(data)
         with self._lock:
+            if run_id in self.results:
+                self._cached_bytes -= _nbytes(self.results.pop(run_id))
+            if size > max_bytes:  # too big to keep: read from its file each time
+                return
             self.results[run_id] = data
-            self.results.move_to_end(run_id)
-            while len(self.results) > keep:
-                self.results.popitem(last=False)
+            self._cached_bytes += size
+            while len(self.results) > keep or self._cached_bytes > max_bytes:
+                _, old = self.results.popitem(last=False)
+                self._cached_bytes -= _nbytes(old)
+
+    @property
+    def cached_bytes(self) -> int:
+        """Bytes of results held in memory."""
+        return self._cached_bytes
+
+    def forget(self, run_id: str) -> None:
+        """Drop a run from memory (it was deleted)."""
+        with self._lock:
+            data = self.results.pop(run_id, None)
+            if data is not None:
+                self._cached_bytes -= _nbytes(data)
+            self.unsaved.pop(run_id, None)
 
     def submit(self, request: RunRequest) -> str:
         """Queue a run; its id. Raises :class:`QueueFull` beyond the queue limit."""
@@ -70,8 +105,13 @@ class Jobs:
             run_id = uuid.uuid4().hex[:16]
             job = _Job(run_id, request)
             self.active[run_id] = job
-        name = request.name or _default_name(request)
-        self.store.add(run_id, name, request.model, request.model_dump(mode="json"))
+        job.name = request.name or _default_name(request)
+        try:
+            job.created = self.store.add(run_id, job.name, request.model,
+                                         request.model_dump(mode="json"))
+        except BaseException:
+            self._release(job)
+            raise
         self.pool.submit(self._run, job)
         return run_id
 
@@ -114,7 +154,11 @@ class Jobs:
     # ------------------------------------------------------------------ the work ---------
     def _run(self, job: _Job) -> None:
         job.status, job.started = "running", time.perf_counter()
-        self.store.update(job.id, status="running")
+        try:
+            self.store.update(job.id, status="running")
+        except StoreUnavailable as exc:
+            self._finish(job, "failed", f"The run could not start: {exc}.", {})
+            return
         req = job.request
         if job.cancel.is_set():
             self._finish(job, "cancelled", "Cancelled before it started.", {})
@@ -134,16 +178,22 @@ class Jobs:
             message = (f"Stopped: ran longer than the {LIMITS['run_wall_s']:g} s wall-time "
                        "limit." if timed_out else data.attrs["message"])
             summary = _summary(data, wall)
-            self.remember(job.id, data)
             state = "cancelled" if status == -2 else "done"
-            # the file first (atomically), then the row: a run shown done has its results on
-            # disk, whenever the server is stopped
+            progress_done = 1.0 if state == "done" else job.progress
+            # the file keeps its row, so the index can be rebuilt from the files
+            data.attrs[META_ATTR] = row_attr({
+                "id": job.id, "created": job.created, "name": job.name, "model": req.model,
+                "status": state, "message": message, "progress": progress_done,
+                "request": req.model_dump(mode="json"), "summary": summary})
+            # the file first (atomically, fsync-ed), then the row: a run shown done has its
+            # results on the disk, whenever the server is stopped
             with self.file_lock(job.id):
                 data.to_netcdf(self.store.path(job.id))
+                self.remember(job.id, data)
                 self._finish(job, state, message, summary, release=False)
             self._release(job)
         except Exception as exc:  # noqa: BLE001 - any failure is reported on the run
-            self._finish(job, "failed", f"{type(exc).__name__}: {exc}", {})
+            self._finish(job, "failed", run_failure_words(exc), {})
 
     @staticmethod
     def _simulate(req: RunRequest, progress):
@@ -172,14 +222,46 @@ class Jobs:
                 release: bool = True) -> None:
         job.status = status
         job.progress = 1.0 if status == "done" else job.progress
-        self.store.update(job.id, status=status, message=message, progress=job.progress,
-                          summary=summary)
+        fields = {"status": status, "message": message, "progress": job.progress,
+                  "summary": summary}
+        try:
+            self.store.update(job.id, **fields)
+        except StoreUnavailable as exc:
+            # the index cannot be written: the outcome is kept in memory (and in the results
+            # file, if there is one, from which the next start indexes it)
+            fields["message"] = f"{message} (not saved in the run index: {exc})"
+            with self._lock:
+                self.unsaved[job.id] = fields
         if release:
             self._release(job)
 
     def _release(self, job: _Job) -> None:
         with self._lock:
             self.active.pop(job.id, None)
+
+
+def run_failure_words(exc: BaseException) -> str:
+    """Say in words why a run failed: our own messages as they are, anything else in general.
+
+    No exception class names and no server paths reach the user; the server's log has them.
+    """
+    from robi.bicycle import BicycleError
+    from robi.inputs import InputError
+    from robi.integrate._common import SimulationError
+
+    if isinstance(exc, SaveError):
+        return f"The results could not be saved: {exc.reason}."
+    if isinstance(exc, SimulationError | InputError | BicycleError):
+        return f"The run could not be done: {exc}"
+    if isinstance(exc, MemoryError):
+        return "The run needed more memory than the server has."
+    log.error("run failed", exc_info=exc)
+    return "The run failed unexpectedly; the server's log has the details."
+
+
+def _nbytes(data) -> int:
+    size = getattr(data, "nbytes", None)
+    return int(size) if size is not None else 0
 
 
 def _speed(req: RunRequest) -> float:

@@ -7,6 +7,7 @@ tolerances, steps, text lengths. Every bad value is answered 422 with its field'
 from __future__ import annotations
 
 import math
+import os
 from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -21,7 +22,9 @@ __all__ = ["LIMITS", "BicycleBody", "ControllerSpec", "DesignRequest", "Initial"
 #: request limits (SI units)
 LIMITS = {"t_end_s": 120.0, "output_points": 100_000, "max_steps": 2_000_000,
           "run_wall_s": 60.0, "queued_runs": 200, "body_bytes": 1_000_000,
-          "stability_points": 2_000, "toml_chars": 200_000}
+          "stability_points": 2_000, "stability_points_controlled": 400,
+          "toml_chars": 200_000, "cache_runs": 32, "cache_bytes": 256 * 2**20,
+          "analyses_at_once": max(2, min(8, os.cpu_count() or 2))}
 
 STRICT = ConfigDict(extra="forbid")
 
@@ -125,10 +128,14 @@ class Solver(BaseModel):
 
     @model_validator(mode="after")
     def _points(self) -> Solver:
+        if self.output_dt > self.t_end:
+            raise ValueError(f"output_dt = {self.output_dt} s: longer than t_end = "
+                             f"{self.t_end} s; allowed: at most t_end")
         n = self.t_end / self.output_dt
-        if n > LIMITS["output_points"]:
-            raise ValueError(f"output_dt = {self.output_dt}: t_end / output_dt = {n:.0f} output "
-                             f"points; allowed: at most {LIMITS['output_points']}")
+        limit = LIMITS["output_points"]
+        if n > limit * (1 + 1e-9):  # 10 s every 1e-4 s is 100,000 intervals, not 100,000.0…1
+            raise ValueError(f"output_dt = {self.output_dt} s: t_end / output_dt = {n:,.1f} "
+                             f"output intervals; allowed: at most {limit:,}")
         return self
 
 
@@ -216,6 +223,16 @@ class StabilityRequest(BaseModel):
     model_config = STRICT
     bicycle: WebBicycle
     speed_max: float = Field(10.0, gt=0.0, le=100.0, description="highest speed (m/s)")
-    points: int = Field(200, ge=2, le=LIMITS["stability_points"])
+    points: int = Field(200, ge=2, le=LIMITS["stability_points"],
+                        description="speeds (with a controller: at most "
+                        f"{LIMITS['stability_points_controlled']}, each a design)")
     controller: ControllerSpec = ControllerSpec()
     model: ModelKind = "robi"  # the model the controller's closed loop is computed for
+
+    @model_validator(mode="after")
+    def _work(self) -> StabilityRequest:
+        most = LIMITS["stability_points_controlled"]
+        if self.controller.kind != "none" and self.points > most:
+            raise ValueError(f"points = {self.points}: with a controller each speed is a "
+                             f"design; allowed: at most {most}")
+        return self

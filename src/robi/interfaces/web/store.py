@@ -1,20 +1,32 @@
 """Where the web app keeps runs: an SQLite index and one NetCDF file per run, in a data folder.
 
-A run's row is written when it is submitted (status ``queued``) and updated as it goes; its
-results file is written atomically (a temporary file, then a rename) *before* the row says
-``done``, so a server killed at any moment leaves either a finished run with its file or an
-unfinished one, which the next start marks ``interrupted``. Nothing already saved is lost.
+A run's row is written when it is submitted (status ``queued``) and updated as it goes. Its
+results file is written atomically and ``fsync``-ed (:func:`robi._files.write_atomic`)
+*before* the row says ``done``, so a server killed at any moment leaves either a finished run
+with its file or an unfinished one, which the next start marks ``interrupted``.
+
+Each results file also carries its run's row (the ``robi_run`` attribute, JSON), so the index
+can always be rebuilt from the files: at start, a damaged index (truncated, garbled) is moved
+aside as ``runs.sqlite.damaged-<time>`` and a new one built, and a file the index does not list
+(an index lost or emptied) is indexed again. A start on a full disk still serves every stored
+run and says why new ones cannot be saved (:attr:`RunStore.problem`). Nothing already saved is
+lost.
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import sqlite3
 import threading
 import time
 from pathlib import Path
 
-__all__ = ["RunStore"]
+from robi._files import TMP_SUFFIX, describe_os_error
+
+__all__ = ["META_ATTR", "RunStore", "StoreUnavailable"]
+
+log = logging.getLogger("robi.web")
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
@@ -31,90 +43,283 @@ CREATE TABLE IF NOT EXISTS runs (
 )
 """
 UNFINISHED = ("queued", "running")
+#: the attribute of a results file that holds its run's row (JSON)
+META_ATTR = "robi_run"
+_COLUMNS = ("id", "created", "name", "model", "status", "message", "progress", "request",
+            "summary")
+
+
+class StoreUnavailable(RuntimeError):
+    """The index cannot be written now (a full disk, a read-only folder); said in words."""
 
 
 class RunStore:
-    """The runs of one data folder (``runs.sqlite`` and ``runs/<id>.nc``)."""
+    """The runs of one data folder (``runs.sqlite`` and ``runs/<id>.nc``).
+
+    Parameters
+    ----------
+    folder : str or Path
+        The data folder; made if missing.
+
+    Attributes
+    ----------
+    problem : str or None
+        Why new runs cannot be saved now (e.g. the disk is full), or None.
+    repairs : list of str
+        What the start repaired, in words (a damaged index moved aside, runs re-indexed).
+    """
 
     def __init__(self, folder: str | Path) -> None:
         self.folder = Path(folder)
         (self.folder / "runs").mkdir(parents=True, exist_ok=True)
         self._lock = threading.Lock()
-        self._db = sqlite3.connect(self.folder / "runs.sqlite", check_same_thread=False,
-                                   isolation_level=None)  # autocommit: each write is durable
-        self._db.execute("PRAGMA journal_mode=WAL")
-        # commits reach the OS at once (they survive the server being killed); only a crash
-        # of the machine itself could lose the last few, and then no results file is missing
-        self._db.execute("PRAGMA synchronous=NORMAL")
-        self._db.execute(_SCHEMA)
-        with self._lock:
-            self._db.execute(
-                "UPDATE runs SET status = 'interrupted', message = 'the server stopped before "
-                "this run finished' WHERE status IN (?, ?)", UNFINISHED)
-            done = self._db.execute("SELECT id FROM runs WHERE status IN ('done', 'cancelled')")
-            for (run_id,) in done.fetchall():
-                if not self.path(run_id).exists():
-                    self._db.execute(
-                        "UPDATE runs SET status = 'interrupted', message = ? WHERE id = ?",
-                        ("the server stopped before this run's results were saved", run_id))
+        self.problem: str | None = None
+        self.repairs: list[str] = []
+        self._remove_leftovers()
+        self._db = self._open()
+        try:
+            self._recover()
+        except sqlite3.DatabaseError as exc:  # damage the quick check did not see
+            if _is_full(exc):
+                raise
+            self._db.close()
+            self._db = self._replace_damaged(exc)
+            self._recover()
 
+    # ------------------------------------------------------------------ start ------------
+    def _remove_leftovers(self) -> None:
+        """Remove temporary files a killed writer left (they never replaced a real file)."""
+        for tmp in (self.folder / "runs").glob(f"*{TMP_SUFFIX}"):
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+
+    def _connect(self) -> sqlite3.Connection:
+        db = sqlite3.connect(self.folder / "runs.sqlite", check_same_thread=False,
+                             isolation_level=None)  # autocommit: each write is durable
+        try:
+            db.execute("PRAGMA journal_mode=WAL")
+            # commits reach the OS at once (they survive the server being killed); only a
+            # crash of the machine itself could lose the last few, and then no file is missing
+            db.execute("PRAGMA synchronous=NORMAL")
+            db.execute(_SCHEMA)
+            check = db.execute("PRAGMA quick_check").fetchone()[0]
+        except sqlite3.DatabaseError:
+            db.close()
+            raise
+        if check != "ok":
+            db.close()
+            raise sqlite3.DatabaseError(f"integrity check: {check}")
+        return db
+
+    def _open(self) -> sqlite3.Connection:
+        """Open the index; one that is damaged is moved aside and a new one made."""
+        try:
+            return self._connect()
+        except sqlite3.DatabaseError as exc:
+            if not _is_full(exc):
+                return self._replace_damaged(exc)
+            # a full disk: read what there is, and say that nothing new can be saved
+            self.problem = _full_disk_words()
+            db = sqlite3.connect(f"file:{self.folder / 'runs.sqlite'}?mode=ro", uri=True,
+                                 check_same_thread=False, isolation_level=None)
+            return db
+
+    def _replace_damaged(self, exc: sqlite3.DatabaseError) -> sqlite3.Connection:
+        """Move a damaged index aside (kept, for whoever wants to look) and start a new one."""
+        aside = self.folder / f"runs.sqlite.damaged-{time.strftime('%Y%m%d-%H%M%S')}"
+        for suffix in ("", "-wal", "-shm"):
+            src = self.folder / f"runs.sqlite{suffix}"
+            if src.exists():
+                src.replace(aside.with_name(aside.name + suffix))
+        self.repairs.append(f"the run index was damaged ({exc}); it was moved aside as "
+                            f"{aside.name} and rebuilt from the results files")
+        return self._connect()
+
+    def _recover(self) -> None:
+        """Mark unfinished runs interrupted and index results files the index lacks."""
+        try:
+            with self._lock:
+                self._db.execute(
+                    "UPDATE runs SET status = 'interrupted', message = 'the server stopped "
+                    "before this run finished' WHERE status IN (?, ?)", UNFINISHED)
+                done = self._db.execute(
+                    "SELECT id FROM runs WHERE status IN ('done', 'cancelled')").fetchall()
+                for (run_id,) in done:
+                    if not self.path(run_id).exists():
+                        self._db.execute(
+                            "UPDATE runs SET status = 'interrupted', message = ? WHERE id = ?",
+                            ("the server stopped before this run's results were saved",
+                             run_id))
+                known = {r for (r,) in self._db.execute("SELECT id FROM runs").fetchall()}
+                found = 0
+                for path in sorted((self.folder / "runs").glob("*.nc")):
+                    if path.stem in known:
+                        continue
+                    row = read_row(path)
+                    if row is None:
+                        self.repairs.append(f"runs/{path.name} holds no readable run; it was "
+                                            "left as it is")
+                        continue
+                    self._db.execute(f"INSERT OR IGNORE INTO runs ({', '.join(_COLUMNS)}) "
+                                     f"VALUES ({', '.join('?' * len(_COLUMNS))})",
+                                     _encode(row))
+                    found += 1
+                if found:
+                    self.repairs.append(f"{found} run(s) missing from the index were indexed "
+                                        "again from their results files")
+        except sqlite3.OperationalError as exc:
+            if not _is_full(exc):
+                raise
+            self.problem = self.problem or _full_disk_words()
+        for line in self.repairs:
+            log.warning(line)
+
+    # ------------------------------------------------------------------ runs -------------
     def path(self, run_id: str) -> Path:
-        """The results file of a run."""
+        """Give the results file of a run."""
         return self.folder / "runs" / f"{run_id}.nc"
 
-    def add(self, run_id: str, name: str, model: str, request: dict) -> None:
-        """Index a new run as queued."""
-        with self._lock:
-            self._db.execute(
-                "INSERT INTO runs (id, created, name, model, status, request) VALUES "
-                "(?, ?, ?, ?, 'queued', ?)", (run_id, time.time(), name, model,
-                                               json.dumps(request)))
+    def add(self, run_id: str, name: str, model: str, request: dict) -> float:
+        """Index a new run as queued; its creation time (s since the epoch).
+
+        Raises
+        ------
+        StoreUnavailable
+            The index cannot be written (a full disk): said in words.
+        """
+        created = time.time()
+        self._write("INSERT INTO runs (id, created, name, model, status, request) VALUES "
+                    "(?, ?, ?, ?, 'queued', ?)",
+                    (run_id, created, name, model, json.dumps(request)))
+        return created
 
     def update(self, run_id: str, **fields) -> None:
-        """Set columns of a run (``summary`` as a dict)."""
+        """Set columns of a run (``summary`` as a dict); :class:`StoreUnavailable` if it fails."""
         if "summary" in fields:
             fields["summary"] = json.dumps(fields["summary"])
+        unknown = set(fields) - set(_COLUMNS)
+        if unknown:
+            raise KeyError(f"no such column(s): {sorted(unknown)}")
         cols = ", ".join(f"{k} = ?" for k in fields)
-        with self._lock:
-            self._db.execute(f"UPDATE runs SET {cols} WHERE id = ?",  # noqa: S608 - fixed names
-                             (*fields.values(), run_id))
+        self._write(f"UPDATE runs SET {cols} WHERE id = ?",  # noqa: S608 - checked names
+                    (*fields.values(), run_id))
+
+    def _write(self, sql: str, params: tuple) -> sqlite3.Cursor:
+        try:
+            with self._lock:
+                cur = self._db.execute(sql, params)
+        except sqlite3.OperationalError as exc:
+            if _is_full(exc):
+                self.problem = _full_disk_words()
+                raise StoreUnavailable(self.problem) from None
+            raise
+        return cur
 
     def get(self, run_id: str) -> dict | None:
-        """One run's row (request and summary decoded), or None."""
+        """Give one run's row (request and summary decoded), or None."""
         with self._lock:
             cur = self._db.execute("SELECT * FROM runs WHERE id = ?", (run_id,))
             row = cur.fetchone()
             names = [d[0] for d in cur.description]
-        return None if row is None else self._decode(dict(zip(names, row, strict=True)))
+        return None if row is None else _decode(dict(zip(names, row, strict=True)))
 
-    def list(self, limit: int = 500) -> list[dict]:
-        """The newest runs first (without their requests)."""
+    def list(self, limit: int = 500, offset: int = 0) -> list[dict]:
+        """Give runs newest first (without their requests): ``limit`` of them after ``offset``."""
         with self._lock:
-            cur = self._db.execute("SELECT * FROM runs ORDER BY created DESC LIMIT ?", (limit,))
+            cur = self._db.execute("SELECT * FROM runs ORDER BY created DESC, id LIMIT ? "
+                                   "OFFSET ?", (limit, offset))
             names = [d[0] for d in cur.description]
             rows = cur.fetchall()
         out = []
         for row in rows:
-            item = self._decode(dict(zip(names, row, strict=True)))
+            item = _decode(dict(zip(names, row, strict=True)))
             item.pop("request")
             out.append(item)
         return out
 
-    def delete(self, run_id: str) -> bool:
-        """Remove a run and its file; False if there was none."""
+    def count(self) -> int:
+        """Count the stored runs."""
         with self._lock:
-            cur = self._db.execute("DELETE FROM runs WHERE id = ?", (run_id,))
-        self.path(run_id).unlink(missing_ok=True)
+            return int(self._db.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
+
+    def delete(self, run_id: str) -> bool:
+        """Remove a run: its files first, then its row; False if there was none.
+
+        Files first: a failure in between leaves a row without results (shown as such), never
+        results without a row that the next start would index again.
+        """
+        if self.get(run_id) is None:
+            return False
+        for suffix in (".nc", ".csv", ".png"):
+            try:
+                self.path(run_id).with_suffix(suffix).unlink(missing_ok=True)
+            except OSError as exc:
+                raise StoreUnavailable(f"the run's files could not be removed: "
+                                       f"{describe_os_error(exc)}") from None
+        cur = self._write("DELETE FROM runs WHERE id = ?", (run_id,))
         return cur.rowcount > 0
 
-    @staticmethod
-    def _decode(row: dict) -> dict:
-        row["request"] = json.loads(row["request"])
-        row["summary"] = json.loads(row["summary"])
-        row.pop("file", None)
-        return row
+    def checkpoint(self) -> None:
+        """Fold the write-ahead log into the index file (at shutdown; a failure is harmless)."""
+        try:
+            with self._lock:
+                self._db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        except sqlite3.Error:
+            pass
 
     def close(self) -> None:
         """Close the index."""
         with self._lock:
             self._db.close()
+
+
+def row_attr(row: dict) -> str:
+    """Give a run's row as the results file keeps it (:data:`META_ATTR`, JSON)."""
+    return json.dumps({k: row[k] for k in _COLUMNS if k in row})
+
+
+def read_row(path: Path) -> dict | None:
+    """Read the row a results file keeps (None if it has none or cannot be read)."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            text = f.attrs.get(META_ATTR)
+        if isinstance(text, bytes):
+            text = text.decode()
+        row = json.loads(text) if isinstance(text, str) else None
+    except (OSError, ValueError, KeyError, RuntimeError):
+        return None
+    if not isinstance(row, dict) or set(row) != set(_COLUMNS) or row["id"] != path.stem:
+        return None
+    return row
+
+
+def _encode(row: dict) -> tuple:
+    values = dict(row)
+    values["request"] = json.dumps(values["request"])
+    values["summary"] = json.dumps(values["summary"])
+    return tuple(values[k] for k in _COLUMNS)
+
+
+def _decode(row: dict) -> dict:
+    row["request"] = json.loads(row["request"])
+    row["summary"] = json.loads(row["summary"])
+    row.pop("file", None)
+    return row
+
+
+def _is_full(exc: sqlite3.Error) -> bool:
+    """Tell whether SQLite failed because the disk is full or the folder read-only."""
+    code = getattr(exc, "sqlite_errorcode", None)
+    if code is not None:
+        return code & 0xFF in (sqlite3.SQLITE_FULL, sqlite3.SQLITE_READONLY)
+    text = str(exc).lower()
+    return "full" in text or "readonly" in text
+
+
+def _full_disk_words() -> str:
+    return ("the server's disk is full (or its data folder cannot be written): stored runs "
+            "can be read, but no new run can be saved until space is freed")
