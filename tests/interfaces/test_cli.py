@@ -76,11 +76,35 @@ def test_bad_bicycle_file_exits_2(tmp_path, bicycle):
      (["simulate", "-o", "run.txt"], "allowed: a file name ending in .nc or .csv"),
      (["simulate", "--omega0", "fast"], "fast"),
      (["model", "-b", "no-such-bike"], "no such preset or file"),
-     (["demo", "--omega0", "10,x"], "comma-separated")],
+     (["demo", "--omega0", "10,x"], "comma-separated"),
+     # each gave a traceback (exit 1), an OOM kill or pydantic's raw text before
+     (["simulate", "--steer-torque", "9" * 309], "torques.steer = inf: must be a finite number"),
+     (["simulate", "--steer-torque", "t*" + "9" * 309], "309 digits is too large"),
+     (["simulate", "--lean-torque", "-" * 341 + "t"], "nested 201 levels deep"),
+     (["simulate", "--t-end", "1e6", "--output-dt", "1e-6"], "allowed: at most 2000000"),
+     (["simulate", "--rider-mass", "1e9"], "rider.mass = 1000000000.0: Input should be less "
+      "than or equal to 500 (rider mass (kg)"),
+     (["sweep", "--grid", "omega0=0:1e9:1"], "allowed: at most 1,000,000 runs in one sweep"),
+     (["sweep", "--grid", "omega0=1:2:1e-300"], "more than 1,000,000 values"),
+     (["sweep", "--grid", "omega0=0:1000:1", "--grid", "lean0=0:1:0.0001"],
+      "grid: 10,011,001 runs; allowed: at most 1,000,000"),
+     (["sweep", "--grid", "omega0=1:1e400:1"], "(finite numbers)"),
+     (["sweep", "--grid", "rider_mass=-5"], "rider.mass = -5.0: Input should be greater than 0 "
+      "(rider mass (kg)")],
 )
 def test_bad_input_exits_2_without_traceback(args, message, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     _refused(args, message)
+
+
+def test_a_raised_tolerance_is_said(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "robi", "simulate", "--rtol", "1e-300",
+                           "--t-end", "0.1", "-o", str(tmp_path / "r.nc")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr.strip() == ("warning: rtol = 1e-300 is below 100 machine epsilons; the "
+                                   "run uses rtol = 2.22e-14")  # before: raised silently
+    assert xr.open_dataset(tmp_path / "r.nc").attrs["rtol"] == pytest.approx(2.22e-14, rel=1e-3)
 
 
 def test_installed_entry_point_exits_2(tmp_path):

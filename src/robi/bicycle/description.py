@@ -271,7 +271,12 @@ class Bicycle(BaseModel):
         >>> load("thesis-2006").with_rider(mass=60.0).links[0].mass
         82.9029
         """
-        rider = rider if rider is not None else Rider(**fields)
+        if rider is None:
+            try:
+                rider = Rider(**fields)
+            except ValidationError as exc:
+                raise BicycleError(format_validation_error(exc, self.name, Rider, "rider"))\
+                    from None
         data = self.model_dump(mode="python", exclude_none=True)
         data["rider"] = rider.model_dump(mode="python", exclude_none=True)
         return Bicycle.from_dict(data, source=self.name)
@@ -320,11 +325,17 @@ def _fmt(values: np.ndarray) -> str:
     return "(" + ", ".join(f"{v:.6g}" for v in values) + ")"
 
 
-def format_validation_error(exc: ValidationError, source: str) -> str:
-    """One line per problem: ``field = value: message``."""
+def format_validation_error(exc: ValidationError, source: str,
+                            model: type[BaseModel] | None = None, prefix: str = "") -> str:
+    """Say what is wrong, one line per problem: ``field = value: message (what the field is)``.
+
+    ``model`` is the class validated (default :class:`Bicycle`) and ``prefix`` its place in a
+    bicycle description (e.g. ``"rider"``).
+    """
+    model = Bicycle if model is None else model
     lines = [f"{source}: invalid bicycle description"]
     for err in exc.errors(include_url=False):
-        loc = ".".join(str(p) for p in err["loc"])
+        loc = ".".join(str(p) for p in (*([prefix] if prefix else []), *err["loc"]))
         msg = err["msg"]
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, ") :]
@@ -334,7 +345,7 @@ def format_validation_error(exc: ValidationError, source: str) -> str:
         if err["type"] == "missing":
             lines.append(f"  {loc}: missing; this field is required")
             continue
-        about = field_description(Bicycle, err["loc"])
+        about = field_description(model, err["loc"])
         lines.append(f"  {loc} = {err.get('input')!r}: {msg}" + (f" ({about})" if about else ""))
     return "\n".join(lines)
 

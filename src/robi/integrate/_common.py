@@ -8,6 +8,7 @@ what is allowed.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -64,9 +65,18 @@ def check_start(lean0: float, steer0: float, lean_rate0: float, steer_rate0: flo
 
 
 def check_tolerances(rtol: float, atol: float) -> tuple[float, float]:
-    """(rtol, atol), rtol raised to 100 machine epsilons as SciPy does."""
+    """Check (rtol, atol); rtol below 100 machine epsilons is raised to that, as SciPy does.
+
+    A raised rtol is said in a :class:`UserWarning` (the run's ``rtol`` attribute is the one
+    used).
+    """
     rtol = finite("rtol", rtol, 0.0, 1.0, lo_open=True)
-    return max(rtol, 100 * np.finfo(float).eps), finite("atol", atol, 0.0, 1e3, lo_open=True)
+    floor = 100 * np.finfo(float).eps
+    if rtol < floor:
+        warnings.warn(f"rtol = {rtol!r} is below 100 machine epsilons; the run uses rtol = "
+                      f"{floor:.3g}", UserWarning, stacklevel=3)
+        rtol = floor
+    return rtol, finite("atol", atol, 0.0, 1e3, lo_open=True)
 
 
 def check_max_step(max_step: float) -> float:

@@ -45,6 +45,10 @@ SUMMARY = {"status": "1", "time_to_fall": "s", "sign_changes": "1", "max_abs_lea
            "final_wheel_rate": "rad/s", "nfev": "1"}
 
 
+#: the most runs one sweep may ask for (its summaries alone fill memory beyond it)
+MAX_RUNS = 1_000_000
+
+
 @jit(parallel=True)
 def _batch(Y0, t_end, times, rtol, atol, fall_angle, tableau, dynamics, prog, max_steps,
            out):  # pragma: no cover - compiled
@@ -218,6 +222,9 @@ def sweep(bicycle: Bicycle, grid: Mapping[str, Sequence[float]], t_end: float = 
     for k, v in values.items():
         if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v)):
             raise ValueError(f"grid[{k!r}]: allowed: a non-empty list of finite numbers")
+    runs = math.prod(v.size for v in values.values())
+    if runs > MAX_RUNS:
+        raise ValueError(f"grid: {runs:,} runs; allowed: at most {MAX_RUNS:,} in one sweep")
     model_keys = [k for k in names if k not in INITIAL]
     ic_keys = [k for k in names if k in INITIAL]
     ic_index = list(itertools.product(*(range(values[k].size) for k in ic_keys)))

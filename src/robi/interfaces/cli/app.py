@@ -602,6 +602,8 @@ def serve(
 
 
 def _grid(specs: list[str]) -> dict[str, list[float]]:
+    from robi.study.sweep import MAX_RUNS
+
     grid: dict[str, list[float]] = {}
     for spec in specs:
         name, sep, body = spec.partition("=")
@@ -613,13 +615,17 @@ def _grid(specs: list[str]) -> dict[str, list[float]]:
                 if not step > 0 or stop < start:
                     raise ValueError
                 n = int(math.floor((stop - start) / step + 1e-9)) + 1
+                if n > MAX_RUNS:  # before the list is made: 0:1e9:1 filled the memory
+                    _fail(ValueError(f"--grid = {spec[:100]!r}: more than {MAX_RUNS:,} values; "
+                                     f"allowed: at most {MAX_RUNS:,} runs in one sweep"))
                 values = [start + k * step for k in range(n)]
             else:
                 values = [float(x) for x in body.split(",") if x.strip()]
             if not values:
                 raise ValueError
-        except ValueError:
-            _fail(ValueError(f"--grid = {spec!r}: allowed: NAME=V1,V2,... or NAME=START:STOP:STEP"))
+        except (ValueError, OverflowError):
+            _fail(ValueError(f"--grid = {spec[:100]!r}: allowed: NAME=V1,V2,... or "
+                             "NAME=START:STOP:STEP (finite numbers)"))
         grid[name.strip()] = values
     return grid
 
@@ -752,8 +758,16 @@ def bicycle_new(
     typer.echo(f"wrote {path}")
 
 
+def _warn(message, category, filename, lineno, file=None, line=None) -> None:
+    """Show a library warning as one line (no source path)."""
+    print(f"warning: {message}", file=sys.stderr)
+
+
 def main() -> None:
     """Entry point of the ``robi`` script."""
+    import warnings
+
+    warnings.showwarning = _warn
     try:
         app()
     except KeyboardInterrupt:  # pragma: no cover

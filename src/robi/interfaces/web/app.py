@@ -49,6 +49,11 @@ LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
 
 STATIC = Path(__file__).with_name("static")
 RunId = Annotated[str, PathParam(pattern=r"^[0-9a-f]{16}$", description="run id")]
+#: OpenAPI links from a submitted run to what can be asked of it (clients and fuzzers follow)
+_RUN_LINKS = {name: {"operationId": op, "parameters": {"run_id": "$response.body#/id"}}
+              for name, op in (("status", "getRun"), ("cancel", "cancelRun"),
+                               ("delete", "deleteRun"), ("data", "getRunData"),
+                               ("scene", "getRunScene"), ("download", "downloadRun"))}
 
 
 class _BodyLimit:
@@ -281,7 +286,8 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         return bike.model_dump(mode="json", exclude_none=True)
 
     # ------------------------------------------------------------------ runs ----------------
-    @app.post("/api/runs", status_code=202, tags=["runs"])
+    @app.post("/api/runs", status_code=202, tags=["runs"], operation_id="submitRun",
+              responses={202: {"description": "queued", "links": _RUN_LINKS}})
     def submit(request: RunRequest) -> dict:
         """Queue a simulation; poll ``GET /api/runs/{id}`` for progress."""
         try:
@@ -319,7 +325,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
                 "repairs": store.repairs, "runs": store.count(),
                 "cached_bytes": jobs.cached_bytes}
 
-    @app.get("/api/runs/{run_id}", tags=["runs"])
+    @app.get("/api/runs/{run_id}", tags=["runs"], operation_id="getRun")
     async def run(run_id: RunId, wait: Annotated[float, Query(ge=0.0, le=2.0)] = 0.0) -> dict:
         """A run's status, progress (0–1), request and summary.
 
@@ -333,13 +339,13 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
             pause = min(0.025, pause * 1.5)
         return _live(_row(run_id))
 
-    @app.post("/api/runs/{run_id}/cancel", tags=["runs"])
+    @app.post("/api/runs/{run_id}/cancel", tags=["runs"], operation_id="cancelRun")
     def cancel(run_id: RunId) -> dict:
         """Stop a queued or running run."""
         row = _row(run_id)
         return {"id": run_id, "cancelling": jobs.cancel(run_id), "status": row["status"]}
 
-    @app.delete("/api/runs/{run_id}", tags=["runs"])
+    @app.delete("/api/runs/{run_id}", tags=["runs"], operation_id="deleteRun")
     def delete(run_id: RunId) -> dict:
         """Remove a finished run and its files."""
         row = _row(run_id)
@@ -353,7 +359,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
                 raise HTTPException(409, str(exc)) from None
         return {"id": run_id, "deleted": True}
 
-    @app.get("/api/runs/{run_id}/data", tags=["runs"])
+    @app.get("/api/runs/{run_id}/data", tags=["runs"], operation_id="getRunData")
     def data(run_id: RunId, max_points: Annotated[int, Query(ge=2, le=100_000)] = 5000) -> dict:
         """The run's outputs (every variable, with units), at most ``max_points`` samples."""
         run = _rundata(run_id)
@@ -373,7 +379,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         return {"id": run_id, "time": _finite_list(run["time"][idx]), "labels": labels,
                 "variables": variables, "attrs": attrs, "samples": n}
 
-    @app.get("/api/runs/{run_id}/scene", tags=["runs"])
+    @app.get("/api/runs/{run_id}/scene", tags=["runs"], operation_id="getRunScene")
     def scene(run_id: RunId, max_frames: Annotated[int, Query(ge=2, le=20_000)] = 2000) -> dict:
         """The bicycle's parts (design frame at rest) and, per frame, each link's 4×4 motion."""
         from robi.viz.scene import run_scene
@@ -387,7 +393,8 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         return {"time": t.tolist(), "parts": parts,
                 "motions": np.round(motions.reshape(len(t), motions.shape[1], 16), 7).tolist()}
 
-    @app.get("/api/runs/{run_id}/download/{fmt}", tags=["runs"])
+    @app.get("/api/runs/{run_id}/download/{fmt}", tags=["runs"],
+             operation_id="downloadRun")
     def download(run_id: RunId, fmt: Literal["nc", "csv", "png"]):
         """The run as NetCDF, CSV or a PNG figure."""
         row = _row(run_id)
