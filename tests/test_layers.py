@@ -24,7 +24,7 @@ LAYERS = (
     ("robi.models",),
     ("robi.viz",),
     ("robi.study",),
-    ("robi.interfaces",),
+    ("robi.interfaces", "robi.__main__"),
     ("robi._codegen",),
 )
 

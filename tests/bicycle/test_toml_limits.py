@@ -32,6 +32,18 @@ def test_over_deep_text_is_refused_by_line_and_limit(text, found):
     assert "allowed: at most" in str(err.value) and "line 1" in str(err.value)
 
 
+def test_a_long_dotted_key_costs_no_memory():
+    import tracemalloc
+
+    text = "a" + ".a" * 99_997 + " = 1"  # 200,000 characters: the web limit
+    tracemalloc.start()
+    with pytest.raises(BicycleError):
+        Bicycle.from_toml(text)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 2_000_000  # bytes; tomllib took the server past 1.7 GB (OOM kill)
+
+
 def test_the_limits_are_reached_but_not_passed():
     check_toml_shape("a" + ".a" * (MAX_KEY_PARTS - 1) + " = 1")
     check_toml_shape("x = " + "[" * MAX_NESTING + "]" * MAX_NESTING)

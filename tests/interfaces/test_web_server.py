@@ -15,12 +15,12 @@ import httpx
 ROBI = str(Path(sys.executable).with_name("robi"))
 
 
-def _serve(data: Path) -> tuple[subprocess.Popen, str]:
+def _serve(data: Path, *extra: str) -> tuple[subprocess.Popen, str]:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    proc = subprocess.Popen([ROBI, "serve", "--port", str(port), "--data-dir", str(data)],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    proc = subprocess.Popen([ROBI, "serve", "--port", str(port), "--data-dir", str(data),
+                             *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     url = f"http://127.0.0.1:{port}"
     end = time.monotonic() + 60
     while time.monotonic() < end:
@@ -66,6 +66,56 @@ def test_runs_survive_sigkill(tmp_path):
         data = httpx.get(f"{url}/api/runs/{done}/data").json()
         assert data["attrs"]["status"] == 1 and len(data["time"]) > 10  # it fell, as before
         assert httpx.get(f"{url}/api/runs/{done}/download/nc").status_code == 200
+    finally:
+        proc.terminate()
+        proc.wait(10)
+
+
+def test_sigkill_at_chosen_points_of_a_burst_loses_no_saved_run(tmp_path):
+    """Killed 0.05 s to 0.8 s into bursts of 30 runs (each writing its file): after every
+    restart each run shown done reads back, bit-identical to what was read before, and no
+    temporary file is left."""
+    proc, url = _serve(tmp_path)
+    bike = httpx.get(f"{url}/api/presets/thesis-2006").json()
+    seen: dict[str, bytes] = {}
+    try:
+        for delay in (0.05, 0.2, 0.4, 0.8):
+            for k in range(30):
+                httpx.post(f"{url}/api/runs", json={
+                    "bicycle": bike, "name": f"burst {delay} {k}",
+                    "solver": {"t_end": 2.0, "output_dt": 0.001}})
+            time.sleep(delay)
+            os.kill(proc.pid, signal.SIGKILL)
+            proc.wait(10)
+            proc, url = _serve(tmp_path)
+            assert not [p.name for p in (tmp_path / "runs").iterdir()
+                        if p.name.endswith(".tmp")]  # leftovers removed at start
+            rows = httpx.get(f"{url}/api/runs").json()
+            assert all(r["status"] in ("done", "interrupted") for r in rows)
+            for row in rows:
+                if row["status"] != "done":
+                    continue
+                r = httpx.get(f"{url}/api/runs/{row['id']}/download/nc")
+                assert r.status_code == 200
+                if row["id"] in seen:
+                    assert r.content == seen[row["id"]]
+                seen[row["id"]] = r.content
+                assert httpx.get(f"{url}/api/runs/{row['id']}/data?max_points=10"
+                                 ).status_code == 200
+        assert len(seen) >= 4
+    finally:
+        proc.kill()
+        proc.wait(10)
+
+
+def test_serve_answers_only_its_own_host_names(tmp_path):
+    proc, url = _serve(tmp_path, "--allow-host", "robi.lab.example")
+    try:
+        port = url.rsplit(":", 1)[1]
+        for host, code in ((f"127.0.0.1:{port}", 200), (f"localhost:{port}", 200),
+                           (f"robi.lab.example:{port}", 200), ("attacker.example", 400)):
+            r = httpx.get(f"{url}/api/limits", headers={"host": host})
+            assert r.status_code == code, (host, r.text)
     finally:
         proc.terminate()
         proc.wait(10)

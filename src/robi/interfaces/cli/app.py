@@ -580,20 +580,39 @@ def serve(
         Path("robi-data")),
     workers: Annotated[int, typer.Option(help="simulation threads (0: one per core, ≥ 2)",
                                          min=0, max=64)] = 0,
+    allow_host: Annotated[list[str] | None, typer.Option(
+        help="also answer requests for this host name (repeat; '*': any). Loopback names, "
+        "and --host itself, are always answered")] = None,
 ) -> None:
-    """The web GUI and its JSON API (OpenAPI at /docs), at http://HOST:PORT/."""
+    """The web GUI and its JSON API (OpenAPI at /docs), at http://HOST:PORT/.
+
+    Only requests whose Host header names this server are answered (a page elsewhere that
+    rebinds its name to 127.0.0.1 is refused).
+    """
     try:
         import uvicorn
 
-        from robi.interfaces.web.app import STATIC, create_app
+        from robi.interfaces.web.app import LOOPBACK_HOSTS, STATIC, create_app
     except ImportError as exc:
         _fail(ValueError(f"robi serve needs the web extra ({exc.name} is missing): "
                          "pip install 'robi[web]'"))
 
+    import sqlite3
+
+    hosts = [*LOOPBACK_HOSTS, host, *(allow_host or [])]
+    for name in hosts:
+        if len(name) > 253 or not name or any(c.isspace() for c in name):
+            _fail(ValueError(f"--allow-host = {name[:60]!r}: allowed: a host name, an address "
+                             "or '*'"))
     try:
-        app_ = create_app(data_dir, workers or None, warm_up=True)
-    except OSError as exc:
-        _fail(ValueError(f"--data-dir = {str(data_dir)!r}: {exc}"))
+        app_ = create_app(data_dir, workers or None, warm_up=True, allowed_hosts=hosts)
+    except (OSError, sqlite3.Error) as exc:
+        _fail(ValueError(f"--data-dir = {str(data_dir)!r}: cannot be used: {exc}"))
+    problem = app_.state.store.problem
+    for line in app_.state.store.repairs:
+        typer.echo(f"note: {line}", err=True)
+    if problem:
+        typer.echo(f"warning: {problem}", err=True)
     if not (STATIC / "index.html").exists():
         typer.echo("note: the front end is not built (make run builds it); serving the API only",
                    err=True)
