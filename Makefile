@@ -54,6 +54,7 @@ bench: setup chromium
 	$(BIN)/python benchmarks/bench_sweep.py
 	$(BIN)/python benchmarks/bench_control.py
 	$(BIN)/python benchmarks/bench_web.py
+	$(BIN)/python benchmarks/bench_robustness.py
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache web/node_modules src/robi/interfaces/web/static
