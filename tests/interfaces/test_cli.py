@@ -89,6 +89,9 @@ def test_bad_bicycle_file_exits_2(tmp_path, bicycle):
      (["sweep", "--grid", "omega0=0:1000:1", "--grid", "lean0=0:1:0.0001"],
       "grid: 10,011,001 runs; allowed: at most 1,000,000"),
      (["sweep", "--grid", "omega0=1:1e400:1"], "(finite numbers)"),
+     (["stability", "--omega-max", "1e308"], "allowed: a wheel rate > 0 and ≤ 10000 rad/s"),
+     (["whipple", "--v-max", "1e308"], "allowed: a speed > 0 and ≤ 1000 m/s"),
+     (["compare", "--v-max", "1e200"], "allowed: a speed > 0 and ≤ 1000 m/s"),
      (["sweep", "--grid", "rider_mass=-5"], "rider.mass = -5.0: Input should be greater than 0 "
       "(rider mass (kg)")],
 )

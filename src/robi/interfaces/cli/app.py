@@ -18,6 +18,11 @@ app = typer.Typer(
 )
 
 
+#: the fastest the eigenvalue analyses go (a bicycle's speeds, far from overflow)
+MAX_SPEED = 1000.0
+MAX_WHEEL_RATE = 10_000.0
+
+
 def _number(text: str) -> float:
     """Parse a number option; the message names the value (typer's own does not)."""
     try:
@@ -306,8 +311,9 @@ def stability(
     from robi.arm.linearise import lean_steer_eigenvalues
     from robi.viz.plots import plot_eigenvalues
 
-    if not (math.isfinite(omega_max) and omega_max > 0):
-        _fail(ValueError(f"--omega-max = {omega_max!r}: allowed: a wheel rate > 0 rad/s"))
+    if not (math.isfinite(omega_max) and 0 < omega_max <= MAX_WHEEL_RATE):
+        _fail(ValueError(f"--omega-max = {omega_max!r}: allowed: a wheel rate > 0 and ≤ "
+                         f"{MAX_WHEEL_RATE:g} rad/s"))
     try:
         cases = {"no rider": _model(bicycle)}
         if rider_mass > 0:
@@ -344,8 +350,8 @@ def compare(
     from robi.study.compare import compare as run_compare
     from robi.viz.plots import plot_comparison
 
-    if not (math.isfinite(v_max) and v_max > 0):
-        _fail(ValueError(f"--v-max = {v_max!r}: allowed: a speed > 0 m/s"))
+    if not (math.isfinite(v_max) and 0 < v_max <= MAX_SPEED):
+        _fail(ValueError(f"--v-max = {v_max!r}: allowed: a speed > 0 and ≤ {MAX_SPEED:g} m/s"))
     try:
         bike = _bicycle(bicycle, rider_mass)
         ds = run_compare(bike, np.linspace(v_max / points, v_max, points))
@@ -435,8 +441,8 @@ def whipple(
     if list_:
         typer.echo("\n".join(measured_bicycles()))
         return
-    if not (math.isfinite(v_max) and v_max > 0):
-        _fail(ValueError(f"--v-max = {v_max!r}: allowed: a speed > 0 m/s"))
+    if not (math.isfinite(v_max) and 0 < v_max <= MAX_SPEED):
+        _fail(ValueError(f"--v-max = {v_max!r}: allowed: a speed > 0 and ≤ {MAX_SPEED:g} m/s"))
     try:
         params = _benchmark_params(bicycle)
     except ValueError as exc:
