@@ -12,26 +12,40 @@ Public API::
     run = robi.simulation.simulate(whipple, t_end=10, speed=4.0, lean0=0.05)
 """
 
+from importlib import import_module
+
 from robi._version import __version__
-from robi.arm.chain import DHChain
-from robi.arm.model import RobiModel
-from robi.arm.simulate import simulate
-from robi.bicycle import Bicycle, BicycleError, bicycle_json_schema, list_presets, load, save
-from robi.inputs import (
-    Constant,
-    Expression,
-    InputError,
-    PiecewiseLinear,
-    PulseTrain,
-    Ramp,
-    Sine,
-    Step,
-    parse_input,
-)
-from robi.integrate._common import SimulationError
-from robi.integrate.result import Run, read_netcdf, to_csv, to_netcdf
-from robi.models import kinds, model_of, register_model
-from robi.protocol import BicycleModel
+
+#: where each public name lives: imported on first use, so ``import robi`` (and ``robi --help``)
+#: loads nothing it does not need (numba alone takes 0.15 s)
+_WHERE = {
+    "DHChain": "robi.arm.chain", "RobiModel": "robi.arm.model", "simulate": "robi.arm.simulate",
+    "Bicycle": "robi.bicycle", "BicycleError": "robi.bicycle",
+    "bicycle_json_schema": "robi.bicycle", "list_presets": "robi.bicycle", "load": "robi.bicycle",
+    "save": "robi.bicycle",
+    **dict.fromkeys(("Constant", "Expression", "InputError", "PiecewiseLinear", "PulseTrain",
+                     "Ramp", "Sine", "Step", "parse_input"), "robi.inputs"),
+    "SimulationError": "robi.integrate._common",
+    **dict.fromkeys(("Run", "read_netcdf", "to_csv", "to_netcdf"), "robi.integrate.result"),
+    **dict.fromkeys(("kinds", "model_of", "register_model"), "robi.models"),
+    "BicycleModel": "robi.protocol",
+}
+
+
+def __getattr__(name: str):
+    """Import a public name on first use (PEP 562)."""
+    where = _WHERE.get(name)
+    if where is None:
+        raise AttributeError(f"module 'robi' has no attribute {name!r}")
+    value = getattr(import_module(where), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    """List the public names (and the rest of the module's)."""
+    return sorted({*globals(), *__all__})
+
 
 __all__ = [
     "Bicycle",

@@ -1,8 +1,3 @@
-"""The installed package's version (``0+unknown`` from a source tree that was never installed)."""
+"""The package's version: the one place it is written (pyproject.toml reads it from here)."""
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("robi")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0+unknown"
+__version__ = "0.1.0"

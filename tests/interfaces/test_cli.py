@@ -244,3 +244,24 @@ def test_controllers_from_the_command_line(tmp_path):
     assert "reached the end" in out  # without a controller it falls within a second
     _refused(["simulate", "--controller", "magic"], "allowed: none, lqr, scheduled, pid")
     _refused(["whipple-run", "--controller", "pid", "--limits", "1,2"], "three torques > 0")
+
+
+@pytest.mark.parametrize("fork", ["1", ""])
+def test_the_figure_is_the_same_drawn_beside_or_in_the_process(tmp_path, fork):
+    """robi simulate draws its PNG in a forked helper (matplotlib imported meanwhile)."""
+    import os
+
+    env = {**os.environ, "ROBI_NO_FORK": "" if fork else "1"}
+    out = tmp_path / "run.nc"
+    proc = subprocess.run([sys.executable, "-m", "robi", "simulate", "--t-end", "1", "-o",
+                           str(out)], capture_output=True, text=True, timeout=120, env=env)
+    assert proc.returncode == 0, proc.stderr
+    png = out.with_suffix(".png")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+    assert f"wrote {out}, {png}" in proc.stdout
+    # a figure that cannot be saved is exit 2 in words, from the helper too
+    proc = subprocess.run([sys.executable, "-m", "robi", "simulate", "--t-end", "1", "-o",
+                           str(out), "--png", str(tmp_path / "no-such-dir" / "x" / "f.png")],
+                          capture_output=True, text=True, timeout=120, env=env)
+    assert proc.returncode == 2 and "could not save f.png: the folder does not exist" in \
+        proc.stderr and "Traceback" not in proc.stderr, proc.stderr

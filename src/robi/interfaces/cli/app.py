@@ -18,6 +18,21 @@ app = typer.Typer(
 )
 
 
+def _show_version(value: bool) -> None:
+    if value:
+        from robi._version import __version__
+
+        typer.echo(f"robi {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _root(version: Annotated[bool, typer.Option(
+        "--version", help="print the version and exit", callback=_show_version,
+        is_eager=True)] = False) -> None:
+    """ROBI: bicycle dynamics as a 3-link Lagrange–Euler robot arm. SI units, radians."""
+
+
 #: the fastest the eigenvalue analyses go (a bicycle's speeds, far from overflow)
 MAX_SPEED = 1000.0
 MAX_WHEEL_RATE = 10_000.0
@@ -159,10 +174,11 @@ def simulate(
     'pulse:amplitude=A,period=P,width=W[,start=T]', 'table:T0=V0;T1=V1;...' or an expression of
     t, lean, steer, wheel, lean_rate, steer_rate, wheel_rate, e.g. '-30*lean - 5*lean_rate'.
     """
-    from robi.arm.simulate import simulate
-
     if out.suffix not in (".nc", ".csv"):
         _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
+    plotter = _plotter(no_plot)  # first: it imports matplotlib while this process simulates
+    from robi.arm.simulate import simulate
+
     try:
         model = _model(bicycle, rider_mass, rider_yeadon)
         torques = {"lean": _torque_text(lean_torque), "steer": _torque_text(steer_torque),
@@ -174,11 +190,10 @@ def simulate(
                       fall_angle=fall_angle, output_dt=output_dt, engine=engine,
                       controller=ctrl)
     except ValueError as exc:
+        plotter.close()
         _fail(exc)
-    from robi.viz.plots import plot_run
-
     written = _write_run(ds, out, None if no_plot else (png or out.with_suffix(".png")),
-                         plot_run)
+                         plotter, "plot_run")
     a = ds.attrs
     fell = f", fell at t = {a['t_event']:.4f} s" if a["status"] == 1 else ""
     time = ds["time"]
@@ -186,22 +201,38 @@ def simulate(
     typer.echo("wrote " + ", ".join(str(p) for p in written))
 
 
-def _write_run(ds, out: Path, png: Path | None, plot) -> list[Path]:
-    """Write a run to ``out`` (.nc or .csv) and, unless ``png`` is None, ``plot(ds, png)``.
+def _plotter(no_plot: bool):
+    """The figure's helper (a process that imports matplotlib meanwhile), unless no figure."""
+    from robi.interfaces.cli._plotter import Plotter
 
-    Returns the paths written; a failure to write exits 2.
+    return Plotter(enabled=not no_plot)
+
+
+def _write_run(ds, out: Path, png: Path | None, plotter, plot: str, **kwargs) -> list[Path]:
+    """Write a run to ``out`` (.nc or .csv) and, unless ``png`` is None, its figure.
+
+    The figure is ``robi.viz.plots.<plot>(ds, png, **kwargs)``, drawn by ``plotter``. Returns the
+    paths written; a failure to write exits 2. A figure about to replace one already there is
+    said (``-o run.csv`` after ``-o run.nc`` rewrites ``run.png``).
     """
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
+        if png is not None and png.exists():
+            typer.echo(f"note: replacing {png}", err=True)
+        if png is not None:
+            plotter.start(plot, ds, png, **kwargs)  # drawn meanwhile in the helper
         if out.suffix == ".csv":
             ds.to_csv(out)
         else:
             ds.to_netcdf(out)
         written = [out]
         if png is not None:
-            written.append(plot(ds, png))
+            written.append(plotter.result())
     except OSError as exc:
+        plotter.close()
         _fail(ValueError(f"cannot write output: {exc}"))
+    finally:
+        plotter.close()
     return written
 
 
@@ -510,11 +541,12 @@ def whipple_run(
     Torque inputs take the forms of 'robi simulate'; expressions read lean (roll), steer,
     wheel (rear wheel angle) and their rates, e.g. '-50*lean - 5*lean_rate'.
     """
+    if out.suffix not in (".nc", ".csv"):
+        _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
+    plotter = _plotter(no_plot)
     from robi.whipple.model import WhippleModel
     from robi.whipple.simulate import simulate_whipple
 
-    if out.suffix not in (".nc", ".csv"):
-        _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
     try:
         model = WhippleModel(_benchmark_params(bicycle))
         torques = {"roll": _torque_text(roll_torque), "steer": _torque_text(steer_torque),
@@ -526,11 +558,10 @@ def whipple_run(
                               fall_angle=fall_angle, steer_limit=steer_limit,
                               output_dt=output_dt, controller=ctrl)
     except ValueError as exc:
+        plotter.close()
         _fail(exc)
-    from robi.viz.plots import plot_whipple_run
-
     written = _write_run(ds, out, None if no_plot else (png or out.with_suffix(".png")),
-                         lambda d, p: plot_whipple_run(d, p, title=f"Whipple bicycle {bicycle}"))
+                         plotter, "plot_whipple_run", title=f"Whipple bicycle {bicycle}")
     a = ds.attrs
     time = ds["time"]
     typer.echo(f"{a['message']} ({len(time)} samples to t = {float(time[-1]):.4f} s; final roll "

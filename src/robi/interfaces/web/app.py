@@ -229,7 +229,9 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         jobs.stop_all()  # runs cut short are kept as cancelled, with what they had reached
         store.checkpoint()
 
-    app = FastAPI(title="ROBI", version="0.1.0", lifespan=lifespan,
+    from robi._version import __version__
+
+    app = FastAPI(title="ROBI", version=__version__, lifespan=lifespan,
                   description="Bicycle dynamics: the thesis' ROBI model and the Whipple bicycle. "
                   "SI units and radians throughout.")
     app.state.store, app.state.jobs = store, jobs

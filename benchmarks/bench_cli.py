@@ -1,0 +1,81 @@
+"""The command line's own cost: wall time of whole ``robi`` processes, as a user starts them.
+
+Side by side, median of 7 each (after one warm-up):
+
+- ``robi --help`` and ``robi --version`` (target ≤ 0.3 s);
+- ``robi simulate --omega0 60 -o run.nc`` (a 10 s thesis run, its NetCDF and PNG) against the
+  bare script a user could write instead: import numpy and matplotlib and save a PNG of one line
+  (target ≤ 1.5× the bare script); also with the figure drawn in the process itself
+  (``ROBI_NO_FORK=1``), as before the forked helper;
+- ``robi study`` and ``robi control`` with their defaults, against one ``robi simulate``
+  (targets: study ≤ 2.5× simulate; control ≤ 8 s).
+
+Run: ``.venv/bin/python benchmarks/bench_cli.py [--quick]`` (``--quick``: 3 of each, no study
+or control).
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROBI = str(Path(sys.executable).with_name("robi"))
+BARE = """
+import numpy as np
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+fig, ax = plt.subplots()
+t = np.linspace(0, 10, 1001)
+ax.plot(t, np.sin(t))
+fig.savefig("bare.png")
+"""
+
+
+def _time(cmd: list[str], n: int, env: dict | None = None, cwd: str | None = None) -> float:
+    """Median wall time (s) of ``n`` runs after one warm-up."""
+    runs = []
+    for k in range(n + 1):
+        t = time.perf_counter()
+        proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cwd)
+        wall = time.perf_counter() - t
+        if proc.returncode != 0:
+            raise RuntimeError(f"{cmd}: {proc.stderr[-2000:]}")
+        if k:
+            runs.append(wall)
+    return statistics.median(runs)
+
+
+def main() -> None:
+    quick = "--quick" in sys.argv
+    n = 3 if quick else 7
+    folder = tempfile.mkdtemp(prefix="robi-bench-cli-")
+    env = dict(os.environ)
+    bare = _time([sys.executable, "-c", BARE], n, cwd=folder)
+    rows = [("robi --help", _time([ROBI, "--help"], n)),
+            ("robi --version", _time([ROBI, "--version"], n))]
+    sim_cmd = [ROBI, "simulate", "--omega0", "60", "-o", "run.nc"]
+    sim = _time(sim_cmd, n, cwd=folder)
+    in_process = _time(sim_cmd, n, env={**env, "ROBI_NO_FORK": "1"}, cwd=folder)
+    print(f"bare numpy + matplotlib PNG script        {bare:6.2f} s")
+    for name, wall in rows:
+        print(f"{name:<42s}{wall:6.2f} s   (target ≤ 0.30 s)")
+    print(f"{'robi simulate (NetCDF + PNG)':<42s}{sim:6.2f} s   {sim / bare:4.2f}× bare "
+          "(target ≤ 1.5×)")
+    print(f"{'  … figure drawn in the process':<42s}{in_process:6.2f} s   "
+          f"{in_process / bare:4.2f}× bare")
+    if quick:
+        return
+    study = _time([ROBI, "study", "--out", "study"], 3, cwd=folder)
+    control = _time([ROBI, "control", "--out", "control"], 1, cwd=folder)
+    print(f"{'robi study':<42s}{study:6.2f} s   {study / sim:4.2f}× simulate (target ≤ 2.5×)")
+    print(f"{'robi control':<42s}{control:6.2f} s   (target ≤ 8 s)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,126 @@
+"""A figure drawn beside the simulation: a forked helper imports matplotlib while ROBI runs.
+
+``robi simulate`` spends most of its time importing: numba and its compiled code (about 0.4 s)
+and matplotlib (about 0.45 s). They do not depend on each other, so the command forks a helper
+process first thing (before any thread exists); the helper imports :mod:`robi.viz.plots` while
+the parent simulates, then receives the finished run through a pipe, draws and saves the
+figure, and reports back. On a machine with two cores the imports overlap. Where ``fork`` is
+missing, the process already runs other threads, or ``ROBI_NO_FORK`` is set, the figure is
+drawn in the process itself, as before.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import threading
+from pathlib import Path
+
+__all__ = ["Plotter"]
+
+
+class Plotter:
+    """Draw one figure of :mod:`robi.viz.plots`, in a helper process when possible.
+
+    Parameters
+    ----------
+    enabled : bool
+        False: no figure will be asked for (no helper is started).
+    """
+
+    def __init__(self, enabled: bool = True) -> None:
+        self.pid: int | None = None
+        self._send = self._receive = -1
+        self._path: Path | None = None
+        # fork only a process with one thread (a lock another thread holds would stay held
+        # in the helper forever)
+        if (not enabled or not hasattr(os, "fork") or os.environ.get("ROBI_NO_FORK")
+                or threading.active_count() > 1):
+            return
+        job_r, job_w = os.pipe()
+        res_r, res_w = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # the helper
+            os.close(job_w)
+            os.close(res_r)
+            _helper(job_r, res_w)
+            os._exit(0)  # never returns into the command (no buffers flushed twice)
+        os.close(job_r)
+        os.close(res_w)
+        self.pid, self._send, self._receive = pid, job_w, res_r
+
+    def start(self, name: str, run, path: Path, **kwargs) -> None:
+        """Ask for ``robi.viz.plots.<name>(run, path, **kwargs)``: the helper starts drawing.
+
+        Without a helper the figure is drawn here, now. :meth:`result` gives the outcome.
+        """
+        self._path = Path(path)
+        if self.pid is None:
+            from robi.viz import plots
+
+            self._local = getattr(plots, name)(run, path, **kwargs)
+            return
+        _ = run.variables  # outputs computed on first read are computed here, once
+        run._later = None
+        with os.fdopen(self._send, "wb") as f:
+            pickle.dump((name, run, Path(path), kwargs), f, protocol=pickle.HIGHEST_PROTOCOL)
+        self._send = -1
+
+    def result(self) -> Path:
+        """Wait for the figure; the path written.
+
+        Raises
+        ------
+        OSError
+            The figure could not be saved (:class:`robi._files.SaveError`).
+        """
+        path = self._path
+        if self.pid is None:
+            return self._local
+        with os.fdopen(self._receive, "rb") as f:
+            try:
+                kind, *detail = pickle.load(f)  # noqa: S301 - our own child's answer
+            except EOFError:
+                kind, detail = "error", ["RuntimeError", "the figure's helper process stopped"]
+        self._receive = -1
+        os.waitpid(self.pid, 0)
+        self.pid = None
+        if kind == "ok":
+            return Path(detail[0])
+        if kind == "save":
+            from robi._files import SaveError
+
+            raise SaveError(Path(detail[0] or path), detail[1])
+        raise RuntimeError(f"the figure could not be drawn: {detail[0]}: {detail[1]}")
+
+    def close(self) -> None:
+        """Let the helper go without a figure (the command ended early)."""
+        for fd in (self._send, self._receive):
+            if fd >= 0:
+                os.close(fd)
+        self._send = self._receive = -1
+        if self.pid is not None:
+            try:
+                os.waitpid(self.pid, 0)
+            except ChildProcessError:
+                pass
+            self.pid = None
+
+
+def _helper(job_r: int, res_w: int) -> None:
+    """In the helper: import, wait for the run, draw, answer."""
+    try:
+        from robi.viz import plots  # the slow import, while the parent simulates
+
+        with os.fdopen(job_r, "rb") as f:
+            try:
+                name, run, path, kwargs = pickle.load(f)  # noqa: S301 - from our parent
+            except EOFError:  # the command ended without a figure
+                return
+        answer: tuple = ("ok", str(getattr(plots, name)(run, path, **kwargs)))
+    except OSError as exc:
+        answer = ("save", str(getattr(exc, "path", "") or ""), getattr(exc, "reason", str(exc)))
+    except BaseException as exc:  # noqa: BLE001 - reported to the parent, which decides
+        answer = ("error", type(exc).__name__, str(exc))
+    with os.fdopen(res_w, "wb") as f:
+        pickle.dump(answer, f)
