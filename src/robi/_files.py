@@ -37,7 +37,11 @@ class SaveError(OSError):
     def __init__(self, path: Path, reason: str, code: int | None = None) -> None:
         super().__init__(code, f"could not save {path.name}: {reason}; the previous file, if "
                                "any, is unchanged")
-        self.path, self.reason = path, reason
+        self.path, self.reason, self.code = path, reason, code
+
+    def __reduce__(self):
+        """Pickle as its arguments (it crosses process boundaries in robi._parallel)."""
+        return (SaveError, (self.path, self.reason, self.code))
 
 
 def describe_os_error(exc: OSError) -> str:

@@ -88,3 +88,14 @@ def test_linearisation_matches_the_model_terms(model):
     G = np.array([[2 * h[i, m, 2] * omega0 for m in range(2)] for i in range(2)])
     np.testing.assert_allclose(J[3:5, 0:2], -np.linalg.solve(D, K), rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(J[3:5, 3:5], -np.linalg.solve(D, G), rtol=1e-6, atol=1e-6)
+
+
+def test_the_jacobian_is_a_quadratic_in_the_wheel_rate_exactly(model):
+    """RobiModel.jacobian evaluates J0 + ω J1 + ω² J2: equal to the textbook linearisation."""
+    rng = np.random.default_rng(7)
+    s = np.tile(model.THESIS_SIGN, 2)
+    for w in rng.uniform(-300, 300, 12):
+        direct = s[:, None] * model.reference.linearisation(
+            np.zeros(3), np.array([0.0, 0.0, w]), np.zeros(3)) * s
+        np.testing.assert_allclose(model.jacobian(w), direct, rtol=0,
+                                   atol=1e-12 * np.abs(direct).max())

@@ -248,9 +248,29 @@ class RobiModel:
         From the L-E terms of the DH chain (:meth:`robi.arm.chain.DHChain.linearisation`), in the
         model's signs; units 1/s and 1/s².
         """
+        J0, J1, J2 = self._jacobian_in_omega
+        w = float(omega0)
+        return J0 + w * J1 + (w * w) * J2
+
+    @cached_property
+    def _jacobian_in_omega(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(J0, J1, J2) with J(ω0) = J0 + ω0 J1 + ω0² J2, exactly.
+
+        At upright the Jacobian is a quadratic in the wheel rate: the velocity terms of the
+        L-E equations are quadratic in q̇ and their q̇-derivatives linear. Three evaluations
+        of the textbook linearisation (at ω0 = 0, ±50 rad/s) give it at every speed at the cost
+        of one multiply-add (a sweep of 300 speeds: 1.3 s → 3 ms).
+        """
         s = np.tile(self.THESIS_SIGN, 2)
-        rates = np.array([0.0, 0.0, float(omega0)])
-        return s[:, None] * self.reference.linearisation(np.zeros(3), rates, np.zeros(3)) * s
+
+        def at(w: float) -> np.ndarray:
+            rates = np.array([0.0, 0.0, w])
+            return s[:, None] * self.reference.linearisation(np.zeros(3), rates,
+                                                             np.zeros(3)) * s
+
+        h = 50.0
+        J0, Jp, Jm = at(0.0), at(h), at(-h)
+        return J0, (Jp - Jm) / (2 * h), ((Jp + Jm) / 2 - J0) / (h * h)
 
     def linearise(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
         """Return (A, B) about upright at ``speed`` (m/s; θ̇ = speed/R) on (lean, steer, rates).

@@ -53,6 +53,15 @@ class Run:
         self._variables, self.coords, self.attrs = dict(variables), dict(coords), dict(attrs)
         self._later = later
 
+    def __getstate__(self) -> dict:
+        """Give the state to pickle: the outputs computed on first read are computed now."""
+        _ = self.variables
+        return {**self.__dict__, "_later": None}
+
+    def __setstate__(self, state: dict) -> None:
+        """Restore a pickled run."""
+        self.__dict__.update(state)
+
     @property
     def variables(self) -> dict[str, Entry]:
         """Every output: name → (dims, values, attrs)."""

@@ -15,7 +15,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import OptimizeWarning, curve_fit
 
 __all__ = ["THESIS_2006", "CoefficientFunction", "SimplifiedModel", "fit_coefficient",
            "fit_run", "simplified_form"]
@@ -106,33 +105,77 @@ THESIS_2006 = SimplifiedModel(
 )
 
 
+def _projected(t: np.ndarray, x: np.ndarray, omega: float, b: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """For fixed ω and b, the best (A, a) by linear least squares, and the residual.
+
+    The form is linear in A and a (variable projection): only ω and b are searched. The 2×2
+    normal equations are solved on columns scaled to unit length (well conditioned unless
+    the two columns are nearly parallel, where the minimum-norm solution is taken).
+    """
+    s_col, e_col = np.sin(omega * t), np.expm1(b * t)
+    ns, ne = math.sqrt(float(s_col @ s_col)) or 1.0, math.sqrt(float(e_col @ e_col)) or 1.0
+    s_col, e_col = s_col / ns, e_col / ne
+    se = float(s_col @ e_col)
+    sx, ex = float(s_col @ x), float(e_col @ x)
+    det = 1.0 - se * se
+    if det > 1e-12:
+        c = np.array([(sx - se * ex) / det / ns, (ex - se * sx) / det / ne])
+    else:
+        B = np.column_stack([s_col, e_col])
+        c = np.linalg.lstsq(B, x, rcond=None)[0] / np.array([ns, ne])
+    return c, x - c[0] * ns * s_col - c[1] * ne * e_col
+
+
 def fit_run(t: np.ndarray, x: np.ndarray, b0: float = 1.0, omega0: float = 1.0
             ) -> dict[str, float]:
     """Fit A·sin(ω t) + a·(e^{b t} − 1) to one angle's time series (t s, x rad).
 
     ``b0`` and ``omega0`` are starting guesses (1/s), e.g. the linearised model's growth rate
-    and frequency. Returns A, omega, a, b and the fit's rmse (rad).
+    and frequency. The fit is separable: for each (ω, b) the amplitudes A and a are a linear
+    least-squares solution, so only ω and b are searched (MINPACK's Levenberg–Marquardt from
+    four starts near the guesses, the best kept; ω ≥ 0.1·omega0). Returns A, omega, a, b and
+    the fit's rmse (rad).
     """
+    from scipy.optimize import least_squares
+
     t, x = np.asarray(t, float), np.asarray(x, float)
-    if t.shape != x.shape or t.size < 6:
+    if t.shape != x.shape or t.ndim != 1 or t.size < 6:
         raise ValueError("t and x: allowed: two 1-D arrays of the same length, at least 6")
-    scale = max(float(np.max(np.abs(x))), 1e-12)
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x))):
+        raise ValueError("t and x: allowed: finite numbers")
+    span = max(float(t[-1] - t[0]), 1e-12)
+    # keep e^{b t} finite over the window: |b| below ~700 / span
+    b_cap = 600.0 / span
+    # ω stays above a tenth of the guess (as ω → 0, A·sin(ω t) → A·ω·t and A runs off to
+    # infinity along a valley of equal fits) and |b| below b_cap: searched as ω = ω_min + p²,
+    # b = b_cap·tanh(q / b_cap), so MINPACK's Levenberg–Marquardt (no bounds) can search them
+    omega_min = 0.1 * abs(omega0)
+
+    def unpack(z: np.ndarray) -> tuple[float, float]:
+        return omega_min + z[0] * z[0], b_cap * math.tanh(z[1] / b_cap)
+
+    def residual(z: np.ndarray) -> np.ndarray:
+        return _projected(t, x, *unpack(z))[1]
+
     best = None
-    for a_guess in (scale / max(math.expm1(b0 * t[-1]), 1e-12), -scale / max(
-            math.expm1(b0 * t[-1]), 1e-12)):
-        try:
-            p, _ = curve_fit(simplified_form, t, x, p0=[0.1 * scale, omega0, a_guess, b0],
-                             maxfev=20000)
-        except RuntimeError:
+    for omega_start, b_start in ((omega0, b0), (omega0, 0.5 * b0), (1.1 * omega0, b0),
+                                 (0.9 * omega0, b0)):
+        w = max(abs(omega_start) - omega_min, 1e-6)
+        bs = float(np.clip(b_start, -0.99 * b_cap, 0.99 * b_cap))
+        start = np.array([math.sqrt(w), b_cap * math.atanh(bs / b_cap)])
+        with np.errstate(over="ignore", invalid="ignore"):
+            res = least_squares(residual, start, method="lm", xtol=1e-14, ftol=1e-14,
+                                gtol=1e-14, max_nfev=4000)
+        if not np.all(np.isfinite(res.fun)):
             continue
-        r = float(np.sqrt(np.mean((simplified_form(t, *p) - x) ** 2)))
+        r = float(np.sqrt(np.mean(res.fun ** 2)))
         if best is None or r < best[1]:
-            best = (p, r)
+            best = (unpack(res.x), r)
     if best is None:
         raise ValueError("fit_run: the fit did not converge")
-    (A, omega, a, b), rmse = best
-    if omega < 0:  # A sin(−ω t) = −A sin(ω t)
-        A, omega = -A, -omega
+    (omega, b), rmse = best
+    (A, a), _ = _projected(t, x, omega, b)
     return {"A": float(A), "omega": float(omega), "a": float(a), "b": float(b), "rmse": rmse}
 
 
@@ -154,6 +197,8 @@ def fit_coefficient(kind: str, v0: np.ndarray, values: np.ndarray,
             p0 = tuple(x for k in order[:3] for x in (values[k], v0[k], span / 4))
     # relative weights: coefficients span orders of magnitude across speeds
     sigma = np.abs(values) + 1e-3 * float(np.max(np.abs(values)))
+    from scipy.optimize import OptimizeWarning, curve_fit
+
     with np.errstate(over="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", OptimizeWarning)
         p, _ = curve_fit(lambda v, *q: _evaluate(kind, np.asarray(q), v), v0, values, p0=p0,

@@ -35,6 +35,7 @@ import numpy as np
 import xarray as xr
 
 from robi._files import write_atomic
+from robi._parallel import fork_map
 from robi.arm.linearise import growth_rate_and_frequency, lean_steer_eigenvalues
 from robi.arm.model import RobiModel
 from robi.arm.simulate import simulate
@@ -128,18 +129,21 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None
     osc = np.zeros((2, omegas.size), bool)
     runs: dict[str, list[xr.Dataset]] = {"off": [], "on": []}
     onset = {}
-    for r, (case, bike) in enumerate(cases.items()):
-        model = RobiModel(bike)
-        wanted = set(opt.omegas if case == "off" else opt.omegas_rider)
-        for k, w in enumerate(omegas):
-            if w not in wanted:
-                continue
-            row, ds = _one(model, float(w), opt)
-            for n in names:
-                table[n][r, k] = row[n]
-            osc[r, k] = row["oscillatory"]
-            runs[case].append(ds)
-        mask = np.array([w in wanted for w in omegas])
+    models = {case: RobiModel(bike) for case, bike in cases.items()}
+    wanted = {"off": set(opt.omegas), "on": set(opt.omegas_rider)}
+    tasks = [(r, case, k, float(w)) for r, case in enumerate(cases) for k, w in enumerate(omegas)
+             if w in wanted[case]]
+    # each run and its fits on its own; shared between processes (fits hold the GIL)
+    # the first here (it loads the compiled code once, before the helpers are forked)
+    first = _one(models[tasks[0][1]], tasks[0][3], opt)
+    done = [first, *fork_map(lambda task: _one(models[task[1]], task[3], opt), tasks[1:])]
+    for (r, case, k, _), (row, ds) in zip(tasks, done, strict=True):
+        for n in names:
+            table[n][r, k] = row[n]
+        osc[r, k] = row["oscillatory"]
+        runs[case].append(ds)
+    for r, case in enumerate(cases):
+        mask = np.array([w in wanted[case] for w in omegas])
         onset[case] = _onset(omegas[mask], osc[r, mask])
     units = {"time_to_fall": "s", "sign_changes": "1", "growth_rate": "1/s",
              "frequency": "rad/s"}
@@ -210,76 +214,81 @@ def _png(fig) -> str:
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> dict[str, str]:
+def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
+    """Give the report's figures: functions that each draw one, (title, base64 PNG)."""
     from matplotlib.figure import Figure
 
-    figs = {}
-    fig = Figure(figsize=(11, 4.5))
-    axes = fig.subplots(1, 2, sharey=True)
-    for ax, case in zip(axes, ("off", "on"), strict=True):
-        for ds in runs[case]:
-            ax.plot(ds.time, ds.lean, lw=1, label=f"{ds.attrs['omega0']:g}")
-        ax.set_title(f"rider {case}")
-        ax.set_xlabel("time t / s")
-        ax.grid(True, alpha=0.3)
-    axes[0].set_ylabel("lean χ / rad")
-    axes[1].legend(title="ω0 / (rad/s)", fontsize=7, ncol=2)
-    figs["lean against time"] = _png(fig)
-
-    fig = Figure(figsize=(11, 4.5))
-    a1, a2 = fig.subplots(1, 2)
-    for case, marker in (("off", "o-"), ("on", "s-")):
-        sel = res.sel(rider=case)
-        a1.plot(res.omega0, sel.time_to_fall, marker, label=f"rider {case}")
-        a2.plot(res.omega0, sel.sign_changes, marker, label=f"rider {case}")
-    a1.set_ylabel("time to fall / s")
-    a2.set_ylabel("lean-rate sign changes before the fall")
-    for a in (a1, a2):
-        a.set_xlabel("ω0 / (rad/s)")
-        a.grid(True, alpha=0.3)
-        a.legend()
-    figs["time to fall and oscillation"] = _png(fig)
-
-    fig = Figure(figsize=(11, 4.5))
-    a1, a2 = fig.subplots(1, 2)
     v = res.speed.values
-    for case, marker in (("off", "o"), ("on", "s")):
-        sel = res.sel(rider=case)
-        a1.plot(v, sel.growth_rate, marker, label=f"linearised, rider {case}")
-        a2.plot(v, sel.frequency, marker, label=f"linearised, rider {case}")
-        a1.plot(v, sel.fit_b, marker, mfc="none", label=f"fitted to the run, rider {case}")
-        a2.plot(v, sel.fit_omega, marker, mfc="none", label=f"fitted to the run, rider {case}")
-    vv = np.linspace(v.min(), v.max(), 200)
-    a1.plot(vv, THESIS_2006.lean["b"](vv), "k--", label="thesis fit (lean)")
-    a2.plot(vv, THESIS_2006.lean["omega"](vv), "k--", label="thesis fit (lean)")
-    a1.set_ylabel("growth rate b / (1/s)")
-    a2.set_ylabel("frequency ω / (rad/s)")
-    for a in (a1, a2):
-        a.set_xlabel("initial speed v0 = R·ω0 / (m/s)")
-        a.grid(True, alpha=0.3)
-        a.legend(fontsize=7)
-    figs["growth rate and frequency"] = _png(fig)
 
-    fig = Figure(figsize=(12, 4.8))
-    axes = fig.subplots(1, 2, sharey=True)
-    for ax, (angle, prefix) in zip(axes, (("lean", ""), ("steer", "steer_")), strict=True):
+    def _figure_0() -> tuple[str, str]:
+        fig = Figure(figsize=(11, 4.5))
+        axes = fig.subplots(1, 2, sharey=True)
+        for ax, case in zip(axes, ("off", "on"), strict=True):
+            for ds in runs[case]:
+                ax.plot(ds.time, ds.lean, lw=1, label=f"{ds.attrs['omega0']:g}")
+            ax.set_title(f"rider {case}")
+            ax.set_xlabel("time t / s")
+            ax.grid(True, alpha=0.3)
+        axes[0].set_ylabel("lean χ / rad")
+        axes[1].legend(title="ω0 / (rad/s)", fontsize=7, ncol=2)
+        return "lean against time", _png(fig)
+
+    def _figure_1() -> tuple[str, str]:
+        fig = Figure(figsize=(11, 4.5))
+        a1, a2 = fig.subplots(1, 2)
+        for case, marker in (("off", "o-"), ("on", "s-")):
+            sel = res.sel(rider=case)
+            a1.plot(res.omega0, sel.time_to_fall, marker, label=f"rider {case}")
+            a2.plot(res.omega0, sel.sign_changes, marker, label=f"rider {case}")
+        a1.set_ylabel("time to fall / s")
+        a2.set_ylabel("lean-rate sign changes before the fall")
+        for a in (a1, a2):
+            a.set_xlabel("ω0 / (rad/s)")
+            a.grid(True, alpha=0.3)
+            a.legend()
+        return "time to fall and oscillation", _png(fig)
+
+    def _figure_2() -> tuple[str, str]:
+        fig = Figure(figsize=(11, 4.5))
+        a1, a2 = fig.subplots(1, 2)
         for case, marker in (("off", "o"), ("on", "s")):
             sel = res.sel(rider=case)
-            ax.semilogy(v, sel[f"{prefix}fit_rmse"], marker + "-",
-                        label=f"per-run fit, rider {case}")
-            ax.semilogy(v, sel[f"{prefix}rmse_fitted_model"], marker + "--", mfc="none",
-                        label=f"fitted coefficient model, rider {case}")
-            ax.semilogy(v, sel[f"{prefix}rmse_thesis_model"], marker + ":", mfc="none",
-                        label=f"thesis' published model, rider {case}")
-        ax.set_title(angle)
-        ax.set_xlabel("initial speed v0 / (m/s)")
-        ax.grid(True, alpha=0.3)
-    axes[0].set_ylabel("RMSE of the simplified model / rad")
-    axes[1].legend(fontsize=7)
-    figs["RMSE of the simplified lean and steer models against v0 (cf. thesis Figures 16-17)"] = (
-        _png(fig))
-    return figs
+            a1.plot(v, sel.growth_rate, marker, label=f"linearised, rider {case}")
+            a2.plot(v, sel.frequency, marker, label=f"linearised, rider {case}")
+            a1.plot(v, sel.fit_b, marker, mfc="none", label=f"fitted to the run, rider {case}")
+            a2.plot(v, sel.fit_omega, marker, mfc="none", label=f"fitted to the run, rider {case}")
+        vv = np.linspace(v.min(), v.max(), 200)
+        a1.plot(vv, THESIS_2006.lean["b"](vv), "k--", label="thesis fit (lean)")
+        a2.plot(vv, THESIS_2006.lean["omega"](vv), "k--", label="thesis fit (lean)")
+        a1.set_ylabel("growth rate b / (1/s)")
+        a2.set_ylabel("frequency ω / (rad/s)")
+        for a in (a1, a2):
+            a.set_xlabel("initial speed v0 = R·ω0 / (m/s)")
+            a.grid(True, alpha=0.3)
+            a.legend(fontsize=7)
+        return "growth rate and frequency", _png(fig)
 
+    def _figure_3() -> tuple[str, str]:
+        fig = Figure(figsize=(12, 4.8))
+        axes = fig.subplots(1, 2, sharey=True)
+        for ax, (angle, prefix) in zip(axes, (("lean", ""), ("steer", "steer_")), strict=True):
+            for case, marker in (("off", "o"), ("on", "s")):
+                sel = res.sel(rider=case)
+                ax.semilogy(v, sel[f"{prefix}fit_rmse"], marker + "-",
+                            label=f"per-run fit, rider {case}")
+                ax.semilogy(v, sel[f"{prefix}rmse_fitted_model"], marker + "--", mfc="none",
+                            label=f"fitted coefficient model, rider {case}")
+                ax.semilogy(v, sel[f"{prefix}rmse_thesis_model"], marker + ":", mfc="none",
+                            label=f"thesis' published model, rider {case}")
+            ax.set_title(angle)
+            ax.set_xlabel("initial speed v0 / (m/s)")
+            ax.grid(True, alpha=0.3)
+        axes[0].set_ylabel("RMSE of the simplified model / rad")
+        axes[1].legend(fontsize=7)
+        return ("RMSE of the simplified lean and steer models against v0 (cf. thesis Figures "
+                "16-17)", _png(fig))
+
+    return [_figure_0, _figure_1, _figure_2, _figure_3]
 
 def _table(res: xr.Dataset, case: str) -> str:
     sel = res.sel(rider=case)
@@ -327,8 +336,15 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    save_dataset(res, folder / "study.nc")
-    figs = _figures(res, runs)
+    # the figures, the comparison with the Whipple model and the data file, side by side
+    # (robi._parallel.fork_map: each holds the GIL)
+    jobs = [*_figures(res, runs), lambda: save_dataset(res, folder / "study.nc")]
+    if bicycle is not None:
+        v_top = float(np.nanmax(res.speed.values))
+        jobs.append(lambda: _comparison_section(bicycle, v_top, folder))
+    done = fork_map(lambda job: job(), jobs)
+    figs = dict(done[:len(jobs) - (2 if bicycle is not None else 1)])
+    comparison = done[-1] if bicycle is not None else []
     a = res.attrs
     # the definitions: the docstring after its summary and the paragraph that sums it up
     doc = html.escape(" ".join((__doc__ or "").split("\n\n", 2)[2].split()))
@@ -357,7 +373,7 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
         parts.append(f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' "
                      f"src='data:image/png;base64,{data}'>")
     if bicycle is not None:
-        parts += _comparison_section(bicycle, float(np.nanmax(res.speed.values)), folder)
+        parts += comparison
     parts += ["<h2>Parameters used</h2>",
               f"<p>method {a['method']}, rtol = atol = {a['tolerance']:g}, fall angle "
               f"{a['fall_angle_rad']:.4f} rad, t_end {a['t_end_s']:g} s, initial lean "

@@ -60,8 +60,6 @@ class Plotter:
 
             self._local = getattr(plots, name)(run, path, **kwargs)
             return
-        _ = run.variables  # outputs computed on first read are computed here, once
-        run._later = None
         with os.fdopen(self._send, "wb") as f:
             pickle.dump((name, run, Path(path), kwargs), f, protocol=pickle.HIGHEST_PROTOCOL)
         self._send = -1

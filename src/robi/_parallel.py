@@ -1,0 +1,90 @@
+"""Work spread over forked processes: the map the studies use for their fits and figures.
+
+Fits (MINPACK calling back into Python) and matplotlib's drawing hold the GIL, so threads do
+not overlap them. :func:`fork_map` forks helpers that inherit the data as it is (nothing to
+pickle on the way in), each does a share of the items and sends its results back through a
+pipe. It runs serially where ``fork`` is missing, in a process that already runs other threads
+(a lock held by one of them would stay held in the helper), with one core, or when
+``ROBI_NO_FORK`` is set. Results are the same either way, in the order of the items.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import threading
+from collections.abc import Callable, Sequence
+from typing import TypeVar
+
+__all__ = ["fork_map", "forking_allowed"]
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def forking_allowed() -> bool:
+    """Tell whether :func:`fork_map` would fork here."""
+    return (hasattr(os, "fork") and not os.environ.get("ROBI_NO_FORK")
+            and threading.active_count() == 1 and (os.cpu_count() or 1) > 1)
+
+
+def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = None) -> list[R]:
+    """Return ``[fn(x) for x in items]``, shared between this process and forked helpers.
+
+    Parameters
+    ----------
+    fn : callable
+        Applied to each item; its results must pickle. An exception in a helper is raised
+        here (as it would have been serially).
+    items : sequence
+        The items.
+    workers : int, optional
+        Processes in all, this one included (default: the cores, at most the items).
+    """
+    items = list(items)
+    n = min(len(items), workers or (os.cpu_count() or 1))
+    if n <= 1 or not forking_allowed():
+        return [fn(x) for x in items]
+    shares = [list(range(k, len(items), n)) for k in range(n)]
+    children = []
+    for share in shares[1:]:
+        r, w = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # a helper: its share, then out without running the parent's cleanup
+            os.close(r)
+            try:
+                out: tuple = ("ok", [fn(items[i]) for i in share])
+            except BaseException as exc:  # noqa: BLE001 - re-raised in the parent
+                out = ("error", exc)
+            try:
+                data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
+            except Exception as exc:  # noqa: BLE001 - an unpicklable result or exception
+                data = pickle.dumps(("error", RuntimeError(f"{type(exc).__name__}: {exc}")))
+            with os.fdopen(w, "wb") as f:
+                f.write(data)
+            os._exit(0)
+        os.close(w)
+        children.append((pid, r, share))
+    results: list = [None] * len(items)
+    error: BaseException | None = None
+    try:
+        for i in shares[0]:
+            results[i] = fn(items[i])
+    except BaseException as exc:  # noqa: BLE001 - after the helpers are collected
+        error = exc
+    for pid, r, share in children:
+        with os.fdopen(r, "rb") as f:
+            data = f.read()
+        os.waitpid(pid, 0)
+        try:
+            kind, value = pickle.loads(data)  # noqa: S301 - our own helper's answer
+        except Exception:  # noqa: BLE001 - a helper that died before answering
+            kind, value = "error", RuntimeError("a helper process stopped without answering")
+        if kind == "error":
+            error = error or value
+        else:
+            for i, v in zip(share, value, strict=True):
+                results[i] = v
+    if error is not None:
+        raise error
+    return results
