@@ -15,15 +15,25 @@ def _pid_and_square(x: int) -> tuple[int, int]:
     return os.getpid(), x * x
 
 
-def test_results_are_those_of_a_loop_in_order(monkeypatch):
-    items = list(range(23))
-    if not forking_allowed():
-        pytest.skip("fork is not allowed here (threads running, one core or no fork)")
-    out = fork_map(_pid_and_square, items)
-    assert [v for _, v in out] == [x * x for x in items]
-    assert len({pid for pid, _ in out}) == min(len(items), os.cpu_count())  # it did fork
-    monkeypatch.setenv("ROBI_NO_FORK", "1")
-    assert {pid for pid, _ in fork_map(_pid_and_square, items)} == {os.getpid()}
+def test_results_are_those_of_a_loop_in_order():
+    """In a fresh process (this one may run threads, where fork_map stays serial)."""
+    import json
+    import subprocess
+    import sys
+
+    code = ("import json, os\nfrom robi._parallel import fork_map\n"
+            "def f(x):\n    return os.getpid(), x * x\n"
+            "out = fork_map(f, list(range(23)))\n"
+            "print(json.dumps([[p for p, _ in out], [v for _, v in out], os.getpid()]))")
+    for no_fork in ("", "1"):
+        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              env={**os.environ, "ROBI_NO_FORK": no_fork}, timeout=120)
+        pids, values, parent = json.loads(proc.stdout)
+        assert values == [x * x for x in range(23)]
+        if no_fork or (os.cpu_count() or 1) == 1:
+            assert set(pids) == {parent}
+        else:  # it forked: one helper per further core, the parent doing a share too
+            assert parent in pids and len(set(pids)) == min(23, os.cpu_count())
 
 
 def test_an_error_in_a_helper_is_raised_here():

@@ -27,8 +27,8 @@ from robi._jit import jit
 from robi.inputs import STACK_SIZE, eval_program
 from robi.integrate import _tableaux
 
-__all__ = ["COMPILED_METHODS", "TABLEAUX", "Tableau", "integrate", "register_dynamics",
-           "rhs_into", "run", "torques_batch", "workspace"]
+__all__ = ["COMPILED_METHODS", "TABLEAUX", "Tableau", "buffers", "integrate", "integrate_into",
+           "register_dynamics", "rhs_into", "run", "torques_batch", "workspace"]
 
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 #: a fall event on state 0 (the lean, for models whose state starts with it)
@@ -207,7 +207,24 @@ def _dense(kind, x, h, y_old, K, P, F, out):
 
 
 @jit
-def integrate(  # noqa: C901
+def buffers(N, n_eval, tableau, dynamics, prog):
+    """Allocate what :func:`integrate_into` works in: for a state of N, n_eval output times.
+
+    A caller that integrates many short pieces (the sampled control loop) allocates them
+    once.
+    """
+    ops, args, starts, pool = prog
+    K_rows = tableau.n_stages + 1
+    if tableau.kind == 1:
+        K_rows = tableau.A.shape[0]
+    return (_workspace(dynamics), np.zeros(starts.shape[0] - 1), np.zeros(STACK_SIZE),
+            np.zeros((K_rows, N)), np.zeros((7 if tableau.kind == 1 else 1, N)), np.zeros(N),
+            np.zeros(N), np.zeros(N), np.zeros(N), np.zeros(N), np.zeros(N), np.zeros(N),
+            np.zeros(n_eval + 1), np.zeros((n_eval + 1, N)))
+
+
+@jit
+def integrate(
     y0, t0, t_end, t_eval, rtol, atol, max_step, first_step, event_limit, event_index, tableau,
     dynamics, prog, max_steps,
 ):
@@ -218,28 +235,31 @@ def integrate(  # noqa: C901
     status: 0 reached t_end, 1 + e terminal event e (|y[event_index[e]]| reached
     event_limit[e]), −1 step size too small or too many steps or non-finite state.
     """
+    bufs = buffers(y0.shape[0], t_eval.shape[0], tableau, dynamics, prog)
+    return integrate_into(y0, t0, t_end, t_eval, rtol, atol, max_step, first_step, event_limit,
+                          event_index, tableau, dynamics, prog, max_steps, bufs)
+
+
+@jit
+def integrate_into(  # noqa: C901
+    y0, t0, t_end, t_eval, rtol, atol, max_step, first_step, event_limit, event_index, tableau,
+    dynamics, prog, max_steps, bufs,
+):
+    """Do :func:`integrate` in the arrays of :func:`buffers` (t_out and Y_out are two of them).
+
+    ``t_eval`` may have fewer times than the buffers were made for.
+    """
     N = y0.shape[0]
     tab_kind, n_stages, error_order = tableau.kind, tableau.n_stages, tableau.error_order
     A, B, C, E, E3, P = tableau.A, tableau.B, tableau.C, tableau.E, tableau.E3, tableau.P
     ops, args, starts, pool = prog
-    work = _workspace(dynamics)
-    tau = np.zeros(starts.shape[0] - 1)
-    stack = np.zeros(STACK_SIZE)
+    work, tau, stack, K, F, y, y_new, f, ytmp, err, err3, scale, t_out, Y_out = bufs
     n_ext = K_rows = n_stages + 1
     if tab_kind == 1:
         K_rows = A.shape[0]
-    K = np.zeros((K_rows, N))
-    F = np.zeros((7 if tab_kind == 1 else 1, N))
-    y = y0.copy()
-    y_new = np.zeros(N)
-    f = np.zeros(N)
-    ytmp = np.zeros(N)
-    err = np.zeros(N)
-    err3 = np.zeros(N)
-    scale = np.zeros(N)
+    for i in range(N):
+        y[i] = y0[i]
     n_eval = t_eval.shape[0]
-    t_out = np.zeros(n_eval + 1)
-    Y_out = np.zeros((n_eval + 1, N))
     n_out = 0
     k_eval = 0
     nfev = 0
@@ -364,8 +384,17 @@ def integrate(  # noqa: C901
             break
         naccept += 1
         t_old = t
-        # continuous extension for this step
+        # DOP853's continuous extension costs three more stages: made only when this step
+        # needs it (an event inside it, or an output time before its end)
+        need_dense = False
         if tab_kind == 1:
+            for e in range(event_index.shape[0]):
+                k = event_index[e]
+                if abs(y[k]) - event_limit[e] < 0.0 and abs(y_new[k]) - event_limit[e] >= 0.0:
+                    need_dense = True
+            if k_eval < n_eval and t_eval[k_eval] < t_new:
+                need_dense = True
+        if need_dense:
             for s in range(n_stages + 1, K_rows):
                 _stage_state(A, s, K, s, y, h, ytmp)
                 rhs_into(t_old + C[s] * h, ytmp, K, s, dynamics, ops, args, starts, pool, work,

@@ -47,6 +47,9 @@ def closed_loop(y0, t_end, rtol, atol, event_limit, event_index, tableau, dyn_a,
     u_prev = u0.copy()
     K = np.zeros((3, 5))
     t_eval = np.zeros(1)
+    # the integrator's arrays, made once for the thousands of one-period pieces
+    bufs_a = rk.buffers(N, 1, tableau, dyn_a, prog)
+    bufs_b = rk.buffers(N, 1, tableau, dyn_b, prog)
     y = y0.copy()
     integral = 0.0
     v_integral = 0.0
@@ -124,10 +127,11 @@ def closed_loop(y0, t_end, rtol, atol, event_limit, event_index, tableau, dyn_a,
                 v_integral += (v_ref - v) * period
         t1 = min(t_end, t0 + period)
         t_eval[0] = t1
-        dyn = dyn_a if t0 < t_switch else dyn_b
-        st, t_out, Y_out, n_out, t_ev, nfev, nacc, nrej = rk.integrate(
+        before = t0 < t_switch
+        dyn = dyn_a if before else dyn_b
+        st, t_out, Y_out, n_out, t_ev, nfev, nacc, nrej = rk.integrate_into(
             y, t0, t1, t_eval, rtol, atol, np.inf, period, event_limit, event_index, tableau,
-            dyn, prog, max_steps - steps)
+            dyn, prog, max_steps - steps, bufs_a if before else bufs_b)
         steps += nacc + nrej
         if n_out > 0:
             for i in range(N):
