@@ -28,7 +28,8 @@ def forking_allowed() -> bool:
             and threading.active_count() == 1 and (os.cpu_count() or 1) > 1)
 
 
-def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = None) -> list[R]:
+def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = None,
+             progress: Callable[[int], object] | None = None) -> list[R]:
     """Return ``[fn(x) for x in items]``, shared between this process and forked helpers.
 
     Parameters
@@ -40,20 +41,34 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
         The items.
     workers : int, optional
         Processes in all, this one included (default: the cores, at most the items).
+    progress : callable, optional
+        Called here with the number of items just finished (by any process), e.g. a tqdm
+        bar's ``update``.
     """
     items = list(items)
     n = min(len(items), workers or (os.cpu_count() or 1))
+    tick = progress or (lambda k: None)
     if n <= 1 or not forking_allowed():
-        return [fn(x) for x in items]
+        out = []
+        for x in items:
+            out.append(fn(x))
+            tick(1)
+        return out
     shares = [list(range(k, len(items), n)) for k in range(n)]
     children = []
     for share in shares[1:]:
         r, w = os.pipe()
+        tr, tw = os.pipe()  # a byte per item finished
         pid = os.fork()
         if pid == 0:  # a helper: its share, then out without running the parent's cleanup
             os.close(r)
+            os.close(tr)
             try:
-                out: tuple = ("ok", [fn(items[i]) for i in share])
+                values = []
+                for i in share:
+                    values.append(fn(items[i]))
+                    os.write(tw, b".")
+                out: tuple = ("ok", values)
             except BaseException as exc:  # noqa: BLE001 - re-raised in the parent
                 out = ("error", exc)
             try:
@@ -64,18 +79,34 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
                 f.write(data)
             os._exit(0)
         os.close(w)
-        children.append((pid, r, share))
+        os.close(tw)
+        os.set_blocking(tr, False)
+        children.append((pid, r, share, tr))
+
+    def helpers_ticked() -> None:
+        for *_, tr in children:
+            try:
+                done = len(os.read(tr, 4096))
+            except (BlockingIOError, OSError):
+                done = 0
+            if done:
+                tick(done)
+
     results: list = [None] * len(items)
     error: BaseException | None = None
     try:
         for i in shares[0]:
             results[i] = fn(items[i])
+            tick(1)
+            helpers_ticked()
     except BaseException as exc:  # noqa: BLE001 - after the helpers are collected
         error = exc
-    for pid, r, share in children:
+    for pid, r, share, tr in children:
         with os.fdopen(r, "rb") as f:
             data = f.read()
         os.waitpid(pid, 0)
+        helpers_ticked()
+        os.close(tr)
         try:
             kind, value = pickle.loads(data)  # noqa: S301 - our own helper's answer
         except Exception:  # noqa: BLE001 - a helper that died before answering

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import sys
@@ -265,3 +266,45 @@ def test_the_figure_is_the_same_drawn_beside_or_in_the_process(tmp_path, fork):
                           capture_output=True, text=True, timeout=120, env=env)
     assert proc.returncode == 2 and "could not save f.png: the folder does not exist" in \
         proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+
+
+def _on_a_terminal(args: list[str], cwd) -> tuple[int, str]:
+    """Run the robi command on a pseudo-terminal of 100 columns: (exit code, what it showed)."""
+    import fcntl
+    import os
+    import pty
+    import struct
+    import termios
+
+    main, sub = pty.openpty()
+    fcntl.ioctl(sub, termios.TIOCSWINSZ, struct.pack("HHHH", 30, 100, 0, 0))
+    proc = subprocess.Popen([sys.executable, "-m", "robi", *args], stdin=sub, stdout=sub,
+                            stderr=sub, cwd=cwd, close_fds=True)
+    os.close(sub)
+    shown = b""
+    while True:
+        try:
+            chunk = os.read(main, 65536)
+        except OSError:
+            break
+        if not chunk:
+            break
+        shown += chunk
+    os.close(main)
+    return proc.wait(120), shown.decode(errors="replace")
+
+
+@pytest.mark.parametrize("args, bar", [
+    (["study", "--omegas", "20,40,60", "--omegas-rider", "40", "--t-end", "3"], "study:"),
+    (["control", "--speeds", "3", "--models", "robi", "--controllers", "lqr,pid"], "control:"),
+    (["sweep", "--grid", "omega0=20:60:20", "--t-end", "2"], "sweep:"),
+])
+def test_long_commands_show_progress_on_a_terminal_and_are_quiet_when_piped(tmp_path, args,
+                                                                           bar):
+    code, shown = _on_a_terminal(args, tmp_path)
+    assert code == 0, shown
+    assert bar in shown and re.search(r"%\|.*\| \d+/\d+ \[", shown)  # a tqdm bar
+    proc = subprocess.run([sys.executable, "-m", "robi", *args], capture_output=True,
+                          text=True, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert bar not in proc.stderr and "%|" not in proc.stderr  # nothing when piped

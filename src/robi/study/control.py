@@ -26,6 +26,7 @@ import html
 import io
 import math
 import os
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -168,8 +169,12 @@ def _effort(plant, ctrl, v, opt: ControlOptions) -> tuple[np.ndarray, float]:
 
 
 def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
-                      workers: int | None = None) -> xr.Dataset:
-    """Every quantity of the module docstring on a grid (model, rider, controller, speed)."""
+                      workers: int | None = None,
+                      progress: Callable[[int], object] | None = None) -> xr.Dataset:
+    """Compute every quantity of the module docstring on a grid (model, rider, controller, speed).
+
+    ``progress`` is called with the number of (model, rider, controller) cases just finished.
+    """
     opt = options or ControlOptions()
     riders = {"off": bicycle.without_rider(), "on": bicycle.without_rider().with_rider(
         mass=opt.rider_mass)}
@@ -208,10 +213,14 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
     # the slowest chains first, so the processes finish together (Whipple runs cost ~4× ROBI's)
     tasks.sort(key=lambda task: task[1].kind != "whipple")
     if forking_allowed():  # processes: the runs' Python parts then overlap as well
-        done = fork_map(work, tasks, workers)
+        done = fork_map(work, tasks, workers, progress=progress)
     else:
         with ThreadPoolExecutor(workers or max(1, os.cpu_count() or 1)) as pool:
-            done = list(pool.map(work, tasks))  # the compiled loop releases the GIL
+            done = []
+            for row in pool.map(work, tasks):  # the compiled loop releases the GIL
+                done.append(row)
+                if progress is not None:
+                    progress(1)
     for idx, rows in done:
         for s, (r, p, e) in enumerate(rows):
             roa[(*idx, s)], peak[(*idx, s)], energy[(*idx, s)] = r, p, e

@@ -271,7 +271,8 @@ def sweep(bicycle: Bicycle, grid: Mapping[str, Sequence[float]], t_end: float = 
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(tasks), initial=len(done), unit="chunk", desc="sweep")
+        bar = tqdm(total=len(tasks), initial=len(done), unit="chunk", desc="sweep",
+                   disable=None)  # None: quiet unless the output is a terminal
 
     def finish(i: int, summary: np.ndarray) -> None:
         done[i] = summary

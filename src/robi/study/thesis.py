@@ -28,6 +28,7 @@ import base64
 import html
 import io
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -111,12 +112,13 @@ def _onset(omegas: np.ndarray, oscillatory: np.ndarray) -> float:
     return math.nan
 
 
-def run_study(bicycle: Bicycle, options: StudyOptions | None = None
+def run_study(bicycle: Bicycle, options: StudyOptions | None = None,
+              progress: Callable[[int], object] | None = None
               ) -> tuple[xr.Dataset, dict[str, list[xr.Dataset]]]:
     """Run the sweeps without and with the rider.
 
     Returns the per-speed results as a Dataset over (``rider``, ``omega0``) and every run's time
-    series.
+    series. ``progress`` is called with the number of runs just finished (a tqdm ``update``).
     """
     opt = options or StudyOptions()
     cases = {"off": bicycle.without_rider(),
@@ -136,7 +138,10 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None
     # each run and its fits on its own; shared between processes (fits hold the GIL)
     # the first here (it loads the compiled code once, before the helpers are forked)
     first = _one(models[tasks[0][1]], tasks[0][3], opt)
-    done = [first, *fork_map(lambda task: _one(models[task[1]], task[3], opt), tasks[1:])]
+    if progress is not None:
+        progress(1)
+    done = [first, *fork_map(lambda task: _one(models[task[1]], task[3], opt), tasks[1:],
+                             progress=progress)]
     for (r, case, k, _), (row, ds) in zip(tasks, done, strict=True):
         for n in names:
             table[n][r, k] = row[n]

@@ -201,6 +201,13 @@ def simulate(
     typer.echo("wrote " + ", ".join(str(p) for p in written))
 
 
+def _bar(total: int, desc: str, unit: str):
+    """A tqdm progress bar on a terminal (stderr); quiet when the output is piped."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit=unit, disable=None, leave=False)
+
+
 def _plotter(no_plot: bool):
     """The figure's helper (a process that imports matplotlib meanwhile), unless no figure."""
     from robi.interfaces.cli._plotter import Plotter
@@ -439,9 +446,10 @@ def study(
                                                              ("--omegas-rider", omegas_rider))}
     try:
         bike = _bicycle(bicycle)
-        res, runs = run_study(bike, StudyOptions(
-            rider=Rider(mass=rider_mass), t_end=t_end, omegas=speeds["--omegas"],
-            omegas_rider=speeds["--omegas-rider"]))
+        opt = StudyOptions(rider=Rider(mass=rider_mass), t_end=t_end, omegas=speeds["--omegas"],
+                           omegas_rider=speeds["--omegas-rider"])
+        with _bar(len(opt.omegas) + len(opt.omegas_rider), "study", "run") as bar:
+            res, runs = run_study(bike, opt, progress=bar.update)
     except ValueError as exc:
         _fail(exc)
     report = write_report(res, runs, out, bicycle=bike)
@@ -599,7 +607,9 @@ def control(
                                                if c.strip()),
                              rider_mass=rider_mass, bisections=bisections)
         bike = _bicycle(bicycle)
-        res = run_control_study(bike, opt)
+        cases = len(opt.models) * 2 * len(opt.controllers)
+        with _bar(cases, "control", "case") as bar:
+            res = run_control_study(bike, opt, progress=bar.update)
         report = write_control_report(res, out, bike, opt)
     except ValueError as exc:
         _fail(exc)
