@@ -11,7 +11,7 @@ SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 HOST   ?= 127.0.0.1
 PORT   ?= 8000
 
-.PHONY: setup run demo test lint bench chromium clean
+.PHONY: setup run demo test lint bench chromium clean dist
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -56,5 +56,15 @@ bench: setup chromium
 	$(BIN)/python benchmarks/bench_web.py
 	$(BIN)/python benchmarks/bench_robustness.py
 
+# the wheel and sdist, with the built front end inside (pip install them where there is no Node)
+dist: setup
+	rm -rf dist
+	$(BIN)/python -m build --no-isolation --outdir dist
+	$(BIN)/python -c "import sys, zipfile, glob; w = glob.glob('dist/*.whl')[0]; \
+	  names = zipfile.ZipFile(w).namelist(); \
+	  sys.exit(0 if 'robi/interfaces/web/static/index.html' in names else \
+	           'the wheel has no front end: ' + w)"
+	@ls -l dist
+
 clean:
-	rm -rf $(VENV) out .pytest_cache .ruff_cache web/node_modules src/robi/interfaces/web/static
+	rm -rf $(VENV) out dist build .pytest_cache .ruff_cache web/node_modules src/robi/interfaces/web/static
