@@ -308,3 +308,17 @@ def test_long_commands_show_progress_on_a_terminal_and_are_quiet_when_piped(tmp_
                           text=True, cwd=tmp_path, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert bar not in proc.stderr and "%|" not in proc.stderr  # nothing when piped
+
+
+def test_bicycle_show_and_model_name_their_inertia_reference():
+    import numpy as np
+
+    from robi.bicycle import load
+
+    shown = _ok(["bicycle", "show", "thesis-2006"])
+    model = _ok(["model", "-b", "thesis-2006"])
+    assert "moments about the frame origin" in shown and "about the centre of mass" in shown
+    assert "inertia tensor about the COM" in model and "frame origin" in model
+    c = load("thesis-2006").links[0].inertia_about_com()
+    assert f"COM Ixx {c[0, 0]:.4f}" in shown and f"{c[0, 0]:10.5f}" in model
+    assert np.isclose(c[0, 0], 1.89532, atol=1e-5)

@@ -299,7 +299,8 @@ class RobiModel:
                      f"{'alpha/rad':>10}")
         for name, row in zip(JOINTS, self.dh, strict=True):
             lines.append(f"  {name:<6} {row[0]:16.6f} {row[1]:10.6f} {row[2]:8.4f} {row[3]:10.6f}")
-        lines += ["", "Links (COM in own DH frame; inertia about COM in DH axes):"]
+        lines += ["", "Links (COM in own DH frame; inertia tensor about the COM in DH axes; robi "
+                  "bicycle show also gives the moments about the frame origin):"]
         for i, name in enumerate(LINKS):
             com = ", ".join(f"{v:.4f}" for v in self.link_com[i])
             lines.append(f"  {name}: mass {self.link_mass[i]:.4f} kg, COM ({com}) m")

@@ -43,6 +43,7 @@ from robi.integrate.result import save_dataset
 from robi.models import kinds, model_of
 from robi.protocol import BicycleModel
 from robi.simulation import simulate_controlled
+from robi.study._report import STYLE, rst_to_html, table_block
 
 __all__ = ["CONTROLLERS", "ControlOptions", "controller_for", "run_control_study",
            "write_control_report"]
@@ -263,7 +264,7 @@ def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str,
 
     def per_model(title: str, ylabel: str, curve, open_loop: bool = False, **axis) -> None:
         """One panel per model: ``curve(model, rider, controller)`` against speed."""
-        fig = Figure(figsize=(11, 4))
+        fig = Figure(figsize=(11, 4), layout="constrained")
         for k, model in enumerate(models):
             ax = fig.add_subplot(1, len(models), k + 1)
             for rider in ("off", "on"):
@@ -276,7 +277,7 @@ def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str,
             if open_loop:
                 ax.axhline(0, color="grey", lw=0.8)
             ax.set(title=model, xlabel="speed v / (m/s)", ylabel=ylabel, **axis)
-            ax.legend(fontsize=7)
+            ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
             ax.grid(alpha=0.3)
         fig.tight_layout()
         figs[title] = _png(fig)
@@ -289,7 +290,7 @@ def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str,
                                                                      controller=c)))
     per_model("actuator energy from 10° of lean", "actuator energy / J",
               lambda m, r, c: ds.energy.sel(model=m, rider=r, controller=c), yscale="log")
-    fig = Figure(figsize=(11, 6))
+    fig = Figure(figsize=(11, 6), layout="constrained")
     for k, model in enumerate(models):
         plant = model_of(bicycle.without_rider(), model)
         ax = fig.add_subplot(2, len(models), k + 1)
@@ -307,7 +308,7 @@ def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str,
                f"{opt.design_speed:g} m/s", ylabel="lean / deg")
         ax2.set(xlabel="time t / s", ylabel="controller torque / N m")
         for a in (ax, ax2):
-            a.legend(fontsize=7)
+            a.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
             a.grid(alpha=0.3)
     fig.tight_layout()
     figs["recovery from a lateral push"] = _png(fig)
@@ -336,20 +337,18 @@ def write_control_report(ds: xr.Dataset, folder: str | Path, bicycle: Bicycle,
     save_dataset(out, folder / "control.nc")
     figs = _figures(ds, bicycle, opt)
     # the definitions: the docstring after its summary and the paragraph that sums it up
-    doc = html.escape(" ".join((__doc__ or "").split("\n\n", 2)[2].split()))
+    doc = rst_to_html((__doc__ or "").split("\n\n", 1)[1])
     parts = ["<!doctype html><html><head><meta charset='utf-8'>",
              f"<title>ROBI control: {html.escape(ds.attrs['bicycle_name'])}</title>",
-             "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
-             "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 7px;"
-             "text-align:right}img{max-width:100%}</style></head><body>",
+             STYLE + "</head><body>",
              f"<h1>Balancing bicycle {html.escape(ds.attrs['bicycle_name'])}</h1>",
              "<p>The thesis' future work: a controller balances the bicycle with lean, steer and "
              "speed torques. ROBI (no ground contact) is balanced with lean and steer torque; "
              "the Whipple bicycle with steer torque alone, as a rider does.</p>",
-             f"<p><b>Definitions.</b> {doc}</p>"]
+             f"<h2>Definitions</h2>{doc}"]
     for model in ds.model.values:
         parts += [f"<h2>Region of attraction: {html.escape(str(model))}</h2>",
-                  _table(ds, str(model))]
+                  table_block(_table(ds, str(model)))]
     for title, data in figs.items():
         parts.append(f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' "
                      f"src='data:image/png;base64,{data}'>")

@@ -43,6 +43,7 @@ from robi.arm.simulate import simulate
 from robi.bicycle import Bicycle
 from robi.bicycle.parts import Rider
 from robi.integrate.result import Run, save_dataset
+from robi.study._report import STYLE, rst_to_html, table_block
 from robi.study.fit import (
     THESIS_2006,
     CoefficientFunction,
@@ -226,7 +227,7 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
     v = res.speed.values
 
     def _figure_0() -> tuple[str, str]:
-        fig = Figure(figsize=(11, 4.5))
+        fig = Figure(figsize=(11, 4.5), layout="constrained")
         axes = fig.subplots(1, 2, sharey=True)
         for ax, case in zip(axes, ("off", "on"), strict=True):
             for ds in runs[case]:
@@ -235,11 +236,12 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
             ax.set_xlabel("time t / s")
             ax.grid(True, alpha=0.3)
         axes[0].set_ylabel("lean χ / rad")
-        axes[1].legend(title="ω0 / (rad/s)", fontsize=7, ncol=2)
+        axes[1].legend(title="ω0 / (rad/s)", fontsize=8, ncol=2, loc="upper left",
+                       bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         return "lean against time", _png(fig)
 
     def _figure_1() -> tuple[str, str]:
-        fig = Figure(figsize=(11, 4.5))
+        fig = Figure(figsize=(11, 4.5), layout="constrained")
         a1, a2 = fig.subplots(1, 2)
         for case, marker in (("off", "o-"), ("on", "s-")):
             sel = res.sel(rider=case)
@@ -250,11 +252,11 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
         for a in (a1, a2):
             a.set_xlabel("ω0 / (rad/s)")
             a.grid(True, alpha=0.3)
-            a.legend()
+            a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         return "time to fall and oscillation", _png(fig)
 
     def _figure_2() -> tuple[str, str]:
-        fig = Figure(figsize=(11, 4.5))
+        fig = Figure(figsize=(11, 4.5), layout="constrained")
         a1, a2 = fig.subplots(1, 2)
         for case, marker in (("off", "o"), ("on", "s")):
             sel = res.sel(rider=case)
@@ -270,11 +272,11 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
         for a in (a1, a2):
             a.set_xlabel("initial speed v0 = R·ω0 / (m/s)")
             a.grid(True, alpha=0.3)
-            a.legend(fontsize=7)
+            a.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         return "growth rate and frequency", _png(fig)
 
     def _figure_3() -> tuple[str, str]:
-        fig = Figure(figsize=(12, 4.8))
+        fig = Figure(figsize=(12, 4.8), layout="constrained")
         axes = fig.subplots(1, 2, sharey=True)
         for ax, (angle, prefix) in zip(axes, (("lean", ""), ("steer", "steer_")), strict=True):
             for case, marker in (("off", "o"), ("on", "s")):
@@ -289,7 +291,7 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
             ax.set_xlabel("initial speed v0 / (m/s)")
             ax.grid(True, alpha=0.3)
         axes[0].set_ylabel("RMSE of the simplified model / rad")
-        axes[1].legend(fontsize=7)
+        axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         return ("RMSE of the simplified lean and steer models against v0 (cf. thesis Figures "
                 "16-17)", _png(fig))
 
@@ -352,7 +354,7 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
     comparison = done[-1] if bicycle is not None else []
     a = res.attrs
     # the definitions: the docstring after its summary and the paragraph that sums it up
-    doc = html.escape(" ".join((__doc__ or "").split("\n\n", 2)[2].split()))
+    doc = rst_to_html((__doc__ or "").split("\n\n", 1)[1])
 
     def onset(x: float) -> str:
         return "none in the range" if not np.isfinite(x) else f"{x:g} rad/s"
@@ -360,9 +362,7 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'>",
         f"<title>ROBI study: {html.escape(a['bicycle_name'])}</title>",
-        "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
-        "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 7px;"
-        "text-align:right}img{max-width:100%}</style></head><body>",
+        STYLE + "</head><body>",
         f"<h1>ROBI study of bicycle {html.escape(a['bicycle_name'])}</h1>",
         "<p>Autonomous runs (zero torques) from upright at each initial front-wheel rate, "
         "without and with the rigid rider, as in the 2006 thesis.</p>",
@@ -370,9 +370,9 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
         f"{onset(a['onset_off_rad_s'])}, with the rider {onset(a['onset_on_rad_s'])}. "
         "The linearised model is never stable (its largest real part stays positive), so every "
         "run falls; the oscillation only delays the fall.</p>",
-        f"<p><b>Definitions.</b> {doc}</p>",
-        "<h2>Without the rider</h2>", _table(res, "off"),
-        "<h2>With the rider</h2>", _table(res, "on"),
+        f"<h2>Definitions</h2>{doc}",
+        "<h2>Without the rider</h2>", table_block(_table(res, "off")),
+        "<h2>With the rider</h2>", table_block(_table(res, "on")),
     ]
     for title, data in figs.items():
         parts.append(f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' "

@@ -50,6 +50,8 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Pat
     for a, lab in zip(ax, labels, strict=True):
         a.set_ylabel(lab)
         a.grid(True, alpha=0.3)
+    # energies are conserved to round-off: an offset would make 1e-8 J look like a signal
+    ax[5].ticklabel_format(axis="y", useOffset=False)
     for a in axes[-1]:
         a.set_xlabel("time t / s")
     ax[0].legend(fontsize=8)
@@ -88,6 +90,8 @@ def plot_whipple_run(ds, path: str | Path, title: str | None = None) -> Path:
         a.set_ylabel(label)
         a.set_xlabel("time t / s")
         a.grid(True, alpha=0.3)
+        if name == "total_energy":  # conserved to round-off: no offset that magnifies it
+            a.ticklabel_format(axis="y", useOffset=False)
     a = fig.add_subplot(grid[2, :])
     # ground axes: x forward, y right; drawn with y to the right of the direction of travel
     a.plot(get("x_rear"), -get("y_rear"), label="rear contact")
@@ -188,6 +192,8 @@ def draw_bicycle(bicycle, path: str | Path) -> Path:
     for ax in (side, top):
         ax.set_aspect("equal")
         ax.grid(True, alpha=0.3)
+    side.tick_params(labelbottom=True)  # shared with the top view, labelled on both
+    side.set_xlabel("x (forward from the rear contact) / m")
     side.legend(loc="upper right", fontsize=8)
     side.set_title("side view")
     top.set_title("top view")

@@ -789,13 +789,18 @@ def describe_bicycle(bike) -> str:
         pos = ", ".join(f"{v:.3f}" for v in props.com)
         lines += ["", f"rider: Yeadon human of {props.mass:.2f} kg from "
                       f"{bike.rider.yeadon_measurements}, COM ({pos}) m, on the rear part"]
-    lines += ["", "links (each in its own DH frame; moments about the frame origin, products as "
-                  "∫xy dm):"]
+    lines += ["", "links (each in its own DH frame, DH axes; 'origin': moments about the frame "
+                  "origin, products as ∫xy dm,", "as the bicycle file gives them; 'COM': the "
+                  "inertia tensor about the centre of mass, as robi model prints it):"]
     for name, link in zip(("rear_part", "front_part", "front_wheel"), bike.links, strict=True):
         com = ", ".join(f"{v:.4f}" for v in link.com)
         lines.append(f"  {name:<12} mass {link.mass:9.4f} kg  COM ({com}) m")
-        lines.append(f"  {'':<12} Ixx {link.Ixx:.4f}  Iyy {link.Iyy:.4f}  Izz {link.Izz:.4f}  "
-                     f"Ixy {link.Ixy:.4f}  Iyz {link.Iyz:.4f}  Izx {link.Izx:.4f} kg m²")
+        lines.append(f"  {'origin':>12} Ixx {link.Ixx:.4f}  Iyy {link.Iyy:.4f}  Izz {link.Izz:.4f}"
+                     f"  Ixy {link.Ixy:.4f}  Iyz {link.Iyz:.4f}  Izx {link.Izx:.4f} kg m²")
+        c = link.inertia_about_com()
+        lines.append(f"  {'COM':>12} Ixx {c[0, 0]:.4f}  Iyy {c[1, 1]:.4f}  Izz {c[2, 2]:.4f}"
+                     f"  I12 {c[0, 1]:.4f}  I23 {c[1, 2]:.4f}  I31 {c[2, 0]:.4f} kg m² (tensor "
+                     "entries)")
     return "\n".join(lines)
 
 

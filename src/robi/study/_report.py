@@ -1,0 +1,75 @@
+"""What the study reports share: their page style and the docstring text they show as HTML.
+
+The reports' "Definitions" come from the modules' docstrings, written in the reStructuredText
+subset numpydoc uses: paragraphs, ``*`` bullet lists, ``**bold**``, ``*italic*``, ``literal``
+and Sphinx roles such as :func:`robi.control.lqr`. :func:`rst_to_html` renders exactly that
+subset (escaping everything else), so no raw markup reaches the page.
+"""
+
+from __future__ import annotations
+
+import html
+import re
+
+__all__ = ["STYLE", "rst_to_html", "table_block"]
+
+#: the reports' CSS: readable at 1,280 px and on a phone, nothing wider than the page
+STYLE = ("<meta name='viewport' content='width=device-width, initial-scale=1'>"
+         "<style>body{font-family:system-ui,sans-serif;max-width:1180px;margin:auto;"
+         "padding:0 12px;line-height:1.45}"
+         "table{border-collapse:collapse;font-size:13px}"
+         "td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}"
+         "th{background:#f3f3f3}"
+         ".wide{overflow-x:auto;max-width:100%}"
+         "img{max-width:100%;height:auto}"
+         "pre{white-space:pre-wrap;overflow-wrap:anywhere;background:#f7f7f7;padding:8px}"
+         "code{background:#f3f3f3;padding:0 3px}</style>")
+
+_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
+_LITERAL = re.compile(r"``([^`]+)``")
+_BOLD = re.compile(r"\*\*([^*]+)\*\*")
+_ITALIC = re.compile(r"(?<![\w*])\*([^*\s][^*]*)\*(?![\w*])")
+
+
+def _inline(text: str) -> str:
+    """Render the inline markup of one paragraph (the text escaped first)."""
+    out = html.escape(" ".join(text.split()), quote=False)
+    out = _ROLE.sub(lambda m: f"<code>{m.group(1)}</code>", out)
+    out = _LITERAL.sub(lambda m: f"<code>{m.group(1)}</code>", out)
+    out = _BOLD.sub(lambda m: f"<b>{m.group(1)}</b>", out)
+    return _ITALIC.sub(lambda m: f"<i>{m.group(1)}</i>", out)
+
+
+def rst_to_html(text: str) -> str:
+    """Render docstring text (paragraphs, ``*``/``-`` bullets, inline markup) as HTML.
+
+    Parameters
+    ----------
+    text : str
+        reStructuredText in numpydoc's subset.
+
+    Returns
+    -------
+    str
+        HTML: ``<p>`` paragraphs and ``<ul>`` lists.
+    """
+    blocks = []
+    for block in re.split(r"\n\s*\n", text.strip()):
+        lines = block.splitlines()
+        if lines and re.match(r"\s*[*-] ", lines[0]):
+            items: list[list[str]] = []
+            for line in lines:
+                if re.match(r"\s*[*-] ", line):
+                    items.append([re.sub(r"^\s*[*-] ", "", line)])
+                elif items:
+                    items[-1].append(line)
+            blocks.append("<ul>" + "".join(f"<li>{_inline(' '.join(i))}</li>" for i in items)
+                          + "</ul>")
+        else:
+            blocks.append(f"<p>{_inline(block)}</p>")
+    return "\n".join(blocks)
+
+
+def table_block(table_html: str) -> str:
+    """Wrap a table so that a wide one scrolls inside its box, not the page."""
+    return f"<div class='wide'>{table_html}</div>"

@@ -1,0 +1,69 @@
+"""The study and control reports as a reader sees them: Chromium at 1,280 px and phone width.
+
+No horizontal overflow, no raw reStructuredText in the text, every figure drawn.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from robi.bicycle import load
+from robi.study._report import rst_to_html
+
+CHROMIUM = Path("/usr/bin/chromium")
+RAW = ("**", "``", ":func:", ":mod:", ":data:", ":class:", ":meth:")
+
+
+def test_docstring_markup_becomes_html():
+    text = ("Intro with ``code`` and :func:`robi.simulate`.\n\n* **bold**: *italic* words;\n"
+            "  continued\n* second <item> & more\n\nLast :data:`~robi.x` paragraph.")
+    out = rst_to_html(text)
+    assert out == ("<p>Intro with <code>code</code> and <code>robi.simulate</code>.</p>\n"
+                   "<ul><li><b>bold</b>: <i>italic</i> words; continued</li>"
+                   "<li>second &lt;item&gt; &amp; more</li></ul>\n"
+                   "<p>Last <code>robi.x</code> paragraph.</p>")
+    assert not any(raw in out for raw in RAW)
+
+
+@pytest.fixture(scope="module")
+def reports(tmp_path_factory) -> list[Path]:
+    from robi.study.control import ControlOptions, run_control_study, write_control_report
+    from robi.study.thesis import StudyOptions, run_study, write_report
+
+    folder = tmp_path_factory.mktemp("reports")
+    bike = load("thesis-2006")
+    res, runs = run_study(bike, StudyOptions(omegas=(20, 40, 60), omegas_rider=(40,),
+                                             t_end=4.0))
+    study = write_report(res, runs, folder / "study", bicycle=bike)
+    opt = ControlOptions(speeds=(2.0, 4.0), models=("robi",), controllers=("lqr",))
+    components = load("robi-components")
+    control = write_control_report(run_control_study(components, opt), folder / "control",
+                                   components, opt)
+    return [study, control]
+
+
+@pytest.mark.parametrize("width", [1280, 390])
+def test_reports_fit_the_page_and_show_no_raw_markup(reports, width):
+    from playwright.sync_api import sync_playwright
+
+    assert CHROMIUM.exists(), "Debian's chromium is not installed: run `make test`"
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=str(CHROMIUM),
+                                    args=["--headless=new", "--no-sandbox", "--disable-gpu"])
+        try:
+            for report in reports:
+                page = browser.new_page(viewport={"width": width, "height": 900})
+                page.goto(report.as_uri())
+                # before: 1,490 and 2,508 px wide (one <pre> line did not wrap)
+                assert page.evaluate("document.documentElement.scrollWidth") <= width, report
+                text = page.evaluate("document.body.innerText")
+                assert "Definitions" in text
+                assert not [raw for raw in RAW if raw in text], report  # before: raw RST
+                sizes = page.evaluate("[...document.images].map(i => [i.naturalWidth, "
+                                      "i.getBoundingClientRect().width])")
+                assert sizes and all(n > 600 and 0 < shown <= width for n, shown in sizes)
+                page.close()
+        finally:
+            browser.close()

@@ -1,0 +1,52 @@
+"""Figures a reader can trust: energy axes without offsets, drawings with their scales."""
+
+from __future__ import annotations
+
+import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+import robi
+from robi.viz import plots
+
+
+@pytest.fixture()
+def captured(monkeypatch):
+    figures = []
+
+    def keep(fig, path, dpi=110):
+        figures.append(fig)
+
+    monkeypatch.setattr(plots, "save_figure", keep)
+    return figures
+
+
+def _drawn(fig):
+    FigureCanvasAgg(fig).draw()
+    return fig
+
+
+def _energy_axes(fig):
+    return [a for a in fig.axes if "energy" in a.get_ylabel()]
+
+
+def test_energy_axes_show_joules_not_an_offset(captured, tmp_path):
+    robi_run = robi.simulate(robi.RobiModel(robi.load("thesis-2006")), 2.0, 40.0)
+    whipple = robi.simulation.simulate(robi.model_of(robi.load("thesis-2006"), "whipple"), 2.0,
+                                       4.5, lean0=0.01)
+    plots.plot_run(robi_run, tmp_path / "r.png")
+    plots.plot_whipple_run(whipple, tmp_path / "w.png")
+    assert len(captured) == 2
+    for fig in captured:
+        axes = _energy_axes(_drawn(fig))
+        assert axes
+        for a in axes:  # before: "1e-8 + 1.2345e3" style offsets over round-off wiggles
+            assert a.yaxis.get_major_formatter().get_offset() == ""
+
+
+def test_the_side_view_has_its_x_scale(captured, tmp_path):
+    plots.draw_bicycle(robi.load("robi-components"), tmp_path / "b.png")
+    fig = _drawn(captured[0])
+    side = next(a for a in fig.axes if a.get_title() == "side view")
+    labels = [t for t in side.get_xticklabels() if t.get_visible() and t.get_text()]
+    assert labels, "the side view's x tick labels are hidden"  # before: shared and hidden
+    assert "forward" in side.get_xlabel()
