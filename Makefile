@@ -11,7 +11,7 @@ SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 HOST   ?= 127.0.0.1
 PORT   ?= 8000
 
-.PHONY: setup run demo test lint bench chromium clean dist
+.PHONY: setup run demo test lint bench chromium clean dist docs
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -39,11 +39,16 @@ run: setup
 demo: setup
 	$(BIN)/robi demo --out out
 
-test: setup chromium lint
+test: setup chromium lint docs
 	$(BIN)/pytest -q
 
+# the documentation site, strictly (a warning fails the build); the gallery's examples run
+docs: setup
+	$(BIN)/sphinx-build -W --keep-going -q -b html docs docs/_build/html
+	@echo "docs: docs/_build/html/index.html"
+
 lint: setup
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks examples docs/conf.py
 	cd web && npx tsc --noEmit
 
 bench: setup chromium
@@ -67,4 +72,4 @@ dist: setup
 	@ls -l dist
 
 clean:
-	rm -rf $(VENV) out dist build .pytest_cache .ruff_cache web/node_modules src/robi/interfaces/web/static
+	rm -rf $(VENV) out dist build docs/_build docs/generated docs/auto_examples docs/guide/cli.md .pytest_cache .ruff_cache web/node_modules src/robi/interfaces/web/static

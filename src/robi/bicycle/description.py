@@ -84,12 +84,18 @@ class LinkInertia(BaseModel):
 
     Attributes
     ----------
-        mass: link mass (kg), > 0.
-        com: centre of mass (x̄, ȳ, z̄) in the link's DH frame (m).
-        Ixx, Iyy, Izz: moments of inertia about the DH frame origin (kg m²).
-        Ixy, Iyz, Izx: products of inertia about the frame origin as positive integrals, e.g.
-            Ixy = ∫ x y dm (kg m²).
+    mass : float
+        Link mass (kg), > 0.
+    com : (float, float, float)
+        Centre of mass (x̄, ȳ, z̄) in the link's DH frame (m).
+    Ixx, Iyy, Izz : float
+        Moments of inertia about the DH frame origin (kg m²).
+    Ixy, Iyz, Izx : float
+        Products of inertia about the frame origin as positive integrals, e.g.
+        Ixy = ∫ x y dm (kg m²).
 
+    Notes
+    -----
     The inertia about the centre of mass (derived) must be positive definite and satisfy the
     triangle inequality (each principal moment ≤ the sum of the other two).
     """
