@@ -279,7 +279,6 @@ def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str,
             ax.set(title=model, xlabel="speed v / (m/s)", ylabel=ylabel, **axis)
             ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
             ax.grid(alpha=0.3)
-        fig.tight_layout()
         figs[title] = _png(fig)
 
     per_model("closed-loop eigenvalues against speed", "largest Re λ / (1/s)",
@@ -310,7 +309,6 @@ def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str,
         for a in (ax, ax2):
             a.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
             a.grid(alpha=0.3)
-    fig.tight_layout()
     figs["recovery from a lateral push"] = _png(fig)
     return figs
 

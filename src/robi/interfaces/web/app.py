@@ -529,6 +529,8 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         try:
             run = read_netcdf(path)
         except FileNotFoundError:
+            if store.get(run_id) is None:  # deleted while we were reading it
+                raise HTTPException(404, f"no run {run_id}") from None
             raise HTTPException(409, f"run {run_id} has no results yet "
                                 f"({row['status']})") from None
         except DamagedFile as exc:
