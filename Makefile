@@ -60,6 +60,7 @@ bench: setup chromium
 	$(BIN)/python benchmarks/bench_control.py
 	$(BIN)/python benchmarks/bench_web.py
 	$(BIN)/python benchmarks/bench_robustness.py
+	$(BIN)/python benchmarks/bench_cli.py
 
 # the wheel and sdist, with the built front end inside (pip install them where there is no Node)
 dist: setup

@@ -11,7 +11,8 @@ Side by side, median of 7 each (after one warm-up):
   (targets: study ≤ 2.5× simulate; control ≤ 8 s).
 
 Run: ``.venv/bin/python benchmarks/bench_cli.py [--quick]`` (``--quick``: 3 of each, no study
-or control).
+or control). With ``ROBI_BEFORE=/other/checkout/src`` every command is also timed on that source
+tree in the same run (an earlier commit: before and after on the same machine, at the same time).
 """
 
 from __future__ import annotations
@@ -54,6 +55,10 @@ def _time(cmd: list[str], n: int, env: dict | None = None, cwd: str | None = Non
 def main() -> None:
     quick = "--quick" in sys.argv
     n = 3 if quick else 7
+    before = os.environ.get("ROBI_BEFORE")
+    if before:
+        _compare(before, n, quick)
+        return
     folder = tempfile.mkdtemp(prefix="robi-bench-cli-")
     env = dict(os.environ)
     bare = _time([sys.executable, "-c", BARE], n, cwd=folder)
@@ -75,6 +80,26 @@ def main() -> None:
     control = _time([ROBI, "control", "--out", "control"], 1, cwd=folder)
     print(f"{'robi study':<42s}{study:6.2f} s   {study / sim:4.2f}× simulate (target ≤ 2.5×)")
     print(f"{'robi control':<42s}{control:6.2f} s   (target ≤ 8 s)")
+
+
+def _compare(before: str, n: int, quick: bool) -> None:
+    """Each command on the earlier tree and on this one, alternately, in one run."""
+    folder = tempfile.mkdtemp(prefix="robi-bench-cli-")
+    old = {**os.environ, "PYTHONPATH": before}
+    cmds = [("robi --help", [ROBI, "--help"]),
+            ("robi simulate (NetCDF + PNG)", [ROBI, "simulate", "--omega0", "60", "-o",
+                                              "run.nc"])]
+    if not quick:
+        cmds += [("robi study", [ROBI, "study", "--out", "study"]),
+                 ("robi control", [ROBI, "control", "--out", "control"])]
+    bare = _time([sys.executable, "-c", BARE], n, cwd=folder)
+    print(f"bare numpy + matplotlib PNG script   {bare:6.2f} s")
+    print(f"{'':<36}{'before':>8}{'after':>8}  after/before  after/bare")
+    for name, cmd in cmds:
+        k = n if "study" not in name and "control" not in name else 1
+        was = _time(cmd, k, env=old, cwd=folder)
+        now = _time(cmd, k, cwd=folder)
+        print(f"{name:<36}{was:7.2f}s{now:7.2f}s  {now / was:11.2f}  {now / bare:9.2f}")
 
 
 if __name__ == "__main__":
