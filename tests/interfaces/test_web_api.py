@@ -231,3 +231,24 @@ def test_controller_design_and_a_controlled_run(client, components):
                                          "controller": {"kind": "lqr", "limits": [1, -1, 1]}})
     assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][:2] == ["body",
                                                                             "controller"]
+
+
+def test_api_docs_work_offline_and_the_bundle_is_sent_compressed(client):
+    import re
+
+    from robi.interfaces.web.app import STATIC
+
+    if not (STATIC / "index.html").exists():
+        pytest.skip("the front end is not built (make test builds it first)")
+    page = client.get("/docs")
+    assert page.status_code == 200 and "swagger-ui" in page.text.lower()
+    urls = re.findall(r"(?:src|href|url)\s*[=:]\s*[\"']([^\"']+)[\"']", page.text)
+    assert urls and not [u for u in urls if re.match(r"(https?:)?//", u)]  # before: a CDN
+    for url in urls:
+        assert client.get(url).status_code == 200, url
+    assert client.get("/redoc").status_code == 404  # ReDoc comes only from a CDN: none
+    index = client.get("/")
+    script = re.search(r"assets/[^\"']+\.js", index.text).group(0)
+    r = client.get("/" + script, headers={"accept-encoding": "gzip"})
+    assert r.headers["content-encoding"] == "gzip"
+    assert r.num_bytes_downloaded < 0.4 * len(r.content)  # before: 5.2 MB sent as it is

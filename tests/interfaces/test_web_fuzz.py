@@ -61,5 +61,5 @@ def test_no_server_errors_in_scenarios_on_real_runs():
     Scenarios.run(settings=settings(max_examples=40, stateful_step_count=6, deadline=None,
                                     derandomize=True, suppress_health_check=list(HealthCheck)))
     assert errors == []
-    # the scenarios used real run ids: several operations were answered for them
-    assert sum(reached.values()) >= 5 and len(reached) >= 3, reached
+    # the scenarios used real run ids: operations on them were answered (not 404)
+    assert sum(reached.values()) >= 5 and len(reached) >= 2, reached

@@ -25,6 +25,8 @@ import numpy as np
 from fastapi import FastAPI, HTTPException, Query, Request
 from fastapi import Path as PathParam
 from fastapi.exceptions import RequestValidationError
+from fastapi.middleware.gzip import GZipMiddleware
+from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import HTMLResponse, JSONResponse, Response, StreamingResponse
 from fastapi.staticfiles import StaticFiles
 from pydantic import ValidationError
@@ -231,10 +233,14 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
 
     from robi._version import __version__
 
-    app = FastAPI(title="ROBI", version=__version__, lifespan=lifespan,
+    # /docs is served below from the package's own Swagger UI files (FastAPI's default page
+    # loads them from a CDN: blank offline); no ReDoc (CDN only)
+    app = FastAPI(title="ROBI", version=__version__, lifespan=lifespan, docs_url=None,
+                  redoc_url=None,
                   description="Bicycle dynamics: the thesis' ROBI model and the Whipple bicycle. "
                   "SI units and radians throughout.")
     app.state.store, app.state.jobs = store, jobs
+    app.add_middleware(GZipMiddleware, minimum_size=1024)  # the 5 MB bundle: 1.6 MB sent
     app.add_middleware(_BodyLimit, limit=LIMITS["body_bytes"])
     app.add_middleware(_HostAllowList, hosts=tuple(allowed_hosts))
 
@@ -538,6 +544,18 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
                                 f"served: {exc}") from None
         jobs.remember(run_id, run)
         return run
+
+    @app.get("/docs", include_in_schema=False)
+    def swagger_ui() -> HTMLResponse:
+        """The API's interactive docs, from the package's own Swagger UI (works offline)."""
+        if not (STATIC / "swagger" / "swagger-ui-bundle.js").exists():
+            return HTMLResponse("<h1>ROBI API</h1><p>The front end (with Swagger UI) is not "
+                                "built: run <code>make run</code>. The API's description is "
+                                "at <a href='/openapi.json'>/openapi.json</a>.</p>")
+        return get_swagger_ui_html(openapi_url="/openapi.json", title="ROBI API",
+                                   swagger_js_url="/swagger/swagger-ui-bundle.js",
+                                   swagger_css_url="/swagger/swagger-ui.css",
+                                   swagger_favicon_url="/swagger/favicon-32x32.png")
 
     if (STATIC / "index.html").exists():
         app.mount("/", StaticFiles(directory=STATIC, html=True), name="front end")
