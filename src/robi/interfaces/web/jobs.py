@@ -116,7 +116,7 @@ class Jobs:
         return run_id
 
     def warm_up(self) -> None:
-        """Load the compiled code (numba's cache) on a pool thread, so the first run is quick."""
+        """Load the compiled code and matplotlib on a pool thread (a quick first run and PNG)."""
         def warm() -> None:
             from robi.arm.model import RobiModel
             from robi.arm.simulate import simulate
@@ -124,6 +124,7 @@ class Jobs:
 
             simulate(RobiModel(load("thesis-2006")), 0.05, 10.0, method="DOP853",
                      progress=lambda t: True)
+            import robi.viz.plots  # noqa: F401 - matplotlib, for the first PNG download
 
         self.pool.submit(warm)
 
