@@ -15,10 +15,8 @@ server runs that source tree instead (to measure an older commit the same way).
 from __future__ import annotations
 
 import os
-import socket
 import statistics
 import subprocess
-import sys
 import tempfile
 import threading
 import time
@@ -28,26 +26,14 @@ from pathlib import Path
 
 import httpx
 
-ROBI = str(Path(sys.executable).with_name("robi"))
+from timing import serve
 
 
 def _serve(data: str) -> tuple[subprocess.Popen, str]:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
     env = dict(os.environ)
     if os.environ.get("ROBI_SRC"):
         env["PYTHONPATH"] = os.environ["ROBI_SRC"]
-    proc = subprocess.Popen([ROBI, "serve", "--port", str(port), "--data-dir", data],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-    url = f"http://127.0.0.1:{port}"
-    for _ in range(600):
-        try:
-            if httpx.get(url + "/api/limits", timeout=1).status_code == 200:
-                return proc, url
-        except httpx.HTTPError:
-            time.sleep(0.1)
-    raise RuntimeError("the server did not start")
+    return serve(data, env)
 
 
 def _rss(pid: int) -> float:

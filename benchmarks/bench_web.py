@@ -12,37 +12,18 @@ Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_web.py``.
 
 from __future__ import annotations
 
-import socket
 import statistics
-import subprocess
-import sys
 import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 
 import httpx
 
-ROBI = str(Path(sys.executable).with_name("robi"))
+from timing import serve
+
 ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync",
         "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
-
-
-def _serve(data: str) -> tuple[subprocess.Popen, str]:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    proc = subprocess.Popen([ROBI, "serve", "--port", str(port), "--data-dir", data],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    url = f"http://127.0.0.1:{port}"
-    for _ in range(600):
-        try:
-            if httpx.get(url + "/api/limits", timeout=1).status_code == 200:
-                return proc, url
-        except httpx.HTTPError:
-            time.sleep(0.1)
-    raise RuntimeError("robi serve did not start")
 
 
 def _one(url: str, bike: dict) -> tuple[bool, float]:
@@ -62,7 +43,7 @@ def _one(url: str, bike: dict) -> tuple[bool, float]:
 
 def main() -> None:
     data = tempfile.mkdtemp(prefix="robi-bench-web-")
-    proc, url = _serve(data)
+    proc, url = serve(data)
     try:
         bike = httpx.get(url + "/api/presets/robi-components").json()
         _one(url, bike)  # warm-up: the compiled code loads from numba's cache
