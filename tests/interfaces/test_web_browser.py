@@ -190,3 +190,51 @@ def test_a_controller_keeps_the_whipple_bicycle_up(page):
     assert abs(lean[0]) == pytest.approx(0.1745, abs=1e-6) and np.max(np.abs(lean[-50:])) < 0.01
     assert "controller torques" in page.get_attribute("#plot-grid", "data-panels")
     assert not page.errors
+
+
+def test_run_bar_outcome_refusal_and_narrow_layout(page):
+    """The Run button and the outcome stay in sight; an invalid bicycle is refused beside the
+    button with links to its fields; panels stack at phone width (issue 12, first steps)."""
+    page.set_viewport_size({"width": 1400, "height": 900})
+    try:
+        box = page.evaluate("(() => { const r = document.getElementById('run')"
+                            ".getBoundingClientRect(); return [r.top, r.bottom, innerHeight]; })()")
+        assert 0 <= box[0] and box[1] <= box[2]  # before: 1,626 px down the panel
+        field = page.locator("input[data-path='geometry.wheel_radius']")
+        good = field.input_value()
+        field.fill("-1")
+        page.wait_for_selector("body[data-bicycle-ok='0']", timeout=20_000)
+        assert "stale" in page.get_attribute("#links", "class")
+        page.click("#run")
+        refusal = page.locator("#run-error")
+        assert "Not run: the bicycle has invalid fields" in refusal.inner_text()
+        link = page.locator("#run-error a[data-field='geometry.wheel_radius']")
+        link.click()
+        assert page.evaluate("document.activeElement.dataset.path") == "geometry.wheel_radius"
+        assert page.evaluate("getComputedStyle(document.querySelector('.field-error')).color") \
+            == "rgb(176, 0, 32)"  # red, not the grey of the labels
+        field.fill(good)
+        page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
+        assert "stale" not in (page.get_attribute("#links", "class") or "")
+        n = int(page.get_attribute("body", "data-plotted") or 0)
+        _run(page, n + 1)
+        outcome = page.inner_text("#outcome")
+        assert "Simulated to t =" in outcome and ("done" in outcome or "cancelled" in outcome)
+        page.set_viewport_size({"width": 390, "height": 844})
+        # the plots follow the window (Plotly's responsive relayout comes a moment later)
+        try:
+            page.wait_for_function("document.documentElement.scrollWidth <= 390",
+                                   timeout=10_000)
+        except Exception:
+            wide = page.evaluate("[...document.querySelectorAll('body *')].filter(e => "
+                                 "e.getBoundingClientRect().right > 392).slice(0, 8).map(e => "
+                                 "e.tagName + '#' + e.id + ' ' + "
+                                 "Math.round(e.getBoundingClientRect().right))")
+            raise AssertionError(f"wider than the screen: {wide}") from None
+        widths = page.evaluate("['side', 'content', 'view3d'].map(id => document"
+                               ".getElementById(id).getBoundingClientRect().width)")
+        assert widths[0] <= 390 and widths[1] >= 350 and widths[2] >= 330  # before: 0 px
+        box = page.evaluate("document.getElementById('run').getBoundingClientRect().bottom")
+        assert box <= 844  # the run bar sticks to the bottom of the screen
+    finally:
+        page.set_viewport_size({"width": 1500, "height": 1100})

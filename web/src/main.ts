@@ -48,8 +48,10 @@ async function refreshProperties(): Promise<void> {
     body.appendChild(total);
     if (!state.showingRun) view.setParts(p.scene);
     document.body.dataset.bicycleOk = "1";
+    markStale(false);
   } catch (e) {
     document.body.dataset.bicycleOk = "0";
+    markStale(true);
     if (e instanceof ApiError && e.status === 422) {
       const left = form.showErrors(e.fields());
       err.textContent = left.join("\n");
@@ -59,6 +61,44 @@ async function refreshProperties(): Promise<void> {
   }
 }
 const propertiesSoon = debounce(refreshProperties, 120);
+
+/** The links table and the 3D view show the last valid bicycle: say so while it is invalid. */
+function markStale(stale: boolean): void {
+  $("links").classList.toggle("stale", stale);
+  $("view3d").classList.toggle("stale", stale && !state.showingRun);
+  ($("stale-note") as HTMLElement).hidden = !stale;
+}
+
+/** Refuse a run of an invalid bicycle beside the Run button: each bad field a link to it. */
+function refuseInvalidBicycle(): boolean {
+  if (document.body.dataset.bicycleOk !== "0") return false;
+  const box = $("run-error");
+  box.replaceChildren(document.createTextNode("Not run: the bicycle has invalid fields: "));
+  const bad = [...document.querySelectorAll<HTMLElement>("#form .invalid")];
+  bad.forEach((el, k) => {
+    const a = document.createElement("a");
+    a.textContent = el.dataset.path ?? el.getAttribute("aria-label") ?? "a field";
+    a.dataset.field = el.dataset.path ?? "";
+    a.addEventListener("click", () => {
+      el.closest("fieldset.collapsed")?.classList.remove("collapsed");
+      el.scrollIntoView({ block: "center" });
+      (el as HTMLInputElement).focus();
+    });
+    box.append(a, document.createTextNode(k < bad.length - 1 ? ", " : "."));
+  });
+  if (!bad.length) box.append(document.createTextNode($("bicycle-error").textContent || "see the bicycle panel."));
+  return true;
+}
+
+/** The outcome of the run, in words, beside the plots. */
+function showOutcome(row: RunRow): void {
+  const out = $("outcome");
+  const s = row.summary as { t_last?: number; t_event?: number | null } | undefined;
+  const fell = s?.t_event !== undefined && s?.t_event !== null;
+  const until = s?.t_last !== undefined ? ` Simulated to t = ${s.t_last.toFixed(3)} s.` : "";
+  out.textContent = `${row.name}: ${row.status}. ${row.message}${until}`;
+  out.className = `outcome ${row.status === "failed" ? "failed" : fell ? "fell" : ""}`;
+}
 
 async function loadPreset(name: string): Promise<void> {
   form.set(await api(`/api/presets/${encodeURIComponent(name)}`));
@@ -138,6 +178,7 @@ async function startRun(): Promise<void> {
   const t0 = performance.now();
   showRunErrors(null);
   $("run-error").textContent = "";
+  if (refuseInvalidBicycle()) return;
   let id: string;
   try {
     id = (await api<{ id: string }>("/api/runs", runRequest())).id;
@@ -158,6 +199,7 @@ async function startRun(): Promise<void> {
   ($("run") as HTMLButtonElement).disabled = false;
   ($("cancel") as HTMLButtonElement).disabled = true;
   $("run-status").textContent = `${row.status}: ${row.message}`;
+  showOutcome(row);
   if (row.status === "done" || row.status === "cancelled") {
     state.active = id;
     await Promise.all([showActive(), refreshRuns()]);
