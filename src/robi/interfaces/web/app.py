@@ -409,14 +409,14 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         path = store.path(run_id)
         stem = _safe_name(row["name"]) or run_id
         out = path.with_suffix(f".{fmt}")
-        ds = None if fmt == "nc" or out.exists() else _rundata(run_id)
         # under the run's lock: its results are written (before "done") and deleted under it,
-        # so a file made here for a run deleted meanwhile is not left behind
+        # so a download sees the run whole or not at all, and leaves no file behind a delete
         with jobs.file_lock(run_id):
             if store.get(run_id) is None:
                 raise HTTPException(404, f"no run {run_id}")
             if not path.exists():
                 raise HTTPException(404, f"run {run_id} has no results ({row['status']})")
+            ds = None if fmt == "nc" or out.exists() else _rundata(run_id)
             try:
                 if ds is not None and fmt == "csv":
                     ds.to_csv(out)
@@ -525,6 +525,10 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         return row
 
     def _rundata(run_id: str):
+        with jobs.file_lock(run_id):  # a delete removes the file and the row under it
+            return _rundata_locked(run_id)
+
+    def _rundata_locked(run_id: str):
         from robi.integrate.result import DamagedFile, read_netcdf
 
         row = _row(run_id)  # first: a deleted run is not served from memory

@@ -54,13 +54,13 @@ class Jobs:
         self._cached_bytes = 0
         # a run's final status when the index could not be written (a full disk)
         self.unsaved: dict[str, dict] = {}
-        self._file_locks: dict[str, threading.Lock] = {}
+        self._file_locks: dict[str, threading.RLock] = {}
         self._lock = threading.Lock()
 
-    def file_lock(self, run_id: str) -> threading.Lock:
-        """The lock held while a run's results file is written."""
+    def file_lock(self, run_id: str) -> threading.RLock:
+        """Give the lock held while a run's files are written, read or deleted (reentrant)."""
         with self._lock:
-            return self._file_locks.setdefault(run_id, threading.Lock())
+            return self._file_locks.setdefault(run_id, threading.RLock())
 
     def remember(self, run_id: str, data, keep: int | None = None,
                  max_bytes: int | None = None) -> None:
