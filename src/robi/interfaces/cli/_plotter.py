@@ -5,16 +5,17 @@ and matplotlib (about 0.45 s). They do not depend on each other, so the command 
 process first thing (before any thread exists); the helper imports :mod:`robi.viz.plots` while
 the parent simulates, then receives the finished run through a pipe, draws and saves the
 figure, and reports back. On a machine with two cores the imports overlap. Where ``fork`` is
-missing, the process already runs other threads, or ``ROBI_NO_FORK`` is set, the figure is
-drawn in the process itself, as before.
+not allowed (:func:`robi._parallel.forking_allowed`: no ``fork``, other threads running, one
+core, or ``ROBI_NO_FORK`` set), the figure is drawn in the process itself, as before.
 """
 
 from __future__ import annotations
 
 import os
 import pickle
-import threading
 from pathlib import Path
+
+from robi._parallel import forking_allowed
 
 __all__ = ["Plotter"]
 
@@ -32,10 +33,8 @@ class Plotter:
         self.pid: int | None = None
         self._send = self._receive = -1
         self._path: Path | None = None
-        # fork only a process with one thread (a lock another thread holds would stay held
-        # in the helper forever)
-        if (not enabled or not hasattr(os, "fork") or os.environ.get("ROBI_NO_FORK")
-                or threading.active_count() > 1):
+        # the same rule as robi._parallel's: fork only where it is safe and can overlap
+        if not enabled or not forking_allowed():
             return
         job_r, job_w = os.pipe()
         res_r, res_w = os.pipe()

@@ -38,6 +38,12 @@ MAX_SPEED = 1000.0
 MAX_WHEEL_RATE = 10_000.0
 
 
+def _check_top(option: str, value: float, top: float, what: str, unit: str) -> None:
+    """Exit 2 unless an analysis' top value is finite, > 0 and at most ``top``."""
+    if not (math.isfinite(value) and 0 < value <= top):
+        _fail(ValueError(f"{option} = {value!r}: allowed: {what} > 0 and ≤ {top:g} {unit}"))
+
+
 def _number(text: str) -> float:
     """Parse a number option; the message names the value (typer's own does not)."""
     try:
@@ -349,9 +355,7 @@ def stability(
     from robi.arm.linearise import lean_steer_eigenvalues
     from robi.viz.plots import plot_eigenvalues
 
-    if not (math.isfinite(omega_max) and 0 < omega_max <= MAX_WHEEL_RATE):
-        _fail(ValueError(f"--omega-max = {omega_max!r}: allowed: a wheel rate > 0 and ≤ "
-                         f"{MAX_WHEEL_RATE:g} rad/s"))
+    _check_top("--omega-max", omega_max, MAX_WHEEL_RATE, "a wheel rate", "rad/s")
     try:
         cases = {"no rider": _model(bicycle)}
         if rider_mass > 0:
@@ -388,8 +392,7 @@ def compare(
     from robi.study.compare import compare as run_compare
     from robi.viz.plots import plot_comparison
 
-    if not (math.isfinite(v_max) and 0 < v_max <= MAX_SPEED):
-        _fail(ValueError(f"--v-max = {v_max!r}: allowed: a speed > 0 and ≤ {MAX_SPEED:g} m/s"))
+    _check_top("--v-max", v_max, MAX_SPEED, "a speed", "m/s")
     try:
         bike = _bicycle(bicycle, rider_mass)
         ds = run_compare(bike, np.linspace(v_max / points, v_max, points))
@@ -480,8 +483,7 @@ def whipple(
     if list_:
         typer.echo("\n".join(measured_bicycles()))
         return
-    if not (math.isfinite(v_max) and 0 < v_max <= MAX_SPEED):
-        _fail(ValueError(f"--v-max = {v_max!r}: allowed: a speed > 0 and ≤ {MAX_SPEED:g} m/s"))
+    _check_top("--v-max", v_max, MAX_SPEED, "a speed", "m/s")
     try:
         params = _benchmark_params(bicycle)
     except ValueError as exc:

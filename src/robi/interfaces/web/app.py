@@ -525,29 +525,23 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         return row
 
     def _rundata(run_id: str):
-        with jobs.file_lock(run_id):  # a delete removes the file and the row under it
-            return _rundata_locked(run_id)
-
-    def _rundata_locked(run_id: str):
         from robi.integrate.result import DamagedFile, read_netcdf
 
-        row = _row(run_id)  # first: a deleted run is not served from memory
-        cached = jobs.results.get(run_id)
-        if cached is not None:
-            return cached
-        path = store.path(run_id)
-        try:
-            run = read_netcdf(path)
-        except FileNotFoundError:
-            if store.get(run_id) is None:  # deleted while we were reading it
-                raise HTTPException(404, f"no run {run_id}") from None
-            raise HTTPException(409, f"run {run_id} has no results yet "
-                                f"({row['status']})") from None
-        except DamagedFile as exc:
-            raise HTTPException(409, f"run {run_id}'s results cannot be read, so they are not "
-                                f"served: {exc}") from None
-        jobs.remember(run_id, run)
-        return run
+        with jobs.file_lock(run_id):  # a delete removes the file and the row under it
+            row = _row(run_id)  # first: a deleted run is not served from memory
+            cached = jobs.results.get(run_id)
+            if cached is not None:
+                return cached
+            try:
+                run = read_netcdf(store.path(run_id))
+            except FileNotFoundError:
+                raise HTTPException(409, f"run {run_id} has no results yet "
+                                    f"({row['status']})") from None
+            except DamagedFile as exc:
+                raise HTTPException(409, f"run {run_id}'s results cannot be read, so they are "
+                                    f"not served: {exc}") from None
+            jobs.remember(run_id, run)
+            return run
 
     @app.get("/docs", include_in_schema=False)
     def swagger_ui() -> HTMLResponse:
