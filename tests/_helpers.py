@@ -16,8 +16,14 @@ def random_box_inertia(rng: np.random.Generator, mass: float) -> np.ndarray:
     return R @ np.diag(principal) @ R.T
 
 
-def random_chain(rng: np.random.Generator, n: int) -> DHChain:
-    """A random n-link revolute DH chain with random, physically valid inertias."""
+def random_chain(rng: np.random.Generator, n: int, tree: str = "") -> DHChain:
+    """A random n-link revolute DH chain with random, physically valid inertias.
+
+    ``tree``: a random tree instead, every joint with a random rigid placement in its parent's
+    frame; ``"any"`` draws each link's parent from the links before it or the base,
+    ``"depth-first"`` from link i−1's ancestors, itself or the base (each subtree numbered
+    contiguously, the order Pinocchio's CRBA needs).
+    """
     dh = np.column_stack([
         rng.uniform(-np.pi, np.pi, n), rng.uniform(-0.5, 0.5, n),
         rng.uniform(-0.5, 0.5, n), rng.uniform(-np.pi, np.pi, n),
@@ -27,4 +33,20 @@ def random_chain(rng: np.random.Generator, n: int) -> DHChain:
     inertia = np.array([random_box_inertia(rng, m) for m in mass])
     g = rng.normal(size=3)
     g *= 9.81 / np.linalg.norm(g)
-    return DHChain(dh, mass, com, inertia, g)
+    if not tree:
+        return DHChain(dh, mass, com, inertia, g)
+    parent = np.zeros(n, dtype=int)
+    for i in range(n):
+        if tree == "any":
+            parent[i] = rng.integers(-1, i)
+        else:
+            path = [-1]
+            k = i - 1
+            while k >= 0:
+                path.append(k)
+                k = parent[k]
+            parent[i] = rng.choice(path)
+    placement = np.tile(np.eye(4), (n, 1, 1))
+    placement[:, :3, :3] = Rotation.random(n, random_state=rng).as_matrix()
+    placement[:, :3, 3] = rng.uniform(-0.5, 0.5, (n, 3))
+    return DHChain(dh, mass, com, inertia, g, parent, placement)

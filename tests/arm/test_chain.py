@@ -1,4 +1,4 @@
-"""Serial-chain dynamics: the textbook L-E reference, the compiled kernels and Pinocchio agree."""
+"""Chain and tree dynamics: the textbook L-E reference, the compiled kernels and Pinocchio agree."""
 
 from __future__ import annotations
 
@@ -27,10 +27,12 @@ def _state(rng, n):
     return rng.uniform(-np.pi, np.pi, n), rng.normal(0, 3, n), rng.normal(0, 10, n)
 
 
-@pytest.mark.parametrize("n", [1, 2, 3, 4, 6, 8])
-def test_kernels_match_textbook_lagrange_euler(rng, n):
+@pytest.mark.parametrize(("n", "tree"), [(1, ""), (2, ""), (3, ""), (4, ""), (6, ""), (8, ""),
+                                         (2, "any"), (4, "any"), (6, "any"),
+                                         (5, "depth-first")])
+def test_kernels_match_textbook_lagrange_euler(rng, n, tree):
     for _ in range(4):
-        chain = random_chain(rng, n)
+        chain = random_chain(rng, n, tree)
         fast = ChainKernel.from_chain(chain)
         q, qd, tau = _state(rng, n)
         _close(fast.mass_matrix(q), chain.mass_matrix(q))
@@ -41,10 +43,11 @@ def test_kernels_match_textbook_lagrange_euler(rng, n):
             _close(a, b)
 
 
-@pytest.mark.parametrize("n", [1, 3, 5, 7])
-def test_both_paths_match_pinocchio(rng, n):
+@pytest.mark.parametrize(("n", "tree"), [(1, ""), (3, ""), (5, ""), (7, ""), (3, "depth-first"),
+                                         (5, "depth-first"), (7, "depth-first")])
+def test_both_paths_match_pinocchio(rng, n, tree):
     for _ in range(4):
-        chain = random_chain(rng, n)
+        chain = random_chain(rng, n, tree)
         fast = ChainKernel.from_chain(chain)
         pm = to_pinocchio(chain)
         data = pm.createData()
@@ -67,6 +70,40 @@ def test_both_paths_match_pinocchio(rng, n):
         P_pin = pin.computePotentialEnergy(pm, data, q)
         # Pinocchio's potential is −Σ m g·c; ours the same sum per link
         assert fast.link_energies(q, qd)[1].sum() == pytest.approx(P_pin, rel=1e-9, abs=1e-9)
+
+
+def test_trees_in_any_order_match_pinocchio_recursive_newton_euler(rng):
+    """A tree numbered out of depth-first order (Pinocchio's CRBA needs that order; its RNEA
+    does not): D column by column from Pinocchio's RNEA, and its h + c."""
+    for _ in range(4):
+        chain = random_chain(rng, 6, "any")
+        pm = to_pinocchio(chain)
+        data = pm.createData()
+        q, qd, _ = _state(rng, 6)
+        z = np.zeros(6)
+        c_pin = pin.rnea(pm, data, q, z, z).copy()
+        D_pin = np.column_stack([pin.rnea(pm, data, q, z, e) - c_pin for e in np.eye(6)])
+        fast = ChainKernel.from_chain(chain)
+        _close(fast.mass_matrix(q), D_pin)
+        _close(chain.mass_matrix(q), D_pin)
+        _close(fast.gravity_torque(q), c_pin)
+        nle = pin.rnea(pm, data, q, qd, z).copy()
+        _close(fast.bias(q, qd) + fast.gravity_torque(q), nle)
+        _close(chain.bias(q, qd) + chain.gravity_torque(q), nle)
+
+
+def test_a_tree_is_checked():
+    from robi.arm.chain import DHChain
+
+    args = (np.zeros((3, 4)), np.ones(3), np.zeros((3, 3)), np.tile(np.eye(3), (3, 1, 1)),
+            np.zeros(3))
+    with pytest.raises(ValueError, match=r"parent\[1\] = 1: allowed: −1 \(the base\) to 0"):
+        DHChain(*args, parent=[-1, 1, 0])
+    bad = np.tile(np.eye(4), (3, 1, 1))
+    bad[2, 0, 0] = 2.0
+    with pytest.raises(ValueError, match=r"placement\[2\]: allowed: a rigid transform"):
+        DHChain(*args, placement=bad)
+    assert DHChain(*args).is_serial and not DHChain(*args, parent=[-1, 0, 0]).is_serial
 
 
 def test_joint_derivative_is_Q_times_transform(rng):

@@ -56,11 +56,12 @@ def test_analytic_and_numeric_linearisations_agree(model, omega0):
     np.testing.assert_allclose(A, N, atol=1e-8 * np.abs(A).max())
 
 
-def test_analytic_linearisation_of_random_chains_at_general_states(rng):
+@pytest.mark.parametrize("tree", ["", "any"])
+def test_analytic_linearisation_of_random_chains_at_general_states(rng, tree):
     from _helpers import random_chain
 
     for n in (2, 3, 4):
-        chain = random_chain(rng, n)
+        chain = random_chain(rng, n, tree)
         q, qd, tau = rng.normal(size=n), rng.normal(size=n), rng.normal(size=n)
         A = chain.linearisation(q, qd, tau)
         y0 = np.concatenate([q, qd])

@@ -1,4 +1,4 @@
-"""Revolute Denavit–Hartenberg serial chains and the textbook Lagrange–Euler terms.
+"""Revolute Denavit–Hartenberg chains and trees, and the textbook Lagrange–Euler terms.
 
 This is the *readable reference*: Fu, Gonzalez & Lee (1987) ch. 3, exactly as the thesis uses it
 (Q, U_ij, U_ijk, pseudo-inertia J_i; D, h, c; per-link K_i and P_i). It is deliberately direct and
@@ -10,6 +10,15 @@ Conventions: standard DH, ⁱ⁻¹A_i = Rz(q_i + θ_i)·Tz(d_i)·Tx(a_i)·Rx(α_
 +q_i + const, ∂(ⁱ⁻¹A_i)/∂q_i = Q·ⁱ⁻¹A_i and Fu's formulas hold verbatim. Link i's mass (kg),
 centre of mass (m) and inertia about that centre (kg m²) are given in frame i; gravity (m/s²) in
 base frame 0. Indices in code are 0-based (link 0 is the thesis' link 1).
+
+A **tree** (a rider's upper body branching off the rear frame) has a parent array: joint i turns
+link i relative to link ``parent[i]`` (−1: the base), with parents numbered before their children,
+and an optional fixed placement X_i (4×4) of the joint in its parent's frame:
+ᵖA_i = X_i·Rz(q_i + θ_i)·Tz(d_i)·Tx(a_i)·Rx(α_i). Fu's formulas carry over with the joint's
+twist S_j = B_j Q B_j⁻¹ in the base frame (B_j = ⁰A_p X_j, the joint's own frame):
+U_ij = S_j ⁰A_i when joint j is link i's ancestor (or its own joint), else 0, and U_ijk =
+S_a S_b ⁰A_i with a the nearer the base. For a serial chain (the default) this is Fu's
+U_ij = ⁰A_{j−1} Q ʲ⁻¹A_i exactly.
 """
 
 from __future__ import annotations
@@ -18,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["DHChain", "Q", "dh_transform", "pseudo_inertia"]
+__all__ = ["DHChain", "Q", "dh_transform", "pseudo_inertia", "rigid_inverse"]
 
 #: Fu's Q for a revolute joint: ∂Rz(q)/∂q = Q·Rz(q).
 Q = np.array([[0.0, -1.0, 0, 0], [1.0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]])
@@ -40,6 +49,19 @@ def dh_transform(q: float, theta_offset: float, d: float, a: float, alpha: float
             [0.0, 0.0, 0.0, 1.0],
         ]
     )
+
+
+def rigid_inverse(T: np.ndarray) -> np.ndarray:
+    """Inverse of a 4×4 rigid transform [R p; 0 1]: [Rᵀ −Rᵀp; 0 1].
+
+    >>> T = dh_transform(0.3, 0.1, 0.2, 0.4, 0.5)
+    >>> np.allclose(rigid_inverse(T) @ T, np.eye(4))
+    True
+    """
+    out = np.eye(4)
+    out[:3, :3] = T[:3, :3].T
+    out[:3, 3] = -T[:3, :3].T @ T[:3, 3]
+    return out
 
 
 def pseudo_inertia(mass: float, com: np.ndarray, inertia_com: np.ndarray) -> np.ndarray:
@@ -67,15 +89,27 @@ def pseudo_inertia(mass: float, com: np.ndarray, inertia_com: np.ndarray) -> np.
 
 @dataclass(frozen=True)
 class DHChain:
-    """A fixed-base serial chain of n revolute joints in standard DH form.
+    """A fixed-base chain or tree of n revolute joints in standard DH form.
 
     Attributes
     ----------
-        dh: (n, 4) rows (theta_offset rad, d m, a m, alpha rad).
-        link_mass: (n,) kg.
-        link_com: (n, 3) centre of mass of link i in frame i (m).
-        link_inertia: (n, 3, 3) inertia about the centre of mass, frame-i axes (kg m²).
-        gravity: (3,) gravitational acceleration in base frame 0 (m/s²).
+    dh : (n, 4) array
+        Rows (theta_offset rad, d m, a m, alpha rad).
+    link_mass : (n,) array
+        kg.
+    link_com : (n, 3) array
+        Centre of mass of link i in frame i (m).
+    link_inertia : (n, 3, 3) array
+        Inertia about the centre of mass, frame-i axes (kg m²).
+    gravity : (3,) array
+        Gravitational acceleration in base frame 0 (m/s²).
+    parent : (n,) int array, optional
+        Link i's parent link (−1: the base), each parent numbered before its children; default
+        the serial chain (−1, 0, 1, …).
+    placement : (n, 4, 4) array, optional
+        Rigid transform (m) from the parent's frame to joint i's frame (its z axis is the joint
+        axis) before the DH transform; default identity (joint i turns about the parent
+        frame's z, as in a DH chain).
     """
 
     dh: np.ndarray
@@ -83,10 +117,12 @@ class DHChain:
     link_com: np.ndarray
     link_inertia: np.ndarray
     gravity: np.ndarray
+    parent: np.ndarray | None = None
+    placement: np.ndarray | None = None
     J: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        """Check the shapes (ValueError names the field) and precompute the pseudo-inertias."""
+        """Check shapes and the tree (ValueError names the field) and precompute J_i."""
         for name, shape in (
             ("dh", (self.n, 4)),
             ("link_mass", (self.n,)),
@@ -98,6 +134,8 @@ class DHChain:
             if arr.shape != shape:
                 raise ValueError(f"{name} has shape {arr.shape}; allowed: {shape}")
             object.__setattr__(self, name, arr)
+        object.__setattr__(self, "parent", check_parent(self.parent, self.n))
+        object.__setattr__(self, "placement", check_placement(self.placement, self.n))
         J = np.array(
             [pseudo_inertia(m, c, i) for m, c, i in zip(
                 self.link_mass, self.link_com, self.link_inertia, strict=True)]
@@ -109,65 +147,80 @@ class DHChain:
         """Number of joints (= links)."""
         return len(np.asarray(self.dh))
 
+    @property
+    def is_serial(self) -> bool:
+        """Whether this is a plain DH chain (serial parents, identity placements)."""
+        return bool(np.array_equal(self.parent, np.arange(-1, self.n - 1))
+                    and np.array_equal(self.placement, np.tile(np.eye(4), (self.n, 1, 1))))
+
+    @property
+    def supports(self) -> np.ndarray:
+        """(n, n) bool: ``supports[i, j]`` when joint j moves link i (j is i or an ancestor)."""
+        out = np.zeros((self.n, self.n), dtype=bool)
+        for i in range(self.n):
+            j = i
+            while j >= 0:
+                out[i, j] = True
+                j = self.parent[j]
+        return out
+
     # ----- kinematics --------------------------------------------------------------------
     def local_transforms(self, q: np.ndarray) -> list[np.ndarray]:
-        """[⁰A_1, ¹A_2, …, ⁿ⁻¹A_n] at joint angles q (rad)."""
-        return [dh_transform(q[i], *self.dh[i]) for i in range(self.n)]
+        """[ᵖA_1, …, ᵖA_n]: link i's frame in its parent's at joint angles q (rad)."""
+        return [self.placement[i] @ dh_transform(q[i], *self.dh[i]) for i in range(self.n)]
 
     def transforms(self, q: np.ndarray) -> list[np.ndarray]:
         """[⁰A_0 = I, ⁰A_1, …, ⁰A_n]: frame i in the base frame."""
         out = [np.eye(4)]
-        for A in self.local_transforms(q):
-            out.append(out[-1] @ A)
+        for i, A in enumerate(self.local_transforms(q)):
+            out.append(out[self.parent[i] + 1] @ A)
         return out
 
-    def _between(self, local: list[np.ndarray], j: int, i: int) -> np.ndarray:
-        """ʲA_i for 0 ≤ j ≤ i ≤ n (frames numbered as in Fu: 0 is the base)."""
-        T = np.eye(4)
-        for k in range(j, i):
-            T = T @ local[k]
-        return T
+    def twists(self, q: np.ndarray) -> np.ndarray:
+        """S_j = B_j Q B_j⁻¹ (n, 4, 4): ∂T/∂q_j = S_j T for every frame T that joint j moves."""
+        T = self.transforms(q)
+        out = np.zeros((self.n, 4, 4))
+        for j in range(self.n):
+            B = T[self.parent[j] + 1] @ self.placement[j]
+            out[j] = B @ Q @ rigid_inverse(B)
+        return out
 
     def U(self, q: np.ndarray) -> np.ndarray:
         """U[i, j] = ∂⁰A_i/∂q_j (links i = 1..n, joints j = 1..n, 0-based), shape (n, n, 4, 4)."""
-        n, local = self.n, self.local_transforms(q)
+        n, T, S, moves = self.n, self.transforms(q), self.twists(q), self.supports
         out = np.zeros((n, n, 4, 4))
         for i in range(n):
-            for j in range(i + 1):
-                out[i, j] = self._between(local, 0, j) @ Q @ self._between(local, j, i + 1)
+            for j in np.flatnonzero(moves[i]):
+                out[i, j] = S[j] @ T[i + 1]
         return out
 
     def U2(self, q: np.ndarray) -> np.ndarray:
         """U[i, j, k] = ∂²⁰A_i/∂q_j∂q_k, shape (n, n, n, 4, 4) (Fu eq. 3.2-20)."""
-        n, local = self.n, self.local_transforms(q)
+        n, T, S, moves = self.n, self.transforms(q), self.twists(q), self.supports
         out = np.zeros((n, n, n, 4, 4))
         for i in range(n):
-            for j in range(i + 1):
-                for k in range(i + 1):
+            path = np.flatnonzero(moves[i])  # base first: a parent is numbered before its child
+            for j in path:
+                for k in path:
                     lo, hi = min(j, k), max(j, k)
-                    out[i, j, k] = (
-                        self._between(local, 0, lo) @ Q @ self._between(local, lo, hi) @ Q
-                        @ self._between(local, hi, i + 1)
-                    )
+                    out[i, j, k] = S[lo] @ S[hi] @ T[i + 1]
         return out
 
     def U3(self, q: np.ndarray) -> np.ndarray:
         """U[i, j, k, l] = ∂³⁰A_i/∂q_j∂q_k∂q_l, shape (n, n, n, n, 4, 4).
 
-        For revolute joints each derivative inserts Q before its joint's transform (twice, Q², for
-        a repeated joint), the pattern of Fu's U_ijk carried one order further.
+        For revolute joints each derivative multiplies by its joint's twist, the nearest the base
+        leftmost (S_a² for a repeated joint), the pattern of Fu's U_ijk carried one order further.
         """
-        n, local = self.n, self.local_transforms(q)
+        n, T, S, moves = self.n, self.transforms(q), self.twists(q), self.supports
         out = np.zeros((n, n, n, n, 4, 4))
         for i in range(n):
-            for j in range(i + 1):
-                for k in range(i + 1):
-                    for m in range(i + 1):
+            path = np.flatnonzero(moves[i])
+            for j in path:
+                for k in path:
+                    for m in path:
                         a, b, c = sorted((j, k, m))
-                        out[i, j, k, m] = (
-                            self._between(local, 0, a) @ Q @ self._between(local, a, b) @ Q
-                            @ self._between(local, b, c) @ Q @ self._between(local, c, i + 1)
-                        )
+                        out[i, j, k, m] = S[a] @ S[b] @ S[c] @ T[i + 1]
         return out
 
     def linearisation(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -187,7 +240,7 @@ class DHChain:
         dh = np.zeros((n, n))  # dh[i, l] = ∂h_i/∂q_l
         dc = np.zeros((n, n))
         for i in range(n):
-            for j in range(i, n):
+            for j in range(n):  # U2[j, i, m] is zero unless joints i and m both move link j
                 r = np.append(self.link_com[j], 1.0)
                 for m in range(n):
                     dc[i, m] -= self.link_mass[j] * g @ U2[j, i, m] @ r
@@ -213,26 +266,30 @@ class DHChain:
 
     # ----- Lagrange–Euler terms ----------------------------------------------------------
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """D(q) (n×n): D_ik = Σ_{j ≥ max(i,k)} Tr(U_jk J_j U_jiᵀ) (kg m²)."""
-        U, n = self.U(q), self.n
+        """D(q) (n×n): D_ik = Σ_j Tr(U_jk J_j U_jiᵀ) over links j both joints move (kg m²)."""
+        U, n, moves = self.U(q), self.n, self.supports
         D = np.zeros((n, n))
         for i in range(n):
             for k in range(n):
                 D[i, k] = sum(
-                    np.trace(U[j, k] @ self.J[j] @ U[j, i].T) for j in range(max(i, k), n)
+                    np.trace(U[j, k] @ self.J[j] @ U[j, i].T) for j in range(n)
+                    if moves[j, i] and moves[j, k]
                 )
         return D
 
     def coriolis_coefficients(self, q: np.ndarray) -> np.ndarray:
-        """h_ikm = Σ_{j ≥ max(i,k,m)} Tr(U_jkm J_j U_jiᵀ), shape (n, n, n) (kg m²)."""
-        U, U2, n = self.U(q), self.U2(q), self.n
+        """h_ikm = Σ_j Tr(U_jkm J_j U_jiᵀ) over links j joints i, k, m all move (kg m²).
+
+        Shape (n, n, n).
+        """
+        U, U2, n, moves = self.U(q), self.U2(q), self.n, self.supports
         h = np.zeros((n, n, n))
         for i in range(n):
             for k in range(n):
                 for m in range(n):
                     h[i, k, m] = sum(
                         np.trace(U2[j, k, m] @ self.J[j] @ U[j, i].T)
-                        for j in range(max(i, k, m), n)
+                        for j in range(n) if moves[j, i] and moves[j, k] and moves[j, m]
                     )
         return h
 
@@ -241,12 +298,12 @@ class DHChain:
         return np.einsum("ikm,k,m->i", self.coriolis_coefficients(q), qd, qd)
 
     def gravity_torque(self, q: np.ndarray) -> np.ndarray:
-        """Gravity torques c_i = Σ_{j ≥ i} −m_j g U_ji r̄_j (N m)."""
-        U, n = self.U(q), self.n
+        """Gravity torques c_i = Σ_j −m_j g U_ji r̄_j over links j joint i moves (N m)."""
+        U, n, moves = self.U(q), self.n, self.supports
         g = np.append(self.gravity, 0.0)
         c = np.zeros(n)
         for i in range(n):
-            for j in range(i, n):
+            for j in np.flatnonzero(moves[:, i]):
                 c[i] -= self.link_mass[j] * g @ U[j, i] @ np.append(self.link_com[j], 1.0)
         return c
 
@@ -268,7 +325,38 @@ class DHChain:
         g = np.append(self.gravity, 0.0)
         K, P = np.zeros(n), np.zeros(n)
         for i in range(n):
-            V = np.einsum("pab,p->ab", U[i, : i + 1], qd[: i + 1])  # d⁰A_i/dt
+            V = np.einsum("pab,p->ab", U[i], qd)  # d⁰A_i/dt (U[i, p] = 0 off its path)
             K[i] = 0.5 * np.trace(V @ self.J[i] @ V.T)
             P[i] = -self.link_mass[i] * g @ T[i + 1] @ np.append(self.link_com[i], 1.0)
         return K, P
+
+
+def check_parent(parent, n: int) -> np.ndarray:
+    """Return an n-link tree's parent array (default serial), checked: −1 ≤ parent[i] < i."""
+    if parent is None:
+        return np.arange(-1, n - 1, dtype=np.int64)
+    arr = np.asarray(parent)
+    if arr.shape != (n,) or (arr.size and not np.issubdtype(arr.dtype, np.integer)):
+        raise ValueError(f"parent = {parent!r}: allowed: {n} integers")
+    arr = np.ascontiguousarray(arr, dtype=np.int64)
+    for i, p in enumerate(arr):
+        if not -1 <= p < i:
+            raise ValueError(f"parent[{i}] = {p}: allowed: −1 (the base) to {i - 1} (a parent "
+                             "is numbered before its child)")
+    return arr
+
+
+def check_placement(placement, n: int) -> np.ndarray:
+    """Return the joints' fixed placements (default identity), checked as rigid transforms."""
+    if placement is None:
+        return np.tile(np.eye(4), (n, 1, 1))
+    arr = np.ascontiguousarray(placement, dtype=float)
+    if arr.shape != (n, 4, 4):
+        raise ValueError(f"placement has shape {arr.shape}; allowed: ({n}, 4, 4)")
+    for i, X in enumerate(arr):
+        R = X[:3, :3]
+        if (not np.all(np.isfinite(X)) or not np.allclose(R @ R.T, np.eye(3), atol=1e-9)
+                or np.linalg.det(R) < 0 or not np.array_equal(X[3], [0.0, 0.0, 0.0, 1.0])):
+            raise ValueError(f"placement[{i}]: allowed: a rigid transform [R p; 0 0 0 1] with "
+                             "R a rotation")
+    return arr

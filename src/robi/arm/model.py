@@ -69,7 +69,8 @@ def closed_form_parameters(chain: DHChain) -> np.ndarray:
     """
     dh = chain.dh
     structure = np.array([[-math.pi / 2], [math.pi / 2], [0.0]])
-    if (chain.n != 3 or not np.allclose(dh[:, [0]], structure, atol=1e-15)
+    if (chain.n != 3 or not chain.is_serial
+            or not np.allclose(dh[:, [0]], structure, atol=1e-15)
             or dh[0, 2] != 0 or dh[2, 2] != 0
             or not np.isclose(dh[1, 3], math.pi / 2) or dh[2, 1] != 0 or dh[2, 3] != 0):
         raise ValueError("not a ROBI-structured chain; use the RNEA/CRBA kernels")

@@ -22,13 +22,15 @@ __all__ = ["ChainDynamics", "ClosedFormDynamics", "dynamics_of"]
 
 
 class ChainDynamics(NamedTuple):
-    """A DH chain's constants, as the RNEA/CRBA kernels take them (SI units, rad)."""
+    """A DH chain's or tree's constants, as the RNEA/CRBA kernels take them (SI units, rad)."""
 
     dh: np.ndarray
     mass: np.ndarray
     com: np.ndarray
     inertia: np.ndarray
     gravity: np.ndarray
+    parent: np.ndarray
+    place: np.ndarray
 
 
 class ClosedFormDynamics(NamedTuple):
@@ -70,7 +72,8 @@ def chain_rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau, stac
     for i in range(n):
         out[row, i] = y[n + i]
     forward_dynamics_into(y[:n], y[n:], tau, dynamics.dh, dynamics.mass, dynamics.com,
-                          dynamics.inertia, dynamics.gravity, work[0], work[1], out[row, n:])
+                          dynamics.inertia, dynamics.gravity, dynamics.parent, dynamics.place,
+                          work[0], work[1], out[row, n:])
 
 
 @jit
