@@ -42,6 +42,7 @@ from robi.bicycle.parts import (
     link_mass_properties,
     rider_body,
     rider_mass_properties,
+    rider_split,
 )
 from robi.bicycle.toml_limits import MAX_CHARS, TomlTooComplex, check_toml_shape
 
@@ -167,11 +168,20 @@ class LinkInertia(BaseModel):
                    Iyz=float(-inertia_o[1, 2]), Izx=float(-inertia_o[0, 2]))
 
 
+def _in_rear_frame(geometry: Geometry, props: MassProperties) -> MassProperties:
+    """Design-frame mass properties in DH frame 1 (the rear part's)."""
+    origin, axes = dh_frames_at_rest(geometry)[0]
+    return MassProperties(props.mass, to_frame(origin, axes, props.com),
+                          axes.T @ props.inertia @ axes)
+
+
 class Bicycle(BaseModel):
     """A ROBI bicycle: geometry, gravity, the three links and an optional rider.
 
     The links are given directly (as the thesis' Table 2) or built from components; the rider is
-    rigid, on the rear part.
+    rigid, on the rear part (:attr:`links`). A rider with a hip hinge (``rider.hinge``,
+    :mod:`robi.bicycle.rider`) is also split: :meth:`leaning_rider_links` gives the rear part with
+    the lower body and the upper body as a fourth link; :attr:`links` is then the hinge locked.
     """
 
     model_config = _STRICT
@@ -258,18 +268,60 @@ class Bicycle(BaseModel):
 
         Each in its own DH frame.
         """
-        if self.components is not None and self.frame is not None:
-            props = link_mass_properties(self.geometry, self.parts())
-        else:
-            props = [link.mass_properties() for link in
-                     (self.rear_part, self.front_part, self.front_wheel)]
+        props = self._bare_links()
         rider = self.rider_mass_properties()
         if rider is not None:
-            origin, axes = dh_frames_at_rest(self.geometry)[0]
-            rider = MassProperties(rider.mass, to_frame(origin, axes, rider.com),
-                                   axes.T @ rider.inertia @ axes)
-            props[0] = combine([props[0], rider])
+            props[0] = combine([props[0], _in_rear_frame(self.geometry, rider)])
         return tuple(LinkInertia.from_mass_properties(p) for p in props)
+
+    def _bare_links(self) -> list[MassProperties]:
+        if self.components is not None and self.frame is not None:
+            return link_mass_properties(self.geometry, self.parts())
+        return [link.mass_properties() for link in
+                (self.rear_part, self.front_part, self.front_wheel)]
+
+    @cached_property
+    def _rider_split(self) -> tuple[MassProperties, MassProperties, np.ndarray]:
+        return rider_split(self.rider, self.geometry, self.frame, self.components)
+
+    @property
+    def has_rider_hinge(self) -> bool:
+        """Whether the rider's upper body leans on a hip hinge (a fourth joint)."""
+        return self.rider is not None and self.rider.hinge is not None
+
+    def rider_hinge_frame(self) -> tuple[np.ndarray, np.ndarray]:
+        """(origin, axes as columns) of the hip hinge's frame at rest, design frame.
+
+        Origin on the hinge axis; z along the roll axis (forward), x up, y to the right: the
+        axes of ROBI's base frame 0, so a positive rider lean is to the right, as the lean.
+        """
+        if not self.has_rider_hinge:
+            raise BicycleError("rider.hinge: this bicycle's rider has none (it is rigid)")
+        axes = np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
+        return self._rider_split[2].copy(), axes
+
+    def leaning_rider_links(self) -> tuple[LinkInertia, LinkInertia]:
+        """(rear part with the lower body, upper body), for a rider with a hip hinge.
+
+        The rear part in DH frame 1, as :attr:`links`; the upper body in the hinge's frame
+        (:meth:`rider_hinge_frame`). With the front part and wheel of :attr:`links` they make
+        the bicycle of :attr:`links` when the hinge is locked.
+        """
+        origin, axes = self.rider_hinge_frame()
+        lower, upper, _ = self._rider_split
+        rear = combine([self._bare_links()[0], _in_rear_frame(self.geometry, lower)])
+        return (LinkInertia.from_mass_properties(rear),
+                LinkInertia.from_mass_properties(MassProperties(
+                    upper.mass, to_frame(origin, axes, upper.com), axes.T @ upper.inertia @ axes)))
+
+    def rider_hinge_placement(self) -> np.ndarray:
+        """Return the hinge's frame in DH frame 1 (the rear part's): a 4×4 rigid transform (m)."""
+        o1, axes1 = dh_frames_at_rest(self.geometry)[0]
+        origin, axes = self.rider_hinge_frame()
+        X = np.eye(4)
+        X[:3, :3] = axes1.T @ axes
+        X[:3, 3] = to_frame(o1, axes1, origin)
+        return X
 
     def with_rider(self, rider: Rider | None = None, **fields: Any) -> Bicycle:
         """Return a new description with a rider (``Rider(**fields)`` unless one is given).

@@ -49,9 +49,11 @@ from robi.bicycle.bodies import (
     combine,
 )
 from robi.bicycle.geometry import STRICT, Geometry, Length, dh_frames_at_rest, to_frame
+from robi.bicycle.rider import UPPER_SEGMENTS, RiderHinge, lower_body
 
 __all__ = ["BuildError", "Components", "FrameGeometry", "PlacedPart", "Rider", "build_parts",
-           "link_mass_properties", "rider_body", "rider_mass_properties", "yeadon_human"]
+           "link_mass_properties", "rider_body", "rider_mass_properties", "rider_split",
+           "yeadon_human"]
 
 X, Y, Z = np.eye(3)
 
@@ -211,6 +213,8 @@ class Rider(BaseModel):
     yeadon_measurements: str | None = Field(None, description="Yeadon measurement file")
     yeadon_configuration: str | None = Field(None, description="Yeadon joint-angle file")
     hip_height: float = Field(0.10, ge=0.0, description="hip joint above the saddle top (m)")
+    hinge: RiderHinge | None = Field(
+        None, description="the upper body leans on a hip hinge (robi.bicycle.rider)")
 
     @property
     def cuboid_mass(self) -> float:
@@ -409,16 +413,64 @@ def rider_mass_properties(rider: Rider, geometry: Geometry, frame: FrameGeometry
     if rider.yeadon_measurements is None:
         return rider_body(rider, geometry, frame, parts).mass_properties()
     human = yeadon_human(rider)
-    if rider.position is not None:
-        hip = np.array(rider.position, float)
-    elif frame is not None and parts is not None:
-        hip = _saddle_top(geometry, frame) + rider.hip_height * Z
-    else:
-        hip = np.array([0.30, 0.0, 0.91])
+    hip = _yeadon_hip(rider, geometry, frame, parts)
     R = YEADON_TO_DESIGN
     com = np.asarray(human.center_of_mass, float).ravel()
     return MassProperties(float(human.mass), R @ com + hip,
                           R @ np.asarray(human.inertia, float) @ R.T)
+
+
+def rider_split(rider: Rider, geometry: Geometry, frame: FrameGeometry | None,
+                parts: Components | None) -> tuple[MassProperties, MassProperties, np.ndarray]:
+    """Split a hinged rider: (lower body, upper body, hinge point), all in the design frame.
+
+    See :mod:`robi.bicycle.rider` for how; raises BuildError (naming the field) for a rider
+    without a hinge or an upper body that is not part of the rider.
+    """
+    hinge = rider.hinge
+    if hinge is None:
+        raise BuildError("rider.hinge: this rider has none (it is rigid)")
+    whole = rider_mass_properties(rider, geometry, frame, parts)
+    if hinge.upper_body is not None:
+        if hinge.hinge_point is None:
+            raise BuildError("rider.hinge.hinge_point: needed with rider.hinge.upper_body "
+                             "(a point of the hip axis, design frame, m)")
+        upper = hinge.upper_body.mass_properties()
+        point = np.array(hinge.hinge_point, float)
+    elif rider.yeadon_measurements is not None:
+        human = yeadon_human(rider)
+        mass, com, inertia = human.combine_inertia(UPPER_SEGMENTS)
+        R, hip = YEADON_TO_DESIGN, _yeadon_hip(rider, geometry, frame, parts)
+        upper = MassProperties(float(mass), R @ np.asarray(com, float).ravel() + hip,
+                               R @ np.asarray(inertia, float) @ R.T)
+        point = hip
+    else:
+        block = rider_body(rider, geometry, frame, parts)
+        lx, ly, lz = block.shape.lx, block.shape.ly, block.shape.lz
+        f = hinge.upper_mass_fraction
+        centre = block.placement.position
+        cut = centre[2] - lz / 2 + (1 - f) * lz  # the hip plane
+        upper = Body(Cuboid(lx, ly, f * lz), block.material,
+                     Placement(np.array([centre[0], centre[1], cut + f * lz / 2]))
+                     ).mass_properties()
+        point = np.array([centre[0], centre[1], cut])
+    if hinge.hinge_point is not None:
+        point = np.array(hinge.hinge_point, float)
+    try:
+        lower = lower_body(whole, upper, "rider.hinge.upper_body")
+    except ValueError as exc:
+        raise BuildError(str(exc)) from None
+    return lower, upper, point
+
+
+def _yeadon_hip(rider: Rider, geometry: Geometry, frame: FrameGeometry | None,
+                parts: Components | None) -> np.ndarray:
+    """Return the Yeadon rider's hip-joint centre (its origin) in the design frame (m)."""
+    if rider.position is not None:
+        return np.array(rider.position, float)
+    if frame is not None and parts is not None:
+        return _saddle_top(geometry, frame) + rider.hip_height * Z
+    return np.array([0.30, 0.0, 0.91])
 
 
 def yeadon_human(rider: Rider):
