@@ -17,7 +17,7 @@ import robi
 from robi import models
 from robi._jit import jit
 from robi.control import closed_loop_eigenvalues, lqr
-from robi.inputs import compile_inputs, eval_program
+from robi.inputs import ACTUATORS, compile_inputs, eval_program
 from robi.integrate import rk
 from robi.integrate._common import MESSAGES, finite
 from robi.integrate.result import Run
@@ -66,6 +66,7 @@ class PendulumBicycle:
     state: ClassVar[tuple[str, ...]] = ("lean", "steer", "wheel_angle", "lean_rate",
                                         "steer_rate", "wheel_rate")
     state_units: ClassVar[tuple[str, ...]] = ("rad",) * 3 + ("rad/s",) * 3
+    actuators: ClassVar[tuple[str, ...]] = ACTUATORS
     messages: ClassVar[dict] = MESSAGES
     lqr_defaults: ClassVar[dict] = {"actuators": ("steer",), "Q": (100.0, 1.0, 10.0, 1.0),
                                     "R": 0.1, "integral": 0.0}

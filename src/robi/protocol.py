@@ -24,7 +24,9 @@ it registers).
 **The actuators** are three torques (N m), named :data:`ACTUATORS`: lean (about the roll axis,
 between ground and rear frame), steer (between rear frame and front assembly) and wheel (drive).
 Torque inputs are written in these names for every model; expressions read the state as
-``lean``, ``steer``, ``wheel`` and their rates (rad, rad/s) through ``input_view``.
+``lean``, ``steer``, ``wheel`` and their rates (rad, rad/s) through ``input_view``. A model with
+a leaning rider has a fourth, ``rider_lean`` (between rear frame and the rider's upper body):
+a model lists its own in ``actuators``, :data:`ACTUATORS` first.
 """
 
 from __future__ import annotations
@@ -60,6 +62,8 @@ class BicycleModel(Protocol):
         Names of the integrated state's entries, in order.
     state_units : tuple of str
         Their units.
+    actuators : tuple of str
+        Its torque inputs: :data:`ACTUATORS`, then any of its own (``rider_lean``).
     dynamics : NamedTuple
         The compiled constants, of a class registered with the integrator.
     sensors : tuple of (ndarray, float)
@@ -83,6 +87,7 @@ class BicycleModel(Protocol):
     bicycle: Bicycle | None
     state: tuple[str, ...]
     state_units: tuple[str, ...]
+    actuators: tuple[str, ...]
     messages: Mapping[int, str]
     lqr_defaults: Mapping[str, Any]
     pid_defaults: Mapping[str, Any]
@@ -150,7 +155,8 @@ class BicycleModel(Protocol):
         -------
         A, B : ndarray
             4×4 and 4×3 of ẋ = A x + B u, x = (lean, steer, lean rate, steer rate) in rad and
-            rad/s, u = the :data:`ACTUATORS` torques (N m).
+            rad/s, u = the :data:`ACTUATORS` torques (N m); with a leaning rider 6×6 and 6×4,
+            x = (lean, steer, rider lean, their rates), u = the ``actuators``.
         """
         ...
 

@@ -78,6 +78,7 @@ def simulate(
     max_step: float = math.inf,
     max_steps: int = 10_000_000,
     progress: Progress | None = None,
+    start: Mapping[str, float] | None = None,
 ) -> Run:
     """Integrate ``model`` from a start.
 
@@ -116,6 +117,9 @@ def simulate(
     progress : callable, optional
         Called with the time reached (s) during the run; returning False cancels it (status
         −2, keeping what it reached).
+    start : mapping, optional
+        Further start values by state name, in its units (a leaning rider's ``rider_lean``,
+        rad, and ``rider_lean_rate``, rad/s).
 
     Returns
     -------
@@ -133,17 +137,19 @@ def simulate(
             fall_angle=fall, output_dt=output_dt, max_steps=max_steps, progress=progress)
     t_end = finite("t_end", t_end, 0.0, 1e6, lo_open=True, unit=" s")
     speed = finite("speed", speed, -1e5, 1e5, unit=" m/s")
-    start, rates = check_start(lean0, steer0, lean_rate0, steer_rate0)
+    begin, rates = check_start(lean0, steer0, lean_rate0, steer_rate0)
     rtol, atol = check_tolerances(rtol, atol)
     max_step, max_steps = check_max_step(max_step), check_max_steps(max_steps)
     check_method(method, rk.COMPILED_METHODS)
     limits, indices = model.events(fall)
-    program = torque_program(torques, held=False, field_name="torques")
+    program = torque_program(torques, held=False, field_name="torques",
+                             actuators=model.actuators)
     times = output_times(t_end, t_eval, output_dt)
     try:
-        y0 = model.initial_state(speed, start[0], start[1], rates[0], rates[1])
+        y0 = model.initial_state(speed, begin[0], begin[1], rates[0], rates[1])
     except ValueError as exc:
         raise SimulationError(f"lean0, steer0 = {lean0!r}, {steer0!r}: {exc}") from None
+    extra = _further_start(model, y0, start)
     status, T, Y, t_event, stats = rk.run(
         y0, t_end, times, rtol, atol, max_step, limits, indices, method, model.dynamics,
         program.arrays, max_steps, progress=progress)
@@ -154,9 +160,30 @@ def simulate(
     run = {"model": model.kind, "method": method, "rtol": rtol, "atol": atol,
            "fall_angle": float(limits[0]), "t_end": t_end, "status": int(status),
            "message": message, "t_event": float(t_event), **stats,
-           "speed0": speed, "lean0": start[0], "steer0": start[1], "lean_rate0": rates[0],
-           "steer_rate0": rates[1]}
+           "speed0": speed, "lean0": begin[0], "steer0": begin[1], "lean_rate0": rates[0],
+           "steer_rate0": rates[1], **extra}
     return model.outputs(T, Y, program, run)
+
+
+#: state entries a start may set beyond lean, steer, their rates and the speed
+FURTHER_START = ("rider_lean", "rider_lean_rate")
+
+
+def _further_start(model: BicycleModel, y0: np.ndarray, start) -> dict[str, float]:
+    """Set ``start``'s entries (by state name) in y0; the run's metadata for them."""
+    if not start:
+        return {}
+    out = {}
+    for name, value in dict(start).items():
+        if name not in FURTHER_START or name not in model.state:
+            have = [k for k in FURTHER_START if k in model.state]
+            raise SimulationError(f"start.{name}: allowed: {', '.join(have) or 'nothing'} "
+                                  f"(for this {model.kind} model)")
+        unit = " rad/s" if name.endswith("_rate") else " rad"
+        limit = 1e3 if name.endswith("_rate") else math.pi
+        y0[model.state.index(name)] = out[f"{name}0"] = finite(
+            f"start.{name}", value, -limit, limit, unit=unit)
+    return out
 
 
 def _moved_rider(model: BicycleModel, delta: np.ndarray) -> BicycleModel:
@@ -289,6 +316,10 @@ def simulate_controlled(
         (the total, N m), sampled every ``output_dt`` s.
     """
     model = _check_model(model)
+    if tuple(model.actuators) != ACTUATORS:
+        from robi.control.design import LEANING_RIDER_CONTROL
+
+        raise SimulationError(LEANING_RIDER_CONTROL)
     t_end = finite("t_end", t_end, 0.0, 1e4, lo_open=True, unit=" s")
     speed = finite("speed", speed, -100.0, 100.0, unit=" m/s")
     start, rates = check_start(lean0, steer0, lean_rate0, steer_rate0, angle=1.4, rate=100.0)

@@ -39,6 +39,42 @@ def test_closed_form_matches_rnea_crba_and_lagrange_euler(rng):
                                        atol=1e-9 * np.abs(expected).max())
 
 
+def random_robi_tree(rng) -> DHChain:
+    """A ROBI chain with a fourth link on a randomly placed joint off link 1 (a leaning rider)."""
+    from scipy.spatial.transform import Rotation
+
+    chain = random_robi_chain(rng)
+    X = np.eye(4)
+    X[:3, :3] = Rotation.random(random_state=rng).as_matrix()
+    X[:3, 3] = rng.uniform(-1.0, 1.0, 3)
+    m4 = rng.uniform(5.0, 60.0)
+    return DHChain(np.vstack([chain.dh, np.zeros(4)]), np.append(chain.link_mass, m4),
+                   np.vstack([chain.link_com, rng.uniform(-0.5, 0.5, 3)]),
+                   np.concatenate([chain.link_inertia, random_box_inertia(rng, m4)[None]]),
+                   chain.gravity, parent=[-1, 0, 1, 0],
+                   placement=np.concatenate([np.tile(np.eye(4), (3, 1, 1)), X[None]]))
+
+
+def test_the_leaning_riders_closed_form_matches_rnea_crba_and_lagrange_euler(rng):
+    for _ in range(25):
+        tree = random_robi_tree(rng)
+        P = closed_form_parameters(tree)
+        assert P.size == len(_kernel.RIDER_PARAMETERS)
+        generic = ChainKernel.from_chain(tree)
+        s = np.array(_kernel.RIDER_SIGN, float)
+        for _ in range(4):
+            q, qd, tau = rng.uniform(-3, 3, 4), rng.normal(0, 20, 4), rng.normal(0, 10, 4)
+            out = np.zeros((1, 8))
+            _kernel.robi_rider_forward_dynamics(np.concatenate([s * q, s * qd]), s * tau, P,
+                                                out, 0)
+            got = s * out[0, 4:]
+            expected = generic.forward_dynamics(q, qd, tau)
+            scale = np.abs(expected).max()
+            np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-10 * scale)
+            np.testing.assert_allclose(got, tree.forward_dynamics(q, qd, tau), rtol=1e-9,
+                                       atol=1e-9 * scale)
+
+
 def test_model_uses_the_closed_form_kernel(model):
     assert model.kernel.closed_form.size == len(_kernel.PARAMETERS)
     assert model.dynamics.P is model.kernel.closed_form

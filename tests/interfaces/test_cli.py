@@ -166,6 +166,42 @@ def test_simulate_with_a_rider(tmp_path):
     _refused(["simulate", "--rider-mass", "-3", "-o", str(tmp_path / "x.nc")], "--rider-mass")
 
 
+def test_simulate_with_a_leaning_rider(tmp_path):
+    _ok(["simulate", "--rider-mass", "70", "--rider-lean-stiffness", "300", "--rider-lean-damping",
+         "20", "--rider-lean0", "0.1", "--rider-lean-torque", "sine:amplitude=5,frequency=1",
+         "--t-end", "1", "-o", str(tmp_path / "r.nc")])
+    ds = xr.open_dataset(tmp_path / "r.nc", engine="h5netcdf")
+    assert ds["rider_lean"].attrs["units"] == "rad" and float(ds["rider_lean"][0]) == 0.1
+    assert list(ds["joint"].values) == ["lean", "steer", "wheel", "rider_lean"]
+    assert "Sine" in ds.attrs["torque_rider_lean"]
+    assert "stiffness = 300.0" in ds.attrs["bicycle_toml"]
+    assert (tmp_path / "r.png").stat().st_size > 10_000
+    _ok(["simulate", "--rider-mass", "70", "--rider-lean-damping", "5", "--t-end", "0.2",
+         "--no-plot", "-o", str(tmp_path / "r.csv")])
+    header = (tmp_path / "r.csv").read_text(encoding="utf-8").splitlines()[0]
+    assert "rider_lean" in header
+    _refused(["simulate", "--rider-lean-stiffness", "300", "-o", str(tmp_path / "x.nc")],
+             "the bicycle has no rider to lean")
+    _refused(["simulate", "--rider-mass", "70", "--rider-lean-stiffness", "-3", "-o",
+              str(tmp_path / "x.nc")], "rider.hinge.stiffness = -3.0")
+    _refused(["simulate", "--rider-mass", "70", "--rider-lean0", "0.1", "-o",
+              str(tmp_path / "x.nc")], "the rider does not lean")
+    _refused(["simulate", "--rider-mass", "70", "--rider-lean-stiffness", "300",
+              "--controller", "lqr", "-o", str(tmp_path / "x.nc")],
+             "not available for a bicycle with a leaning rider")
+
+
+def test_the_rider_study_from_the_command_line(tmp_path):
+    out = _ok(["rider-study", "--omegas", "20,60", "--stiffness", "100,1000", "--damping", "0",
+               "--rider-masses", "70", "--t-end", "5", "-o", str(tmp_path / "rs")])
+    assert "rider 70 kg: onset of oscillation" in out and "rider-study.html" in out
+    ds = xr.open_dataset(tmp_path / "rs" / "rider-study.nc", engine="h5netcdf")
+    assert ds.time_to_fall_passive.shape == (1, 1, 2, 1, 2)
+    _refused(["rider-study", "--damping", "-1", "-o", str(tmp_path / "x")],
+             "--damping = '-1': allowed: comma-separated values ≥ 0")
+    _refused(["rider-study", "--stiffness", "0", "-o", str(tmp_path / "x")], "--stiffness")
+
+
 def test_compare_writes_both_models(tmp_path):
     out = _ok(["compare", "--points", "40", "-o", str(tmp_path / "c")])
     assert "self-stable from the weave speed" in out and "ROBI: never stable" in out

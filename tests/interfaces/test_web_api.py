@@ -132,6 +132,39 @@ def test_a_run_end_to_end(client, components):
     assert client.get(f"/api/runs/{run_id}").status_code == 404
 
 
+def test_a_leaning_rider_runs_end_to_end(client, components):
+    """The hinge from JSON, the rider's torque and start; its lean in the data, the upper
+    body as a fourth link in 3D; refused (422) where nobody leans."""
+    leaning = {**components, "rider": {"mass": 70.0, "hinge": {"stiffness": 300.0,
+                                                                "damping": 15.0}}}
+    r = client.post("/api/runs", json={"bicycle": leaning, "initial": {"omega0": 40.0,
+                                                                       "rider_lean0": 0.1},
+                                       "solver": {"t_end": 1.0},
+                                       "torques": {"rider_lean": "sine:amplitude=4,frequency=2"}})
+    assert r.status_code == 202, r.text
+    row = _wait(client, r.json()["id"])
+    assert row["status"] == "done", row
+    data = client.get(f"/api/runs/{row['id']}/data", params={"max_points": 50}).json()
+    v = data["variables"]
+    assert v["rider_lean"]["units"] == "rad" and v["rider_lean"]["values"][0] == 0.1
+    assert data["labels"]["joint"] == ["lean", "steer", "wheel", "rider_lean"]
+    assert "spring_energy" in v
+    scene = client.get(f"/api/runs/{row['id']}/scene", params={"max_frames": 10}).json()
+    assert {p["link"] for p in scene["parts"] if p["name"].startswith("rider")} == {0, 3}
+    assert len(scene["motions"][0]) == 4
+    # the upper body turns about the hip's roll axis relative to the rear frame
+    last = np.array(scene["motions"][-1])
+    assert not np.allclose(last[3], last[0])
+    for body in ({"bicycle": components, "torques": {"rider_lean": "1"}},
+                 {"bicycle": components, "initial": {"rider_lean0": 0.1}},
+                 {"bicycle": leaning, "model": "whipple", "torques": {"rider_lean": "1"}},
+                 {"bicycle": leaning, "controller": {"kind": "lqr"}}):
+        r = client.post("/api/runs", json=body)
+        assert r.status_code == 422, r.text
+    r = client.post("/api/runs", json={"bicycle": leaning, "torques": {"rider_lean": "2*("}})
+    assert r.status_code == 422 and "rider_lean" in r.text
+
+
 def test_whipple_run_and_stability(client, components):
     r = client.post("/api/runs", json={"bicycle": components, "model": "whipple",
                                        "initial": {"speed": 4.0, "lean0": 0.05}})

@@ -238,3 +238,30 @@ def test_run_bar_outcome_refusal_and_narrow_layout(page):
         assert box <= 844  # the run bar sticks to the bottom of the screen
     finally:
         page.set_viewport_size({"width": 1500, "height": 1100})
+
+
+def test_a_leaning_rider_from_the_form(page):
+    """Tick the rider's hinge: the run has the rider's lean, and its upper body moves apart."""
+    page.select_option("#preset", "robi-components")
+    page.wait_for_selector("input[data-toggle='rider']", timeout=20_000)
+    page.select_option("#model", "robi")  # an earlier test ran the Whipple bicycle under LQR
+    page.select_option("[data-ctrl='kind']", "none")
+    try:
+        if not page.is_checked("input[data-toggle='rider']"):
+            page.check("input[data-toggle='rider']")
+        page.fill("input[data-path='rider.mass']", "70")
+        page.check("input[data-toggle='rider.hinge']")  # opens: the user asked for it
+        page.fill("input[data-path='rider.hinge.stiffness']", "300")
+        page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
+        n = int(page.get_attribute("body", "data-plotted") or 0)
+        _run(page, n + 1)
+        lean = np.array(page.evaluate(  # alone, or beside runs left ticked for comparison
+            "document.getElementById('plot-grid').data.filter(t => t.name === 'rider_lean' "
+            "|| t.name.endsWith(': rider_lean')).at(-1).y"), dtype=float)
+        assert lean.size > 10 and np.isfinite(lean).all() and np.abs(lean).max() > 1e-4
+        assert page.evaluate("document.getElementById('plot-grid').layout.annotations.some("
+                             "a => a.text.includes('rider lean'))")
+        assert not page.errors
+    finally:
+        page.uncheck("input[data-toggle='rider.hinge']")
+        page.uncheck("input[data-toggle='rider']")

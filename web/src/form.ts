@@ -85,19 +85,20 @@ export class SchemaForm {
       wrap.appendChild(label);
       const body = document.createElement("div");
       wrap.appendChild(body);
-      const draw = () => {
+      // open when the user ticks it (they want to see what they added), else the rider only
+      const draw = (open: boolean) => {
         body.replaceChildren();
         if (box.checked) {
           if (parent[key] == null) parent[key] = this.defaults(resolved);
-          body.appendChild(this.object(resolved, parent[key], path, key, key === "rider"));
+          body.appendChild(this.object(resolved, parent[key], path, key, open));
         }
       };
       box.addEventListener("change", () => {
         if (!box.checked) delete parent[key];
-        draw();
+        draw(true);
         this.onChange();
       });
-      draw();
+      draw(key === "rider");
       return wrap;
     }
     return this.field(key, inner, parent, path, raw, true);

@@ -10,13 +10,14 @@ const PANELS: Panel[] = [
   { title: "wheel rate ω", unit: "rad/s", series: ["wheel_rate"] },  // every model: the driven wheel, positive forward
   { title: "speed", unit: "m/s", series: ["speed"] },
   { title: "lean and steer rates", unit: "rad/s", series: ["lean_rate", "steer_rate"] },
+  { title: "rider lean φ (upper body to frame) and its rate", unit: "rad, rad/s", series: ["rider_lean", "rider_lean_rate"] },
   { title: "input torques", unit: "N m", series: ["torque"], perColumn: true },
   { title: "controller torques", unit: "N m", series: ["control_torque"], perColumn: true },
   { title: "inertial terms D q̈", unit: "N m", series: ["inertial"], perColumn: true },
   { title: "gravity terms c", unit: "N m", series: ["gravity"], perColumn: true },
   { title: "Coriolis & centrifugal h", unit: "N m", series: ["coriolis"], perColumn: true },
   { title: "energy per part", unit: "J", series: ["kinetic_energy", "potential_energy"], perColumn: true },
-  { title: "total energy", unit: "J", series: ["total_energy", "kinetic_energy_total", "potential_energy_total"] },
+  { title: "total energy", unit: "J", series: ["total_energy", "kinetic_energy_total", "potential_energy_total", "spring_energy"] },
   { title: "yaw and pitch", unit: "rad", series: ["yaw", "pitch"] },
 ];
 const COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"];

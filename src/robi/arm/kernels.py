@@ -86,13 +86,20 @@ def kinematics(q, dh, com, inertia, parent, place, work):
         L20, L21, L22 = 0.0, sa, ca
         t0, t1, t2 = al_a * ct, al_a * st, d
         k = parent[i] + 1  # the parent's frame
+        # a DH joint's placement is the identity (a rotation with a unit diagonal is I)
+        plain = (place[i, 0, 0] == 1.0 and place[i, 1, 1] == 1.0 and place[i, 2, 2] == 1.0
+                 and place[i, 0, 3] == 0.0 and place[i, 1, 3] == 0.0 and place[i, 2, 3] == 0.0)
         for r in range(3):
             P0, P1, P2 = R[k, r, 0], R[k, r, 1], R[k, r, 2]
-            # the joint's frame B = R_parent·X: row r
-            R0 = P0 * place[i, 0, 0] + P1 * place[i, 1, 0] + P2 * place[i, 2, 0]
-            R1 = P0 * place[i, 0, 1] + P1 * place[i, 1, 1] + P2 * place[i, 2, 1]
-            R2 = P0 * place[i, 0, 2] + P1 * place[i, 1, 2] + P2 * place[i, 2, 2]
-            o[i, r] = p[k, r] + P0 * place[i, 0, 3] + P1 * place[i, 1, 3] + P2 * place[i, 2, 3]
+            if plain:
+                R0, R1, R2 = P0, P1, P2
+                o[i, r] = p[k, r]
+            else:  # the joint's frame B = R_parent·X: row r
+                R0 = P0 * place[i, 0, 0] + P1 * place[i, 1, 0] + P2 * place[i, 2, 0]
+                R1 = P0 * place[i, 0, 1] + P1 * place[i, 1, 1] + P2 * place[i, 2, 1]
+                R2 = P0 * place[i, 0, 2] + P1 * place[i, 1, 2] + P2 * place[i, 2, 2]
+                o[i, r] = (p[k, r] + P0 * place[i, 0, 3] + P1 * place[i, 1, 3]
+                           + P2 * place[i, 2, 3])
             R[i + 1, r, 0] = R0 * L00 + R1 * L10 + R2 * L20
             R[i + 1, r, 1] = R0 * L01 + R1 * L11 + R2 * L21
             R[i + 1, r, 2] = R0 * L02 + R1 * L12 + R2 * L22

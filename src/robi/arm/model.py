@@ -15,6 +15,13 @@ sign convention of every model, steer positive to the right: ψ_model = −ψ_DH
 edge (:attr:`RobiModel.THESIS_SIGN`); ``model.reference`` and ``model.kernel`` are the chain in
 its own DH coordinates. The wheelbase w only moves the chain along the lean axis and has no
 effect on D, h, c or the energies (spec §4.3); it matters for drawing.
+
+**A leaning rider** (a bicycle whose rider has a hip hinge, :mod:`robi.bicycle.rider`) makes the
+chain a kinematic tree: a fourth joint, the rider lean φ (positive to the right, as the lean),
+branches off link 1 (the rear part, which keeps the lower body) and carries the upper body; its
+axis is the rear frame's roll axis through the hip. The hinge's spring and damper act on φ
+(τ_φ = input − k φ − c φ̇), and ``rider_lean`` is a fourth actuator. The integrator then runs
+the tree's own generated closed form (or the RNEA/CRBA kernels) on the tree.
 """
 
 from __future__ import annotations
@@ -28,7 +35,7 @@ import numpy as np
 
 from robi.arm import _kernel, kernels
 from robi.arm.chain import DHChain
-from robi.arm.outputs import JOINTS, LINKS, robi_run
+from robi.arm.outputs import JOINTS, LINKS, RIDER_JOINT, RIDER_LINK, robi_run
 from robi.arm.rhs import ChainDynamics, ClosedFormDynamics, dynamics_of
 from robi.bicycle import Bicycle
 from robi.inputs import InputProgram
@@ -63,28 +70,41 @@ def robi_dh_table(wheel_radius: float, wheelbase: float, steer_axis_tilt: float,
 
 
 def closed_form_parameters(chain: DHChain) -> np.ndarray:
-    """Return the parameter vector of the generated ROBI kernel (names: ``_kernel.PARAMETERS``).
+    """Return the parameter vector of a generated ROBI kernel.
 
-    Raises ValueError if the chain lacks the ROBI structure the kernel was derived for.
+    For the three-joint chain (names: ``_kernel.PARAMETERS``) or the leaning rider's tree, the
+    hip joint off link 1 with its placement (``_kernel.RIDER_PARAMETERS``). Raises ValueError
+    if the chain lacks the structure the kernels were derived for.
     """
     dh = chain.dh
     structure = np.array([[-math.pi / 2], [math.pi / 2], [0.0]])
-    if (chain.n != 3 or not chain.is_serial
-            or not np.allclose(dh[:, [0]], structure, atol=1e-15)
+    rider = chain.n == 4 and tuple(chain.parent) == _kernel.RIDER_PARENT
+    if (chain.n not in (3, 4) or not (rider or chain.is_serial)
+            or not np.allclose(dh[:3, [0]], structure, atol=1e-15)
             or dh[0, 2] != 0 or dh[2, 2] != 0
-            or not np.isclose(dh[1, 3], math.pi / 2) or dh[2, 1] != 0 or dh[2, 3] != 0):
+            or not np.isclose(dh[1, 3], math.pi / 2) or dh[2, 1] != 0 or dh[2, 3] != 0
+            or not np.array_equal(chain.placement[:3], np.tile(np.eye(4), (3, 1, 1)))
+            or (rider and np.any(dh[3] != 0))):
         raise ValueError("not a ROBI-structured chain; use the RNEA/CRBA kernels")
     values = {"d1": dh[0, 1], "d2": dh[1, 1], "a2": dh[1, 2], "cos_alpha1": math.cos(dh[0, 3]),
               "sin_alpha1": math.sin(dh[0, 3]), "gx": chain.gravity[0], "gy": chain.gravity[1],
               "gz": chain.gravity[2]}
-    for i in range(3):
+    for i in range(chain.n):
         values[f"m{i + 1}"] = chain.link_mass[i]
         for k, a in enumerate("xyz"):
             values[f"c{i + 1}{a}"] = chain.link_com[i, k]
         for ab, (r, c) in {"xx": (0, 0), "xy": (0, 1), "xz": (0, 2), "yy": (1, 1),
                            "yz": (1, 2), "zz": (2, 2)}.items():
             values[f"I{i + 1}{ab}"] = chain.link_inertia[i, r, c]
-    return np.array([values[name] for name in _kernel.PARAMETERS])
+    if rider:
+        X = chain.placement[3]
+        for r in range(3):
+            for c in range(3):
+                values[f"X4_{r}{c}"] = X[r, c]
+        for k, a in enumerate("xyz"):
+            values[f"X4_{a}"] = X[k, 3]
+    names = _kernel.RIDER_PARAMETERS if rider else _kernel.PARAMETERS
+    return np.array([values[name] for name in names])
 
 
 @dataclass(frozen=True)
@@ -96,7 +116,8 @@ class RobiModel:
     positive to the right, θ̇ > 0 rolling forward. Methods use the compiled fast path
     (:mod:`robi.arm.kernels`); ``model.reference`` is the textbook L-E chain
     (:mod:`robi.arm.chain`) in the thesis' DH coordinates (steer positive to the left;
-    :meth:`to_chain` converts).
+    :meth:`to_chain` converts). With a leaning rider (module docstring) there are four joints,
+    q = (χ, ψ, θ, φ), and :attr:`joints`, :attr:`state` and :attr:`actuators` say so.
 
     >>> from robi.bicycle import load
     >>> m = RobiModel(load("thesis-2006"))
@@ -107,9 +128,6 @@ class RobiModel:
     #: the model interface (robi.protocol.BicycleModel)
     kind: ClassVar[str] = "robi"
     title: ClassVar[str] = "ROBI: the thesis' bicycle as a 3-link robot arm (no ground contact)"
-    state: ClassVar[tuple[str, ...]] = ("lean", "steer", "wheel_angle", "lean_rate",
-                                        "steer_rate", "wheel_rate")
-    state_units: ClassVar[tuple[str, ...]] = ("rad", "rad", "rad", "rad/s", "rad/s", "rad/s")
     messages: ClassVar[dict[int, str]] = MESSAGES
     #: ROBI balances with lean and steer torque (its steer alone cannot move a ground contact
     #: under it) and a lean integral (a component bicycle's mass is off its mid-plane)
@@ -131,21 +149,42 @@ class RobiModel:
     link_com: np.ndarray = field(init=False)
     link_inertia: np.ndarray = field(init=False)
     gravity: np.ndarray = field(init=False)
+    #: link i's parent (−1: the base): (−1, 0, 1) for the chain, (−1, 0, 1, 0) with a leaning rider
+    parent: np.ndarray = field(init=False)
+    #: each joint's fixed placement in its parent's DH frame (4×4; the hip hinge's is not I)
+    placement: np.ndarray = field(init=False)
+    #: the joints' torsional stiffness (N m/rad) and damping (N m s/rad): the hip hinge's
+    stiffness: np.ndarray = field(init=False)
+    damping: np.ndarray = field(init=False)
     reference: DHChain = field(init=False, repr=False)
     kernel: kernels.ChainKernel = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        """Build the chain's constants from the bicycle (read-only arrays) and its kernels."""
+        """Build the chain's (or tree's) constants from the bicycle and its kernels."""
         b, geo = self.bicycle, self.bicycle.geometry
+        dh = robi_dh_table(geo.wheel_radius, geo.wheelbase, geo.steer_axis_tilt, geo.fork_offset)
+        links = list(b.links)
+        placement = np.tile(np.eye(4), (3, 1, 1))
+        parent = np.array([-1, 0, 1])
+        spring = np.zeros((2, 3))
+        if b.has_rider_hinge:  # the rider's upper body on a fourth joint, off the rear part
+            links[0], upper = b.leaning_rider_links()
+            links.append(upper)
+            dh = np.vstack([dh, np.zeros(4)])
+            parent = np.array([-1, 0, 1, 0])
+            placement = np.concatenate([placement, b.rider_hinge_placement()[None]])
+            hinge = b.rider.hinge
+            spring = np.array([[0.0, 0.0, 0.0, hinge.stiffness], [0.0, 0.0, 0.0, hinge.damping]])
         values = {
-            "dh": robi_dh_table(geo.wheel_radius, geo.wheelbase, geo.steer_axis_tilt,
-                                geo.fork_offset),
-            "link_mass": np.array([link.mass for link in b.links]),
-            "link_com": np.array([link.com for link in b.links]),
-            "link_inertia": np.array([link.inertia_about_com() for link in b.links]),
+            "dh": dh,
+            "link_mass": np.array([link.mass for link in links]),
+            "link_com": np.array([link.com for link in links]),
+            "link_inertia": np.array([link.inertia_about_com() for link in links]),
             "gravity": np.array([-b.gravity, 0.0, 0.0]),
+            "parent": parent,
+            "placement": placement,
         }
-        for k, v in values.items():
+        for k, v in {**values, "stiffness": spring[0], "damping": spring[1]}.items():
             v.setflags(write=False)
             object.__setattr__(self, k, v)
         chain = DHChain(**values)
@@ -160,8 +199,39 @@ class RobiModel:
 
     @property
     def n(self) -> int:
-        """Number of joints (3)."""
-        return 3
+        """Number of joints: 3, or 4 with a leaning rider."""
+        return self.reference.n
+
+    @property
+    def joints(self) -> tuple[str, ...]:
+        """The joints' names in order: lean, steer, wheel (and rider_lean)."""
+        return JOINTS + (RIDER_JOINT,) * (self.n - 3)
+
+    @property
+    def links(self) -> tuple[str, ...]:
+        """The links' names in order: rear part, front part, front wheel (and upper body)."""
+        return LINKS + (RIDER_LINK,) * (self.n - 3)
+
+    @property
+    def actuators(self) -> tuple[str, ...]:
+        """The torque inputs (N m), one per joint: the joints' names."""
+        return self.joints
+
+    @property
+    def state(self) -> tuple[str, ...]:
+        """Names of y = [q, q̇]."""
+        angles = ("lean", "steer", "wheel_angle", "rider_lean")[: self.n]
+        return angles + tuple(f"{name}_rate" for name in self.joints)
+
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """Units of y: rad, then rad/s."""
+        return ("rad",) * self.n + ("rad/s",) * self.n
+
+    @property
+    def sign(self) -> np.ndarray:
+        """The DH chain's joint values per the model's (:attr:`THESIS_SIGN`; φ alike)."""
+        return np.concatenate([self.THESIS_SIGN, np.ones(self.n - 3)])
 
     @property
     def wheel_radius(self) -> float:
@@ -171,17 +241,18 @@ class RobiModel:
     def to_chain(self, x: np.ndarray) -> np.ndarray:
         """Convert joint values between the model's signs and the thesis' DH chain's.
 
-        Angles, rates, accelerations or torques, shape (3,) or (n, 3); the same map both ways
-        (the chain is :attr:`reference`).
+        Angles, rates, accelerations or torques, shape (n,) or (m, n) for n joints; the same map
+        both ways (the chain is :attr:`reference`).
         """
         x = np.asarray(x, dtype=float)
-        if x.shape[-1:] != (3,):
-            raise ValueError(f"joint values have shape {x.shape}; allowed: (3,) or (n, 3)")
-        return x * self.THESIS_SIGN
+        n = self.n
+        if x.shape[-1:] != (n,):
+            raise ValueError(f"joint values have shape {x.shape}; allowed: ({n},) or (m, {n})")
+        return x * self.sign
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """D(q), 3×3 (kg m²)."""
-        s = self.THESIS_SIGN
+        """D(q), n×n (kg m²)."""
+        s = self.sign
         return s[:, None] * self.kernel.mass_matrix(self.to_chain(q)) * s[None, :]
 
     def bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
@@ -192,47 +263,64 @@ class RobiModel:
         """c(q): gravity torques (N m)."""
         return self.to_chain(self.kernel.gravity_torque(self.to_chain(q)))
 
-    def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """q̈ = D⁻¹(τ − h − c) (rad/s²).
+    def joint_springs(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Give the joints' spring and damper torques −k q − c q̇ (N m): the hip hinge's."""
+        return -self.stiffness * np.asarray(q, float) - self.damping * np.asarray(qd, float)
 
-        By the generated closed-form kernel the integrator uses (``robi.arm._kernel``).
+    def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """q̈ = D⁻¹(τ + τ_springs − h − c) (rad/s²), τ the actuators' torques.
+
+        By the generated closed-form kernel the integrator uses (``robi.arm._kernel``; with a
+        leaning rider, the tree's).
         """
-        out = np.zeros((1, 6))  # the kernel takes and gives the model's signs
-        y = np.concatenate([self.kernel._q(q), self.kernel._q(qd)])
-        _kernel.robi_forward_dynamics(y, self.kernel._q(tau), self.kernel.closed_form, out, 0)
-        return out[0, 3:]
+        n = self.n
+        q, qd, tau = self.kernel._q(q), self.kernel._q(qd), self.kernel._q(tau)
+        out = np.zeros((1, 2 * n))  # the kernel takes and gives the model's signs
+        kernel = _kernel.robi_forward_dynamics if n == 3 else _kernel.robi_rider_forward_dynamics
+        kernel(np.concatenate([q, qd]), tau + self.joint_springs(q, qd),
+               self.kernel.closed_form, out, 0)
+        return out[0, n:]
 
     def energies(self, q: np.ndarray, qd: np.ndarray) -> dict[str, np.ndarray | float]:
         """Kinetic and potential energy per link and in total (J).
 
-        Returns a dict with ``kinetic`` (3,), ``potential`` (3,), ``kinetic_total``,
-        ``potential_total`` and ``total``. Potential energy is m·g·(height of the COM) above
-        the ground (the base origin).
+        Returns a dict with ``kinetic`` (n,), ``potential`` (n,), ``spring`` (the hip
+        hinge's ½ k φ², 0 without one), ``kinetic_total``, ``potential_total`` and ``total``.
+        Potential energy is m·g·(height of the COM) above the ground (the base origin).
         """
         K, P = self.kernel.link_energies(self.to_chain(q), self.to_chain(qd))
+        spring = float(0.5 * np.sum(self.stiffness * np.asarray(q, float) ** 2))
         return {
             "kinetic": K,
             "potential": P,
+            "spring": spring,
             "kinetic_total": float(K.sum()),
             "potential_total": float(P.sum()),
-            "total": float(K.sum() + P.sum()),
+            "total": float(K.sum() + P.sum() + spring),
         }
 
     # ------------------------------------------------------------- the model interface ------
     @cached_property
     def dynamics(self) -> ChainDynamics | ClosedFormDynamics:
-        """The compiled constants the integrator runs (the closed form)."""
-        return dynamics_of(self.kernel)
+        """The compiled constants the integrator runs (the closed form, or the tree's)."""
+        return dynamics_of(self.kernel, self.sign, self.stiffness, self.damping)
 
     @property
     def sensors(self) -> tuple[np.ndarray, float]:
         """State indices of lean, steer, their rates and θ̇; the speed per θ̇ (R, m)."""
-        return np.array([0, 1, 3, 4, 5], dtype=np.int64), self.wheel_radius
+        n = self.n
+        return np.array([0, 1, n, n + 1, n + 2], dtype=np.int64), self.wheel_radius
 
     def initial_state(self, speed: float, lean: float = 0.0, steer: float = 0.0,
                       lean_rate: float = 0.0, steer_rate: float = 0.0) -> np.ndarray:
-        """Give y = [q, q̇] (rad, rad/s) of a start at ``speed`` (m/s): θ̇ = speed / R."""
-        return np.array([lean, steer, 0.0, lean_rate, steer_rate, speed / self.wheel_radius])
+        """Give y = [q, q̇] (rad, rad/s) of a start at ``speed`` (m/s): θ̇ = speed / R.
+
+        A leaning rider starts upright on the rear frame (φ = φ̇ = 0).
+        """
+        y = np.zeros(2 * self.n)
+        y[[0, 1, self.n, self.n + 1, self.n + 2]] = (lean, steer, lean_rate, steer_rate,
+                                                     speed / self.wheel_radius)
+        return y
 
     def events(self, fall_angle: float) -> tuple[np.ndarray, np.ndarray]:
         """Return the fall: |lean| reaching ``fall_angle`` (rad, in (0, π])."""
@@ -240,14 +328,14 @@ class RobiModel:
         return np.array([fall_angle]), rk.LEAN_EVENT
 
     def input_view(self, Y: np.ndarray) -> np.ndarray:
-        """Return the state itself: [q, q̇]."""
+        """Return the state itself: [q, q̇] (the torque programs read joint i at i, n + i)."""
         return np.ascontiguousarray(Y)
 
     def jacobian(self, omega0: float) -> np.ndarray:
-        """Give the exact 6×6 Jacobian ∂f/∂y at upright with θ̇ = ω0 (rad/s), zero torques.
+        """Give the exact 2n×2n Jacobian ∂f/∂y at upright with θ̇ = ω0 (rad/s), zero torques.
 
-        From the L-E terms of the DH chain (:meth:`robi.arm.chain.DHChain.linearisation`), in the
-        model's signs; units 1/s and 1/s².
+        From the L-E terms of the DH chain or tree (:meth:`robi.arm.chain.DHChain.linearisation`)
+        and the hip hinge's spring and damper, in the model's signs; units 1/s and 1/s².
         """
         J0, J1, J2 = self._jacobian_in_omega
         w = float(omega0)
@@ -262,26 +350,38 @@ class RobiModel:
         of the textbook linearisation (at ω0 = 0, ±50 rad/s) give it at every speed at the cost
         of one multiply-add (a sweep of 300 speeds: 1.3 s → 3 ms).
         """
-        s = np.tile(self.THESIS_SIGN, 2)
+        n = self.n
+        s = np.tile(self.sign, 2)
 
         def at(w: float) -> np.ndarray:
-            rates = np.array([0.0, 0.0, w])
-            return s[:, None] * self.reference.linearisation(np.zeros(3), rates,
-                                                             np.zeros(3)) * s
+            rates = np.zeros(n)
+            rates[2] = w
+            return s[:, None] * self.reference.linearisation(np.zeros(n), rates,
+                                                             np.zeros(n)) * s
 
         h = 50.0
         J0, Jp, Jm = at(0.0), at(h), at(-h)
-        return J0, (Jp - Jm) / (2 * h), ((Jp + Jm) / 2 - J0) / (h * h)
+        J1, J2 = (Jp - Jm) / (2 * h), ((Jp + Jm) / 2 - J0) / (h * h)
+        if self.stiffness.any() or self.damping.any():  # q̈ += D⁻¹(−K q − C q̇): no ω0 in it
+            Dinv = np.linalg.inv(self.mass_matrix(np.zeros(n)))
+            J0[n:, :n] -= Dinv * self.stiffness[None, :]
+            J0[n:, n:] -= Dinv * self.damping[None, :]
+        return J0, J1, J2
 
     def linearise(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
-        """Return (A, B) about upright at ``speed`` (m/s; θ̇ = speed/R) on (lean, steer, rates).
+        """Return (A, B) about upright at ``speed`` (m/s; θ̇ = speed/R).
 
-        B's wheel column is zero (speed is decoupled at first order).
+        On x = (lean, steer, rates): 4×4 and 4×3; with a leaning rider on x = (lean, steer,
+        rider lean, their rates), 6×6 and 6×4 (u = the :attr:`actuators`). B's wheel column is
+        zero (speed is decoupled at first order).
         """
+        n = self.n
         J = self.jacobian(speed / self.wheel_radius)
-        idx = [0, 1, 3, 4]
-        B = np.zeros((4, 3))
-        B[2:, :2] = np.linalg.inv(self.mass_matrix(np.zeros(3)))[:2, :2]
+        angles = [i for i in range(n) if i != 2]  # the wheel angle is cyclic
+        idx = angles + [n + i for i in angles]
+        m = len(angles)
+        B = np.zeros((2 * m, n))
+        B[m:, angles] = np.linalg.inv(self.mass_matrix(np.zeros(n)))[np.ix_(angles, angles)]
         return J[np.ix_(idx, idx)], B
 
     def outputs(self, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: dict,
@@ -296,18 +396,28 @@ class RobiModel:
     def describe(self) -> str:
         """Return a text report: DH table, link masses, COMs, inertias, D and c at upright."""
         lines = [f"ROBI model of bicycle {self.bicycle.name!r}", "", "DH table (standard DH):"]
-        lines.append(f"  {'joint':<6} {'theta_offset/rad':>16} {'d/m':>10} {'a/m':>8} "
+        w = max(len(name) for name in self.joints)
+        lines.append(f"  {'joint':<{w}} {'theta_offset/rad':>16} {'d/m':>10} {'a/m':>8} "
                      f"{'alpha/rad':>10}")
-        for name, row in zip(JOINTS, self.dh, strict=True):
-            lines.append(f"  {name:<6} {row[0]:16.6f} {row[1]:10.6f} {row[2]:8.4f} {row[3]:10.6f}")
+        for name, row in zip(self.joints, self.dh, strict=True):
+            lines.append(f"  {name:<{w}} {row[0]:16.6f} {row[1]:10.6f} {row[2]:8.4f} "
+                         f"{row[3]:10.6f}")
+        if self.n > 3:
+            X = self.placement[3]
+            k, c = self.stiffness[3], self.damping[3]
+            lines += ["", "Leaning rider: the upper body on a hip hinge off the rear part "
+                      f"(stiffness k = {k:g} N m/rad, damping c = {c:g} N m s/rad);",
+                      "  the hinge frame in DH frame 1: origin "
+                      f"({', '.join(f'{v:.4f}' for v in X[:3, 3])}) m, axis (its z) "
+                      f"({', '.join(f'{v:.4f}' for v in X[:3, 2])})"]
         lines += ["", "Links (COM in own DH frame; inertia tensor about the COM in DH axes; robi "
                   "bicycle show also gives the moments about the frame origin):"]
-        for i, name in enumerate(LINKS):
+        for i, name in enumerate(self.links):
             com = ", ".join(f"{v:.4f}" for v in self.link_com[i])
             lines.append(f"  {name}: mass {self.link_mass[i]:.4f} kg, COM ({com}) m")
             for row in self.link_inertia[i]:
                 lines.append("    [" + "  ".join(f"{v:10.5f}" for v in row) + "] kg m²")
-        q0 = np.zeros(3)
+        q0 = np.zeros(self.n)
         lines += ["", "At upright (q = 0; model signs: lean and steer positive to the right):",
                   "  D(0) / kg m² ="]
         for row in self.mass_matrix(q0):

@@ -14,12 +14,15 @@ from robi.inputs import ACTUATORS, InputProgram
 from robi.integrate import rk
 from robi.integrate.result import Run
 
-__all__ = ["JOINTS", "LINKS", "VARIABLES", "robi_run"]
+__all__ = ["JOINTS", "LINKS", "RIDER_JOINT", "RIDER_LINK", "VARIABLES", "robi_run"]
 
 #: ROBI's joints in chain order: the actuators themselves (lean, steer, wheel)
 JOINTS = ACTUATORS
 #: link names in chain order
 LINKS = ("rear_part", "front_part", "front_wheel")
+#: a leaning rider's joint (the hip hinge, the fourth) and link (the upper body)
+RIDER_JOINT = "rider_lean"
+RIDER_LINK = "upper_body"
 
 #: name → (long_name, units)
 VARIABLES = {
@@ -32,8 +35,12 @@ VARIABLES = {
     "lean_acceleration": ("lean acceleration", "rad/s^2"),
     "steer_acceleration": ("steer acceleration", "rad/s^2"),
     "wheel_acceleration": ("front-wheel angular acceleration", "rad/s^2"),
+    "rider_lean": ("rider lean φ, upper body to rear frame (positive: leaning right)", "rad"),
+    "rider_lean_rate": ("rider lean rate dφ/dt", "rad/s"),
+    "rider_lean_acceleration": ("rider lean acceleration", "rad/s^2"),
+    "spring_energy": ("energy ½ k φ² of the hip hinge's spring", "J"),
     "speed": ("linear speed R·ω", "m/s"),
-    "torque": ("applied joint torque τ (lean, steer, speed torque)", "N m"),
+    "torque": ("applied joint torque τ (lean, steer, speed torque; rider lean)", "N m"),
     "inertial": ("inertial term Σ_k D_ik q̈_k per joint", "N m"),
     "gravity": ("gravity term c_i per joint", "N m"),
     "coriolis": ("Coriolis and centrifugal term h_i per joint", "N m"),
@@ -41,7 +48,7 @@ VARIABLES = {
     "potential_energy": ("potential energy P_i per link (above the ground)", "J"),
     "kinetic_energy_total": ("total kinetic energy", "J"),
     "potential_energy_total": ("total potential energy", "J"),
-    "total_energy": ("total energy K + P", "J"),
+    "total_energy": ("total energy K + P (+ the hinge spring's)", "J"),
 }
 
 
@@ -58,46 +65,59 @@ def robi_run(model, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: di
     From sampled states Y = [q, q̇] at times T (s); the torques are the program's at each
     sample unless ``torques`` (N m, one row per sample) gives them.
     """
-    m = T.shape[0]
+    m, n = T.shape[0], model.n
     if torques is None:
-        torques = np.zeros((m, 3))
+        torques = np.zeros((m, n))
         rk.torques_batch(T, Y, program.arrays, torques)
     tau = np.ascontiguousarray(torques, dtype=float)
+    q, qd = Y[:, :n], Y[:, n:]
+    springs = -model.stiffness * q - model.damping * qd  # the hip hinge's (N m)
 
     def terms() -> dict:
-        qdd, h, c = np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3))
-        K, P = np.zeros((m, 3)), np.zeros((m, 3))
-        s = model.THESIS_SIGN  # the kernels run on the DH chain's coordinates
-        terms_batch(np.ascontiguousarray(Y * np.tile(s, 2)), np.ascontiguousarray(tau * s),
-                    *model.kernel.args, qdd, h, c, K, P)
+        qdd, h, c = np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, n))
+        K, P = np.zeros((m, n)), np.zeros((m, n))
+        s = model.sign  # the kernels run on the DH chain's coordinates
+        terms_batch(np.ascontiguousarray(Y * np.tile(s, 2)),
+                    np.ascontiguousarray((tau + springs) * s), *model.kernel.args, qdd, h, c, K,
+                    P)
         qdd, h, c = qdd * s, h * s, c * s
-        return _entries({
+        spring = 0.5 * (model.stiffness * q * q).sum(1)
+        out = {
             "lean_acceleration": ("time", qdd[:, 0]), "steer_acceleration": ("time", qdd[:, 1]),
             "wheel_acceleration": ("time", qdd[:, 2]),
-            "inertial": (("time", "joint"), tau - h - c),  # = D q̈
+            "inertial": (("time", "joint"), tau + springs - h - c),  # = D q̈
             "gravity": (("time", "joint"), c), "coriolis": (("time", "joint"), h),
             "kinetic_energy": (("time", "link"), K), "potential_energy": (("time", "link"), P),
             "kinetic_energy_total": ("time", K.sum(1)),
             "potential_energy_total": ("time", P.sum(1)),
-            "total_energy": ("time", K.sum(1) + P.sum(1)),
-        })
+            "total_energy": ("time", K.sum(1) + P.sum(1) + spring),
+        }
+        if n > 3:
+            out["rider_lean_acceleration"] = ("time", qdd[:, 3])
+            out["spring_energy"] = ("time", spring)
+        return _entries(out)
 
-    variables = _entries({
-        "lean": ("time", Y[:, 0]), "steer": ("time", Y[:, 1]), "wheel_angle": ("time", Y[:, 2]),
-        "lean_rate": ("time", Y[:, 3]), "steer_rate": ("time", Y[:, 4]),
-        "wheel_rate": ("time", Y[:, 5]), "speed": ("time", model.wheel_radius * Y[:, 5]),
+    variables = {
+        "lean": ("time", q[:, 0]), "steer": ("time", q[:, 1]), "wheel_angle": ("time", q[:, 2]),
+        "lean_rate": ("time", qd[:, 0]), "steer_rate": ("time", qd[:, 1]),
+        "wheel_rate": ("time", qd[:, 2]), "speed": ("time", model.wheel_radius * qd[:, 2]),
         "torque": (("time", "joint"), tau),
-    })
+    }
+    if n > 3:
+        variables.update(rider_lean=("time", q[:, 3]), rider_lean_rate=("time", qd[:, 3]))
+    variables = _entries(variables)
     coords = {
         "time": (("time",), T, {"long_name": "time", "units": "s"}),
-        "joint": (("joint",), np.array(JOINTS), {"long_name": "joint (lean χ, steer ψ, wheel θ)"}),
-        "link": (("link",), np.array(LINKS), {"long_name": "rigid link"}),
+        "joint": (("joint",), np.array(model.joints),
+                  {"long_name": "joint (lean χ, steer ψ, wheel θ; rider lean φ)"}),
+        "link": (("link",), np.array(model.links), {"long_name": "rigid link"}),
     }
     attrs = {
         "title": f"ROBI simulation of bicycle {model.bicycle.name!r}", "model": "robi",
         "bicycle_name": model.bicycle.name, "bicycle_toml": model.bicycle_toml,
-        "torque_lean": program.descriptions[0], "torque_steer": program.descriptions[1],
-        "torque_wheel": program.descriptions[2], "robi_version": __version__,
+        **{f"torque_{name}": text for name, text in zip(model.joints, program.descriptions,
+                                                         strict=True)},
+        "robi_version": __version__,
         "wheel_radius_m": model.wheel_radius, "units": "SI; angles in rad",
         **{k: (float(v) if isinstance(v, float) else v) for k, v in run.items()},
     }

@@ -59,6 +59,8 @@ def simulate(
     max_steps: int = 10_000_000,
     progress=None,
     controller: Controller | None = None,
+    rider_lean0: float = 0.0,
+    rider_lean_rate0: float = 0.0,
 ) -> Run:
     """Integrate the ROBI bicycle from an initial state.
 
@@ -98,6 +100,9 @@ def simulate(
     controller
         A :class:`robi.control.Controller` sampled along the run; ``torques`` then add to its
         torques (disturbances). See :func:`robi.simulation.simulate_controlled`.
+    rider_lean0, rider_lean_rate0
+        A leaning rider's start (rad, rad/s; upper body to rear frame, positive to the right);
+        its torque input is ``torques["rider_lean"]``.
 
     Returns
     -------
@@ -121,12 +126,13 @@ def simulate(
             f"method = {method!r}: the compiled engine runs "
             f"{', '.join(rk.COMPILED_METHODS)}; use engine='scipy'"
         )
+    start = _rider_start(model, rider_lean0, rider_lean_rate0)
     if engine == "compiled" or controller is not None:
         run = simulation.simulate(
             model, t_end, omega0 * model.wheel_radius, lean0, steer0, lean_rate0, steer_rate0,
             torques=torques, controller=controller, method=method, rtol=rtol, atol=atol,
             fall_angle=fall_angle, t_eval=t_eval, output_dt=output_dt, max_step=max_step,
-            max_steps=max_steps, progress=progress)
+            max_steps=max_steps, progress=progress, start=start)
         run.attrs.update(engine=engine, omega0=omega0)
         return run
     t_end = finite("t_end", t_end, 0.0, 1e6, lo_open=True, unit=" s")
@@ -135,8 +141,10 @@ def simulate(
     max_step, max_steps = check_max_step(max_step), check_max_steps(max_steps)
     limits, _ = model.events(fall_angle)
     times = output_times(t_end, t_eval, output_dt)
-    prog = torque_program(torques)
-    y0 = np.array([init[0], init[1], 0.0, rates[0], rates[1], omega0])
+    prog = torque_program(torques, actuators=model.actuators)
+    y0 = model.initial_state(omega0 * model.wheel_radius, init[0], init[1], rates[0], rates[1])
+    for name, value in start.items():
+        y0[model.state.index(name)] = value
     T, Y, status, t_event, stats = _solve_scipy(model, y0, t_end, times, method, rtol, atol,
                                                 max_step, float(limits[0]), prog,
                                                 reference=(engine == "reference"))
@@ -146,21 +154,33 @@ def simulate(
         "message": MESSAGES[int(status)], "t_event": float(t_event), **stats,
         "speed0": omega0 * model.wheel_radius, "lean0": init[0], "steer0": init[1],
         "lean_rate0": rates[0], "steer_rate0": rates[1], "omega0": omega0,
+        **{f"{name}0": value for name, value in start.items()},
     }
     return model.outputs(T, Y, prog, run)
+
+
+def _rider_start(model: RobiModel, lean: float, rate: float) -> dict[str, float]:
+    """Give the leaning rider's start (rad, rad/s) by state name; refused without a hinge."""
+    if model.n == 3:
+        if lean != 0.0 or rate != 0.0:
+            raise SimulationError("rider_lean0, rider_lean_rate0: allowed: 0 (the rider has no "
+                                  "hip hinge: give the bicycle's rider a hinge to lean it)")
+        return {}
+    return {"rider_lean": finite("rider_lean0", lean, -math.pi, math.pi, unit=" rad"),
+            "rider_lean_rate": finite("rider_lean_rate0", rate, -1e3, 1e3, unit=" rad/s")}
 
 
 def _solve_scipy(model: RobiModel, y0, t_end, times, method, rtol, atol, max_step, fall_angle,
                  prog: InputProgram, reference: bool):
     from scipy.integrate import solve_ivp  # only here: importing it costs a quarter second
 
-    n = 3
+    n = model.n
     if reference:
         chain, to_chain = model.reference, model.to_chain
 
         def fun(t, y):  # the inputs read the model's state; the chain runs in its own signs
-            tau = to_chain(prog.evaluate(t, y[:n], y[n:]))
-            qdd = chain.forward_dynamics(to_chain(y[:n]), to_chain(y[n:]), tau)
+            tau = prog.evaluate(t, y[:n], y[n:]) + model.joint_springs(y[:n], y[n:])
+            qdd = chain.forward_dynamics(to_chain(y[:n]), to_chain(y[n:]), to_chain(tau))
             return np.concatenate([y[n:], to_chain(qdd)])
     else:
         dynamics = model.dynamics

@@ -2,8 +2,9 @@
 
 ``bodies`` (shapes with closed-form inertia, materials, placements), ``geometry`` (the frame
 geometry and the DH frames at rest), ``parts`` (Table 1's components placed on the frame, the
-rider), ``description`` (the pydantic :class:`Bicycle`, TOML files, presets, JSON Schema). No
-numba here: a description is checked and converted, never integrated.
+rider), ``rider`` (a rider that leans on a hip hinge), ``description`` (the pydantic
+:class:`Bicycle`, TOML files, presets, JSON Schema). No numba here: a description is checked
+and converted, never integrated.
 """
 
 from robi.bicycle.description import (

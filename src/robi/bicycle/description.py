@@ -199,7 +199,8 @@ class Bicycle(BaseModel):
     materials: dict[str, float] = Field(
         default_factory=dict, max_length=100,
         description="extra or overriding materials: name -> kg/m³")
-    rider: Rider | None = Field(None, description="a rigid rider fixed to the rear part")
+    rider: Rider | None = Field(None, description="a rider on the rear part: rigid, or leaning "
+                                 "on a hip hinge (rider.hinge)")
 
     @model_validator(mode="after")
     def _links_or_components(self) -> Bicycle:

@@ -77,7 +77,9 @@ class RiderHinge(BaseModel):
     Attributes
     ----------
     stiffness : float
-        Torsional stiffness k (N m/rad), ≥ 0: the rider's passive resistance to leaning.
+        Torsional stiffness k (N m/rad), 0 to 1e10: the rider's passive resistance to leaning
+        (a few hundred N m/rad for a relaxed rider; 1e8 and more is the hinge locked, to within
+        1e-6 of the rigid rider).
     damping : float
         Torsional damping c (N m s/rad), ≥ 0.
     upper_mass_fraction : float
@@ -90,7 +92,7 @@ class RiderHinge(BaseModel):
     """
 
     model_config = STRICT
-    stiffness: float = Field(0.0, ge=0.0, le=1e7, description="hinge stiffness k (N m/rad)")
+    stiffness: float = Field(0.0, ge=0.0, le=1e10, description="hinge stiffness k (N m/rad)")
     damping: float = Field(0.0, ge=0.0, le=1e6, description="hinge damping c (N m s/rad)")
     upper_mass_fraction: float = Field(
         HAT_FRACTION, gt=0.0, lt=1.0,
@@ -131,7 +133,7 @@ def lower_body(whole: MassProperties, upper: MassProperties, field: str) -> Mass
     >>> whole = Body(Cuboid(0.3, 0.3, 1.0), Material("rider", 1000.0)).mass_properties()
     >>> top = Body(Cuboid(0.3, 0.3, 0.5), Material("rider", 1000.0),
     ...            Placement(np.array([0.0, 0.0, 0.25]))).mass_properties()
-    >>> round(lower_body(whole, top, "upper_body").com[2], 6)
+    >>> round(float(lower_body(whole, top, "upper_body").com[2]), 6)
     -0.25
     """
     mass = whole.mass - upper.mass

@@ -16,6 +16,14 @@ from robi.protocol import ACTUATORS, BicycleModel
 __all__ = ["KINDS", "closed_loop_eigenvalues", "gain_scheduled", "lqr", "make_controller"]
 
 
+#: why a model with a leaning rider has no controller yet
+LEANING_RIDER_CONTROL = (
+    "controller: not available for a bicycle with a leaning rider (rider.hinge) yet: the "
+    "controllers measure lean, steer and their rates and drive the lean, steer and wheel "
+    "torques; run it open loop (torques, including rider_lean), or lock the hinge (a rider "
+    "without rider.hinge)")
+
+
 def lqr(model: BicycleModel, speed: float, actuators: Sequence[str] | None = None,
         Q: Sequence[float] | None = None, R: Sequence[float] | float | None = None,
         integral: float | None = None, name: str | None = None) -> Controller:
@@ -52,6 +60,8 @@ def lqr(model: BicycleModel, speed: float, actuators: Sequence[str] | None = Non
     cols = [ACTUATORS.index(a) for a in actuators]
     if not cols or any(a not in ACTUATORS[:2] for a in actuators):
         raise ValueError(f"actuators = {actuators!r}: allowed: lean and/or steer")
+    if tuple(model.actuators) != ACTUATORS:
+        raise ValueError(LEANING_RIDER_CONTROL)
     A, B = model.linearise(speed)
     Bc = B[:, cols]
     Rm = np.diag(np.broadcast_to(np.asarray(R, float), (len(cols),)))

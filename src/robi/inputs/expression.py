@@ -28,6 +28,8 @@ _VARIABLES = {
     "t": ("t", 0),
     "lean": ("q", 0), "steer": ("q", 1), "wheel": ("q", 2),
     "lean_rate": ("qd", 0), "steer_rate": ("qd", 1), "wheel_rate": ("qd", 2), "omega": ("qd", 2),
+    # a leaning rider's (a model with a fourth joint; refused elsewhere when compiled)
+    "rider_lean": ("q", 3), "rider_lean_rate": ("qd", 3),
 }
 _CONSTANTS = {"pi": math.pi, "e": math.e}
 _BINOPS = {ast.Add: "add", ast.Sub: "sub", ast.Mult: "mul", ast.Div: "div", ast.Pow: "pow",

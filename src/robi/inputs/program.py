@@ -19,7 +19,14 @@ from robi.inputs.kinds import (
     Step,
     _finite,
 )
-from robi.inputs.machine import STACK_SIZE, Builder, InputError, eval_program, program_depth
+from robi.inputs.machine import (
+    OP,
+    STACK_SIZE,
+    Builder,
+    InputError,
+    eval_program,
+    program_depth,
+)
 
 __all__ = ["ACTUATORS", "InputProgram", "compile_inputs", "parse_input"]
 
@@ -77,16 +84,20 @@ def _as_input(value: object, field_name: str) -> Input:
 
 def compile_inputs(
     torques: Mapping[str, object] | Sequence[object] | None, n: int = 3,
-    held: bool = False, field_name: str = "torques",
+    held: bool = False, field_name: str = "torques", names: Sequence[str] | None = None,
 ) -> InputProgram:
     """Compile per-joint torque inputs into one :class:`InputProgram`.
 
     ``torques`` is None (all zero), a sequence of n inputs, or a mapping from joint name
-    (``lean``, ``steer``, ``wheel``) to input. Numbers mean constants; strings are parsed by
-    :func:`parse_input`. With ``held``, each joint's torque is a held value (0 until rewritten,
-    at ``InputProgram.slots``) plus its input. ``field_name`` names the argument in messages.
+    (``names``; default ``lean``, ``steer``, ``wheel`` for three joints, else ``joint1``, …) to
+    input. Numbers mean constants; strings are parsed by :func:`parse_input`. With ``held``,
+    each joint's torque is a held value (0 until rewritten, at ``InputProgram.slots``) plus its
+    input. ``field_name`` names the argument in messages.
     """
-    names = ACTUATORS if n == 3 else tuple(f"joint{i + 1}" for i in range(n))
+    if names is not None:
+        names, n = tuple(names), len(names)
+    else:
+        names = ACTUATORS if n == 3 else tuple(f"joint{i + 1}" for i in range(n))
     if torques is None:
         items: list[object] = [None] * n
     elif isinstance(torques, Mapping):
@@ -111,6 +122,7 @@ def compile_inputs(
         inp.emit(b)
         if held:
             b.emit("add")
+        _check_variables(b, starts[-1], n, f"{field_name}.{name}")
         need = program_depth(b.ops[starts[-1]:])
         if need > STACK_SIZE:  # every evaluation would write past the machine's stack
             raise InputError(f"{field_name}.{name}: needs {need} stack slots"
@@ -123,6 +135,15 @@ def compile_inputs(
         np.array(starts, dtype=np.int64), np.array(b.pool or [0.0], dtype=np.float64),
         tuple(descr), np.array(slots, dtype=np.int64) if held else None,
     )
+
+
+def _check_variables(b: Builder, start: int, n: int, field_name: str) -> None:
+    """Refuse a joint's program that reads a joint the model does not have (rider_lean)."""
+    for op, arg in zip(b.ops[start:], b.args[start:], strict=True):
+        if op in (OP["q"], OP["qd"]) and int(arg) >= n:
+            name = "rider_lean" + ("_rate" if op == OP["qd"] else "")
+            raise InputError(f"{field_name}: reads {name}, which this model does not have (a "
+                             "leaning rider's: give the bicycle's rider a hip hinge)")
 
 
 _KINDS: dict[str, type[Input]] = {

@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from robi.inputs import InputError, InputProgram, compile_inputs
+from robi.inputs import ACTUATORS, InputError, InputProgram, compile_inputs
 
 __all__ = ["MAX_OUTPUT_POINTS", "MESSAGES", "SimulationError", "check_max_step", "check_start",
            "check_max_steps", "check_method", "check_tolerances", "finite", "output_times",
@@ -127,8 +127,9 @@ def output_times(t_end: float, t_eval, output_dt: float) -> np.ndarray:
     return np.ascontiguousarray(times)
 
 
-def torque_program(torques, held: bool = False, field_name: str = "torques") -> InputProgram:
-    """Compile the torque inputs of the three actuators (lean, steer, wheel; N m).
+def torque_program(torques, held: bool = False, field_name: str = "torques",
+                   actuators: Sequence[str] = ACTUATORS) -> InputProgram:
+    """Compile the torque inputs of a model's actuators (N m; lean, steer, wheel by default).
 
     Refusals are :class:`SimulationError`; ``held`` gives each a slot a controller rewrites
     (then ``torques`` must be a mapping or None).
@@ -136,6 +137,6 @@ def torque_program(torques, held: bool = False, field_name: str = "torques") -> 
     if held and torques is not None and not isinstance(torques, Mapping):
         raise SimulationError(f"{field_name}: allowed: a mapping {{lean, steer, wheel: input}}")
     try:
-        return compile_inputs(torques, n=3, held=held, field_name=field_name)
+        return compile_inputs(torques, held=held, field_name=field_name, names=actuators)
     except InputError as exc:
         raise SimulationError(str(exc)) from None

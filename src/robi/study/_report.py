@@ -11,7 +11,7 @@ from __future__ import annotations
 import html
 import re
 
-__all__ = ["STYLE", "rst_to_html", "table_block"]
+__all__ = ["STYLE", "figure_png", "rst_to_html", "table_block"]
 
 #: the reports' CSS: readable at 1,280 px and on a phone, nothing wider than the page
 STYLE = ("<meta name='viewport' content='width=device-width, initial-scale=1'>"
@@ -68,6 +68,16 @@ def rst_to_html(text: str) -> str:
         else:
             blocks.append(f"<p>{_inline(block)}</p>")
     return "\n".join(blocks)
+
+
+def figure_png(fig, dpi: int = 90) -> str:
+    """Return a matplotlib figure as base64 PNG text, for an ``<img src='data:…'>``."""
+    import base64
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
 def table_block(table_html: str) -> str:

@@ -38,8 +38,15 @@ from robi.integrate.result import save_dataset
 
 __all__ = ["INITIAL", "SUMMARY", "open_series", "run_batch", "sweep"]
 
-#: initial-condition parameters a sweep can vary (rad, rad/s)
-INITIAL = ("lean0", "steer0", "wheel_angle0", "lean_rate0", "steer_rate0", "omega0")
+#: initial-condition parameters a sweep can vary (rad, rad/s); the last two a leaning rider's
+INITIAL = ("lean0", "steer0", "wheel_angle0", "lean_rate0", "steer_rate0", "omega0",
+           "rider_lean0", "rider_lean_rate0")
+
+
+def _state_index(name: str, n: int) -> int:
+    """Where an :data:`INITIAL` parameter sits in y = [q, q̇] of an n-joint ROBI model."""
+    return {"lean0": 0, "steer0": 1, "wheel_angle0": 2, "rider_lean0": 3, "lean_rate0": n,
+            "steer_rate0": n + 1, "omega0": n + 2, "rider_lean_rate0": n + 3}[name]
 #: the per-run summary, with units
 SUMMARY = {"status": "1", "time_to_fall": "s", "sign_changes": "1", "max_abs_lean": "rad",
            "final_wheel_rate": "rad/s", "nfev": "1"}
@@ -52,6 +59,7 @@ MAX_RUNS = 1_000_000
 @jit(parallel=True)
 def _batch(Y0, t_end, times, rtol, atol, fall_angle, tableau, dynamics, prog, max_steps,
            out):  # pragma: no cover - compiled
+    n = Y0.shape[1] // 2  # joints: lean rate at n, wheel rate at n + 2
     for i in nb.prange(Y0.shape[0]):
         status, t_out, Y_out, n_out, t_event, nfev, nacc, nrej = rk.integrate(
             Y0[i], 0.0, t_end, times, rtol, atol, np.inf, 0.0, fall_angle, rk.LEAN_EVENT,
@@ -60,7 +68,7 @@ def _batch(Y0, t_end, times, rtol, atol, fall_angle, tableau, dynamics, prog, ma
         last = 0.0
         biggest = 0.0
         for k in range(n_out):
-            v = Y_out[k, 3]
+            v = Y_out[k, n]
             if abs(v) > 1e-12:
                 if last != 0.0 and (v > 0) != (last > 0):
                     changes += 1
@@ -70,7 +78,7 @@ def _batch(Y0, t_end, times, rtol, atol, fall_angle, tableau, dynamics, prog, ma
         out[i, 1] = t_event
         out[i, 2] = changes
         out[i, 3] = biggest
-        out[i, 4] = Y_out[n_out - 1, 5] if n_out > 0 else np.nan
+        out[i, 4] = Y_out[n_out - 1, n + 2] if n_out > 0 else np.nan
         out[i, 5] = nfev
 
 
@@ -82,7 +90,7 @@ def _batch_series(Y0, t_end, times, rtol, atol, fall_angle, tableau, dynamics, p
             Y0[i], 0.0, t_end, times, rtol, atol, np.inf, 0.0, fall_angle, rk.LEAN_EVENT,
             tableau, dynamics, prog, max_steps)
         for k in range(times.shape[0]):
-            for j in range(6):
+            for j in range(Y0.shape[1]):
                 series[i, k, j] = Y_out[k, j] if k < n_out and t_out[k] == times[k] else np.nan
 
 
@@ -92,14 +100,16 @@ def run_batch(model: RobiModel, initial: np.ndarray, t_end: float, method: str =
               ) -> np.ndarray:
     """Summarise a run from each row of ``initial`` (columns as :data:`SUMMARY`).
 
-    Rows are (χ, ψ, θ, χ̇, ψ̇, θ̇) (rad, rad/s), in the model's signs; sign changes and |lean|
-    are read every ``output_dt`` (s).
+    Rows are the model's state y = [q, q̇] (rad, rad/s): (χ, ψ, θ, χ̇, ψ̇, θ̇), with a leaning
+    rider (χ, ψ, θ, φ, rates); the model's signs. Sign changes and |lean| are read every
+    ``output_dt`` (s).
     """
     if method not in rk.COMPILED_METHODS:
         raise ValueError(f"method = {method!r}: allowed: {', '.join(rk.COMPILED_METHODS)}")
     Y0 = np.ascontiguousarray(initial, dtype=float)
-    if Y0.ndim != 2 or Y0.shape[1] != 6 or not np.all(np.isfinite(Y0)):
-        raise ValueError("initial: allowed: an (n, 6) array of finite initial states")
+    width = 2 * model.n
+    if Y0.ndim != 2 or Y0.shape[1] != width or not np.all(np.isfinite(Y0)):
+        raise ValueError(f"initial: allowed: an (n, {width}) array of finite initial states")
     if not (math.isfinite(t_end) and t_end > 0 and output_dt > 0):
         raise ValueError(f"t_end = {t_end!r}, output_dt = {output_dt!r}: must be > 0 s")
     out = np.zeros((Y0.shape[0], len(SUMMARY)))
@@ -113,7 +123,7 @@ def _times(t_end: float, output_dt: float) -> np.ndarray:
 
 
 def _batch_args(model, Y0, t_end, method, rtol, atol, fall_angle, output_dt, torques, max_steps):
-    prog = compile_inputs(torques)
+    prog = compile_inputs(torques, names=model.actuators)
     return (Y0, float(t_end), _times(t_end, output_dt), float(rtol), float(atol),
             np.array([float(fall_angle)]), rk.TABLEAUX[method], model.dynamics, prog.arrays,
             max_steps)
@@ -123,17 +133,20 @@ def run_series(model: RobiModel, initial: np.ndarray, t_end: float, method: str 
                rtol: float = 1e-9, atol: float = 1e-9, fall_angle: float = math.pi / 2,
                output_dt: float = 0.01, torques=None, max_steps: int = 10_000_000
                ) -> np.ndarray:
-    """States (runs, times, 6) every ``output_dt`` s from 0 to t_end; NaN after a fall."""
+    """States (runs, times, 2n) every ``output_dt`` s from 0 to t_end; NaN after a fall."""
     Y0 = np.ascontiguousarray(initial, dtype=float)
-    series = np.zeros((Y0.shape[0], _times(t_end, output_dt).size, 6))
+    series = np.zeros((Y0.shape[0], _times(t_end, output_dt).size, Y0.shape[1]))
     _batch_series(*_batch_args(model, Y0, t_end, method, rtol, atol, fall_angle, output_dt,
                                torques, max_steps), series)
     return series
 
 
 def _with_field(bicycle: Bicycle, path: str, value: float) -> Bicycle:
-    if path == "rider_mass":
-        return bicycle.without_rider() if value == 0 else bicycle.with_rider(mass=float(value))
+    if path == "rider_mass":  # the rider keeps its other fields (its place, its hinge)
+        if value == 0:
+            return bicycle.without_rider()
+        rider = bicycle.rider.model_dump(exclude_none=True) if bicycle.rider else {}
+        return bicycle.with_rider(**{**rider, "mass": float(value)})
     data = bicycle.model_dump(mode="python", exclude_none=True)
     node = data
     keys = path.split(".")
@@ -157,8 +170,7 @@ def _chunk_task(bicycle_toml: str, Y0: np.ndarray, t_end: float, options: dict,
     summary = run_batch(model, Y0, t_end, **options)
     if series_path is not None:
         series = run_series(model, Y0, t_end, **options)
-        names = ["lean", "steer", "wheel_angle", "lean_rate", "steer_rate", "wheel_rate"]
-        units = ["rad", "rad", "rad", "rad/s", "rad/s", "rad/s"]
+        names, units = model.state, model.state_units
         times = _times(t_end, options.get("output_dt", 0.01))
         ds = xr.Dataset({n: (("run", "time"), series[:, :, j], {"units": u})
                          for j, (n, u) in enumerate(zip(names, units, strict=True))},
@@ -234,14 +246,18 @@ def sweep(bicycle: Bicycle, grid: Mapping[str, Sequence[float]], t_end: float = 
         for k, j in zip(model_keys, combo, strict=True):
             bike = _with_field(bike, k, values[k][j])
         toml = bike.to_toml()
+        n = 4 if bike.has_rider_hinge else 3
+        for k in ic_keys:
+            if k.startswith("rider_lean") and n == 3:
+                raise ValueError(f"grid[{k!r}]: the rider does not lean (give it rider.hinge)")
         for start in range(0, len(ic_index), chunk_size):
             part = ic_index[start:start + chunk_size]
-            Y0 = np.zeros((len(part), 6))
-            Y0[:, 5] = 40.0
+            Y0 = np.zeros((len(part), 2 * n))
+            Y0[:, n + 2] = 40.0
             where = []
             for row, idx in enumerate(part):
                 for k, j in zip(ic_keys, idx, strict=True):
-                    Y0[row, INITIAL.index(k)] = values[k][j]
+                    Y0[row, _state_index(k, n)] = values[k][j]
                 full = dict(zip(model_keys, combo, strict=True)) | dict(zip(ic_keys, idx,
                                                                             strict=True))
                 where.append(tuple(full[k] for k in names))

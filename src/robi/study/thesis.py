@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import base64
 import html
-import io
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -43,7 +42,7 @@ from robi.arm.simulate import simulate
 from robi.bicycle import Bicycle
 from robi.bicycle.parts import Rider
 from robi.integrate.result import Run, save_dataset
-from robi.study._report import STYLE, rst_to_html, table_block
+from robi.study._report import STYLE, figure_png, rst_to_html, table_block
 from robi.study.fit import (
     THESIS_2006,
     CoefficientFunction,
@@ -52,7 +51,7 @@ from robi.study.fit import (
     simplified_form,
 )
 
-__all__ = ["StudyOptions", "run_study", "write_report"]
+__all__ = ["StudyOptions", "onset_speed", "run_study", "write_report"]
 
 
 @dataclass(frozen=True)
@@ -106,7 +105,12 @@ def _one(model: RobiModel, omega0: float, opt: StudyOptions) -> tuple[dict, Run]
     return row, ds
 
 
-def _onset(omegas: np.ndarray, oscillatory: np.ndarray) -> float:
+def onset_speed(omegas: np.ndarray, oscillatory: np.ndarray) -> float:
+    """Return the lowest of ``omegas`` from which every faster run is oscillatory (NaN if none).
+
+    >>> onset_speed(np.array([10.0, 20.0, 30.0]), np.array([True, False, True]))
+    30.0
+    """
     for k in range(len(omegas)):
         if oscillatory[k:].all() and oscillatory[k:].size:
             return float(omegas[k])
@@ -150,7 +154,7 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None,
         runs[case].append(ds)
     for r, case in enumerate(cases):
         mask = np.array([w in wanted[case] for w in omegas])
-        onset[case] = _onset(omegas[mask], osc[r, mask])
+        onset[case] = onset_speed(omegas[mask], osc[r, mask])
     units = {"time_to_fall": "s", "sign_changes": "1", "growth_rate": "1/s",
              "frequency": "rad/s"}
     for prefix in ("fit_", "steer_fit_"):
@@ -214,12 +218,6 @@ def _fit_coefficients(v0: np.ndarray, coeffs: dict[str, np.ndarray], angle: str
         return None
 
 
-def _png(fig) -> str:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    return base64.b64encode(buf.getvalue()).decode("ascii")
-
-
 def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
     """Give the report's figures: functions that each draw one, (title, base64 PNG)."""
     from matplotlib.figure import Figure
@@ -238,7 +236,7 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
         axes[0].set_ylabel("lean χ / rad")
         axes[1].legend(title="ω0 / (rad/s)", fontsize=8, ncol=2, loc="upper left",
                        bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-        return "lean against time", _png(fig)
+        return "lean against time", figure_png(fig)
 
     def _figure_1() -> tuple[str, str]:
         fig = Figure(figsize=(11, 4.5), layout="constrained")
@@ -253,7 +251,7 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
             a.set_xlabel("ω0 / (rad/s)")
             a.grid(True, alpha=0.3)
             a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-        return "time to fall and oscillation", _png(fig)
+        return "time to fall and oscillation", figure_png(fig)
 
     def _figure_2() -> tuple[str, str]:
         fig = Figure(figsize=(11, 4.5), layout="constrained")
@@ -273,7 +271,7 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
             a.set_xlabel("initial speed v0 = R·ω0 / (m/s)")
             a.grid(True, alpha=0.3)
             a.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-        return "growth rate and frequency", _png(fig)
+        return "growth rate and frequency", figure_png(fig)
 
     def _figure_3() -> tuple[str, str]:
         fig = Figure(figsize=(12, 4.8), layout="constrained")
@@ -293,7 +291,7 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
         axes[0].set_ylabel("RMSE of the simplified model / rad")
         axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         return ("RMSE of the simplified lean and steer models against v0 (cf. thesis Figures "
-                "16-17)", _png(fig))
+                "16-17)", figure_png(fig))
 
     return [_figure_0, _figure_1, _figure_2, _figure_3]
 

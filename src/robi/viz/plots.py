@@ -41,11 +41,15 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Pat
         for a, name in zip(ax[:5], ("lean", "steer", "wheel_rate", "lean_rate", "steer_rate"),
                            strict=True):
             a.plot(t, get(name), label=lab)
+        if "rider_lean" in ds:  # a leaning rider: the upper body's lean beside the bicycle's
+            ax[0].plot(t, get("rider_lean"), "--", label=f"{lab}: rider lean φ")
+            ax[3].plot(t, get("rider_lean_rate"), "--", label=f"{lab}: rider lean rate")
         ax[5].plot(t, get("total_energy"), label=f"{lab}: total")
         if len(runs) == 1:
             ax[5].plot(t, get("kinetic_energy_total"), "--", label="kinetic")
             ax[5].plot(t, get("potential_energy_total"), ":", label="potential")
-    labels = ["lean χ / rad", "steer ψ / rad", "wheel rate ω / (rad/s)",
+    labels = ["lean χ (rider lean φ) / rad" if "rider_lean" in runs[0] else "lean χ / rad",
+              "steer ψ / rad", "wheel rate ω / (rad/s)",
               "lean rate / (rad/s)", "steer rate / (rad/s)", "energy / J"]
     for a, lab in zip(ax, labels, strict=True):
         a.set_ylabel(lab)
@@ -55,6 +59,8 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Pat
     for a in axes[-1]:
         a.set_xlabel("time t / s")
     ax[0].legend(fontsize=8)
+    if "rider_lean" in runs[0]:
+        ax[3].legend(fontsize=8)
     ax[5].legend(fontsize=8)
     first = runs[0]
     fig.suptitle(title or f"ROBI, bicycle {first.attrs.get('bicycle_name', '?')!r}, "

@@ -76,9 +76,13 @@ def scene_parts(bicycle: Bicycle) -> list[dict]:
             continue
         out.append(item)
     frames = dh_frames_at_rest(bicycle.geometry)
-    if not out:  # links-only: ellipsoids of gyration and the two wheels
+    links_only = not out
+    if links_only:  # ellipsoids of gyration and the two wheels
         R = bicycle.geometry.wheel_radius
-        for i, link in enumerate(bicycle.links):
+        links = list(bicycle.links)
+        if bicycle.has_rider_hinge:  # the rear part keeps the lower body; the upper body leans
+            links[0] = bicycle.leaning_rider_links()[0]
+        for i, link in enumerate(links):
             props = link.mass_properties()
             origin, axes = frames[i]
             com = origin + axes @ props.com
@@ -92,39 +96,73 @@ def scene_parts(bicycle: Bicycle) -> list[dict]:
             out.append({"name": name, "link": link, "kind": "ring", "outer_radius": R,
                         "inner_radius": R - 0.03, "length": 0.03, "material": "rubber",
                         "colour": _COLOURS["rubber"], "pose": _pose(rot, np.array([x, 0, R]))})
-    elif bicycle.rider is not None:
-        body = bicycle.rider_body()
-        if body is not None:
-            out.append({"name": "rider", "link": 0, "kind": "box", "material": "rider",
-                        "size": [body.shape.lx, body.shape.ly, body.shape.lz],
-                        "colour": _COLOURS["rider"],
-                        "pose": _pose(body.placement.rotation, body.placement.position)})
-    if bicycle.rider is not None and bicycle.rider_body() is None:  # a Yeadon human
-        props = bicycle.rider_mass_properties()
-        semi, V = _ellipsoid_axes(props.mass, props.inertia)
-        out.append({"name": "rider", "link": 0, "kind": "ellipsoid", "material": "rider",
-                    "radii": [float(v) for v in semi], "colour": _COLOURS["rider"],
-                    "pose": _pose(V, props.com)})
+    if bicycle.rider is not None:
+        parts = _rider_parts(bicycle)
+        if links_only and bicycle.rider_body() is not None:  # the block is in link 1's ellipsoid
+            parts = [p for p in parts if p["link"] == 3]  # but a leaning upper body is not
+        out += parts
     return out
 
 
-def link_motions(model: RobiModel, q: np.ndarray) -> np.ndarray:
-    """M_i(q) for samples q (n, 3) (rad, the model's signs: steer positive to the right).
+def _rider_parts(bicycle: Bicycle) -> list[dict]:
+    """Draw the rider: its block (cuboid) or ellipsoid of gyration (Yeadon).
 
-    Shape (n, 3, 4, 4), design frame, so that a part of link i at rest pose P sits at M_i(q) P.
+    A leaning rider's lower body is on link 0, its upper body on link 3 (the hip joint's).
+    """
+    colour = _COLOURS["rider"]
+    if bicycle.has_rider_hinge:
+        from robi.bicycle.parts import rider_split
+
+        body, hinge = bicycle.rider_body(), bicycle.rider.hinge
+        if body is not None and hinge.upper_body is None:  # the block, cut at the hip
+            lx, ly, lz = body.shape.lx, body.shape.ly, body.shape.lz
+            f, c = hinge.upper_mass_fraction, body.placement.position
+            cut = c[2] - lz / 2 + (1 - f) * lz
+            return [{"name": "rider (lower body)", "link": 0, "kind": "box",
+                     "material": "rider", "size": [lx, ly, (1 - f) * lz], "colour": colour,
+                     "pose": _pose(np.eye(3), np.array([c[0], c[1], cut - (1 - f) * lz / 2]))},
+                    {"name": "rider (upper body)", "link": 3, "kind": "box",
+                     "material": "rider", "size": [lx, ly, f * lz], "colour": colour,
+                     "pose": _pose(np.eye(3), np.array([c[0], c[1], cut + f * lz / 2]))}]
+        out = []
+        for name, link, props in zip(("rider (lower body)", "rider (upper body)"), (0, 3),
+                                     rider_split(bicycle.rider, bicycle.geometry, bicycle.frame,
+                                                 bicycle.components)[:2], strict=True):
+            semi, V = _ellipsoid_axes(props.mass, props.inertia)
+            out.append({"name": name, "link": link, "kind": "ellipsoid", "material": "rider",
+                        "radii": [float(v) for v in semi], "colour": colour,
+                        "pose": _pose(V, props.com)})
+        return out
+    body = bicycle.rider_body()
+    if body is not None:
+        return [{"name": "rider", "link": 0, "kind": "box", "material": "rider",
+                 "size": [body.shape.lx, body.shape.ly, body.shape.lz], "colour": colour,
+                 "pose": _pose(body.placement.rotation, body.placement.position)}]
+    props = bicycle.rider_mass_properties()  # a Yeadon human
+    semi, V = _ellipsoid_axes(props.mass, props.inertia)
+    return [{"name": "rider", "link": 0, "kind": "ellipsoid", "material": "rider",
+             "radii": [float(v) for v in semi], "colour": colour, "pose": _pose(V, props.com)}]
+
+
+def link_motions(model: RobiModel, q: np.ndarray) -> np.ndarray:
+    """M_i(q) for samples q (m, n) (rad, the model's signs: steer positive to the right).
+
+    Shape (m, n, 4, 4) for the model's n links (4 with a leaning rider), design frame, so that
+    a part of link i at rest pose P sits at M_i(q) P.
     """
     q = model.to_chain(np.atleast_2d(np.asarray(q, float)))  # the DH chain's coordinates
+    n = model.n
     frames = dh_frames_at_rest(model.bicycle.geometry)
-    rest = model.reference.transforms(np.zeros(3))[1:]  # frames 1..3 in frame 0
+    rest = model.reference.transforms(np.zeros(n))[1:]  # frames 1..n in frame 0
     # design frame ← frame 0, from frame 1 at rest: D_1 = B T_1(0)
     D1 = np.eye(4)
     D1[:3, :3], D1[:3, 3] = frames[0][1], frames[0][0]
     base = D1 @ np.linalg.inv(rest[0])
     inv_rest = [np.linalg.inv(base @ T) for T in rest]
-    out = np.zeros((q.shape[0], 3, 4, 4))
+    out = np.zeros((q.shape[0], n, 4, 4))
     for k in range(q.shape[0]):
         Ts = model.reference.transforms(q[k])
-        for i in range(3):
+        for i in range(n):
             out[k, i] = base @ Ts[i + 1] @ inv_rest[i]
     return out
 
@@ -168,7 +206,7 @@ def whipple_scene(bicycle: Bicycle, ds, idx: np.ndarray) -> tuple[list[dict], np
     model = WhippleModel.from_bicycle(bicycle)
     parts = []
     for part in scene_parts(bicycle):
-        body = {0: 0, 1: 2, 2: 3}[part["link"]]
+        body = {0: 0, 1: 2, 2: 3, 3: 0}[part["link"]]  # a leaning rider rigid on the frame
         if part["link"] == 0 and part["name"].startswith("rear wheel"):
             body = 1
         parts.append({**part, "link": body})
@@ -188,9 +226,14 @@ def whipple_scene(bicycle: Bicycle, ds, idx: np.ndarray) -> tuple[list[dict], np
 
 # ---------------------------------------------------------------- any run --------------------
 def robi_scene(bicycle: Bicycle, run, idx: np.ndarray) -> tuple[list[dict], np.ndarray]:
-    """Parts and per-frame link motions (n, 3, 4, 4) of a ROBI run of ``bicycle``."""
-    q = np.column_stack([np.asarray(run[k])[idx] for k in ("lean", "steer", "wheel_angle")])
-    return scene_parts(bicycle), link_motions(RobiModel(bicycle), q)
+    """Parts and per-frame link motions (m, n, 4, 4) of a ROBI run of ``bicycle``.
+
+    A leaning rider's upper body (link 3) tilts with the run's rider lean.
+    """
+    model = RobiModel(bicycle)
+    names = ("lean", "steer", "wheel_angle", "rider_lean")[: model.n]
+    q = np.column_stack([np.asarray(run[k])[idx] for k in names])
+    return scene_parts(bicycle), link_motions(model, q)
 
 
 def still_scene(bicycle: Bicycle, run, idx: np.ndarray) -> tuple[list[dict], np.ndarray]:

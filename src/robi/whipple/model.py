@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from robi.bicycle import Bicycle
-from robi.inputs import InputProgram
+from robi.inputs import ACTUATORS, InputProgram
 from robi.integrate._common import MESSAGES, finite
 from robi.integrate.result import Run
 from robi.whipple.convert import benchmark_from_bicycle
@@ -43,6 +43,7 @@ class WhippleModel(WhippleBicycle):
                                         "rear_wheel_rate_u6", "steer_rate")
     state_units: ClassVar[tuple[str, ...]] = ("m", "m", "rad", "rad", "rad", "rad", "rad",
                                               "rad/s", "rad/s", "rad/s")
+    actuators: ClassVar[tuple[str, ...]] = ACTUATORS
     messages: ClassVar[dict[int, str]] = WHIPPLE_MESSAGES
     #: a rider balances a bicycle with steer torque alone
     lqr_defaults: ClassVar[dict] = {"actuators": ("steer",), "Q": (100.0, 10.0, 1.0, 1.0),

@@ -90,6 +90,24 @@ YeadonOpt = Annotated[Path | None, typer.Option(
 
 RiderOpt = Annotated[float, typer.Option(
     help="add a rigid rider of this mass (kg) on the saddle; 0: none", parser=_number)]
+LeanStiffnessOpt = Annotated[float | None, typer.Option(
+    help="the rider leans: upper body on a hip hinge of this stiffness (N m/rad, ≥ 0); needs "
+    "a rider", parser=_number)]
+LeanDampingOpt = Annotated[float | None, typer.Option(
+    help="the hip hinge's damping (N m s/rad, ≥ 0); also makes the rider lean", parser=_number)]
+
+
+def _with_hinge(bike, stiffness: float | None, damping: float | None):
+    """The bicycle with its rider's upper body on a hip hinge, as the options ask."""
+    if stiffness is None and damping is None:
+        return bike
+    if bike.rider is None:
+        raise ValueError("--rider-lean-stiffness/--rider-lean-damping: the bicycle has no rider "
+                         "to lean; add one (--rider-mass KG or --rider-yeadon FILE)")
+    hinge = bike.rider.hinge.model_dump(exclude_none=True) if bike.rider.hinge else {}
+    hinge.update({k: v for k, v in (("stiffness", stiffness), ("damping", damping))
+                  if v is not None})
+    return bike.with_rider(**{**bike.rider.model_dump(exclude_none=True), "hinge": hinge})
 
 
 BicycleOpt = Annotated[
@@ -152,6 +170,11 @@ def simulate(
     lean_torque: Annotated[str, typer.Option(help="lean torque input (N m), see below")] = "0",
     steer_torque: Annotated[str, typer.Option(help="steer torque input (N m)")] = "0",
     wheel_torque: Annotated[str, typer.Option(help="wheel (speed) torque input (N m)")] = "0",
+    rider_lean_stiffness: LeanStiffnessOpt = None,
+    rider_lean_damping: LeanDampingOpt = None,
+    rider_lean_torque: Annotated[str, typer.Option(
+        help="a leaning rider's hip torque input (N m), upper body to rear frame")] = "0",
+    rider_lean0: Annotated[float, _num("a leaning rider's initial lean (rad)")] = 0.0,
     method: Annotated[str, typer.Option(help="RK45, RK23, DOP853, Radau or LSODA")] = "RK45",
     rtol: Annotated[float, _num("relative tolerance")] = 1e-6,
     atol: Annotated[float, _num("absolute tolerance")] = 1e-9,
@@ -178,7 +201,8 @@ def simulate(
     A torque input is a number, 'const:V', 'step:time=T,value=V[,initial=V0]',
     'ramp:start=T,slope=S[,end=T1]', 'sine:amplitude=A,frequency=HZ[,phase=RAD,offset=V]',
     'pulse:amplitude=A,period=P,width=W[,start=T]', 'table:T0=V0;T1=V1;...' or an expression of
-    t, lean, steer, wheel, lean_rate, steer_rate, wheel_rate, e.g. '-30*lean - 5*lean_rate'.
+    t, lean, steer, wheel, lean_rate, steer_rate, wheel_rate, e.g. '-30*lean - 5*lean_rate'
+    (and rider_lean, rider_lean_rate for a leaning rider).
     """
     if out.suffix not in (".nc", ".csv"):
         _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
@@ -186,15 +210,23 @@ def simulate(
     from robi.arm.simulate import simulate
 
     try:
-        model = _model(bicycle, rider_mass, rider_yeadon)
+        from robi.arm.model import RobiModel
+
+        model = RobiModel(_with_hinge(_bicycle(bicycle, rider_mass, rider_yeadon),
+                                      rider_lean_stiffness, rider_lean_damping))
         torques = {"lean": _torque_text(lean_torque), "steer": _torque_text(steer_torque),
                    "wheel": _torque_text(wheel_torque)}
+        if model.n > 3:
+            torques["rider_lean"] = _torque_text(rider_lean_torque)
+        elif rider_lean_torque.strip() not in ("0", "0.0") or rider_lean0:
+            raise ValueError("--rider-lean-torque/--rider-lean0: the rider does not lean; give "
+                             "it a hip hinge (--rider-lean-stiffness N_M_PER_RAD)")
         ctrl = _controller(controller, model, omega0 * model.wheel_radius, design_speed, kp, kd,
                            ki, actuator, limits, speed_hold)
         ds = simulate(model, t_end, omega0, lean0, steer0, lean_rate0, steer_rate0,
                       torques=torques, method=method, rtol=rtol, atol=atol,
                       fall_angle=fall_angle, output_dt=output_dt, engine=engine,
-                      controller=ctrl)
+                      controller=ctrl, rider_lean0=rider_lean0)
     except ValueError as exc:
         plotter.close()
         _fail(exc)
@@ -460,6 +492,73 @@ def study(
     typer.echo(f"onset of oscillation: {a['onset_off_rad_s']:g} rad/s without the rider, "
                f"{a['onset_on_rad_s']:g} rad/s with it")
     typer.echo(f"wrote {report} and {out / 'study.nc'}")
+
+
+@app.command("rider-study")
+def rider_study(
+    bicycle: BicycleOpt = "thesis-2006",
+    omegas: Annotated[str, typer.Option(help="initial wheel rates (rad/s)")] = ",".join(
+        str(w) for w in range(10, 121, 5)),
+    stiffness: Annotated[str, typer.Option(help="hip stiffnesses k (N m/rad)")] = (
+        "50,100,200,400,800,1600"),
+    damping: Annotated[str, typer.Option(help="hip dampings c (N m s/rad)")] = "0,20,80",
+    rider_masses: Annotated[str, typer.Option(help="rider masses (kg)")] = "50.5,70,90",
+    rider_heights: Annotated[str, typer.Option(
+        help="rider block-centre heights above ground (m); empty: the rider's own")] = "",
+    t_end: Annotated[float, _num("end time of each run (s)")] = 30.0,
+    scheduler: Annotated[str | None, typer.Option(
+        help="'local' for a Dask cluster on this machine, or a Dask scheduler address")] = None,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path(
+        "rider-study"),
+) -> None:
+    """The rider-effect study: a rigid rider against one whose upper body leans (ROBI).
+
+    Onset of oscillation and times to fall against the hip's stiffness and damping, the rider's
+    mass and height; writes rider-study.html and rider-study.nc.
+    """
+    from robi.study.rider import RiderStudyOptions, run_rider_study, write_rider_report
+
+    positive = "comma-separated values > 0"
+    opt = RiderStudyOptions(
+        omegas=_speeds("--omegas", omegas), stiffness=_speeds("--stiffness", stiffness, positive),
+        damping=_values("--damping", damping), rider_masses=_speeds(
+            "--rider-masses", rider_masses, "comma-separated masses > 0 kg"),
+        rider_heights=_speeds("--rider-heights", rider_heights, "comma-separated heights > 0 m")
+        if rider_heights.strip() else (), t_end=t_end)
+    try:
+        res = run_rider_study(_bicycle(bicycle), opt, scheduler=scheduler, progress=True)
+    except ValueError as exc:
+        _fail(exc)
+    report = write_rider_report(res, out)
+    for line in _rider_findings(res):
+        typer.echo(line)
+    typer.echo(f"wrote {report} and {out / 'rider-study.nc'}")
+
+
+def _values(name: str, text: str) -> tuple[float, ...]:
+    """Comma-separated numbers ≥ 0 (a damping may be zero)."""
+    try:
+        values = tuple(float(s) for s in text.split(",") if s.strip())
+    except ValueError:
+        values = ()
+    if not values or not all(math.isfinite(v) and v >= 0 for v in values):
+        _fail(ValueError(f"{name} = {text!r}: allowed: comma-separated values ≥ 0"))
+    return values
+
+
+def _rider_findings(res) -> list[str]:
+    """One line per rider: the onset of oscillation, rigid and passive."""
+    import numpy as np
+
+    out = []
+    for mi, m in enumerate(res.rider_mass.values):
+        for hi, _ in enumerate(res.rider_height.values):
+            passive = res.onset_passive[mi, hi].values
+            finite = passive[np.isfinite(passive)]
+            span = f"{finite.min():g}–{finite.max():g}" if finite.size else "none"
+            out.append(f"rider {m:g} kg: onset of oscillation {float(res.onset_rigid[mi, hi]):g}"
+                       f" rad/s rigid, {span} rad/s passive")
+    return out
 
 
 @app.command()

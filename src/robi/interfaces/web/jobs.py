@@ -210,10 +210,12 @@ class Jobs:
         speed = _speed(req)
         controller = (build_controller(req.controller, model, speed)
                       if req.controller.kind != "none" else None)
+        start = {"rider_lean": i.rider_lean0} if "rider_lean" in model.state else None
         data = simulate(model, s.t_end, speed, i.lean0, i.steer0, i.lean_rate0, i.steer_rate0,
-                        torques=req.torques.as_inputs(), controller=controller, method=s.method,
-                        rtol=s.rtol, atol=s.atol, fall_angle=s.fall_angle,
-                        output_dt=s.output_dt, max_steps=LIMITS["max_steps"], progress=progress)
+                        torques=req.torques.as_inputs(model.actuators), controller=controller,
+                        method=s.method, rtol=s.rtol, atol=s.atol, fall_angle=s.fall_angle,
+                        output_dt=s.output_dt, max_steps=LIMITS["max_steps"], progress=progress,
+                        start=start)
         data.attrs["bicycle_toml"] = req.bicycle.to_toml()  # every model's file names its bicycle
         data.attrs["bicycle_name"] = req.bicycle.name
         data.attrs.setdefault("omega0", i.omega0)

@@ -13,7 +13,7 @@ from typing import Annotated, Any, Literal
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from robi.bicycle.description import Bicycle, _lists_to_tuples
-from robi.inputs import InputError, compile_inputs
+from robi.inputs import ACTUATORS, InputError, compile_inputs
 from robi.models import kinds
 
 __all__ = ["LIMITS", "BicycleBody", "ControllerSpec", "DesignRequest", "Initial", "RunRequest",
@@ -77,6 +77,9 @@ class Initial(BaseModel):
     steer0: float = Field(0.0, ge=-1.4, le=1.4, description="steer (rad)")
     lean_rate0: float = Field(0.0, ge=-100.0, le=100.0, description="lean rate (rad/s)")
     steer_rate0: float = Field(0.0, ge=-100.0, le=100.0, description="steer rate (rad/s)")
+    rider_lean0: float = Field(0.0, ge=-1.4, le=1.4,
+                               description="a leaning rider's lean, upper body to frame (rad); "
+                                           "ROBI with rider.hinge only")
     omega0: float = Field(40.0, ge=-1000.0, le=1000.0,
                           description="front-wheel rate (rad/s); the speed is ω0·R unless "
                                       "speed is given")
@@ -91,6 +94,9 @@ class Torques(BaseModel):
     steer: str = Field("0", max_length=500, description="steer torque (N m)")
     wheel: str = Field("0", max_length=500,
                        description="wheel torque (N m): ROBI front wheel, Whipple rear drive")
+    rider_lean: str = Field("0", max_length=500,
+                            description="a leaning rider's hip torque (N m), upper body to "
+                                        "frame; ROBI with rider.hinge only")
 
     @field_validator("lean", "steer", "wheel")
     @classmethod
@@ -101,9 +107,23 @@ class Torques(BaseModel):
             raise ValueError(str(exc).removeprefix(f"torques.{info.field_name}: ")) from None
         return value
 
-    def as_inputs(self) -> dict[str, str | float]:
-        """The inputs for :func:`robi.simulate`."""
-        return {k: _text(getattr(self, k)) for k in ("lean", "steer", "wheel")}
+    @field_validator("rider_lean")
+    @classmethod
+    def _compiles_for_a_rider(cls, value: str) -> str:
+        try:
+            compile_inputs({"rider_lean": _text(value)}, names=(*ACTUATORS, "rider_lean"))
+        except InputError as exc:
+            raise ValueError(str(exc).removeprefix("torques.rider_lean: ")) from None
+        return value
+
+    def as_inputs(self, actuators: tuple[str, ...] = ACTUATORS) -> dict[str, str | float]:
+        """The inputs for :func:`robi.simulate`, one per actuator of the model."""
+        return {k: _text(getattr(self, k)) for k in actuators}
+
+    @property
+    def leans(self) -> bool:
+        """Whether a rider's lean torque is asked for."""
+        return _text(self.rider_lean) != 0.0
 
 
 def _text(value: str) -> str | float:
@@ -205,6 +225,18 @@ class RunRequest(BaseModel):
         if not v.isprintable():
             raise ValueError("name: allowed: printable text")
         return v
+
+    @model_validator(mode="after")
+    def _a_rider_to_lean(self) -> RunRequest:
+        hinged = self.model == "robi" and self.bicycle.has_rider_hinge
+        if not hinged and (self.torques.leans or self.initial.rider_lean0 != 0.0):
+            raise ValueError("torques.rider_lean, initial.rider_lean0: allowed: 0 unless the "
+                             "rider leans (model robi, a rider with rider.hinge)")
+        if hinged and self.controller.kind != "none":
+            from robi.control.design import LEANING_RIDER_CONTROL
+
+            raise ValueError(LEANING_RIDER_CONTROL)
+        return self
 
 
 class DesignRequest(BaseModel):
