@@ -253,15 +253,21 @@ def test_a_leaning_rider_from_the_form(page):
         page.check("input[data-toggle='rider.hinge']")  # opens: the user asked for it
         page.fill("input[data-path='rider.hinge.stiffness']", "300")
         page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
+        # the run panel now offers the rider's start and hip torque
+        page.fill("input[data-run='initial.rider_lean0']", "0.2")
+        page.fill("input[data-run='torques.rider_lean']", "sine:amplitude=3,frequency=1")
         n = int(page.get_attribute("body", "data-plotted") or 0)
         _run(page, n + 1)
         lean = np.array(page.evaluate(  # alone, or beside runs left ticked for comparison
             "document.getElementById('plot-grid').data.filter(t => t.name === 'rider_lean' "
             "|| t.name.endsWith(': rider_lean')).at(-1).y"), dtype=float)
-        assert lean.size > 10 and np.isfinite(lean).all() and np.abs(lean).max() > 1e-4
+        assert lean.size > 10 and np.isfinite(lean).all() and lean[0] == pytest.approx(0.2)
         assert page.evaluate("document.getElementById('plot-grid').layout.annotations.some("
                              "a => a.text.includes('rider lean'))")
         assert not page.errors
     finally:
+        page.fill("input[data-run='initial.rider_lean0']", "0")
+        page.fill("input[data-run='torques.rider_lean']", "0")
         page.uncheck("input[data-toggle='rider.hinge']")
         page.uncheck("input[data-toggle='rider']")
+    assert not page.is_visible("input[data-run='initial.rider_lean0']")  # nobody leans now

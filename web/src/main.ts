@@ -30,6 +30,7 @@ function debounce(fn: () => void, ms: number): () => void {
 
 // ------------------------------------------------------------------ bicycle ----------------
 async function refreshProperties(): Promise<void> {
+  markLeaning();
   const err = $("bicycle-error");
   try {
     const p = await api<Properties>("/api/bicycle/properties", { bicycle: form.value });
@@ -60,7 +61,18 @@ async function refreshProperties(): Promise<void> {
     }
   }
 }
-const propertiesSoon = debounce(refreshProperties, 120);
+const refreshSoon = debounce(refreshProperties, 120);
+
+/** A rider with a hip hinge leans: show its start and torque in the run panel. */
+function markLeaning(): void {
+  document.body.classList.toggle("leaning", Boolean(form?.value?.rider?.hinge));
+}
+
+/** Every change of the bicycle: the leaning rider's fields at once, its properties soon. */
+function propertiesSoon(): void {
+  markLeaning();
+  refreshSoon();
+}
 
 /** The links table and the 3D view show the last valid bicycle: say so while it is invalid. */
 function markStale(stale: boolean): void {
@@ -119,8 +131,9 @@ function runRequest(): Record<string, unknown> {
   const req: Record<string, any> = { name: ($("run-name") as HTMLInputElement).value, model: ($("model") as HTMLSelectElement).value, bicycle: form.value };
   // the start's speed is ω0 for ROBI and a speed for the others: send only the field shown
   const hidden = req.model === "robi" ? ".whipple-only" : ".robi-only";
+  const leaning = req.model === "robi" && document.body.classList.contains("leaning");
   document.querySelectorAll<HTMLInputElement | HTMLSelectElement>("[data-run]").forEach((el) => {
-    if (el.closest(hidden)) return;
+    if (el.closest(hidden) || (!leaning && el.closest(".rider-only"))) return;
     const [group, key] = el.dataset.run!.split(".");
     req[group] ??= {};
     req[group][key] = group === "torques" || el instanceof HTMLSelectElement ? el.value : parseValue(el.value);
