@@ -139,3 +139,18 @@ def test_absurd_sizes_are_refused_by_name_not_crashed():
     thesis["rear_part"]["com"] = (1e200, 0.0, 0.0)
     with pytest.raises(BicycleError, match="rear_part"):
         Bicycle.from_dict(thesis)
+
+
+def test_every_number_of_the_schema_has_its_unit():
+    """The GUI shows each field's unit (and angles in degrees) from the schema."""
+    from robi.bicycle.description import _is_numeric, bicycle_json_schema
+
+    schema = bicycle_json_schema()
+    missing = [f"{name}.{key}" for name, d in [("Bicycle", schema), *schema["$defs"].items()]
+               for key, p in d.get("properties", {}).items()
+               if _is_numeric(p) and not p.get("unit")]
+    assert not missing, missing
+    geometry = schema["$defs"]["Geometry"]["properties"]
+    assert geometry["steer_axis_tilt"]["unit"] == "rad" and geometry["wheelbase"]["unit"] == "m"
+    rider = schema["$defs"]["Rider"]["properties"]
+    assert rider["mass"]["unit"] == "kg" and "50.5" in rider["mass"]["x-used-default"]

@@ -5,6 +5,7 @@ Chromium first."""
 from __future__ import annotations
 
 import io
+import math
 import socket
 import threading
 import time
@@ -179,7 +180,7 @@ def test_a_bad_torque_is_refused_beside_its_field(page):
 def test_a_controller_keeps_the_whipple_bicycle_up(page):
     page.select_option("#model", "whipple")
     page.fill("input[data-run='initial.speed']", "2.5")
-    page.fill("input[data-run='initial.lean0']", "0.1745")
+    page.fill("input[data-run='initial.lean0']", "10")  # degrees
     page.select_option("[data-ctrl='kind']", "lqr")
     page.click("#design")
     page.wait_for_selector("#design-out[data-stable='true']", timeout=20_000)
@@ -187,7 +188,8 @@ def test_a_controller_keeps_the_whipple_bicycle_up(page):
     n = int(page.get_attribute("body", "data-plotted"))
     _run(page, n + 1)
     lean = _trace(page, "lean")
-    assert abs(lean[0]) == pytest.approx(0.1745, abs=1e-6) and np.max(np.abs(lean[-50:])) < 0.01
+    assert abs(lean[0]) == pytest.approx(math.radians(10), abs=1e-9)
+    assert np.max(np.abs(lean[-50:])) < 0.01
     assert "controller torques" in page.get_attribute("#plot-grid", "data-panels")
     assert not page.errors
 
@@ -254,20 +256,48 @@ def test_a_leaning_rider_from_the_form(page):
         page.fill("input[data-path='rider.hinge.stiffness']", "300")
         page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
         # the run panel now offers the rider's start and hip torque
-        page.fill("input[data-run='initial.rider_lean0']", "0.2")
+        page.fill("input[data-run='initial.rider_lean0']", "10")  # degrees
         page.fill("input[data-run='torques.rider_lean']", "sine:amplitude=3,frequency=1")
         n = int(page.get_attribute("body", "data-plotted") or 0)
         _run(page, n + 1)
         lean = np.array(page.evaluate(  # alone, or beside runs left ticked for comparison
             "document.getElementById('plot-grid').data.filter(t => t.name === 'rider_lean' "
             "|| t.name.endsWith(': rider_lean')).at(-1).y"), dtype=float)
-        assert lean.size > 10 and np.isfinite(lean).all() and lean[0] == pytest.approx(0.2)
+        assert lean.size > 10 and np.isfinite(lean).all()
+        assert lean[0] == pytest.approx(math.radians(10))
         assert page.evaluate("document.getElementById('plot-grid').layout.annotations.some("
                              "a => a.text.includes('rider lean'))")
         assert not page.errors
-    finally:
-        page.fill("input[data-run='initial.rider_lean0']", "0")
-        page.fill("input[data-run='torques.rider_lean']", "0")
-        page.uncheck("input[data-toggle='rider.hinge']")
-        page.uncheck("input[data-toggle='rider']")
+    finally:  # leave the page as the other tests expect it
+        for name in ("initial.rider_lean0", "torques.rider_lean"):
+            if page.is_visible(f"input[data-run='{name}']"):
+                page.fill(f"input[data-run='{name}']", "0")
+        for box in ("rider.hinge", "rider"):
+            if page.is_visible(f"input[data-toggle='{box}']"):
+                page.uncheck(f"input[data-toggle='{box}']")
     assert not page.is_visible("input[data-run='initial.rider_lean0']")  # nobody leans now
+
+
+def test_units_on_every_field_and_angles_in_degrees(page, tmp_path):
+    """Each number shows its unit; an angle is entered in degrees and saved in radians."""
+    page.select_option("#preset", "thesis-2006")
+    tilt = page.locator("input[data-path='geometry.steer_axis_tilt']")
+    tilt.wait_for(timeout=20_000)
+    assert tilt.input_value() == "20"  # 0.3490658503988659 rad in the file
+    label = page.locator(".field", has=tilt).locator("span").first.inner_text()
+    assert label.endswith("/ °")
+    numbers = page.locator("#form input[data-number]")
+    units = [numbers.nth(i).get_attribute("data-unit") for i in range(numbers.count())]
+    assert units and all(units), "a number without its unit"
+    tilt.fill("22")
+    page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
+    with page.expect_download() as info:
+        page.click("#save-toml")
+    text = Path(info.value.path()).read_text(encoding="utf-8")
+    assert f"steer_axis_tilt = {math.radians(22)!r}" in text
+    tilt.fill("20")
+    page.check("input[data-toggle='rider']")
+    try:
+        assert "50.5" in page.get_attribute("input[data-path='rider.mass']", "placeholder")
+    finally:
+        page.uncheck("input[data-toggle='rider']")

@@ -122,8 +122,12 @@ export class SchemaForm {
     row.className = "field";
     const label = document.createElement("span");
     const desc = (outer ?? raw).description ?? s.description;
-    label.textContent = key.replaceAll("_", " ");
-    if (desc) label.title = desc;
+    // the unit the schema gives; angles are shown and entered in degrees, stored in radians
+    const unit: string | undefined = (outer ?? raw).unit ?? s.unit;
+    const conv = unit === "rad" ? DEGREES : SAME;
+    const shown = unit === "rad" ? "°" : unit;
+    label.textContent = key.replaceAll("_", " ") + (shown && shown !== "1" ? ` / ${shown}` : "");
+    if (desc) label.title = desc + (unit === "rad" ? " — entered here in degrees" : "");
     row.appendChild(label);
     if (s.type === "array" && s.prefixItems) {
       const tuple = document.createElement("div");
@@ -133,12 +137,14 @@ export class SchemaForm {
       const current: Json[] = Array.isArray(parent[key]) ? parent[key] : [];
       const inputs: HTMLInputElement[] = [];
       for (let i = 0; i < n; i++) {
-        const inp = this.input(current[i] ?? "");
+        const inp = this.input(conv.show(current[i] ?? ""));
+        inp.dataset.number = "1";
+        if (unit) inp.dataset.unit = unit;
         inputs.push(inp);
         inp.addEventListener("input", () => {
           const vals = inputs.map((x) => x.value.trim());
           if (nullable && vals.every((v) => v === "")) delete parent[key];
-          else parent[key] = vals.map(parseValue);
+          else parent[key] = vals.map((v) => conv.store(parseValue(v)));
           this.onChange();
         });
         tuple.appendChild(inp);
@@ -165,12 +171,16 @@ export class SchemaForm {
       return row;
     }
     const isNumber = s.type === "number" || s.type === "integer";
-    const inp = this.input(parent[key] ?? "");
+    const inp = this.input(isNumber ? conv.show(parent[key] ?? "") : parent[key] ?? "");
     inp.dataset.path = path.join(".");
+    if (isNumber) inp.dataset.number = "1";
+    if (unit) inp.dataset.unit = unit;
+    const used = (outer ?? raw)["x-used-default"];
+    if (used) inp.placeholder = `${used} (used if empty)`;
     inp.addEventListener("input", () => {
       const text = inp.value.trim();
       if (text === "" && nullable) delete parent[key];
-      else parent[key] = isNumber ? parseValue(text) : inp.value;
+      else parent[key] = isNumber ? conv.store(parseValue(text)) : inp.value;
       this.onChange();
     });
     row.appendChild(inp);
@@ -184,6 +194,15 @@ export class SchemaForm {
     return inp;
   }
 }
+
+/** How a field's stored value is shown and read back: as it is, or radians shown in degrees. */
+interface Conversion { show(v: Json): Json; store(v: number | string): number | string }
+const SAME: Conversion = { show: (v) => v, store: (v) => v };
+const DEGREES: Conversion = {
+  // 12 significant digits: 0.3490658503988659 rad shows as 20, not 19.999999999999996
+  show: (v) => (typeof v === "number" ? Number((v * 180 / Math.PI).toPrecision(12)) : v),
+  store: (v) => (typeof v === "number" ? v * Math.PI / 180 : v),
+};
 
 /** pydantic's message without its "Value error, " prefix. */
 export function cleanMessage(msg: string): string {

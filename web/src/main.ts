@@ -136,7 +136,9 @@ function runRequest(): Record<string, unknown> {
     if (el.closest(hidden) || (!leaning && el.closest(".rider-only"))) return;
     const [group, key] = el.dataset.run!.split(".");
     req[group] ??= {};
-    req[group][key] = group === "torques" || el instanceof HTMLSelectElement ? el.value : parseValue(el.value);
+    const value = group === "torques" || el instanceof HTMLSelectElement ? el.value : parseValue(el.value);
+    // angles are entered in degrees (the labels say so); the API takes radians
+    req[group][key] = "deg" in el.dataset && typeof value === "number" ? value * Math.PI / 180 : value;
   });
   req.controller = controllerSpec();
   return req;

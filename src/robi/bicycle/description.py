@@ -18,6 +18,7 @@ Conventions (spec ``robi-model.md`` §4, §6) — SI units and radians throughou
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from collections.abc import Sequence
 from functools import cached_property
@@ -442,9 +443,56 @@ def field_description(model: type[BaseModel], loc: Sequence[str | int]) -> str |
     return description
 
 
-def bicycle_json_schema() -> dict[str, Any]:
-    """Return the JSON Schema of a bicycle description (the GUI's form is generated from it)."""
-    return Bicycle.model_json_schema()
+#: what the GUI shows for a field that is in use while left empty
+USED_DEFAULTS = {("Rider", "mass"): "50.5"}
+
+
+def unit_of(description: str) -> str | None:
+    """Return the unit a field's description names, or None.
+
+    >>> unit_of("outer wheel radius R (m)"), unit_of("metres"), unit_of("damping (N m s/rad)")
+    ('m', 'm', 'N m s/rad')
+    """
+    if description.strip() == "metres":
+        return "m"
+    found = re.findall(r"\((m/s²|kg m²|kg/m³|kg|N m s/rad|N m/rad|rad|m)(?=[;),])", description)
+    return found[-1] if found else None
+
+
+def _is_numeric(prop: dict) -> bool:
+    """Whether a schema property holds a number or a tuple/array of numbers."""
+    options = prop.get("anyOf", [prop])
+    for o in options:
+        if o.get("type") in ("number", "integer"):
+            return True
+        items = o.get("prefixItems") or ([o["items"]] if isinstance(o.get("items"), dict) else [])
+        if o.get("type") == "array" and items and all(_is_numeric(i) for i in items):
+            return True
+    return False
+
+
+def bicycle_json_schema(cls: type[Bicycle] | None = None) -> dict[str, Any]:
+    """Return the JSON Schema of a bicycle description (the GUI's form is generated from it).
+
+    Of :class:`Bicycle`, or of ``cls``, a subclass. Every numeric field carries its ``unit``
+    (from its description; "1" for ratios), and a field that is in use while left empty says
+    what is used (``x-used-default``).
+    """
+    schema = (cls or Bicycle).model_json_schema()
+    for name, definition in [(None, schema), *schema.get("$defs", {}).items()]:
+        for key, prop in definition.get("properties", {}).items():
+            if not _is_numeric(prop):
+                continue
+            unit = unit_of(prop.get("description", "")) or RATIOS.get((name, key))
+            if unit is not None:
+                prop["unit"] = unit
+            if (name, key) in USED_DEFAULTS:
+                prop["x-used-default"] = USED_DEFAULTS[(name, key)]
+    return schema
+
+
+#: numeric fields without a physical unit
+RATIOS = {("Rider", "proportions"): "1", ("RiderHinge", "upper_mass_fraction"): "1"}
 
 
 def _preset_dir() -> Path:

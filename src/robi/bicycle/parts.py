@@ -171,7 +171,8 @@ class FrameGeometry(BaseModel):
     seat_setback: float = Field(description="saddle centre behind the bottom bracket (m)")
     seat_tube_length: Length = Field(description="bottom bracket to seat cluster (m)")
     head_tube_length: Length = Field(
-        description="along the steer axis, from the top-tube joint down to the down-tube joint")
+        description="along the steer axis, from the top-tube joint down to the down-tube joint "
+                    "(m)")
     fork_crown_height: Length = Field(description="fork crown on the steer axis (m)")
     handlebar_height: Length = Field(description="handle bar on the steer axis (m)")
     handlebar_width: Length

@@ -32,6 +32,7 @@ from fastapi.staticfiles import StaticFiles
 from pydantic import ValidationError
 
 from robi._files import SaveError
+from robi.bicycle.description import bicycle_json_schema
 from robi.interfaces.web.jobs import Jobs, QueueFull
 from robi.interfaces.web.schemas import (
     LIMITS,
@@ -267,7 +268,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
     @app.get("/api/schema/bicycle", tags=["bicycles"])
     def bicycle_schema() -> dict:
         """The JSON Schema of a bicycle description (the editor's form follows it)."""
-        return WebBicycle.model_json_schema()
+        return bicycle_json_schema(WebBicycle)
 
     @app.post("/api/bicycle/properties", tags=["bicycles"])
     def properties(body: BicycleBody) -> dict:
