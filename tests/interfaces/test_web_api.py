@@ -181,7 +181,20 @@ def test_whipple_run_and_stability(client, components):
     cl = client.post("/api/stability", json={"bicycle": components, "speed_max": 8, "points": 9,
                                              "model": "robi", "controller": {"kind": "lqr"}})
     worst = [max(x for x in row if x is not None) for row in cl.json()["closed_loop_real"]]
-    assert max(worst[1:]) < 0  # LQR (designed at 4 m/s) holds ROBI at 1–8 m/s
+    assert max(worst[1:]) < 0  # LQR, designed at each speed, holds ROBI at 1–8 m/s
+    # a blank design speed means the speed it runs at, as in a run: each point is the design
+    # at that speed (the controller view's eigenvalues), a given one is one design for all
+    at = client.post("/api/control/design", json={"bicycle": components, "model": "robi",
+                                                  "controller": {"kind": "lqr"}, "speed": 6.0})
+    row = next(r for v, r in zip(cl.json()["speed"], cl.json()["closed_loop_real"],
+                                 strict=True) if v == 6.0)
+    expected = sorted(at.json()["closed_loop"]["real"])
+    assert sorted(x for x in row if x is not None) == pytest.approx(expected, abs=1e-9)
+    one = client.post("/api/stability", json={"bicycle": components, "speed_max": 8,
+                                              "points": 9, "model": "robi", "controller": {
+                                                  "kind": "lqr", "design_speed": 4.0}}).json()
+    assert "4" in one["closed_loop_name"] and one["closed_loop_real"] != cl.json()[
+        "closed_loop_real"]
 
 
 def _long(components) -> dict:

@@ -464,15 +464,21 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
             from robi.models import model_of
 
             model = model_of(body.bicycle, body.model)
-            design = body.controller.design_speed or body.speed_max / 2
-            ctrl = build_controller(body.controller, model, design)
+            # a blank design speed means what it means in a run: the speed it runs at, so each
+            # speed's closed loop is a design at that speed; a given one, one design for all
+            fixed = body.controller.design_speed
+            ctrl = build_controller(body.controller, model, fixed) if fixed else None
             cl = np.full((speeds.size, 5), np.nan, complex)
             for k, v in enumerate(speeds):
-                ev = control.closed_loop_eigenvalues(model, ctrl, max(v, 1e-3))
+                v = max(v, 1e-3)
+                here = ctrl or build_controller(body.controller, model, max(v, 0.1))
+                ev = control.closed_loop_eigenvalues(model, here, v)
                 cl[k, :ev.size] = ev
+            ctrl = ctrl or here
             out["closed_loop_real"] = _finite_list(cl.real)
             out["closed_loop_model"] = body.model
-            out["closed_loop_name"] = ctrl.name
+            out["closed_loop_name"] = (ctrl.name if fixed else
+                                       f"{body.controller.kind} designed at each speed")
         return out
 
     @app.post("/api/control/design", tags=["analysis"])
