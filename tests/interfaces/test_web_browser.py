@@ -301,3 +301,33 @@ def test_units_on_every_field_and_angles_in_degrees(page, tmp_path):
         assert "50.5" in page.get_attribute("input[data-path='rider.mass']", "placeholder")
     finally:
         page.uncheck("input[data-toggle='rider']")
+
+
+def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
+    """The view follows the bicycle as it is edited: Re and |Im| in two linked panels, the
+    Whipple modes named, weave and capsize speeds marked."""
+    page.select_option("#preset", "robi-components")
+    page.select_option("#model", "robi")
+    page.select_option("[data-ctrl='kind']", "none")
+    page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
+    page.wait_for_function("Number(document.body.dataset.stability) > 0", timeout=30_000)
+    n = int(page.get_attribute("body", "data-stability"))
+    layout = page.evaluate("(() => { const l = document.getElementById('sweep-plot').layout; "
+                           "return [l.yaxis.title.text, l.yaxis2.title.text, l.xaxis2.matches,"
+                           " l.annotations.map(a => a.text)]; })()")
+    assert layout[0].startswith("Re λ") and layout[1].startswith("|Im λ|") and layout[2] == "x"
+    assert any(t.startswith("weave ") for t in layout[3])
+    assert any(t.startswith("capsize ") for t in layout[3])
+    modes = page.get_attribute("#sweep-plot", "data-modes").split(",")
+    assert {"weave", "capsize", "castering"} <= set(modes)
+    before = page.inner_text("#sweep-status")
+    wheelbase = page.locator("input[data-path='geometry.wheelbase']")
+    old = wheelbase.input_value()
+    try:
+        wheelbase.fill("1.3")  # no button pressed: the view recomputes by itself
+        page.wait_for_function(f"Number(document.body.dataset.stability) > {n}",
+                               timeout=30_000)
+        assert page.inner_text("#sweep-status") != before
+    finally:
+        wheelbase.fill(old)
+        page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)

@@ -28,6 +28,28 @@ function debounce(fn: () => void, ms: number): () => void {
   return () => { clearTimeout(t); t = window.setTimeout(fn, ms); };
 }
 
+// ------------------------------------------------------------------ eigenvalues ------------
+let stabilityRound = 0;
+
+/** Eigenvalues against speed of the bicycle being edited (the latest answer wins). */
+async function computeStability(): Promise<void> {
+  const round = ++stabilityRound;
+  $("sweep-status").textContent = "computing…";
+  try {
+    const s = await api<StabilityJson>("/api/stability", { bicycle: form.value, speed_max: parseValue(($("sweep-vmax") as HTMLInputElement).value), points: 300, controller: controllerSpec(), model: ($("model") as HTMLSelectElement).value });
+    if (round !== stabilityRound) return;  // an edit came since: its answer is on the way
+    await plotStability($("sweep-plot"), s);
+    $("sweep-status").textContent = s.weave_speed !== null ? `Whipple: self-stable from ${s.weave_speed.toFixed(3)} to ${s.capsize_speed?.toFixed(3)} m/s (shaded)` : "Whipple: not self-stable in this range";
+    $("sweep-explanation").textContent = s.explanation;
+    document.body.dataset.stability = String(Number(document.body.dataset.stability ?? 0) + 1);
+  } catch (e) {
+    if (round !== stabilityRound) return;
+    $("sweep-status").textContent = e instanceof ApiError ? e.fields().map((f) => `${f.loc.join(".")}: ${f.msg}`).join("; ") || e.message : String(e);
+  }
+}
+// live: recomputed a moment after the bicycle (valid again) or the top speed changes
+const stabilitySoon = debounce(computeStability, 400);
+
 // ------------------------------------------------------------------ bicycle ----------------
 async function refreshProperties(): Promise<void> {
   markLeaning();
@@ -50,6 +72,7 @@ async function refreshProperties(): Promise<void> {
     if (!state.showingRun) view.setParts(p.scene);
     document.body.dataset.bicycleOk = "1";
     markStale(false);
+    stabilitySoon();
   } catch (e) {
     document.body.dataset.bicycleOk = "0";
     markStale(true);
@@ -377,15 +400,8 @@ async function main(): Promise<void> {
   $("cancel").addEventListener("click", () => { if (state.running) api(`/api/runs/${state.running}/cancel`, {}); });
   $("play").addEventListener("click", play);
   $("scrub").addEventListener("input", () => { view.show(Number(($("scrub") as HTMLInputElement).value)); updateClock(); });
-  $("sweep").addEventListener("click", async () => {
-    $("sweep-status").textContent = "computing…";
-    try {
-      const s = await api<StabilityJson>("/api/stability", { bicycle: form.value, speed_max: parseValue(($("sweep-vmax") as HTMLInputElement).value), points: 300, controller: controllerSpec(), model: ($("model") as HTMLSelectElement).value });
-      await plotStability($("sweep-plot"), s);
-      $("sweep-status").textContent = s.weave_speed !== null ? `Whipple: self-stable from ${s.weave_speed.toFixed(3)} to ${s.capsize_speed?.toFixed(3)} m/s (shaded)` : "";
-      $("sweep-explanation").textContent = s.explanation;
-    } catch (e) { $("sweep-status").textContent = e instanceof ApiError ? e.fields().map((f) => `${f.loc.join(".")}: ${f.msg}`).join("; ") || e.message : String(e); }
-  });
+  $("sweep").addEventListener("click", computeStability);
+  $("sweep-vmax").addEventListener("input", stabilitySoon);
   await loadPreset(sel.value);
   await refreshRuns();
   document.body.dataset.ready = "1";

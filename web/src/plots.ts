@@ -81,24 +81,71 @@ export class Plots {
   }
 }
 
-export async function plotStability(div: HTMLElement, s: { speed: number[]; robi_real: number[][]; whipple_real: number[][]; whipple_imag: number[][]; robi_imag: number[][]; weave_speed: number | null; capsize_speed: number | null; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }): Promise<void> {
+export interface StabilityData { speed: number[]; robi_real: number[][]; whipple_real: number[][]; whipple_imag: number[][]; robi_imag: number[][]; weave_speed: number | null; capsize_speed: number | null; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }
+
+/** Name the Whipple bicycle's modes at the top speed: the complex pair weave, the most negative
+ * real root castering, the other real root capsize (Meijaard et al. 2007, fig. 3). */
+function whippleModes(s: StabilityData): { name: string; re: number; im: number }[] {
+  const k = s.speed.length - 1;
+  const re = s.whipple_real[k], im = s.whipple_imag[k];
+  const roots = re.map((r, i) => ({ re: r, im: Math.abs(im[i] ?? 0) })).filter((r) => Number.isFinite(r.re));
+  const real = roots.filter((r) => r.im < 1e-9).sort((a, b) => a.re - b.re);
+  const pair = roots.filter((r) => r.im >= 1e-9);
+  const out: { name: string; re: number; im: number }[] = [];
+  if (pair.length) out.push({ name: "weave", ...pair[0] });
+  if (real.length >= 1) out.push({ name: "castering", ...real[0] });
+  if (real.length >= 2) out.push({ name: "capsize", ...real[real.length - 1] });
+  return out;
+}
+
+/** Eigenvalues against speed, as the BicycleParameters app shows them and more: real parts
+ * above, imaginary parts below (linked speed axes), the Whipple modes named, weave and capsize
+ * speeds marked and the self-stable range shaded; ROBI beside it, and a closed loop if asked. */
+export async function plotStability(div: HTMLElement, s: StabilityData): Promise<void> {
   const traces: object[] = [];
-  if (s.closed_loop_real) {
-    for (let m = 0; m < 5; m++) {
-      traces.push({ x: s.speed, y: s.closed_loop_real.map((r) => r[m]), mode: "markers", marker: { size: 3, color: "#2ca02c", symbol: "diamond" }, name: `closed loop (${s.closed_loop_model}): ${s.closed_loop_name} Re λ`, showlegend: m === 0, legendgroup: "cl" });
+  const dot = (color: string, size = 3) => ({ mode: "markers", marker: { size, color } });
+  const series = (name: string, rows: (number | null)[][], color: string, axis: "y" | "y2", group: string, abs = false) => {
+    const width = rows.reduce((n, r) => Math.max(n, r.length), 0);
+    for (let m = 0; m < width; m++) {
+      // one legend entry per model: its |Im| dots toggle with its Re dots
+      traces.push({ x: s.speed, y: rows.map((r) => (r[m] == null ? null : abs ? Math.abs(r[m] as number) : r[m])), ...dot(color), name, showlegend: m === 0 && axis === "y", legendgroup: group, xaxis: axis === "y" ? "x" : "x2", yaxis: axis });
     }
+  };
+  if (s.closed_loop_real) series(`closed loop (${s.closed_loop_model}): ${s.closed_loop_name}`, s.closed_loop_real, "#2ca02c", "y", "cl");
+  series("Whipple", s.whipple_real, "#1f77b4", "y", "w");
+  series("ROBI", s.robi_real, "#d62728", "y", "r");
+  series("Whipple", s.whipple_imag, "#1f77b4", "y2", "w", true);
+  series("ROBI", s.robi_imag, "#d62728", "y2", "r", true);
+  // a range that shows the modes, not the castering root's −∞: a robust spread around zero
+  const reals = [...s.whipple_real, ...s.robi_real].flat().filter((v): v is number => Number.isFinite(v)).sort((a, b) => a - b);
+  const q = (f: number) => reals.length ? reals[Math.floor(f * (reals.length - 1))] : 0;
+  const hi = Math.max(q(0.98), 1), lo = Math.max(q(0.01), -3 * Math.max(hi, 4));
+  const shapes: object[] = [];
+  const annotations: object[] = [];
+  const mark = (v: number | null, label: string, row: number) => {
+    if (v === null) return;
+    shapes.push({ type: "line", xref: "x", yref: "paper", x0: v, x1: v, y0: 0, y1: 1, line: { color: "#2ca02c", width: 1, dash: "dash" } });
+    // the two labels on two lines, so that they do not overlap on a narrow screen
+    annotations.push({ x: v, y: 1, xref: "x", yref: "paper", yanchor: "bottom", yshift: -12 * row, text: `${label} ${v.toFixed(2)} m/s`, showarrow: false, bgcolor: "rgba(255,255,255,0.8)", font: { size: 10, color: "#2ca02c" } });
+  };
+  if (s.weave_speed !== null && s.capsize_speed !== null && s.capsize_speed > s.weave_speed) {
+    shapes.push({ type: "rect", xref: "x", yref: "paper", x0: s.weave_speed, x1: s.capsize_speed, y0: 0, y1: 1, fillcolor: "#2ca02c", opacity: 0.1, line: { width: 0 } });
   }
-  for (let m = 0; m < 4; m++) {
-    traces.push({ x: s.speed, y: s.robi_real.map((r) => r[m]), mode: "markers", marker: { size: 3, color: "#d62728" }, name: "ROBI Re λ", showlegend: m === 0, legendgroup: "rr" });
-    traces.push({ x: s.speed, y: s.whipple_real.map((r) => r[m]), mode: "markers", marker: { size: 3, color: "#1f77b4" }, name: "Whipple Re λ", showlegend: m === 0, legendgroup: "wr" });
-    traces.push({ x: s.speed, y: s.whipple_imag.map((r) => Math.abs(r[m] ?? 0)), mode: "markers", marker: { size: 2, color: "#9ecae1" }, name: "Whipple |Im λ|", showlegend: m === 0, legendgroup: "wi" });
-    traces.push({ x: s.speed, y: s.robi_imag.map((r) => Math.abs(r[m] ?? 0)), mode: "markers", marker: { size: 2, color: "#fcae91" }, name: "ROBI |Im λ|", showlegend: m === 0, legendgroup: "ri" });
+  mark(s.weave_speed, "weave", 0);
+  mark(s.capsize_speed, "capsize", 1);
+  const top = s.speed[s.speed.length - 1];
+  for (const m of whippleModes(s)) {
+    const y = Math.min(Math.max(m.re, lo), hi);
+    annotations.push({ x: top, y, xref: "x", yref: "y", xanchor: "right", text: m.name, showarrow: true, arrowhead: 0, ax: -28, ay: -12, font: { size: 10, color: "#1f77b4" } });
   }
-  const shapes = s.weave_speed !== null && s.capsize_speed !== null && s.capsize_speed > s.weave_speed
-    ? [{ type: "rect", xref: "x", yref: "paper", x0: s.weave_speed, x1: s.capsize_speed, y0: 0, y1: 1, fillcolor: "#2ca02c", opacity: 0.12, line: { width: 0 } }] : [];
+  div.dataset.modes = whippleModes(s).map((m) => m.name).join(",");
   await Plotly.react(div, traces, {
-    height: 320, margin: { l: 50, r: 10, t: 10, b: 40 }, shapes,
-    xaxis: { title: { text: "forward speed v / (m/s) (ROBI: ω = v/R)" } },
-    yaxis: { title: { text: "eigenvalue / (1/s)" }, range: [-15, 15] },
+    height: 460, margin: { l: 55, r: 10, t: 24, b: 40 }, shapes, annotations,
+    grid: { rows: 2, columns: 1, roworder: "top to bottom" },
+    legend: { orientation: "h", y: -0.14 },
+    xaxis: { anchor: "y", domain: [0, 1], showticklabels: false },
+    xaxis2: { anchor: "y2", matches: "x", title: { text: "forward speed v / (m/s) (ROBI: ω = v/R)" } },
+    yaxis: { domain: [0.52, 1], title: { text: "Re λ / (1/s)" }, range: [lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)], zeroline: true },
+    yaxis2: { domain: [0, 0.44], title: { text: "|Im λ| / (rad/s)" }, rangemode: "tozero" },
   }, { responsive: true, displaylogo: false });
 }
