@@ -33,6 +33,7 @@ __all__ = [
     "SolidCylinder",
     "combine",
     "rotation_z_to",
+    "subtract",
 ]
 
 
@@ -98,6 +99,20 @@ def combine(parts: list[MassProperties]) -> MassProperties:
     com = sum(p.mass * p.com for p in parts) / mass
     inertia = sum(p.inertia_about(com) for p in parts)
     return MassProperties(mass, com, inertia)
+
+
+def subtract(whole: MassProperties, part: MassProperties) -> MassProperties:
+    """Return the rest of a rigid body once ``part`` is taken out of it (same frame).
+
+    Raises ShapeError unless the part is lighter than the whole.
+    """
+    mass = whole.mass - part.mass
+    if mass <= 0:
+        raise ShapeError(f"subtract: the part ({part.mass:.4g} kg) is not lighter than the whole "
+                         f"({whole.mass:.4g} kg)")
+    com = (whole.mass * whole.com - part.mass * part.com) / mass
+    # about the rest's centre: the whole's inertia there, less the part's there
+    return MassProperties(mass, com, whole.inertia_about(com) - part.inertia_about(com))
 
 
 def _positive(name: str, value: float) -> float:

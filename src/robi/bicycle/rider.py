@@ -27,7 +27,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, Field
 
-from robi.bicycle.bodies import MassProperties
+from robi.bicycle.bodies import MassProperties, subtract
 from robi.bicycle.geometry import STRICT
 
 __all__ = ["HAT_FRACTION", "UPPER_SEGMENTS", "RiderHinge", "UpperBody", "lower_body",
@@ -136,16 +136,13 @@ def lower_body(whole: MassProperties, upper: MassProperties, field: str) -> Mass
     >>> round(float(lower_body(whole, top, "upper_body").com[2]), 6)
     -0.25
     """
-    mass = whole.mass - upper.mass
-    if not mass > 1e-9 * whole.mass:
+    if not whole.mass - upper.mass > 1e-9 * whole.mass:
         raise ValueError(f"{field}.mass = {upper.mass:g} kg: allowed: less than the rider's "
                          f"{whole.mass:g} kg (the lower body keeps the rest)")
-    com = (whole.mass * whole.com - upper.mass * upper.com) / mass
-    # about the lower body's centre: whole's inertia there, less the upper body's there
-    inertia = whole.inertia_about(com) - upper.inertia_about(com)
-    problem = physical_inertia_problem(inertia, tol=1e-9)
+    lower = subtract(whole, upper)
+    problem = physical_inertia_problem(lower.inertia, tol=1e-9)
     if problem is not None:
-        raise ValueError(f"{field}: the rest of the rider (the lower body, {mass:.4g} kg) would "
-                         f"not be a physical body: {problem}; allowed: an upper body that is "
-                         "part of the rider")
-    return MassProperties(mass, com, inertia)
+        raise ValueError(f"{field}: the rest of the rider (the lower body, {lower.mass:.4g} kg) "
+                         f"would not be a physical body: {problem}; allowed: an upper body that "
+                         "is part of the rider")
+    return lower

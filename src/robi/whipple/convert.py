@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robi.bicycle import Bicycle, LinkInertia
-from robi.bicycle.bodies import MassProperties, combine
+from robi.bicycle.bodies import MassProperties, combine, subtract
 from robi.bicycle.geometry import Geometry, dh_frames_at_rest, to_frame
 from robi.whipple.linear import BenchmarkParameters
 
@@ -26,16 +26,6 @@ __all__ = ["Conversion", "benchmark_from_bicycle", "bicycle_from_benchmark", "su
 
 #: design axes (x fwd, y left, z up) -> benchmark axes (x fwd, y right, z down)
 TO_BENCHMARK = np.diag([1.0, -1.0, -1.0])
-
-
-def subtract(whole: MassProperties, part: MassProperties) -> MassProperties:
-    """Return the rest of a rigid body once ``part`` is taken out of it (same frame)."""
-    mass = whole.mass - part.mass
-    if mass <= 0:
-        raise ValueError(f"subtract: the part ({part.mass:.4g} kg) is not lighter than the whole "
-                         f"({whole.mass:.4g} kg)")
-    com = (whole.mass * whole.com - part.mass * part.com) / mass
-    return MassProperties(mass, com, whole.inertia_about(com) - part.inertia_about(com))
 
 
 @dataclass(frozen=True)
