@@ -113,10 +113,11 @@ def test_rider_mass_changes_the_links_then_the_run(page):
     n = min(lean60.size, lean90.size)
     assert np.max(np.abs(lean90[:n] - lean60[:n])) > 1e-4  # the plots changed
     panels = page.get_attribute("#plot-grid", "data-panels")
-    for title in ("lean", "steer", "wheel rate ω", "input torques", "inertial terms D q̈",
+    for title in ("lean", "steer", "wheel rate ω", "inertial terms D q̈",
                   "gravity terms c", "Coriolis & centrifugal h", "energy per part",
                   "total energy"):
         assert title in panels
+    assert "input torques" not in panels  # every torque zero: no panel of zeros
     assert not page.errors
 
 
@@ -128,9 +129,20 @@ def test_runs_overlay_to_compare(page):
     page.wait_for_selector(f"body[data-plotted='{n + 1}']", timeout=20_000)
     boxes.nth(1).check()
     page.wait_for_selector(f"body[data-plotted='{n + 2}']", timeout=20_000)
-    names = page.evaluate("document.getElementById('plot-grid').data.filter(t => "
-                          "t.name.endsWith(': lean')).map(t => t.name)")
-    assert len(set(names)) == 2  # rider 60 kg and 90 kg, side by side
+    traces = page.evaluate("document.getElementById('plot-grid').data.map(t => ({name: t.name, "
+                           "meta: t.meta, colour: t.line.color, dash: t.line.dash, "
+                           "legend: t.showlegend}))")
+    lean = [t for t in traces if t["name"] == "lean"]
+    assert len({t["meta"] for t in lean}) == 2  # rider 60 kg and 90 kg, side by side
+    # one scheme: colour = run, dash = series; each dash named once in the legend
+    assert len({t["colour"] for t in lean}) == 2
+    rates = {(t["meta"].split()[0], t["name"]): t for t in traces
+             if t["name"] in ("lean_rate", "steer_rate")}
+    assert rates[("#1", "lean_rate")]["colour"] == rates[("#1", "steer_rate")]["colour"]
+    assert rates[("#1", "lean_rate")]["dash"] != rates[("#1", "steer_rate")]["dash"]
+    assert rates[("#2", "lean_rate")]["dash"] == rates[("#1", "lean_rate")]["dash"]
+    assert [t["legend"] for t in lean] == [True, False]
+    assert page.locator("#run-key .run-key").count() == 2
     boxes.nth(0).uncheck()
     boxes.nth(1).uncheck()
     page.wait_for_selector(f"body[data-plotted='{n + 4}']", timeout=20_000)
@@ -310,8 +322,9 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
     page.select_option("#model", "robi")
     page.select_option("[data-ctrl='kind']", "none")
     page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
-    page.wait_for_function("Number(document.body.dataset.stability) > 0", timeout=30_000)
-    n = int(page.get_attribute("body", "data-stability"))
+    page.wait_for_function("document.getElementById('sweep-status').innerText"
+                           ".startsWith('Whipple: self-stable')", timeout=30_000)
+    time.sleep(1.0)  # a recompute still on its way (the preset's) lands first
     layout = page.evaluate("(() => { const l = document.getElementById('sweep-plot').layout; "
                            "return [l.yaxis.title.text, l.yaxis2.title.text, l.xaxis2.matches,"
                            " l.annotations.map(a => a.text)]; })()")
@@ -325,9 +338,10 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
     old = wheelbase.input_value()
     try:
         wheelbase.fill("1.3")  # no button pressed: the view recomputes by itself
-        page.wait_for_function(f"Number(document.body.dataset.stability) > {n}",
+        page.wait_for_function("(s => s !== " + repr(before) + " && s.startsWith('Whipple'))"
+                               "(document.getElementById('sweep-status').innerText)",
                                timeout=30_000)
-        assert page.inner_text("#sweep-status") != before
+        assert "self-stable from" in page.inner_text("#sweep-status")
     finally:
         wheelbase.fill(old)
         page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)

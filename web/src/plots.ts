@@ -2,7 +2,7 @@
 import Plotly from "plotly.js-dist-min";
 import type { RunDataJson } from "./api";
 
-interface Panel { title: string; unit: string; series: string[]; perColumn?: boolean; }
+interface Panel { title: string; unit: string; series: string[]; perColumn?: boolean; skipZero?: boolean }
 
 const PANELS: Panel[] = [
   { title: "lean", unit: "rad", series: ["lean"] },
@@ -11,8 +11,8 @@ const PANELS: Panel[] = [
   { title: "speed", unit: "m/s", series: ["speed"] },
   { title: "lean and steer rates", unit: "rad/s", series: ["lean_rate", "steer_rate"] },
   { title: "rider lean φ (upper body to frame) and its rate", unit: "rad, rad/s", series: ["rider_lean", "rider_lean_rate"] },
-  { title: "input torques", unit: "N m", series: ["torque"], perColumn: true },
-  { title: "controller torques", unit: "N m", series: ["control_torque"], perColumn: true },
+  { title: "input torques", unit: "N m", series: ["torque"], perColumn: true, skipZero: true },
+  { title: "controller torques", unit: "N m", series: ["control_torque"], perColumn: true, skipZero: true },
   { title: "inertial terms D q̈", unit: "N m", series: ["inertial"], perColumn: true },
   { title: "gravity terms c", unit: "N m", series: ["gravity"], perColumn: true },
   { title: "Coriolis & centrifugal h", unit: "N m", series: ["coriolis"], perColumn: true },
@@ -27,56 +27,86 @@ export interface PlotRun { name: string; data: RunDataJson }
 
 export class Plots {
   private div: HTMLDivElement;
+  private key: HTMLDivElement;  // the overlaid runs' colours
   constructor(root: HTMLElement) {
+    this.key = document.createElement("div");
+    this.key.id = "run-key";
     this.div = document.createElement("div");
     this.div.id = "plot-grid";
-    root.appendChild(this.div);
+    root.append(this.key, this.div);
   }
 
-  /** One figure of linked subplots (every time axis matches the first: zoom one, zoom all). */
+  /** One figure of linked subplots (every time axis matches the first: zoom one, zoom all).
+   *
+   * One style rule everywhere: a single run's curves differ by colour; overlaid runs differ by
+   * colour (one per run, named in the key above the plots) and a run's curves in a panel by
+   * dash, which the panel's legend names once. Panels of torques that are all zero are left
+   * out. */
   async show(runs: PlotRun[]): Promise<void> {
-    const panels = PANELS.filter((p) => runs.some((r) => p.series.some((s) => s in r.data.variables)));
+    const present = (p: Panel) => runs.some((r) => p.series.some((s) => s in r.data.variables));
+    const nonzero = (p: Panel) => !p.skipZero || runs.some((r) => p.series.some((s) => {
+      const v = r.data.variables[s];
+      return v !== undefined && (v.values as unknown[]).flat(2).some((x) => x !== 0 && x !== null);
+    }));
+    const panels = PANELS.filter((p) => present(p) && nonzero(p));
     const rows = Math.ceil(panels.length / 2);
-    const gapY = 0.35 / rows, gapX = 0.04;
+    const gapY = 0.42 / rows, gapX = 0.05;
     const traces: object[] = [];
     const layout: Record<string, unknown> = {
-      height: 230 * rows, margin: { l: 55, r: 10, t: 24, b: 36 }, showlegend: true,
+      height: 250 * rows, margin: { l: 55, r: 10, t: 30, b: 36 }, showlegend: true,
       hovermode: "x unified", uirevision: "keep", annotations: [] as object[],
     };
+    const overlay = runs.length > 1;
     panels.forEach((panel, k) => {
       const ax = k === 0 ? "" : String(k + 1);
       const row = Math.floor(k / 2), col = k % 2;
-      const y1 = 1 - row / rows, y0 = 1 - (row + 1) / rows + gapY;
+      const y1 = 1 - row / rows - 0.1 / rows, y0 = 1 - (row + 1) / rows + gapY - 0.1 / rows;
       const x0 = col / 2 + (col ? gapX : 0), x1 = (col + 1) / 2 - (col ? 0 : gapX);
       layout[`xaxis${ax}`] = { domain: [x0, x1], anchor: `y${ax}`, ...(k ? { matches: "x" } : {}),
         title: { text: row === rows - 1 || k >= panels.length - 2 ? "time t / s" : "", font: { size: 10 } } };
       layout[`yaxis${ax}`] = { domain: [y0, y1], anchor: `x${ax}`, title: { text: panel.unit, font: { size: 10 } } };
-      layout[`legend${ax}`] = { x: x1, y: y1, xanchor: "right", yanchor: "top", bgcolor: "rgba(255,255,255,0.65)", font: { size: 9 } };
-      (layout.annotations as object[]).push({ text: `<b>${panel.title}</b> / ${panel.unit}`, x: (x0 + x1) / 2, y: y1, xref: "paper", yref: "paper", yanchor: "bottom", showarrow: false, font: { size: 11 } });
+      // above the panel, right of its title, one row: the series' names, not over the curves
+      layout[`legend${ax}`] = { x: x1, y: y1, xanchor: "right", yanchor: "bottom", orientation: "h", bgcolor: "rgba(255,255,255,0)", font: { size: 9 } };
+      (layout.annotations as object[]).push({ text: `<b>${panel.title}</b> / ${panel.unit}`, x: x0, y: y1, xref: "paper", yref: "paper", xanchor: "left", yanchor: "bottom", yshift: 16, showarrow: false, font: { size: 11 } });
       runs.forEach((run, r) => {
         const v = run.data.variables;
-        let s = 0;
+        let curve = 0;  // this run's curves in this panel
+        const style = () => {
+          const line = overlay
+            ? { color: COLOURS[r % COLOURS.length], dash: DASH[curve % DASH.length], width: 1.5 }
+            : { color: COLOURS[curve % COLOURS.length], dash: "solid", width: 1.5 };
+          curve++;
+          return line;
+        };
+        const kind = run.data.time.length > 2000 ? "scattergl" : "scatter";  // WebGL for long runs
         for (const name of panel.series) {
           const variable = v[name];
           if (!variable) continue;
-          const common = { x: run.data.time, mode: "lines", xaxis: `x${ax}`, yaxis: `y${ax}`, legend: `legend${ax}` };
-          const prefix = runs.length > 1 ? `${run.name}: ` : "";
+          // the legend names each dash once (run #1's); the hover says which run: "#2 steer"
+          const common = { type: kind, x: run.data.time, mode: "lines", xaxis: `x${ax}`, yaxis: `y${ax}`, legend: `legend${ax}`, showlegend: r === 0 };
+          const prefix = overlay ? `#${r + 1} ` : "";
+          const add = (label: string, y: unknown) => {
+            traces.push({ ...common, y, name: label, line: style(), meta: `${prefix}${label}`,
+              hovertemplate: "%{meta}: %{y:.6g}<extra></extra>" });
+          };
           if (variable.dims.length === 2) {
             const labels = run.data.labels[variable.dims[1]] ?? [];
-            labels.forEach((label, j) => {
-              traces.push({ ...common, y: (variable.values as (number | null)[][]).map((rowv) => rowv[j]),
-                name: `${prefix}${name.replace("_energy", "")} ${label}`,
-                line: { color: COLOURS[(j + 3 * s) % COLOURS.length], dash: DASH[r % DASH.length], width: 1.5 } });
-            });
+            labels.forEach((label, j) => add(`${name.replace("_energy", "")} ${label}`,
+              (variable.values as (number | null)[][]).map((rowv) => rowv[j])));
           } else {
-            traces.push({ ...common, y: variable.values, name: `${prefix}${name}`,
-              line: { color: COLOURS[(runs.length > 1 ? r : s) % COLOURS.length], dash: runs.length > 1 ? "solid" : DASH[s % DASH.length], width: 1.5 } });
+            add(name, variable.values);
           }
-          s++;
         }
       });
     });
     this.div.dataset.panels = panels.map((p) => p.title).join("|");
+    this.key.replaceChildren(...(overlay ? runs.map((run, r) => {
+      const item = document.createElement("span");
+      item.className = "run-key";
+      item.style.color = COLOURS[r % COLOURS.length];
+      item.textContent = `— #${r + 1} ${run.name}`;
+      return item;
+    }) : []));
     await Plotly.react(this.div, traces, layout, { responsive: true, displaylogo: false });
   }
 }
