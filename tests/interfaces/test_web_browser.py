@@ -345,3 +345,43 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
     finally:
         wheelbase.fill(old)
         page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
+
+
+def test_the_3d_view_follows_a_rolling_bicycle_and_stays_above_ground(page):
+    """A Whipple run rolls ~40 m: the ground goes with it; the camera never dips below the
+    ground, pans, and comes back with Reset view."""
+    page.select_option("#preset", "robi-components")
+    page.select_option("#model", "whipple")
+    page.select_option("[data-ctrl='kind']", "none")
+    page.fill("input[data-run='initial.speed']", "5")
+    page.fill("input[data-run='initial.lean0']", "0")
+    page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
+    n = int(page.get_attribute("body", "data-plotted") or 0)
+    _run(page, n + 1)
+    page.wait_for_selector(f"body[data-scene='{n + 1}']", timeout=30_000)
+    last = page.evaluate("document.getElementById('scrub').max")
+    page.fill("#scrub", last)
+    page.dispatch_event("#scrub", "input")
+    x = _trace(page, "x_rear") if page.evaluate(
+        "document.getElementById('plot-grid').data.some(t => t.name === 'x_rear')") else None
+    grid_x = float(page.get_attribute("#view3d", "data-grid-x"))
+    assert grid_x > 20.0  # it rode on: the ground came along (before: a 20 m grid at 0)
+    if x is not None:
+        assert abs(grid_x - x[-1]) < 1.0
+    first = float(page.get_attribute("#view3d", "data-camera-z"))
+    box = page.locator("#view3d canvas").bounding_box()
+    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(cx, cy)
+    page.mouse.down()
+    page.mouse.move(cx, cy - 400, steps=8)  # tilt down as far as it goes
+    page.mouse.up()
+    assert float(page.get_attribute("#view3d", "data-camera-z")) > 0.0
+    page.keyboard.down("Shift")
+    page.mouse.move(cx, cy)
+    page.mouse.down()
+    page.mouse.move(cx + 120, cy, steps=4)  # pan
+    page.mouse.up()
+    page.keyboard.up("Shift")
+    page.click("#reset-view")
+    assert float(page.get_attribute("#view3d", "data-camera-z")) == pytest.approx(first, abs=1e-3)
+    page.select_option("#model", "robi")

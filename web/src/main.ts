@@ -275,6 +275,7 @@ async function showActive(): Promise<void> {
     scrub.max = String(Math.max(0, s.time.length - 1));
     scrub.value = "0";
     updateClock();
+    document.body.dataset.scene = String(state.plotted);  // the 3D motion of that plot is in
   }
 }
 
@@ -399,6 +400,8 @@ async function main(): Promise<void> {
   });
   $("cancel").addEventListener("click", () => { if (state.running) api(`/api/runs/${state.running}/cancel`, {}); });
   $("play").addEventListener("click", play);
+  $("reset-view").addEventListener("click", () => view.reset());
+  $("follow-heading").addEventListener("change", (e) => { view.followHeading = (e.target as HTMLInputElement).checked; view.show(view.frame); });
   $("scrub").addEventListener("input", () => { view.show(Number(($("scrub") as HTMLInputElement).value)); updateClock(); });
   $("sweep").addEventListener("click", computeStability);
   $("sweep-vmax").addEventListener("input", stabilitySoon);

@@ -27,6 +27,7 @@ export class View3D {
     const grid = new THREE.GridHelper(20, 40, 0x889aab, 0xb8c6d3);
     grid.rotation.x = Math.PI / 2;  // lie in the ground plane z = 0
     this.scene.add(grid);
+    this.grid = grid;
     new ResizeObserver(() => this.resize()).observe(root);
     this.resize();
     this.drag();
@@ -40,29 +41,58 @@ export class View3D {
     this.render();
   }
 
-  private target = new THREE.Vector3(0.5, 0, 0.5);
+  private grid!: THREE.GridHelper;
+  private target = new THREE.Vector3(0.5, 0, 0.5);  // the rear frame's place (followed)
+  private pan = new THREE.Vector3();  // the user's offset from it, in the ground plane
+  private heading = 0;  // the rear frame's heading (rad), for a camera that turns with it
+  followHeading = false;
   private place: () => void = () => undefined;
+  /** Back to the first view: orbit, tilt, distance and pan as at the start. */
+  reset: () => void = () => undefined;
 
   private drag(): void {
-    // orbit about the bicycle with the mouse: horizontal turns, vertical tilts; the target
-    // follows the rear frame, so a rolling (Whipple) bicycle stays in view
+    // orbit about the bicycle with the mouse: horizontal turns, vertical tilts, the wheel
+    // zooms; shift- or right-drag pans. The target follows the rear frame, so a rolling
+    // (Whipple) bicycle stays in view; the camera stays above the ground.
     let last: [number, number] | null = null;
-    let yaw = -1.3, tilt = 0.35, dist = 4.0;
+    let panning = false;
+    const start = { yaw: -1.3, tilt: 0.35, dist: 4.0 };
+    let { yaw, tilt, dist } = start;
     const place = () => {
-      const target = this.target;
-      this.camera.position.set(target.x + dist * Math.cos(tilt) * Math.cos(yaw), target.y + dist * Math.cos(tilt) * Math.sin(yaw), target.z + dist * Math.sin(tilt));
-      this.camera.lookAt(target);
+      const t = this.target.clone().add(this.pan);
+      const a = yaw + (this.followHeading ? this.heading : 0);
+      this.camera.position.set(t.x + dist * Math.cos(tilt) * Math.cos(a), t.y + dist * Math.cos(tilt) * Math.sin(a), t.z + dist * Math.sin(tilt));
+      this.camera.lookAt(t);
+      // the ground goes with the bicycle (in whole cells, so it does not seem to slide)
+      this.grid.position.set(Math.round(t.x / 0.5) * 0.5, Math.round(t.y / 0.5) * 0.5, 0);
+      this.root.dataset.cameraZ = this.camera.position.z.toFixed(4);
+      this.root.dataset.gridX = this.grid.position.x.toFixed(2);
       this.render();
     };
     this.place = place;
+    this.reset = () => { ({ yaw, tilt, dist } = start); this.pan.set(0, 0, 0); place(); };
     const el = this.renderer.domElement;
-    el.addEventListener("pointerdown", (e) => { last = [e.clientX, e.clientY]; el.setPointerCapture(e.pointerId); });
+    el.addEventListener("contextmenu", (e) => e.preventDefault());
+    el.addEventListener("pointerdown", (e) => {
+      last = [e.clientX, e.clientY];
+      panning = e.shiftKey || e.button === 2;
+      el.setPointerCapture(e.pointerId);
+    });
     el.addEventListener("pointerup", () => { last = null; });
     el.addEventListener("pointermove", (e) => {
       if (!last) return;
-      yaw -= (e.clientX - last[0]) * 0.01;
-      tilt = Math.max(-0.2, Math.min(1.4, tilt + (e.clientY - last[1]) * 0.01));
+      const dx = e.clientX - last[0], dy = e.clientY - last[1];
       last = [e.clientX, e.clientY];
+      if (panning) {  // move the look-at point across the ground, as the screen shows it
+        const a = yaw + (this.followHeading ? this.heading : 0);
+        const k = dist * 0.0015;
+        this.pan.x += k * (-dx * Math.sin(a) + dy * Math.cos(a));
+        this.pan.y += k * (dx * Math.cos(a) + dy * Math.sin(a));
+      } else {
+        yaw -= dx * 0.01;
+        // above the ground: the lowest tilt keeps the camera over z = 0 at any distance
+        tilt = Math.max(0.03, Math.min(1.45, tilt + dy * 0.01));
+      }
       place();
     });
     el.addEventListener("wheel", (e) => { e.preventDefault(); dist = Math.max(1.2, Math.min(20, dist * (e.deltaY > 0 ? 1.1 : 0.9))); place(); }, { passive: false });
@@ -105,6 +135,7 @@ export class View3D {
     });
     const r = m[0];
     this.target.set(0.5 + r[3], r[7], 0.5);  // follow the rear frame over the ground
+    this.heading = Math.atan2(r[4], r[0]);  // its x axis's direction in the ground plane
     this.place();
   }
 
