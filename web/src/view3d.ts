@@ -175,6 +175,7 @@ function partMesh(p: ScenePart): THREE.Object3D | null {
       geometry.scale(p.radii![0], p.radii![1], p.radii![2]);
       material.transparent = true;
       material.opacity = 0.75;
+      obj.add(label(p.name));  // what the ellipsoid stands for, at its centre
       break;
     default:
       return null;
@@ -186,4 +187,26 @@ function partMesh(p: ScenePart): THREE.Object3D | null {
   obj.matrix.copy(m);
   obj.name = p.name;
   return obj;
+}
+
+/** A text label at its body's centre that always faces the camera and is never hidden. */
+function label(text: string): THREE.Sprite {
+  const canvas = document.createElement("canvas");
+  const ctx = canvas.getContext("2d")!;
+  const font = "600 28px system-ui, sans-serif";
+  ctx.font = font;
+  canvas.width = Math.ceil(ctx.measureText(text).width) + 16;
+  canvas.height = 40;
+  ctx.font = font;
+  ctx.fillStyle = "rgba(255,255,255,0.8)";
+  ctx.fillRect(0, 0, canvas.width, canvas.height);
+  ctx.fillStyle = "#1d2b36";
+  ctx.textBaseline = "middle";
+  ctx.fillText(text, 8, canvas.height / 2);
+  const sprite = new THREE.Sprite(new THREE.SpriteMaterial({ map: new THREE.CanvasTexture(canvas), depthTest: false, transparent: true }));
+  sprite.renderOrder = 10;  // after the translucent bodies: over them
+  const h = 0.1;
+  sprite.scale.set(h * canvas.width / canvas.height, h, 1);
+  sprite.name = `label: ${text}`;
+  return sprite;
 }

@@ -52,6 +52,10 @@ def _ellipsoid_axes(mass: float, inertia: np.ndarray) -> tuple[np.ndarray, np.nd
     return semi, V
 
 
+#: what a links-only bicycle's ellipsoids of gyration are called in the 3D view
+LINK_LABELS = ("rear part (link 1)", "front part (link 2)", "front wheel (link 3)")
+
+
 def scene_parts(bicycle: Bicycle) -> list[dict]:
     """Return the visible parts of ``bicycle`` (rider included), in the design frame at rest."""
     out: list[dict] = []
@@ -87,7 +91,7 @@ def scene_parts(bicycle: Bicycle) -> list[dict]:
             origin, axes = frames[i]
             com = origin + axes @ props.com
             semi, V = _ellipsoid_axes(props.mass, props.inertia)
-            out.append({"name": f"link {i + 1}", "link": i, "kind": "ellipsoid",
+            out.append({"name": LINK_LABELS[i], "link": i, "kind": "ellipsoid",
                         "radii": [float(v) for v in semi], "material": "",
                         "colour": _colour("", i), "pose": _pose(axes @ V, com)})
         for name, x, link in (("rear wheel", 0.0, 0), ("front wheel", bicycle.geometry.wheelbase,

@@ -1,0 +1,37 @@
+"""The 3D scene's parts: what a viewer draws, named, on the links they move with."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import robi
+from robi.viz.scene import LINK_LABELS, robi_scene, scene_parts
+
+
+def test_a_links_only_bicycle_shows_labelled_bodies():
+    parts = scene_parts(robi.load("thesis-2006"))
+    ellipsoids = [p for p in parts if p["kind"] == "ellipsoid"]
+    assert [p["name"] for p in ellipsoids] == list(LINK_LABELS)
+    assert [p["link"] for p in ellipsoids] == [0, 1, 2]
+
+
+def test_a_leaning_rider_is_drawn_in_two_parts_and_its_upper_body_tilts():
+    bike = robi.load("robi-components").with_rider(mass=70.0, hinge={"stiffness": 300.0})
+    parts = scene_parts(bike)
+    rider = {p["name"]: p for p in parts if p["name"].startswith("rider")}
+    assert set(rider) == {"rider (lower body)", "rider (upper body)"}
+    assert rider["rider (lower body)"]["link"] == 0 and rider["rider (upper body)"]["link"] == 3
+    # the two blocks stack into the rigid rider's block
+    whole = next(p for p in scene_parts(robi.load("robi-components").with_rider(mass=70.0))
+                 if p["name"] == "rider")
+    heights = [rider[k]["size"][2] for k in ("rider (lower body)", "rider (upper body)")]
+    assert sum(heights) == whole["size"][2]
+    model = robi.RobiModel(bike)
+    run = robi.simulate(model, t_end=0.5, omega0=40.0, rider_lean0=0.3)
+    _, motions = robi_scene(bike, run, np.array([0]))
+    M0, M3 = motions[0, 0], motions[0, 3]
+    # at the start the frame is upright; the upper body is turned 0.3 rad about the roll axis
+    R = M3[:3, :3] @ M0[:3, :3].T  # the upper body's turn, design axes
+    assert abs(np.arccos((np.trace(R) - 1) / 2) - 0.3) < 1e-9
+    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    np.testing.assert_allclose(axis / np.linalg.norm(axis), [1.0, 0.0, 0.0], atol=1e-9)
