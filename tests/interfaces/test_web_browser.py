@@ -69,6 +69,12 @@ def _wait_mass_change(page, old: float) -> float:
     return _total_mass(page)
 
 
+def _preset(page, name: str) -> None:
+    """Load a preset and wait until the form shows it (not the one before)."""
+    page.select_option("#preset", name)
+    page.wait_for_selector(f"body[data-preset='{name}']", timeout=20_000)
+
+
 def _run(page, n: int) -> None:
     page.click("#run")
     page.wait_for_selector(f"body[data-plotted='{n}']", timeout=120_000)
@@ -256,7 +262,7 @@ def test_run_bar_outcome_refusal_and_narrow_layout(page):
 
 def test_a_leaning_rider_from_the_form(page):
     """Tick the rider's hinge: the run has the rider's lean, and its upper body moves apart."""
-    page.select_option("#preset", "robi-components")
+    _preset(page, "robi-components")
     page.wait_for_selector("input[data-toggle='rider']", timeout=20_000)
     page.select_option("#model", "robi")  # an earlier test ran the Whipple bicycle under LQR
     page.select_option("[data-ctrl='kind']", "none")
@@ -292,7 +298,7 @@ def test_a_leaning_rider_from_the_form(page):
 
 def test_units_on_every_field_and_angles_in_degrees(page, tmp_path):
     """Each number shows its unit; an angle is entered in degrees and saved in radians."""
-    page.select_option("#preset", "thesis-2006")
+    _preset(page, "thesis-2006")
     tilt = page.locator("input[data-path='geometry.steer_axis_tilt']")
     tilt.wait_for(timeout=20_000)
     assert tilt.input_value() == "20"  # 0.3490658503988659 rad in the file
@@ -318,7 +324,7 @@ def test_units_on_every_field_and_angles_in_degrees(page, tmp_path):
 def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
     """The view follows the bicycle as it is edited: Re and |Im| in two linked panels, the
     Whipple modes named, weave and capsize speeds marked."""
-    page.select_option("#preset", "robi-components")
+    _preset(page, "robi-components")
     page.select_option("#model", "robi")
     page.select_option("[data-ctrl='kind']", "none")
     page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
@@ -350,7 +356,7 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
 def test_the_3d_view_follows_a_rolling_bicycle_and_stays_above_ground(page):
     """A Whipple run rolls ~40 m: the ground goes with it; the camera never dips below the
     ground, pans, and comes back with Reset view."""
-    page.select_option("#preset", "robi-components")
+    _preset(page, "robi-components")
     page.select_option("#model", "whipple")
     page.select_option("[data-ctrl='kind']", "none")
     page.fill("input[data-run='initial.speed']", "5")
@@ -385,3 +391,36 @@ def test_the_3d_view_follows_a_rolling_bicycle_and_stays_above_ground(page):
     page.click("#reset-view")
     assert float(page.get_attribute("#view3d", "data-camera-z")) == pytest.approx(first, abs=1e-3)
     page.select_option("#model", "robi")
+
+
+def test_the_form_is_grouped_for_a_cyclist(page, tmp_path):
+    """Geometry, frame, components and rider first; gravity and the DH-frame links in an
+    advanced section (closed for a bicycle of parts), whose bad field a refusal still opens and
+    focuses."""
+    _preset(page, "thesis-2006")  # links only: the links are the bicycle, shown open
+    page.wait_for_selector("fieldset[data-section='advanced']", timeout=20_000)
+    assert "collapsed" not in page.get_attribute("fieldset[data-section='advanced']", "class")
+    _preset(page, "robi-components")
+    page.wait_for_selector("fieldset[data-section='advanced']", timeout=20_000)
+    order = page.evaluate("[...document.querySelector('#form > fieldset').children]"
+                          ".map(e => e.dataset?.section ?? e.dataset?.path ?? "
+                          "e.querySelector(':scope > label [data-toggle]')?.dataset.toggle "
+                          "?? e.tagName)")
+    assert order.index("geometry") < order.index("rider") < order.index("advanced")
+    advanced = page.locator("fieldset[data-section='advanced']")
+    assert "collapsed" in advanced.get_attribute("class")
+    assert not page.is_visible("input[data-path='gravity']")
+    marker = page.evaluate("getComputedStyle(document.querySelector("
+                           "\"fieldset[data-section='advanced'] > legend\"), '::before').content")
+    assert "▸" in marker  # a closed section says it opens
+    page.click("fieldset[data-section='advanced'] > legend")
+    assert page.is_visible("input[data-toggle='rear_part']")  # the DH-frame links, optional
+    gravity = page.locator("input[data-path='gravity']")
+    gravity.fill("-1")
+    page.wait_for_selector("body[data-bicycle-ok='0']", timeout=20_000)
+    page.click("fieldset[data-section='advanced'] > legend")  # closed again
+    page.click("#run")
+    page.click("#run-error a[data-field='gravity']")
+    assert page.evaluate("document.activeElement.dataset.path") == "gravity"
+    gravity.fill("9.81")
+    page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)

@@ -6,6 +6,10 @@ type Schema = Record<string, any>;
 type Json = any;
 
 const HIDDEN = new Set(["yeadon_measurements", "yeadon_configuration", "materials"]);
+// the bicycle as a cyclist sees it first; the model's own view (gravity, the three links in
+// their DH frames, as the thesis' Table 2 gives them) in a collapsed "advanced" section
+const CYCLIST = ["name", "description", "geometry", "frame", "components", "rider"];
+const ADVANCED_TITLE = "advanced: gravity, and the links given directly in their DH frames (the thesis' Table 2)";
 
 export class SchemaForm {
   value: Json = {};
@@ -59,15 +63,29 @@ export class SchemaForm {
     legend.addEventListener("click", () => fs.classList.toggle("collapsed"));
     fs.appendChild(legend);
     if (!open) fs.classList.add("collapsed");
-    for (const [key, raw] of Object.entries<Schema>(s.properties ?? {})) {
-      if (HIDDEN.has(key)) continue;
-      const sub = [...path, key];
-      const opt = this.optional(raw);
-      if (opt) {
-        fs.appendChild(this.optionalField(key, raw, opt, value, sub));
-      } else {
-        fs.appendChild(this.field(key, raw, value, sub));
+    const entries = Object.entries<Schema>(s.properties ?? {}).filter(([key]) => !HIDDEN.has(key));
+    const draw = (into: HTMLElement, list: [string, Schema][]) => {
+      for (const [key, raw] of list) {
+        const sub = [...path, key];
+        const opt = this.optional(raw);
+        into.appendChild(opt ? this.optionalField(key, raw, opt, value, sub) : this.field(key, raw, value, sub));
       }
+    };
+    if (path.length === 0) {  // the whole bicycle: the cyclist's view, then the advanced one
+      const rank = (k: string) => (CYCLIST.includes(k) ? CYCLIST.indexOf(k) : CYCLIST.length);
+      draw(fs, entries.filter(([k]) => CYCLIST.includes(k)).sort((a, b) => rank(a[0]) - rank(b[0])));
+      const adv = document.createElement("fieldset");
+      // closed for a bicycle built from parts; open when the links are all there is of it
+      adv.className = value.frame || value.components ? "advanced collapsed" : "advanced";
+      adv.dataset.section = "advanced";
+      const title = document.createElement("legend");
+      title.textContent = ADVANCED_TITLE;
+      title.addEventListener("click", () => adv.classList.toggle("collapsed"));
+      adv.appendChild(title);
+      draw(adv, entries.filter(([k]) => !CYCLIST.includes(k)));
+      fs.appendChild(adv);
+    } else {
+      draw(fs, entries);
     }
     return fs;
   }

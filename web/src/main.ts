@@ -115,7 +115,10 @@ function refuseInvalidBicycle(): boolean {
     a.textContent = el.dataset.path ?? el.getAttribute("aria-label") ?? "a field";
     a.dataset.field = el.dataset.path ?? "";
     a.addEventListener("click", () => {
-      el.closest("fieldset.collapsed")?.classList.remove("collapsed");
+      // open every closed section around it (a link of the advanced section sits two deep)
+      for (let f = el.closest("fieldset.collapsed"); f; f = f.parentElement?.closest("fieldset.collapsed") ?? null) {
+        f.classList.remove("collapsed");
+      }
       el.scrollIntoView({ block: "center" });
       (el as HTMLInputElement).focus();
     });
@@ -137,6 +140,7 @@ function showOutcome(row: RunRow): void {
 
 async function loadPreset(name: string): Promise<void> {
   form.set(await api(`/api/presets/${encodeURIComponent(name)}`));
+  document.body.dataset.preset = name;  // the form now shows it (tests wait for this)
   state.showingRun = false;
   await refreshProperties();
 }
