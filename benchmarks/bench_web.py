@@ -5,6 +5,9 @@
    to the plots drawn (``body[data-run-ms]``). Median of 9 after one warm-up; target ≤ 300 ms.
 2. 20 concurrent simulation requests (threads with httpx): each submits a 10 s run, long-polls
    it to the end and fetches its data. All must succeed.
+3. Issue 12's page figures: the bytes of every response of the first load on the wire
+   (compressed), navigation to ``body[data-ready]``, click to plotted page for the thesis-2006
+   run of 10 s at ω0 = 100 rad/s (median of 9), and the first PNG download of a run.
 No peer serves this (BicycleParameters' Dash app shows linear eigenvalues only), so the figures
 are printed against the issue's targets.
 Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_web.py``.
@@ -41,6 +44,46 @@ def _one(url: str, bike: dict) -> tuple[bool, float]:
     return ok, time.perf_counter() - t0
 
 
+def _page_figures(url: str, browser) -> None:
+    """Issue 12's item 8: page weight, time to ready, click-to-plot, PNG (median of 9)."""
+    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    urls: list[str] = []
+    page.on("requestfinished", lambda r: urls.append(r.url))
+    t0 = time.perf_counter()
+    page.goto(url)
+    page.wait_for_selector("body[data-ready='1']", timeout=60_000)
+    ready = time.perf_counter() - t0
+    page.select_option("#preset", "thesis-2006")
+    page.wait_for_selector("body[data-preset='thesis-2006']", timeout=20_000)
+    page.fill("input[data-run='initial.omega0']", "100")
+    times = []
+    for k in range(1, 11):
+        page.click("#run")
+        page.wait_for_selector(f"body[data-plotted='{k}']", timeout=60_000)
+        if k > 1:
+            times.append(float(page.get_attribute("body", "data-run-ms")))
+    run_id = httpx.get(url + "/api/runs").json()[0]["id"]
+    t1 = time.perf_counter()
+    png = httpx.get(f"{url}/api/runs/{run_id}/download/png", timeout=60)
+    png_s = time.perf_counter() - t1
+    page.close()
+    # the bytes on the wire: each response the page loaded, asked for as Chromium asks
+    # (compressed), counted before decoding
+    wire = []
+    with httpx.Client(headers={"Accept-Encoding": "gzip, deflate, br"}, timeout=60) as c:
+        for u in dict.fromkeys(urls):
+            if u.startswith(url) and "/api/" not in u:
+                r = c.get(u)
+                wire.append(r.num_bytes_downloaded)
+    print(f"  first load on the wire      {sum(wire) / 1e6:6.2f} MB in {len(wire)} files "
+          "(target ≤ 1.5 MB)")
+    print(f"  navigation to ready         {ready * 1e3:6.0f} ms (target ≤ 1000 ms)")
+    print(f"  click to plot, thesis 100 rad/s, median {statistics.median(times):6.1f} ms, "
+          f"range {min(times):.1f}–{max(times):.1f} ms (target ≤ 150 ms)")
+    print(f"  first PNG download          {png_s * 1e3:6.0f} ms, {len(png.content) / 1e3:.0f} kB "
+          "(target ≤ 500 ms)")
+
+
 def main() -> None:
     data = tempfile.mkdtemp(prefix="robi-bench-web-")
     proc, url = serve(data)
@@ -61,6 +104,8 @@ def main() -> None:
                 page.wait_for_selector(f"body[data-plotted='{k}']", timeout=60_000)
                 if k > 1:
                     times.append(float(page.get_attribute("body", "data-run-ms")))
+            page.close()
+            _page_figures(url, browser)
             browser.close()
         print(f"  click to plotted page       median {statistics.median(times):6.1f} ms, "
               f"range {min(times):.1f}–{max(times):.1f} ms (target ≤ 300 ms)")
