@@ -2,7 +2,7 @@
 import "./style.css";
 import { api, ApiError, type Properties, type RunDataJson, type RunRow, type SceneJson, type StabilityJson } from "./api";
 import { cleanMessage, markInvalid, parseValue, SchemaForm } from "./form";
-import { Plots, plotStability, type PlotRun } from "./plots";
+import { loadPlotly, Plots, plotStability, type PlotRun } from "./plots";
 import { View3D } from "./view3d";
 
 const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
@@ -255,7 +255,8 @@ async function startRun(): Promise<void> {
 
 async function runData(id: string): Promise<RunDataJson> {
   let d = state.data.get(id);
-  if (!d) { d = await api<RunDataJson>(`/api/runs/${id}/data`); state.data.set(id, d); }
+  // at most 4,000 samples a run for the plots (the downloads have every one)
+  if (!d) { d = await api<RunDataJson>(`/api/runs/${id}/data?max_points=4000`); state.data.set(id, d); }
   return d;
 }
 
@@ -412,6 +413,7 @@ async function main(): Promise<void> {
   await loadPreset(sel.value);
   await refreshRuns();
   document.body.dataset.ready = "1";
+  loadPlotly();  // fetched and parsed now, while the user reads the page
 }
 
 main().catch((e) => { $("bicycle-error").textContent = `could not start: ${e}`; });

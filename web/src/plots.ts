@@ -1,5 +1,14 @@
 // Linked plots of one or more runs (Plotly): zooming the time axis of one zooms them all.
-import Plotly from "plotly.js-dist-min";
+import type PlotlyType from "plotly.js-basic-dist-min";
+
+// Plotly's basic bundle (scatter, bar, pie: all the plots need), loaded apart (its own chunk), so
+// the page is ready before it is parsed; the first plot waits for it, and main.ts asks for it
+// as soon as the page is ready.
+let plotly: Promise<typeof PlotlyType> | null = null;
+export function loadPlotly(): Promise<typeof PlotlyType> {
+  plotly ??= import("plotly.js-basic-dist-min").then((m) => m.default);
+  return plotly;
+}
 import type { RunDataJson } from "./api";
 
 interface Panel { title: string; unit: string; series: string[]; perColumn?: boolean; skipZero?: boolean }
@@ -78,7 +87,7 @@ export class Plots {
           curve++;
           return line;
         };
-        const kind = run.data.time.length > 2000 ? "scattergl" : "scatter";  // WebGL for long runs
+        const kind = "scatter";  // SVG: the runs come at most 4,000 samples long (main.ts)
         for (const name of panel.series) {
           const variable = v[name];
           if (!variable) continue;
@@ -107,7 +116,7 @@ export class Plots {
       item.textContent = `— #${r + 1} ${run.name}`;
       return item;
     }) : []));
-    await Plotly.react(this.div, traces, layout, { responsive: true, displaylogo: false });
+    await (await loadPlotly()).react(this.div, traces, layout, { responsive: true, displaylogo: false });
   }
 }
 
@@ -169,7 +178,7 @@ export async function plotStability(div: HTMLElement, s: StabilityData): Promise
     annotations.push({ x: top, y, xref: "x", yref: "y", xanchor: "right", text: m.name, showarrow: true, arrowhead: 0, ax: -28, ay: -12, font: { size: 10, color: "#1f77b4" } });
   }
   div.dataset.modes = whippleModes(s).map((m) => m.name).join(",");
-  await Plotly.react(div, traces, {
+  await (await loadPlotly()).react(div, traces, {
     height: 460, margin: { l: 55, r: 10, t: 24, b: 40 }, shapes, annotations,
     grid: { rows: 2, columns: 1, roworder: "top to bottom" },
     legend: { orientation: "h", y: -0.14 },
