@@ -44,6 +44,18 @@ def _one(url: str, bike: dict) -> tuple[bool, float]:
     return ok, time.perf_counter() - t0
 
 
+def _click_to_plot(page, runs: int) -> list[float]:
+    """Click Run ``runs`` times; the page's click-to-plotted times (ms), the first left out."""
+    start = int(page.get_attribute("body", "data-plotted") or 0)
+    times = []
+    for k in range(start + 1, start + runs + 1):
+        page.click("#run")
+        page.wait_for_selector(f"body[data-plotted='{k}']", timeout=60_000)
+        if k > start + 1:
+            times.append(float(page.get_attribute("body", "data-run-ms")))
+    return times
+
+
 def _page_figures(url: str, browser) -> None:
     """Issue 12's item 8: page weight, time to ready, click-to-plot, PNG (median of 9)."""
     page = browser.new_page(viewport={"width": 1400, "height": 900})
@@ -56,12 +68,7 @@ def _page_figures(url: str, browser) -> None:
     page.select_option("#preset", "thesis-2006")
     page.wait_for_selector("body[data-preset='thesis-2006']", timeout=20_000)
     page.fill("input[data-run='initial.omega0']", "100")
-    times = []
-    for k in range(1, 11):
-        page.click("#run")
-        page.wait_for_selector(f"body[data-plotted='{k}']", timeout=60_000)
-        if k > 1:
-            times.append(float(page.get_attribute("body", "data-run-ms")))
+    times = _click_to_plot(page, 10)
     run_id = httpx.get(url + "/api/runs").json()[0]["id"]
     t1 = time.perf_counter()
     png = httpx.get(f"{url}/api/runs/{run_id}/download/png", timeout=60)
@@ -98,12 +105,7 @@ def main() -> None:
             page = browser.new_page(viewport={"width": 1500, "height": 1100})
             page.goto(url)
             page.wait_for_selector("body[data-ready='1']", timeout=60_000)
-            times = []
-            for k in range(1, 11):
-                page.click("#run")
-                page.wait_for_selector(f"body[data-plotted='{k}']", timeout=60_000)
-                if k > 1:
-                    times.append(float(page.get_attribute("body", "data-run-ms")))
+            times = _click_to_plot(page, 10)
             page.close()
             _page_figures(url, browser)
             browser.close()

@@ -214,10 +214,10 @@ def _why_it_stopped(model: BicycleModel, T: np.ndarray, Y: np.ndarray, program,
         return "The integration failed at the start."
     t = float(T[-1])
     if torques is None:
-        torques = np.zeros((1, 3))
+        torques = np.zeros((1, len(model.actuators)))
         rk.torques_batch(T[-1:], model.input_view(Y[-1:]), program, torques)
-    bad = [(name, float(v)) for name, v in zip(ACTUATORS, np.asarray(torques)[-1], strict=False)
-           if not math.isfinite(v)]
+    bad = [(name, float(v)) for name, v in zip(model.actuators, np.asarray(torques)[-1],
+                                                strict=False) if not math.isfinite(v)]
     if bad:
         what = ", ".join(f"{name} = {v}" for name, v in bad)
         kind = "infinite" if all(math.isinf(v) for _, v in bad) else "not a number"

@@ -209,3 +209,10 @@ def test_a_leaning_run_has_its_outputs_with_units(leaning, tmp_path):
     run.to_netcdf(path)
     back = robi.read_netcdf(path)
     np.testing.assert_array_equal(np.asarray(back["rider_lean"]), np.asarray(run.rider_lean))
+
+
+def test_a_hip_torque_that_blows_up_is_named(leaning):
+    """The failure says which torque became infinite, the rider's included."""
+    run = robi.simulate(leaning, t_end=1.0, omega0=30.0, torques={"rider_lean": "1/(t - t)"})
+    assert run.attrs["status"] == -1
+    assert "rider_lean = inf N m" in run.attrs["message"]
