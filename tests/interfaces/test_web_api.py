@@ -298,3 +298,11 @@ def test_api_docs_work_offline_and_the_bundle_is_sent_compressed(client):
     r = client.get("/" + script, headers={"accept-encoding": "gzip"})
     assert r.headers["content-encoding"] == "gzip"
     assert r.num_bytes_downloaded < 0.4 * len(r.content)  # before: 5.2 MB sent as it is
+
+
+def test_the_drawing_is_svg_and_bad_bicycles_are_422(client, components):
+    r = client.post("/api/bicycle/drawing", json={"bicycle": components})
+    assert r.status_code == 200 and r.headers["content-type"].startswith("image/svg+xml")
+    assert r.text.lstrip().startswith("<?xml") and "<svg" in r.text
+    bad = {**components, "geometry": {**components["geometry"], "wheel_radius": -1}}
+    assert client.post("/api/bicycle/drawing", json={"bicycle": bad}).status_code == 422

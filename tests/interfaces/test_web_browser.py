@@ -424,3 +424,22 @@ def test_the_form_is_grouped_for_a_cyclist(page, tmp_path):
     assert page.evaluate("document.activeElement.dataset.path") == "gravity"
     gravity.fill("9.81")
     page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
+
+
+def test_side_and_top_views_follow_the_edits(page):
+    """The library's drawing (SVG) of the bicycle being edited, redrawn after an edit."""
+    _preset(page, "robi-components")
+    page.wait_for_function("Number(document.body.dataset.drawn) > 0", timeout=30_000)
+    time.sleep(1.0)  # a redraw still on its way (the preset's) lands first
+    first = page.get_attribute("#drawing", "src")
+    assert first.startswith("data:image/svg+xml") and "svg" in first
+    assert page.evaluate("document.getElementById('drawing').naturalWidth") > 300
+    wheelbase = page.locator("input[data-path='geometry.wheelbase']")
+    old = wheelbase.input_value()
+    try:
+        wheelbase.fill("1.3")
+        page.wait_for_function("document.getElementById('drawing').src !== " + repr(first),
+                               timeout=30_000)
+    finally:
+        wheelbase.fill(old)
+        page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)

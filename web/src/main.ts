@@ -50,6 +50,20 @@ async function computeStability(): Promise<void> {
 // live: recomputed a moment after the bicycle (valid again) or the top speed changes
 const stabilitySoon = debounce(computeStability, 400);
 
+let drawingRound = 0;
+
+/** The side and top views of the bicycle being edited (SVG drawn by the library). */
+async function redraw(): Promise<void> {
+  const round = ++drawingRound;
+  try {
+    const svg = await api<string>("/api/bicycle/drawing", { bicycle: form.value });
+    if (round !== drawingRound) return;
+    ($("drawing") as HTMLImageElement).src = `data:image/svg+xml;charset=utf-8,${encodeURIComponent(svg)}`;
+    document.body.dataset.drawn = String(Number(document.body.dataset.drawn ?? 0) + 1);
+  } catch { /* the bicycle's own errors are shown beside its fields */ }
+}
+const redrawSoon = debounce(redraw, 600);
+
 // ------------------------------------------------------------------ bicycle ----------------
 async function refreshProperties(): Promise<void> {
   markLeaning();
@@ -73,6 +87,7 @@ async function refreshProperties(): Promise<void> {
     document.body.dataset.bicycleOk = "1";
     markStale(false);
     stabilitySoon();
+    redrawSoon();
   } catch (e) {
     document.body.dataset.bicycleOk = "0";
     markStale(true);

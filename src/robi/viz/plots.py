@@ -126,16 +126,36 @@ def _ellipse_points(S: np.ndarray, centre: np.ndarray, n: int = 60) -> np.ndarra
 def draw_bicycle(bicycle, path: str | Path) -> Path:
     """Side view (x forward, z up) and top view (x forward, y left) of a bicycle at rest.
 
-    Its parts, the steer axis, each link's centre of mass and its ellipse of gyration.
+    Its parts, the steer axis, each link's centre of mass and its ellipse of gyration (see
+    :func:`bicycle_figure`), saved as PNG (or the suffix's format); returns the path.
+    """
+    path = Path(path)
+    save_figure(bicycle_figure(bicycle), path, dpi=100)
+    return path
 
-    The ellipse of gyration of a link has the semi-axes of its radii of gyration: the projection
+
+def bicycle_svg(bicycle) -> bytes:
+    """Return the drawing of :func:`draw_bicycle` as SVG (the GUI's side and top views)."""
+    import io
+
+    buf = io.BytesIO()
+    bicycle_figure(bicycle, size=(9.0, 6.4)).savefig(buf, format="svg")
+    return buf.getvalue()
+
+
+def bicycle_figure(bicycle, size: tuple[float, float] = (12.0, 8.5)) -> Figure:
+    """Draw a bicycle at rest from the side (x forward, z up) and from above (x, y left).
+
+    Its parts, the steer axis, each link's centre of mass and its ellipse of gyration. The
+    ellipse of gyration of a link has the semi-axes of its radii of gyration: the projection
     of {x : xᵀ S⁻¹ x = 1}, S = (½ tr I − I)/m (second moments about the COM per unit mass).
+    ``size`` is the figure's (width, height) in inches.
     """
     from robi.bicycle.geometry import dh_frames_at_rest
 
-    fig = Figure(figsize=(12, 8.5))
+    fig = Figure(figsize=size)
     side, top = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [1.4, 1]})
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.93, hspace=0.08)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.9, hspace=0.25)
     geo = bicycle.geometry
     R, w = geo.wheel_radius, geo.wheelbase
     colours = ["tab:blue", "tab:orange", "tab:green"]
@@ -204,9 +224,7 @@ def draw_bicycle(bicycle, path: str | Path) -> Path:
     side.set_title("side view")
     top.set_title("top view")
     fig.suptitle(f"bicycle {bicycle.name!r}: parts, link centres of mass and ellipses of gyration")
-    path = Path(path)
-    save_figure(fig, path, dpi=100)
-    return path
+    return fig
 
 
 def _rect(cx: float, cy: float, wx: float, wy: float, colour: str, alpha: float = 0.6):

@@ -278,6 +278,18 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         """
         return _bicycle_summary(body.bicycle)
 
+    @app.post("/api/bicycle/drawing", tags=["bicycles"],
+              responses={200: {"content": {"image/svg+xml": {}}}})
+    def drawing(body: BicycleBody) -> Response:
+        """Side and top views of the bicycle at rest, as SVG.
+
+        Its parts, the steer axis, each link's centre of mass and ellipse of gyration (m).
+        """
+        from robi.viz.plots import bicycle_svg
+
+        with busy.slot("a drawing"):
+            return Response(bicycle_svg(body.bicycle), media_type="image/svg+xml")
+
     @app.post("/api/bicycle/toml", tags=["bicycles"])
     def to_toml(body: BicycleBody) -> dict:
         """The bicycle file (TOML) of a description."""
