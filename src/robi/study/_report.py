@@ -11,7 +11,7 @@ from __future__ import annotations
 import html
 import re
 
-__all__ = ["STYLE", "figure_png", "rst_to_html", "table_block"]
+__all__ = ["STYLE", "figure_png", "figure_sections", "rst_to_html", "table_block"]
 
 #: the reports' CSS: readable at 1,280 px and on a phone, nothing wider than the page
 STYLE = ("<meta name='viewport' content='width=device-width, initial-scale=1'>"
@@ -78,6 +78,15 @@ def figure_png(fig, dpi: int = 90) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def figure_sections(figures: dict[str, str]) -> list[str]:
+    """Return one section per figure: its title as a heading over the embedded PNG.
+
+    ``figures`` maps each title to base64 PNG text (:func:`figure_png`).
+    """
+    return [f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' "
+            f"src='data:image/png;base64,{data}'>" for title, data in figures.items()]
 
 
 def table_block(table_html: str) -> str:

@@ -21,9 +21,7 @@ torque; Whipple: PD steer-into-the-fall).
 
 from __future__ import annotations
 
-import base64
 import html
-import io
 import math
 import os
 from collections.abc import Callable
@@ -43,7 +41,7 @@ from robi.integrate.result import save_dataset
 from robi.models import kinds, model_of
 from robi.protocol import BicycleModel
 from robi.simulation import simulate_controlled
-from robi.study._report import STYLE, rst_to_html, table_block
+from robi.study._report import STYLE, figure_png, figure_sections, rst_to_html, table_block
 
 __all__ = ["CONTROLLERS", "ControlOptions", "controller_for", "run_control_study",
            "write_control_report"]
@@ -251,12 +249,6 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
     return ds
 
 
-def _png(fig) -> str:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    return base64.b64encode(buf.getvalue()).decode("ascii")
-
-
 def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str, str]:
     figs = {}
     models, v = list(ds.model.values), ds.speed.values
@@ -279,7 +271,7 @@ def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str,
             ax.set(title=model, xlabel="speed v / (m/s)", ylabel=ylabel, **axis)
             ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
             ax.grid(alpha=0.3)
-        figs[title] = _png(fig)
+        figs[title] = figure_png(fig)
 
     per_model("closed-loop eigenvalues against speed", "largest Re λ / (1/s)",
               lambda m, r, c: ds.closed_loop_real.sel(model=m, rider=r, controller=c)
@@ -309,7 +301,7 @@ def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str,
         for a in (ax, ax2):
             a.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
             a.grid(alpha=0.3)
-    figs["recovery from a lateral push"] = _png(fig)
+    figs["recovery from a lateral push"] = figure_png(fig)
     return figs
 
 
@@ -347,9 +339,7 @@ def write_control_report(ds: xr.Dataset, folder: str | Path, bicycle: Bicycle,
     for model in ds.model.values:
         parts += [f"<h2>Region of attraction: {html.escape(str(model))}</h2>",
                   table_block(_table(ds, str(model)))]
-    for title, data in figs.items():
-        parts.append(f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' "
-                     f"src='data:image/png;base64,{data}'>")
+    parts += figure_sections(figs)
     parts += ["<h2>Parameters used</h2>",
               "<pre>" + html.escape("\n".join(f"{k} = {v}" for k, v in asdict(opt).items()))
               + "</pre>", f"<pre>{html.escape(ds.attrs['bicycle_toml'])}</pre>",

@@ -40,7 +40,7 @@ from robi.arm.linearise import growth_rate_and_frequency, lean_steer_eigenvalues
 from robi.arm.model import RobiModel
 from robi.bicycle import Bicycle
 from robi.integrate.result import save_dataset
-from robi.study._report import STYLE, figure_png, rst_to_html, table_block
+from robi.study._report import STYLE, figure_png, figure_sections, rst_to_html, table_block
 from robi.study.sweep import sweep
 from robi.study.thesis import onset_speed
 
@@ -307,9 +307,7 @@ def write_rider_report(res: xr.Dataset, folder: str | Path) -> Path:
         f"<h2>Definitions</h2>{doc}",
         "<h2>Onset of oscillation (rad/s)</h2>", table_block(_table(res)),
     ]
-    for title, data in figs.items():
-        parts.append(f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' "
-                     f"src='data:image/png;base64,{data}'>")
+    parts += figure_sections(figs)
     parts += ["<h2>Parameters used</h2>",
               f"<p>method {html.escape(a['method'])}, rtol = atol = {a['tolerance']:g}, fall "
               f"angle {a['fall_angle_rad']:.4f} rad, t_end {a['t_end_s']:g} s, from upright; "

@@ -42,7 +42,7 @@ from robi.arm.simulate import simulate
 from robi.bicycle import Bicycle
 from robi.bicycle.parts import Rider
 from robi.integrate.result import Run, save_dataset
-from robi.study._report import STYLE, figure_png, rst_to_html, table_block
+from robi.study._report import STYLE, figure_png, figure_sections, rst_to_html, table_block
 from robi.study.fit import (
     THESIS_2006,
     CoefficientFunction,
@@ -372,9 +372,7 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
         "<h2>Without the rider</h2>", table_block(_table(res, "off")),
         "<h2>With the rider</h2>", table_block(_table(res, "on")),
     ]
-    for title, data in figs.items():
-        parts.append(f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' "
-                     f"src='data:image/png;base64,{data}'>")
+    parts += figure_sections(figs)
     if bicycle is not None:
         parts += comparison
     parts += ["<h2>Parameters used</h2>",
