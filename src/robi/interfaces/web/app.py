@@ -486,10 +486,9 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
                 here = ctrl or build_controller(body.controller, model, max(v, 0.1))
                 ev = control.closed_loop_eigenvalues(model, here, v)
                 cl[k, :ev.size] = ev
-            ctrl = ctrl or here
             out["closed_loop_real"] = _finite_list(cl.real)
             out["closed_loop_model"] = body.model
-            out["closed_loop_name"] = (ctrl.name if fixed else
+            out["closed_loop_name"] = (ctrl.name if ctrl is not None else
                                        f"{body.controller.kind} designed at each speed")
         return out
 
