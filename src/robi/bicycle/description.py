@@ -41,6 +41,7 @@ from robi.bicycle.parts import (
     Rider,
     build_parts,
     link_mass_properties,
+    rider_blocks,
     rider_body,
     rider_mass_properties,
     rider_split,
@@ -301,6 +302,22 @@ class Bicycle(BaseModel):
             raise BicycleError("rider.hinge: this bicycle's rider has none (it is rigid)")
         axes = np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
         return self._rider_split[2].copy(), axes
+
+    def rider_halves(self) -> tuple[MassProperties, MassProperties]:
+        """Give (lower body, upper body) of a rider with a hip hinge, design frame."""
+        if not self.has_rider_hinge:
+            raise BicycleError("rider.hinge: this bicycle's rider has none (it is rigid)")
+        return self._rider_split[0], self._rider_split[1]
+
+    def rider_blocks(self) -> tuple[Body, Body] | None:
+        """Give the hinged cuboid rider as (lower, upper) blocks, design frame, or None.
+
+        None for a Yeadon rider or an upper body given directly (no blocks to draw).
+        """
+        if not self.has_rider_hinge or self.rider.yeadon_measurements is not None \
+                or self.rider.hinge.upper_body is not None:
+            return None
+        return rider_blocks(self.rider, self.geometry, self.frame, self.components)
 
     def leaning_rider_links(self) -> tuple[LinkInertia, LinkInertia]:
         """(rear part with the lower body, upper body), for a rider with a hip hinge.

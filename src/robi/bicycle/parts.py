@@ -52,7 +52,8 @@ from robi.bicycle.geometry import STRICT, Geometry, Length, dh_frames_at_rest, t
 from robi.bicycle.rider import UPPER_SEGMENTS, RiderHinge, lower_body
 
 __all__ = ["BuildError", "Components", "FrameGeometry", "PlacedPart", "Rider", "build_parts",
-           "link_mass_properties", "rider_body", "rider_mass_properties", "rider_split",
+           "link_mass_properties", "rider_blocks", "rider_body", "rider_mass_properties",
+           "rider_split",
            "yeadon_human"]
 
 X, Y, Z = np.eye(3)
@@ -421,6 +422,28 @@ def rider_mass_properties(rider: Rider, geometry: Geometry, frame: FrameGeometry
                           R @ np.asarray(human.inertia, float) @ R.T)
 
 
+def rider_blocks(rider: Rider, geometry: Geometry, frame: FrameGeometry | None,
+                 parts: Components | None) -> tuple[Body, Body]:
+    """Cut the cuboid rider at the hip plane: (lower block, upper block), design frame.
+
+    The upper block has ``rider.hinge.upper_mass_fraction`` of the height (and of the mass:
+    one density). Raises BuildError for a rider that is not a hinged cuboid.
+    """
+    block = rider_body(rider, geometry, frame, parts)
+    if block is None or rider.hinge is None:
+        raise BuildError("rider.hinge: only a hinged cuboid rider is cut into blocks")
+    lx, ly, lz = block.shape.lx, block.shape.ly, block.shape.lz
+    f = rider.hinge.upper_mass_fraction
+    centre = block.placement.position
+    cut = centre[2] - lz / 2 + (1 - f) * lz  # the hip plane
+
+    def part(height: float, z: float) -> Body:
+        return Body(Cuboid(lx, ly, height), block.material,
+                    Placement(np.array([centre[0], centre[1], z])), "rider")
+
+    return part((1 - f) * lz, cut - (1 - f) * lz / 2), part(f * lz, cut + f * lz / 2)
+
+
 def rider_split(rider: Rider, geometry: Geometry, frame: FrameGeometry | None,
                 parts: Components | None) -> tuple[MassProperties, MassProperties, np.ndarray]:
     """Split a hinged rider: (lower body, upper body, hinge point), all in the design frame.
@@ -446,15 +469,11 @@ def rider_split(rider: Rider, geometry: Geometry, frame: FrameGeometry | None,
                                R @ np.asarray(inertia, float) @ R.T)
         point = hip
     else:
-        block = rider_body(rider, geometry, frame, parts)
-        lx, ly, lz = block.shape.lx, block.shape.ly, block.shape.lz
-        f = hinge.upper_mass_fraction
-        centre = block.placement.position
-        cut = centre[2] - lz / 2 + (1 - f) * lz  # the hip plane
-        upper = Body(Cuboid(lx, ly, f * lz), block.material,
-                     Placement(np.array([centre[0], centre[1], cut + f * lz / 2]))
-                     ).mass_properties()
-        point = np.array([centre[0], centre[1], cut])
+        _, top = rider_blocks(rider, geometry, frame, parts)
+        upper = top.mass_properties()
+        # the hinge on the hip plane (the upper block's bottom), at the block's centre line
+        centre, height = top.placement.position, top.shape.lz
+        point = np.array([centre[0], centre[1], centre[2] - height / 2])
     if hinge.hinge_point is not None:
         point = np.array(hinge.hinge_point, float)
     try:

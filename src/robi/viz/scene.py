@@ -114,24 +114,16 @@ def _rider_parts(bicycle: Bicycle) -> list[dict]:
     A leaning rider's lower body is on link 0, its upper body on link 3 (the hip joint's).
     """
     colour = _COLOURS["rider"]
-    if bicycle.has_rider_hinge:
-        from robi.bicycle.parts import rider_split
-
-        body, hinge = bicycle.rider_body(), bicycle.rider.hinge
-        if body is not None and hinge.upper_body is None:  # the block, cut at the hip
-            lx, ly, lz = body.shape.lx, body.shape.ly, body.shape.lz
-            f, c = hinge.upper_mass_fraction, body.placement.position
-            cut = c[2] - lz / 2 + (1 - f) * lz
-            return [{"name": "rider (lower body)", "link": 0, "kind": "box",
-                     "material": "rider", "size": [lx, ly, (1 - f) * lz], "colour": colour,
-                     "pose": _pose(np.eye(3), np.array([c[0], c[1], cut - (1 - f) * lz / 2]))},
-                    {"name": "rider (upper body)", "link": 3, "kind": "box",
-                     "material": "rider", "size": [lx, ly, f * lz], "colour": colour,
-                     "pose": _pose(np.eye(3), np.array([c[0], c[1], cut + f * lz / 2]))}]
+    names = ("rider (lower body)", "rider (upper body)")
+    blocks = bicycle.rider_blocks()
+    if blocks is not None:  # the block, cut at the hip
+        return [{"name": name, "link": link, "kind": "box", "material": "rider",
+                 "size": [b.shape.lx, b.shape.ly, b.shape.lz], "colour": colour,
+                 "pose": _pose(b.placement.rotation, b.placement.position)}
+                for name, link, b in zip(names, (0, 3), blocks, strict=True)]
+    if bicycle.has_rider_hinge:  # its halves' ellipsoids of gyration
         out = []
-        for name, link, props in zip(("rider (lower body)", "rider (upper body)"), (0, 3),
-                                     rider_split(bicycle.rider, bicycle.geometry, bicycle.frame,
-                                                 bicycle.components)[:2], strict=True):
+        for name, link, props in zip(names, (0, 3), bicycle.rider_halves(), strict=True):
             semi, V = _ellipsoid_axes(props.mass, props.inertia)
             out.append({"name": name, "link": link, "kind": "ellipsoid", "material": "rider",
                         "radii": [float(v) for v in semi], "colour": colour,
