@@ -33,7 +33,7 @@ import sympy.physics.mechanics as me
 
 from robi._codegen.printing import straight_line
 
-__all__ = ["OUTPUT", "PARAMETERS", "generate_source"]
+__all__ = ["OUTPUT", "PARAMETERS", "RIDER_PARAMETERS", "generate_source"]
 
 OUTPUT = Path(__file__).parents[1] / "whipple" / "_kernel.py"
 
@@ -41,14 +41,22 @@ OUTPUT = Path(__file__).parents[1] / "whipple" / "_kernel.py"
 PARAMETERS = ("g", "rR", "rF", "d1", "d2", "d3", "mc", "md", "me", "mf", "l1", "l2", "l3", "l4",
               "Ic11", "Ic22", "Ic33", "Ic31", "Id11", "Id22", "Ie11", "Ie22", "Ie33", "Ie31",
               "If11", "If22")
+#: the leaning rider's extra entries of P (after :data:`PARAMETERS`): the benchmark's steer axis
+#: tilt λ (rad; G = C pitched back by λ has the benchmark's axes at rest), the upper body U's
+#: mass centre (xu, zu) and the hinge axis' height zh (m, benchmark axes from the rear contact),
+#: its mass mu (kg) and its inertia about its mass centre in G's axes (kg m²). The rear frame
+#: C's entries are then the lower part's (B less U).
+RIDER_PARAMETERS = ("lam", "xu", "zu", "zh", "mu", "Iu11", "Iu22", "Iu33", "Iu31")
 TORQUES = ("T4", "T6", "T7")
 
 
-def _derive() -> dict:
-    P = {n: sp.Symbol(n, real=True) for n in PARAMETERS}
-    T4, T6, T7 = sp.symbols(TORQUES, real=True)
-    q = me.dynamicsymbols("q1:9")
-    u = me.dynamicsymbols("u1:9")
+def _derive(rider: bool = False) -> dict:
+    names = PARAMETERS + (RIDER_PARAMETERS if rider else ())
+    n = 9 if rider else 8
+    P = {name: sp.Symbol(name, real=True) for name in names}
+    T4, T6, T7, T9 = sp.symbols((*TORQUES, "T9"), real=True)
+    q = me.dynamicsymbols(f"q1:{n + 1}")
+    u = me.dynamicsymbols(f"u1:{n + 1}")
     N = me.ReferenceFrame("N")
     A = N.orientnew("A", "Axis", (q[2], N.z))
     B = A.orientnew("B", "Axis", (q[3], A.x))
@@ -78,6 +86,18 @@ def _derive() -> dict:
     cons = [me.dot(v_rear, A.x), me.dot(v_rear, A.y), me.dot(v_front, A.x),
             me.dot(v_front, A.y), me.dot(v_front, A.z)]
     inertia = me.inertia
+    extra_bodies, extra_loads = [], []
+    if rider:
+        # the hip hinge: U turns by q9 about g1, the rear frame's roll axis (horizontal at rest)
+        G = C.orientnew("G", "Axis", (-P["lam"], C.y))
+        U = G.orientnew("U", "Axis", (q[8], G.x))
+        hinge = do.locatenew("hp", P["xu"] * G.x + (P["zh"] + P["rR"]) * G.z)
+        uo = hinge.locatenew("uo", (P["zu"] - P["zh"]) * U.z)
+        uo.set_vel(N, uo.pos_from(origin).dt(N))
+        extra_bodies = [me.RigidBody("U", uo, U, P["mu"], (
+            inertia(U, P["Iu11"], P["Iu22"], P["Iu33"], 0, 0, P["Iu31"]), uo))]
+        # the rider's lean torque acts between rear frame and upper body, about g1
+        extra_loads = [(uo, P["mu"] * P["g"] * N.z), (U, T9 * G.x), (C, -T9 * G.x)]
     bodies = [
         me.RigidBody("C", co, C, P["mc"], (inertia(C, P["Ic11"], P["Ic22"], P["Ic33"], 0, 0,
                                                    P["Ic31"]), co)),
@@ -91,12 +111,12 @@ def _derive() -> dict:
              (fo, P["mf"] * g * N.z),
              # roll torque on the rear frame about a1 (from the ground); drive torque between
              # rear frame and rear wheel; steer torque between rear and front frames
-             (C, T4 * A.x - T6 * C.y - T7 * C.z), (D, T6 * C.y), (E, T7 * C.z)]
+             (C, T4 * A.x - T6 * C.y - T7 * C.z), (D, T6 * C.y), (E, T7 * C.z)] + extra_loads
     kane = me.KanesMethod(N, q_ind=q, u_ind=u,
                           kd_eqs=[qi.diff() - ui for qi, ui in zip(q, u, strict=True)])
-    kane.kanes_equations(bodies, loads)
-    qs = sp.symbols("q1:9", real=True)
-    us = sp.symbols("u1:9", real=True)
+    kane.kanes_equations(bodies + extra_bodies, loads)
+    qs = sp.symbols(f"q1:{n + 1}", real=True)
+    us = sp.symbols(f"u1:{n + 1}", real=True)
     plain = dict(zip(list(q) + list(u), list(qs) + list(us), strict=True))
 
     def flat(e):
@@ -104,27 +124,28 @@ def _derive() -> dict:
 
     Amat = sp.Matrix([[flat(c).diff(ui) for ui in us] for c in cons])
     Au = Amat * sp.Matrix(us)
-    rate = [sum(Au[r].diff(qs[k]) * us[k] for k in range(8)) for r in range(5)]
+    rate = [sum(Au[r].diff(qs[k]) * us[k] for k in range(n)) for r in range(5)]
     hol = flat(me.dot(fn.pos_from(dn), N.z))
-    height = [-flat(me.dot(pt.pos_from(origin), N.z)) for pt in (co, do, eo, fo)]
-    potential = g * (P["mc"] * height[0] + P["md"] * height[1] + P["me"] * height[2]
-                     + P["mf"] * height[3])
+    massive = [(P["mc"], co), (P["md"], do), (P["me"], eo), (P["mf"], fo)]
+    if rider:
+        massive.append((P["mu"], uo))
+    potential = g * sum(m * -flat(me.dot(pt.pos_from(origin), N.z)) for m, pt in massive)
     points = {name: [flat(me.dot(pt.pos_from(origin), ax)) for ax in (N.x, N.y, N.z)]
-              for name, pt in (("fn", fn), ("do", do), ("fo", fo), ("co", co), ("eo", eo))}
-    return {"P": P, "q": qs, "u": us, "T": (T4, T6, T7),
+              for name, pt in (("fn", fn), ("do", do), ("fo", fo), ("co", co), ("eo", eo))
+              + ((("uo", uo),) if rider else ())}
+    return {"P": P, "q": qs, "u": us, "T": (T4, T6, T7, T9), "names": names,
             "M": kane.mass_matrix.subs(plain), "f": kane.forcing.subs(plain),
             "A": Amat, "rate": rate, "hol": hol, "dhol": hol.diff(qs[4]),
             "potential": potential, "points": points}
 
 
 def generate_source() -> str:
-    """Return the text of ``robi/whipple/_kernel.py``."""
+    """Return the text of ``robi/whipple/_kernel.py``: the bicycle's, then the leaning rider's."""
     d = _derive()
     head = [f"    {name} = P[{k}]" for k, name in enumerate(PARAMETERS)]
     qa = [f"    q{i + 1} = q[{i}]" for i in range(8)]
     ua = [f"    u{i + 1} = u[{i}]" for i in range(8)]
-    M, f, A = d["M"], d["f"], d["A"]
-    tri = [(i, j) for i in range(8) for j in range(i + 1)]
+    A = d["A"]
     blocks = []
     counts: dict[str, int] = {}
 
@@ -139,6 +160,15 @@ def generate_source() -> str:
             lines.append(f"    return {ret}")
         blocks.append("\n".join(lines))
 
+    def mass_forcing(name, d, n, head, qa, ua, doc):
+        M, f = d["M"], d["f"]
+        tri = [(i, j) for i in range(n) for j in range(i + 1)]
+        torques = ["    T4 = T[0]", "    T6 = T[1]", "    T7 = T[2]", "    T9 = T[3]"][: n - 5]
+        func(f"{name}(q, u, T, P, M, f)", doc, qa + ua + torques + head,
+             [M[i, j] for i, j in tri] + list(f),
+             [f"M[{i}, {j}] = M[{j}, {i}]" if i != j else f"M[{i}, {i}]" for i, j in tri]
+             + [f"f[{i}]" for i in range(n)])
+
     func("pitch_residual(q, P)",
          "(h, ∂h/∂q5): the front contact's height below the ground (m) and its pitch derivative.",
          qa + head, [d["hol"], d["dhol"]], ["h", "dh"], ret="h, dh")
@@ -146,12 +176,9 @@ def generate_source() -> str:
          "A(q) (5×8) of the constraints A u = 0: rear and front contact velocities in A's axes.",
          qa + head, [A[r, c] for r in range(5) for c in range(8)],
          [f"A[{r}, {c}]" for r in range(5) for c in range(8)])
-    func("mass_forcing(q, u, T, P, M, f)",
-         "M (8×8) and f (8) of the unconstrained Kane equations M u̇ = f; T = (T4, T6, T7) N m.",
-         qa + ua + ["    T4 = T[0]", "    T6 = T[1]", "    T7 = T[2]"] + head,
-         [M[i, j] for i, j in tri] + list(f),
-         [f"M[{i}, {j}] = M[{j}, {i}]" if i != j else f"M[{i}, {i}]" for i, j in tri]
-         + [f"f[{i}]" for i in range(8)])
+    mass_forcing("mass_forcing", d, 8, head, qa, ua,
+                 "M (8×8) and f (8) of the unconstrained Kane equations M u̇ = f; T = (T4, T6, "
+                 "T7) N m.")
     func("constraint_rate(q, u, P, b)", "b = Ȧ(q, u) u, so that A u̇ + b = 0.",
          qa + ua + head, d["rate"], [f"b[{r}]" for r in range(5)])
     func("potential_energy(q, P)", "Gravitational potential energy (J), zero with all mass "
@@ -161,16 +188,34 @@ def generate_source() -> str:
          "front wheel centres, rear and front frame mass centres: rows of out (5×3).",
          qa + head, [c for name in ("fn", "do", "fo", "co", "eo") for c in pts[name]],
          [f"out[{r}, {c}]" for r in range(5) for c in range(3)])
+    # the leaning rider: its constraints, pitch and contact points are the bicycle's (q9 enters
+    # none of them; A's ninth column is zero), so only these differ
+    r = _derive(rider=True)
+    head_r = [f"    {name} = P[{k}]" for k, name in enumerate(r["names"])]
+    qa_r = qa + ["    q9 = q[8]"]
+    ua_r = ua + ["    u9 = u[8]"]
+    mass_forcing("mass_forcing_rider", r, 9, head_r, qa_r, ua_r,
+                 "M (9×9) and f (9) with a leaning rider (q9 its lean on the hip hinge); T = (T4, "
+                 "T6, T7, T9) N m, T9 the rider's torque on the upper body (spring and damper "
+                 "included by the caller).")
+    func("potential_energy_rider(q, P)", "Gravitational potential energy (J) with a leaning "
+         "rider, zero with all mass centres on the ground.", qa_r + head_r, [r["potential"]],
+         ["V"], ret="V")
+    func("upper_body_point(q, P, out)", "Ground-frame position (m, z down) of the upper body's "
+         "mass centre, in out (3).", qa_r + head_r, r["points"]["uo"],
+         [f"out[{c}]" for c in range(3)])
     header = [
         '"""Nonlinear Whipple bicycle (Moore\'s coordinates), GENERATED by ``python -m '
         'robi._codegen``',
-        'from :mod:`robi._codegen.whipple`; do not edit. ``PARAMETERS`` names the entries of P."""',
+        'from :mod:`robi._codegen.whipple`; do not edit. ``PARAMETERS`` (``RIDER_PARAMETERS``',
+        'with a leaning rider) names the entries of P."""',
         "",
         "import math",
         "",
         "from robi._jit import jit",
         "",
         f"PARAMETERS = {PARAMETERS!r}",
+        f"RIDER_PARAMETERS = PARAMETERS + {RIDER_PARAMETERS!r}",
         f"N_OPERATIONS = {counts!r}",
         "",
     ]

@@ -5,6 +5,28 @@ torque, steer torque) in N m, v the forward speed (m/s). The 25 benchmark parame
 paper's names and frame (x forward, y right, z down; origin at the rear contact; inertias about
 each body's mass centre in those axes, products as printed). Everything here is vectorised over
 speed.
+
+**A leaning rider** (:class:`UpperBodyParameters`) extends the set: the rear body B holds an
+upper body U (mass m_U, centre (x_U, z_U), inertia I_U) on a hip hinge whose axis is the rear
+frame's roll axis (x) at height z_h; a locked hinge gives back B. With q = (φ, δ, φ_r), φ_r the
+upper body's lean relative to the rear frame (positive right), the matrices become 3×3, and
+the hinge adds its stiffness k and damping c (N m/rad, N m s/rad) to the third equation:
+M q̈ + (v C1 + C_h) q̇ + (g K0 + v² K2 + K_h) q = f, f = (roll, steer, rider's hip torque).
+
+The third row and column, derived for this module (the upper body's rotation about the hinge
+axis and the moments about the roll and yaw axes of its inertial forces, with Meijaard's yaw
+rate ψ̇ = (v δ + c δ̇) cos λ / w; B's own terms stay Meijaard's, with U included), with
+z_r = z_U − z_h (the mass centre above the hinge is negative), Ī = I_Uxz − m_U x_U z_r,
+μ = (c/w) cos λ and ν = cos λ / w:
+
+- M: M_φr = I_Uxx + m_U z_U z_r, M_δr = μ Ī, M_rr = I_Uxx + m_U z_r²;
+- K0: K0_φr = K0_rφ = K0_rr = m_U z_r, K0_δr = K0_rδ = 0 (U's weight has no yaw moment and
+  the pitch, second order in φ and δ, does not involve φ_r);
+- C1: C1_rδ = ν Ī − μ m_U z_r, the rest of the third row and column zero;
+- K2: K2_rδ = −ν m_U z_r, the rest zero.
+
+The tests hold these to the numerical linearisation of the nonlinear model (:mod:`robi.whipple
+.nonlinear`, whose rider comes from a separate Kane derivation) to 1e-8.
 """
 
 from __future__ import annotations
@@ -18,10 +40,12 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel, Field
 
+from robi.bicycle.bodies import MassProperties, subtract
 from robi.bicycle.geometry import STRICT
+from robi.bicycle.rider import physical_inertia_problem
 
-__all__ = ["BenchmarkParameters", "LinearWhipple", "benchmark_parameters", "eigenvalues",
-           "label_modes"]
+__all__ = ["BenchmarkParameters", "LinearWhipple", "UpperBodyParameters", "benchmark_parameters",
+           "eigenvalues", "label_modes", "lower_body"]
 
 Pos = Field(gt=0.0)
 
@@ -58,6 +82,51 @@ class BenchmarkParameters(BaseModel):
     IFyy: float = Field(gt=0.0, description="front wheel axial inertia (kg m²)")
 
 
+class UpperBodyParameters(BaseModel):
+    """A leaning rider's upper body U, part of the rear body B, on a hip hinge (benchmark axes).
+
+    Inertias about U's mass centre in the benchmark axes at rest (kg m², products as in
+    :class:`BenchmarkParameters`); positions from the rear contact (m, z down). The hinge axis is
+    the rear frame's roll axis (x) through (·, 0, z_h). ``k`` and ``c`` are the hinge's stiffness
+    and damping.
+    """
+
+    model_config = STRICT
+    mU: float = Field(gt=0.0, description="upper-body mass (kg), less than the rear body's")
+    xU: float = Field(description="upper-body mass centre x (m)")
+    zU: float = Field(description="upper-body mass centre z, down (m)")
+    IUxx: float = Field(gt=0.0, description="upper-body inertia Ixx (kg m²)")
+    IUyy: float = Field(gt=0.0, description="upper-body inertia Iyy (kg m²)")
+    IUzz: float = Field(gt=0.0, description="upper-body inertia Izz (kg m²)")
+    IUxz: float = Field(0.0, description="upper-body inertia product Ixz (kg m²)")
+    zh: float = Field(description="hinge axis height z, down (m)")
+    k: float = Field(0.0, ge=0.0, le=1e10, description="hinge stiffness (N m/rad)")
+    c: float = Field(0.0, ge=0.0, le=1e6, description="hinge damping (N m s/rad)")
+
+
+def lower_body(p: BenchmarkParameters, u: UpperBodyParameters
+               ) -> tuple[float, float, float, np.ndarray]:
+    """Give the rear body B less the upper body U, checked to be a physical body.
+
+    (mass kg, x m, z m, inertia 3×3 kg m² about its mass centre, benchmark axes); ValueError,
+    naming the field, where it is not a body.
+    """
+    def body(m, x, z, ixx, iyy, izz, ixz):
+        return MassProperties(m, np.array([x, 0.0, z]),
+                              np.array([[ixx, 0.0, ixz], [0.0, iyy, 0.0], [ixz, 0.0, izz]]))
+
+    if not u.mU < p.mB:
+        raise ValueError(f"rider.mU = {u.mU!r} kg: allowed: less than the rear body's mB = "
+                         f"{p.mB!r} kg")
+    low = subtract(body(p.mB, p.xB, p.zB, p.IBxx, p.IByy, p.IBzz, p.IBxz),
+                   body(u.mU, u.xU, u.zU, u.IUxx, u.IUyy, u.IUzz, u.IUxz))
+    problem = physical_inertia_problem(low.inertia)
+    if problem:
+        raise ValueError(f"rider: the rear body less the upper body would not be a physical "
+                         f"body: {problem}")
+    return low.mass, float(low.com[0]), float(low.com[2]), low.inertia
+
+
 def benchmark_parameters() -> BenchmarkParameters:
     """Give the benchmark bicycle's published, exact parameters (Meijaard et al. 2007, Tab. 1)."""
     path = Path(__file__).with_name("meijaard2007.json")
@@ -74,10 +143,48 @@ class LinearWhipple:
     """
 
     p: BenchmarkParameters
+    #: a leaning rider's upper body (the matrices are then 3×3, module docstring)
+    rider: UpperBodyParameters | None = None
+
+    @property
+    def n(self) -> int:
+        """Number of coordinates: 2 (φ, δ), or 3 (φ, δ, φ_r) with a leaning rider."""
+        return 2 if self.rider is None else 3
+
+    @cached_property
+    def hinge(self) -> tuple[np.ndarray, np.ndarray]:
+        """(K_h, C_h): the hip hinge's stiffness and damping (n×n; zero without a rider)."""
+        K, C = np.zeros((self.n, self.n)), np.zeros((self.n, self.n))
+        if self.rider is not None:
+            K[2, 2], C[2, 2] = self.rider.k, self.rider.c
+        return K, C
 
     @cached_property
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(M, C1, K0, K2), each 2×2, Appendix A of the paper."""
+        """(M, C1, K0, K2), each 2×2 (Appendix A of the paper), or 3×3 with a leaning rider."""
+        M, C1, K0, K2 = self._benchmark_matrices
+        if self.rider is None:
+            return M, C1, K0, K2
+        u, p = self.rider, self.p
+        cl = math.cos(p.lam)
+        mu, nu = p.c / p.w * cl, cl / p.w
+        zr = u.zU - u.zh
+        Ibar = u.IUxz - u.mU * u.xU * zr
+        out = [np.zeros((3, 3)) for _ in range(4)]
+        for big, small in zip(out, (M, C1, K0, K2), strict=True):
+            big[:2, :2] = small
+        M3, C3, K03, K23 = out
+        M3[0, 2] = M3[2, 0] = u.IUxx + u.mU * u.zU * zr
+        M3[1, 2] = M3[2, 1] = mu * Ibar
+        M3[2, 2] = u.IUxx + u.mU * zr**2
+        K03[0, 2] = K03[2, 0] = K03[2, 2] = u.mU * zr
+        C3[2, 1] = nu * Ibar - mu * u.mU * zr
+        K23[2, 1] = -nu * u.mU * zr
+        return M3, C3, K03, K23
+
+    @cached_property
+    def _benchmark_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(M, C1, K0, K2), each 2×2, Appendix A of the paper (B with any rider in it)."""
         p = self.p
         sl, cl = math.sin(p.lam), math.cos(p.lam)
         mT = p.mR + p.mB + p.mH + p.mF
@@ -111,19 +218,24 @@ class LinearWhipple:
         return M, C1, K0, K2
 
     def state_matrix(self, v: np.ndarray | float) -> np.ndarray:
-        """A(v) for x = (φ, δ, φ̇, δ̇): shape (..., 4, 4) for speeds of shape (...) (m/s)."""
+        """A(v) for x = (φ, δ, φ̇, δ̇): shape (..., 4, 4) for speeds of shape (...) (m/s).
+
+        With a leaning rider x = (φ, δ, φ_r, φ̇, δ̇, φ̇_r), shape (..., 6, 6).
+        """
         M, C1, K0, K2 = self.matrices
+        Kh, Ch = self.hinge
+        n = self.n
         v = np.asarray(v, float)
         Minv = np.linalg.inv(M)
-        K = self.p.g * K0 + v[..., None, None] ** 2 * K2
-        A = np.zeros((*v.shape, 4, 4))
-        A[..., 0, 2] = A[..., 1, 3] = 1.0
-        A[..., 2:, :2] = -Minv @ K
-        A[..., 2:, 2:] = -(v[..., None, None] * (Minv @ C1))
+        K = self.p.g * K0 + v[..., None, None] ** 2 * K2 + Kh
+        A = np.zeros((*v.shape, 2 * n, 2 * n))
+        A[..., :n, n:] = np.eye(n)
+        A[..., n:, :n] = -Minv @ K
+        A[..., n:, n:] = -(v[..., None, None] * (Minv @ C1) + Minv @ Ch)
         return A
 
     def eigenvalues(self, v: np.ndarray | float) -> np.ndarray:
-        """Eigenvalues (1/s) of A(v), shape (..., 4), sorted by real part then imaginary part."""
+        """Eigenvalues (1/s) of A(v), shape (..., 2n), sorted by real part then imaginary part."""
         ev = np.linalg.eigvals(self.state_matrix(v))
         order = np.lexsort((ev.imag, ev.real), axis=-1)
         return np.take_along_axis(ev, order, axis=-1)

@@ -14,7 +14,11 @@ Generalised speeds u_i = q̇_i. Rolling forward turns the wheels *negatively* ab
 fixed by roll and steer through the front contact touching the ground (the holonomic
 constraint, solved by Newton's method); the four rolling constraints and the differentiated
 pitch constraint fix the dependent speeds u1, u2, u3, u5, u8 from the independent ones u4 (roll
-rate), u6 (rear wheel rate) and u7 (steer rate). The rider is rigidly part of the rear frame.
+rate), u6 (rear wheel rate) and u7 (steer rate). The rider is rigidly part of the rear frame,
+unless it leans: then its upper body U turns on a hip hinge about the rear frame's roll axis by
+q9 (rad, positive to the right), a ninth coordinate with its own independent speed u9, a spring
+and damper (N m/rad, N m s/rad) and the rider's torque T9 (N m) between rear frame and U
+(:class:`~robi.whipple.linear.UpperBodyParameters`).
 
 Inputs (N m): T4 roll torque on the rear frame (from the ground, about the heading axis a1), T6
 drive torque between rear frame and rear wheel (about the axle), T7 steer torque between rear and
@@ -42,24 +46,33 @@ from robi._jit import jit
 from robi.inputs import eval_program
 from robi.integrate.rk import register_dynamics
 from robi.whipple import _kernel as K
-from robi.whipple.linear import BenchmarkParameters, benchmark_parameters
+from robi.whipple.linear import (
+    BenchmarkParameters,
+    UpperBodyParameters,
+    benchmark_parameters,
+    lower_body,
+)
 
-__all__ = ["DEPENDENT", "INDEPENDENT", "STATE", "WhippleBicycle", "WhippleDynamics",
-           "moore_parameters"]
+__all__ = ["DEPENDENT", "INDEPENDENT", "RIDER_STATE", "STATE", "WhippleBicycle",
+           "WhippleDynamics", "moore_parameters"]
 
 #: indices (0-based) into u = (u1 … u8) of the dependent and independent speeds
 DEPENDENT = (0, 1, 2, 4, 7)
 INDEPENDENT = (3, 5, 6)
 #: the integrated state: every coordinate but the pitch (solved), and the independent speeds
 STATE = ("q1", "q2", "q3", "q4", "q6", "q7", "q8", "u4", "u6", "u7")
-_Q_OF_STATE = (0, 1, 2, 3, 5, 6, 7)
+#: with a leaning rider: q9 its lean on the hip hinge, u9 its rate (independent)
+RIDER_STATE = ("q1", "q2", "q3", "q4", "q6", "q7", "q8", "q9", "u4", "u6", "u7", "u9")
 
 
-def moore_parameters(p: BenchmarkParameters) -> np.ndarray:
+def moore_parameters(p: BenchmarkParameters, rider: UpperBodyParameters | None = None
+                     ) -> np.ndarray:
     """Convert Meijaard's 25 benchmark parameters into the kernel's parameter vector.
 
     Moore's d1, d2, d3, l1 … l4 and the inertias in the rear-frame and front-frame axes C and E;
-    see :data:`robi.whipple._kernel.PARAMETERS`.
+    see :data:`robi.whipple._kernel.PARAMETERS`. With a leaning rider the rear frame C is the
+    rear body less the upper body (:func:`~robi.whipple.linear.lower_body`), and the upper
+    body's entries follow (:data:`~robi.whipple._kernel.RIDER_PARAMETERS`).
     """
     sl, cl = math.sin(p.lam), math.cos(p.lam)
     d1 = (p.w + p.c) * cl - p.rR * sl  # rear wheel centre to steer axis, perpendicular
@@ -79,45 +92,68 @@ def moore_parameters(p: BenchmarkParameters) -> np.ndarray:
         inertia = np.array([[ixx, 0.0, ixz], [0.0, iyy, 0.0], [ixz, 0.0, izz]])
         return (c1 @ inertia @ c1, iyy, c3 @ inertia @ c3, c3 @ inertia @ c1)
 
-    l1, l2 = axes(p.xB, p.zB + p.rR)
+    mB, xB, zB, IB = p.mB, p.xB, p.zB, (p.IBxx, p.IByy, p.IBzz, p.IBxz)
+    if rider is not None:
+        mB, xB, zB, low = lower_body(p, rider)
+        IB = (low[0, 0], low[1, 1], low[2, 2], low[0, 2])
+    l1, l2 = axes(xB, zB + p.rR)
     l3, l4 = axes(p.xH - p.w, p.zH + p.rF)
-    Ic = tensor(p.IBxx, p.IByy, p.IBzz, p.IBxz)
+    Ic = tensor(*IB)
     Ie = tensor(p.IHxx, p.IHyy, p.IHzz, p.IHxz)
-    values = {"g": p.g, "rR": p.rR, "rF": p.rF, "d1": d1, "d2": d2, "d3": d3, "mc": p.mB,
+    values = {"g": p.g, "rR": p.rR, "rF": p.rF, "d1": d1, "d2": d2, "d3": d3, "mc": mB,
               "md": p.mR, "me": p.mH, "mf": p.mF, "l1": l1, "l2": l2, "l3": l3, "l4": l4,
               "Ic11": Ic[0], "Ic22": Ic[1], "Ic33": Ic[2], "Ic31": Ic[3], "Id11": p.IRxx,
               "Id22": p.IRyy, "Ie11": Ie[0], "Ie22": Ie[1], "Ie33": Ie[2], "Ie31": Ie[3],
               "If11": p.IFxx, "If22": p.IFyy}
-    return np.array([values[name] for name in K.PARAMETERS], dtype=float)
+    if rider is None:
+        return np.array([values[name] for name in K.PARAMETERS], dtype=float)
+    u = rider
+    values.update(lam=p.lam, xu=u.xU, zu=u.zU, zh=u.zh, mu=u.mU, Iu11=u.IUxx, Iu22=u.IUyy,
+                  Iu33=u.IUzz, Iu31=u.IUxz)
+    return np.array([values[name] for name in K.RIDER_PARAMETERS], dtype=float)
 
 
 # ------------------------------------------------------------------ compiled core ------------
 class WhippleWork(NamedTuple):
-    """Scratch arrays of the compiled core (one set per thread), by name."""
+    """Scratch arrays of the compiled core (one set per thread), by name.
 
-    u: np.ndarray  # speeds u (8)
-    ud: np.ndarray  # accelerations u̇ (8)
-    A: np.ndarray  # constraint matrix (5, 8)
-    M: np.ndarray  # mass matrix (8, 8)
-    f: np.ndarray  # forcing (8)
+    n = 8 coordinates and speeds (9 with a leaning rider), ni = 3 independent speeds (4).
+    """
+
+    u: np.ndarray  # speeds u (n)
+    ud: np.ndarray  # accelerations u̇ (n)
+    A: np.ndarray  # constraint matrix (5, n)
+    M: np.ndarray  # mass matrix (n, n)
+    f: np.ndarray  # forcing (n)
     b: np.ndarray  # constraint right-hand side (5)
-    X: np.ndarray  # A_d⁻¹ [A_i | rhs] (5, 4)
-    MB: np.ndarray  # M B (8, 3)
-    R: np.ndarray  # projected system Bᵀ M B | rhs (3, 4)
-    q: np.ndarray  # coordinates (8)
-    T: np.ndarray  # torques (T4, T6, T7)
-    s: np.ndarray  # the inputs' view of the state (6)
+    X: np.ndarray  # A_d⁻¹ [A_i | rhs] (5, ni + 1)
+    MB: np.ndarray  # M B (n, ni)
+    R: np.ndarray  # projected system Bᵀ M B | rhs (ni, ni + 1)
+    q: np.ndarray  # coordinates (n)
+    T: np.ndarray  # torques (T4, T6, T7, T9)
+    s: np.ndarray  # the inputs' view of the state (2 ni)
     LU: np.ndarray  # LU factors of A_d (5, 5)
     perm: np.ndarray  # their row permutation (5)
+    ind: np.ndarray  # indices of the independent speeds (ni)
+    qs: np.ndarray  # indices into q of the integrated coordinates (n − 1)
+    fb: np.ndarray  # f − M w (n)
 
 
 @jit
-def make_workspace():
-    """Scratch arrays for :func:`accelerations_into` (:class:`WhippleWork`)."""
-    return WhippleWork(np.zeros(8), np.zeros(8), np.zeros((5, 8)), np.zeros((8, 8)), np.zeros(8),
-                       np.zeros(5), np.zeros((5, 4)), np.zeros((8, 3)), np.zeros((3, 4)),
-                       np.zeros(8), np.zeros(3), np.zeros(6), np.zeros((5, 5)),
-                       np.zeros(5, dtype=np.int64))
+def make_workspace(n=8):
+    """Scratch arrays for :func:`accelerations_into` (:class:`WhippleWork`), n = 8 or 9."""
+    ni = n - 5
+    ind = np.zeros(ni, dtype=np.int64)
+    ind[0], ind[1], ind[2] = 3, 5, 6
+    qs = np.zeros(n - 1, dtype=np.int64)
+    for k in range(n - 1):
+        qs[k] = k if k < 4 else k + 1
+    if n == 9:
+        ind[3] = 8
+    return WhippleWork(np.zeros(n), np.zeros(n), np.zeros((5, n)), np.zeros((n, n)), np.zeros(n),
+                       np.zeros(5), np.zeros((5, ni + 1)), np.zeros((n, ni)),
+                       np.zeros((ni, ni + 1)), np.zeros(n), np.zeros(4), np.zeros(2 * ni),
+                       np.zeros((5, 5)), np.zeros(5, dtype=np.int64), ind, qs, np.zeros(n))
 
 
 @jit
@@ -222,164 +258,175 @@ def _lu_solve(LU, perm, rhs, out):
 
 @jit
 def dependent_speeds_into(q, ui, P, W):
-    """Solve u (8, in W.u) from the independent speeds ui = (u4, u6, u7) at a consistent q.
+    """Solve u (n, in W.u) from the independent speeds ui (W.ind) at a consistent q.
 
-    Leaves X = A_d⁻¹ A_i in W.X[:, :3] (A_d: columns of A for the dependent speeds) and the LU
-    factors of A_d in W.LU, W.perm.
+    ui = (u4, u6, u7), and u9 with a leaning rider. Leaves X = A_d⁻¹ A_i in W.X[:, :ni] (A_d:
+    columns of A for the dependent speeds) and the LU factors of A_d in W.LU, W.perm.
     """
-    u, A, X, LU, perm = W.u, W.A, W.X, W.LU, W.perm
+    u, A, X, LU, perm, ind = W.u, W.A, W.X, W.LU, W.perm, W.ind
+    ni = ind.shape[0]
     col, sol = W.f, W.b  # f and b: not yet in use
-    K.constraint_matrix(q, P, A)
+    K.constraint_matrix(q, P, A)  # q9 enters no constraint: A's ninth column stays zero
     for r in range(5):
         for k in range(5):
             LU[r, k] = A[r, DEPENDENT_[k]]
     _lu(LU, perm)
-    for k in range(3):
+    for k in range(ni):
         for r in range(5):
-            col[r] = A[r, INDEPENDENT_[k]]
+            col[r] = A[r, ind[k]]
         _lu_solve(LU, perm, col, sol)
         for r in range(5):
             X[r, k] = sol[r]
-    for k in range(3):
-        u[INDEPENDENT_[k]] = ui[k]
+    for k in range(ni):
+        u[ind[k]] = ui[k]
     for r in range(5):
         acc = 0.0
-        for k in range(3):
+        for k in range(ni):
             acc -= X[r, k] * ui[k]
         u[DEPENDENT_[r]] = acc
 
 
 DEPENDENT_ = np.array(DEPENDENT, dtype=np.int64)
-INDEPENDENT_ = np.array(INDEPENDENT, dtype=np.int64)
 
 
 @jit
 def accelerations_into(q, ui, T, P, W):
     """Solve u (W.u) and u̇ (W.ud) for a consistent q (pitch solved).
 
-    Independent speeds ui = (u4, u6, u7) (rad/s) and torques T = (T4, T6, T7) (N m).
+    Independent speeds ui = (u4, u6, u7) rad/s (and u9 with a leaning rider) and torques T =
+    (T4, T6, T7, T9) N m (T9 the rider's, spring and damper included; unread without one).
 
     Kane's equations of the constrained system: with u = B u_i, u̇ = B u̇_i + w from A u = 0
     and A u̇ + Ȧu = 0, the generalised forces projected on the independent speeds give
     (Bᵀ M B) u̇_i = Bᵀ (f − M w).
     """
     dependent_speeds_into(q, ui, P, W)
-    u, ud, M, f, b, X, MB, R = W.u, W.ud, W.M, W.f, W.b, W.X, W.MB, W.R
+    u, ud, M, f, b, X, MB, R, ind, fb = W.u, W.ud, W.M, W.f, W.b, W.X, W.MB, W.R, W.ind, W.fb
+    n, ni = u.shape[0], ind.shape[0]
     K.constraint_rate(q, u, P, b)
     # w_d = −A_d⁻¹ b, with the factors of A_d already made for the dependent speeds
     _lu_solve(W.LU, W.perm, b, f)
     for r in range(5):
-        X[r, 3] = -f[r]
-    K.mass_forcing(q, u, T, P, M, f)
-    # B (8×3): rows of dependent speeds −X, identity on the independent ones; MB = M B
-    for i in range(8):
-        for j in range(3):
-            acc = M[i, INDEPENDENT_[j]]
+        X[r, ni] = -f[r]
+    if n == 9:
+        K.mass_forcing_rider(q, u, T, P, M, f)
+    else:
+        K.mass_forcing(q, u, T, P, M, f)
+    # B (n×ni): rows of dependent speeds −X, identity on the independent ones; MB = M B
+    for i in range(n):
+        for j in range(ni):
+            acc = M[i, ind[j]]
             for r in range(5):
                 acc -= M[i, DEPENDENT_[r]] * X[r, j]
             MB[i, j] = acc
     # reduced system R = [Bᵀ M B | Bᵀ (f − M w)]
-    for i in range(8):
+    for i in range(n):
         acc = f[i]
         for r in range(5):
-            acc -= M[i, DEPENDENT_[r]] * X[r, 3]
-        ud[i] = acc  # f − M w, temporarily
-    for a in range(3):
-        ia = INDEPENDENT_[a]
-        for j in range(3):
+            acc -= M[i, DEPENDENT_[r]] * X[r, ni]
+        fb[i] = acc
+    for a in range(ni):
+        ia = ind[a]
+        for j in range(ni):
             acc = MB[ia, j]
             for r in range(5):
                 acc -= X[r, a] * MB[DEPENDENT_[r], j]
             R[a, j] = acc
-        acc = ud[ia]
+        acc = fb[ia]
         for r in range(5):
-            acc -= X[r, a] * ud[DEPENDENT_[r]]
-        R[a, 3] = acc
-    _gauss(R, 3, 1)
-    for a in range(3):
-        ud[INDEPENDENT_[a]] = R[a, 3]
+            acc -= X[r, a] * fb[DEPENDENT_[r]]
+        R[a, ni] = acc
+    _gauss(R, ni, 1)
+    for a in range(ni):
+        ud[ind[a]] = R[a, ni]
     for r in range(5):
-        acc = X[r, 3]
-        for k in range(3):
-            acc -= X[r, k] * R[k, 3]
+        acc = X[r, ni]
+        for k in range(ni):
+            acc -= X[r, k] * R[k, ni]
         ud[DEPENDENT_[r]] = acc
 
 
 @jit
 def state_to_q(y, pitch_guess, P, q):
-    """Complete q (8) from the integrated state y (see :data:`STATE`).
+    """Complete q (n) from the integrated state y (see :data:`STATE`).
 
-    The pitch solved from ``pitch_guess``.
+    The pitch solved from ``pitch_guess``; q9 (a leaning rider's) from y[7] when n = 9.
     """
     q[0] = y[0]
     q[1] = y[1]
     q[2] = y[2]
     q[3] = y[3]
     q[4] = pitch_guess
-    q[5] = y[4]
-    q[6] = y[5]
-    q[7] = y[6]
+    for k in range(5, q.shape[0]):
+        q[k] = y[k - 1]
     _newton_pitch(q, P)
 
 
 @jit(inline=True)
 def whipple_rhs_into(t, y, out, row, dynamics, ops, args, starts, pool, W, tau, stack):
-    """out[row] = y'(t, y) for the integrated state y (:data:`STATE`).
+    """out[row] = y'(t, y) for the integrated state y (:data:`STATE`, :data:`RIDER_STATE`).
 
-    ``dynamics`` is (P, pitch guess). Torque inputs are programs for the actuators (lean, steer,
-    wheel) = (T4, T7, −T6) — a positive wheel torque drives forward, as in every model — reading the
-    state as lean = q4, steer = q7, wheel = −q6 and their rates u4, u7, −u6 (the axles point right:
-    rolling forward turns the wheels negatively about them).
+    ``dynamics`` is (P, pitch guess, stiffness, damping). Torque inputs are programs for the
+    actuators (lean, steer, wheel[, rider_lean]) = (T4, T7, −T6[, T9]) — a positive wheel torque
+    drives forward, as in every model — reading the state as lean = q4, steer = q7, wheel = −q6
+    (rider_lean = q9) and their rates u4, u7, −u6 (u9) (the axles point right: rolling forward
+    turns the wheels negatively about them). The hinge's spring and damper add −k q9 − c u9 to T9.
     """
-    P, pitch_guess = dynamics
-    q, T, s = W.q, W.T, W.s
+    P, pitch_guess, stiffness, damping = dynamics
+    q, T, s, qs, ind = W.q, W.T, W.s, W.qs, W.ind
+    n, ni = q.shape[0], ind.shape[0]
     state_to_q(y, pitch_guess, P, q)
     s[0] = y[3]
     s[1] = y[5]
     s[2] = -y[4]
-    s[3] = y[7]
-    s[4] = y[9]
-    s[5] = -y[8]
-    for i in range(3):
+    s[ni] = y[n - 1]
+    s[ni + 1] = y[n + 1]
+    s[ni + 2] = -y[n]
+    if ni == 4:
+        s[3] = y[7]
+        s[7] = y[11]
+    for i in range(ni):
         a = starts[i]
         if starts[i + 1] == a + 1 and ops[a] == 0:  # a constant: skip the stack machine
             tau[i] = args[a]
         else:
-            tau[i] = eval_program(ops, args, a, starts[i + 1], pool, t, s, 3, stack)
+            tau[i] = eval_program(ops, args, a, starts[i + 1], pool, t, s, ni, stack)
     T[0] = tau[0]
     T[1] = -tau[2]
     T[2] = tau[1]
-    ui = s[3:6]  # the inputs are evaluated: reuse the rates' slots for (u4, u6, u7)
-    ui[0] = y[7]
-    ui[1] = y[8]
-    ui[2] = y[9]
+    if ni == 4:
+        T[3] = tau[3] - stiffness * y[7] - damping * y[11]
+    ui = s[ni:]  # the inputs are evaluated: reuse the rates' slots for (u4, u6, u7[, u9])
+    for a in range(ni):
+        ui[a] = y[n - 1 + a]
     accelerations_into(q, ui, T, P, W)
     u, ud = W.u, W.ud
-    for k in range(7):
-        out[row, k] = u[_Q_OF_STATE_[k]]
-    out[row, 7] = ud[3]
-    out[row, 8] = ud[5]
-    out[row, 9] = ud[6]
-
-
-_Q_OF_STATE_ = np.array(_Q_OF_STATE, dtype=np.int64)
+    for k in range(n - 1):
+        out[row, k] = u[qs[k]]
+    for a in range(ni):
+        out[row, n - 1 + a] = ud[ind[a]]
 
 
 class WhippleDynamics(NamedTuple):
     """The compiled constants the integrator runs.
 
-    Moore's parameter vector P and the pitch (rad) Newton's method starts from.
+    Moore's parameter vector P (:data:`~robi.whipple._kernel.RIDER_PARAMETERS` with a leaning
+    rider), the pitch (rad) Newton's method starts from, and the rider's hip hinge stiffness
+    (N m/rad) and damping (N m s/rad) (zero without one).
     """
 
     P: np.ndarray
     nominal_pitch: float
+    stiffness: float = 0.0
+    damping: float = 0.0
 
 
 @jit
 def _rhs_workspace(dynamics):
-    return make_workspace()
+    return make_workspace(9 if dynamics.P.shape[0] == N_RIDER_PARAMETERS else 8)
 
 
+N_RIDER_PARAMETERS = len(K.RIDER_PARAMETERS)
 register_dynamics(WhippleDynamics, whipple_rhs_into, _rhs_workspace)
 
 
@@ -387,35 +434,42 @@ register_dynamics(WhippleDynamics, whipple_rhs_into, _rhs_workspace)
 def kinetic_energy(u, M):
     """½ uᵀ M u (J)."""
     e = 0.0
-    for i in range(8):
-        for j in range(8):
+    n = u.shape[0]
+    for i in range(n):
+        for j in range(n):
             e += u[i] * M[i, j] * u[j]
     return 0.5 * e
 
 
 @jit
 def samples(Y, T, P, pitch_guess, out_q, out_u, out_ud, out_energy, out_points):
-    """Per sample k of the state rows Y[k] and torques T[k].
+    """Per sample k of the state rows Y[k] and torques T[k] (T4, T6, T7, T9).
 
-    Q, u, u̇ (8 each), (kinetic energy J, potential energy J, front contact height below the ground
-    m) and the ground positions of :func:`_kernel.points`.
+    Q, u, u̇ (n each), (kinetic energy J, gravitational potential energy J, front contact height
+    below the ground m) and the ground positions of :func:`_kernel.points` (and, with a leaning
+    rider, of the upper body's mass centre as a sixth row).
     """
-    W = make_workspace()
-    q = np.zeros(8)
-    ui = np.zeros(3)
+    n = out_q.shape[1]
+    ni = n - 5
+    W = make_workspace(n)
+    q = np.zeros(n)
+    ui = np.zeros(ni)
     for k in range(Y.shape[0]):
         state_to_q(Y[k], pitch_guess, P, q)
-        ui[0] = Y[k, 7]
-        ui[1] = Y[k, 8]
-        ui[2] = Y[k, 9]
+        for a in range(ni):
+            ui[a] = Y[k, n - 1 + a]
         accelerations_into(q, ui, T[k], P, W)
         out_q[k, :] = q
         out_u[k, :] = W.u
         out_ud[k, :] = W.ud
         out_energy[k, 0] = kinetic_energy(W.u, W.M)  # the M that u̇ was solved with
-        out_energy[k, 1] = K.potential_energy(q, P)
+        if n == 9:
+            out_energy[k, 1] = K.potential_energy_rider(q, P)
+            K.upper_body_point(q, P, out_points[k, 5])
+        else:
+            out_energy[k, 1] = K.potential_energy(q, P)
         out_energy[k, 2] = K.pitch_residual(q, P)[0]
-        K.points(q, P, out_points[k])
+        K.points(q, P, out_points[k, :5])
 
 
 @jit
@@ -424,7 +478,7 @@ def _dependent_speeds(q, ui, P):
 
     For the Python API: a workspace handed to Python costs more than the call.
     """
-    W = make_workspace()
+    W = make_workspace(q.shape[0])
     dependent_speeds_into(q, ui, P, W)
     return W.u.copy()
 
@@ -432,7 +486,7 @@ def _dependent_speeds(q, ui, P):
 @jit
 def _accelerations(q, ui, T, P):
     """Run :func:`accelerations_into` with its own workspace (see :func:`_dependent_speeds`)."""
-    W = make_workspace()
+    W = make_workspace(q.shape[0])
     accelerations_into(q, ui, T, P, W)
     return W.ud.copy()
 
@@ -441,21 +495,33 @@ def _accelerations(q, ui, T, P):
 class WhippleBicycle:
     """The nonlinear Whipple bicycle for one set of benchmark parameters.
 
-    By default the benchmark bicycle of Meijaard et al. (2007).
+    By default the benchmark bicycle of Meijaard et al. (2007); with ``rider`` (an
+    :class:`~robi.whipple.linear.UpperBodyParameters`) the rear body's upper body leans on a hip
+    hinge, a ninth coordinate q9 (rad, positive to the right) with its rate u9 (rad/s).
 
-    Coordinates q (8) and speeds u (8) in Moore's order (module docstring); every array is SI
-    and rad.
+    Coordinates q (n) and speeds u (n) in Moore's order (module docstring), n = 8 or 9; every
+    array is SI and rad.
     """
 
-    def __init__(self, params: BenchmarkParameters | None = None) -> None:
+    def __init__(self, params: BenchmarkParameters | None = None,
+                 rider: UpperBodyParameters | None = None) -> None:
         self.params = params if params is not None else benchmark_parameters()
-        self.P = moore_parameters(self.params)
+        self.rider = rider
+        self.P = moore_parameters(self.params, rider)
         self.nominal_pitch = float(self.params.lam)
+
+    @property
+    def n(self) -> int:
+        """Number of coordinates (and speeds): 8, or 9 with a leaning rider."""
+        return 8 if self.rider is None else 9
 
     @property
     def dynamics(self) -> WhippleDynamics:
         """The compiled constants the integrator runs (:class:`WhippleDynamics`)."""
-        return WhippleDynamics(self.P, self.nominal_pitch)
+        if self.rider is None:
+            return WhippleDynamics(self.P, self.nominal_pitch)
+        return WhippleDynamics(self.P, self.nominal_pitch, float(self.rider.k),
+                               float(self.rider.c))
 
     # --- configuration -----------------------------------------------------------------
     def pitch(self, roll: float, steer: float, guess: float | None = None) -> float:
@@ -470,19 +536,26 @@ class WhippleBicycle:
         return float(q[4])
 
     def configuration(self, roll: float = 0.0, steer: float = 0.0, *, x: float = 0.0,
-                      y: float = 0.0, yaw: float = 0.0) -> np.ndarray:
-        """Give q (8) with the pitch solved; wheel angles zero."""
-        return np.array([x, y, yaw, roll, self.pitch(roll, steer), 0.0, steer, 0.0])
+                      y: float = 0.0, yaw: float = 0.0, rider_lean: float = 0.0) -> np.ndarray:
+        """Give q (n) with the pitch solved; wheel angles zero (rad; positions m)."""
+        q = [x, y, yaw, roll, self.pitch(roll, steer), 0.0, steer, 0.0]
+        return np.array(q + [rider_lean] * (self.n - 8))
 
     def upright(self, speed: float, roll: float = 0.0, steer: float = 0.0,
-                roll_rate: float = 0.0, steer_rate: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+                roll_rate: float = 0.0, steer_rate: float = 0.0, rider_lean: float = 0.0,
+                rider_lean_rate: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Give (q, u) of a start at forward speed ``speed`` (m/s, rear contact).
 
-        With the given roll and steer (rad) and their rates (rad/s).
+        With the given roll and steer (rad) and their rates (rad/s), and a leaning rider's lean
+        (rad) and its rate (rad/s).
         """
-        q = self.configuration(roll, steer)
+        q = self.configuration(roll, steer, rider_lean=rider_lean)
         u6 = self.rear_wheel_rate(q, speed, roll_rate, steer_rate)
-        return q, self.dependent_speeds(q, [roll_rate, u6, steer_rate])
+        return q, self.dependent_speeds(q, self._independent(roll_rate, u6, steer_rate,
+                                                             rider_lean_rate))
+
+    def _independent(self, u4: float, u6: float, u7: float, u9: float = 0.0) -> list[float]:
+        return [u4, u6, u7, u9][: self.n - 5]
 
     def rear_wheel_rate(self, q: Sequence[float], speed: float, roll_rate: float = 0.0,
                         steer_rate: float = 0.0) -> float:
@@ -490,58 +563,81 @@ class WhippleBicycle:
 
         v = −r_R(u5+u6), with the pitch rate u5 that the roll and steer rates imply.
         """
-        u_no_spin = self.dependent_speeds(q, [roll_rate, 0.0, steer_rate])
-        u_spin = self.dependent_speeds(q, [roll_rate, 1.0, steer_rate])
+        u_no_spin = self.dependent_speeds(q, self._independent(roll_rate, 0.0, steer_rate))
+        u_spin = self.dependent_speeds(q, self._independent(roll_rate, 1.0, steer_rate))
         du5 = u_spin[4] - u_no_spin[4]  # u5 is linear in u6
         # v = −rR (u5(u6) + u6) = −rR (u5₀ + u6 (1 + du5))
         return float((-speed / self.params.rR - u_no_spin[4]) / (1.0 + du5))
 
     # --- speeds and accelerations -----------------------------------------------------------
     def dependent_speeds(self, q: Sequence[float], u_independent: Sequence[float]) -> np.ndarray:
-        """Give u (8): the independent speeds (u4, u6, u7) and the dependent ones.
+        """Give u (n): the independent speeds (u4, u6, u7[, u9]) and the dependent ones.
 
         The dependent speeds (u1, u2 m/s; u3, u5, u8 rad/s) are those the rolling and pitch
         constraints require; the independent ones are in rad/s.
         """
-        return _dependent_speeds(np.asarray(q, float), np.asarray(u_independent, float), self.P)
+        q, ui = np.asarray(q, float), np.asarray(u_independent, float)
+        if q.shape != (self.n,) or ui.shape != (self.n - 5,):
+            raise ValueError(f"dependent_speeds: q must have {self.n} entries and the "
+                             f"independent speeds {self.n - 5}, got {q.shape} and {ui.shape}")
+        return _dependent_speeds(q, ui, self.P)
 
     def accelerations(self, q: Sequence[float], u: Sequence[float],
-                      torques: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
-        """Give u̇ (8) at the configuration q and speeds u, under torques (N m).
+                      torques: Sequence[float] | None = None) -> np.ndarray:
+        """Give u̇ (n) at the configuration q and speeds u, under torques (N m).
 
-        q (8): its pitch q5 must satisfy the contact constraint; u (8): only the independent
-        u4, u6, u7 are read, the others follow from the constraints; torques: T4 roll, T6 rear
-        drive, T7 steer (Moore's signs).
+        q (n): its pitch q5 must satisfy the contact constraint; u (n): only the independent
+        u4, u6, u7 (u9) are read, the others follow from the constraints; torques: T4 roll, T6
+        rear drive, T7 steer (Moore's signs), and T9 the rider's hip torque (its spring and
+        damper added here, as in a run); default zero.
 
         Units: u̇1, u̇2 m/s², the others rad/s².
         """
+        n = self.n
         q = np.asarray(q, float)
         u = np.asarray(u, float)
-        if q.shape != (8,) or u.shape != (8,):
-            raise ValueError(f"accelerations: q and u must have 8 entries each, got "
+        if q.shape != (n,) or u.shape != (n,):
+            raise ValueError(f"accelerations: q and u must have {n} entries each, got "
                              f"{q.shape} and {u.shape}")
-        torques = np.asarray(torques, float)
-        if torques.shape != (3,):
-            raise ValueError(f"accelerations: torques must be (T4, T6, T7), got {torques!r}")
-        return _accelerations(q, u[list(INDEPENDENT)], torques, self.P)
+        torques = np.zeros(n - 5) if torques is None else np.asarray(torques, float)
+        if torques.shape != (n - 5,):
+            names = "(T4, T6, T7)" if n == 8 else "(T4, T6, T7, T9)"
+            raise ValueError(f"accelerations: torques must be {names}, got {torques!r}")
+        T = np.zeros(4)
+        T[: n - 5] = torques
+        if self.rider is not None:
+            T[3] -= self.rider.k * q[8] + self.rider.c * u[8]
+        ind = [3, 5, 6, 8][: n - 5]
+        return _accelerations(q, u[ind], T, self.P)
 
     # --- checks and outputs --------------------------------------------------------------
     def constraint_residuals(self, q: Sequence[float], u: Sequence[float]) -> np.ndarray:
         """(front contact height (m), A u (5, m/s)): all zero on a valid state."""
         q = np.asarray(q, float)
-        A = np.zeros((5, 8))
+        A = np.zeros((5, self.n))
         K.constraint_matrix(q, self.P, A)
         h, _ = K.pitch_residual(q, self.P)
         return np.concatenate([[h], A @ np.asarray(u, float)])
 
     def energy(self, q: Sequence[float], u: Sequence[float]) -> tuple[float, float]:
-        """(kinetic, potential) energy (J); potential zero with all mass centres on the ground."""
+        """(kinetic, gravitational potential) energy (J).
+
+        The potential is zero with all mass centres on the ground; a leaning rider's spring is
+        :meth:`spring_energy`.
+        """
         q = np.asarray(q, float)
         u = np.asarray(u, float)
-        M = np.zeros((8, 8))
-        f = np.zeros(8)
-        K.mass_forcing(q, u, np.zeros(3), self.P, M, f)
-        return float(kinetic_energy(u, M)), float(K.potential_energy(q, self.P))
+        M = np.zeros((self.n, self.n))
+        f = np.zeros(self.n)
+        if self.rider is None:
+            K.mass_forcing(q, u, np.zeros(4), self.P, M, f)
+            return float(kinetic_energy(u, M)), float(K.potential_energy(q, self.P))
+        K.mass_forcing_rider(q, u, np.zeros(4), self.P, M, f)
+        return float(kinetic_energy(u, M)), float(K.potential_energy_rider(q, self.P))
+
+    def spring_energy(self, q: Sequence[float]) -> float:
+        """½ k q9² (J): the hip hinge's spring (zero without a leaning rider)."""
+        return 0.0 if self.rider is None else 0.5 * self.rider.k * float(q[8]) ** 2
 
     def contact_points(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
         """Rear and front contact points (x, y) on the ground (m)."""
@@ -554,19 +650,24 @@ class WhippleBicycle:
         """Linearise numerically: the 4×4 A of x = (roll, steer, roll rate, steer rate).
 
         About upright straight running at ``speed`` (m/s), by central differences of the
-        nonlinear equations — to compare with :class:`robi.whipple.LinearWhipple`.
+        nonlinear equations — to compare with :class:`robi.whipple.LinearWhipple`. With a
+        leaning rider 6×6, x = (roll, steer, rider lean, their rates).
         """
-        base = np.array([0.0, 0.0, 0.0, 0.0])
-        A = np.zeros((4, 4))
-        for j in range(4):
+        m = self.n - 6  # 2 or 3 coordinates
+        A = np.zeros((2 * m, 2 * m))
+        for j in range(2 * m):
             cols = []
             for sign in (1.0, -1.0):
-                x = base.copy()
+                x = np.zeros(2 * m)
                 x[j] = sign * h
-                q = self.configuration(x[0], x[1])
-                u6 = self.rear_wheel_rate(q, speed, x[2], x[3])
-                u = self.dependent_speeds(q, [x[2], u6, x[3]])
+                lean = x[2] if m == 3 else 0.0
+                q = self.configuration(x[0], x[1], rider_lean=lean)
+                rates = x[m:]
+                u6 = self.rear_wheel_rate(q, speed, rates[0], rates[1])
+                u = self.dependent_speeds(q, self._independent(
+                    rates[0], u6, rates[1], rates[2] if m == 3 else 0.0))
                 ud = self.accelerations(q, u)
-                cols.append(np.array([u[3], u[6], ud[3], ud[6]]))
+                idx = [3, 6, 8][:m]
+                cols.append(np.concatenate([u[idx], ud[idx]]))
             A[:, j] = (cols[0] - cols[1]) / (2 * h)
         return A
