@@ -63,3 +63,25 @@ def test_a_positive_wheel_torque_speeds_it_up(model):
 def test_wheel_rates_are_positive_rolling_forward(model):
     run = _run(model)
     assert np.all(run.wheel_rate > 0) and np.all(run.speed > 0)
+
+
+@pytest.fixture(scope="module", params=["robi", "whipple"])
+def leaning(request):
+    bike = robi.load("thesis-2006").with_rider(mass=70.0, hinge={"stiffness": 400.0})
+    return model_of(bike, request.param)
+
+
+def test_both_models_have_the_leaning_rider(leaning):
+    assert leaning.actuators[-1] == "rider_lean" and "rider_lean" in leaning.state
+
+
+def test_a_rider_leant_right_reads_positive_and_its_weight_leans_the_bicycle_right(leaning):
+    run = _run(leaning, start={"rider_lean": 0.1})
+    assert run.rider_lean[0] == pytest.approx(0.1)
+    assert _at(run, 0.3, "lean") > 0.01  # the upper body's weight to the right pulls it over
+
+
+def test_a_positive_hip_torque_leans_the_rider_right_and_the_frame_left(leaning):
+    free, pushed = _run(leaning), _run(leaning, torques={"rider_lean": 20.0})
+    assert _at(pushed, 0.1, "rider_lean") - _at(free, 0.1, "rider_lean") > 0.005
+    assert _at(pushed, 0.1, "lean") - _at(free, 0.1, "lean") < -0.001  # the reaction

@@ -157,12 +157,38 @@ def test_a_leaning_rider_runs_end_to_end(client, components):
     assert not np.allclose(last[3], last[0])
     for body in ({"bicycle": components, "torques": {"rider_lean": "1"}},
                  {"bicycle": components, "initial": {"rider_lean0": 0.1}},
-                 {"bicycle": leaning, "model": "whipple", "torques": {"rider_lean": "1"}},
                  {"bicycle": leaning, "controller": {"kind": "lqr"}}):
         r = client.post("/api/runs", json=body)
         assert r.status_code == 422, r.text
     r = client.post("/api/runs", json={"bicycle": leaning, "torques": {"rider_lean": "2*("}})
     assert r.status_code == 422 and "rider_lean" in r.text
+
+
+def test_a_leaning_rider_on_the_whipple_bicycle(client, components):
+    """The same hinged rider on the rolling bicycle: its lean in the data, its upper body a fifth
+    body in 3D, and the eigenvalues of both models with the rider's modes."""
+    leaning = {**components, "rider": {"mass": 70.0, "hinge": {"stiffness": 400.0,
+                                                                "damping": 20.0}}}
+    r = client.post("/api/runs", json={"bicycle": leaning, "model": "whipple",
+                                       "initial": {"speed": 5.0, "rider_lean0": 0.05},
+                                       "solver": {"t_end": 1.0},
+                                       "torques": {"rider_lean": "-2*rider_lean"}})
+    assert r.status_code == 202, r.text
+    row = _wait(client, r.json()["id"])
+    assert row["status"] == "done", row
+    data = client.get(f"/api/runs/{row['id']}/data", params={"max_points": 50}).json()
+    v = data["variables"]
+    assert v["rider_lean"]["values"][0] == pytest.approx(0.05) and "spring_energy" in v
+    assert data["labels"]["input"] == ["roll", "steer", "drive", "rider_lean"]
+    scene = client.get(f"/api/runs/{row['id']}/scene", params={"max_frames": 10}).json()
+    assert len(scene["motions"][0]) == 5
+    assert {p["link"] for p in scene["parts"] if p["name"].startswith("rider")} == {0, 4}
+    st = client.post("/api/stability", json={"bicycle": leaning, "speed_max": 10.0,
+                                             "points": 21})
+    assert st.status_code == 200, st.text
+    res = st.json()
+    assert len(res["whipple_real"][0]) == 6 and len(res["robi_real"][0]) == 6
+    assert 0.0 < res["weave_speed"] < res["capsize_speed"] < 10.0
 
 
 def test_whipple_run_and_stability(client, components):

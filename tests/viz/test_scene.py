@@ -35,3 +35,25 @@ def test_a_leaning_rider_is_drawn_in_two_parts_and_its_upper_body_tilts():
     assert abs(np.arccos((np.trace(R) - 1) / 2) - 0.3) < 1e-9
     axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
     np.testing.assert_allclose(axis / np.linalg.norm(axis), [1.0, 0.0, 0.0], atol=1e-9)
+
+
+def test_a_whipple_runs_upper_body_follows_its_mass_centre():
+    """The scene's pose chain against the kernel's upper-body mass centre (the Kane derivation's
+    own point), sample by sample, while the bicycle rolls, yaws and the rider leans."""
+    from robi.viz.scene import whipple_scene
+    from robi.whipple.model import WhippleModel
+    from robi.whipple.simulate import simulate_whipple
+
+    bike = robi.load("robi-components").with_rider(mass=70.0, hinge={"stiffness": 300.0})
+    run = simulate_whipple(WhippleModel.from_bicycle(bike), t_end=2.0, speed=4.0, roll0=0.1,
+                           rider_lean0=0.2, torques={"steer": 0.5})
+    idx = np.arange(0, len(run.time), 20)
+    parts, motions = whipple_scene(bike, run, idx)
+    upper = next(p for p in parts if p["name"] == "rider (upper body)")
+    assert upper["link"] == 4 and motions.shape[1] == 5
+    centre = np.append(np.reshape(upper["pose"], (4, 4))[:3, 3], 1.0)  # block centre: its COM
+    design = np.diag([1.0, -1.0, -1.0])  # Meijaard's ground axes → design axes
+    for k, i in enumerate(idx):
+        want = design @ [run.x_upper_body[i], run.y_upper_body[i], run.z_upper_body[i]]
+        np.testing.assert_allclose((motions[k, 4] @ centre)[:3], want, atol=1e-9)
+    assert np.abs(np.asarray(run.yaw)).max() > 0.05 and abs(run.rider_lean[idx[-1]]) > 1e-3

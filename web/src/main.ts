@@ -173,7 +173,7 @@ function runRequest(): Record<string, unknown> {
   const req: Record<string, any> = { name: ($("run-name") as HTMLInputElement).value, model: ($("model") as HTMLSelectElement).value, bicycle: form.value };
   // the start's speed is ω0 for ROBI and a speed for the others: send only the field shown
   const hidden = req.model === "robi" ? ".whipple-only" : ".robi-only";
-  const leaning = req.model === "robi" && document.body.classList.contains("leaning");
+  const leaning = document.body.classList.contains("leaning");
   document.querySelectorAll<HTMLInputElement | HTMLSelectElement>("[data-run]").forEach((el) => {
     if (el.closest(hidden) || (!leaning && el.closest(".rider-only"))) return;
     const [group, key] = el.dataset.run!.split(".");

@@ -29,13 +29,14 @@ EXPLANATION = " ".join(__doc__.split("\n\n", 1)[1].split())
 def compare(bicycle: Bicycle, speeds: np.ndarray) -> xr.Dataset:
     """Eigenvalues (1/s) of ROBI and of the Whipple model of ``bicycle`` at forward speeds (m/s).
 
-    ROBI runs at wheel rate ω0 = v / R. The Dataset has dimensions ``speed`` and ``mode`` (4),
-    and the Whipple weave and capsize speeds in ``attrs``.
+    ROBI runs at wheel rate ω0 = v / R. The Dataset has dimensions ``speed`` and ``mode`` (4,
+    or 6 with a leaning rider: both models then have the rider's lean), and the Whipple weave
+    and capsize speeds in ``attrs`` (with a leaning rider, the ends of its self-stable range).
     """
     speeds = np.asarray(speeds, float)
     robi_ev = lean_steer_eigenvalues(RobiModel(bicycle), speeds / bicycle.geometry.wheel_radius)
     conv = benchmark_from_bicycle(bicycle)
-    whipple = LinearWhipple(conv.parameters)
+    whipple = LinearWhipple(conv.parameters, conv.rider)
     w_ev = whipple.eigenvalues(speeds)
     attr = {"units": "1/s"}
     return xr.Dataset(
@@ -46,7 +47,7 @@ def compare(bicycle: Bicycle, speeds: np.ndarray) -> xr.Dataset:
             "whipple_imag": (("speed", "mode"), w_ev.imag, {**attr, "long_name": "Whipple Im λ"}),
         },
         coords={"speed": ("speed", speeds, {"units": "m/s", "long_name": "forward speed"}),
-                "mode": np.arange(4)},
+                "mode": np.arange(w_ev.shape[-1])},
         attrs={"bicycle_name": bicycle.name, "weave_speed": whipple.weave_speed,
                "capsize_speed": whipple.capsize_speed, "rear_wheel": conv.rear_wheel,
                "dropped_com_y_m": conv.dropped["com_y"],

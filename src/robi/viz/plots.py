@@ -90,9 +90,14 @@ def plot_whipple_run(ds, path: str | Path, title: str | None = None) -> Path:
     t = get("time")
     panels = [("lean", "roll φ / rad"), ("steer", "steer δ / rad"), ("speed", "speed v / (m/s)"),
               ("total_energy", "total energy / J")]
+    leaning = "rider_lean" in ds
+    if leaning:
+        panels[0] = ("lean", "roll φ (rider lean φ_r, dashed) / rad")
     for k, (name, label) in enumerate(panels):
         a = fig.add_subplot(grid[k // 2, k % 2])
         a.plot(t, get(name))
+        if leaning and name == "lean":  # the upper body on its hinge, beside the frame's roll
+            a.plot(t, get("rider_lean"), "--")
         a.set_ylabel(label)
         a.set_xlabel("time t / s")
         a.grid(True, alpha=0.3)

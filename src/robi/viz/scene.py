@@ -176,46 +176,55 @@ def _rot(axis: int, a: float) -> np.ndarray:
 
 
 def whipple_body_poses(P: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Give the 4×4 poses (Meijaard's axes) of the four bodies at Moore's coordinates q (8).
+    """Give the 4×4 poses (Meijaard's axes) of the bodies at Moore's coordinates q (8 or 9).
 
     Rear frame, rear wheel, front frame and front wheel, from Moore's lengths in the parameter
-    vector P.
+    vector P; with a leaning rider (q9, :data:`~robi.whipple._kernel.RIDER_PARAMETERS`) its
+    upper body fifth, turned by q9 about the hinge axis.
     """
-    p = dict(zip(whipple_kernel.PARAMETERS, P, strict=True))
+    rider = len(P) == len(whipple_kernel.RIDER_PARAMETERS)
+    names = whipple_kernel.RIDER_PARAMETERS if rider else whipple_kernel.PARAMETERS
+    p = dict(zip(names, P, strict=True))
     B = _rot(2, q[2]) @ _rot(0, q[3])
     C = B @ _rot(1, q[4])
     E = C @ _rot(2, q[6])
     do = np.array([q[0], q[1], 0.0]) - p["rR"] * B[:, 2]
     fo = do + p["d1"] * C[:, 0] + p["d2"] * C[:, 2] + p["d3"] * E[:, 0]
-    out = np.zeros((4, 4, 4))
-    for k, (R, o) in enumerate(((C, do), (C @ _rot(1, q[5]), do), (E, fo),
-                                (E @ _rot(1, q[7]), fo))):
+    bodies = [(C, do), (C @ _rot(1, q[5]), do), (E, fo), (E @ _rot(1, q[7]), fo)]
+    if rider:  # G: the rear frame pitched back to the benchmark's axes; U turns about g1
+        G = C @ _rot(1, -p["lam"])
+        bodies.append((G @ _rot(0, q[8]), do + p["xu"] * G[:, 0] + (p["zh"] + p["rR"]) * G[:, 2]))
+    out = np.zeros((len(bodies), 4, 4))
+    for k, (R, o) in enumerate(bodies):
         out[k, :3, :3], out[k, :3, 3], out[k, 3, 3] = R, o, 1.0
     return out
 
 
 def whipple_scene(bicycle: Bicycle, ds, idx: np.ndarray) -> tuple[list[dict], np.ndarray]:
-    """Parts and per-frame motions (n, 4, 4, 4) for a Whipple run of ``bicycle``.
+    """Parts and per-frame motions (n, b, 4, 4) for a Whipple run of ``bicycle``.
 
-    Bodies 0 rear frame (rider included), 1 rear wheel, 2 front frame, 3 front wheel; design axes.
+    Bodies 0 rear frame (rider included), 1 rear wheel, 2 front frame, 3 front wheel, and a
+    leaning rider's upper body 4 (tilting with the run's rider lean); design axes.
     """
     model = WhippleModel.from_bicycle(bicycle)
+    leaning = model.n == 9 and "rider_lean" in ds
     parts = []
     for part in scene_parts(bicycle):
-        body = {0: 0, 1: 2, 2: 3, 3: 0}[part["link"]]  # a leaning rider rigid on the frame
+        body = {0: 0, 1: 2, 2: 3, 3: 4 if leaning else 0}[part["link"]]
         if part["link"] == 0 and part["name"].startswith("rear wheel"):
             body = 1
         parts.append({**part, "link": body})
-    names = ("x_rear", "y_rear", "yaw", "lean", "pitch", "rear_wheel_angle", "steer",
-             "front_wheel_angle")
+    names = ["x_rear", "y_rear", "yaw", "lean", "pitch", "rear_wheel_angle", "steer",
+             "front_wheel_angle"] + (["rider_lean"] if leaning else [])
     Q = np.column_stack([np.asarray(ds[n])[idx] for n in names])
     Q[:, [5, 7]] *= -1.0  # Moore's wheel angles turn negatively rolling forward
-    rest = whipple_body_poses(model.P, model.configuration())
+    P = model.P if leaning else model.P[: len(whipple_kernel.PARAMETERS)]
+    rest = whipple_body_poses(P, np.append(model.configuration(), 0.0)[: Q.shape[1]])
     inv_rest = [np.linalg.inv(T) for T in rest]
-    out = np.zeros((len(idx), 4, 4, 4))
+    out = np.zeros((len(idx), len(rest), 4, 4))
     for k in range(len(idx)):
-        poses = whipple_body_poses(model.P, Q[k])
-        for b in range(4):
+        poses = whipple_body_poses(P, Q[k])
+        for b in range(len(rest)):
             out[k, b] = _DESIGN @ poses[b] @ inv_rest[b] @ _DESIGN
     return parts, out
 

@@ -20,7 +20,7 @@ import numpy as np
 from robi.bicycle import Bicycle, LinkInertia
 from robi.bicycle.bodies import MassProperties, combine, subtract
 from robi.bicycle.geometry import Geometry, dh_frames_at_rest, to_frame
-from robi.whipple.linear import BenchmarkParameters
+from robi.whipple.linear import BenchmarkParameters, UpperBodyParameters
 
 __all__ = ["Conversion", "benchmark_from_bicycle", "bicycle_from_benchmark", "subtract"]
 
@@ -37,6 +37,8 @@ class Conversion:
     dropped: dict[str, float]
     #: how the rear wheel was obtained: "components" or "front wheel copy"
     rear_wheel: str
+    #: a leaning rider's upper body and hip hinge (part of the rear body B), or None
+    rider: UpperBodyParameters | None = None
 
 
 def _design_links(bicycle: Bicycle) -> list[MassProperties]:
@@ -50,6 +52,9 @@ def _design_links(bicycle: Bicycle) -> list[MassProperties]:
 
 def benchmark_from_bicycle(bicycle: Bicycle) -> Conversion:
     """Return the benchmark parameters of a ROBI bicycle (rider included in the rear body).
+
+    A rider with a hip hinge is in B as a whole (the hinge locked), and its upper body is also
+    given on its own (:attr:`Conversion.rider`, benchmark axes) for the leaning-rider models.
 
     >>> from robi import load
     >>> conv = benchmark_from_bicycle(load("robi-components"))
@@ -91,7 +96,20 @@ def benchmark_from_bicycle(bicycle: Bicycle) -> Conversion:
         IHyy=float(IH[1, 1]), IHzz=float(IH[2, 2]), IHxz=float(IH[0, 2]),
         rF=R, mF=wheel.mass, IFxx=float(IF[0, 0]), IFyy=float(IF[1, 1]),
     )
-    return Conversion(params, dropped, how)
+    rider = None
+    if bicycle.has_rider_hinge:  # the upper body, already in B, on its hinge
+        _, upper = bicycle.rider_halves()
+        hinge_point, _ = bicycle.rider_hinge_frame()
+        dropped["com_y"] = max(dropped["com_y"], abs(float(upper.com[1])))
+        dropped["products"] = max(dropped["products"], abs(float(upper.inertia[0, 1])),
+                                  abs(float(upper.inertia[1, 2])))
+        cU, IU = world(upper)
+        hinge = bicycle.rider.hinge
+        rider = UpperBodyParameters(
+            mU=upper.mass, xU=float(cU[0]), zU=float(cU[2]), IUxx=float(IU[0, 0]),
+            IUyy=float(IU[1, 1]), IUzz=float(IU[2, 2]), IUxz=float(IU[0, 2]),
+            zh=-float(hinge_point[2]), k=hinge.stiffness, c=hinge.damping)
+    return Conversion(params, dropped, how, rider)
 
 
 def _mp(mass: float, x: float, z: float, Ixx: float, Iyy: float, Izz: float, Ixz: float

@@ -261,21 +261,47 @@ class LinearWhipple:
                                     maxiter=200))
         return math.nan
 
+    def _max_real(self, v: float) -> float:
+        return float(np.linalg.eigvals(self.state_matrix(v)).real.max())
+
     @cached_property
     def weave_speed(self) -> float:
-        """Speed (m/s) above which the weave mode is stable (NaN if none in 0.01–50 m/s)."""
+        """Speed (m/s) above which the weave mode is stable (NaN if none in 0.01–50 m/s).
+
+        With a leaning rider, the lower end of the self-stable range (:attr:`stable_speed_range`,
+        every mode, the rider's included).
+        """
+        if self.rider is not None:
+            return self.stable_speed_range[0]
         return self._crossing(self._weave_real, np.linspace(0.01, 50, 2000), falling=True)
 
     @cached_property
     def capsize_speed(self) -> float:
-        """Speed (m/s) above which the capsize mode is unstable (NaN if none)."""
+        """Speed (m/s) above which the capsize mode is unstable (NaN if none).
+
+        With a leaning rider, the upper end of the self-stable range.
+        """
+        if self.rider is not None:
+            return self.stable_speed_range[1]
         start = self.weave_speed if math.isfinite(self.weave_speed) else 0.01
         return self._crossing(self._capsize_real, np.linspace(start, 50, 2000), falling=False)
 
-    @property
+    @cached_property
     def stable_speed_range(self) -> tuple[float, float]:
-        """(weave speed, capsize speed): self-stable in between (m/s)."""
-        return self.weave_speed, self.capsize_speed
+        """(lowest, highest) speed (m/s) of the self-stable range.
+
+        Every eigenvalue's real part is negative in between; NaN where there is none in 0.01–50
+        m/s. For the bicycle alone it is (weave speed, capsize speed); with a leaning rider the
+        first speed from which every mode is stable and the next from which one is not.
+        """
+        if self.rider is None:
+            return self.weave_speed, self.capsize_speed
+        grid = np.linspace(0.01, 50, 2000)
+        low = self._crossing(self._max_real, grid, falling=True)
+        if not math.isfinite(low):
+            return math.nan, math.nan
+        return low, self._crossing(self._max_real, np.linspace(low + 1e-9, 50, 2000),
+                                   falling=False)
 
 
 def eigenvalues(p: BenchmarkParameters, v: np.ndarray | float) -> np.ndarray:

@@ -7,12 +7,12 @@ from typing import ClassVar
 
 import numpy as np
 
-from robi.bicycle import Bicycle
+from robi.bicycle import Bicycle, BicycleError
 from robi.inputs import ACTUATORS, InputProgram
 from robi.integrate._common import MESSAGES, finite
 from robi.integrate.result import Run
 from robi.whipple.convert import benchmark_from_bicycle
-from robi.whipple.linear import BenchmarkParameters, LinearWhipple
+from robi.whipple.linear import BenchmarkParameters, LinearWhipple, UpperBodyParameters
 from robi.whipple.nonlinear import WhippleBicycle
 from robi.whipple.outputs import input_view, whipple_run
 
@@ -38,12 +38,6 @@ class WhippleModel(WhippleBicycle):
 
     kind: ClassVar[str] = "whipple"
     title: ClassVar[str] = "the nonlinear Whipple bicycle (rolling, knife-edge wheels)"
-    state: ClassVar[tuple[str, ...]] = ("x_rear", "y_rear", "yaw", "lean", "rear_wheel_angle_q6",
-                                        "steer", "front_wheel_angle_q8", "lean_rate",
-                                        "rear_wheel_rate_u6", "steer_rate")
-    state_units: ClassVar[tuple[str, ...]] = ("m", "m", "rad", "rad", "rad", "rad", "rad",
-                                              "rad/s", "rad/s", "rad/s")
-    actuators: ClassVar[tuple[str, ...]] = ACTUATORS
     messages: ClassVar[dict[int, str]] = WHIPPLE_MESSAGES
     #: a rider balances a bicycle with steer torque alone
     lqr_defaults: ClassVar[dict] = {"actuators": ("steer",), "Q": (100.0, 10.0, 1.0, 1.0),
@@ -53,8 +47,12 @@ class WhippleModel(WhippleBicycle):
     default_fall_angle: ClassVar[float] = 1.0
 
     def __init__(self, params: BenchmarkParameters | None = None,
-                 bicycle: Bicycle | None = None, steer_limit: float = 1.4) -> None:
-        super().__init__(params)
+                 bicycle: Bicycle | None = None, steer_limit: float = 1.4,
+                 rider: UpperBodyParameters | None = None) -> None:
+        try:
+            super().__init__(params, rider)
+        except ValueError as exc:  # the rear body less the upper body is not a body
+            raise BicycleError(str(exc)) from None
         self.bicycle = bicycle
         self.steer_limit = finite("steer_limit", steer_limit, 0.0, 1.5, lo_open=True,
                                   unit=" rad")
@@ -65,21 +63,48 @@ class WhippleModel(WhippleBicycle):
 
         Through :func:`robi.whipple.convert.benchmark_from_bicycle`.
         """
-        return cls(benchmark_from_bicycle(bicycle).parameters, bicycle=bicycle)
+        conv = benchmark_from_bicycle(bicycle)
+        return cls(conv.parameters, bicycle=bicycle, rider=conv.rider)
+
+    @property
+    def state(self) -> tuple[str, ...]:
+        """Names of the integrated state.
+
+        Moore's coordinates but the pitch, then the speeds u4, u6, u7 (with a leaning rider its
+        lean q9 and rate u9 too).
+        """
+        rider = self.n == 9
+        return ("x_rear", "y_rear", "yaw", "lean", "rear_wheel_angle_q6", "steer",
+                "front_wheel_angle_q8", *(("rider_lean",) if rider else ()), "lean_rate",
+                "rear_wheel_rate_u6", "steer_rate", *(("rider_lean_rate",) if rider else ()))
+
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """Units of :attr:`state`."""
+        k = self.n - 5
+        return ("m", "m") + ("rad",) * (k + 2) + ("rad/s",) * k
+
+    @property
+    def actuators(self) -> tuple[str, ...]:
+        """lean, steer, wheel, and a leaning rider's ``rider_lean`` (the hip torque T9)."""
+        return ACTUATORS + (("rider_lean",) if self.n == 9 else ())
 
     @property
     def sensors(self) -> tuple[np.ndarray, float]:
         """State indices of roll, steer, their rates and u6; speed per u6 (−r_R, m)."""
-        return np.array([3, 5, 7, 9, 8], dtype=np.int64), -self.params.rR
+        m = self.n - 1  # where the speeds start
+        return np.array([3, 5, m, m + 2, m + 1], dtype=np.int64), -self.params.rR
 
     def initial_state(self, speed: float, lean: float = 0.0, steer: float = 0.0,
                       lean_rate: float = 0.0, steer_rate: float = 0.0) -> np.ndarray:
         """Give the integrated state of a start at ``speed`` (m/s, rear contact).
 
-        The pitch and the dependent speeds are solved.
+        The pitch and the dependent speeds are solved; a leaning rider starts upright on the
+        rear frame (q9 = u9 = 0).
         """
         q, u = self.upright(speed, lean, steer, lean_rate, steer_rate)
-        return np.array([q[0], q[1], q[2], q[3], q[5], q[6], q[7], u[3], u[5], u[6]])
+        keep = [0, 1, 2, 3, 5, 6, 7, 8][: self.n - 1]
+        return np.concatenate([q[keep], u[[3, 5, 6, 8][: self.n - 5]]])
 
     def events(self, fall_angle: float) -> tuple[np.ndarray, np.ndarray]:
         """Give the terminal events: the fall, and |steer| reaching ``steer_limit``.
@@ -92,17 +117,26 @@ class WhippleModel(WhippleBicycle):
                 np.array([3, 5], dtype=np.int64))
 
     def input_view(self, Y: np.ndarray) -> np.ndarray:
-        """(lean, steer, wheel, rates) = (q4, q7, −q6, u4, u7, −u6)."""
+        """(lean, steer, wheel[, rider_lean], rates) = (q4, q7, −q6[, q9], u4, u7, −u6[, u9])."""
         return input_view(Y)
+
+    @property
+    def linear(self) -> LinearWhipple:
+        """The linear benchmark model of these parameters (with the leaning rider's third row)."""
+        return LinearWhipple(self.params, self.rider)
 
     def linearise(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
         """Return (A, B) of the linear benchmark model (Meijaard et al. 2007) at ``speed`` (m/s).
 
-        B's lean and steer columns are M⁻¹, its wheel column zero.
+        B's lean and steer columns are M⁻¹, its wheel column zero; with a leaning rider 6×6 and
+        6×4 (x = lean, steer, rider lean and their rates; the rider's column M⁻¹ too).
         """
-        lin = LinearWhipple(self.params)
-        B = np.zeros((4, 3))
-        B[2:, :2] = np.linalg.inv(lin.matrices[0])
+        lin = self.linear
+        m = lin.n
+        B = np.zeros((2 * m, m + 1))
+        Minv = np.linalg.inv(lin.matrices[0])
+        B[m:, :2] = Minv[:, :2]
+        B[m:, 3:] = Minv[:, 2:]
         return lin.state_matrix(speed), B
 
     def outputs(self, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: dict,
@@ -112,5 +146,6 @@ class WhippleModel(WhippleBicycle):
 
     def with_bicycle(self, bicycle: Bicycle) -> WhippleModel:
         """Return the Whipple bicycle of another description."""
-        return WhippleModel(benchmark_from_bicycle(bicycle).parameters, bicycle=bicycle,
-                            steer_limit=self.steer_limit)
+        conv = benchmark_from_bicycle(bicycle)
+        return WhippleModel(conv.parameters, bicycle=bicycle, steer_limit=self.steer_limit,
+                            rider=conv.rider)

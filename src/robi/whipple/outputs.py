@@ -15,10 +15,12 @@ from robi.integrate import rk
 from robi.integrate.result import Run
 from robi.whipple.nonlinear import WhippleBicycle, samples
 
-__all__ = ["TORQUES", "VARIABLES", "input_view", "whipple_run"]
+__all__ = ["RIDER_TORQUES", "TORQUES", "VARIABLES", "input_view", "whipple_run"]
 
-#: the torque dimension's labels: roll torque T4, steer torque T7, drive torque −T6 (N m)
+#: the torque dimension's labels: roll torque T4, steer torque T7, drive torque −T6 (N m), and a
+#: leaning rider's hip torque T9
 TORQUES = ("roll", "steer", "drive")
+RIDER_TORQUES = (*TORQUES, "rider_lean")
 
 #: name → (long_name, units)
 VARIABLES = {
@@ -45,6 +47,13 @@ VARIABLES = {
                          "J"),
     "total_energy": ("kinetic + potential energy", "J"),
     "pitch_residual": ("front contact height above the ground (holonomic residual)", "m"),
+    "rider_lean": ("rider lean, upper body to rear frame, positive to the right (q9)", "rad"),
+    "rider_lean_rate": ("rider lean rate (u9)", "rad/s"),
+    "rider_lean_acceleration": ("rider lean acceleration (u̇9)", "rad/s^2"),
+    "spring_energy": ("energy ½ k q9² of the hip hinge's spring", "J"),
+    "x_upper_body": ("upper body's mass centre x", "m"),
+    "y_upper_body": ("upper body's mass centre y", "m"),
+    "z_upper_body": ("upper body's mass centre z (down)", "m"),
 }
 
 
@@ -52,11 +61,16 @@ def input_view(Y: np.ndarray) -> np.ndarray:
     """Give the torque inputs' view of integrator states Y.
 
     The view is (lean, steer, wheel) = (q4, q7, −q6) and their rates (u4, u7, −u6), as
-    :func:`robi.whipple.nonlinear.whipple_rhs_into` builds it.
+    :func:`robi.whipple.nonlinear.whipple_rhs_into` builds it; with a leaning rider (12 state
+    entries) (lean, steer, wheel, rider_lean) = (q4, q7, −q6, q9) and their rates.
     """
-    out = np.zeros((Y.shape[0], 6))
+    k = 4 if Y.shape[1] == 12 else 3
+    out = np.zeros((Y.shape[0], 2 * k))
     out[:, 0], out[:, 1], out[:, 2] = Y[:, 3], Y[:, 5], -Y[:, 4]
-    out[:, 3], out[:, 4], out[:, 5] = Y[:, 7], Y[:, 9], -Y[:, 8]
+    s = Y.shape[1] - k  # the first speed, u4
+    out[:, k], out[:, k + 1], out[:, k + 2] = Y[:, s], Y[:, s + 2], -Y[:, s + 1]
+    if k == 4:
+        out[:, 3], out[:, 7] = Y[:, 7], Y[:, 11]
     return out
 
 
@@ -68,15 +82,20 @@ def whipple_run(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, program: In
     torques on the actuators (lean, steer, wheel; N m) from the program unless ``torques`` gives
     them per sample.
     """
-    m = T.shape[0]
+    m, n = T.shape[0], model.n
+    rider = n == 9
     if torques is None:
-        torques = np.zeros((m, 3))
+        torques = np.zeros((m, n - 5))
         rk.torques_batch(T, input_view(Y), program.arrays, torques)
     tau = np.ascontiguousarray(torques, dtype=float)
-    kernel_T = np.ascontiguousarray(np.column_stack([tau[:, 0], -tau[:, 2], tau[:, 1]]))
-    q, u, ud = np.zeros((m, 8)), np.zeros((m, 8)), np.zeros((m, 8))
-    energy, points = np.zeros((m, 3)), np.zeros((m, 5, 3))
+    kernel_T = np.zeros((m, 4))
+    kernel_T[:, 0], kernel_T[:, 1], kernel_T[:, 2] = tau[:, 0], -tau[:, 2], tau[:, 1]
+    if rider:  # the hip torque on the upper body: the input, the spring and the damper
+        kernel_T[:, 3] = tau[:, 3] - model.rider.k * Y[:, 7] - model.rider.c * Y[:, 11]
+    q, u, ud = np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, n))
+    energy, points = np.zeros((m, 3)), np.zeros((m, 6, 3))
     samples(Y, kernel_T, model.P, model.nominal_pitch, q, u, ud, energy, points)
+    spring = 0.5 * model.rider.k * q[:, 8] ** 2 if rider else 0.0
     data = {
         "x_rear": q[:, 0], "y_rear": q[:, 1], "x_front": points[:, 0, 0],
         "y_front": points[:, 0, 1], "yaw": q[:, 2], "lean": q[:, 3], "pitch": q[:, 4],
@@ -87,19 +106,28 @@ def whipple_run(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, program: In
         "lean_acceleration": ud[:, 3], "steer_acceleration": ud[:, 6],
         "speed": u[:, 0] * np.cos(q[:, 2]) + u[:, 1] * np.sin(q[:, 2]),
         "kinetic_energy": energy[:, 0], "potential_energy": energy[:, 1],
-        "total_energy": energy[:, 0] + energy[:, 1], "pitch_residual": -energy[:, 2],
+        "total_energy": energy[:, 0] + energy[:, 1] + spring, "pitch_residual": -energy[:, 2],
     }
+    if rider:
+        data.update(rider_lean=q[:, 8], rider_lean_rate=u[:, 8], rider_lean_acceleration=ud[:, 8],
+                    spring_energy=spring, x_upper_body=points[:, 5, 0],
+                    y_upper_body=points[:, 5, 1], z_upper_body=points[:, 5, 2])
     variables = {k: (("time",), np.ascontiguousarray(v),
                      {"long_name": VARIABLES[k][0], "units": VARIABLES[k][1]})
                  for k, v in data.items()}
     variables["torque"] = (("time", "input"), tau,
-                           {"long_name": VARIABLES["torque"][0], "units": "N m"})
+                           {"long_name": VARIABLES["torque"][0] + (
+                               "; rider_lean T9 on the upper body" if rider else ""),
+                            "units": "N m"})
     coords = {"time": (("time",), T, {"long_name": "time", "units": "s"}),
-              "input": (("input",), np.array(TORQUES), {"long_name": "torque input"})}
+              "input": (("input",), np.array(RIDER_TORQUES if rider else TORQUES),
+                        {"long_name": "torque input"})}
     attrs = {"title": "nonlinear Whipple bicycle (Moore's coordinates)", "model": "whipple",
              "benchmark_parameters": model.params.model_dump_json(),
              "torque_roll": program.descriptions[0], "torque_steer": program.descriptions[1],
              "torque_drive": program.descriptions[2], "robi_version": __version__,
+             **({"torque_rider_lean": program.descriptions[3],
+                 "rider_hinge": model.rider.model_dump_json()} if rider else {}),
              "units": "SI; angles in rad; ground axes x forward, y right, z down",
              **{k: (float(v) if isinstance(v, float) else v) for k, v in run.items()}}
     if hasattr(model, "steer_limit"):

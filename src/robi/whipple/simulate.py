@@ -25,11 +25,11 @@ from robi.integrate.result import Run
 from robi.simulation import simulate
 from robi.whipple.model import WhippleModel
 from robi.whipple.nonlinear import WhippleBicycle
-from robi.whipple.outputs import TORQUES
+from robi.whipple.outputs import RIDER_TORQUES, TORQUES
 
 __all__ = ["TORQUES", "simulate_whipple"]
 
-_INPUT_SLOT = {"roll": "lean", "steer": "steer", "drive": "wheel"}
+_INPUT_SLOT = {"roll": "lean", "steer": "steer", "drive": "wheel", "rider_lean": "rider_lean"}
 
 
 def simulate_whipple(
@@ -52,6 +52,8 @@ def simulate_whipple(
     max_steps: int = 10_000_000,
     progress=None,
     controller: Controller | None = None,
+    rider_lean0: float = 0.0,
+    rider_lean_rate0: float = 0.0,
 ) -> Run:
     """Integrate the nonlinear Whipple bicycle from an initial state.
 
@@ -70,10 +72,11 @@ def simulate_whipple(
         Their rates (rad/s).
     torques
         None (all zero), a mapping ``{"roll": ..., "steer": ..., "drive": ...}`` (the actuators
-        lean, steer and wheel) or a 3-sequence in that order; each a number (N m), a
-        :mod:`robi.inputs` input or text. A positive drive torque speeds the bicycle up. Expressions
-        read ``lean`` (q4), ``steer`` (q7), ``wheel`` (the rear wheel, −q6: positive forward) and
-        their rates.
+        lean, steer and wheel; and ``"rider_lean"``, the hip torque on a leaning rider's upper
+        body) or a sequence in that order; each a number (N m), a :mod:`robi.inputs` input or
+        text. A positive drive torque speeds the bicycle up. Expressions read ``lean`` (q4),
+        ``steer`` (q7), ``wheel`` (the rear wheel, −q6: positive forward), ``rider_lean`` (q9)
+        and their rates.
     method
         "RK45", "RK23" or "DOP853".
     rtol, atol
@@ -94,6 +97,9 @@ def simulate_whipple(
     controller
         A :class:`robi.control.Controller`; ``torques`` then act as disturbances (see
         :func:`robi.simulation.simulate_controlled`).
+    rider_lean0, rider_lean_rate0
+        A leaning rider's initial lean on its hinge (rad, positive right) and its rate (rad/s);
+        zero unless the model has one.
 
     Returns
     -------
@@ -105,8 +111,14 @@ def simulate_whipple(
     if not isinstance(model, WhippleModel) or steer_limit != model.steer_limit:
         model = WhippleModel(model.params, getattr(model, "bicycle", None),
                              steer_limit=finite("steer_limit", steer_limit, 0.0, 1.5,
-                                                lo_open=True, unit=" rad"))
-    torques = _joint_inputs(torques)
+                                                lo_open=True, unit=" rad"), rider=model.rider)
+    torques = _joint_inputs(torques, model.n == 9)
+    start = None
+    if rider_lean0 or rider_lean_rate0:
+        if model.n != 9:
+            raise SimulationError("rider_lean0, rider_lean_rate0: allowed: 0 unless the rider "
+                                  "has a hip hinge (rider.hinge)")
+        start = {"rider_lean": rider_lean0, "rider_lean_rate": rider_lean_rate0}
     names = {"lean0": "roll0", "lean_rate0": "roll_rate0"}
     if controller is None:  # its own bounds (a controlled run has the control loop's)
         finite("roll0", roll0, -1.4, 1.4, unit=" rad")
@@ -118,7 +130,7 @@ def simulate_whipple(
         return simulate(model, t_end, speed, roll0, steer0, roll_rate0, steer_rate0,
                         torques=torques, controller=controller, method=method, rtol=rtol,
                         atol=atol, fall_angle=fall_angle, t_eval=t_eval, output_dt=output_dt,
-                        max_step=max_step, max_steps=max_steps, progress=progress)
+                        max_step=max_step, max_steps=max_steps, progress=progress, start=start)
     except SimulationError as exc:
         msg = str(exc)
         for name, slot in _INPUT_SLOT.items():
@@ -128,18 +140,22 @@ def simulate_whipple(
         raise SimulationError(msg) from None
 
 
-def _joint_inputs(torques) -> dict | None:
-    """Rename the Whipple inputs (roll, steer, drive) to the actuators (lean, steer, wheel)."""
+def _joint_inputs(torques, rider: bool) -> dict | None:
+    """Rename the Whipple inputs (roll, steer, drive) to the actuators (lean, steer, wheel).
+
+    A leaning rider's ``rider_lean`` keeps its name.
+    """
+    names = RIDER_TORQUES if rider else TORQUES
     if isinstance(torques, Mapping):
-        unknown = set(torques) - set(TORQUES)
+        unknown = set(torques) - set(names)
         if unknown:
             raise SimulationError(f"torques has unknown input(s) {sorted(unknown)}; allowed: "
-                                  f"{', '.join(TORQUES)}")
+                                  f"{', '.join(names)}")
         return {_INPUT_SLOT[k]: v for k, v in torques.items()}
     if torques is None:
         return None
     torques = list(torques)
-    if len(torques) != 3:
-        raise SimulationError(f"torques has {len(torques)} entries; allowed: 3 (roll, steer, "
-                              "drive)")
-    return dict(zip(("lean", "steer", "wheel"), torques, strict=True))
+    if len(torques) != len(names):
+        raise SimulationError(f"torques has {len(torques)} entries; allowed: {len(names)} "
+                              f"({', '.join(names)})")
+    return dict(zip([_INPUT_SLOT[k] for k in names], torques, strict=True))

@@ -626,6 +626,14 @@ def whipple_run(
     steer_torque: Annotated[str, typer.Option(help="steer torque input (N m)")] = "0",
     drive_torque: Annotated[str, typer.Option(
         help="rear wheel drive torque input (N m; positive speeds up)")] = "0",
+    rider_mass: RiderOpt = 0.0,
+    rider_yeadon: YeadonOpt = None,
+    rider_lean_stiffness: LeanStiffnessOpt = None,
+    rider_lean_damping: LeanDampingOpt = None,
+    rider_lean_torque: Annotated[str, typer.Option(
+        help="a leaning rider's hip torque on the upper body (N m; positive leans it "
+        "right)")] = "0",
+    rider_lean0: Annotated[float, _num("a leaning rider's initial lean (rad)")] = 0.0,
     method: Annotated[str, typer.Option(help="RK45, RK23 or DOP853")] = "DOP853",
     rtol: Annotated[float, _num("relative tolerance")] = 1e-9,
     atol: Annotated[float, _num("absolute tolerance")] = 1e-9,
@@ -648,7 +656,8 @@ def whipple_run(
     """Simulate the nonlinear Whipple bicycle (rolling wheels); write .nc or .csv and a PNG.
 
     Torque inputs take the forms of 'robi simulate'; expressions read lean (roll), steer,
-    wheel (rear wheel angle) and their rates, e.g. '-50*lean - 5*lean_rate'.
+    wheel (rear wheel angle) and their rates, e.g. '-50*lean - 5*lean_rate' (and rider_lean,
+    rider_lean_rate for a leaning rider: a ROBI bicycle with --rider-lean-stiffness).
     """
     if out.suffix not in (".nc", ".csv"):
         _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
@@ -657,15 +666,32 @@ def whipple_run(
     from robi.whipple.simulate import simulate_whipple
 
     try:
-        model = WhippleModel(_benchmark_params(bicycle))
+        rider = (rider_mass, rider_yeadon, rider_lean_stiffness, rider_lean_damping)
+        if rider == (0.0, None, None, None):
+            model = WhippleModel(_benchmark_params(bicycle))
+        else:
+            from robi.whipple.measured import measured_bicycles
+
+            if bicycle in measured_bicycles():
+                raise ValueError(f"--bicycle = {bicycle!r}: a measured bicycle's rider is part "
+                                 "of its rear body; the rider options need a ROBI bicycle "
+                                 "(preset or TOML)")
+            model = WhippleModel.from_bicycle(_with_hinge(
+                _bicycle(bicycle, rider_mass, rider_yeadon), rider_lean_stiffness,
+                rider_lean_damping))
         torques = {"roll": _torque_text(roll_torque), "steer": _torque_text(steer_torque),
                    "drive": _torque_text(drive_torque)}
+        if model.n == 9:
+            torques["rider_lean"] = _torque_text(rider_lean_torque)
+        elif rider_lean_torque.strip() not in ("0", "0.0") or rider_lean0:
+            raise ValueError("--rider-lean-torque/--rider-lean0: the rider does not lean; give "
+                             "it a hip hinge (--rider-lean-stiffness N_M_PER_RAD)")
         ctrl = _controller(controller, model, speed, design_speed, kp, kd, ki, actuator, limits,
                            speed_hold)
         ds = simulate_whipple(model, t_end, speed, roll0, steer0, roll_rate0, steer_rate0,
                               torques=torques, method=method, rtol=rtol, atol=atol,
                               fall_angle=fall_angle, steer_limit=steer_limit,
-                              output_dt=output_dt, controller=ctrl)
+                              output_dt=output_dt, controller=ctrl, rider_lean0=rider_lean0)
     except ValueError as exc:
         plotter.close()
         _fail(exc)

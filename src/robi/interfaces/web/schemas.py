@@ -228,10 +228,10 @@ class RunRequest(BaseModel):
 
     @model_validator(mode="after")
     def _a_rider_to_lean(self) -> RunRequest:
-        hinged = self.model == "robi" and self.bicycle.has_rider_hinge
+        hinged = self.bicycle.has_rider_hinge
         if not hinged and (self.torques.leans or self.initial.rider_lean0 != 0.0):
             raise ValueError("torques.rider_lean, initial.rider_lean0: allowed: 0 unless the "
-                             "rider leans (model robi, a rider with rider.hinge)")
+                             "rider leans (a rider with rider.hinge)")
         if hinged and self.controller.kind != "none":
             from robi.control.design import LEANING_RIDER_CONTROL
 
