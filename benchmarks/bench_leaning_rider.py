@@ -11,7 +11,14 @@ rtol = atol = 1e-10):
   (d) leaning rider, the RNEA/CRBA kernels on the tree;
   (e) leaning rider, Pinocchio's ABA on the same tree, called from Python (the peer's path);
 
-each as integration time / RHS evaluations, and the ratios. Run:
+each as integration time / RHS evaluations, and the ratios. Then the Whipple bicycle of the same
+bicycle (5 m/s, roll0 = 0.02 rad, 2 s, same tolerances):
+
+  (f) rigid rider: Moore's eight coordinates, three independent speeds;
+  (g) leaning rider: the ninth coordinate and its independent speed (what the Whipple model
+      runs with ``rider.hinge``).
+
+Run:
 ``.venv/bin/python benchmarks/bench_leaning_rider.py``.
 """
 
@@ -82,6 +89,34 @@ def main() -> None:
     print(f"  (d) leaning rider, RNEA/CRBA on the tree     {d * 1e9:8.0f} ns  ({nd} evaluations)")
     print(f"  (e) leaning rider, Pinocchio ABA (Python)    {e * 1e9:8.0f} ns")
     print(f"  ratios: (c)/(a) {c / a:5.2f}x   (d)/(c) {d / c:5.2f}x   (e)/(c) {e / c:6.1f}x")
+
+    from robi.whipple.model import WhippleModel
+
+    w_rigid = WhippleModel.from_bicycle(bike.with_rider(mass=70.0))
+    w_lean = WhippleModel.from_bicycle(bike.with_rider(
+        mass=70.0, hinge={"stiffness": 400.0, "damping": 20.0}))
+    f, nf = per_rhs_whipple(w_rigid)
+    g, ng = per_rhs_whipple(w_lean)
+    print(f"Whipple bicycle, 5 m/s, {T_END:g} s run")
+    print(f"  (f) rigid rider, 8 coordinates               {f * 1e9:8.0f} ns  ({nf} evaluations)")
+    print(f"  (g) leaning rider, 9 coordinates             {g * 1e9:8.0f} ns  ({ng} evaluations)")
+    print(f"  ratio: (g)/(f) {g / f:5.2f}x")
+
+
+def per_rhs_whipple(model) -> tuple[float, int]:
+    """Median integration time per RHS evaluation (s) of a Whipple model, and the evaluations."""
+    prog = compile_inputs(None, names=model.actuators)
+    y0 = model.initial_state(5.0, lean=0.02)
+    times = output_times(T_END, None, 0.01)
+    limits, idx = model.events(1.0)
+
+    def go():
+        return rk.integrate(y0, 0.0, T_END, times, TOL, TOL, np.inf, 0.0, limits, idx,
+                            rk.TABLEAUX["DOP853"], model.dynamics, prog.arrays, 10**7)
+
+    wall, out = median_time(go, 21)
+    nfev = int(out[5])
+    return wall / nfev, nfev
 
 
 if __name__ == "__main__":

@@ -96,6 +96,28 @@ e = whipple.total_energy
 rows.append(("Whipple (robi-components) energy over 10 s at 5 m/s, no torques",
              "max relative drift", float(np.max(np.abs(e - e[0])) / abs(e[0]))))
 
+# %%
+# The leaning rider in the Whipple bicycle
+# ----------------------------------------
+# The 3×3 linear model (derived by hand) against the Kane model's numerical linearisation, and
+# the energy with the hip hinge's spring over 10 s.
+leaning = robi.model_of(robi.load("thesis-2006").with_rider(
+    mass=70.0, hinge={"stiffness": 400.0, "damping": 20.0}), "whipple")
+worst = 0.0
+for v in (1.0, 3.0, 5.0, 7.0, 9.0):
+    ours = np.sort_complex(np.linalg.eigvals(leaning.state_matrix(v)))
+    theirs = np.sort_complex(leaning.linear.eigenvalues(v))
+    worst = max(worst, float(np.max(np.abs(ours - theirs))))
+rows.append(("leaning rider (Whipple), nonlinear linearised vs 3×3 model", "max |Δλ| (1/s)",
+             worst))
+springy = robi.model_of(robi.load("thesis-2006").with_rider(
+    mass=70.0, hinge={"stiffness": 400.0}), "whipple")
+lean_run = robi.simulation.simulate(springy, t_end=10.0, speed=5.0, lean0=0.05, rtol=1e-12,
+                                    atol=1e-12, start={"rider_lean": 0.05})
+e = lean_run.total_energy
+rows.append(("leaning rider (Whipple) energy with the spring, 10 s", "drift / max kinetic",
+             float(np.max(np.abs(e - e[0])) / np.max(lean_run.kinetic_energy))))
+
 width = max(len(r[0]) for r in rows)
 for name, what, value in rows:
     print(f"{name:<{width}}  {what:<22} {value:.2e}")

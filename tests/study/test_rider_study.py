@@ -63,7 +63,8 @@ def test_the_report_and_data_file(res, tmp_path):
     assert "<h2>Findings</h2>" in page and "onset" in page.lower()
     for raw in ("**", "``", ":func:", ":mod:"):
         assert raw not in page, raw
-    assert page.count("data:image/png;base64,") == 3
+    assert page.count("data:image/png;base64,") == 4
+    assert "self-stable" in page
     back = xr.open_dataset(tmp_path / "rider-study.nc", engine="h5netcdf")
     assert back.time_to_fall_passive.attrs["units"] == "s"
     np.testing.assert_array_equal(back.onset_rigid.values, res.onset_rigid.values)
@@ -74,3 +75,29 @@ def test_what_cannot_be_studied_is_said():
         run_rider_study(robi.load("thesis-2006"), RiderStudyOptions(stiffness=(-1.0,)))
     with pytest.raises(ValueError, match="omegas: allowed: at least one value"):
         run_rider_study(robi.load("thesis-2006"), RiderStudyOptions(omegas=()))
+
+
+def test_the_whipple_half_is_the_linear_whipple_bicycles(res):
+    """The rigid rider's range is the converted bicycle's weave and capsize speeds; a locked
+    hinge (k = 1e7, damped) gives it back; each cell is that bicycle's own stable range."""
+    from robi.whipple import LinearWhipple
+    from robi.whipple.convert import benchmark_from_bicycle
+
+    bike = robi.load("thesis-2006").with_rider(mass=70.0)
+    centre = bike.rider_body().placement.position
+    bike = bike.with_rider(mass=70.0, position=(float(centre[0]), float(centre[1]), 1.1))
+    rigid = LinearWhipple(benchmark_from_bicycle(bike).parameters)
+    lo = float(res.whipple_stable_low_rigid.sel(rider_height=1.1).squeeze())
+    hi = float(res.whipple_stable_high_rigid.sel(rider_height=1.1).squeeze())
+    assert (lo, hi) == pytest.approx((rigid.weave_speed, rigid.capsize_speed), rel=1e-12)
+    assert 0.0 < lo < hi
+    locked = res.whipple_stable_low_passive.sel(rider_height=1.1, stiffness=1e7, damping=30.0)
+    assert float(locked.squeeze()) == pytest.approx(lo, abs=1e-4)
+    conv = benchmark_from_bicycle(bike.with_rider(**{**bike.rider.model_dump(exclude_none=True),
+                                                     "hinge": {"stiffness": 100.0,
+                                                               "damping": 30.0}}))
+    want = LinearWhipple(conv.parameters, conv.rider).stable_speed_range
+    got = [float(res[f"whipple_stable_{end}_passive"].sel(
+        rider_height=1.1, stiffness=100.0, damping=30.0).squeeze()) for end in ("low", "high")]
+    np.testing.assert_allclose(got, want, rtol=1e-12, equal_nan=True)
+    assert res.whipple_stable_low_passive.attrs["units"] == "m/s"

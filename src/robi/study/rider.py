@@ -1,4 +1,4 @@
-"""The rider-effect study: a rigid rider against a rider whose upper body leans, in ROBI.
+"""The rider-effect study: a rigid rider against a rider whose upper body leans, in both models.
 
 The thesis claims its rigid rider "postpones the stabilising effect" (the oscillatory regime
 starts at a higher front-wheel rate with the rider on). This study asks what a *passive* rider
@@ -21,7 +21,13 @@ Definitions used in the report (and here):
   linearised about upright (:func:`robi.arm.linearise.lean_steer_eigenvalues`), with the rider's
   lean among the states for the passive rider;
 * **rider height**: the height of the rider's block centre above the ground (m); the hinge and
-  both halves of the rider move with it.
+  both halves of the rider move with it;
+* **self-stable range** (the Whipple bicycle of the same bicycle and rider,
+  :mod:`robi.whipple.linear`): the forward speeds (m/s) between which every eigenvalue of the
+  linear model has a negative real part — for the rigid rider from the weave speed to the
+  capsize speed, for the passive rider over all six modes, the rider's own included
+  (:attr:`robi.whipple.linear.LinearWhipple.stable_speed_range`); NaN where there is none in
+  0.01–50 m/s.
 """
 
 from __future__ import annotations
@@ -43,6 +49,8 @@ from robi.integrate.result import save_dataset
 from robi.study._report import STYLE, figure_png, figure_sections, rst_to_html, table_block
 from robi.study.sweep import sweep
 from robi.study.thesis import onset_speed
+from robi.whipple.convert import benchmark_from_bicycle
+from robi.whipple.linear import LinearWhipple
 
 __all__ = ["RiderStudyOptions", "run_rider_study", "write_rider_report"]
 
@@ -147,6 +155,7 @@ def run_rider_study(bicycle: Bicycle, options: RiderStudyOptions | None = None,
         passive.append(row_p)
         g_rigid.append(gr_r)
         g_passive.append(gr_p)
+    whipple_r, whipple_p = _whipple_ranges(bicycle, opt, heights)
     h_coord = np.array([np.nan if h is None else h for h in heights])
     dims_r = ("rider_mass", "rider_height", "omega0")
     dims_p = ("rider_mass", "rider_height", "stiffness", "damping", "omega0")
@@ -170,7 +179,17 @@ def run_rider_study(bicycle: Bicycle, options: RiderStudyOptions | None = None,
          "onset_passive": (dims_p[:-1], onset_p, {"units": "rad/s", "long_name":
                                                   "onset of oscillation, passive rider"}),
          "growth_rate_rigid": (dims_r, np.array(g_rigid), {"units": "1/s"}),
-         "growth_rate_passive": (dims_p, np.array(g_passive), {"units": "1/s"})},
+         "growth_rate_passive": (dims_p, np.array(g_passive), {"units": "1/s"}),
+         "whipple_stable_low_rigid": (dims_r[:-1], whipple_r[..., 0], {
+             "units": "m/s", "long_name": "Whipple: lowest self-stable speed (weave speed), "
+             "rigid rider"}),
+         "whipple_stable_high_rigid": (dims_r[:-1], whipple_r[..., 1], {
+             "units": "m/s", "long_name": "Whipple: highest self-stable speed (capsize speed), "
+             "rigid rider"}),
+         "whipple_stable_low_passive": (dims_p[:-1], whipple_p[..., 0], {
+             "units": "m/s", "long_name": "Whipple: lowest self-stable speed, passive rider"}),
+         "whipple_stable_high_passive": (dims_p[:-1], whipple_p[..., 1], {
+             "units": "m/s", "long_name": "Whipple: highest self-stable speed, passive rider"})},
         coords={"rider_mass": ("rider_mass", np.array(opt.rider_masses), {"units": "kg"}),
                 "rider_height": ("rider_height", h_coord,
                                  {"units": "m", "long_name": "rider block centre above ground "
@@ -182,6 +201,30 @@ def run_rider_study(bicycle: Bicycle, options: RiderStudyOptions | None = None,
                "t_end_s": opt.t_end, "fall_angle_rad": opt.fall_angle, "method": opt.method,
                "tolerance": opt.tolerance, "output_dt_s": opt.output_dt})
     return res
+
+
+def _whipple_ranges(bicycle: Bicycle, opt: RiderStudyOptions, heights: tuple
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Give the linear Whipple bicycle's self-stable ranges (m/s).
+
+    Rigid rider: shape (mass, height, 2); passive: (mass, height, k, c, 2).
+    """
+    rigid = np.zeros((len(opt.rider_masses), len(heights), 2))
+    passive = np.zeros((len(opt.rider_masses), len(heights), len(opt.stiffness),
+                        len(opt.damping), 2))
+    for mi, mass in enumerate(opt.rider_masses):
+        for hi, height in enumerate(heights):
+            bike = _rider_at(bicycle, mass, height)
+            rigid[mi, hi] = LinearWhipple(benchmark_from_bicycle(bike).parameters
+                                          ).stable_speed_range
+            rider = bike.rider.model_dump(exclude_none=True)
+            for i, k in enumerate(opt.stiffness):
+                for j, c in enumerate(opt.damping):
+                    conv = benchmark_from_bicycle(bike.with_rider(**{
+                        **rider, "hinge": {"stiffness": k, "damping": c}}))
+                    passive[mi, hi, i, j] = LinearWhipple(conv.parameters, conv.rider
+                                                          ).stable_speed_range
+    return rigid, passive
 
 
 def _figures(res: xr.Dataset) -> list:
@@ -237,7 +280,32 @@ def _figures(res: xr.Dataset) -> list:
         ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         return "Largest growth rate of the linearised model", figure_png(fig)
 
-    return [falls, onsets, growth]
+    def whipple() -> tuple[str, str]:
+        fig = Figure(figsize=(11, 4.2), layout="constrained")
+        axes = fig.subplots(1, len(res.damping), sharey=True, squeeze=False)[0]
+        k = res.stiffness.values
+        for ax, (j, c) in zip(axes, enumerate(res.damping.values), strict=True):
+            for mi, m in enumerate(res.rider_mass.values):
+                lo_r = float(res.whipple_stable_low_rigid[mi, h0])
+                hi_r = float(res.whipple_stable_high_rigid[mi, h0])
+                for bound in (lo_r, hi_r):  # the rigid rider's range, dotted
+                    ax.axhline(bound, color=f"C{mi}", ls=":", lw=1)
+                ax.semilogx(k, res.whipple_stable_low_passive[mi, h0, :, j], "o-", ms=3,
+                            color=f"C{mi}", lw=1, label=f"{m:g} kg (dotted: rigid)")
+                ax.semilogx(k, res.whipple_stable_high_passive[mi, h0, :, j], "s--", ms=3,
+                            color=f"C{mi}", lw=1)
+            ax.set_title(f"c = {c:g} N m s/rad")
+            ax.set_xlabel("hip stiffness k / (N m/rad)")
+            ax.set_xscale("log")
+            ax.set_xlim(k.min() / 1.3, k.max() * 1.3)
+            ax.grid(True, alpha=0.3, which="both")
+        axes[0].set_ylabel("self-stable from (○) to (□) / (m/s)")
+        axes[-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                        borderaxespad=0.0)
+        return "Whipple bicycle: the self-stable speed range against hip stiffness", \
+            figure_png(fig)
+
+    return [falls, onsets, growth, whipple]
 
 
 def _findings(res: xr.Dataset) -> list[str]:
@@ -267,8 +335,35 @@ def _findings(res: xr.Dataset) -> list[str]:
             t_p = res.time_to_fall_passive[mi, hi].values
             gain = np.nanmedian(t_p - t_r[None, None, :])
             text += f"; the median change of the time to fall is {gain:+.3g} s"
+            text += "; " + _whipple_finding(res, mi, hi)
             out.append(f"<li>{html.escape(where)}: {html.escape(text)}.</li>")
     return out
+
+
+def _whipple_finding(res: xr.Dataset, mi: int, hi: int) -> str:
+    """One clause on the Whipple bicycle's self-stable range, rigid against passive."""
+    lo, up = (float(res.whipple_stable_low_rigid[mi, hi]),
+              float(res.whipple_stable_high_rigid[mi, hi]))
+    text = ("the Whipple bicycle with the rigid rider is self-stable at no speed"
+            if not math.isfinite(lo) else
+            f"the Whipple bicycle with the rigid rider is self-stable from {lo:.3g} to "
+            f"{up:.3g} m/s")
+    low = res.whipple_stable_low_passive[mi, hi].values
+    high = res.whipple_stable_high_passive[mi, hi].values
+    none = [(float(k), float(c)) for (i, k) in enumerate(res.stiffness.values)
+            for (j, c) in enumerate(res.damping.values) if not math.isfinite(low[i, j])]
+    ok = np.isfinite(low)
+    if ok.any():
+        width = np.where(ok, high - low, np.nan)
+        i, j = np.unravel_index(np.nanargmax(width), width.shape)
+        text += (f"; with the passive rider its widest range is {low[i, j]:.3g}–"
+                 f"{high[i, j]:.3g} m/s (k = {res.stiffness.values[i]:g}, c = "
+                 f"{res.damping.values[j]:g})")
+    if none:
+        shown = ", ".join(f"k = {k:g}, c = {c:g}" for k, c in none[:4])
+        more = f" and {len(none) - 4} more" if len(none) > 4 else ""
+        text += f"; it is self-stable at no speed for {shown}{more}"
+    return text
 
 
 def _table(res: xr.Dataset) -> str:
@@ -303,7 +398,9 @@ def write_rider_report(res: xr.Dataset, folder: str | Path) -> Path:
         "<h2>Findings</h2><ul>", *_findings(res), "</ul>",
         "<p>ROBI's linearised model is never stable (a real eigenvalue stays positive at every "
         "speed, with the rider rigid or leaning), so every run falls: the rider changes when the "
-        "oscillation starts and how long it delays the fall.</p>",
+        "oscillation starts and how long it delays the fall. The Whipple bicycle of the same "
+        "bicycle and rider rolls on its wheels and is self-stable in a range of speeds: the "
+        "leaning rider moves, narrows or removes that range.</p>",
         f"<h2>Definitions</h2>{doc}",
         "<h2>Onset of oscillation (rad/s)</h2>", table_block(_table(res)),
     ]

@@ -250,10 +250,12 @@ class LinearWhipple:
         real = ev[np.abs(ev.imag) <= 1e-9].real
         return float(real.max()) if real.size else math.nan
 
-    def _crossing(self, fun, grid: np.ndarray, falling: bool) -> float:
+    def _crossing(self, fun, grid: np.ndarray, falling: bool,
+                  vals: np.ndarray | None = None) -> float:
         from scipy.optimize import brentq  # a quarter second to import: only when needed
 
-        vals = np.array([fun(v) for v in grid])
+        if vals is None:
+            vals = np.array([fun(v) for v in grid])
         for k in range(len(grid) - 1):
             a, b = vals[k], vals[k + 1]
             if np.isfinite(a) and np.isfinite(b) and (a > 0 >= b if falling else a < 0 <= b):
@@ -297,11 +299,15 @@ class LinearWhipple:
         if self.rider is None:
             return self.weave_speed, self.capsize_speed
         grid = np.linspace(0.01, 50, 2000)
-        low = self._crossing(self._max_real, grid, falling=True)
+        vals = np.linalg.eigvals(self.state_matrix(grid)).real.max(axis=-1)  # batched
+        low = self._crossing(self._max_real, grid, falling=True, vals=vals)
         if not math.isfinite(low):
             return math.nan, math.nan
-        return low, self._crossing(self._max_real, np.linspace(low + 1e-9, 50, 2000),
-                                   falling=False)
+        above = grid > low
+        rest = np.concatenate([[low + 1e-9], grid[above]])
+        return low, self._crossing(self._max_real, rest, falling=False,
+                                   vals=np.concatenate([[self._max_real(low + 1e-9)],
+                                                        vals[above]]))
 
 
 def eigenvalues(p: BenchmarkParameters, v: np.ndarray | float) -> np.ndarray:

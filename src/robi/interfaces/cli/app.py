@@ -511,10 +511,11 @@ def rider_study(
     out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path(
         "rider-study"),
 ) -> None:
-    """The rider-effect study: a rigid rider against one whose upper body leans (ROBI).
+    """The rider-effect study: a rigid rider against one whose upper body leans.
 
-    Onset of oscillation and times to fall against the hip's stiffness and damping, the rider's
-    mass and height; writes rider-study.html and rider-study.nc.
+    ROBI's onset of oscillation and times to fall, and the Whipple bicycle's self-stable speed
+    range, against the hip's stiffness and damping, the rider's mass and height; writes
+    rider-study.html and rider-study.nc.
     """
     from robi.study.rider import RiderStudyOptions, run_rider_study, write_rider_report
 
@@ -547,7 +548,7 @@ def _values(name: str, text: str) -> tuple[float, ...]:
 
 
 def _rider_findings(res) -> list[str]:
-    """One line per rider: the onset of oscillation, rigid and passive."""
+    """One line per rider: ROBI's onset of oscillation and the Whipple self-stable range."""
     import numpy as np
 
     out = []
@@ -556,8 +557,13 @@ def _rider_findings(res) -> list[str]:
             passive = res.onset_passive[mi, hi].values
             finite = passive[np.isfinite(passive)]
             span = f"{finite.min():g}–{finite.max():g}" if finite.size else "none"
+            lo = float(res.whipple_stable_low_rigid[mi, hi])
+            hi_ = float(res.whipple_stable_high_rigid[mi, hi])
+            stable = np.isfinite(res.whipple_stable_low_passive[mi, hi].values)
             out.append(f"rider {m:g} kg: onset of oscillation {float(res.onset_rigid[mi, hi]):g}"
-                       f" rad/s rigid, {span} rad/s passive")
+                       f" rad/s rigid, {span} rad/s passive; Whipple self-stable {lo:.3g}–"
+                       f"{hi_:.3g} m/s rigid, passive self-stable somewhere for "
+                       f"{int(stable.sum())} of {stable.size} hinges")
     return out
 
 
