@@ -69,7 +69,7 @@ class BicycleModel(Protocol):
     sensors : tuple of (ndarray, float)
         Indices into the state of :data:`SENSED` (the wheel rate positive forward after
         multiplying by ``speed_scale``'s sign), and ``speed_scale`` (m/rad): the speed (m/s)
-        per unit of that state entry.
+        per unit of that state entry; with a leaning rider two more, its lean and lean rate.
     messages : Mapping[int, str]
         A run's message for each status (0 done, 1 + e event e, −1 failed, −2 cancelled).
     lqr_defaults : Mapping[str, Any]

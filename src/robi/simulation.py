@@ -24,7 +24,6 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from robi.control.controller import Controller
-from robi.inputs import ACTUATORS
 from robi.integrate import rk, sampled
 from robi.integrate._common import (
     SimulationError,
@@ -134,7 +133,8 @@ def simulate(
         return simulate_controlled(
             model, controller, t_end, speed, lean0, steer0, lean_rate0, steer_rate0,
             disturbances=torques, rider_shift=rider_shift, method=method, rtol=rtol, atol=atol,
-            fall_angle=fall, output_dt=output_dt, max_steps=max_steps, progress=progress)
+            fall_angle=fall, output_dt=output_dt, max_steps=max_steps, progress=progress,
+            further=start)
     t_end = finite("t_end", t_end, 0.0, 1e6, lo_open=True, unit=" s")
     speed = finite("speed", speed, -1e5, 1e5, unit=" m/s")
     begin, rates = check_start(lean0, steer0, lean_rate0, steer_rate0)
@@ -271,6 +271,7 @@ def simulate_controlled(
     output_dt: float = 0.01,
     max_steps: int = 10_000_000,
     progress: Progress | None = None,
+    further: Mapping[str, float] | None = None,
 ) -> Run:
     """Run ``model`` under ``controller`` from a start.
 
@@ -308,6 +309,9 @@ def simulate_controlled(
     progress : callable, optional
         Called about every 0.05 s of wall time with the simulated time reached (s); returning
         False cancels the run (status −2), keeping what it reached.
+    further : mapping, optional
+        Further start values by state name, as ``start`` in :func:`simulate` (a leaning
+        rider's ``rider_lean``, rad, and ``rider_lean_rate``, rad/s).
 
     Returns
     -------
@@ -316,19 +320,26 @@ def simulate_controlled(
         (the total, N m), sampled every ``output_dt`` s.
     """
     model = _check_model(model)
-    if tuple(model.actuators) != ACTUATORS:
-        from robi.control.design import LEANING_RIDER_CONTROL
+    na = len(model.actuators)
+    if controller is not None:
+        from robi.control.design import check_fits
 
-        raise SimulationError(LEANING_RIDER_CONTROL)
+        try:
+            check_fits(model, controller)
+        except ValueError as exc:
+            raise SimulationError(str(exc)) from None
     t_end = finite("t_end", t_end, 0.0, 1e4, lo_open=True, unit=" s")
     speed = finite("speed", speed, -100.0, 100.0, unit=" m/s")
     start, rates = check_start(lean0, steer0, lean_rate0, steer_rate0, angle=1.4, rate=100.0)
     limits, indices = model.events(fall_angle)
     check_method(method, rk.COMPILED_METHODS)
     times = output_times(t_end, None, output_dt)
-    ctrl = controller if controller is not None else Controller(np.zeros((3, 5)), name="off")
-    prog = torque_program(disturbances, held=True, field_name="disturbances")
+    ctrl = controller if controller is not None else Controller(
+        np.zeros((3, 5) if na == 3 else (4, 7)), name="off")
+    prog = torque_program(disturbances, held=True, field_name="disturbances",
+                          actuators=model.actuators)
     y0 = model.initial_state(speed, start[0], start[1], rates[0], rates[1])
+    extra = _further_start(model, y0, further)
     after, t_switch = model, math.inf
     if rider_shift is not None:
         t_switch = float(rider_shift[0])
@@ -359,9 +370,10 @@ def simulate_controlled(
            "message": message, "t_event": float(t_event), "method": method,
            "rtol": rtol, "atol": atol, "t_end": t_end, "speed0": speed, "lean0": start[0],
            "steer0": start[1], "lean_rate0": rates[0], "steer_rate0": rates[1],
-           "control_period": ctrl.period, "fall_angle": float(limits[0])}
+           "control_period": ctrl.period, "fall_angle": float(limits[0]), **extra}
     data = model.outputs(Ts, Ys, prog, run, torques=Us + dist)
     dims = data.dims("torque")
-    data.add("control_torque", dims, Us, "controller torque (lean, steer, wheel)", "N m")
-    data.add("disturbance_torque", dims, dist, "disturbance torque (lean, steer, wheel)", "N m")
+    names = ", ".join(model.actuators)
+    data.add("control_torque", dims, Us, f"controller torque ({names})", "N m")
+    data.add("disturbance_torque", dims, dist, f"disturbance torque ({names})", "N m")
     return data

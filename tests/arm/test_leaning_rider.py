@@ -190,8 +190,8 @@ def test_a_leaning_rider_is_said_where_it_is_missing(rigid, leaning):
         robi.simulate(rigid, t_end=0.1, omega0=30.0, torques={"lean": "-3*rider_lean"})
     with pytest.raises(SimulationError, match="rider_lean0, rider_lean_rate0: allowed: 0"):
         robi.simulate(rigid, t_end=0.1, omega0=30.0, rider_lean0=0.1)
-    with pytest.raises(SimulationError, match="controller: not available for a bicycle with a "
-                                              "leaning rider"):
+    with pytest.raises(SimulationError, match="controller: made for a bicycle with no leaning "
+                                              "rider"):
         from robi.control import lqr
 
         robi.simulate(leaning, t_end=0.1, omega0=30.0, controller=lqr(rigid, 10.0))

@@ -186,9 +186,27 @@ def test_simulate_with_a_leaning_rider(tmp_path):
               str(tmp_path / "x.nc")], "rider.hinge.stiffness = -3.0")
     _refused(["simulate", "--rider-mass", "70", "--rider-lean0", "0.1", "-o",
               str(tmp_path / "x.nc")], "the rider does not lean")
-    _refused(["simulate", "--rider-mass", "70", "--rider-lean-stiffness", "300",
-              "--controller", "lqr", "-o", str(tmp_path / "x.nc")],
-             "not available for a bicycle with a leaning rider")
+    _refused(["simulate", "--controller", "lqr", "--lqr-actuators", "rider_lean", "-o",
+              str(tmp_path / "x.nc")], "rider_lean needs a leaning rider")
+
+
+def test_hands_free_from_the_command_line(tmp_path):
+    """A leaning rider balancing the Whipple bicycle by the hip alone, then the study."""
+    out = _ok(["whipple-run", "-b", "thesis-2006", "--rider-mass", "70",
+               "--rider-lean-stiffness", "400", "--rider-lean-damping", "20", "--speed", "4",
+               "--roll0", "0.05", "--t-end", "6", "--controller", "lqr", "--lqr-actuators",
+               "rider_lean", "--limits", "1000,1000,1000,150", "-o", str(tmp_path / "hf.nc")])
+    ds = xr.open_dataset(tmp_path / "hf.nc", engine="h5netcdf")
+    assert abs(float(ds.lean[-1])) < 0.01 and float(abs(ds.control_torque[:, 1]).max()) == 0.0
+    assert 1.0 < float(abs(ds.control_torque[:, 3]).max()) <= 150.0
+    out = _ok(["hands-free", "--speeds", "2,5", "--models", "whipple", "--schemes",
+               "hands-free", "-o", str(tmp_path / "study")])
+    assert "whipple: hands-free balance recovers from 3° of lean from 5 m/s" in out
+    assert (tmp_path / "study" / "hands-free.html").exists()
+    _refused(["hands-free", "--schemes", "feet", "-o", str(tmp_path / "x")], "schemes: 'feet'")
+    _refused(["whipple-run", "-b", "thesis-2006", "--rider-mass", "70",
+              "--rider-lean-stiffness", "400", "--controller", "lqr", "--limits", "1,2",
+              "-o", str(tmp_path / "x.nc")], "or four, ',RIDER_LEAN'")
 
 
 def test_the_rider_study_from_the_command_line(tmp_path):

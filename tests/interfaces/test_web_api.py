@@ -157,7 +157,8 @@ def test_a_leaning_rider_runs_end_to_end(client, components):
     assert not np.allclose(last[3], last[0])
     for body in ({"bicycle": components, "torques": {"rider_lean": "1"}},
                  {"bicycle": components, "initial": {"rider_lean0": 0.1}},
-                 {"bicycle": leaning, "controller": {"kind": "lqr"}}):
+                 {"bicycle": components, "controller": {"kind": "lqr",
+                                                         "actuators": ["rider_lean"]}}):
         r = client.post("/api/runs", json=body)
         assert r.status_code == 422, r.text
     r = client.post("/api/runs", json={"bicycle": leaning, "torques": {"rider_lean": "2*("}})
@@ -189,6 +190,18 @@ def test_a_leaning_rider_on_the_whipple_bicycle(client, components):
     res = st.json()
     assert len(res["whipple_real"][0]) == 6 and len(res["robi_real"][0]) == 6
     assert 0.0 < res["weave_speed"] < res["capsize_speed"] < 10.0
+    # hands-free: an LQR on the rider's hip torque alone balances it at 4 m/s
+    r = client.post("/api/runs", json={
+        "bicycle": leaning, "model": "whipple", "initial": {"speed": 4.0, "lean0": 0.05},
+        "solver": {"t_end": 6.0}, "controller": {"kind": "lqr", "actuators": ["rider_lean"],
+                                                 "limits": [1e3, 1e3, 1e3, 150.0]}})
+    assert r.status_code == 202, r.text
+    row = _wait(client, r.json()["id"])
+    assert row["status"] == "done", row
+    v = client.get(f"/api/runs/{row['id']}/data", params={"max_points": 100}).json()["variables"]
+    assert abs(v["lean"]["values"][-1]) < 0.01
+    hip = [u[3] for u in v["control_torque"]["values"]]
+    assert 1.0 < max(abs(x) for x in hip) <= 150.0
 
 
 def test_whipple_run_and_stability(client, components):

@@ -296,6 +296,51 @@ def test_a_leaning_rider_from_the_form(page):
     assert not page.is_visible("input[data-run='initial.rider_lean0']")  # nobody leans now
 
 
+def test_hands_free_balance_from_the_form(page):
+    """The rolling bicycle at 4 m/s, balanced by the rider's hip alone: the LQR torques chosen
+    in the controller box, the hip limited; the lean dies out and only the hip torque acts."""
+    _preset(page, "thesis-2006")
+    page.wait_for_selector("input[data-toggle='rider']", timeout=20_000)
+    assert not page.is_visible("#ctrl-actuators")  # nobody leans yet
+    try:
+        if not page.is_checked("input[data-toggle='rider']"):
+            page.check("input[data-toggle='rider']")
+        page.fill("input[data-path='rider.mass']", "70")
+        page.check("input[data-toggle='rider.hinge']")
+        page.fill("input[data-path='rider.hinge.stiffness']", "400")
+        page.fill("input[data-path='rider.hinge.damping']", "20")
+        page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
+        page.select_option("#model", "whipple")
+        page.fill("input[data-run='initial.speed']", "4")
+        page.fill("input[data-run='initial.lean0']", "3")
+        page.fill("[data-run='solver.t_end']", "8")
+        page.select_option("[data-ctrl='kind']", "lqr")
+        page.select_option("#ctrl-actuators", "rider_lean")
+        page.fill("input[data-ctrl-limit='3']", "150")
+        n = int(page.get_attribute("body", "data-plotted") or 0)
+        _run(page, n + 1)
+        def last(name: str) -> np.ndarray:  # this run's trace (earlier runs may be shown too)
+            return np.array(page.evaluate(
+                f"document.getElementById('plot-grid').data.filter(t => t.name === '{name}')"
+                ".at(-1).y"), dtype=float)
+
+        lean = last("lean")
+        assert abs(lean[0] - math.radians(3)) < 1e-9 and abs(lean[-1]) < math.radians(0.5)
+        hip = last("control_torque rider_lean")
+        assert 1.0 < np.abs(hip).max() <= 150.0
+        assert not np.any(last("control_torque steer"))  # hands free
+        assert not page.errors
+    finally:
+        page.select_option("[data-ctrl='kind']", "none")
+        page.select_option("#ctrl-actuators", "")
+        page.fill("input[data-ctrl-limit='3']", "")
+        page.fill("input[data-run='initial.lean0']", "0")
+        page.select_option("#model", "robi")
+        for box in ("rider.hinge", "rider"):
+            if page.is_visible(f"input[data-toggle='{box}']"):
+                page.uncheck(f"input[data-toggle='{box}']")
+
+
 def test_units_on_every_field_and_angles_in_degrees(page, tmp_path):
     """Each number shows its unit; an angle is entered in degrees and saved in radians."""
     _preset(page, "thesis-2006")

@@ -196,8 +196,14 @@ function controllerSpec(): Record<string, unknown> {
   document.querySelectorAll<HTMLInputElement>("[data-ctrl-list]").forEach((el) => {
     if (el.value.trim() !== "") spec[el.dataset.ctrlList!] = el.value.split(",").map(parseValue);
   });
-  const limits = [...document.querySelectorAll<HTMLInputElement>("[data-ctrl-limit]")].map((el) => el.value.trim());
+  // a leaning rider's hip: its LQR choice and limit count only while the rider leans
+  const leaning = document.body.classList.contains("leaning");
+  const limits = [...document.querySelectorAll<HTMLInputElement>("[data-ctrl-limit]")]
+    .filter((el) => leaning || !el.closest(".rider-only")).map((el) => el.value.trim());
   if (limits.some((v) => v !== "")) spec.limits = limits.map((v) => (v === "" ? 1e9 : parseValue(v)));
+  const chosen = ($("ctrl-actuators") as HTMLSelectElement).value;
+  if (leaning && chosen) spec.actuators = chosen.split(",");
+  if (!leaning && spec.actuator === "rider_lean") spec.actuator = "steer";
   return spec;
 }
 
@@ -411,7 +417,10 @@ async function main(): Promise<void> {
       const d = await api<{ name: string; gains: number[][]; closed_loop: { real: number[]; imag: number[] }; open_loop: { real: number[] }; stable: boolean }>(
         "/api/control/design", { bicycle: form.value, model: ($("model") as HTMLSelectElement).value, controller: spec, speed });
       const fmt = (v: number) => v.toFixed(3).padStart(9);
-      out.textContent = `${d.name}\nK (rows lean, steer, wheel torque; columns lean, steer, rates, ∫lean):\n` +
+      const axes = d.gains.length > 3
+        ? "rows lean, steer, wheel, hip torque; columns lean, steer, rates, ∫lean, rider lean, its rate"
+        : "rows lean, steer, wheel torque; columns lean, steer, rates, ∫lean";
+      out.textContent = `${d.name}\nK (${axes}):\n` +
         d.gains.map((r) => r.map(fmt).join(" ")).join("\n") +
         `\nclosed-loop eigenvalues / (1/s): ${d.closed_loop.real.map((r, i) => `${r.toFixed(3)}${d.closed_loop.imag[i] ? (d.closed_loop.imag[i] > 0 ? "+" : "") + d.closed_loop.imag[i].toFixed(3) + "i" : ""}`).join(", ")}` +
         `\n${d.stable ? "stable" : "NOT stable"}; open-loop largest Re λ ${Math.max(...d.open_loop.real).toFixed(3)} 1/s`;

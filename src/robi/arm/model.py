@@ -307,9 +307,13 @@ class RobiModel:
 
     @property
     def sensors(self) -> tuple[np.ndarray, float]:
-        """State indices of lean, steer, their rates and θ̇; the speed per θ̇ (R, m)."""
+        """State indices of lean, steer, their rates and θ̇; the speed per θ̇ (R, m).
+
+        With a leaning rider its lean and lean rate follow.
+        """
         n = self.n
-        return np.array([0, 1, n, n + 1, n + 2], dtype=np.int64), self.wheel_radius
+        rider = [3, n + 3] if n == 4 else []
+        return np.array([0, 1, n, n + 1, n + 2, *rider], dtype=np.int64), self.wheel_radius
 
     def initial_state(self, speed: float, lean: float = 0.0, steer: float = 0.0,
                       lean_rate: float = 0.0, steer_rate: float = 0.0) -> np.ndarray:

@@ -17,6 +17,10 @@ model's three inputs (:data:`robi.protocol.ACTUATORS`: lean, steer and wheel tor
 sign convention: a positive wheel torque speeds the bicycle up); the speed v comes from the
 model's wheel-speed sensor (:attr:`robi.protocol.BicycleModel.sensors`).
 
+**A leaning rider** adds the rider's lean and its rate to x (:data:`RIDER_STATE`, 7 entries)
+and the rider's hip torque ``rider_lean`` to u (4 actuators): K is then 4×7. Hands-free
+balance is a K whose only non-zero row is the rider's.
+
 The design functions (:mod:`robi.control.design`) use only the model interface;
 :func:`robi.simulation.simulate` runs a model under a controller.
 """
@@ -31,10 +35,14 @@ import numpy as np
 
 from robi.protocol import ACTUATORS
 
-__all__ = ["STATE", "Controller", "pid"]
+__all__ = ["RIDER_STATE", "STATE", "Controller", "pid"]
 
 #: the controller's state x, in this order (rad, rad, rad/s, rad/s, rad s)
 STATE = ("lean", "steer", "lean_rate", "steer_rate", "lean_integral")
+#: with a leaning rider: its lean (rad) and lean rate (rad/s) after :data:`STATE`
+RIDER_STATE = (*STATE, "rider_lean", "rider_lean_rate")
+#: the shapes K may have: (actuators, state)
+SHAPES = ((3, 5), (4, 7))
 
 
 @dataclass(frozen=True)
@@ -45,14 +53,15 @@ class Controller:
     ----------
     gains
         K, shape (3, 5) or (n, 3, 5) for a schedule over ``schedule`` speeds (m/s); rows are the
-        actuators (lean, steer, wheel), columns :data:`STATE`.
+        actuators (lean, steer, wheel), columns :data:`STATE`. With a leaning rider (4, 7):
+        rows lean, steer, wheel, rider_lean; columns :data:`RIDER_STATE`.
     schedule
         The speeds (m/s) of a gain schedule, increasing; K is interpolated linearly (held constant
         outside).
     reference
-        x_ref (5): the state the controller drives to (default upright, zero).
+        x_ref (5, or 7): the state the controller drives to (default upright, zero).
     offset
-        u0 (3, N m).
+        u0 (one per actuator, N m).
     limits
         Saturation |u_i| ≤ limits_i (N m); inf: none.
     rate_limits
@@ -60,8 +69,8 @@ class Controller:
     period
         The sampling period (s).
     noise
-        Standard deviations of the measured lean, steer (rad), rates (rad/s) and speed (m/s),
-        Gaussian, from ``seed``.
+        Standard deviations of the measured lean, steer (rad), rates (rad/s) and speed (m/s)
+        (and a leaning rider's lean, rad, and rate, rad/s), Gaussian, from ``seed``.
     delay
         The measurement is this many periods old.
     speed_ref, speed_kp, speed_ki
@@ -72,12 +81,12 @@ class Controller:
 
     gains: np.ndarray
     schedule: np.ndarray = field(default_factory=lambda: np.zeros(1))
-    reference: np.ndarray = field(default_factory=lambda: np.zeros(5))
-    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    limits: np.ndarray = field(default_factory=lambda: np.full(3, np.inf))
-    rate_limits: np.ndarray = field(default_factory=lambda: np.full(3, np.inf))
+    reference: np.ndarray | None = None
+    offset: np.ndarray | None = None
+    limits: np.ndarray | None = None
+    rate_limits: np.ndarray | None = None
     period: float = 0.002
-    noise: np.ndarray = field(default_factory=lambda: np.zeros(5))
+    noise: np.ndarray | None = None
     delay: int = 0
     seed: int = 0
     speed_ref: float = math.nan
@@ -90,17 +99,24 @@ class Controller:
         K = np.asarray(self.gains, float)
         if K.ndim == 2:
             K = K[None]
-        if K.ndim != 3 or K.shape[1:] != (3, 5) or not np.all(np.isfinite(K)):
-            raise ValueError(f"gains: allowed: finite (3, 5) or (n, 3, 5) arrays, got shape "
-                             f"{np.shape(self.gains)}")
+        if K.ndim != 3 or K.shape[1:] not in SHAPES or not np.all(np.isfinite(K)):
+            raise ValueError(f"gains: allowed: finite (3, 5) or (n, 3, 5) arrays (a leaning "
+                             f"rider's: (4, 7) or (n, 4, 7)), got shape {np.shape(self.gains)}")
+        na, nx = K.shape[1:]
+        defaults = {"reference": np.zeros(nx), "offset": np.zeros(na),
+                    "limits": np.full(na, np.inf), "rate_limits": np.full(na, np.inf),
+                    "noise": np.zeros(nx)}
+        for name, value in defaults.items():
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, value)
         s = np.atleast_1d(np.asarray(self.schedule, float))
         if s.shape != (K.shape[0],) or np.any(np.diff(s) <= 0) or not np.all(np.isfinite(s)):
             raise ValueError(f"schedule: allowed: {K.shape[0]} increasing speeds (m/s), one per "
                              f"gain matrix, got {s.tolist()}")
         object.__setattr__(self, "gains", K)
         object.__setattr__(self, "schedule", s)
-        for name, n in (("reference", 5), ("offset", 3), ("limits", 3), ("rate_limits", 3),
-                        ("noise", 5)):
+        for name, n in (("reference", nx), ("offset", na), ("limits", na), ("rate_limits", na),
+                        ("noise", nx)):
             v = np.asarray(getattr(self, name), float).reshape(-1)
             if v.shape != (n,) or np.any(np.isnan(v)):
                 raise ValueError(f"{name} = {getattr(self, name)!r}: allowed: {n} numbers")
@@ -116,6 +132,16 @@ class Controller:
         if not (isinstance(self.delay, int) and 0 <= self.delay <= 1000):
             raise ValueError(f"delay = {self.delay!r}: allowed: a whole number of periods, 0–1000")
 
+    @property
+    def actuators(self) -> int:
+        """Number of actuators it drives: 3, or 4 with a leaning rider's hip torque."""
+        return self.gains.shape[1]
+
+    @property
+    def leaning(self) -> bool:
+        """Whether it is a leaning rider's controller (K 4×7)."""
+        return self.gains.shape[1] == 4
+
     def with_limits(self, limits: Sequence[float] | None = None,
                     rate_limits: Sequence[float] | None = None) -> Controller:
         """Copy the controller with saturation (N m) and rate limits (N m/s) per actuator."""
@@ -128,13 +154,18 @@ class Controller:
         """Add a PI speed hold on the wheel (drive) torque: v → ``speed`` (m/s)."""
         return replace(self, speed_ref=float(speed), speed_kp=float(kp), speed_ki=float(ki))
 
-    def with_sensors(self, noise: Sequence[float] = (0, 0, 0, 0, 0), delay: int = 0,
+    def with_sensors(self, noise: Sequence[float] | None = None, delay: int = 0,
                      seed: int = 0) -> Controller:
-        """Measurement noise (standard deviations, :data:`STATE` units then m/s) and delay."""
+        """Measurement noise (standard deviations, :data:`STATE` units then m/s) and delay.
+
+        Default no noise; a leaning rider's controller takes two more (its lean and rate).
+        """
+        if noise is None:
+            noise = np.zeros(self.gains.shape[2])
         return replace(self, noise=np.asarray(noise, float), delay=int(delay), seed=int(seed))
 
     def gain_at(self, speed: float) -> np.ndarray:
-        """K (3×5) at a speed (m/s)."""
+        """K (3×5, or 4×7) at a speed (m/s)."""
         s, K = self.schedule, self.gains
         if s.size == 1:
             return K[0]
@@ -152,7 +183,7 @@ class Controller:
 
 
 def pid(kp: float, kd: float = 0.0, ki: float = 0.0, actuator: str = "steer",
-        name: str | None = None) -> Controller:
+        name: str | None = None, leaning: bool = False) -> Controller:
     """Make a PD or PID on the lean angle through one actuator.
 
     u = kp·lean + kd·lean rate + ki·∫lean dt. With the steer actuator and gains of the right
@@ -164,13 +195,17 @@ def pid(kp: float, kd: float = 0.0, ki: float = 0.0, actuator: str = "steer",
     kp, kd, ki : float
         Gains (N m/rad, N m s/rad, N m/(rad s)).
     actuator : str
-        "lean", "steer" or "wheel".
+        "lean", "steer" or "wheel" (or "rider_lean", a leaning rider's hip torque).
     name : str, optional
         A label.
+    leaning : bool
+        For a model with a leaning rider (K 4×7); implied by ``actuator="rider_lean"``.
     """
-    if actuator not in ACTUATORS:
-        raise ValueError(f"actuator = {actuator!r}: allowed: {', '.join(ACTUATORS)}")
-    K = np.zeros((3, 5))
-    row = ACTUATORS.index(actuator)
+    names = (*ACTUATORS, "rider_lean")
+    if actuator not in names:
+        raise ValueError(f"actuator = {actuator!r}: allowed: {', '.join(names)}")
+    leaning = leaning or actuator == "rider_lean"
+    K = np.zeros((4, 7) if leaning else (3, 5))
+    row = names.index(actuator)
     K[row, 0], K[row, 2], K[row, 4] = -kp, -kd, -ki  # u = −K x
     return Controller(K, name=name or f"PID on lean → {actuator} torque")

@@ -11,17 +11,19 @@ from dataclasses import replace
 import numpy as np
 
 from robi.control.controller import Controller, pid
-from robi.protocol import ACTUATORS, BicycleModel
+from robi.protocol import BicycleModel
 
-__all__ = ["KINDS", "closed_loop_eigenvalues", "gain_scheduled", "lqr", "make_controller"]
+__all__ = ["KINDS", "check_fits", "closed_loop_eigenvalues", "gain_scheduled", "lqr",
+           "make_controller"]
 
 
-#: why a model with a leaning rider has no controller yet
-LEANING_RIDER_CONTROL = (
-    "controller: not available for a bicycle with a leaning rider (rider.hinge) yet: the "
-    "controllers measure lean, steer and their rates and drive the lean, steer and wheel "
-    "torques; run it open loop (torques, including rider_lean), or lock the hinge (a rider "
-    "without rider.hinge)")
+def _columns(n_angles: int) -> list[int]:
+    """Give the controller-state index of each entry of the model's linearised state.
+
+    x = (angles, their rates); the controller's state is :data:`~robi.control.controller.STATE`
+    or ``RIDER_STATE``.
+    """
+    return [0, 1, 2, 3] if n_angles == 2 else [0, 1, 5, 2, 3, 6]
 
 
 def lqr(model: BicycleModel, speed: float, actuators: Sequence[str] | None = None,
@@ -30,7 +32,9 @@ def lqr(model: BicycleModel, speed: float, actuators: Sequence[str] | None = Non
     """Design an LQR on the model linearised about upright.
 
     It minimises ∫ xᵀ diag(Q) x + uᵀ diag(R) u dt over the chosen actuators, x = (lean, steer,
-    rates). Unset options take the model's ``lqr_defaults``.
+    rates), or with a leaning rider x = (lean, steer, rider lean, their rates). Unset options
+    take the model's ``lqr_defaults`` (with a leaning rider the rider's lean and rate weighed
+    as the steer's).
 
     Parameters
     ----------
@@ -39,40 +43,62 @@ def lqr(model: BicycleModel, speed: float, actuators: Sequence[str] | None = Non
     speed : float
         The design speed (m/s).
     actuators : sequence of str, optional
-        "lean" and/or "steer".
+        "lean" and/or "steer", and with a leaning rider "rider_lean" (its hip torque): hands-free
+        balance is ``("rider_lean",)``.
     Q : sequence of float, optional
-        State weights (1/rad², 1/rad², 1/(rad/s)², 1/(rad/s)²).
+        State weights (1/rad², 1/rad², 1/(rad/s)², 1/(rad/s)²), one per entry of x.
     R : float or sequence of float, optional
         Torque weights (1/(N m)²).
     integral : float, optional
-        > 0 adds the lean integral as a fifth state with this weight (1/(rad s)²), which
-        removes the steady lean of a bicycle whose mass is off its mid-plane.
+        > 0 adds the lean integral as a state with this weight (1/(rad s)²), which removes the
+        steady lean of a bicycle whose mass is off its mid-plane.
     name : str, optional
         A label.
+
+    Raises
+    ------
+    ValueError
+        Naming the option: an actuator the model does not have, Q of the wrong length, or
+        actuators that cannot stabilise the model at this speed.
     """
     from scipy.linalg import solve_continuous_are
 
     d = model.lqr_defaults
+    leaning = "rider_lean" in model.actuators
+    allowed = ("lean", "steer", "rider_lean") if leaning else ("lean", "steer")
     actuators = d["actuators"] if actuators is None else tuple(actuators)
-    Q = d["Q"] if Q is None else Q
+    if not actuators or any(a not in allowed for a in actuators) or len(set(actuators)) < len(
+            actuators):
+        raise ValueError(f"actuators = {actuators!r}: allowed: {', '.join(allowed[:-1])} and/or "
+                         f"{allowed[-1]}" + ("" if leaning else " (rider_lean needs a leaning "
+                                             "rider: rider.hinge)"))
+    A, B = model.linearise(speed)
+    m = A.shape[0]
+    cols = [list(model.actuators).index(a) for a in actuators]
+    if Q is None:
+        q = tuple(float(v) for v in d["Q"])
+        Q = q if not leaning else (q[0], q[1], q[1], q[2], q[3], q[3])
+    if len(Q) != m:
+        raise ValueError(f"Q = {tuple(Q)!r}: allowed: {m} weights, one per entry of x")
     R = d["R"] if R is None else R
     integral = d["integral"] if integral is None else float(integral)
-    cols = [ACTUATORS.index(a) for a in actuators]
-    if not cols or any(a not in ACTUATORS[:2] for a in actuators):
-        raise ValueError(f"actuators = {actuators!r}: allowed: lean and/or steer")
-    if tuple(model.actuators) != ACTUATORS:
-        raise ValueError(LEANING_RIDER_CONTROL)
-    A, B = model.linearise(speed)
     Bc = B[:, cols]
     Rm = np.diag(np.broadcast_to(np.asarray(R, float), (len(cols),)))
     Qm = np.diag(np.asarray(Q, float))
     if integral > 0:
-        A = np.block([[A, np.zeros((4, 1))], [np.eye(1, 4), np.zeros((1, 1))]])
+        A = np.block([[A, np.zeros((m, 1))], [np.eye(1, m), np.zeros((1, 1))]])
         Bc = np.vstack([Bc, np.zeros((1, len(cols)))])
         Qm = np.diag([*np.asarray(Q, float), integral])
-    P = solve_continuous_are(A, Bc, Qm, Rm)
-    K = np.zeros((3, 5))
-    K[np.ix_(cols, range(A.shape[0]))] = np.linalg.solve(Rm, Bc.T @ P)
+    try:
+        P = solve_continuous_are(A, Bc, Qm, Rm)
+    except (np.linalg.LinAlgError, ValueError):
+        raise ValueError(f"actuators = {actuators!r}: they cannot balance this {model.kind} "
+                         f"model at {speed:g} m/s (the LQR problem has no solution)") from None
+    Km = np.linalg.solve(Rm, Bc.T @ P)
+    na, nx = (4, 7) if leaning else (3, 5)
+    K = np.zeros((na, nx))
+    state_cols = _columns(m // 2) + ([4] if integral > 0 else [])
+    K[np.ix_(cols, state_cols)] = Km
     return Controller(K, schedule=np.array([speed]),
                       name=name or f"LQR at {speed:g} m/s on {' + '.join(actuators)} torque")
 
@@ -92,7 +118,8 @@ def make_controller(kind: str, model: BicycleModel, speed: float, design_speed: 
                     kp: float = 0.0, kd: float = 0.0, ki: float = 0.0, actuator: str = "steer",
                     limits: Sequence[float] | None = None, speed_hold: float | None = None,
                     period: float = 0.002, noise: Sequence[float] | None = None,
-                    delay: int = 0, seed: int = 0) -> Controller | None:
+                    delay: int = 0, seed: int = 0,
+                    actuators: Sequence[str] | None = None) -> Controller | None:
     """Make a controller by name, as the CLI and the web app ask for one.
 
     ``lqr`` at ``design_speed`` (default: ``speed``, m/s), ``scheduled`` LQR over 0.5 m/s to
@@ -100,7 +127,8 @@ def make_controller(kind: str, model: BicycleModel, speed: float, design_speed: 
     ``actuator``, or ``none`` (None); then saturation ``limits`` (N m per actuator), a
     ``speed_hold`` (m/s, PI gains 20 and 10), the sampling ``period`` (s) and sensors
     (``noise``: standard deviations of lean, steer (rad), their rates (rad/s) and speed (m/s);
-    ``delay`` in periods; ``seed``).
+    ``delay`` in periods; ``seed``). ``actuators`` are the LQR's (default the model's
+    ``lqr_defaults``; ``("rider_lean",)``: hands-free, for a leaning rider).
     """
     if kind not in KINDS:
         raise ValueError(f"controller = {kind!r}: allowed: {', '.join(KINDS)}")
@@ -108,18 +136,24 @@ def make_controller(kind: str, model: BicycleModel, speed: float, design_speed: 
         return None
     design = design_speed or max(abs(speed), 0.1)
     if kind == "lqr":
-        ctrl = lqr(model, design)
+        ctrl = lqr(model, design, actuators=actuators)
     elif kind == "scheduled":
-        ctrl = gain_scheduled(model, np.linspace(0.5, 2.0 * max(design, abs(speed)), 8))
+        ctrl = gain_scheduled(model, np.linspace(0.5, 2.0 * max(design, abs(speed)), 8),
+                              actuators=actuators)
     else:
-        ctrl = pid(kp, kd, ki, actuator=actuator)
+        ctrl = pid(kp, kd, ki, actuator=actuator, leaning="rider_lean" in model.actuators)
     ctrl = replace(ctrl, period=period)
+    if ctrl.leaning:  # three limits or five noise figures leave the rider's free and exact
+        if limits is not None and len(limits) == 3:
+            limits = (*limits, np.inf)
+        if noise is not None and len(noise) == 5:
+            noise = (*noise, 0.0, 0.0)
     if limits is not None:
         ctrl = ctrl.with_limits(limits=limits)
     if speed_hold is not None:
         ctrl = ctrl.with_speed_hold(speed_hold, kp=20.0, ki=10.0)
     if noise is not None or delay:
-        ctrl = ctrl.with_sensors(noise if noise is not None else (0.0,) * 5, delay, seed)
+        ctrl = ctrl.with_sensors(noise, delay, seed)
     return ctrl
 
 
@@ -127,13 +161,27 @@ def closed_loop_eigenvalues(model: BicycleModel, controller: Controller,
                             speed: float) -> np.ndarray:
     """Give the eigenvalues (1/s) of the linearised closed loop at ``speed`` (m/s).
 
-    Continuous time, without sampling, noise or delay; the lean integral as a fifth state.
+    Continuous time, without sampling, noise or delay; the lean integral as a last state (when
+    the controller uses it).
     """
+    check_fits(model, controller)
     A, B = model.linearise(speed)
     K = controller.gain_at(speed)
-    Acl = np.zeros((5, 5))
-    Acl[:4, :4] = A - B @ K[:, :4]
-    Acl[:4, 4] = -B @ K[:, 4]
-    Acl[4, 0] = 1.0
-    ev = np.linalg.eigvals(Acl if np.any(K[:, 4]) else Acl[:4, :4])
+    m = A.shape[0]
+    Kx = K[:, _columns(m // 2)]
+    Acl = np.zeros((m + 1, m + 1))
+    Acl[:m, :m] = A - B @ Kx
+    Acl[:m, m] = -B @ K[:, 4]
+    Acl[m, 0] = 1.0
+    ev = np.linalg.eigvals(Acl if np.any(K[:, 4]) else Acl[:m, :m])
     return ev[np.lexsort((ev.imag, ev.real))]
+
+
+def check_fits(model: BicycleModel, controller: Controller) -> None:
+    """Refuse (ValueError, in words) a controller made for a model with(out) a leaning rider."""
+    if controller.actuators != len(model.actuators):
+        have = "a leaning rider" if controller.leaning else "no leaning rider"
+        need = "one" if len(model.actuators) > 3 else "none"
+        raise ValueError(f"controller: made for a bicycle with {have} ({controller.actuators} "
+                         f"actuators); this {model.kind} model has {need} "
+                         f"({len(model.actuators)}: {', '.join(model.actuators)})")

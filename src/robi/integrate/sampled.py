@@ -5,7 +5,9 @@ between (zero-order hold).
 
 The controller's constants come packed (:attr:`robi.control.Controller.packed`); the model's
 sensors are given as indices into its state (``sense``: lean, steer, lean rate, steer rate,
-wheel rate) and the speed per unit wheel rate (``speed_scale``, m/rad).
+wheel rate, and a leaning rider's lean and lean rate) and the speed per unit wheel rate
+(``speed_scale``, m/rad). The sizes follow the gains: na actuators, nx controller states
+(3 and 5, or 4 and 7 with a leaning rider).
 """
 
 from __future__ import annotations
@@ -31,21 +33,25 @@ def closed_loop(y0, t_end, rtol, atol, event_limit, event_index, tableau, dyn_a,
     (s), and monitor[0] ≠ 0 cancels the run (status −2) at the next sample.
     """
     ops, args, starts, pool = prog
-    ref, u0, lim, rate, sigma = cf[0:5], cf[5:8], cf[8:11], cf[11:14], cf[14:19]
-    period, v_ref, kp_v, ki_v = cf[19], cf[20], cf[21], cf[22]
-    delay, seed = int(cf[23]), int(cf[24])
+    na, nx = gains.shape[1], gains.shape[2]
+    ref, u0 = cf[0:nx], cf[nx:nx + na]
+    lim, rate = cf[nx + na:nx + 2 * na], cf[nx + 2 * na:nx + 3 * na]
+    o = 2 * nx + 3 * na
+    sigma = cf[nx + 3 * na:o]
+    period, v_ref, kp_v, ki_v = cf[o], cf[o + 1], cf[o + 2], cf[o + 3]
+    delay, seed = int(cf[o + 4]), int(cf[o + 5])
     np.random.seed(seed)  # noqa: NPY002 - numba's own (per-thread) generator
     n_samples = int(math.ceil(t_end / period - 1e-9))
     N = y0.shape[0]
     T = np.zeros(n_samples + 2)
     Y = np.zeros((n_samples + 2, N))
-    U = np.zeros((n_samples + 2, 3))
-    buf = np.zeros((delay + 1, 5))
-    meas = np.zeros(5)
-    x = np.zeros(5)
-    u = np.zeros(3)
+    U = np.zeros((n_samples + 2, na))
+    buf = np.zeros((delay + 1, nx))
+    meas = np.zeros(nx)
+    x = np.zeros(nx)
+    u = np.zeros(na)
     u_prev = u0.copy()
-    K = np.zeros((3, 5))
+    K = np.zeros((na, nx))
     t_eval = np.zeros(1)
     # the integrator's arrays, made once for the thousands of one-period pieces
     bufs_a = rk.buffers(N, 1, tableau, dyn_a, prog)
@@ -75,6 +81,9 @@ def closed_loop(y0, t_end, rtol, atol, event_limit, event_index, tableau, dyn_a,
                                      if sigma[i] > 0 else 0.0)
         meas[4] = speed_scale * y[sense[4]] + (sigma[4] * np.random.randn()  # noqa: NPY002
                                                if sigma[4] > 0 else 0.0)
+        for i in range(5, nx):  # a leaning rider's lean and its rate
+            meas[i] = y[sense[i]] + (sigma[i] * np.random.randn()  # noqa: NPY002
+                                     if sigma[i] > 0 else 0.0)
         if k == 0:
             for j in range(delay + 1):
                 buf[j, :] = meas
@@ -82,7 +91,7 @@ def closed_loop(y0, t_end, rtol, atol, event_limit, event_index, tableau, dyn_a,
             for j in range(delay):
                 buf[j, :] = buf[j + 1, :]
             buf[delay, :] = meas
-        for i in range(5):
+        for i in range(nx):
             x[i] = buf[0, i]
         v = x[4]
         x[4] = integral
@@ -97,15 +106,15 @@ def closed_loop(y0, t_end, rtol, atol, event_limit, event_index, tableau, dyn_a,
             w = (v - schedule[j]) / (schedule[j + 1] - schedule[j])
             w = min(1.0, max(0.0, w))
             K[:, :] = (1.0 - w) * gains[j] + w * gains[j + 1]
-        for a in range(3):
+        for a in range(na):
             acc = u0[a]
-            for s in range(5):
+            for s in range(nx):
                 acc -= K[a, s] * (x[s] - ref[s])
             u[a] = acc
         if v_ref == v_ref:  # a speed hold
             u[2] += kp_v * (v_ref - v) + ki_v * v_integral
         saturated = False
-        for a in range(3):
+        for a in range(na):
             if k > 0 and rate[a] < np.inf:
                 step = rate[a] * period
                 u[a] = min(u_prev[a] + step, max(u_prev[a] - step, u[a]))

@@ -43,8 +43,8 @@ from robi.protocol import BicycleModel
 from robi.simulation import simulate_controlled
 from robi.study._report import STYLE, figure_png, figure_sections, rst_to_html, table_block
 
-__all__ = ["CONTROLLERS", "ControlOptions", "controller_for", "run_control_study",
-           "write_control_report"]
+__all__ = ["CONTROLLERS", "ControlOptions", "controller_for", "region_of_attraction",
+           "run_control_study", "write_control_report"]
 
 CONTROLLERS = ("lqr", "scheduled", "pid")
 
@@ -101,9 +101,12 @@ def _recovers(plant, ctrl, v, lean0, opt: ControlOptions) -> bool:
                                             <= opt.tolerance)
 
 
-def _region(plant, ctrl, v, opt: ControlOptions, guess: int | None = None
-            ) -> tuple[float, int | None]:
+def region_of_attraction(plant, ctrl, v, opt: ControlOptions, guess: int | None = None
+                         ) -> tuple[float, int | None]:
     """Find the region of attraction along lean (rad), and its place on the grid (None: none).
+
+    ``opt`` gives ``bisections``, ``lean_max`` (rad), ``recover_time`` (s), ``tolerance`` (rad)
+    and ``method`` (a :class:`ControlOptions`, or any options with those fields).
 
     The answer is the bisection's: the largest point of the grid 1e-3 + k·(lean_max − 1e-3)/2ⁿ
     (n = ``bisections``, k = 0 … 2ⁿ) from which the bicycle recovers, recovery being taken as
@@ -205,7 +208,7 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
         idx, plant, ctrl = task
         out, guess = [], None
         for v in speeds:
-            r, guess = _region(plant, ctrl, float(v), opt, guess)
+            r, guess = region_of_attraction(plant, ctrl, float(v), opt, guess)
             out.append((r, *_effort(plant, ctrl, float(v), opt)))
         return idx, out
 

@@ -91,9 +91,13 @@ class WhippleModel(WhippleBicycle):
 
     @property
     def sensors(self) -> tuple[np.ndarray, float]:
-        """State indices of roll, steer, their rates and u6; speed per u6 (−r_R, m)."""
+        """State indices of roll, steer, their rates and u6; speed per u6 (−r_R, m).
+
+        With a leaning rider its q9 and u9 follow.
+        """
         m = self.n - 1  # where the speeds start
-        return np.array([3, 5, m, m + 2, m + 1], dtype=np.int64), -self.params.rR
+        rider = [7, 11] if self.n == 9 else []
+        return np.array([3, 5, m, m + 2, m + 1, *rider], dtype=np.int64), -self.params.rR
 
     def initial_state(self, speed: float, lean: float = 0.0, steer: float = 0.0,
                       lean_rate: float = 0.0, steer_rate: float = 0.0) -> np.ndarray:

@@ -122,14 +122,19 @@ DesignOpt = Annotated[float, typer.Option(help="LQR design speed (m/s); 0: the r
                                           parser=_number)]
 GainOpt = Annotated[float, typer.Option(help="PID gain on lean (N m/rad, N m s/rad, "
                                         "N m/(rad s))", parser=_number)]
-ActuatorOpt = Annotated[str, typer.Option(help="PID actuator: lean, steer or wheel")]
+ActuatorOpt = Annotated[str, typer.Option(help="PID actuator: lean, steer or wheel (or "
+                                          "rider_lean, a leaning rider's hip torque)")]
+LqrActuatorsOpt = Annotated[str, typer.Option(
+    help="LQR torques, comma-separated: lean, steer, rider_lean (empty: the model's default; "
+    "'rider_lean' alone: hands-free, for a leaning rider)")]
 LimitsOpt = Annotated[str, typer.Option(help="controller torque limits 'LEAN,STEER,WHEEL' (N m); "
                                         "empty: none")]
 HoldOpt = Annotated[str, typer.Option(help="hold this speed (m/s) with the wheel torque; "
                                       "empty: no")]
 
 
-def _controller(kind, model, speed, design_speed, kp, kd, ki, actuator, limits, hold):
+def _controller(kind, model, speed, design_speed, kp, kd, ki, actuator, limits, hold,
+                lqr_actuators: str = ""):
     """The controller the options name for ``model`` (None for 'none')."""
     from robi.control import KINDS, make_controller
 
@@ -143,17 +148,20 @@ def _controller(kind, model, speed, design_speed, kp, kd, ki, actuator, limits, 
             lim = tuple(float(x) for x in limits.split(","))
         except ValueError:
             lim = ()
-        if len(lim) != 3 or not all(math.isfinite(x) and x > 0 for x in lim):
+        n = len(model.actuators)
+        if len(lim) not in (3, n) or not all(math.isfinite(x) and x > 0 for x in lim):
             raise ValueError(f"--limits = {limits!r}: allowed: three torques > 0 N m, "
-                             "'LEAN,STEER,WHEEL'")
+                             "'LEAN,STEER,WHEEL'" + (" (or four, ',RIDER_LEAN')" if n > 3
+                                                      else ""))
     held = None
     if hold.strip():
         try:
             held = float(hold)
         except ValueError:
             raise ValueError(f"--speed-hold = {hold!r}: allowed: a speed (m/s)") from None
+    chosen = tuple(a.strip() for a in lqr_actuators.split(",") if a.strip()) or None
     return make_controller(kind, model, speed, design_speed or None, kp, kd, ki, actuator,
-                           lim, held)
+                           lim, held, actuators=chosen)
 
 
 @app.command()
@@ -195,6 +203,7 @@ def simulate(
     actuator: ActuatorOpt = "lean",
     limits: LimitsOpt = "",
     speed_hold: HoldOpt = "",
+    lqr_actuators: LqrActuatorsOpt = "",
 ) -> None:
     """Simulate one run; write NetCDF (.nc) or CSV (.csv) and a PNG of lean, steer, ω, energies.
 
@@ -222,7 +231,7 @@ def simulate(
             raise ValueError("--rider-lean-torque/--rider-lean0: the rider does not lean; give "
                              "it a hip hinge (--rider-lean-stiffness N_M_PER_RAD)")
         ctrl = _controller(controller, model, omega0 * model.wheel_radius, design_speed, kp, kd,
-                           ki, actuator, limits, speed_hold)
+                           ki, actuator, limits, speed_hold, lqr_actuators)
         ds = simulate(model, t_end, omega0, lean0, steer0, lean_rate0, steer_rate0,
                       torques=torques, method=method, rtol=rtol, atol=atol,
                       fall_angle=fall_angle, output_dt=output_dt, engine=engine,
@@ -658,6 +667,7 @@ def whipple_run(
     actuator: ActuatorOpt = "steer",
     limits: LimitsOpt = "",
     speed_hold: HoldOpt = "",
+    lqr_actuators: LqrActuatorsOpt = "",
 ) -> None:
     """Simulate the nonlinear Whipple bicycle (rolling wheels); write .nc or .csv and a PNG.
 
@@ -693,7 +703,7 @@ def whipple_run(
             raise ValueError("--rider-lean-torque/--rider-lean0: the rider does not lean; give "
                              "it a hip hinge (--rider-lean-stiffness N_M_PER_RAD)")
         ctrl = _controller(controller, model, speed, design_speed, kp, kd, ki, actuator, limits,
-                           speed_hold)
+                           speed_hold, lqr_actuators)
         ds = simulate_whipple(model, t_end, speed, roll0, steer0, roll_rate0, steer_rate0,
                               torques=torques, method=method, rtol=rtol, atol=atol,
                               fall_angle=fall_angle, steer_limit=steer_limit,
@@ -749,6 +759,59 @@ def control(
     except OSError as exc:
         _fail(ValueError(f"cannot write output: {exc}"))
     typer.echo(f"wrote {report} and {out / 'control.nc'}")
+
+
+@app.command("hands-free")
+def hands_free(
+    bicycle: BicycleOpt = "thesis-2006",
+    speeds: Annotated[str, typer.Option(help="forward speeds (m/s), comma-separated, "
+                                        "increasing")] = "1,2,3,4,5,6,7,8",
+    models: Annotated[str, typer.Option(help="robi, whipple or both (comma-separated)")] = (
+        "whipple,robi"),
+    schemes: Annotated[str, typer.Option(help="hands-free, steer, 'steer + hip' "
+                                         "(comma-separated)")] = "hands-free,steer,steer + hip",
+    rider_mass: Annotated[float, _num("the leaning rider's mass (kg)")] = 70.0,
+    stiffness: Annotated[float, _num("hip hinge stiffness (N m/rad)")] = 400.0,
+    damping: Annotated[float, _num("hip hinge damping (N m s/rad)")] = 20.0,
+    hip_limit: Annotated[float, _num("hip torque saturation (N m)")] = 150.0,
+    steer_limit: Annotated[float, _num("steer torque saturation (N m)")] = 50.0,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path(
+        "hands-free"),
+) -> None:
+    """Hands-free balance: LQR on the rider's hip torque alone, on the steer, and on both.
+
+    Region of attraction (torques saturated), peak torques and closed-loop growth rate against
+    speed, for the Whipple bicycle and ROBI; the report says from which speed hands-free
+    balance works. Writes hands-free.html and hands-free.nc.
+    """
+    from robi.study.handsfree import (
+        HandsFreeOptions,
+        run_hands_free_study,
+        write_hands_free_report,
+    )
+
+    try:
+        opt = HandsFreeOptions(
+            speeds=_speeds("--speeds", speeds, "increasing speeds > 0 m/s"),
+            models=tuple(m.strip() for m in models.split(",") if m.strip()),
+            schemes=tuple(s.strip() for s in schemes.split(",") if s.strip()),
+            rider_mass=rider_mass, stiffness=stiffness, damping=damping, hip_limit=hip_limit,
+            steer_limit=steer_limit)
+        bike = _bicycle(bicycle)
+        with _bar(len(opt.models) * len(opt.schemes), "hands-free", "case") as bar:
+            res = run_hands_free_study(bike, opt, progress=bar.update)
+        report = write_hands_free_report(res, out)
+    except ValueError as exc:
+        _fail(exc)
+    except OSError as exc:
+        _fail(ValueError(f"cannot write output: {exc}"))
+    for model in res.model.values:
+        v0 = float(res.balances_from.sel(model=model, scheme="hands-free")) \
+            if "hands-free" in res.scheme.values else float("nan")
+        said = f"from {v0:g} m/s" if math.isfinite(v0) else "at no speed tried"
+        typer.echo(f"{model}: hands-free balance recovers from "
+                   f"{math.degrees(opt.start_lean):.3g}° of lean {said}")
+    typer.echo(f"wrote {report} and {out / 'hands-free.nc'}")
 
 
 @app.command()

@@ -480,7 +480,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
             # speed's closed loop is a design at that speed; a given one, one design for all
             fixed = body.controller.design_speed
             ctrl = build_controller(body.controller, model, fixed) if fixed else None
-            cl = np.full((speeds.size, 5), np.nan, complex)
+            cl = np.full((speeds.size, 7), np.nan, complex)  # 7: a leaning rider's, integral
             for k, v in enumerate(speeds):
                 v = max(v, 1e-3)
                 here = ctrl or build_controller(body.controller, model, max(v, 0.1))

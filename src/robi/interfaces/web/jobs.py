@@ -297,7 +297,7 @@ def build_controller(spec, model, speed: float):
 
     return make_controller(spec.kind, model, speed, spec.design_speed, spec.kp, spec.kd,
                            spec.ki, spec.actuator, spec.limits, spec.speed_hold, spec.period,
-                           spec.noise, spec.delay, spec.seed)
+                           spec.noise, spec.delay, spec.seed, actuators=spec.actuators)
 
 
 def _summary(data, wall: float) -> dict:

@@ -169,15 +169,24 @@ class ControllerSpec(BaseModel):
     kp: float = Field(0.0, ge=-1e6, le=1e6, description="PID: N m/rad")
     kd: float = Field(0.0, ge=-1e6, le=1e6, description="PID: N m s/rad")
     ki: float = Field(0.0, ge=-1e6, le=1e6, description="PID: N m/(rad s)")
-    actuator: Literal["lean", "steer", "wheel"] = "steer"
-    limits: tuple[float, float, float] | None = Field(
-        None, description="saturation per actuator (lean, steer, wheel), N m")
+    actuator: Literal["lean", "steer", "wheel", "rider_lean"] = "steer"
+    actuators: tuple[Literal["lean", "steer", "rider_lean"], ...] | None = Field(
+        None, min_length=1, max_length=3, description="LQR: the torques it uses (default the "
+        "model's; rider_lean alone: hands-free, for a leaning rider)")
+    limits: tuple[float, float, float] | tuple[float, float, float, float] | None = Field(
+        None, description="saturation per actuator (lean, steer, wheel[, rider_lean]), N m")
     speed_hold: float | None = Field(None, ge=-50.0, le=50.0,
                                      description="hold this speed (m/s) with the wheel torque")
     period: float = Field(0.002, ge=1e-4, le=0.1, description="sampling period (s)")
     noise: tuple[float, float, float, float, float] | None = Field(
         None, description="sensor noise, standard deviations of lean, steer (rad), their rates "
         "(rad/s) and speed (m/s)")
+
+    @property
+    def leans(self) -> bool:
+        """Whether it asks for a leaning rider's torque or limit."""
+        return (self.actuator == "rider_lean" or "rider_lean" in (self.actuators or ())
+                or (self.limits is not None and len(self.limits) == 4))
     delay: int = Field(0, ge=0, le=1000, description="sensor delay (sampling periods)")
     seed: int = Field(0, ge=0, le=2**31 - 1, description="noise seed")
 
@@ -192,7 +201,8 @@ class ControllerSpec(BaseModel):
     @classmethod
     def _positive(cls, v):
         if v is not None and not all(x > 0 and math.isfinite(x) for x in v):
-            raise ValueError("limits: allowed: three torques > 0 N m")
+            raise ValueError("limits: allowed: three torques > 0 N m (four with a leaning "
+                             "rider's)")
         return v
 
 
@@ -232,10 +242,9 @@ class RunRequest(BaseModel):
         if not hinged and (self.torques.leans or self.initial.rider_lean0 != 0.0):
             raise ValueError("torques.rider_lean, initial.rider_lean0: allowed: 0 unless the "
                              "rider leans (a rider with rider.hinge)")
-        if hinged and self.controller.kind != "none":
-            from robi.control.design import LEANING_RIDER_CONTROL
-
-            raise ValueError(LEANING_RIDER_CONTROL)
+        if not hinged and self.controller.kind != "none" and self.controller.leans:
+            raise ValueError("controller: rider_lean (actuator, actuators or a fourth limit): "
+                             "allowed only where the rider leans (a rider with rider.hinge)")
         return self
 
 
