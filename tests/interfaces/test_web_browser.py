@@ -341,6 +341,35 @@ def test_hands_free_balance_from_the_form(page):
                 page.uncheck(f"input[data-toggle='{box}']")
 
 
+def test_a_busy_server_is_waited_for_not_shown(page):
+    """The server runs two analyses at once and answers 429 with Retry-After beyond that; the
+    page waits its turn instead of showing "analyses are running" (a design clicked while the
+    live eigenvalues and the drawing were computing did)."""
+    _preset(page, "thesis-2006")
+    page.evaluate("""() => {
+      const real = window.fetch;
+      window.__busy = 0;
+      window.fetch = (url, init) => {
+        if (String(url).includes('/api/control/design') && window.__busy < 1) {
+          window.__busy++;
+          return Promise.resolve(new Response(JSON.stringify({detail: 'busy'}),
+            {status: 429, headers: {'Retry-After': '1', 'content-type': 'application/json'}}));
+        }
+        return real(url, init);
+      };
+    }""")
+    try:
+        page.select_option("[data-ctrl='kind']", "lqr")
+        page.evaluate("() => { const o = document.getElementById('design-out'); "
+                      "delete o.dataset.stable; o.textContent = ''; }")  # no earlier answer
+        page.click("#design")
+        page.wait_for_selector("#design-out[data-stable]", timeout=20_000)
+        assert page.evaluate("window.__busy") == 1
+        assert "K (" in page.inner_text("#design-out")
+    finally:
+        page.select_option("[data-ctrl='kind']", "none")
+
+
 def test_units_on_every_field_and_angles_in_degrees(page, tmp_path):
     """Each number shows its unit; an angle is entered in degrees and saved in radians."""
     _preset(page, "thesis-2006")

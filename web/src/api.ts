@@ -19,7 +19,14 @@ export async function api<T>(path: string, body?: unknown, method?: string): Pro
     init.headers = { "content-type": "application/json" };
     init.body = JSON.stringify(body);
   }
-  const res = await fetch(path, init);
+  let res = await fetch(path, init);
+  // the server runs a few analyses at once and says when to come back (429, Retry-After): the
+  // page's own requests (live eigenvalues, the drawing, a design) then wait their turn
+  for (let tries = 0; res.status === 429 && tries < 8; tries++) {
+    const wait = Math.min(Number(res.headers.get("retry-after")) || 1, 5);
+    await new Promise((done) => setTimeout(done, wait * 1000));
+    res = await fetch(path, init);
+  }
   const text = await res.text();
   let parsed: unknown = text;
   try { parsed = text ? JSON.parse(text) : null; } catch { /* not JSON */ }
