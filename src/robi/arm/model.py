@@ -36,8 +36,17 @@ import numpy as np
 from robi.arm import _kernel, kernels
 from robi.arm.chain import DHChain
 from robi.arm.outputs import JOINTS, LINKS, RIDER_JOINT, RIDER_LINK, robi_run
-from robi.arm.rhs import ChainDynamics, ClosedFormDynamics, dynamics_of
+from robi.arm.rhs import (
+    ARM_FLOATS,
+    ChainDynamics,
+    ClosedFormDynamics,
+    RiderClosedFormDynamics,
+    arm_torques_into,
+    dynamics_of,
+    pack_arms,
+)
 from robi.bicycle import Bicycle
+from robi.bicycle.geometry import dh_frames_at_rest, to_frame
 from robi.inputs import InputProgram
 from robi.integrate import rk
 from robi.integrate._common import MESSAGES, finite
@@ -267,6 +276,45 @@ class RobiModel:
         """Give the joints' spring and damper torques −k q − c q̇ (N m): the hip hinge's."""
         return -self.stiffness * np.asarray(q, float) - self.damping * np.asarray(qd, float)
 
+    @property
+    def has_arms(self) -> bool:
+        """Whether the rider's arms tie its upper body to the handlebar."""
+        return self.n == 4 and self.bicycle.has_rider_arms
+
+    @cached_property
+    def arms(self) -> np.ndarray:
+        """The rider's arms packed for the right-hand side (:func:`robi.arm.rhs.pack_arms`).
+
+        The shoulders in the upper body's frame (the hinge's), the grips in the front part's DH
+        frame; all zero without arms.
+        """
+        if not self.has_arms:
+            return np.zeros(ARM_FLOATS)
+        b = self.bicycle
+        shoulder, grip = b.rider_arm_points()
+        mirror = np.array([1.0, -1.0, 1.0])  # design frame: y → −y
+        origin, axes = b.rider_hinge_frame()
+        o2, axes2 = dh_frames_at_rest(b.geometry)[1]
+        arms = b.rider.hinge.arms
+        return pack_arms(arms.stiffness, arms.damping, float(np.linalg.norm(shoulder - grip)),
+                         np.array([to_frame(origin, axes, p) for p in (shoulder,
+                                                                      shoulder * mirror)]),
+                         np.array([to_frame(o2, axes2, p) for p in (grip, grip * mirror)]),
+                         3, 1)
+
+    def arm_torques(self, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Give the arms' joint torques (m, n; N m, the model's signs) and lengths (m, 2; m).
+
+        At states Y = [q, q̇] (m, 2n); zeros without arms.
+        """
+        Y = np.atleast_2d(np.asarray(Y, float))
+        tau, lengths = np.zeros((Y.shape[0], self.n)), np.zeros((Y.shape[0], 2))
+        if self.has_arms:
+            dyn = self.dynamics
+            for k in range(Y.shape[0]):
+                arm_torques_into(np.ascontiguousarray(Y[k]), dyn, tau[k], lengths[k])
+        return tau, lengths
+
     def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """q̈ = D⁻¹(τ + τ_springs − h − c) (rad/s²), τ the actuators' torques.
 
@@ -277,7 +325,8 @@ class RobiModel:
         q, qd, tau = self.kernel._q(q), self.kernel._q(qd), self.kernel._q(tau)
         out = np.zeros((1, 2 * n))  # the kernel takes and gives the model's signs
         kernel = _kernel.robi_forward_dynamics if n == 3 else _kernel.robi_rider_forward_dynamics
-        kernel(np.concatenate([q, qd]), tau + self.joint_springs(q, qd),
+        y = np.concatenate([q, qd])
+        kernel(y, tau + self.joint_springs(q, qd) + self.arm_torques(y)[0][0],
                self.kernel.closed_form, out, 0)
         return out[0, n:]
 
@@ -290,6 +339,9 @@ class RobiModel:
         """
         K, P = self.kernel.link_energies(self.to_chain(q), self.to_chain(qd))
         spring = float(0.5 * np.sum(self.stiffness * np.asarray(q, float) ** 2))
+        if self.has_arms:  # the arms' springs
+            lengths = self.arm_torques(np.concatenate([q, qd]))[1][0]
+            spring += 0.5 * self.arms[0] * float(np.sum((lengths - self.arms[2]) ** 2))
         return {
             "kinetic": K,
             "potential": P,
@@ -303,7 +355,14 @@ class RobiModel:
     @cached_property
     def dynamics(self) -> ChainDynamics | ClosedFormDynamics:
         """The compiled constants the integrator runs (the closed form, or the tree's)."""
-        return dynamics_of(self.kernel, self.sign, self.stiffness, self.damping)
+        dyn = dynamics_of(self.kernel, self.sign, self.stiffness, self.damping)
+        if isinstance(dyn, RiderClosedFormDynamics) and self.has_arms:
+            ref = self.reference
+            dyn = dyn._replace(arms=self.arms, dh=np.ascontiguousarray(ref.dh, dtype=float),
+                               parent=np.ascontiguousarray(ref.parent, dtype=np.int64),
+                               place=np.ascontiguousarray(ref.placement, dtype=float),
+                               sign=np.ascontiguousarray(self.sign, dtype=float))
+        return dyn
 
     @property
     def sensors(self) -> tuple[np.ndarray, float]:
@@ -370,7 +429,34 @@ class RobiModel:
             Dinv = np.linalg.inv(self.mass_matrix(np.zeros(n)))
             J0[n:, :n] -= Dinv * self.stiffness[None, :]
             J0[n:, n:] -= Dinv * self.damping[None, :]
+        if self.has_arms:  # the arms at rest: −k aᵀa q − c aᵀa q̇, a = ∂L/∂q (each arm's row)
+            a = self.arm_lengthening()
+            Dinv = np.linalg.inv(self.mass_matrix(np.zeros(n)))
+            J0[n:, :n] -= Dinv @ (self.arms[0] * a.T @ a)
+            J0[n:, n:] -= Dinv @ (self.arms[1] * a.T @ a)
         return J0, J1, J2
+
+    def arm_lengthening(self) -> np.ndarray:
+        """∂L/∂q (2×n, m/rad; the model's signs) of the right and left arms at rest.
+
+        From the tree's twists: a point p of link i moves by ∂p/∂q_j = S_j p for the joints j
+        that carry link i.
+        """
+        ref, arms = self.reference, self.arms
+        T, S, moves = ref.transforms(np.zeros(self.n)), ref.twists(np.zeros(self.n)), \
+            ref.supports
+        ls, lg = int(arms[15]), int(arms[16])
+        out = np.zeros((2, self.n))
+        for side in range(2):
+            rs = np.append(arms[3 + 6 * side:6 + 6 * side], 1.0)
+            rg = np.append(arms[6 + 6 * side:9 + 6 * side], 1.0)
+            ps, pg = T[ls + 1] @ rs, T[lg + 1] @ rg
+            e = (ps - pg)[:3] / np.linalg.norm((ps - pg)[:3])
+            for j in range(self.n):
+                dps = (S[j] @ ps)[:3] if moves[ls, j] else np.zeros(3)
+                dpg = (S[j] @ pg)[:3] if moves[lg, j] else np.zeros(3)
+                out[side, j] = e @ (dps - dpg) * self.sign[j]
+        return out
 
     def linearise(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
         """Return (A, B) about upright at ``speed`` (m/s; θ̇ = speed/R).

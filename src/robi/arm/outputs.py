@@ -38,7 +38,9 @@ VARIABLES = {
     "rider_lean": ("rider lean φ, upper body to rear frame (positive: leaning right)", "rad"),
     "rider_lean_rate": ("rider lean rate dφ/dt", "rad/s"),
     "rider_lean_acceleration": ("rider lean acceleration", "rad/s^2"),
-    "spring_energy": ("energy ½ k φ² of the hip hinge's spring", "J"),
+    "spring_energy": ("energy of the hip hinge's spring ½ k φ² (and the arms')", "J"),
+    "arm_length_right": ("right arm's length, shoulder to grip", "m"),
+    "arm_length_left": ("left arm's length, shoulder to grip", "m"),
     "speed": ("linear speed R·ω", "m/s"),
     "torque": ("applied joint torque τ (lean, steer, speed torque; rider lean)", "N m"),
     "inertial": ("inertial term Σ_k D_ik q̈_k per joint", "N m"),
@@ -72,6 +74,10 @@ def robi_run(model, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: di
     tau = np.ascontiguousarray(torques, dtype=float)
     q, qd = Y[:, :n], Y[:, n:]
     springs = -model.stiffness * q - model.damping * qd  # the hip hinge's (N m)
+    arm_tau, arm_lengths = model.arm_torques(Y) if getattr(model, "has_arms", False) else (
+        None, None)
+    if arm_tau is not None:  # and the arms' (shoulders to grips)
+        springs = springs + arm_tau
 
     def terms() -> dict:
         qdd, h, c = np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, n))
@@ -82,6 +88,8 @@ def robi_run(model, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: di
                     P)
         qdd, h, c = qdd * s, h * s, c * s
         spring = 0.5 * (model.stiffness * q * q).sum(1)
+        if arm_lengths is not None:
+            spring = spring + 0.5 * model.arms[0] * ((arm_lengths - model.arms[2]) ** 2).sum(1)
         out = {
             "lean_acceleration": ("time", qdd[:, 0]), "steer_acceleration": ("time", qdd[:, 1]),
             "wheel_acceleration": ("time", qdd[:, 2]),
@@ -95,6 +103,9 @@ def robi_run(model, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: di
         if n > 3:
             out["rider_lean_acceleration"] = ("time", qdd[:, 3])
             out["spring_energy"] = ("time", spring)
+        if arm_lengths is not None:
+            out["arm_length_right"] = ("time", arm_lengths[:, 0])
+            out["arm_length_left"] = ("time", arm_lengths[:, 1])
         return _entries(out)
 
     variables = {

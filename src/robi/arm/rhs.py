@@ -8,6 +8,7 @@ The state is y = [q, q̇] (rad, rad/s); the torque programs give τ (N m) per jo
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -18,7 +19,102 @@ from robi.arm.kernels import ChainKernel, forward_dynamics_into, make_work
 from robi.inputs import eval_program
 from robi.integrate.rk import register_dynamics
 
-__all__ = ["ChainDynamics", "ClosedFormDynamics", "RiderClosedFormDynamics", "dynamics_of"]
+__all__ = ["ARM_FLOATS", "ChainDynamics", "ClosedFormDynamics", "RiderClosedFormDynamics",
+           "arm_torques_into", "dynamics_of", "pack_arms"]
+
+#: the packed arms: k (N/m), c (N s/m), rest length (m), then each arm's shoulder (in the
+#: shoulder link's frame) and grip (in the grip link's frame) (m), then those two links
+ARM_FLOATS = 3 + 12 + 2
+
+
+def pack_arms(stiffness: float, damping: float, rest_length: float, shoulders: np.ndarray,
+              grips: np.ndarray, shoulder_link: int, grip_link: int) -> np.ndarray:
+    """Pack the rider's arms for :class:`RiderClosedFormDynamics` (SI units).
+
+    ``shoulders`` and ``grips`` (2×3): right and left, each in its link's DH frame (m).
+    """
+    out = np.zeros(ARM_FLOATS)
+    out[:3] = stiffness, damping, rest_length
+    for side in range(2):
+        out[3 + 6 * side:6 + 6 * side] = shoulders[side]
+        out[6 + 6 * side:9 + 6 * side] = grips[side]
+    out[15:] = shoulder_link, grip_link
+    return out
+
+
+@jit
+def _dh_into(q, theta, d, a, alpha, out):
+    ct, st = math.cos(q + theta), math.sin(q + theta)
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = ct, -st * ca, st * sa, a * ct
+    out[1, 0], out[1, 1], out[1, 2], out[1, 3] = st, ct * ca, -ct * sa, a * st
+    out[2, 0], out[2, 1], out[2, 2], out[2, 3] = 0.0, sa, ca, d
+    out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+@jit
+def arm_torques_into(y, dynamics, tau, lengths):
+    """Add the rider's arms' joint torques to tau (N m, the model's signs) at y = [q, q̇].
+
+    Each arm pulls its shoulder towards its grip with F = −(k (L − L0) + c L̇) along the line
+    between them (N); a point p on link i moves with v = Σ_j q̇_j z_j × (p − o_j) over the
+    joints j that carry link i (z_j, o_j: joint j's axis and a point of it, from the tree's
+    transforms), so the joints feel τ_j = F e·(z_j × (p_s − o_j)) − F e·(z_j × (p_g − o_j)).
+    Leaves the arms' lengths (m) in ``lengths`` (2).
+    """
+    arm = dynamics.arms
+    if arm[0] == 0.0 and arm[1] == 0.0 and arm[2] == 0.0:
+        return
+    n = 4
+    s, dh, parent, place = dynamics.sign, dynamics.dh, dynamics.parent, dynamics.place
+    T = np.zeros((n + 1, 4, 4))
+    B = np.zeros((n, 4, 4))
+    A = np.zeros((4, 4))
+    for i in range(4):
+        T[0, i, i] = 1.0
+    for i in range(n):
+        B[i] = T[parent[i] + 1] @ place[i]
+        _dh_into(s[i] * y[i], dh[i, 0], dh[i, 1], dh[i, 2], dh[i, 3], A)
+        T[i + 1] = B[i] @ A
+    ls, lg = int(arm[15]), int(arm[16])
+    k, c, rest = arm[0], arm[1], arm[2]
+    ps, pg, vs, vg = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+    for side in range(2):
+        rs, rg = arm[3 + 6 * side:6 + 6 * side], arm[6 + 6 * side:9 + 6 * side]
+        for r in range(3):
+            ps[r] = T[ls + 1, r, 3] + T[ls + 1, r, 0] * rs[0] + T[ls + 1, r, 1] * rs[1] \
+                + T[ls + 1, r, 2] * rs[2]
+            pg[r] = T[lg + 1, r, 3] + T[lg + 1, r, 0] * rg[0] + T[lg + 1, r, 1] * rg[1] \
+                + T[lg + 1, r, 2] * rg[2]
+        vs[:] = 0.0
+        vg[:] = 0.0
+        for which in range(2):
+            j = ls if which == 0 else lg
+            p, v = (ps, vs) if which == 0 else (pg, vg)
+            while j >= 0:
+                z, o = B[j, :3, 2], B[j, :3, 3]
+                w = s[j] * y[n + j]
+                v[0] += w * (z[1] * (p[2] - o[2]) - z[2] * (p[1] - o[1]))
+                v[1] += w * (z[2] * (p[0] - o[0]) - z[0] * (p[2] - o[2]))
+                v[2] += w * (z[0] * (p[1] - o[1]) - z[1] * (p[0] - o[0]))
+                j = parent[j]
+        d = ps - pg
+        length = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        lengths[side] = length
+        e = d / length
+        rate = e[0] * (vs[0] - vg[0]) + e[1] * (vs[1] - vg[1]) + e[2] * (vs[2] - vg[2])
+        pull = -(k * (length - rest) + c * rate)
+        for which in range(2):
+            j = ls if which == 0 else lg
+            p = ps if which == 0 else pg
+            f = pull if which == 0 else -pull
+            while j >= 0:
+                z, o = B[j, :3, 2], B[j, :3, 3]
+                cx = z[1] * (p[2] - o[2]) - z[2] * (p[1] - o[1])
+                cy = z[2] * (p[0] - o[0]) - z[0] * (p[2] - o[2])
+                cz = z[0] * (p[1] - o[1]) - z[1] * (p[0] - o[0])
+                tau[j] += s[j] * f * (e[0] * cx + e[1] * cy + e[2] * cz)
+                j = parent[j]
 
 
 class ChainDynamics(NamedTuple):
@@ -54,12 +150,18 @@ class RiderClosedFormDynamics(NamedTuple):
     """The leaning rider's tree by its generated kernel (``_kernel.RIDER_PARAMETERS``).
 
     With the hip hinge's stiffness (N m/rad) and damping (N m s/rad) per joint; the model's
-    signs.
+    signs. ``arms`` packs the rider's arms (:func:`arm_torques_into`; all zero: none), with the
+    tree's DH table, parents, placements and signs for their kinematics.
     """
 
     P: np.ndarray
     stiffness: np.ndarray
     damping: np.ndarray
+    arms: np.ndarray = np.zeros(ARM_FLOATS)
+    dh: np.ndarray = np.zeros((4, 4))
+    parent: np.ndarray = np.array([-1, 0, 1, 0])
+    place: np.ndarray = np.tile(np.eye(4), (4, 1, 1))
+    sign: np.ndarray = np.ones(4)
 
 
 def dynamics_of(kernel: ChainKernel, sign: np.ndarray | None = None,
@@ -149,8 +251,8 @@ def closed_form_rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau
 
 @jit
 def closed_form_workspace(dynamics):
-    """Make no scratch memory: the closed form needs none."""
-    return np.zeros(1)
+    """Make the closed form's scratch memory: room for the rider's arms' lengths."""
+    return np.zeros(2)
 
 
 @jit(inline=True)
@@ -161,6 +263,7 @@ def rider_closed_form_rhs(t, y, out, row, dynamics, ops, args, starts, pool, wor
     for i in range(4):
         out[row, i] = y[4 + i]
         tau[i] -= k[i] * y[i] + c[i] * y[4 + i]
+    arm_torques_into(y, dynamics, tau, work)
     robi_rider_forward_dynamics(y, tau, dynamics.P, out, row)
 
 

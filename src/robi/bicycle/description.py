@@ -319,6 +319,48 @@ class Bicycle(BaseModel):
             return None
         return rider_blocks(self.rider, self.geometry, self.frame, self.components)
 
+    @property
+    def has_rider_arms(self) -> bool:
+        """Whether a leaning rider's arms tie its upper body to the handlebar."""
+        return self.has_rider_hinge and self.rider.hinge.arms is not None
+
+    def rider_arm_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """Give the right (shoulder, grip) of the rider's arms at rest, design frame (m).
+
+        The left ones are their mirror images (y → −y). Defaults: the top right corner of the
+        cuboid's upper block (fore-aft centre) and the right end of the handlebar.
+        """
+        if not self.has_rider_arms:
+            raise BicycleError("rider.hinge.arms: this bicycle's rider has none")
+        arms = self.rider.hinge.arms
+        if arms.shoulder is not None:
+            shoulder = np.array(arms.shoulder, float)
+        else:
+            blocks = self.rider_blocks()
+            if blocks is None:
+                raise BicycleError("rider.hinge.arms.shoulder: needed for a Yeadon rider or an "
+                                   "upper body given directly (the right shoulder, design "
+                                   "frame, m)")
+            top = blocks[1]
+            c, size = top.placement.position, top.shape
+            shoulder = np.array([c[0], c[1] - size.ly / 2, c[2] + size.lz / 2])
+        if arms.grip is not None:
+            grip = np.array(arms.grip, float)
+        elif self.frame is not None:
+            grip = self.geometry.steer_axis_point(self.frame.handlebar_height) + np.array(
+                [0.0, -self.frame.handlebar_width / 2, 0.0])
+        else:
+            raise BicycleError("rider.hinge.arms.grip: needed for a bicycle without a frame "
+                               "(the right handlebar grip, design frame, m)")
+        if abs(shoulder[1]) < 1e-3 or abs(grip[1]) < 1e-3:
+            raise BicycleError(f"rider.hinge.arms: the right shoulder {shoulder.tolist()} and "
+                               f"grip {grip.tolist()} must be off the mid-plane (y ≠ 0; the "
+                               "left ones are their mirror images)")
+        if np.linalg.norm(shoulder - grip) < 0.05:
+            raise BicycleError("rider.hinge.arms: the shoulder and grip are less than 0.05 m "
+                               "apart; allowed: an arm")
+        return shoulder, grip
+
     def leaning_rider_links(self) -> tuple[LinkInertia, LinkInertia]:
         """(rear part with the lower body, upper body), for a rider with a hip hinge.
 
@@ -469,10 +511,13 @@ def unit_of(description: str) -> str | None:
 
     >>> unit_of("outer wheel radius R (m)"), unit_of("metres"), unit_of("damping (N m s/rad)")
     ('m', 'm', 'N m s/rad')
+    >>> unit_of("each arm's stiffness (N/m)"), unit_of("each arm's damping (N s/m)")
+    ('N/m', 'N s/m')
     """
     if description.strip() == "metres":
         return "m"
-    found = re.findall(r"\((m/s²|kg m²|kg/m³|kg|N m s/rad|N m/rad|rad|m)(?=[;),])", description)
+    found = re.findall(r"\((m/s²|kg m²|kg/m³|kg|N m s/rad|N m/rad|N s/m|N/m|rad|m)(?=[;),])",
+                       description)
     return found[-1] if found else None
 
 

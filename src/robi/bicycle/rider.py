@@ -18,6 +18,13 @@ How the upper body is found, in this order:
    table 4.1); the hinge is on that plane, at the block's fore-aft and lateral centre.
 
 A locked hinge gives back the rigid rider exactly (the two parts recombine to it).
+
+**Arms** (``arms``, optional): two spring–dampers from the shoulders (on the upper body) to
+the handlebar grips (on the front frame), each pulling along its own line with a stiffness
+(N/m) and damping (N s/m) and no force at rest; they couple the upper body's lean to the
+steer. The right shoulder and grip are given in the design frame (the left ones are their
+mirror images, y → −y), by default the top corner of the cuboid's upper block and the
+handlebar's end of a component bicycle.
 """
 
 from __future__ import annotations
@@ -30,8 +37,8 @@ from pydantic import BaseModel, Field
 from robi.bicycle.bodies import MassProperties, subtract
 from robi.bicycle.geometry import STRICT
 
-__all__ = ["HAT_FRACTION", "UPPER_SEGMENTS", "RiderHinge", "UpperBody", "lower_body",
-           "physical_inertia_problem"]
+__all__ = ["HAT_FRACTION", "UPPER_SEGMENTS", "RiderArms", "RiderHinge", "UpperBody",
+           "lower_body", "physical_inertia_problem"]
 
 #: head, arms and trunk as a fraction of body mass (Winter, *Biomechanics and Motor Control of
 #: Human Movement*, 4th ed., 2009, table 4.1)
@@ -71,6 +78,32 @@ class UpperBody(BaseModel):
                               np.array(self.inertia, float))
 
 
+class RiderArms(BaseModel):
+    """The rider's arms: a spring–damper from each shoulder to its handlebar grip.
+
+    Attributes
+    ----------
+    stiffness : float
+        Along each arm (N/m), 0 to 1e7 (a relaxed arm: a few thousand).
+    damping : float
+        Along each arm (N s/m), ≥ 0.
+    shoulder : (float, float, float), optional
+        The right shoulder, design frame (m; y left, so its y is negative); default the top
+        right corner of the cuboid rider's upper block, at its fore-aft centre.
+    grip : (float, float, float), optional
+        The right grip, design frame (m); default the right end of a component bicycle's
+        handlebar.
+    """
+
+    model_config = STRICT
+    stiffness: float = Field(2000.0, ge=0.0, le=1e7, description="each arm's stiffness (N/m)")
+    damping: float = Field(50.0, ge=0.0, le=1e5, description="each arm's damping (N s/m)")
+    shoulder: tuple[Coordinate, Coordinate, Coordinate] | None = Field(
+        None, description="the right shoulder, design frame (m)")
+    grip: tuple[Coordinate, Coordinate, Coordinate] | None = Field(
+        None, description="the right handlebar grip, design frame (m)")
+
+
 class RiderHinge(BaseModel):
     """The rider's hip hinge: the upper body leans on it (see the module docstring).
 
@@ -89,6 +122,8 @@ class RiderHinge(BaseModel):
         The upper body given directly (design frame); needs ``hinge_point``.
     hinge_point : (float, float, float), optional
         A point of the hinge axis, design frame (m); default from the rider (module docstring).
+    arms : RiderArms, optional
+        Spring–dampers from the shoulders to the grips (module docstring).
     """
 
     model_config = STRICT
@@ -100,6 +135,8 @@ class RiderHinge(BaseModel):
     upper_body: UpperBody | None = Field(None, description="the upper body given directly")
     hinge_point: tuple[Coordinate, Coordinate, Coordinate] | None = Field(
         None, description="a point of the hinge axis, design frame (m)")
+    arms: RiderArms | None = Field(
+        None, description="spring–dampers from the shoulders to the handlebar grips")
 
 
 def physical_inertia_problem(inertia: np.ndarray, tol: float = 1e-9) -> str | None:

@@ -20,7 +20,7 @@ import numpy as np
 from robi.bicycle import Bicycle, LinkInertia
 from robi.bicycle.bodies import MassProperties, combine, subtract
 from robi.bicycle.geometry import Geometry, dh_frames_at_rest, to_frame
-from robi.whipple.linear import BenchmarkParameters, UpperBodyParameters
+from robi.whipple.linear import ArmParameters, BenchmarkParameters, UpperBodyParameters
 
 __all__ = ["Conversion", "benchmark_from_bicycle", "bicycle_from_benchmark", "subtract"]
 
@@ -105,10 +105,16 @@ def benchmark_from_bicycle(bicycle: Bicycle) -> Conversion:
                                   abs(float(upper.inertia[1, 2])))
         cU, IU = world(upper)
         hinge = bicycle.rider.hinge
+        arms = None
+        if bicycle.has_rider_arms:  # the right shoulder and grip, in the benchmark's axes
+            s, g = (TO_BENCHMARK @ p for p in bicycle.rider_arm_points())
+            arms = ArmParameters(k=hinge.arms.stiffness, c=hinge.arms.damping, xS=float(s[0]),
+                                 yS=float(s[1]), zS=float(s[2]), xG=float(g[0]),
+                                 yG=float(g[1]), zG=float(g[2]))
         rider = UpperBodyParameters(
             mU=upper.mass, xU=float(cU[0]), zU=float(cU[2]), IUxx=float(IU[0, 0]),
             IUyy=float(IU[1, 1]), IUzz=float(IU[2, 2]), IUxz=float(IU[0, 2]),
-            zh=-float(hinge_point[2]), k=hinge.stiffness, c=hinge.damping)
+            zh=-float(hinge_point[2]), k=hinge.stiffness, c=hinge.damping, arms=arms)
     return Conversion(params, dropped, how, rider)
 
 

@@ -82,6 +82,40 @@ class BenchmarkParameters(BaseModel):
     IFyy: float = Field(gt=0.0, description="front wheel axial inertia (kg m²)")
 
 
+class ArmParameters(BaseModel):
+    """A leaning rider's arms: a spring–damper from each shoulder to its grip (benchmark axes).
+
+    The right shoulder (on the upper body) and right grip (on the front frame) at rest, from
+    the rear contact (m; y right, z down), the left ones their mirror images; each arm's
+    stiffness ``k`` (N/m) and damping ``c`` (N s/m), with no force at rest.
+    """
+
+    model_config = STRICT
+    k: float = Field(ge=0.0, le=1e7, description="each arm's stiffness (N/m)")
+    c: float = Field(0.0, ge=0.0, le=1e5, description="each arm's damping (N s/m)")
+    xS: float
+    yS: float = Field(description="right shoulder y (m), > 0 (right)")
+    zS: float
+    xG: float
+    yG: float = Field(description="right grip y (m), > 0 (right)")
+    zG: float
+
+    @property
+    def shoulder(self) -> np.ndarray:
+        """The right shoulder at rest (m, benchmark axes)."""
+        return np.array([self.xS, self.yS, self.zS])
+
+    @property
+    def grip(self) -> np.ndarray:
+        """The right grip at rest (m, benchmark axes)."""
+        return np.array([self.xG, self.yG, self.zG])
+
+    @property
+    def rest_length(self) -> float:
+        """Each arm's length at rest (m)."""
+        return float(np.linalg.norm(self.shoulder - self.grip))
+
+
 class UpperBodyParameters(BaseModel):
     """A leaning rider's upper body U, part of the rear body B, on a hip hinge (benchmark axes).
 
@@ -102,6 +136,7 @@ class UpperBodyParameters(BaseModel):
     zh: float = Field(description="hinge axis height z, down (m)")
     k: float = Field(0.0, ge=0.0, le=1e10, description="hinge stiffness (N m/rad)")
     c: float = Field(0.0, ge=0.0, le=1e6, description="hinge damping (N m s/rad)")
+    arms: ArmParameters | None = Field(None, description="shoulders to grips")
 
 
 def lower_body(p: BenchmarkParameters, u: UpperBodyParameters
@@ -153,11 +188,42 @@ class LinearWhipple:
 
     @cached_property
     def hinge(self) -> tuple[np.ndarray, np.ndarray]:
-        """(K_h, C_h): the hip hinge's stiffness and damping (n×n; zero without a rider)."""
+        """Give (K_h, C_h): the hip hinge's stiffness and damping, and the arms'.
+
+        n×n; zero without a rider.
+        """
         K, C = np.zeros((self.n, self.n)), np.zeros((self.n, self.n))
         if self.rider is not None:
             K[2, 2], C[2, 2] = self.rider.k, self.rider.c
+            if self.rider.arms is not None:
+                a = self.arm_lengthening
+                arms = self.rider.arms
+                K += arms.k * a.T @ a  # ½ k Σ (a_i·q)²: each arm's stretch is linear in q
+                C += arms.c * a.T @ a
         return K, C
+
+    @cached_property
+    def arm_lengthening(self) -> np.ndarray:
+        """∂L/∂(φ, δ, φ_r) of the right and left arms at rest (2×3, m/rad).
+
+        The shoulder turns with the roll about the ground line and with the rider's lean about
+        the hinge axis; the grip with the roll and with the steer about the steer axis (through
+        the ground point w + c ahead); the roll turns both together and changes no length.
+        """
+        u, p = self.rider, self.p
+        sl, cl = math.sin(p.lam), math.cos(p.lam)
+        x = np.array([1.0, 0.0, 0.0])
+        steer = np.array([sl, 0.0, cl])  # down the steer axis (z down): δ positive right
+        out = np.zeros((2, 3))
+        for row, side in enumerate((1.0, -1.0)):
+            s = u.arms.shoulder * [1.0, side, 1.0]
+            g = u.arms.grip * [1.0, side, 1.0]
+            e = (s - g) / np.linalg.norm(s - g)
+            roll = np.cross(x, s) - np.cross(x, g)
+            out[row, 0] = e @ roll
+            out[row, 1] = -e @ np.cross(steer, g - np.array([p.w + p.c, 0.0, 0.0]))
+            out[row, 2] = e @ np.cross(x, s - np.array([0.0, 0.0, u.zh]))
+        return out
 
     @cached_property
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

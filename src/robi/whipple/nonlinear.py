@@ -110,6 +110,17 @@ def moore_parameters(p: BenchmarkParameters, rider: UpperBodyParameters | None =
     u = rider
     values.update(lam=p.lam, xu=u.xU, zu=u.zU, zh=u.zh, mu=u.mU, Iu11=u.IUxx, Iu22=u.IUyy,
                   Iu33=u.IUzz, Iu31=u.IUxz)
+    # the arms: the shoulder from the hinge point (x = xU, z = zh) in U's axes, which are the
+    # benchmark's at rest; the grip from the front wheel centre in E's axes (C's at rest);
+    # without arms a slack pair of points (no force; the kernel divides by their distance)
+    arms = u.arms
+    s = arms.shoulder if arms else np.array([u.xU, 0.2, u.zh - 0.5])
+    g = arms.grip if arms else np.array([p.w - 0.1, 0.3, -p.rF - 0.5])
+    fo = np.array([p.w, 0.0, -p.rF])
+    gx, gz = axes(*(g - fo)[[0, 2]])
+    values.update(sx=s[0] - u.xU, sy=s[1], sz=s[2] - u.zh, gx=gx, gy=g[1], gz=gz,
+                  ka=arms.k if arms else 0.0, ca=arms.c if arms else 0.0,
+                  La=arms.rest_length if arms else float(np.linalg.norm(s - g)))
     return np.array([values[name] for name in K.RIDER_PARAMETERS], dtype=float)
 
 
@@ -137,6 +148,8 @@ class WhippleWork(NamedTuple):
     ind: np.ndarray  # indices of the independent speeds (ni)
     qs: np.ndarray  # indices into q of the integrated coordinates (n − 1)
     fb: np.ndarray  # f − M w (n)
+    pos: np.ndarray  # a leaning rider's shoulders and grips (4, 3)
+    J: np.ndarray  # their Jacobians (4, 9, 3)
 
 
 @jit
@@ -153,7 +166,8 @@ def make_workspace(n=8):
     return WhippleWork(np.zeros(n), np.zeros(n), np.zeros((5, n)), np.zeros((n, n)), np.zeros(n),
                        np.zeros(5), np.zeros((5, ni + 1)), np.zeros((n, ni)),
                        np.zeros((ni, ni + 1)), np.zeros(n), np.zeros(4), np.zeros(2 * ni),
-                       np.zeros((5, 5)), np.zeros(5, dtype=np.int64), ind, qs, np.zeros(n))
+                       np.zeros((5, 5)), np.zeros(5, dtype=np.int64), ind, qs, np.zeros(n),
+                       np.zeros((4, 3)), np.zeros((4, 9, 3)))
 
 
 @jit
@@ -310,6 +324,7 @@ def accelerations_into(q, ui, T, P, W):
         X[r, ni] = -f[r]
     if n == 9:
         K.mass_forcing_rider(q, u, T, P, M, f)
+        add_arm_forces(q, u, P, f, W.pos, W.J)
     else:
         K.mass_forcing(q, u, T, P, M, f)
     # B (n×ni): rows of dependent speeds −X, identity on the independent ones; MB = M B
@@ -344,6 +359,52 @@ def accelerations_into(q, ui, T, P, W):
         for k in range(ni):
             acc -= X[r, k] * R[k, ni]
         ud[DEPENDENT_[r]] = acc
+
+
+_KA = K.RIDER_PARAMETERS.index("ka")
+_CA = K.RIDER_PARAMETERS.index("ca")
+_LA = K.RIDER_PARAMETERS.index("La")
+
+
+@jit
+def add_arm_forces(q, u, P, f, pos, J):
+    """Add a leaning rider's arms to the generalised forces f (9) at (q, u).
+
+    Each arm pulls its shoulder towards its grip with F = −(k_a (L − L0) + c_a L̇) along the
+    line between them (N), the grip the other way; Q_r = F e·(∂p_s/∂q_r − ∂p_g/∂q_r). Nothing
+    without arms (k_a = c_a = 0).
+    """
+    ka, ca, La = P[_KA], P[_CA], P[_LA]
+    if ka == 0.0 and ca == 0.0:
+        return
+    K.arm_points(q, P, pos, J)
+    for side in range(2):
+        s, g = 2 * side, 2 * side + 1
+        d0, d1, d2 = pos[s, 0] - pos[g, 0], pos[s, 1] - pos[g, 1], pos[s, 2] - pos[g, 2]
+        length = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        e0, e1, e2 = d0 / length, d1 / length, d2 / length
+        rate = 0.0
+        for r in range(9):
+            rate += u[r] * ((J[s, r, 0] - J[g, r, 0]) * e0 + (J[s, r, 1] - J[g, r, 1]) * e1
+                            + (J[s, r, 2] - J[g, r, 2]) * e2)
+        pull = -(ka * (length - La) + ca * rate)
+        for r in range(9):
+            f[r] += pull * ((J[s, r, 0] - J[g, r, 0]) * e0 + (J[s, r, 1] - J[g, r, 1]) * e1
+                            + (J[s, r, 2] - J[g, r, 2]) * e2)
+
+
+@jit
+def arm_lengths_of(q, P):
+    """Give the right and left arms' lengths (m) at q (9), from the kernel's points."""
+    pos, J = np.zeros((4, 3)), np.zeros((4, 9, 3))
+    K.arm_points(q, P, pos, J)
+    out = np.zeros(2)
+    for side in range(2):
+        acc = 0.0
+        for c in range(3):
+            acc += (pos[2 * side, c] - pos[2 * side + 1, c]) ** 2
+        out[side] = math.sqrt(acc)
+    return out
 
 
 @jit
@@ -636,8 +697,27 @@ class WhippleBicycle:
         return float(kinetic_energy(u, M)), float(K.potential_energy_rider(q, self.P))
 
     def spring_energy(self, q: Sequence[float]) -> float:
-        """½ k q9² (J): the hip hinge's spring (zero without a leaning rider)."""
-        return 0.0 if self.rider is None else 0.5 * self.rider.k * float(q[8]) ** 2
+        """Give ½ k q9² + ½ k_a Σ (L − L0)² (J): the hip hinge's spring and the arms'.
+
+        Zero without a leaning rider.
+        """
+        if self.rider is None:
+            return 0.0
+        energy = 0.5 * self.rider.k * float(q[8]) ** 2
+        if self.rider.arms is not None:
+            lengths = arm_lengths_of(np.asarray(q, float), self.P)
+            energy += 0.5 * self.rider.arms.k * float(
+                np.sum((lengths - self.rider.arms.rest_length) ** 2))
+        return energy
+
+    def arm_lengths(self, q: Sequence[float]) -> np.ndarray:
+        """Give the right and left arms' lengths (m) at q (the kernel's points).
+
+        ValueError without arms.
+        """
+        if self.rider is None or self.rider.arms is None:
+            raise ValueError("arm_lengths: this bicycle's rider has no arms (rider.hinge.arms)")
+        return arm_lengths_of(np.asarray(q, float), self.P)
 
     def contact_points(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
         """Rear and front contact points (x, y) on the ground (m)."""

@@ -13,7 +13,7 @@ from robi._version import __version__
 from robi.inputs import InputProgram
 from robi.integrate import rk
 from robi.integrate.result import Run
-from robi.whipple.nonlinear import WhippleBicycle, samples
+from robi.whipple.nonlinear import WhippleBicycle, arm_lengths_of, samples
 
 __all__ = ["RIDER_TORQUES", "TORQUES", "VARIABLES", "input_view", "whipple_run"]
 
@@ -50,7 +50,9 @@ VARIABLES = {
     "rider_lean": ("rider lean, upper body to rear frame, positive to the right (q9)", "rad"),
     "rider_lean_rate": ("rider lean rate (u9)", "rad/s"),
     "rider_lean_acceleration": ("rider lean acceleration (u̇9)", "rad/s^2"),
-    "spring_energy": ("energy ½ k q9² of the hip hinge's spring", "J"),
+    "spring_energy": ("energy of the hip hinge's spring ½ k q9² (and the arms')", "J"),
+    "arm_length_right": ("right arm's length, shoulder to grip", "m"),
+    "arm_length_left": ("left arm's length, shoulder to grip", "m"),
     "x_upper_body": ("upper body's mass centre x", "m"),
     "y_upper_body": ("upper body's mass centre y", "m"),
     "z_upper_body": ("upper body's mass centre z (down)", "m"),
@@ -96,6 +98,11 @@ def whipple_run(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, program: In
     energy, points = np.zeros((m, 3)), np.zeros((m, 6, 3))
     samples(Y, kernel_T, model.P, model.nominal_pitch, q, u, ud, energy, points)
     spring = 0.5 * model.rider.k * q[:, 8] ** 2 if rider else 0.0
+    arms = rider and model.rider.arms is not None
+    if arms:  # the arms' springs, from the kernel's shoulder and grip points
+        lengths = np.array([arm_lengths_of(q[k], model.P) for k in range(m)]).reshape(m, 2)
+        spring = spring + 0.5 * model.rider.arms.k * (
+            (lengths - model.rider.arms.rest_length) ** 2).sum(1)
     data = {
         "x_rear": q[:, 0], "y_rear": q[:, 1], "x_front": points[:, 0, 0],
         "y_front": points[:, 0, 1], "yaw": q[:, 2], "lean": q[:, 3], "pitch": q[:, 4],
@@ -112,6 +119,8 @@ def whipple_run(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, program: In
         data.update(rider_lean=q[:, 8], rider_lean_rate=u[:, 8], rider_lean_acceleration=ud[:, 8],
                     spring_energy=spring, x_upper_body=points[:, 5, 0],
                     y_upper_body=points[:, 5, 1], z_upper_body=points[:, 5, 2])
+        if arms:
+            data.update(arm_length_right=lengths[:, 0], arm_length_left=lengths[:, 1])
     variables = {k: (("time",), np.ascontiguousarray(v),
                      {"long_name": VARIABLES[k][0], "units": VARIABLES[k][1]})
                  for k, v in data.items()}

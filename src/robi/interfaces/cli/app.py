@@ -97,8 +97,22 @@ LeanDampingOpt = Annotated[float | None, typer.Option(
     help="the hip hinge's damping (N m s/rad, ≥ 0); also makes the rider lean", parser=_number)]
 
 
-def _with_hinge(bike, stiffness: float | None, damping: float | None):
+ArmsOpt = Annotated[float | None, typer.Option(
+    help="the leaning rider's arms: a spring of this stiffness (N/m) from each shoulder to its "
+    "grip; needs the hip hinge", parser=_number)]
+
+
+def _with_hinge(bike, stiffness: float | None, damping: float | None,
+                arms: float | None = None):
     """The bicycle with its rider's upper body on a hip hinge, as the options ask."""
+    if arms is not None:
+        if stiffness is None and damping is None and not bike.has_rider_hinge:
+            raise ValueError("--rider-arms: the arms tie a leaning rider's upper body to the "
+                             "handlebar; give the hinge (--rider-lean-stiffness N_M_PER_RAD)")
+        bike = _with_hinge(bike, stiffness, damping)
+        hinge = bike.rider.hinge.model_dump(exclude_none=True)
+        hinge["arms"] = {**hinge.get("arms", {}), "stiffness": arms}
+        return bike.with_rider(**{**bike.rider.model_dump(exclude_none=True), "hinge": hinge})
     if stiffness is None and damping is None:
         return bike
     if bike.rider is None:
@@ -180,6 +194,7 @@ def simulate(
     wheel_torque: Annotated[str, typer.Option(help="wheel (speed) torque input (N m)")] = "0",
     rider_lean_stiffness: LeanStiffnessOpt = None,
     rider_lean_damping: LeanDampingOpt = None,
+    rider_arms: ArmsOpt = None,
     rider_lean_torque: Annotated[str, typer.Option(
         help="a leaning rider's hip torque input (N m), upper body to rear frame")] = "0",
     rider_lean0: Annotated[float, _num("a leaning rider's initial lean (rad)")] = 0.0,
@@ -222,7 +237,7 @@ def simulate(
         from robi.arm.model import RobiModel
 
         model = RobiModel(_with_hinge(_bicycle(bicycle, rider_mass, rider_yeadon),
-                                      rider_lean_stiffness, rider_lean_damping))
+                                      rider_lean_stiffness, rider_lean_damping, rider_arms))
         torques = {"lean": _torque_text(lean_torque), "steer": _torque_text(steer_torque),
                    "wheel": _torque_text(wheel_torque)}
         if model.n > 3:
@@ -645,6 +660,7 @@ def whipple_run(
     rider_yeadon: YeadonOpt = None,
     rider_lean_stiffness: LeanStiffnessOpt = None,
     rider_lean_damping: LeanDampingOpt = None,
+    rider_arms: ArmsOpt = None,
     rider_lean_torque: Annotated[str, typer.Option(
         help="a leaning rider's hip torque on the upper body (N m; positive leans it "
         "right)")] = "0",
@@ -682,8 +698,8 @@ def whipple_run(
     from robi.whipple.simulate import simulate_whipple
 
     try:
-        rider = (rider_mass, rider_yeadon, rider_lean_stiffness, rider_lean_damping)
-        if rider == (0.0, None, None, None):
+        rider = (rider_mass, rider_yeadon, rider_lean_stiffness, rider_lean_damping, rider_arms)
+        if rider == (0.0, None, None, None, None):
             model = WhippleModel(_benchmark_params(bicycle))
         else:
             from robi.whipple.measured import measured_bicycles
@@ -694,7 +710,7 @@ def whipple_run(
                                  "(preset or TOML)")
             model = WhippleModel.from_bicycle(_with_hinge(
                 _bicycle(bicycle, rider_mass, rider_yeadon), rider_lean_stiffness,
-                rider_lean_damping))
+                rider_lean_damping, rider_arms))
         torques = {"roll": _torque_text(roll_torque), "steer": _torque_text(steer_torque),
                    "drive": _torque_text(drive_torque)}
         if model.n == 9:
