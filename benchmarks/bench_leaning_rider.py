@@ -16,7 +16,9 @@ bicycle (5 m/s, roll0 = 0.02 rad, 2 s, same tolerances):
 
   (f) rigid rider: Moore's eight coordinates, three independent speeds;
   (g) leaning rider: the ninth coordinate and its independent speed (what the Whipple model
-      runs with ``rider.hinge``).
+      runs with ``rider.hinge``);
+  (h) leaning rider with arms (3000 N/m, 50 N s/m shoulders to grips; robi-components, which
+      has a handlebar), beside (g) on the same bicycle; and ROBI's tree with and without them.
 
 Run:
 ``.venv/bin/python benchmarks/bench_leaning_rider.py``.
@@ -101,6 +103,21 @@ def main() -> None:
     print(f"  (f) rigid rider, 8 coordinates               {f * 1e9:8.0f} ns  ({nf} evaluations)")
     print(f"  (g) leaning rider, 9 coordinates             {g * 1e9:8.0f} ns  ({ng} evaluations)")
     print(f"  ratio: (g)/(f) {g / f:5.2f}x")
+
+    comp = robi.load("robi-components")
+    hinge = {"stiffness": 400.0, "damping": 20.0}
+    no_arms = comp.with_rider(mass=70.0, hinge=hinge)
+    arms = comp.with_rider(mass=70.0, hinge={**hinge, "arms": {"stiffness": 3000.0,
+                                                                "damping": 50.0}})
+    g2, _ = per_rhs_whipple(WhippleModel.from_bicycle(no_arms))
+    h, nh = per_rhs_whipple(WhippleModel.from_bicycle(arms))
+    r0, _ = per_rhs(RobiModel(no_arms), RobiModel(no_arms).dynamics)
+    r1, nr = per_rhs(RobiModel(arms), RobiModel(arms).dynamics)
+    print("arms (robi-components, 70 kg leaning rider)")
+    print(f"  Whipple, no arms / arms                    {g2 * 1e9:8.0f} / {h * 1e9:.0f} ns  "
+          f"({h / g2:4.2f}x; {nh} evaluations)")
+    print(f"  ROBI closed form, no arms / arms           {r0 * 1e9:8.0f} / {r1 * 1e9:.0f} ns  "
+          f"({r1 / r0:4.2f}x; {nr} evaluations)")
 
 
 def per_rhs_whipple(model) -> tuple[float, int]:

@@ -43,6 +43,7 @@ from robi.arm.rhs import (
     RiderClosedFormDynamics,
     arm_torques_into,
     dynamics_of,
+    make_arm_work,
     pack_arms,
 )
 from robi.bicycle import Bicycle
@@ -310,9 +311,10 @@ class RobiModel:
         Y = np.atleast_2d(np.asarray(Y, float))
         tau, lengths = np.zeros((Y.shape[0], self.n)), np.zeros((Y.shape[0], 2))
         if self.has_arms:
-            dyn = self.dynamics
+            dyn, work = self.dynamics, make_arm_work()
             for k in range(Y.shape[0]):
-                arm_torques_into(np.ascontiguousarray(Y[k]), dyn, tau[k], lengths[k])
+                arm_torques_into(np.ascontiguousarray(Y[k]), dyn, tau[k], work)
+                lengths[k] = work[0]
         return tau, lengths
 
     def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:

@@ -20,7 +20,7 @@ from robi.inputs import eval_program
 from robi.integrate.rk import register_dynamics
 
 __all__ = ["ARM_FLOATS", "ChainDynamics", "ClosedFormDynamics", "RiderClosedFormDynamics",
-           "arm_torques_into", "dynamics_of", "pack_arms"]
+           "arm_torques_into", "dynamics_of", "make_arm_work", "pack_arms"]
 
 #: the packed arms: k (N/m), c (N s/m), rest length (m), then each arm's shoulder (in the
 #: shoulder link's frame) and grip (in the grip link's frame) (m), then those two links
@@ -52,33 +52,51 @@ def _dh_into(q, theta, d, a, alpha, out):
     out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
+@jit(inline=True)
+def _matmul4_into(X, Y, out):
+    """Multiply 4×4 rigid transforms into out = X Y (no allocation in the right-hand side)."""
+    for r in range(4):
+        for c in range(4):
+            out[r, c] = X[r, 0] * Y[0, c] + X[r, 1] * Y[1, c] + X[r, 2] * Y[2, c] \
+                + X[r, 3] * Y[3, c]
+
+
 @jit
-def arm_torques_into(y, dynamics, tau, lengths):
+def make_arm_work():
+    """Make the scratch memory of :func:`arm_torques_into`.
+
+    Lengths (2), T (5,4,4), B (4,4,4), A (4,4), points and velocities (4, 3).
+    """
+    return (np.zeros(2), np.zeros((5, 4, 4)), np.zeros((4, 4, 4)), np.zeros((4, 4)),
+            np.zeros((4, 3)))
+
+
+@jit
+def arm_torques_into(y, dynamics, tau, work):
     """Add the rider's arms' joint torques to tau (N m, the model's signs) at y = [q, q̇].
 
     Each arm pulls its shoulder towards its grip with F = −(k (L − L0) + c L̇) along the line
     between them (N); a point p on link i moves with v = Σ_j q̇_j z_j × (p − o_j) over the
     joints j that carry link i (z_j, o_j: joint j's axis and a point of it, from the tree's
     transforms), so the joints feel τ_j = F e·(z_j × (p_s − o_j)) − F e·(z_j × (p_g − o_j)).
-    Leaves the arms' lengths (m) in ``lengths`` (2).
+    Leaves the arms' lengths (m) in ``work[0]`` (2); ``work`` is :func:`make_arm_work`'s.
     """
     arm = dynamics.arms
+    lengths, T, B, A, pv = work
     if arm[0] == 0.0 and arm[1] == 0.0 and arm[2] == 0.0:
         return
     n = 4
     s, dh, parent, place = dynamics.sign, dynamics.dh, dynamics.parent, dynamics.place
-    T = np.zeros((n + 1, 4, 4))
-    B = np.zeros((n, 4, 4))
-    A = np.zeros((4, 4))
+    T[0, :, :] = 0.0
     for i in range(4):
         T[0, i, i] = 1.0
     for i in range(n):
-        B[i] = T[parent[i] + 1] @ place[i]
+        _matmul4_into(T[parent[i] + 1], place[i], B[i])
         _dh_into(s[i] * y[i], dh[i, 0], dh[i, 1], dh[i, 2], dh[i, 3], A)
-        T[i + 1] = B[i] @ A
+        _matmul4_into(B[i], A, T[i + 1])
     ls, lg = int(arm[15]), int(arm[16])
     k, c, rest = arm[0], arm[1], arm[2]
-    ps, pg, vs, vg = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+    ps, pg, vs, vg = pv[0], pv[1], pv[2], pv[3]
     for side in range(2):
         rs, rg = arm[3 + 6 * side:6 + 6 * side], arm[6 + 6 * side:9 + 6 * side]
         for r in range(3):
@@ -98,11 +116,11 @@ def arm_torques_into(y, dynamics, tau, lengths):
                 v[1] += w * (z[2] * (p[0] - o[0]) - z[0] * (p[2] - o[2]))
                 v[2] += w * (z[0] * (p[1] - o[1]) - z[1] * (p[0] - o[0]))
                 j = parent[j]
-        d = ps - pg
-        length = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        d0, d1, d2 = ps[0] - pg[0], ps[1] - pg[1], ps[2] - pg[2]
+        length = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         lengths[side] = length
-        e = d / length
-        rate = e[0] * (vs[0] - vg[0]) + e[1] * (vs[1] - vg[1]) + e[2] * (vs[2] - vg[2])
+        e0, e1, e2 = d0 / length, d1 / length, d2 / length
+        rate = e0 * (vs[0] - vg[0]) + e1 * (vs[1] - vg[1]) + e2 * (vs[2] - vg[2])
         pull = -(k * (length - rest) + c * rate)
         for which in range(2):
             j = ls if which == 0 else lg
@@ -113,7 +131,7 @@ def arm_torques_into(y, dynamics, tau, lengths):
                 cx = z[1] * (p[2] - o[2]) - z[2] * (p[1] - o[1])
                 cy = z[2] * (p[0] - o[0]) - z[0] * (p[2] - o[2])
                 cz = z[0] * (p[1] - o[1]) - z[1] * (p[0] - o[0])
-                tau[j] += s[j] * f * (e[0] * cx + e[1] * cy + e[2] * cz)
+                tau[j] += s[j] * f * (e0 * cx + e1 * cy + e2 * cz)
                 j = parent[j]
 
 
@@ -251,8 +269,14 @@ def closed_form_rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau
 
 @jit
 def closed_form_workspace(dynamics):
-    """Make the closed form's scratch memory: room for the rider's arms' lengths."""
-    return np.zeros(2)
+    """Make no scratch memory: the closed form needs none."""
+    return np.zeros(1)
+
+
+@jit
+def rider_workspace(dynamics):
+    """Scratch memory of the leaning rider's right-hand side: the arms' (:func:`make_arm_work`)."""
+    return make_arm_work()
 
 
 @jit(inline=True)
@@ -263,10 +287,12 @@ def rider_closed_form_rhs(t, y, out, row, dynamics, ops, args, starts, pool, wor
     for i in range(4):
         out[row, i] = y[4 + i]
         tau[i] -= k[i] * y[i] + c[i] * y[4 + i]
-    arm_torques_into(y, dynamics, tau, work)
+    arm = dynamics.arms
+    if arm[0] != 0.0 or arm[1] != 0.0:  # the arms: their own (allocating) function, only then
+        arm_torques_into(y, dynamics, tau, work)
     robi_rider_forward_dynamics(y, tau, dynamics.P, out, row)
 
 
 register_dynamics(ChainDynamics, chain_rhs, chain_workspace)
-register_dynamics(RiderClosedFormDynamics, rider_closed_form_rhs, closed_form_workspace)
+register_dynamics(RiderClosedFormDynamics, rider_closed_form_rhs, rider_workspace)
 register_dynamics(ClosedFormDynamics, closed_form_rhs, closed_form_workspace)

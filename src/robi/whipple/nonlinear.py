@@ -324,7 +324,8 @@ def accelerations_into(q, ui, T, P, W):
         X[r, ni] = -f[r]
     if n == 9:
         K.mass_forcing_rider(q, u, T, P, M, f)
-        add_arm_forces(q, u, P, f, W.pos, W.J)
+        if P[_KA] != 0.0 or P[_CA] != 0.0:  # arms: their own function, called only then
+            add_arm_forces(q, u, P, f, W.pos, W.J)
     else:
         K.mass_forcing(q, u, T, P, M, f)
     # B (n×ni): rows of dependent speeds −X, identity on the independent ones; MB = M B
