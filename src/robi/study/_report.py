@@ -10,8 +10,11 @@ from __future__ import annotations
 
 import html
 import re
+from pathlib import Path
 
-__all__ = ["STYLE", "figure_png", "figure_sections", "rst_to_html", "table_block"]
+from robi._files import write_atomic
+
+__all__ = ["STYLE", "figure_png", "figure_sections", "rst_to_html", "table_block", "write_page"]
 
 #: the reports' CSS: readable at 1,280 px and on a phone, nothing wider than the page
 STYLE = ("<meta name='viewport' content='width=device-width, initial-scale=1'>"
@@ -92,3 +95,15 @@ def figure_sections(figures: dict[str, str]) -> list[str]:
 def table_block(table_html: str) -> str:
     """Wrap a table so that a wide one scrolls inside its box, not the page."""
     return f"<div class='wide'>{table_html}</div>"
+
+
+def write_page(path: Path, title: str, body: list[str]) -> Path:
+    """Write a report page: the HTML around ``body`` (its parts), titled, in the reports' style.
+
+    Atomically (a crash leaves the old page or the new one); returns ``path``.
+    """
+    parts = ["<!doctype html><html><head><meta charset='utf-8'>",
+             f"<title>{html.escape(title)}</title>", STYLE + "</head><body>", *body,
+             "</body></html>"]
+    write_atomic(path, "\n".join(parts).encode("utf-8"))
+    return path

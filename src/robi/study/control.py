@@ -33,7 +33,6 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-from robi._files import write_atomic
 from robi._parallel import fork_map, forking_allowed
 from robi.bicycle import Bicycle
 from robi.control import closed_loop_eigenvalues, gain_scheduled, lqr, pid
@@ -41,7 +40,7 @@ from robi.integrate.result import save_dataset
 from robi.models import kinds, model_of
 from robi.protocol import BicycleModel
 from robi.simulation import simulate_controlled
-from robi.study._report import STYLE, figure_png, figure_sections, rst_to_html, table_block
+from robi.study._report import figure_png, figure_sections, rst_to_html, table_block, write_page
 
 __all__ = ["CONTROLLERS", "ControlOptions", "controller_for", "region_of_attraction",
            "run_control_study", "write_control_report"]
@@ -331,10 +330,7 @@ def write_control_report(ds: xr.Dataset, folder: str | Path, bicycle: Bicycle,
     figs = _figures(ds, bicycle, opt)
     # the definitions: the docstring after its summary and the paragraph that sums it up
     doc = rst_to_html((__doc__ or "").split("\n\n", 1)[1])
-    parts = ["<!doctype html><html><head><meta charset='utf-8'>",
-             f"<title>ROBI control: {html.escape(ds.attrs['bicycle_name'])}</title>",
-             STYLE + "</head><body>",
-             f"<h1>Balancing bicycle {html.escape(ds.attrs['bicycle_name'])}</h1>",
+    parts = [f"<h1>Balancing bicycle {html.escape(ds.attrs['bicycle_name'])}</h1>",
              "<p>The thesis' future work: a controller balances the bicycle with lean, steer and "
              "speed torques. ROBI (no ground contact) is balanced with lean and steer torque; "
              "the Whipple bicycle with steer torque alone, as a rider does.</p>",
@@ -345,8 +341,6 @@ def write_control_report(ds: xr.Dataset, folder: str | Path, bicycle: Bicycle,
     parts += figure_sections(figs)
     parts += ["<h2>Parameters used</h2>",
               "<pre>" + html.escape("\n".join(f"{k} = {v}" for k, v in asdict(opt).items()))
-              + "</pre>", f"<pre>{html.escape(ds.attrs['bicycle_toml'])}</pre>",
-              "</body></html>"]
-    path = folder / "control.html"
-    write_atomic(path, "\n".join(parts).encode("utf-8"))
-    return path
+              + "</pre>", f"<pre>{html.escape(ds.attrs['bicycle_toml'])}</pre>"]
+    title = f"ROBI control: {ds.attrs['bicycle_name']}"
+    return write_page(folder / "control.html", title, parts)

@@ -37,14 +37,13 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from robi._files import write_atomic
 from robi._parallel import fork_map
 from robi.bicycle import Bicycle
 from robi.control import closed_loop_eigenvalues, lqr
 from robi.integrate.result import save_dataset
 from robi.models import kinds, model_of
 from robi.simulation import simulate_controlled
-from robi.study._report import STYLE, figure_png, figure_sections, rst_to_html, table_block
+from robi.study._report import figure_png, figure_sections, rst_to_html, table_block, write_page
 from robi.study.control import region_of_attraction
 
 __all__ = ["SCHEMES", "HandsFreeOptions", "hands_free_from", "run_hands_free_study",
@@ -298,16 +297,12 @@ def write_hands_free_report(ds: xr.Dataset, folder: str | Path) -> Path:
     params = "\n".join(f"{k} = {a[k]}" for k in (
         "rider_mass", "stiffness", "damping", "Q", "R", "integral", "hip_limit", "steer_limit",
         "start_lean", "recover_time", "tolerance", "lean_max", "bisections", "method"))
-    parts = ["<!doctype html><html><head><meta charset='utf-8'>",
-             f"<title>ROBI hands-free balance: {html.escape(a['bicycle_name'])}</title>",
-             STYLE + "</head><body>",
-             f"<h1>Hands-free balance: bicycle {html.escape(a['bicycle_name'])}</h1>",
+    parts = [f"<h1>Hands-free balance: bicycle {html.escape(a['bicycle_name'])}</h1>",
              "<h2>Findings</h2><ul>", *_findings(ds), "</ul>",
              f"<h2>Definitions</h2>{doc}",
              "<h2>Region of attraction (deg)</h2>", table_block(_table(ds))]
     parts += figure_sections(figs)
     parts += ["<h2>Parameters used</h2>", f"<pre>{html.escape(params)}</pre>",
-              f"<pre>{html.escape(a['bicycle_toml'])}</pre>", "</body></html>"]
-    path = folder / "hands-free.html"
-    write_atomic(path, "\n".join(parts).encode("utf-8"))
-    return path
+              f"<pre>{html.escape(a['bicycle_toml'])}</pre>"]
+    title = f"ROBI hands-free balance: {a['bicycle_name']}"
+    return write_page(folder / "hands-free.html", title, parts)

@@ -40,13 +40,12 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from robi._files import write_atomic
 from robi._parallel import fork_map
 from robi.arm.linearise import growth_rate_and_frequency, lean_steer_eigenvalues
 from robi.arm.model import RobiModel
 from robi.bicycle import Bicycle
 from robi.integrate.result import save_dataset
-from robi.study._report import STYLE, figure_png, figure_sections, rst_to_html, table_block
+from robi.study._report import figure_png, figure_sections, rst_to_html, table_block, write_page
 from robi.study.sweep import sweep
 from robi.study.thesis import onset_speed
 from robi.whipple.convert import benchmark_from_bicycle
@@ -391,9 +390,6 @@ def write_rider_report(res: xr.Dataset, folder: str | Path) -> Path:
     a = res.attrs
     doc = rst_to_html((__doc__ or "").split("\n\n", 1)[1])
     parts = [
-        "<!doctype html><html><head><meta charset='utf-8'>",
-        f"<title>ROBI rider-effect study: {html.escape(a['bicycle_name'])}</title>",
-        STYLE + "</head><body>",
         f"<h1>The rider effect, rigid and passive: bicycle {html.escape(a['bicycle_name'])}</h1>",
         "<h2>Findings</h2><ul>", *_findings(res), "</ul>",
         "<p>ROBI's linearised model is never stable (a real eigenvalue stays positive at every "
@@ -409,7 +405,6 @@ def write_rider_report(res: xr.Dataset, folder: str | Path) -> Path:
               f"<p>method {html.escape(a['method'])}, rtol = atol = {a['tolerance']:g}, fall "
               f"angle {a['fall_angle_rad']:.4f} rad, t_end {a['t_end_s']:g} s, from upright; "
               f"sign changes sampled every {a['output_dt_s']:g} s</p>",
-              f"<pre>{html.escape(a['bicycle_toml'])}</pre>", "</body></html>"]
-    path = folder / "rider-study.html"
-    write_atomic(path, "\n".join(parts).encode("utf-8"))
-    return path
+              f"<pre>{html.escape(a['bicycle_toml'])}</pre>"]
+    title = f"ROBI rider-effect study: {a['bicycle_name']}"
+    return write_page(folder / "rider-study.html", title, parts)

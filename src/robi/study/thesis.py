@@ -34,7 +34,6 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from robi._files import write_atomic
 from robi._parallel import fork_map
 from robi.arm.linearise import growth_rate_and_frequency, lean_steer_eigenvalues
 from robi.arm.model import RobiModel
@@ -42,7 +41,7 @@ from robi.arm.simulate import simulate
 from robi.bicycle import Bicycle
 from robi.bicycle.parts import Rider
 from robi.integrate.result import Run, save_dataset
-from robi.study._report import STYLE, figure_png, figure_sections, rst_to_html, table_block
+from robi.study._report import figure_png, figure_sections, rst_to_html, table_block, write_page
 from robi.study.fit import (
     THESIS_2006,
     CoefficientFunction,
@@ -357,11 +356,7 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
     def onset(x: float) -> str:
         return "none in the range" if not np.isfinite(x) else f"{x:g} rad/s"
 
-    parts = [
-        "<!doctype html><html><head><meta charset='utf-8'>",
-        f"<title>ROBI study: {html.escape(a['bicycle_name'])}</title>",
-        STYLE + "</head><body>",
-        f"<h1>ROBI study of bicycle {html.escape(a['bicycle_name'])}</h1>",
+    parts = [f"<h1>ROBI study of bicycle {html.escape(a['bicycle_name'])}</h1>",
         "<p>Autonomous runs (zero torques) from upright at each initial front-wheel rate, "
         "without and with the rigid rider, as in the 2006 thesis.</p>",
         f"<h2>Regimes</h2><p>Onset of the oscillatory regime: without the rider "
@@ -379,7 +374,6 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
               f"<p>method {a['method']}, rtol = atol = {a['tolerance']:g}, fall angle "
               f"{a['fall_angle_rad']:.4f} rad, t_end {a['t_end_s']:g} s, initial lean "
               f"{a['lean0_rad']:g} rad; rider {html.escape(a['rider'])}</p>",
-              f"<pre>{html.escape(a['bicycle_toml'])}</pre>", "</body></html>"]
-    path = folder / "report.html"
-    write_atomic(path, "\n".join(parts).encode("utf-8"))
-    return path
+              f"<pre>{html.escape(a['bicycle_toml'])}</pre>"]
+    title = f"ROBI study: {a['bicycle_name']}"
+    return write_page(folder / "report.html", title, parts)
