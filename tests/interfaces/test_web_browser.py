@@ -370,6 +370,28 @@ def test_a_busy_server_is_waited_for_not_shown(page):
         page.select_option("[data-ctrl='kind']", "none")
 
 
+def test_the_riders_arms_are_drawn(page):
+    """Tick the hinge's arms: the 3D view draws the two arms between shoulders and grips."""
+    _preset(page, "robi-components")
+    page.wait_for_selector("input[data-toggle='rider']", timeout=20_000)
+    try:
+        if not page.is_checked("input[data-toggle='rider']"):
+            page.check("input[data-toggle='rider']")
+        page.check("input[data-toggle='rider.hinge']")
+        page.check("input[data-toggle='rider.hinge.arms']")
+        page.wait_for_selector("#view3d[data-ties='2']", timeout=20_000)
+        assert page.is_visible("input[data-path='rider.hinge.arms.stiffness']")
+        label = page.locator(".field", has=page.locator(
+            "input[data-path='rider.hinge.arms.stiffness']")).locator("span").first.inner_text()
+        assert label.endswith("/ N/m")
+        assert not page.errors
+    finally:
+        for box in ("rider.hinge.arms", "rider.hinge", "rider"):
+            if page.is_visible(f"input[data-toggle='{box}']"):
+                page.uncheck(f"input[data-toggle='{box}']")
+    page.wait_for_selector("#view3d[data-ties='0']", timeout=20_000)
+
+
 def test_units_on_every_field_and_angles_in_degrees(page, tmp_path):
     """Each number shows its unit; an angle is entered in degrees and saved in radians."""
     _preset(page, "thesis-2006")

@@ -57,3 +57,31 @@ def test_a_whipple_runs_upper_body_follows_its_mass_centre():
         want = design @ [run.x_upper_body[i], run.y_upper_body[i], run.z_upper_body[i]]
         np.testing.assert_allclose((motions[k, 4] @ centre)[:3], want, atol=1e-9)
     assert np.abs(np.asarray(run.yaw)).max() > 0.05 and abs(run.rider_lean[idx[-1]]) > 1e-3
+
+
+def test_the_arms_stretch_between_their_links_in_both_models():
+    """A tie's two ends, moved by their own links, are as far apart as the run's arm length:
+    the scene's links and points are the model's (ROBI's tree, the Whipple kernel's)."""
+    from robi.viz.scene import robi_scene, scene_ties, whipple_scene
+    from robi.whipple.model import WhippleModel
+    from robi.whipple.simulate import simulate_whipple
+
+    bike = robi.load("robi-components").with_rider(mass=70.0, hinge={
+        "stiffness": 300.0, "arms": {"stiffness": 3000.0, "damping": 20.0}})
+    assert scene_ties(robi.load("robi-components")) == []
+    runs = {"whipple": simulate_whipple(WhippleModel.from_bicycle(bike), t_end=1.5, speed=4.0,
+                                        roll0=0.1, rider_lean0=0.2, torques={"steer": 0.5}),
+            "robi": robi.simulate(robi.RobiModel(bike), t_end=1.0, omega0=30.0, lean0=0.05,
+                                  rider_lean0=0.2, torques={"steer": 0.5})}
+    for kind, scene in (("whipple", whipple_scene), ("robi", robi_scene)):
+        run = runs[kind]
+        idx = np.arange(0, len(run.time), 10)
+        _, motions = scene(bike, run, idx)
+        ties = scene_ties(bike, kind)
+        assert [t["name"] for t in ties] == ["right arm", "left arm"]
+        for tie, name in zip(ties, ("arm_length_right", "arm_length_left"), strict=True):
+            ends = [motions[:, end["link"]] @ np.append(end["point"], 1.0)
+                    for end in (tie["from"], tie["to"])]
+            length = np.linalg.norm(ends[0][:, :3] - ends[1][:, :3], axis=1)
+            np.testing.assert_allclose(length, np.asarray(run[name])[idx], rtol=0, atol=1e-9)
+            assert np.ptp(length) > 1e-3, (kind, name)  # the arm did stretch

@@ -42,9 +42,11 @@ export interface ScenePart {
   name: string; link: number; kind: string; colour: string; pose: number[];
   radius?: number; length?: number; outer_radius?: number; inner_radius?: number; size?: number[]; radii?: number[];
 }
-export interface Properties { name: string; links: Link[]; total_mass: number; rider_mass: number | null; scene: ScenePart[] }
+export interface Properties { name: string; links: Link[]; total_mass: number; rider_mass: number | null; scene: ScenePart[]; ties?: SceneTie[] }
 export interface RunRow { id: string; name: string; model: string; status: string; message: string; progress: number; created: number; summary: Record<string, unknown>; request?: Record<string, unknown> }
 export interface Variable { dims: string[]; units: string; long_name: string; values: (number | null)[] | (number | null)[][] }
 export interface RunDataJson { id: string; time: number[]; labels: Record<string, string[]>; variables: Record<string, Variable>; attrs: Record<string, unknown>; samples: number }
-export interface SceneJson { time: number[]; parts: ScenePart[]; motions: number[][][] }
+/** A line between points on two links (a leaning rider's arm), design frame at rest (m). */
+export interface SceneTie { name: string; from: { link: number; point: number[] }; to: { link: number; point: number[] } }
+export interface SceneJson { time: number[]; parts: ScenePart[]; motions: number[][][]; ties?: SceneTie[] }
 export interface StabilityJson { speed: number[]; robi_real: number[][]; robi_imag: number[][]; whipple_real: number[][]; whipple_imag: number[][]; weave_speed: number | null; capsize_speed: number | null; explanation: string; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }

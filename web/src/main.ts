@@ -83,7 +83,7 @@ async function refreshProperties(): Promise<void> {
     const total = document.createElement("tr");
     total.innerHTML = `<td><b>total</b></td><td data-mass="total"><b>${p.total_mass.toFixed(3)}</b></td><td colspan="2">${p.rider_mass ? `rider ${p.rider_mass.toFixed(2)} kg included` : "no rider"}</td>`;
     body.appendChild(total);
-    if (!state.showingRun) view.setParts(p.scene);
+    if (!state.showingRun) view.setParts(p.scene, p.ties ?? []);
     document.body.dataset.bicycleOk = "1";
     markStale(false);
     stabilitySoon();

@@ -1,6 +1,6 @@
 // The bicycle in 3D (three.js), built from its parts and moved by the run's link motions.
 import * as THREE from "three";
-import type { SceneJson, ScenePart } from "./api";
+import type { SceneJson, ScenePart, SceneTie } from "./api";
 
 export class View3D {
   private renderer: THREE.WebGLRenderer;
@@ -8,6 +8,7 @@ export class View3D {
   private camera: THREE.PerspectiveCamera;
   private groups: THREE.Group[] = [];
   private motions: number[][][] = [];
+  private ties: { tie: SceneTie; line: THREE.Line }[] = [];
   time: number[] = [];
   frame = 0;
 
@@ -99,9 +100,19 @@ export class View3D {
     place();
   }
 
-  /** Build the bicycle from its parts (design frame at rest). */
-  setParts(parts: ScenePart[]): void {
+  /** Build the bicycle from its parts (design frame at rest), and the lines between links. */
+  setParts(parts: ScenePart[], ties: SceneTie[] = []): void {
     for (const g of this.groups) this.scene.remove(g);
+    for (const t of this.ties) this.scene.remove(t.line);
+    this.ties = ties.map((tie) => {
+      const geometry = new THREE.BufferGeometry().setFromPoints(
+        [new THREE.Vector3(...tie.from.point), new THREE.Vector3(...tie.to.point)]);
+      const line = new THREE.Line(geometry, new THREE.LineBasicMaterial({ color: 0x8a4b2a }));
+      line.name = tie.name;
+      this.scene.add(line);
+      return { tie, line };
+    });
+    this.root.dataset.ties = String(this.ties.length);
     const n = Math.max(0, ...parts.map((p) => p.link)) + 1;
     this.groups = Array.from({ length: n }, () => {
       const g = new THREE.Group();
@@ -117,7 +128,7 @@ export class View3D {
   }
 
   setMotion(scene: SceneJson): void {
-    this.setParts(scene.parts);
+    this.setParts(scene.parts, scene.ties ?? []);
     this.motions = scene.motions;
     this.time = scene.time;
     this.show(0);
@@ -133,6 +144,17 @@ export class View3D {
       g.matrix.set(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13], a[14], a[15]);
       g.matrixWorldNeedsUpdate = true;
     });
+    // each tie's ends move with their own links: the line stretches between them
+    for (const { tie, line } of this.ties) {
+      const ends = [tie.from, tie.to].map(({ link, point }) => {
+        const a = m[link];
+        const [x, y, z] = point;
+        return a ? new THREE.Vector3(a[0] * x + a[1] * y + a[2] * z + a[3],
+          a[4] * x + a[5] * y + a[6] * z + a[7], a[8] * x + a[9] * y + a[10] * z + a[11])
+          : new THREE.Vector3(x, y, z);
+      });
+      line.geometry.setFromPoints(ends);
+    }
     const r = m[0];
     this.target.set(0.5 + r[3], r[7], 0.5);  // follow the rear frame over the ground
     this.heading = Math.atan2(r[4], r[0]);  // its x axis's direction in the ground plane

@@ -22,7 +22,7 @@ from robi.whipple import _kernel as whipple_kernel
 from robi.whipple.model import WhippleModel
 
 __all__ = ["SCENES", "link_motions", "register_scene", "robi_scene", "run_scene", "scene_parts",
-           "still_scene", "whipple_body_poses", "whipple_scene"]
+           "scene_ties", "still_scene", "whipple_body_poses", "whipple_scene"]
 
 _COLOURS = {"mild_steel": "#8a949e", "chromoly_steel": "#7d8b99", "aluminium": "#c7ccd1",
             "titanium": "#a8a29a", "carbon_fibre_composite": "#333a40", "wood": "#9c6b3c",
@@ -246,6 +246,27 @@ def still_scene(bicycle: Bicycle, run, idx: np.ndarray) -> tuple[list[dict], np.
     parts = scene_parts(bicycle)
     n_links = 1 + max((p["link"] for p in parts), default=0)
     return parts, np.tile(np.eye(4), (len(idx), n_links, 1, 1))
+
+
+#: each model's links that carry a leaning rider's shoulders and grips: (upper body, front frame)
+TIE_LINKS = {"robi": (3, 1), "whipple": (4, 2)}
+
+
+def scene_ties(bicycle: Bicycle, kind: str = "robi") -> list[dict]:
+    """Give what a viewer draws between two links: a leaning rider's arms.
+
+    Each a line from a point on one link to a point on another (design frame at rest, m), to be
+    moved with those links' motions: ``{"name", "from": {"link", "point"}, "to": {...}}``;
+    none without arms or for a model without a scene of its own.
+    """
+    if not bicycle.has_rider_arms or kind not in TIE_LINKS:
+        return []
+    upper, front = TIE_LINKS[kind]
+    shoulder, grip = bicycle.rider_arm_points()
+    mirror = np.array([1.0, -1.0, 1.0])
+    return [{"name": f"{side} arm", "from": {"link": upper, "point": (shoulder * m).tolist()},
+             "to": {"link": front, "point": (grip * m).tolist()}}
+            for side, m in (("right", np.ones(3)), ("left", mirror))]
 
 
 #: model kind → scene(bicycle, run, sample indices) -> (parts, motions)

@@ -181,7 +181,7 @@ def _finite_list(a: np.ndarray) -> list:
 
 def _bicycle_summary(bike) -> dict:
     from robi.bicycle.geometry import dh_frames_at_rest
-    from robi.viz.scene import scene_parts
+    from robi.viz.scene import scene_parts, scene_ties
 
     frames = dh_frames_at_rest(bike.geometry)
     links = []
@@ -199,7 +199,7 @@ def _bicycle_summary(bike) -> dict:
     return {"name": bike.name, "links": links, "parts": parts,
             "total_mass": sum(link["mass"] for link in links),
             "rider_mass": None if rider is None else rider.mass,
-            "scene": scene_parts(bike),
+            "scene": scene_parts(bike), "ties": scene_ties(bike),
             "units": {"mass": "kg", "com": "m (own DH frame)", "com_design": "m (design frame: "
                       "x forward, y left, z up)", "inertia": "kg m² about the COM, DH-frame axes"}}
 
@@ -403,7 +403,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
     @app.get("/api/runs/{run_id}/scene", tags=["runs"], operation_id="getRunScene")
     def scene(run_id: RunId, max_frames: Annotated[int, Query(ge=2, le=20_000)] = 2000) -> dict:
         """The bicycle's parts (design frame at rest) and, per frame, each link's 4×4 motion."""
-        from robi.viz.scene import run_scene
+        from robi.viz.scene import run_scene, scene_ties
 
         row = _row(run_id)
         bike = WebBicycle.model_validate(row["request"]["bicycle"])
@@ -412,6 +412,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         t = ds["time"][idx]
         parts, motions = run_scene(bike, ds, idx)
         return {"time": t.tolist(), "parts": parts,
+                "ties": scene_ties(bike, str(ds.attrs.get("model", ""))),
                 "motions": np.round(motions.reshape(len(t), motions.shape[1], 16), 7).tolist()}
 
     @app.get("/api/runs/{run_id}/download/{fmt}", tags=["runs"],
