@@ -93,3 +93,20 @@ def test_what_cannot_be_studied_is_said():
         HandsFreeOptions(hip_limit=-1.0)
     with pytest.raises(ValueError, match="Q = .*allowed: six weights"):
         HandsFreeOptions(Q=(1.0,))
+
+
+def test_arms_on_the_bar_let_the_hip_steer():
+    """With the arms on the handlebar the hip's torque also steers through them: on
+    robi-components at 2 m/s the hip alone then recovers from 3°, and without arms it does not."""
+    opt = dict(speeds=(2.0,), models=("whipple",), schemes=("hands-free",), bisections=4)
+    bike = robi.load("robi-components")
+    with_arms = run_hands_free_study(bike, HandsFreeOptions(arms=3000.0, **opt), workers=1)
+    without = run_hands_free_study(bike, HandsFreeOptions(**opt), workers=1)
+    r_arms = float(with_arms.region_of_attraction.squeeze())
+    r_free = float(without.region_of_attraction.squeeze())
+    assert r_arms >= OPT.start_lean > r_free
+    assert with_arms.attrs["arms"] == 3000.0
+    with pytest.raises(ValueError, match=r"arms = -1\.0: allowed"):
+        HandsFreeOptions(arms=-1.0)
+    with pytest.raises(ValueError, match=r"rider\.hinge\.arms\.grip: needed"):
+        run_hands_free_study(robi.load("thesis-2006"), HandsFreeOptions(arms=3000.0, **opt))

@@ -66,6 +66,10 @@ class HandsFreeOptions:
     rider_mass: float = 70.0
     stiffness: float = 400.0
     damping: float = 20.0
+    #: the rider's arms on the handlebar: each arm's stiffness (N/m) and damping (N s/m); 0: no
+    #: arms (a hands-free rider's are off the bar)
+    arms: float = 0.0
+    arms_damping: float = 50.0
     #: LQR weights on (lean, steer, rider lean, their rates), the torques and ∫lean
     Q: tuple[float, ...] = (1000.0, 10.0, 10.0, 10.0, 1.0, 1.0)
     R: float = 1e-3
@@ -95,7 +99,7 @@ class HandsFreeOptions:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} = {v!r}: allowed: a finite value > 0")
-        for name in ("stiffness", "damping", "integral"):
+        for name in ("stiffness", "damping", "integral", "arms", "arms_damping"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} = {v!r}: allowed: a finite value ≥ 0")
@@ -106,9 +110,14 @@ class HandsFreeOptions:
 def _bicycle(bicycle: Bicycle, opt: HandsFreeOptions) -> Bicycle:
     """Seat the study's leaning rider (in its own rider's place and shape, if any)."""
     rider = bicycle.rider.model_dump(exclude_none=True) if bicycle.rider else {}
-    rider.update(mass=opt.rider_mass, hinge={"stiffness": opt.stiffness,
-                                             "damping": opt.damping})
-    return bicycle.with_rider(**rider)
+    hinge = {"stiffness": opt.stiffness, "damping": opt.damping}
+    if opt.arms > 0:
+        hinge["arms"] = {"stiffness": opt.arms, "damping": opt.arms_damping}
+    rider.update(mass=opt.rider_mass, hinge=hinge)
+    bike = bicycle.with_rider(**rider)
+    if opt.arms > 0:
+        bike.rider_arm_points()  # where the arms go, or the error that says what is missing
+    return bike
 
 
 def _one(plant, scheme: str, v: float, opt: HandsFreeOptions, guess: int | None):
@@ -295,8 +304,9 @@ def write_hands_free_report(ds: xr.Dataset, folder: str | Path) -> Path:
     a = ds.attrs
     doc = rst_to_html((__doc__ or "").split("\n\n", 1)[1])
     params = "\n".join(f"{k} = {a[k]}" for k in (
-        "rider_mass", "stiffness", "damping", "Q", "R", "integral", "hip_limit", "steer_limit",
-        "start_lean", "recover_time", "tolerance", "lean_max", "bisections", "method"))
+        "rider_mass", "stiffness", "damping", "arms", "arms_damping", "Q", "R", "integral",
+        "hip_limit", "steer_limit", "start_lean", "recover_time", "tolerance", "lean_max",
+        "bisections", "method"))
     parts = [f"<h1>Hands-free balance: bicycle {html.escape(a['bicycle_name'])}</h1>",
              "<h2>Findings</h2><ul>", *_findings(ds), "</ul>",
              f"<h2>Definitions</h2>{doc}",

@@ -789,6 +789,8 @@ def hands_free(
     rider_mass: Annotated[float, _num("the leaning rider's mass (kg)")] = 70.0,
     stiffness: Annotated[float, _num("hip hinge stiffness (N m/rad)")] = 400.0,
     damping: Annotated[float, _num("hip hinge damping (N m s/rad)")] = 20.0,
+    arms: Annotated[float, _num("the rider's arms on the handlebar: each arm's stiffness (N/m); "
+                                "0: hands off the bar")] = 0.0,
     hip_limit: Annotated[float, _num("hip torque saturation (N m)")] = 150.0,
     steer_limit: Annotated[float, _num("steer torque saturation (N m)")] = 50.0,
     out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path(
@@ -811,8 +813,8 @@ def hands_free(
             speeds=_speeds("--speeds", speeds, "increasing speeds > 0 m/s"),
             models=tuple(m.strip() for m in models.split(",") if m.strip()),
             schemes=tuple(s.strip() for s in schemes.split(",") if s.strip()),
-            rider_mass=rider_mass, stiffness=stiffness, damping=damping, hip_limit=hip_limit,
-            steer_limit=steer_limit)
+            rider_mass=rider_mass, stiffness=stiffness, damping=damping, arms=arms,
+            hip_limit=hip_limit, steer_limit=steer_limit)
         bike = _bicycle(bicycle)
         with _bar(len(opt.models) * len(opt.schemes), "hands-free", "case") as bar:
             res = run_hands_free_study(bike, opt, progress=bar.update)
