@@ -1,4 +1,5 @@
-"""The study and control reports as a reader sees them: Chromium at 1,280 px and phone width.
+"""The study, control, rider and hands-free reports as a reader sees them: Chromium at 1,280 px
+and phone width.
 
 No horizontal overflow, no raw reStructuredText in the text, every figure drawn.
 """
@@ -41,7 +42,16 @@ def reports(tmp_path_factory) -> list[Path]:
     components = load("robi-components")
     control = write_control_report(run_control_study(components, opt), folder / "control",
                                    components, opt)
-    return [study, control]
+    from robi.study.handsfree import HandsFreeOptions, run_hands_free_study, write_hands_free_report
+    from robi.study.rider import RiderStudyOptions, run_rider_study, write_rider_report
+
+    rider = write_rider_report(run_rider_study(bike, RiderStudyOptions(
+        omegas=(30.0, 60.0), stiffness=(100.0, 400.0), damping=(0.0, 20.0),
+        rider_masses=(70.0,), t_end=4.0)), folder / "rider")
+    hands = write_hands_free_report(run_hands_free_study(bike, HandsFreeOptions(
+        speeds=(2.0, 5.0), schemes=("hands-free", "steer"), bisections=3), workers=1),
+        folder / "hands-free")
+    return [study, control, rider, hands]
 
 
 @pytest.mark.parametrize("width", [1280, 390])

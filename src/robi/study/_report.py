@@ -26,7 +26,7 @@ STYLE = ("<meta name='viewport' content='width=device-width, initial-scale=1'>"
          ".wide{overflow-x:auto;max-width:100%}"
          "img{max-width:100%;height:auto}"
          "pre{white-space:pre-wrap;overflow-wrap:anywhere;background:#f7f7f7;padding:8px}"
-         "code{background:#f3f3f3;padding:0 3px}</style>")
+         "code{background:#f3f3f3;padding:0 3px;overflow-wrap:anywhere}</style>")
 
 _ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
 _LITERAL = re.compile(r"``([^`]+)``")
