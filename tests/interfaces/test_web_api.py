@@ -189,6 +189,7 @@ def test_a_leaning_rider_on_the_whipple_bicycle(client, components):
     assert st.status_code == 200, st.text
     res = st.json()
     assert len(res["whipple_real"][0]) == 6 and len(res["robi_real"][0]) == 6
+    assert res["whipple_modes"].count("rider") == 2 and "weave" in res["whipple_modes"]
     assert 0.0 < res["weave_speed"] < res["capsize_speed"] < 10.0
     # hands-free: an LQR on the rider's hip torque alone balances it at 4 m/s
     r = client.post("/api/runs", json={

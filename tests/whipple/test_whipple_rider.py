@@ -230,3 +230,24 @@ def test_the_self_stable_range_with_a_leaning_rider():
         assert np.linalg.eigvals(linear(100.0, 20.0).state_matrix(v)).real.max() < 0
     for v in (low - 0.01, high + 0.01):
         assert np.linalg.eigvals(linear(100.0, 20.0).state_matrix(v)).real.max() > 0
+
+
+def test_the_modes_are_named_the_riders_by_its_eigenvector():
+    """The rider's own mode is the one that moves the rider's lean most; the others are named
+    as the bicycle's: with a stiff hinge, exactly the rigid bicycle's names and values."""
+    from robi.whipple.linear import label_modes
+
+    stiff = LinearWhipple(benchmark_parameters(), _upper(1e10))
+    rigid = LinearWhipple(benchmark_parameters())
+    for v in (2.0, 5.0, 9.0):
+        names, ev = stiff.mode_names(v), stiff.eigenvalues(v)
+        assert names.count("rider") == 2 and sorted(set(names) - {"rider"}) == [
+            "capsize", "castering", "weave"]
+        rider = ev[[i for i, n in enumerate(names) if n == "rider"]]
+        assert np.abs(rider.imag).min() > 1e3  # the stiff hinge's fast oscillation
+        want = label_modes(rigid.eigenvalues(v))[0]
+        for name in ("castering", "capsize"):
+            assert ev[names.index(name)] == pytest.approx(want[name], abs=1e-6)
+    soft = _thesis_rider(400.0, 20.0).linear
+    names = soft.mode_names(10.0)
+    assert names.count("rider") == 2 and names.count("weave") == 2

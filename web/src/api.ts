@@ -49,4 +49,4 @@ export interface RunDataJson { id: string; time: number[]; labels: Record<string
 /** A line between points on two links (a leaning rider's arm), design frame at rest (m). */
 export interface SceneTie { name: string; from: { link: number; point: number[] }; to: { link: number; point: number[] } }
 export interface SceneJson { time: number[]; parts: ScenePart[]; motions: number[][][]; ties?: SceneTie[] }
-export interface StabilityJson { speed: number[]; robi_real: number[][]; robi_imag: number[][]; whipple_real: number[][]; whipple_imag: number[][]; weave_speed: number | null; capsize_speed: number | null; explanation: string; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }
+export interface StabilityJson { speed: number[]; robi_real: number[][]; robi_imag: number[][]; whipple_real: number[][]; whipple_imag: number[][]; weave_speed: number | null; capsize_speed: number | null; explanation: string; whipple_modes?: string[]; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }

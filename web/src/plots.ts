@@ -120,13 +120,21 @@ export class Plots {
   }
 }
 
-export interface StabilityData { speed: number[]; robi_real: number[][]; whipple_real: number[][]; whipple_imag: number[][]; robi_imag: number[][]; weave_speed: number | null; capsize_speed: number | null; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }
+export interface StabilityData { speed: number[]; robi_real: number[][]; whipple_real: number[][]; whipple_imag: number[][]; robi_imag: number[][]; weave_speed: number | null; capsize_speed: number | null; whipple_modes?: string[]; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }
 
 /** Name the Whipple bicycle's modes at the top speed: the complex pair weave, the most negative
  * real root castering, the other real root capsize (Meijaard et al. 2007, fig. 3). */
 function whippleModes(s: StabilityData): { name: string; re: number; im: number }[] {
   const k = s.speed.length - 1;
   const re = s.whipple_real[k], im = s.whipple_imag[k];
+  if (s.whipple_modes) {  // the server's names (a leaning rider's own mode by its eigenvector)
+    const out: { name: string; re: number; im: number }[] = [];
+    s.whipple_modes.forEach((name, i) => {
+      if (name !== "mode" && Number.isFinite(re[i]) && !out.some((m) => m.name === name) && (im[i] ?? 0) >= 0)
+        out.push({ name, re: re[i], im: Math.abs(im[i] ?? 0) });
+    });
+    return out;
+  }
   const roots = re.map((r, i) => ({ re: r, im: Math.abs(im[i] ?? 0) })).filter((r) => Number.isFinite(r.re));
   const real = roots.filter((r) => r.im < 1e-9).sort((a, b) => a.re - b.re);
   const pair = roots.filter((r) => r.im >= 1e-9);

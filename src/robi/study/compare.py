@@ -52,5 +52,6 @@ def compare(bicycle: Bicycle, speeds: np.ndarray) -> xr.Dataset:
                "capsize_speed": whipple.capsize_speed, "rear_wheel": conv.rear_wheel,
                "dropped_com_y_m": conv.dropped["com_y"],
                "dropped_products_kg_m2": conv.dropped["products"],
+               "whipple_modes_at_top": ",".join(whipple.mode_names(float(speeds[-1]))),
                "explanation": EXPLANATION},
     )

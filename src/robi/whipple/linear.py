@@ -306,6 +306,36 @@ class LinearWhipple:
         order = np.lexsort((ev.imag, ev.real), axis=-1)
         return np.take_along_axis(ev, order, axis=-1)
 
+    def mode_names(self, v: float) -> list[str]:
+        """Name each eigenvalue of :meth:`eigenvalues` at speed ``v`` (m/s), in its order.
+
+        Weave, castering and capsize as :func:`label_modes` names them; with a leaning rider
+        the rider's own mode first — the eigenvalue (or pair) whose eigenvector lies most in the
+        rider's lean (its share of the three angles) — then the bicycle's among the rest.
+        """
+        A = self.state_matrix(v)
+        ev, vec = np.linalg.eig(A)
+        order = np.lexsort((ev.imag, ev.real))
+        ev, vec = ev[order], vec[:, order]
+        names = [""] * ev.size
+        rest = list(range(ev.size))
+        if self.rider is not None:
+            share = np.abs(vec[2]) / np.abs(vec[:3]).sum(axis=0)
+            k = int(np.argmax(share))
+            mate = [j for j in rest if j != k and abs(ev[j] - np.conj(ev[k])) < 1e-9
+                    and abs(ev[k].imag) > 1e-9]
+            for j in [k, *mate]:
+                names[j] = "rider"
+                rest.remove(j)
+        if len(rest) == 4:
+            labels = label_modes(ev[rest])[0]
+            for name, value in labels.items():
+                for j in rest:
+                    if not names[j] and (ev[j] == value or (name == "weave" and ev[j] ==
+                                                            np.conj(value))):
+                        names[j] = name.removesuffix("_2")
+        return [n or "mode" for n in names]
+
     def _weave_real(self, v: float) -> float:
         ev = np.linalg.eigvals(self.state_matrix(v))
         cplx = ev[np.abs(ev.imag) > 1e-9]

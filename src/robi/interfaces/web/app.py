@@ -471,6 +471,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
             v = float(res.attrs[key])
             out[key] = v if math.isfinite(v) else None
         out["explanation"] = EXPLANATION
+        out["whipple_modes"] = res.attrs["whipple_modes_at_top"].split(",")  # the last speed's
         if body.controller.kind != "none":
             from robi import control
             from robi.interfaces.web.jobs import build_controller
