@@ -74,9 +74,9 @@ def robi_run(model, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: di
     tau = np.ascontiguousarray(torques, dtype=float)
     q, qd = Y[:, :n], Y[:, n:]
     springs = -model.stiffness * q - model.damping * qd  # the hip hinge's (N m)
-    arm_tau, arm_lengths = model.arm_torques(Y) if getattr(model, "has_arms", False) else (
-        None, None)
-    if arm_tau is not None:  # and the arms' (shoulders to grips)
+    arm_lengths = None
+    if model.has_arms:  # and the arms' (shoulders to grips)
+        arm_tau, arm_lengths = model.arm_torques(Y)
         springs = springs + arm_tau
 
     def terms() -> dict:
