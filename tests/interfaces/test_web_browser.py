@@ -107,7 +107,10 @@ def test_rider_mass_changes_the_links_then_the_run(page):
     before = _total_mass(page)
     page.check("input[data-toggle='rider']")
     page.fill("input[data-path='rider.mass']", "60")
-    with_rider = _wait_mass_change(page, before)
+    # ticking the rider first shows its default 50.5 kg: wait for the 60 kg, not any change
+    page.wait_for_function(f"Math.abs(Number(document.querySelector(\"td[data-mass='total']\")"
+                           f".innerText) - {before + 60.0}) < 2e-3", timeout=20_000)
+    with_rider = _total_mass(page)
     assert with_rider == pytest.approx(before + 60.0, abs=2e-3)
     _run(page, 1)
     lean60 = _trace(page, "lean")
