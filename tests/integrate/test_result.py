@@ -66,3 +66,35 @@ def test_every_simulate_returns_a_run_whatever_the_options(model):
             robi.simulate(model, 0.2, 40.0, controller=lqr(model, 14.2)),
             simulate(whipple, 0.2, 4.0), simulate(whipple, 0.2, 4.0, controller=lqr(whipple, 4))]
     assert all(type(r) is Run for r in runs)
+
+
+def test_runs_written_from_many_threads_at_once_read_back_whole(tmp_path):
+    """netCDF-C is not thread-safe: the web server's pool writing two runs at once crashed the
+    process (a segfault) until the writes took turns."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import xarray as xr
+
+    from robi.integrate.result import read_netcdf
+
+    def run(k: int) -> Run:
+        t = np.linspace(0.0, 1.0, 2001)
+        return Run({"lean": (("time",), np.sin(k * t), {"units": "rad"}),
+                    "torque": (("time", "joint"), np.outer(t, [k, -k, 0.5]), {"units": "N m"})},
+                   {"time": (("time",), t, {"units": "s"}),
+                    "joint": (("joint",), np.array(["lean", "steer", "wheel"]), {})},
+                   {"k": k, "message": f"run {k}", "t_event": float("nan"), "fell": k % 2 == 0})
+
+    def write(k: int) -> None:
+        run(k).to_netcdf(tmp_path / f"{k}.nc")
+
+    with ThreadPoolExecutor(8) as pool:
+        list(pool.map(write, range(40)))
+    for k in range(40):
+        back, want = read_netcdf(tmp_path / f"{k}.nc"), run(k)
+        assert np.array_equal(back["torque"], want["torque"])
+        assert list(back["joint"]) == ["lean", "steer", "wheel"]
+        assert back.attrs["message"] == f"run {k}" and back.attrs["k"] == k
+        assert back.attrs["fell"] == (k % 2 == 0)  # a boolean kept as 0/1
+    ds = xr.open_dataset(tmp_path / "3.nc", engine="h5netcdf")
+    assert ds["lean"].attrs["units"] == "rad" and ds.attrs["message"] == "run 3"

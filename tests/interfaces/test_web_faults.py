@@ -185,10 +185,11 @@ data = disk / "data"
 with TestClient(create_app(data), base_url="http://127.0.0.1") as c:
     first = submit(c)
     saved = (data / "runs" / f"{first['id']}.nc").read_bytes()
-    with open(disk / "filler", "wb") as f:  # fill the disk
+    # fill the disk, unbuffered: a buffered file would retry its last partial write on closing
+    with open(disk / "filler", "wb", buffering=0) as f:
         try:
             while True:
-                f.write(b"\0" * 65536); f.flush()
+                f.write(b"\0" * 65536)
         except OSError:
             pass
     out["while_full"] = [submit(c) for _ in range(4)]
@@ -376,8 +377,11 @@ def test_every_4kb_of_garbage_in_a_results_file_is_detected(thesis, tmp_path):
         except DamagedFile:
             detected += 1
             continue
+        same_attrs = run.attrs.keys() == original.attrs.keys() and all(
+            a == b or (a != a and b != b)  # NaN (t_event of a run that did not fall) is NaN
+            for a, b in ((run.attrs[k], original.attrs[k]) for k in original.attrs))
         assert all(np.array_equal(run[k], original[k], equal_nan=True)
-                   for k in original.variables) and run.attrs == original.attrs, offset
+                   for k in original.variables) and same_attrs, offset
         same += 1
     assert detected > 0 and detected + same == len(range(0, len(data), 2048))
 

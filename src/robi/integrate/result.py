@@ -12,7 +12,7 @@ over every sample (joint terms, energies) may be computed on first use.
 from __future__ import annotations
 
 import errno
-import io
+import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -143,39 +143,54 @@ class Run:
                    {k: triple(v) for k, v in ds.coords.items()}, dict(ds.attrs))
 
     def to_netcdf(self, path: str | Path) -> None:
-        """Write NetCDF-4 (through h5netcdf), atomically; ``xarray.open_dataset`` reads it.
+        """Write NetCDF-4, atomically; ``xarray.open_dataset`` reads it.
 
-        Every array carries HDF5's Fletcher-32 checksum and the file's metadata its own
-        (HDF5's newest format), so a damaged file is refused when read
-        (:class:`DamagedFile`), never served with wrong values. The file is built in memory
-        and saved by :func:`robi._files.write_atomic`: a full disk raises
-        :class:`robi._files.SaveError` and leaves any previous file as it was.
+        Every array carries HDF5's Fletcher-32 checksum and the file's metadata its own, so a
+        damaged file is refused when read (:class:`DamagedFile`), never served with wrong
+        values. The file is built in memory and saved by :func:`robi._files.write_atomic`: a
+        full disk raises :class:`robi._files.SaveError` and leaves any previous file as it was.
         """
         write_atomic(path, self.to_netcdf_bytes())
 
     def to_netcdf_bytes(self) -> bytes:
-        """Give the NetCDF-4 file's bytes (what :meth:`to_netcdf` saves)."""
-        import h5netcdf
-        import h5py
+        """Give the NetCDF-4 file's bytes (what :meth:`to_netcdf` saves).
 
-        buffer = io.BytesIO()
-        with h5netcdf.File(buffer, "w", libver="latest") as f:
-            f.dimensions = self.sizes
-            for name, (dims, values, attrs) in {**self.coords, **self.variables}.items():
+        Written by Unidata's netCDF-C library (the ``netCDF4`` package) in memory: about ten
+        times quicker than h5netcdf for a run's twenty-odd variables (h5netcdf spends its time
+        in Python looking up dimension scales), which is most of the time from a finished run
+        to its row saying done.
+        """
+        import netCDF4
+
+        values_of = {**self.coords, **self.variables}
+        with _NETCDF_C:
+            return self._netcdf_c_bytes(netCDF4, values_of)
+
+    def _netcdf_c_bytes(self, netCDF4, values_of: dict) -> bytes:
+        # memory: the buffer grows in steps of 64 KiB (the file keeps at most one step unused)
+        f = netCDF4.Dataset("run.nc", "w", format="NETCDF4", memory=1 << 16)
+        try:
+            for dim, n in self.sizes.items():
+                f.createDimension(dim, n)
+            for name, (dims, values, attrs) in values_of.items():
                 values = np.asarray(values)
                 if values.dtype.kind in "UO":
-                    out = f.create_variable(str(name), dims, dtype=h5py.string_dtype())
-                    out[...] = values.astype(object)
+                    out = f.createVariable(str(name), str, tuple(dims))
+                    if values.size:
+                        out[:] = values.astype(str).astype(object)
                 elif values.ndim and values.size:
-                    out = f.create_variable(str(name), dims, data=values, chunks=values.shape,
-                                            fletcher32=True)
+                    out = f.createVariable(str(name), values.dtype, tuple(dims),
+                                           chunksizes=values.shape, fletcher32=True)
+                    out[:] = values
                 else:
-                    out = f.create_variable(str(name), dims, data=values)
-                for key, value in attrs.items():
-                    out.attrs[key] = value
-            for key, value in self.attrs.items():
-                f.attrs[key] = value
-        return buffer.getvalue()
+                    out = f.createVariable(str(name), values.dtype, tuple(dims))
+                    if values.size:
+                        out[...] = values
+                _set_attrs(out, attrs)
+            _set_attrs(f, self.attrs)
+        finally:
+            memory = f.close()
+        return bytes(memory)
 
     def to_csv(self, path: str | Path) -> None:
         """Write CSV, atomically.
@@ -200,6 +215,25 @@ class Run:
         """Bytes held by the arrays computed so far."""
         return sum(np.asarray(v).nbytes for _, v, _ in (*self.coords.values(),
                                                         *self._variables.values()))
+
+
+# netCDF-C is not thread-safe (two runs of the web server's pool writing at once crash it):
+# one file is built at a time, in 10-20 ms
+_NETCDF_C = threading.Lock()
+
+
+def _set_attrs(target, attrs: dict) -> None:
+    """Set attributes as netCDF-C stores them.
+
+    Text as NC_STRING (read back as ``str``, not as the bytes of a fixed-length NC_CHAR),
+    booleans as 0/1 (NetCDF has no boolean type).
+    """
+    for key, value in attrs.items():
+        if isinstance(value, str):
+            target.setncattr_string(str(key), value)
+        else:
+            target.setncattr(str(key), np.int8(value) if isinstance(value, (bool, np.bool_))
+                             else value)
 
 
 def _as_run(data) -> Run:

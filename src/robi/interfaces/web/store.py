@@ -287,6 +287,8 @@ def read_row(path: Path) -> dict | None:
     try:
         with h5py.File(path, "r") as f:
             text = f.attrs.get(META_ATTR)
+        if getattr(text, "size", 0) == 1:  # netCDF-C keeps text as a one-element array
+            text = text.item()
         if isinstance(text, bytes):
             text = text.decode()
         row = json.loads(text) if isinstance(text, str) else None
