@@ -72,6 +72,23 @@ def test_both_paths_match_pinocchio(rng, n, tree):
         assert fast.link_energies(q, qd)[1].sum() == pytest.approx(P_pin, rel=1e-9, abs=1e-9)
 
 
+@pytest.mark.parametrize(("n", "tree"), [(3, ""), (4, "any"), (6, "any")])
+def test_frames_of_many_samples_at_once_match_pinocchio(rng, n, tree):
+    """transforms_at (the 3D view's batched frames) against Pinocchio's forward kinematics."""
+    chain = random_chain(rng, n, tree)
+    pm = to_pinocchio(chain)
+    data = pm.createData()
+    q = rng.uniform(-np.pi, np.pi, (7, n))
+    batch = chain.transforms_at(q)
+    assert batch.shape == (7, n + 1, 4, 4)
+    for k in range(7):
+        pin.forwardKinematics(pm, data, q[k])
+        for i in range(1, n + 1):  # DH frame i: Pinocchio's joint frame, then the DH constants
+            _close(batch[k, i], chain.transforms(q[k])[i], 1e-13)
+            _close(batch[k, i], data.oMi[i].homogeneous @ dh_transform(0.0, *chain.dh[i - 1]),
+                   1e-12)
+
+
 def test_trees_in_any_order_match_pinocchio_recursive_newton_euler(rng):
     """A tree numbered out of depth-first order (Pinocchio's CRBA needs that order; its RNEA
     does not): D column by column from Pinocchio's RNEA, and its h + c."""

@@ -155,12 +155,8 @@ def link_motions(model: RobiModel, q: np.ndarray) -> np.ndarray:
     D1[:3, :3], D1[:3, 3] = frames[0][1], frames[0][0]
     base = D1 @ np.linalg.inv(rest[0])
     inv_rest = [np.linalg.inv(base @ T) for T in rest]
-    out = np.zeros((q.shape[0], n, 4, 4))
-    for k in range(q.shape[0]):
-        Ts = model.reference.transforms(q[k])
-        for i in range(n):
-            out[k, i] = base @ Ts[i + 1] @ inv_rest[i]
-    return out
+    Ts = model.reference.transforms_at(q)[:, 1:]  # (m, n, 4, 4), every sample at once
+    return base @ Ts @ np.stack(inv_rest)
 
 
 # ---------------------------------------------------------------- the Whipple bicycle -------
