@@ -47,20 +47,39 @@ def test_round_trip_of_a_symmetric_table2_bicycle(bicycle):
 
 
 def test_round_trip_from_benchmark_parameters():
-    """Equal wheels (ROBI has one radius): parameters -> ROBI bicycle -> the same parameters."""
+    """Parameters -> ROBI bicycle (its rear wheel given apart) -> the same parameters, for the
+    benchmark's own unequal wheels (rR = 0.3, rF = 0.35 m) and for equal ones."""
     data = benchmark_parameters().model_dump()
     data.update(rR=data["rF"], mR=data["mF"], IRxx=data["IFxx"], IRyy=data["IFyy"])
-    p = type(benchmark_parameters())(**data)
-    again = benchmark_from_bicycle(bicycle_from_benchmark(p)).parameters
-    for k, v in p.model_dump().items():
-        assert getattr(again, k) == pytest.approx(v, rel=1e-10, abs=1e-12), k
-    assert LinearWhipple(again).weave_speed == pytest.approx(LinearWhipple(p).weave_speed,
-                                                             rel=1e-10)
+    for p in (benchmark_parameters(), type(benchmark_parameters())(**data)):
+        bike = bicycle_from_benchmark(p)
+        assert bike.geometry.wheel_radius == p.rF and bike.rear_wheel.radius == p.rR
+        conv = benchmark_from_bicycle(bike)
+        assert conv.rear_wheel == "given"
+        for k, v in p.model_dump().items():
+            assert getattr(conv.parameters, k) == pytest.approx(v, rel=1e-12, abs=1e-14), k
+        assert LinearWhipple(conv.parameters).weave_speed == pytest.approx(
+            LinearWhipple(p).weave_speed, rel=1e-10)
+        # and through the bicycle file
+        again = benchmark_from_bicycle(robi.Bicycle.from_toml(bike.to_toml())).parameters
+        assert again.rR == p.rR and again.IRyy == pytest.approx(p.IRyy, rel=1e-12)
 
 
-def test_unequal_wheels_cannot_become_a_robi_bicycle():
-    with pytest.raises(ValueError, match="ROBI needs equal wheel radii"):
-        bicycle_from_benchmark(benchmark_parameters())
+def test_a_rear_wheel_is_checked_against_the_rear_part_that_holds_it():
+    bike = bicycle_from_benchmark(benchmark_parameters())
+    data = bike.model_dump(mode="json", exclude_none=True)
+    heavy = {**data, "rear_wheel": {**data["rear_wheel"], "mass": 500.0}}
+    with pytest.raises(ValueError, match=r"rear_wheel.mass = 500 kg: allowed: less than"):
+        robi.Bicycle.from_dict(heavy)
+    spun = {**data, "rear_wheel": {**data["rear_wheel"], "axial_inertia": 90.0}}
+    with pytest.raises(ValueError, match="would not be a physical body"):
+        robi.Bicycle.from_dict(spun)
+    components = robi.load("robi-components").model_dump(mode="json", exclude_none=True)
+    with pytest.raises(ValueError, match="rear_wheel: allowed only beside the three links"):
+        robi.Bicycle.from_dict({**components, "rear_wheel": data["rear_wheel"]})
+    # ROBI's arm carries the rear wheel in link 1 as it is: the same links either way
+    bare = robi.Bicycle.from_dict({k: v for k, v in data.items() if k != "rear_wheel"})
+    assert bare.links == bike.links
 
 
 def test_whipple_self_stable_where_robi_is_not():

@@ -5,8 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import robi
+
 from robi.whipple import LinearWhipple, benchmark_parameters
-from robi.whipple.measured import measured_bicycles, measured_parameters
+from robi.whipple.convert import benchmark_from_bicycle
+from robi.whipple.measured import measured_bicycle, measured_bicycles, measured_parameters
 
 bp = pytest.importorskip("bicycleparameters.bicycle")
 
@@ -37,3 +40,27 @@ def test_matrices_and_eigenvalues_match_bicycleparameters(name):
 def test_unknown_bicycle_is_refused():
     with pytest.raises(ValueError, match="allowed: Benchmark, Browser"):
         measured_parameters("Penny-farthing")
+
+
+#: measured inertias that are not a body's (a principal moment above the sum of the other two)
+NOT_BODIES = {"Browser": "rear frame", "Yellow": "front frame", "Yellowrev": "front frame"}
+
+
+@pytest.mark.parametrize("name", measured_bicycles())
+def test_a_measured_bicycle_as_a_bicycle_file_gives_back_its_parameters(name):
+    """The GUI's measured presets: bicycle file -> Whipple parameters, as measured, and their
+    eigenvalues as BicycleParameters computes them from its own data."""
+    if name in NOT_BODIES:
+        with pytest.raises(ValueError, match=f"{NOT_BODIES[name]} .* is not a physical body"):
+            measured_bicycle(name)
+        return
+    p, _ = measured_parameters(name)
+    bike = robi.Bicycle.from_toml(measured_bicycle(name).to_toml())
+    got = benchmark_from_bicycle(bike).parameters
+    for k, v in p.model_dump().items():
+        assert getattr(got, k) == pytest.approx(v, rel=1e-12, abs=1e-14), (name, k)
+    theirs = bp.benchmark_par_to_canonical(p.model_dump())
+    A, _ = bp.ab_matrix(*theirs, 5.0, p.g)
+    np.testing.assert_allclose(np.sort_complex(LinearWhipple(got).eigenvalues(5.0)),
+                               np.sort_complex(np.linalg.eigvals(A)), rtol=1e-9, atol=1e-9)
+    robi.RobiModel(bike)  # and ROBI's arm builds from it (front wheel radius rF)

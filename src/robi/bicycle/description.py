@@ -31,7 +31,15 @@ import tomli_w
 from pydantic import BaseModel, Field, ValidationError, model_validator
 
 from robi._files import write_atomic
-from robi.bicycle.bodies import MATERIALS, Body, MassProperties, Material, ShapeError, combine
+from robi.bicycle.bodies import (
+    MATERIALS,
+    Body,
+    MassProperties,
+    Material,
+    ShapeError,
+    combine,
+    subtract,
+)
 from robi.bicycle.geometry import STRICT, Geometry, dh_frames_at_rest, to_frame
 from robi.bicycle.parts import (
     BuildError,
@@ -170,6 +178,32 @@ class LinkInertia(BaseModel):
                    Iyz=float(-inertia_o[1, 2]), Izx=float(-inertia_o[0, 2]))
 
 
+class RearWheel(BaseModel):
+    """The rear wheel inside a links-only bicycle's rear part, given apart.
+
+    A measured bicycle's rear wheel (its radius may differ from the front wheel's
+    ``geometry.wheel_radius``). ROBI's arm carries it in link 1 as it is; the Whipple model
+    takes it out of the rear part. Without it the Whipple model takes the rear wheel to be a copy
+    of the front wheel (the thesis: "front and rear wheels are identical").
+    """
+
+    model_config = STRICT
+
+    radius: float = Field(gt=0.0, le=10.0, description="rear wheel radius rR (m)")
+    mass: float = Field(gt=0.0, le=MAX_LINK_MASS, description="rear wheel mass mR (kg)")
+    diametral_inertia: float = Field(
+        gt=0.0, le=MAX_INERTIA,
+        description="inertia about a diameter through its centre, IRxx (kg m²)")
+    axial_inertia: float = Field(
+        gt=0.0, le=MAX_INERTIA, description="inertia about its axle, IRyy (kg m²)")
+
+    def mass_properties(self) -> MassProperties:
+        """Mass, centre (over the rear contact, at its radius) and inertia, design frame."""
+        Ixx, Iyy = self.diametral_inertia, self.axial_inertia
+        return MassProperties(self.mass, np.array([0.0, 0.0, self.radius]),
+                              np.diag([Ixx, Iyy, Ixx]))
+
+
 def _in_rear_frame(geometry: Geometry, props: MassProperties) -> MassProperties:
     """Design-frame mass properties in DH frame 1 (the rear part's)."""
     origin, axes = dh_frames_at_rest(geometry)[0]
@@ -203,6 +237,9 @@ class Bicycle(BaseModel):
         description="extra or overriding materials: name -> kg/m³")
     rider: Rider | None = Field(None, description="a rider on the rear part: rigid, or leaning "
                                  "on a hip hinge (rider.hinge)")
+    rear_wheel: RearWheel | None = Field(
+        None, description="links-only bicycles: the rear wheel inside the rear part, given apart "
+        "(its own radius; the Whipple model takes it out, else copies the front wheel)")
 
     @model_validator(mode="after")
     def _links_or_components(self) -> Bicycle:
@@ -241,7 +278,34 @@ class Bicycle(BaseModel):
             if not all(math.isfinite(v) for v in values):
                 raise ValueError(f"{name}: its mass properties are not finite numbers (sizes or "
                                  "densities too large); allowed: a bicycle's sizes")
+        if self.rear_wheel is not None:
+            if built:
+                raise ValueError("rear_wheel: allowed only beside the three links (a bicycle "
+                                 "built from components has its rear wheel among them)")
+            self.rear_body()  # the rear part less the wheel must still be a body
         return self
+
+    def rear_body(self) -> MassProperties:
+        """Give the rear part less its rear wheel (design frame, rider included): Whipple's B.
+
+        Only for a bicycle with :attr:`rear_wheel`; ValueError if the rest is not a body.
+        """
+        from robi.bicycle.rider import physical_inertia_problem
+
+        origin, axes = dh_frames_at_rest(self.geometry)[0]
+        link = self._bare_links()[0]
+        rear = MassProperties(link.mass, origin + axes @ link.com, axes @ link.inertia @ axes.T)
+        wheel = self.rear_wheel.mass_properties()
+        if wheel.mass >= rear.mass:
+            raise ValueError(f"rear_wheel.mass = {wheel.mass:g} kg: allowed: less than the rear "
+                             f"part's {rear.mass:g} kg, which holds it")
+        rest = subtract(rear, wheel)
+        problem = physical_inertia_problem(rest.inertia)
+        if problem is not None:
+            raise ValueError(f"rear_wheel: the rear part less this wheel would not be a physical "
+                             f"body: {problem}; allowed: a wheel that the rear part can hold")
+        rider = self.rider_mass_properties()
+        return rest if rider is None else combine([rest, rider])
 
     def material_table(self) -> dict[str, Material]:
         """Built-in materials with this bicycle's own added or overridden."""

@@ -66,15 +66,21 @@ def benchmark_from_bicycle(bicycle: Bicycle) -> Conversion:
     R = geo.wheel_radius
     rear, front, wheel = _design_links(bicycle)
     parts = bicycle.parts()
+    rR = R
     if parts:
         rear_wheel = combine([p.properties for p in parts
                               if p.name in ("rear wheel", "rear wheel centre")])
         how = "components"
+        body = subtract(rear, rear_wheel)
+    elif bicycle.rear_wheel is not None:  # a measured bicycle: its own rear wheel
+        rear_wheel, rR, how = bicycle.rear_wheel.mass_properties(), bicycle.rear_wheel.radius, \
+            "given"
+        body = bicycle.rear_body()
     else:
         shift = np.array([-geo.wheelbase, 0.0, 0.0])
         rear_wheel = MassProperties(wheel.mass, wheel.com + shift, wheel.inertia)
         how = "front wheel copy"
-    body = subtract(rear, rear_wheel)
+        body = subtract(rear, rear_wheel)
     dropped = {"com_y": 0.0, "products": 0.0}
     for p in (body, front, wheel, rear_wheel):
         dropped["com_y"] = max(dropped["com_y"], abs(float(p.com[1])))
@@ -89,7 +95,7 @@ def benchmark_from_bicycle(bicycle: Bicycle) -> Conversion:
     _, IF = world(wheel)
     params = BenchmarkParameters(
         w=geo.wheelbase, c=geo.trail, lam=geo.steer_axis_tilt, g=bicycle.gravity,
-        rR=R, mR=rear_wheel.mass, IRxx=float(IR[0, 0]), IRyy=float(IR[1, 1]),
+        rR=rR, mR=rear_wheel.mass, IRxx=float(IR[0, 0]), IRyy=float(IR[1, 1]),
         xB=float(cB[0]), zB=float(cB[2]), mB=body.mass, IBxx=float(IB[0, 0]),
         IByy=float(IB[1, 1]), IBzz=float(IB[2, 2]), IBxz=float(IB[0, 2]),
         xH=float(cH[0]), zH=float(cH[2]), mH=front.mass, IHxx=float(IH[0, 0]),
@@ -129,13 +135,11 @@ def _mp(mass: float, x: float, z: float, Ixx: float, Iyy: float, Izz: float, Ixz
 def bicycle_from_benchmark(p: BenchmarkParameters, name: str = "from-benchmark") -> Bicycle:
     """Build a links-only ROBI bicycle of the benchmark bicycle's bodies.
 
-    The rear wheel goes into the rear part.
-
-    ROBI has one wheel radius, so rR must equal rF.
+    The rear wheel goes into the rear part and is also given apart (``rear_wheel``, with its
+    own radius rR), so that :func:`benchmark_from_bicycle` gives back ``p``; the front wheel's
+    radius rF is the bicycle's ``geometry.wheel_radius``.
     """
-    if abs(p.rR - p.rF) > 1e-12:
-        raise ValueError(f"rR = {p.rR!r}, rF = {p.rF!r}: ROBI needs equal wheel radii")
-    geo = Geometry.model_validate({"wheel_radius": p.rR, "wheelbase": p.w,
+    geo = Geometry.model_validate({"wheel_radius": p.rF, "wheelbase": p.w,
                                    "steer_axis_tilt": p.lam, "trail": p.c})
     rear_wheel = _mp(p.mR, 0.0, -p.rR, p.IRxx, p.IRyy, p.IRxx, 0.0)
     body = _mp(p.mB, p.xB, p.zB, p.IBxx, p.IByy, p.IBzz, p.IBxz)
@@ -150,4 +154,6 @@ def bicycle_from_benchmark(p: BenchmarkParameters, name: str = "from-benchmark")
     return Bicycle.from_dict({
         "name": name, "description": "converted from benchmark (Meijaard 2007) parameters",
         "gravity": p.g, "geometry": geo.model_dump(), "rear_part": links[0],
+        "rear_wheel": {"radius": p.rR, "mass": p.mR, "diametral_inertia": p.IRxx,
+                       "axial_inertia": p.IRyy},
         "front_part": links[1], "front_wheel": links[2]}, source=name)
