@@ -104,6 +104,58 @@ def test_toml_round_trip(client, components):
     assert "geometry" in r.json()["detail"][0]["msg"]
 
 
+def test_packed_run_data_is_the_same_run_exactly(client, components):
+    """encoding=base64 (what the page asks for): the float64 arrays bit for bit, NaN kept,
+    sent uncompressed; the default lists compressed as before."""
+    import base64
+
+    from robi.integrate.result import read_netcdf
+
+    row = _wait(client, client.post("/api/runs", json={
+        "bicycle": components, "initial": {"omega0": 40.0, "lean0": 0.01},
+        "torques": {"steer": "sine:amplitude=0.1,frequency=1"}}).json()["id"])
+    url = f"/api/runs/{row['id']}/data"
+    gz = {"Accept-Encoding": "gzip"}
+    plain = client.get(url, params={"max_points": 80}, headers=gz)
+    packed = client.get(url, params={"max_points": 80, "encoding": "base64"}, headers=gz)
+    assert plain.headers.get("content-encoding") == "gzip"
+    assert "content-encoding" not in packed.headers
+    plain, packed = plain.json(), packed.json()
+
+    def unpack(p):
+        assert p["dtype"] == "<f8"
+        return np.frombuffer(base64.b64decode(p["base64"]), "<f8").reshape(p["shape"])
+
+    assert np.array_equal(unpack(packed["time"]), plain["time"])
+    assert packed["variables"].keys() == plain["variables"].keys()
+    for name, v in packed["variables"].items():
+        values = np.array(plain["variables"][name]["values"], dtype=float)  # null: NaN
+        assert np.array_equal(unpack(v["values"]), values, equal_nan=True), name
+        assert v["units"] == plain["variables"][name]["units"]
+    # exactly the saved run's samples (the file, not a copy printed in decimal)
+    saved = read_netcdf(client.app.state.store.path(row["id"]))
+    idx = np.searchsorted(saved["time"], unpack(packed["time"]))
+    assert np.array_equal(unpack(packed["variables"]["torque"]["values"]), saved["torque"][idx])
+    assert client.get(url, params={"encoding": "text"}).status_code == 422
+
+
+def test_a_long_poll_answers_when_the_run_ends(client, components):
+    """The long poll is woken by the run's end (Jobs.when_ended), not by polling its state."""
+    calls = []
+    jobs = client.app.state.jobs
+    # 60,000 samples: still going when its id comes back
+    run_id = client.post("/api/runs", json={"bicycle": components, "solver": {
+        "t_end": 60.0, "output_dt": 0.001}}).json()["id"]
+    assert jobs.when_ended(run_id, lambda: calls.append(run_id))
+    row = client.get(f"/api/runs/{run_id}", params={"wait": 2.0}).json()
+    while row["status"] in ("queued", "running"):
+        row = client.get(f"/api/runs/{run_id}", params={"wait": 2.0}).json()
+    assert row["status"] == "done"
+    assert calls == [run_id]  # once, after the row said done
+    assert jobs.when_ended(run_id, lambda: calls.append("late")) is False  # it has ended
+    assert jobs.when_ended("0" * 16, lambda: None) is False
+
+
 def test_a_run_end_to_end(client, components):
     r = client.post("/api/runs", json={"bicycle": components, "name": "first",
                                        "initial": {"omega0": 40.0, "lean0": 0.01},

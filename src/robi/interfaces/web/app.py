@@ -13,6 +13,8 @@ folder (:mod:`robi.interfaces.web.store`).
 from __future__ import annotations
 
 import asyncio
+import base64
+import json
 import math
 import os
 import threading
@@ -169,6 +171,37 @@ class _Busy:
             self._sem.release()
 
 
+class _Compress(GZipMiddleware):
+    """gzip, except for a run's packed data (``encoding=base64``).
+
+    Packed float64 shrinks by only 40 % for 20-30 ms of the server's time, a loss on any link
+    faster than about 50 Mbit/s (and on loopback, where the page usually is). Level 6, zlib's
+    own default: the page's scripts come out 1-2 % larger than at 9, in a third of the time.
+    """
+
+    async def __call__(self, scope, receive, send) -> None:
+        if scope["type"] == "http" and b"encoding=base64" in scope.get("query_string", b""):
+            await self.app(scope, receive, send)
+        else:
+            await super().__call__(scope, receive, send)
+
+
+def _json(content: dict) -> Response:
+    """A large answer of plain lists, numbers and text, serialised by :mod:`json` directly.
+
+    FastAPI's ``jsonable_encoder`` walks every element in Python first: 100-130 ms for a
+    run's data or its 3D motion, where ``json.dumps`` takes a fifth of that.
+    """
+    body = json.dumps(content, separators=(",", ":"), allow_nan=False)
+    return Response(body, media_type="application/json")
+
+
+def _packed(a: np.ndarray) -> dict:
+    """An array as little-endian float64 bytes in base64, with its shape (``encoding=base64``)."""
+    a = np.ascontiguousarray(a, dtype="<f8")
+    return {"dtype": "<f8", "shape": list(a.shape), "base64": base64.b64encode(a).decode()}
+
+
 def _finite_list(a: np.ndarray) -> list:
     """JSON-safe nested list: NaN and ±inf become null."""
     a = np.asarray(a, dtype=float)
@@ -241,7 +274,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
                   description="Bicycle dynamics: the thesis' ROBI model and the Whipple bicycle. "
                   "SI units and radians throughout.")
     app.state.store, app.state.jobs = store, jobs
-    app.add_middleware(GZipMiddleware, minimum_size=1024)  # the 5 MB bundle: 1.6 MB sent
+    app.add_middleware(_Compress, minimum_size=1024, compresslevel=6)
     app.add_middleware(_BodyLimit, limit=LIMITS["body_bytes"])
     app.add_middleware(_HostAllowList, hosts=tuple(allowed_hosts))
 
@@ -258,12 +291,23 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
 
     @app.get("/api/presets/{name}", tags=["bicycles"])
     def preset(name: Annotated[str, PathParam(max_length=64)]) -> dict:
-        """One preset as a bicycle description (JSON of the bicycle file)."""
-        from robi.bicycle import list_presets, load
+        """One preset as a bicycle description (JSON of the bicycle file).
 
-        if name not in list_presets():
-            raise HTTPException(404, f"no preset {name!r}; presets: {', '.join(list_presets())}")
-        return load(name).model_dump(mode="json", exclude_none=True)
+        The bundled bicycles, and the measured bicycles of ``bicycleparameters`` (the benchmark
+        bicycle first); 409 with the reason for a measured bicycle whose measured inertia is
+        not a physical body's.
+        """
+        from robi.bicycle import list_presets, load
+        from robi.whipple.measured import measured_bicycle
+
+        listed = {p["name"]: p for p in _preset_list()}
+        if name not in listed:
+            raise HTTPException(404, f"no preset {name!r}; presets: {', '.join(listed)}")
+        entry = listed[name]
+        if not entry["available"]:
+            raise HTTPException(409, entry["reason"])
+        bike = load(name) if name in list_presets() else measured_bicycle(name)
+        return bike.model_dump(mode="json", exclude_none=True)
 
     @app.get("/api/schema/bicycle", tags=["bicycles"])
     def bicycle_schema() -> dict:
@@ -352,12 +396,24 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
 
         With ``wait`` (s), answers as soon as the run finishes or after that long (long polling).
         """
-        loop = asyncio.get_running_loop()
-        deadline, pause = loop.time() + wait, 0.001
-        while ((jobs.progress(run_id) or ("",))[0] in ("queued", "running")
-               and loop.time() < deadline):
-            await asyncio.sleep(pause)  # quick at first (short runs), then gentler on the loop
-            pause = min(0.025, pause * 1.5)
+        if wait > 0:
+            # woken by the run's end (not polled): the answer follows it within a millisecond
+            loop = asyncio.get_running_loop()
+            ended = loop.create_future()
+
+            def wake() -> None:
+                try:
+                    loop.call_soon_threadsafe(lambda: ended.done() or ended.set_result(None))
+                except RuntimeError:  # the server stopped meanwhile: nobody waits any more
+                    pass
+
+            if jobs.when_ended(run_id, wake):
+                try:
+                    await asyncio.wait_for(ended, wait)
+                except TimeoutError:
+                    pass
+                finally:
+                    jobs.forget_waiter(run_id, wake)
         return _live(_row(run_id))
 
     @app.post("/api/runs/{run_id}/cancel", tags=["runs"], operation_id="cancelRun")
@@ -381,24 +437,32 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         return {"id": run_id, "deleted": True}
 
     @app.get("/api/runs/{run_id}/data", tags=["runs"], operation_id="getRunData")
-    def data(run_id: RunId, max_points: Annotated[int, Query(ge=2, le=100_000)] = 5000) -> dict:
-        """The run's outputs (every variable, with units), at most ``max_points`` samples."""
+    def data(run_id: RunId, max_points: Annotated[int, Query(ge=2, le=100_000)] = 5000,
+             encoding: Literal["json", "base64"] = "json") -> dict:
+        """The run's outputs (every variable, with units), at most ``max_points`` samples.
+
+        ``encoding=json``: ``time`` and each variable's ``values`` as (nested) lists, NaN and
+        ±inf as null. ``encoding=base64``: each of them as ``{"dtype": "<f8", "shape": […],
+        "base64": …}``, the little-endian float64 array in C order, exactly as computed (NaN
+        kept): a third of the bytes and none of the number printing (what the page asks for).
+        """
         run = _rundata(run_id)
         n = run.sizes["time"]
         idx = _subsample(n, max_points)
+        pack = _packed if encoding == "base64" else _finite_list
         variables = {}
         for name, (dims, values, attrs) in run.variables.items():
             variables[name] = {"dims": list(dims), "units": attrs.get("units", ""),
                                "long_name": attrs.get("long_name", name),
-                               "values": _finite_list(np.asarray(values)[idx])}
+                               "values": pack(np.asarray(values)[idx])}
         labels = {k: [str(v) for v in values] for k, (_, values, _) in run.coords.items()
                   if k != "time"}
         attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in run.attrs.items()
                  if k != "bicycle_toml"}
         attrs = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                  for k, v in attrs.items()}
-        return {"id": run_id, "time": _finite_list(run["time"][idx]), "labels": labels,
-                "variables": variables, "attrs": attrs, "samples": n}
+        return _json({"id": run_id, "time": pack(run["time"][idx]), "labels": labels,
+                      "variables": variables, "attrs": attrs, "samples": n})
 
     @app.get("/api/runs/{run_id}/scene", tags=["runs"], operation_id="getRunScene")
     def scene(run_id: RunId, max_frames: Annotated[int, Query(ge=2, le=20_000)] = 2000) -> dict:
@@ -411,9 +475,10 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         idx = _subsample(ds.sizes["time"], max_frames)
         t = ds["time"][idx]
         parts, motions = run_scene(bike, ds, idx)
-        return {"time": t.tolist(), "parts": parts,
-                "ties": scene_ties(bike, str(ds.attrs.get("model", ""))),
-                "motions": np.round(motions.reshape(len(t), motions.shape[1], 16), 7).tolist()}
+        return _json({"time": t.tolist(), "parts": parts,
+                      "ties": scene_ties(bike, str(ds.attrs.get("model", ""))),
+                      "motions": np.round(motions.reshape(len(t), motions.shape[1], 16),
+                                          7).tolist()})
 
     @app.get("/api/runs/{run_id}/download/{fmt}", tags=["runs"],
              operation_id="downloadRun")
@@ -606,11 +671,25 @@ _PRESETS: list[dict] = []
 
 
 def _preset_list() -> list[dict]:
-    """The bundled bicycles' names and descriptions (read once)."""
+    """The presets' names, descriptions and groups (read once).
+
+    The bundled bicycles, then the measured ones of ``bicycleparameters``; a measured bicycle
+    that cannot be a bicycle file is listed unavailable, with the reason.
+    """
     if not _PRESETS:
         from robi.bicycle import list_presets, load
+        from robi.whipple.measured import measured_bicycle, measured_bicycles
 
-        _PRESETS.extend({"name": n, "description": load(n).description} for n in list_presets())
+        out = [{"name": n, "description": load(n).description, "group": "bundled",
+                "available": True} for n in list_presets()]
+        for name in measured_bicycles():
+            try:
+                out.append({"name": name, "description": measured_bicycle(name).description,
+                            "group": "measured", "available": True})
+            except ValueError as exc:
+                out.append({"name": name, "description": "", "group": "measured",
+                            "available": False, "reason": str(exc)})
+        _PRESETS.extend(out)
     return _PRESETS
 
 

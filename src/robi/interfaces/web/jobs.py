@@ -40,6 +40,8 @@ class _Job:
     started: float = 0.0
     created: float = 0.0
     name: str = ""
+    # called once the run has ended and its row says so (the long polls waiting on it)
+    waiters: list = field(default_factory=list)
 
 
 class Jobs:
@@ -132,6 +134,25 @@ class Jobs:
         """(status, fraction done) of an active run, or None."""
         job = self.active.get(run_id)
         return None if job is None else (job.status, job.progress)
+
+    def when_ended(self, run_id: str, callback) -> bool:
+        """Call ``callback()`` (from a pool thread) once an active run has ended.
+
+        False, and no call, if the run is not active: it has ended already or never was.
+        """
+        with self._lock:
+            job = self.active.get(run_id)
+            if job is None or job.status not in ("queued", "running"):
+                return False
+            job.waiters.append(callback)
+            return True
+
+    def forget_waiter(self, run_id: str, callback) -> None:
+        """Drop a callback given to :meth:`when_ended` (its long poll timed out or left)."""
+        with self._lock:
+            job = self.active.get(run_id)
+            if job is not None and callback in job.waiters:
+                job.waiters.remove(callback)
 
     def cancel(self, run_id: str) -> bool:
         """Ask an active run to stop; False if it is not active."""
@@ -235,6 +256,10 @@ class Jobs:
             fields["message"] = f"{message} (not saved in the run index: {exc})"
             with self._lock:
                 self.unsaved[job.id] = fields
+        with self._lock:
+            waiters, job.waiters = job.waiters, []
+        for wake in waiters:  # the row says how it ended: the long polls may answer now
+            wake()
         if release:
             self._release(job)
 
