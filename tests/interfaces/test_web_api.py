@@ -57,6 +57,22 @@ def test_presets_schema_and_properties(client, components):
     assert client.get("/api/presets/nope").status_code == 404
 
 
+def test_measured_bicycles_are_presets(client):
+    """Meijaard's benchmark and the measured bicycles of bicycleparameters; the benchmark's
+    weave and capsize speeds are the published 4.292 and 6.024 m/s (Meijaard et al. 2007)."""
+    listed = {p["name"]: p for p in client.get("/api/presets").json()}
+    assert listed["Benchmark"]["group"] == "measured" and listed["Benchmark"]["available"]
+    assert not listed["Browser"]["available"] and "rear frame" in listed["Browser"]["reason"]
+    r = client.get("/api/presets/Browser")
+    assert r.status_code == 409 and "not a physical body" in r.json()["detail"]
+    bench = client.get("/api/presets/Benchmark").json()
+    assert bench["rear_wheel"]["radius"] == 0.3 and bench["geometry"]["wheel_radius"] == 0.35
+    s = client.post("/api/stability", json={"bicycle": bench, "speed_max": 10.0,
+                                             "points": 51}).json()
+    assert s["weave_speed"] == pytest.approx(4.2923, abs=5e-4)
+    assert s["capsize_speed"] == pytest.approx(6.0243, abs=5e-4)
+
+
 def test_bad_values_are_422_with_the_field(client, components):
     bad = copy.deepcopy(components)
     bad["geometry"]["wheel_radius"] = -0.3
