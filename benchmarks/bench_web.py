@@ -44,16 +44,22 @@ def _one(url: str, bike: dict) -> tuple[bool, float]:
     return ok, time.perf_counter() - t0
 
 
-def _click_to_plot(page, runs: int) -> list[float]:
-    """Click Run ``runs`` times; the page's click-to-plotted times (ms), the first left out."""
+def _click_to_plot(page, runs: int) -> tuple[list[float], list[float]]:
+    """Click Run ``runs`` times; the page's click-to-plotted and click-to-3D times (ms).
+
+    The first click is left out (warm-up). Each click waits for the previous run's 3D motion
+    too, so it starts from a page at rest, as a user's would.
+    """
     start = int(page.get_attribute("body", "data-plotted") or 0)
-    times = []
+    times, scene = [], []
     for k in range(start + 1, start + runs + 1):
         page.click("#run")
         page.wait_for_selector(f"body[data-plotted='{k}']", timeout=60_000)
+        page.wait_for_selector(f"body[data-scene='{k}']", timeout=60_000)
         if k > start + 1:
             times.append(float(page.get_attribute("body", "data-run-ms")))
-    return times
+            scene.append(float(page.get_attribute("body", "data-scene-ms")))
+    return times, scene
 
 
 def _page_figures(url: str, browser) -> None:
@@ -68,7 +74,7 @@ def _page_figures(url: str, browser) -> None:
     page.select_option("#preset", "thesis-2006")
     page.wait_for_selector("body[data-preset='thesis-2006']", timeout=20_000)
     page.fill("input[data-run='initial.omega0']", "100")
-    times = _click_to_plot(page, 10)
+    times, scene = _click_to_plot(page, 10)
     run_id = httpx.get(url + "/api/runs").json()[0]["id"]
     t1 = time.perf_counter()
     png = httpx.get(f"{url}/api/runs/{run_id}/download/png", timeout=60)
@@ -87,6 +93,7 @@ def _page_figures(url: str, browser) -> None:
     print(f"  navigation to ready         {ready * 1e3:6.0f} ms (target ≤ 1000 ms)")
     print(f"  click to plot, thesis 100 rad/s, median {statistics.median(times):6.1f} ms, "
           f"range {min(times):.1f}–{max(times):.1f} ms (target ≤ 150 ms)")
+    print(f"  click to the 3D motion in, median {statistics.median(scene):6.1f} ms")
     print(f"  first PNG download          {png_s * 1e3:6.0f} ms, {len(png.content) / 1e3:.0f} kB "
           "(target ≤ 500 ms)")
 
@@ -105,7 +112,7 @@ def main() -> None:
             page = browser.new_page(viewport={"width": 1500, "height": 1100})
             page.goto(url)
             page.wait_for_selector("body[data-ready='1']", timeout=60_000)
-            times = _click_to_plot(page, 10)
+            times, _ = _click_to_plot(page, 10)
             page.close()
             _page_figures(url, browser)
             browser.close()

@@ -81,7 +81,8 @@ def _run(page, n: int) -> None:
 
 
 def _trace(page, name: str) -> np.ndarray:
-    y = page.evaluate(f"document.getElementById('plot-grid').data.find(t => t.name === '{name}').y")
+    y = page.evaluate("Array.from(document.getElementById('plot-grid').traces"
+                      f".find(t => t.name === '{name}').y)")
     return np.array(y, dtype=float)
 
 
@@ -138,19 +139,27 @@ def test_runs_overlay_to_compare(page):
     page.wait_for_selector(f"body[data-plotted='{n + 1}']", timeout=20_000)
     boxes.nth(1).check()
     page.wait_for_selector(f"body[data-plotted='{n + 2}']", timeout=20_000)
-    traces = page.evaluate("document.getElementById('plot-grid').data.map(t => ({name: t.name, "
-                           "meta: t.meta, colour: t.line.color, dash: t.line.dash, "
-                           "legend: t.showlegend}))")
+    traces = page.evaluate("document.getElementById('plot-grid').traces.map(t => ({name: t.name, "
+                           "meta: t.meta, colour: t.colour, dash: t.dash, panel: t.panel}))")
     lean = [t for t in traces if t["name"] == "lean"]
     assert len({t["meta"] for t in lean}) == 2  # rider 60 kg and 90 kg, side by side
-    # one scheme: colour = run, dash = series; each dash named once in the legend
+    # one scheme: colour = run, dash = series
     assert len({t["colour"] for t in lean}) == 2
     rates = {(t["meta"].split()[0], t["name"]): t for t in traces
              if t["name"] in ("lean_rate", "steer_rate")}
     assert rates[("#1", "lean_rate")]["colour"] == rates[("#1", "steer_rate")]["colour"]
     assert rates[("#1", "lean_rate")]["dash"] != rates[("#1", "steer_rate")]["dash"]
     assert rates[("#2", "lean_rate")]["dash"] == rates[("#1", "lean_rate")]["dash"]
-    assert [t["legend"] for t in lean] == [True, False]
+    # the legend, below each chart (never over the curves), names each run's curve
+    legend = page.evaluate("[...document.querySelectorAll('#plot-grid .plot-panel')].find(p => "
+                           "p.querySelector('.plot-title b').textContent === 'lean')"
+                           ".querySelectorAll('.u-legend .u-series:not(:first-child) .u-label')"
+                           ".length")
+    assert legend == 2
+    boxes_below = page.evaluate("[...document.querySelectorAll('#plot-grid .plot-panel')].every("
+                                "p => p.querySelector('.u-legend').getBoundingClientRect().top >= "
+                                "p.querySelector('canvas').getBoundingClientRect().bottom - 1)")
+    assert boxes_below
     assert page.locator("#run-key .run-key").count() == 2
     boxes.nth(0).uncheck()
     boxes.nth(1).uncheck()
@@ -244,7 +253,7 @@ def test_run_bar_outcome_refusal_and_narrow_layout(page):
         outcome = page.inner_text("#outcome")
         assert "Simulated to t =" in outcome and ("done" in outcome or "cancelled" in outcome)
         page.set_viewport_size({"width": 390, "height": 844})
-        # the plots follow the window (Plotly's responsive relayout comes a moment later)
+        # the plots follow the window (the charts are resized a moment later)
         try:
             page.wait_for_function("document.documentElement.scrollWidth <= 390",
                                    timeout=10_000)
@@ -257,6 +266,9 @@ def test_run_bar_outcome_refusal_and_narrow_layout(page):
         widths = page.evaluate("['side', 'content', 'view3d'].map(id => document"
                                ".getElementById(id).getBoundingClientRect().width)")
         assert widths[0] <= 390 and widths[1] >= 350 and widths[2] >= 330  # before: 0 px
+        charts = page.evaluate("[...document.querySelectorAll('#plot-grid canvas')].map(c => "
+                               "c.getBoundingClientRect().width)")
+        assert charts and min(charts) >= 300  # one column of plots, each as wide as the screen
         box = page.evaluate("document.getElementById('run').getBoundingClientRect().bottom")
         assert box <= 844  # the run bar sticks to the bottom of the screen
     finally:
@@ -282,12 +294,11 @@ def test_a_leaning_rider_from_the_form(page):
         n = int(page.get_attribute("body", "data-plotted") or 0)
         _run(page, n + 1)
         lean = np.array(page.evaluate(  # alone, or beside runs left ticked for comparison
-            "document.getElementById('plot-grid').data.filter(t => t.name === 'rider_lean' "
-            "|| t.name.endsWith(': rider_lean')).at(-1).y"), dtype=float)
+            "Array.from(document.getElementById('plot-grid').traces.filter(t => t.name === "
+            "'rider_lean').at(-1).y)"), dtype=float)
         assert lean.size > 10 and np.isfinite(lean).all()
         assert lean[0] == pytest.approx(math.radians(10))
-        assert page.evaluate("document.getElementById('plot-grid').layout.annotations.some("
-                             "a => a.text.includes('rider lean'))")
+        assert "rider lean" in page.get_attribute("#plot-grid", "data-panels")
         assert not page.errors
     finally:  # leave the page as the other tests expect it
         for name in ("initial.rider_lean0", "torques.rider_lean"):
@@ -324,8 +335,8 @@ def test_hands_free_balance_from_the_form(page):
         _run(page, n + 1)
         def last(name: str) -> np.ndarray:  # this run's trace (earlier runs may be shown too)
             return np.array(page.evaluate(
-                f"document.getElementById('plot-grid').data.filter(t => t.name === '{name}')"
-                ".at(-1).y"), dtype=float)
+                "Array.from(document.getElementById('plot-grid').traces.filter(t => t.name === "
+                f"'{name}').at(-1).y)"), dtype=float)
 
         lean = last("lean")
         assert abs(lean[0] - math.radians(3)) < 1e-9 and abs(lean[-1]) < math.radians(0.5)
@@ -452,6 +463,39 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
         page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
 
 
+def test_a_measured_bicycle_loads_and_gives_the_published_speeds(page):
+    """The measured bicycles of BicycleParameters and Meijaard's benchmark are presets: the
+    benchmark's weave and capsize speeds in the eigenvalue view are the published 4.292 and
+    6.024 m/s (Meijaard et al. 2007, Table 2); a measured inertia that is no body's is listed,
+    greyed, with the reason."""
+    options = page.evaluate("[...document.querySelectorAll('#preset option')].map(o => "
+                            "[o.value, o.disabled, o.title, o.parentElement.label])")
+    by_name = {o[0]: o for o in options}
+    assert {"Benchmark", "Fisher", "Pista", "Browser"} <= set(by_name)
+    assert by_name["Browser"][1] and "not a physical body" in by_name["Browser"][2]
+    assert not by_name["Fisher"][1] and "measured" in by_name["Fisher"][3]
+    try:
+        _preset(page, "Benchmark")
+        page.wait_for_selector("input[data-path='rear_wheel.radius']", state="attached",
+                               timeout=20_000)
+        assert float(page.input_value("input[data-path='rear_wheel.radius']")) == 0.3
+        assert float(page.input_value("input[data-path='geometry.wheel_radius']")) == 0.35
+        page.fill("#sweep-vmax", "10")
+        page.wait_for_function("document.getElementById('sweep-status').innerText"
+                               ".includes('self-stable from 4.29')", timeout=30_000)
+        status = page.inner_text("#sweep-status")
+        assert "self-stable from 4.29" in status and "6.02" in status, status
+        _preset(page, "Fisher")  # a measured bicycle runs
+        page.select_option("#model", "whipple")
+        n = int(page.get_attribute("body", "data-plotted") or 0)
+        _run(page, n + 1)
+        assert _trace(page, "lean").size > 10
+        assert not page.errors
+    finally:
+        page.select_option("#model", "robi")
+        _preset(page, "robi-components")
+
+
 def test_the_3d_view_follows_a_rolling_bicycle_and_stays_above_ground(page):
     """A Whipple run rolls ~40 m: the ground goes with it; the camera never dips below the
     ground, pans, and comes back with Reset view."""
@@ -468,7 +512,7 @@ def test_the_3d_view_follows_a_rolling_bicycle_and_stays_above_ground(page):
     page.fill("#scrub", last)
     page.dispatch_event("#scrub", "input")
     x = _trace(page, "x_rear") if page.evaluate(
-        "document.getElementById('plot-grid').data.some(t => t.name === 'x_rear')") else None
+        "document.getElementById('plot-grid').traces.some(t => t.name === 'x_rear')") else None
     grid_x = float(page.get_attribute("#view3d", "data-grid-x"))
     assert grid_x > 20.0  # it rode on: the ground came along (before: a 20 m grid at 0)
     if x is not None:

@@ -44,8 +44,46 @@ export interface ScenePart {
 }
 export interface Properties { name: string; links: Link[]; total_mass: number; rider_mass: number | null; scene: ScenePart[]; ties?: SceneTie[] }
 export interface RunRow { id: string; name: string; model: string; status: string; message: string; progress: number; created: number; summary: Record<string, unknown>; request?: Record<string, unknown> }
-export interface Variable { dims: string[]; units: string; long_name: string; values: (number | null)[] | (number | null)[][] }
-export interface RunDataJson { id: string; time: number[]; labels: Record<string, string[]>; variables: Record<string, Variable>; attrs: Record<string, unknown>; samples: number }
+/** An array as the server packs it (`encoding=base64`): little-endian float64, C order. */
+export interface Packed { dtype: "<f8"; shape: number[]; base64: string }
+export interface VariableJson { dims: string[]; units: string; long_name: string; values: Packed }
+export interface RunDataJson { id: string; time: Packed; labels: Record<string, string[]>; variables: Record<string, VariableJson>; attrs: Record<string, unknown>; samples: number }
+/** A run's variable, one column a curve (a (time, joint) torque: one column per joint); NaN as
+ * null (a gap in the plot). */
+export interface Variable { dims: string[]; units: string; long_name: string; columns: (Float64Array | (number | null)[])[] }
+export interface RunData { id: string; time: Float64Array; labels: Record<string, string[]>; variables: Record<string, Variable>; attrs: Record<string, unknown>; samples: number }
+
+function unpack(p: Packed): Float64Array {
+  const bytes = atob(p.base64);
+  const view = new DataView(new ArrayBuffer(bytes.length));
+  for (let i = 0; i < bytes.length; i++) view.setUint8(i, bytes.charCodeAt(i));
+  const out = new Float64Array(bytes.length / 8);
+  for (let i = 0; i < out.length; i++) out[i] = view.getFloat64(8 * i, true);
+  return out;
+}
+
+function gaps(c: Float64Array): Float64Array | (number | null)[] {
+  return c.some(Number.isNaN) ? Array.from(c, (x) => (Number.isNaN(x) ? null : x)) : c;
+}
+
+/** A run's outputs for the plots: at most `maxPoints` samples, sent packed (a third of the
+ * bytes of number lists, and nothing printed or parsed digit by digit). */
+export async function runData(id: string, maxPoints: number): Promise<RunData> {
+  const d = await api<RunDataJson>(`/api/runs/${id}/data?max_points=${maxPoints}&encoding=base64`);
+  const variables: Record<string, Variable> = {};
+  for (const [name, v] of Object.entries(d.variables)) {
+    const flat = unpack(v.values);
+    const width = v.values.shape.length === 2 ? v.values.shape[1] : 1;
+    const columns = Array.from({ length: width }, (_, j) => {
+      if (width === 1) return gaps(flat);
+      const c = new Float64Array(flat.length / width);
+      for (let k = 0; k < c.length; k++) c[k] = flat[k * width + j];
+      return gaps(c);
+    });
+    variables[name] = { dims: v.dims, units: v.units, long_name: v.long_name, columns };
+  }
+  return { ...d, time: unpack(d.time), variables };
+}
 /** A line between points on two links (a leaning rider's arm), design frame at rest (m). */
 export interface SceneTie { name: string; from: { link: number; point: number[] }; to: { link: number; point: number[] } }
 export interface SceneJson { time: number[]; parts: ScenePart[]; motions: number[][][]; ties?: SceneTie[] }

@@ -1,6 +1,6 @@
 // ROBI's page: edit a bicycle, run it, see the plots and the bicycle move.
 import "./style.css";
-import { api, ApiError, type Properties, type RunDataJson, type RunRow, type SceneJson, type StabilityJson } from "./api";
+import { api, ApiError, runData as fetchRunData, type Properties, type RunData, type RunRow, type SceneJson, type StabilityJson } from "./api";
 import { cleanMessage, markInvalid, parseValue, SchemaForm } from "./form";
 import { loadPlotly, Plots, plotStability, type PlotRun } from "./plots";
 import { View3D } from "./view3d";
@@ -10,7 +10,7 @@ const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as 
 const state = {
   active: null as string | null,
   overlay: new Set<string>(),
-  data: new Map<string, RunDataJson>(),
+  data: new Map<string, RunData>(),
   runs: [] as RunRow[],
   running: null as string | null,
   playing: false,
@@ -265,23 +265,25 @@ async function startRun(): Promise<void> {
   showOutcome(row);
   if (row.status === "done" || row.status === "cancelled") {
     state.active = id;
-    await Promise.all([showActive(), refreshRuns()]);
-    document.body.dataset.runMs = (performance.now() - t0).toFixed(1);
     document.body.dataset.serverMs = (tDone - t0).toFixed(1);
+    await Promise.all([showActive(t0), refreshRuns()]);
+    document.body.dataset.sceneMs = (performance.now() - t0).toFixed(1);  // the 3D motion too
   } else {
     $("run-error").textContent = row.message;
     await refreshRuns();
   }
 }
 
-async function runData(id: string): Promise<RunDataJson> {
+async function runData(id: string): Promise<RunData> {
   let d = state.data.get(id);
   // at most 4,000 samples a run for the plots (the downloads have every one)
-  if (!d) { d = await api<RunDataJson>(`/api/runs/${id}/data?max_points=4000`); state.data.set(id, d); }
+  if (!d) { d = await fetchRunData(id, 4000); state.data.set(id, d); }
   return d;
 }
 
-async function showActive(): Promise<void> {
+/** Plot the active run (and any ticked for comparison), then give the 3D view its motion.
+ * `clicked`: when Run was pressed, for the click-to-plot time (`body[data-run-ms]`). */
+async function showActive(clicked?: number): Promise<void> {
   const ids = [...state.overlay];
   if (state.active && !ids.includes(state.active)) ids.unshift(state.active);
   const names = ids.map((id) => state.runs.find((r) => r.id === id)?.name ?? id.slice(0, 6));
@@ -290,7 +292,9 @@ async function showActive(): Promise<void> {
   const scene = state.active ? api<SceneJson>(`/api/runs/${state.active}/scene`) : null;
   const tPlot = performance.now();
   await plots.show(runs);
+  await new Promise((drawn) => requestAnimationFrame(drawn));  // the charts are on screen
   document.body.dataset.plotMs = (performance.now() - tPlot).toFixed(1);
+  if (clicked !== undefined) document.body.dataset.runMs = (performance.now() - clicked).toFixed(1);
   state.plotted += 1;
   document.body.dataset.plotted = String(state.plotted);
   if (scene) {
@@ -379,11 +383,26 @@ function play(): void {
 }
 
 // ------------------------------------------------------------------ start ------------------
+interface Preset { name: string; description?: string; group?: string; available?: boolean; reason?: string }
+
 async function main(): Promise<void> {
-  const [presets, schema] = await Promise.all([api<{ name: string }[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle")]);
+  const [presets, schema] = await Promise.all([api<Preset[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle")]);
   form = new SchemaForm($("form"), schema, propertiesSoon);
   const sel = $("preset") as HTMLSelectElement;
-  for (const p of presets) sel.add(new Option(p.name, p.name));
+  // ROBI's bicycles, then the measured ones of BicycleParameters (Moore 2012) and Meijaard's
+  // benchmark; one whose measured inertia is not a body's is shown, greyed, with the reason
+  const groups: Record<string, string> = { bundled: "ROBI's bicycles", measured: "measured (BicycleParameters) and the benchmark" };
+  for (const [group, label] of Object.entries(groups)) {
+    const og = document.createElement("optgroup");
+    og.label = label;
+    for (const p of presets.filter((q) => (q.group ?? "bundled") === group)) {
+      const opt = new Option(p.available === false ? `${p.name} (not a physical body)` : p.name, p.name);
+      opt.disabled = p.available === false;
+      opt.title = p.reason ?? p.description ?? "";
+      og.appendChild(opt);
+    }
+    if (og.children.length) sel.appendChild(og);
+  }
   sel.value = presets.some((p) => p.name === "robi-components") ? "robi-components" : presets[0].name;
   sel.addEventListener("change", () => loadPreset(sel.value));
   $("save-toml").addEventListener("click", async () => {

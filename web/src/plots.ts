@@ -1,17 +1,20 @@
-// Linked plots of one or more runs (Plotly): zooming the time axis of one zooms them all.
+// Linked plots of one or more runs: uPlot's canvas charts (a run's 11-odd panels drawn in a few
+// ms, where Plotly's SVG subplots took 220-340 ms), zooming the time axis of one zooms them all;
+// the eigenvalue view below stays on Plotly.
+import uPlot from "uplot";
+import "uplot/dist/uPlot.min.css";
 import type PlotlyType from "plotly.js-basic-dist-min";
+import type { RunData } from "./api";
 
-// Plotly's basic bundle (scatter, bar, pie: all the plots need), loaded apart (its own chunk), so
-// the page is ready before it is parsed; the first plot waits for it, and main.ts asks for it
-// as soon as the page is ready.
+// Plotly's basic bundle (scatter, bar, pie), loaded apart (its own chunk) for the eigenvalue
+// view, so the page is ready before it is parsed.
 let plotly: Promise<typeof PlotlyType> | null = null;
 export function loadPlotly(): Promise<typeof PlotlyType> {
   plotly ??= import("plotly.js-basic-dist-min").then((m) => m.default);
   return plotly;
 }
-import type { RunDataJson } from "./api";
 
-interface Panel { title: string; unit: string; series: string[]; perColumn?: boolean; skipZero?: boolean }
+interface Panel { title: string; unit: string; series: string[]; skipZero?: boolean }
 
 const PANELS: Panel[] = [
   { title: "lean", unit: "rad", series: ["lean"] },
@@ -20,95 +23,99 @@ const PANELS: Panel[] = [
   { title: "speed", unit: "m/s", series: ["speed"] },
   { title: "lean and steer rates", unit: "rad/s", series: ["lean_rate", "steer_rate"] },
   { title: "rider lean φ (upper body to frame) and its rate", unit: "rad, rad/s", series: ["rider_lean", "rider_lean_rate"] },
-  { title: "input torques", unit: "N m", series: ["torque"], perColumn: true, skipZero: true },
-  { title: "controller torques", unit: "N m", series: ["control_torque"], perColumn: true, skipZero: true },
-  { title: "inertial terms D q̈", unit: "N m", series: ["inertial"], perColumn: true },
-  { title: "gravity terms c", unit: "N m", series: ["gravity"], perColumn: true },
-  { title: "Coriolis & centrifugal h", unit: "N m", series: ["coriolis"], perColumn: true },
-  { title: "energy per part", unit: "J", series: ["kinetic_energy", "potential_energy"], perColumn: true },
+  { title: "input torques", unit: "N m", series: ["torque"], skipZero: true },
+  { title: "controller torques", unit: "N m", series: ["control_torque"], skipZero: true },
+  { title: "inertial terms D q̈", unit: "N m", series: ["inertial"] },
+  { title: "gravity terms c", unit: "N m", series: ["gravity"] },
+  { title: "Coriolis & centrifugal h", unit: "N m", series: ["coriolis"] },
+  { title: "energy per part", unit: "J", series: ["kinetic_energy", "potential_energy"] },
   { title: "total energy", unit: "J", series: ["total_energy", "kinetic_energy_total", "potential_energy_total", "spring_energy"] },
   { title: "yaw and pitch", unit: "rad", series: ["yaw", "pitch"] },
 ];
 const COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"];
 const DASH = ["solid", "dash", "dot", "dashdot"];
+const DASH_PATTERN: Record<string, number[] | undefined> = { solid: undefined, dash: [7, 4], dot: [2, 3], dashdot: [7, 3, 2, 3] };
+const DASH_BORDER: Record<string, string> = { solid: "solid", dash: "dashed", dot: "dotted", dashdot: "double" };  // the legend's marker
+const CHART_HEIGHT = 200;
 
-export interface PlotRun { name: string; data: RunDataJson }
+export interface PlotRun { name: string; data: RunData }
+
+/** One drawn curve, as the page's tests read it back (`#plot-grid`.traces). */
+export interface Trace { panel: string; name: string; meta: string; run: number; colour: string; dash: string; y: ArrayLike<number | null> }
+
+interface Chart { panel: Panel; plot: uPlot; box: HTMLElement }
+
+type Column = ArrayLike<number | null>;
 
 export class Plots {
   private div: HTMLDivElement;
   private key: HTMLDivElement;  // the overlaid runs' colours
+  private charts: Chart[] = [];
+  private shape = "";  // panels and curves drawn now: the same again updates the data in place
+  private syncing = false;
   constructor(root: HTMLElement) {
     this.key = document.createElement("div");
     this.key.id = "run-key";
     this.div = document.createElement("div");
     this.div.id = "plot-grid";
     root.append(this.key, this.div);
+    // the charts are sized in pixels: follow the panel's width (window, phone rotation)
+    new ResizeObserver(() => this.resize()).observe(this.div);
   }
 
-  /** One figure of linked subplots (every time axis matches the first: zoom one, zoom all).
+  /** Linked panels (every time axis follows the others: zoom one, zoom all; double-click to
+   * reset; the cursor's time and values shown in every panel's legend, below its chart).
    *
    * One style rule everywhere: a single run's curves differ by colour; overlaid runs differ by
    * colour (one per run, named in the key above the plots) and a run's curves in a panel by
-   * dash, which the panel's legend names once. Panels of torques that are all zero are left
-   * out. */
+   * dash. Panels of torques that are all zero are left out. Drawing the same panels and curves
+   * again (a new run of the same model) only replaces the data. */
   async show(runs: PlotRun[]): Promise<void> {
     const present = (p: Panel) => runs.some((r) => p.series.some((s) => s in r.data.variables));
-    const nonzero = (p: Panel) => !p.skipZero || runs.some((r) => p.series.some((s) => {
-      const v = r.data.variables[s];
-      return v !== undefined && (v.values as unknown[]).flat(2).some((x) => x !== 0 && x !== null);
-    }));
+    const nonzero = (p: Panel) => !p.skipZero || runs.some((r) => p.series.some((s) =>
+      r.data.variables[s]?.columns.some((c) => Array.prototype.some.call(c, (x: number | null) => x !== 0 && x !== null && !Number.isNaN(x)))));
     const panels = PANELS.filter((p) => present(p) && nonzero(p));
-    const rows = Math.ceil(panels.length / 2);
-    const gapY = 0.42 / rows, gapX = 0.05;
-    const traces: object[] = [];
-    const layout: Record<string, unknown> = {
-      height: 250 * rows, margin: { l: 55, r: 10, t: 30, b: 36 }, showlegend: true,
-      hovermode: "x unified", uirevision: "keep", annotations: [] as object[],
-    };
     const overlay = runs.length > 1;
-    panels.forEach((panel, k) => {
-      const ax = k === 0 ? "" : String(k + 1);
-      const row = Math.floor(k / 2), col = k % 2;
-      const y1 = 1 - row / rows - 0.1 / rows, y0 = 1 - (row + 1) / rows + gapY - 0.1 / rows;
-      const x0 = col / 2 + (col ? gapX : 0), x1 = (col + 1) / 2 - (col ? 0 : gapX);
-      layout[`xaxis${ax}`] = { domain: [x0, x1], anchor: `y${ax}`, ...(k ? { matches: "x" } : {}),
-        title: { text: row === rows - 1 || k >= panels.length - 2 ? "time t / s" : "", font: { size: 10 } } };
-      layout[`yaxis${ax}`] = { domain: [y0, y1], anchor: `x${ax}`, title: { text: panel.unit, font: { size: 10 } } };
-      // above the panel, right of its title, one row: the series' names, not over the curves
-      layout[`legend${ax}`] = { x: x1, y: y1, xanchor: "right", yanchor: "bottom", orientation: "h", bgcolor: "rgba(255,255,255,0)", font: { size: 9 } };
-      (layout.annotations as object[]).push({ text: `<b>${panel.title}</b> / ${panel.unit}`, x: x0, y: y1, xref: "paper", yref: "paper", xanchor: "left", yanchor: "bottom", yshift: 16, showarrow: false, font: { size: 11 } });
+    const traces: Trace[] = [];
+    const built = panels.map((panel) => {
+      const curves: Trace[] = [];
+      const tables: uPlot.AlignedData[] = [];
       runs.forEach((run, r) => {
         const v = run.data.variables;
-        let curve = 0;  // this run's curves in this panel
-        const style = () => {
-          const line = overlay
-            ? { color: COLOURS[r % COLOURS.length], dash: DASH[curve % DASH.length], width: 1.5 }
-            : { color: COLOURS[curve % COLOURS.length], dash: "solid", width: 1.5 };
-          curve++;
-          return line;
-        };
-        const kind = "scatter";  // SVG: the runs come at most 4,000 samples long (main.ts)
+        const columns: Column[] = [];
         for (const name of panel.series) {
           const variable = v[name];
           if (!variable) continue;
-          // the legend names each dash once (run #1's); the hover says which run: "#2 steer"
-          const common = { type: kind, x: run.data.time, mode: "lines", xaxis: `x${ax}`, yaxis: `y${ax}`, legend: `legend${ax}`, showlegend: r === 0 };
-          const prefix = overlay ? `#${r + 1} ` : "";
-          const add = (label: string, y: unknown) => {
-            traces.push({ ...common, y, name: label, line: style(), meta: `${prefix}${label}`,
-              hovertemplate: "%{meta}: %{y:.6g}<extra></extra>" });
-          };
-          if (variable.dims.length === 2) {
-            const labels = run.data.labels[variable.dims[1]] ?? [];
-            labels.forEach((label, j) => add(`${name.replace("_energy", "")} ${label}`,
-              (variable.values as (number | null)[][]).map((rowv) => rowv[j])));
-          } else {
-            add(name, variable.values);
-          }
+          const labels = variable.dims.length === 2 ? run.data.labels[variable.dims[1]] ?? [] : [""];
+          variable.columns.forEach((y, j) => {
+            const label = labels[j] ? `${name.replace("_energy", "")} ${labels[j]}` : name;
+            const curve = curves.filter((c) => c.run === r).length;
+            curves.push({
+              panel: panel.title, name: label, meta: overlay ? `#${r + 1} ${label}` : label, run: r, y,
+              colour: overlay ? COLOURS[r % COLOURS.length] : COLOURS[curve % COLOURS.length],
+              dash: overlay ? DASH[curve % DASH.length] : "solid",
+            });
+            columns.push(y);
+          });
         }
+        tables.push([run.data.time, ...columns] as uPlot.AlignedData);
       });
+      traces.push(...curves);
+      // runs sampled at other times: one time axis, each curve joined across the others' times
+      const data = tables.length === 1 ? tables[0] : uPlot.join(tables);
+      return { panel, curves, data };
     });
-    this.div.dataset.panels = panels.map((p) => p.title).join("|");
+    const shape = JSON.stringify(built.map((b) => [b.panel.title, b.curves.map((c) => [c.meta, c.colour, c.dash])]));
+    if (shape === this.shape) {
+      built.forEach((b, k) => this.charts[k].plot.setData(b.data));
+    } else {
+      for (const c of this.charts) c.plot.destroy();
+      this.div.replaceChildren();
+      this.charts = built.map((b) => this.chart(b.panel, b.curves, b.data));
+      this.shape = shape;
+    }
+    this.div.dataset.panels = panels.map((p) => `${p.title} / ${p.unit}`).join("|");
+    (this.div as unknown as { traces: Trace[] }).traces = traces;
     this.key.replaceChildren(...(overlay ? runs.map((run, r) => {
       const item = document.createElement("span");
       item.className = "run-key";
@@ -116,7 +123,60 @@ export class Plots {
       item.textContent = `— #${r + 1} ${run.name}`;
       return item;
     }) : []));
-    await (await loadPlotly()).react(this.div, traces, layout, { responsive: true, displaylogo: false });
+  }
+
+  private chart(panel: Panel, curves: Trace[], data: uPlot.AlignedData): Chart {
+    const box = document.createElement("div");
+    box.className = "plot-panel";
+    const title = document.createElement("div");
+    title.className = "plot-title";
+    const bold = document.createElement("b");
+    bold.textContent = panel.title;
+    title.append(bold, ` / ${panel.unit}`);
+    box.append(title);
+    this.div.append(box);
+    // six significant digits; small values in powers of ten (not 0.00000902084)
+    const number = (v: number | null) => (v == null || !Number.isFinite(v) ? "–"
+      : v !== 0 && Math.abs(v) < 1e-3 ? v.toExponential(5) : Number(v.toPrecision(6)).toString());
+    const opts: uPlot.Options = {
+      width: Math.max(box.clientWidth, 200), height: CHART_HEIGHT,
+      scales: { x: { time: false } },
+      // one time under the cursor in every panel (no horizontal line: each panel's own values)
+      cursor: { sync: { key: "robi-time" }, drag: { x: true, y: false }, y: false },
+      legend: { live: true, markers: { dash: (_u, i) => DASH_BORDER[curves[i - 1]?.dash ?? "solid"] } },
+      axes: [
+        { label: "time t / s", labelSize: 16, size: 34, font: "11px sans-serif", labelFont: "11px sans-serif" },
+        { label: panel.unit, labelSize: 16, font: "11px sans-serif", labelFont: "11px sans-serif",
+          // wide enough for the longest tick label (an energy of 1234.5678 J)
+          size: (_u, values) => 22 + 6.5 * Math.max(3, ...(values ?? []).map((s) => String(s).length)) },
+      ],
+      series: [
+        { label: "t / s", value: (_u, v) => number(v) },
+        ...curves.map((c) => ({ label: c.meta, stroke: c.colour, dash: DASH_PATTERN[c.dash], width: 1.5, spanGaps: true, value: (_u: uPlot, v: number | null) => number(v) })),
+      ],
+      hooks: { setScale: [(u: uPlot, key: string) => { if (key === "x") this.follow(u); }] },
+    };
+    const plot = new uPlot(opts, data, box);
+    return { panel, plot, box };
+  }
+
+  /** Every chart's time axis as the one just zoomed (or reset). */
+  private follow(source: uPlot): void {
+    if (this.syncing) return;
+    this.syncing = true;
+    const { min, max } = source.scales.x;
+    for (const c of this.charts) {
+      if (c.plot !== source && min != null && max != null && (c.plot.scales.x.min !== min || c.plot.scales.x.max !== max))
+        c.plot.setScale("x", { min, max });
+    }
+    this.syncing = false;
+  }
+
+  private resize(): void {
+    for (const c of this.charts) {
+      const width = Math.max(c.box.clientWidth, 200);
+      if (Math.abs(width - c.plot.width) > 1) c.plot.setSize({ width, height: CHART_HEIGHT });
+    }
   }
 }
 
