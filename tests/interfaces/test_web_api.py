@@ -57,6 +57,19 @@ def test_presets_schema_and_properties(client, components):
     assert client.get("/api/presets/nope").status_code == 404
 
 
+def test_an_angle_out_of_bounds_is_said_in_degrees_too(client, components):
+    """The page shows angles in degrees: a bound's message gives both units."""
+    bad = copy.deepcopy(components)
+    bad["geometry"]["steer_axis_tilt"] = 1.8
+    r = client.post("/api/bicycle/properties", json={"bicycle": bad})
+    msg = r.json()["detail"][0]["msg"]
+    assert r.status_code == 422 and "1.5708 rad (90°)" in msg and "1.8 rad (103.132°)" in msg
+    r = client.post("/api/runs", json={"bicycle": components, "initial": {"lean0": 2.0}})
+    assert "(114.592°)" in r.json()["detail"][0]["msg"]
+    r = client.post("/api/runs", json={"bicycle": components, "initial": {"speed": 1e9}})
+    assert "°" not in r.text  # a speed is no angle
+
+
 def test_measured_bicycles_are_presets(client):
     """Meijaard's benchmark and the measured bicycles of bicycleparameters; the benchmark's
     weave and capsize speeds are the published 4.292 and 6.024 m/s (Meijaard et al. 2007)."""

@@ -423,6 +423,10 @@ def test_units_on_every_field_and_angles_in_degrees(page, tmp_path):
         page.click("#save-toml")
     text = Path(info.value.path()).read_text(encoding="utf-8")
     assert f"steer_axis_tilt = {math.radians(22)!r}" in text
+    tilt.fill("95")  # beyond the vertical: the bound is said in degrees too
+    msg = page.locator(".field", has=tilt).locator(".field-error")
+    msg.wait_for(timeout=20_000)
+    assert "90°" in msg.inner_text() and "95°" in msg.inner_text()
     tilt.fill("20")
     page.check("input[data-toggle='rider']")
     try:

@@ -712,7 +712,7 @@ def _clean(errors) -> list[dict]:
 
     A bound's message also names the value given and what the field is, with its unit.
     """
-    from robi.bicycle.description import field_description
+    from robi.bicycle.description import field_description, unit_of
 
     out = []
     for e in errors:
@@ -720,10 +720,22 @@ def _clean(errors) -> list[dict]:
         msg = str(e.get("msg", ""))
         if e.get("type") in _BOUNDS and loc[:1] == ["body"]:
             about = next((d for m in _REQUESTS if (d := field_description(m, loc[1:]))), None)
-            shown = repr(e.get("input"))[:80]
+            given = e.get("input")
+            shown = repr(given)[:80]
+            if about and unit_of(about) == "rad" and _number(given):
+                # the page shows angles in degrees: the bound and the value in both units
+                limit = next((v for k, v in (e.get("ctx") or {}).items()
+                              if k in ("gt", "ge", "lt", "le") and _number(v)), None)
+                if limit is not None:
+                    msg = msg.replace(str(limit), f"{limit:.6g} rad ({math.degrees(limit):.6g}°)")
+                shown = f"{given!r} rad ({math.degrees(given):.6g}°)"
             msg = f"{msg} (got {shown}" + (f"; the field is {about})" if about else ")")
         out.append({"loc": loc, "msg": msg[:2000], "type": str(e.get("type", ""))})
     return out
+
+
+def _number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
 _BOUNDS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal",
