@@ -418,6 +418,9 @@ def test_api_docs_work_offline_and_the_bundle_is_sent_compressed(client):
     script = re.search(r"assets/[^\"']+\.js", index.text).group(0)
     r = client.get("/" + script, headers={"accept-encoding": "gzip"})
     assert r.headers["content-encoding"] == "gzip"
+    largest = max((STATIC / "assets").glob("*.js"), key=lambda f: f.stat().st_size)
+    r = client.get(f"/assets/{largest.name}", headers={"accept-encoding": "gzip"})
+    assert r.headers["content-encoding"] == "gzip"
     assert r.num_bytes_downloaded < 0.4 * len(r.content)  # before: 5.2 MB sent as it is
 
 

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 import robi
-
 from robi.whipple import LinearWhipple, benchmark_parameters
 from robi.whipple.convert import benchmark_from_bicycle
 from robi.whipple.measured import measured_bicycle, measured_bicycles, measured_parameters

@@ -3,9 +3,10 @@ import "./style.css";
 import { api, ApiError, runData as fetchRunData, type Properties, type RunData, type RunRow, type SceneJson, type StabilityJson } from "./api";
 import { cleanMessage, markInvalid, parseValue, SchemaForm } from "./form";
 import { loadPlotly, Plots, plotStability, type PlotRun } from "./plots";
-import { View3D } from "./view3d";
+import type { View3D } from "./view3d";
 
 const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
+interface Preset { name: string; description?: string; group?: string; available?: boolean; reason?: string }
 
 const state = {
   active: null as string | null,
@@ -18,10 +19,20 @@ const state = {
   plotted: 0,
 };
 
-const view = new View3D($("view3d"));
+// the page's first questions go out before the 3D view's WebGL context is made (50-170 ms)
+const starting = Promise.all([api<Preset[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle")]);
+// three.js (most of the page's script) comes in its own chunk, so the form is usable before it
+// is parsed; the bicycle is drawn as soon as it is in
+let view: View3D | null = null;
+let restParts: Parameters<View3D["setParts"]> | null = null;  // the bicycle at rest, meanwhile
+const viewReady: Promise<View3D> = import("./view3d").then((m) => {
+  view = new m.View3D($("view3d"));
+  if (restParts) view.setParts(...restParts);
+  return view;
+});
 const plots = new Plots($("plots"));
 let form: SchemaForm;
-(window as unknown as { robi: unknown }).robi = { state, view };
+(window as unknown as { robi: unknown }).robi = { state, get view() { return view; } };
 
 function debounce(fn: () => void, ms: number): () => void {
   let t: number | undefined;
@@ -83,7 +94,10 @@ async function refreshProperties(): Promise<void> {
     const total = document.createElement("tr");
     total.innerHTML = `<td><b>total</b></td><td data-mass="total"><b>${p.total_mass.toFixed(3)}</b></td><td colspan="2">${p.rider_mass ? `rider ${p.rider_mass.toFixed(2)} kg included` : "no rider"}</td>`;
     body.appendChild(total);
-    if (!state.showingRun) view.setParts(p.scene, p.ties ?? []);
+    if (!state.showingRun) {
+      restParts = [p.scene, p.ties ?? []];
+      view?.setParts(...restParts);
+    }
     document.body.dataset.bicycleOk = "1";
     markStale(false);
     stabilitySoon();
@@ -298,9 +312,9 @@ async function showActive(clicked?: number): Promise<void> {
   state.plotted += 1;
   document.body.dataset.plotted = String(state.plotted);
   if (scene) {
-    const s = await scene;
+    const [s, v] = await Promise.all([scene, viewReady]);
     state.showingRun = true;
-    view.setMotion(s);
+    v.setMotion(s);
     const scrub = $("scrub") as HTMLInputElement;
     scrub.max = String(Math.max(0, s.time.length - 1));
     scrub.value = "0";
@@ -353,28 +367,30 @@ async function refreshRuns(): Promise<void> {
 
 // ------------------------------------------------------------------ player -----------------
 function updateClock(): void {
+  if (!view) return;
   const t = view.time[view.frame] ?? 0;
   $("clock").textContent = `t = ${t.toFixed(3)} s`;
   ($("scrub") as HTMLInputElement).value = String(view.frame);
 }
 
 function play(): void {
-  if (!view.time.length) return;
+  const v = view;  // in by now: there is a run to play
+  if (!v?.time.length) return;
   state.playing = !state.playing;
   $("play").textContent = state.playing ? "❚❚ Pause" : "▶ Play";
   if (!state.playing) return;
-  if (view.frame >= view.time.length - 1) view.show(0);
-  let simTime = view.time[view.frame];
+  if (v.frame >= v.time.length - 1) v.show(0);
+  let simTime = v.time[v.frame];
   let last = performance.now();
   const step = (now: number) => {
     if (!state.playing) return;
     const rate = Number(($("playback") as HTMLSelectElement).value);
     simTime += ((now - last) / 1000) * rate;
     last = now;
-    const T = view.time;
+    const T = v.time;
     let lo = 0, hi = T.length - 1;
     while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (T[mid] <= simTime) lo = mid; else hi = mid - 1; }
-    view.show(lo);
+    v.show(lo);
     updateClock();
     if (lo >= T.length - 1) { state.playing = false; $("play").textContent = "▶ Play"; return; }
     requestAnimationFrame(step);
@@ -383,10 +399,8 @@ function play(): void {
 }
 
 // ------------------------------------------------------------------ start ------------------
-interface Preset { name: string; description?: string; group?: string; available?: boolean; reason?: string }
-
 async function main(): Promise<void> {
-  const [presets, schema] = await Promise.all([api<Preset[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle")]);
+  const [presets, schema] = await starting;
   form = new SchemaForm($("form"), schema, propertiesSoon);
   const sel = $("preset") as HTMLSelectElement;
   // ROBI's bicycles, then the measured ones of BicycleParameters (Moore 2012) and Meijaard's
@@ -448,13 +462,12 @@ async function main(): Promise<void> {
   });
   $("cancel").addEventListener("click", () => { if (state.running) api(`/api/runs/${state.running}/cancel`, {}); });
   $("play").addEventListener("click", play);
-  $("reset-view").addEventListener("click", () => view.reset());
-  $("follow-heading").addEventListener("change", (e) => { view.followHeading = (e.target as HTMLInputElement).checked; view.show(view.frame); });
-  $("scrub").addEventListener("input", () => { view.show(Number(($("scrub") as HTMLInputElement).value)); updateClock(); });
+  $("reset-view").addEventListener("click", () => view?.reset());
+  $("follow-heading").addEventListener("change", (e) => { if (!view) return; view.followHeading = (e.target as HTMLInputElement).checked; view.show(view.frame); });
+  $("scrub").addEventListener("input", () => { view?.show(Number(($("scrub") as HTMLInputElement).value)); updateClock(); });
   $("sweep").addEventListener("click", computeStability);
   $("sweep-vmax").addEventListener("input", stabilitySoon);
-  await loadPreset(sel.value);
-  await refreshRuns();
+  await Promise.all([loadPreset(sel.value), refreshRuns()]);
   document.body.dataset.ready = "1";
   loadPlotly();  // fetched and parsed now, while the user reads the page
 }

@@ -3,7 +3,12 @@ import * as THREE from "three";
 import type { SceneJson, ScenePart, SceneTie } from "./api";
 
 export class View3D {
-  private renderer: THREE.WebGLRenderer;
+  // made at the first frame drawn, not with the page: creating a WebGL context takes 50-170 ms
+  // (software GL), which then overlaps the page's first requests instead of delaying them
+  private renderer: THREE.WebGLRenderer | null = null;
+  private readonly el = document.createElement("canvas");
+  private size: [number, number] = [600, 340];
+  private pending = false;
   private scene = new THREE.Scene();
   private camera: THREE.PerspectiveCamera;
   private groups: THREE.Group[] = [];
@@ -13,9 +18,7 @@ export class View3D {
   frame = 0;
 
   constructor(private root: HTMLElement) {
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-    this.renderer.setPixelRatio(window.devicePixelRatio);
-    root.appendChild(this.renderer.domElement);
+    root.appendChild(this.el);
     this.camera = new THREE.PerspectiveCamera(35, 1, 0.05, 200);
     this.camera.up.set(0, 0, 1);  // the design frame: z up
     this.camera.position.set(1.0, -3.6, 1.6);
@@ -36,7 +39,9 @@ export class View3D {
 
   private resize(): void {
     const w = this.root.clientWidth || 600, h = this.root.clientHeight || 340;
-    this.renderer.setSize(w, h);
+    this.size = [w, h];
+    if (this.renderer) this.renderer.setSize(w, h);
+    else Object.assign(this.el.style, { width: `${w}px`, height: `${h}px` });  // its place, already
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
     this.render();
@@ -72,7 +77,7 @@ export class View3D {
     };
     this.place = place;
     this.reset = () => { ({ yaw, tilt, dist } = start); this.pan.set(0, 0, 0); place(); };
-    const el = this.renderer.domElement;
+    const el = this.el;
     el.addEventListener("contextmenu", (e) => e.preventDefault());
     el.addEventListener("pointerdown", (e) => {
       last = [e.clientX, e.clientY];
@@ -161,8 +166,22 @@ export class View3D {
     this.place();
   }
 
-  render(): void { this.renderer.render(this.scene, this.camera); }
-  get canvas(): HTMLCanvasElement { return this.renderer.domElement; }
+  /** Draw at the next frame (once, however many changes come before it). */
+  render(): void {
+    if (this.pending) return;
+    this.pending = true;
+    requestAnimationFrame(() => {
+      this.pending = false;
+      if (!this.renderer) {
+        this.renderer = new THREE.WebGLRenderer({ canvas: this.el, antialias: true, preserveDrawingBuffer: true });
+        this.renderer.setPixelRatio(window.devicePixelRatio);
+        this.renderer.setSize(...this.size);
+      }
+      this.renderer.render(this.scene, this.camera);
+      this.root.dataset.drawn = String(Number(this.root.dataset.drawn ?? 0) + 1);
+    });
+  }
+  get canvas(): HTMLCanvasElement { return this.el; }
 }
 
 function partMesh(p: ScenePart): THREE.Object3D | null {

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import asyncio
 import base64
+import functools
 import json
 import math
 import os
@@ -310,9 +311,9 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         return bike.model_dump(mode="json", exclude_none=True)
 
     @app.get("/api/schema/bicycle", tags=["bicycles"])
-    def bicycle_schema() -> dict:
+    def bicycle_schema() -> Response:
         """The JSON Schema of a bicycle description (the editor's form follows it)."""
-        return bicycle_json_schema(WebBicycle)
+        return Response(_schema_bytes(), media_type="application/json")
 
     @app.post("/api/bicycle/properties", tags=["bicycles"])
     def properties(body: BicycleBody) -> dict:
@@ -668,6 +669,12 @@ def _stream(handle, size: int = 1 << 16) -> Iterator[bytes]:
 
 
 _PRESETS: list[dict] = []
+
+
+@functools.cache
+def _schema_bytes() -> bytes:
+    """The bicycle schema as JSON, made once (pydantic builds it in 90 ms; every page asks)."""
+    return json.dumps(bicycle_json_schema(WebBicycle), separators=(",", ":")).encode()
 
 
 def _preset_list() -> list[dict]:
