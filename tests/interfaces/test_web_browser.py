@@ -590,3 +590,19 @@ def test_side_and_top_views_follow_the_edits(page):
     finally:
         wheelbase.fill(old)
         page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
+
+
+def test_the_api_docs_render_offline(page, server):
+    """/docs draws the operations from the package's own Swagger UI files: every request the
+    page makes goes to this server (a CDN would leave it blank offline)."""
+    hosts: set[str] = set()
+    page.on("request", lambda r: hosts.add(r.url.split("/")[2]))
+    try:
+        page.goto(server + "/docs")
+        page.wait_for_selector(".opblock-summary", timeout=30_000)
+        ops = page.locator(".opblock-summary-path").all_inner_texts()
+        assert any("/api/runs" in o for o in ops) and any("/api/presets" in o for o in ops)
+        assert hosts == {server.split("/")[2]}, hosts
+    finally:
+        page.goto(server)
+        page.wait_for_selector("body[data-ready='1']", timeout=60_000)
