@@ -15,6 +15,17 @@ def test_a_links_only_bicycle_shows_labelled_bodies():
     assert [p["link"] for p in ellipsoids] == [0, 1, 2]
 
 
+def test_a_measured_rear_wheel_is_drawn_at_its_own_radius():
+    """Meijaard's benchmark: rear wheel 0.3 m, front 0.35 m, each touching the ground."""
+    from robi.whipple.measured import measured_bicycle
+
+    rings = {p["name"]: p for p in scene_parts(measured_bicycle("Benchmark"))
+             if p["kind"] == "ring"}
+    for name, r in (("rear wheel", 0.3), ("front wheel", 0.35)):
+        assert rings[name]["outer_radius"] == r
+        assert np.reshape(rings[name]["pose"], (4, 4))[2, 3] == r  # its centre r above ground
+
+
 def test_a_leaning_rider_is_drawn_in_two_parts_and_its_upper_body_tilts():
     bike = robi.load("robi-components").with_rider(mass=70.0, hinge={"stiffness": 300.0})
     parts = scene_parts(bike)

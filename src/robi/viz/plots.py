@@ -189,10 +189,11 @@ def bicycle_figure(bicycle, size: tuple[float, float] = (12.0, 8.5)) -> Figure:
             else:  # the seat block
                 side.add_patch(_rect(centre[0], centre[2], shape.lx, shape.lz, c))
                 top.add_patch(_rect(centre[0], centre[1], shape.lx, shape.ly, c))
-    if not parts:  # a links-only bicycle: wheels as circles
+    if not parts:  # a links-only bicycle: wheels as circles (a measured rear wheel its own)
         phi = np.linspace(0, 2 * np.pi, 90)
-        for x in (0.0, w):
-            side.plot(x + R * np.cos(phi), R + R * np.sin(phi), color="0.5")
+        rR = bicycle.rear_wheel.radius if bicycle.rear_wheel is not None else R
+        for x, r in ((0.0, rR), (w, R)):
+            side.plot(x + r * np.cos(phi), r + r * np.sin(phi), color="0.5")
     rider = bicycle.rider_body()
     if rider is not None:
         p, s = rider.placement.position, rider.shape

@@ -94,12 +94,14 @@ def scene_parts(bicycle: Bicycle) -> list[dict]:
             out.append({"name": LINK_LABELS[i], "link": i, "kind": "ellipsoid",
                         "radii": [float(v) for v in semi], "material": "",
                         "colour": _colour("", i), "pose": _pose(axes @ V, com)})
-        for name, x, link in (("rear wheel", 0.0, 0), ("front wheel", bicycle.geometry.wheelbase,
-                                                         2)):
+        # a measured bicycle's rear wheel has its own radius (rear_wheel); else the front one's
+        rR = bicycle.rear_wheel.radius if bicycle.rear_wheel is not None else R
+        for name, x, link, r in (("rear wheel", 0.0, 0, rR),
+                                 ("front wheel", bicycle.geometry.wheelbase, 2, R)):
             rot = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]])  # local z along y
-            out.append({"name": name, "link": link, "kind": "ring", "outer_radius": R,
-                        "inner_radius": R - 0.03, "length": 0.03, "material": "rubber",
-                        "colour": _COLOURS["rubber"], "pose": _pose(rot, np.array([x, 0, R]))})
+            out.append({"name": name, "link": link, "kind": "ring", "outer_radius": r,
+                        "inner_radius": r - 0.03, "length": 0.03, "material": "rubber",
+                        "colour": _COLOURS["rubber"], "pose": _pose(rot, np.array([x, 0, r]))})
     if bicycle.rider is not None:
         parts = _rider_parts(bicycle)
         if links_only and bicycle.rider_body() is not None:  # the block is in link 1's ellipsoid
