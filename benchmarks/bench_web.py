@@ -6,8 +6,9 @@
 2. 20 concurrent simulation requests (threads with httpx): each submits a 10 s run, long-polls
    it to the end and fetches its data. All must succeed.
 3. Issue 12's page figures: the bytes of every response of the first load on the wire
-   (compressed), navigation to ``body[data-ready]``, click to plotted page for the thesis-2006
-   run of 10 s at ω0 = 100 rad/s (median of 9), and the first PNG download of a run.
+   (compressed), navigation to ``body[data-ready]`` (median of 5 fresh pages), click to plotted
+   page for the thesis-2006 run of 10 s at ω0 = 100 rad/s (median of 9), and the first PNG
+   download of a run.
 No peer serves this (BicycleParameters' Dash app shows linear eigenvalues only), so the figures
 are printed against the issue's targets.
 Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_web.py``.
@@ -64,13 +65,18 @@ def _click_to_plot(page, runs: int) -> tuple[list[float], list[float]]:
 
 def _page_figures(url: str, browser) -> None:
     """Issue 12's item 8: page weight, time to ready, click-to-plot, PNG (median of 9)."""
-    page = browser.new_page(viewport={"width": 1400, "height": 900})
-    urls: list[str] = []
-    page.on("requestfinished", lambda r: urls.append(r.url))
-    t0 = time.perf_counter()
-    page.goto(url)
-    page.wait_for_selector("body[data-ready='1']", timeout=60_000)
-    ready = time.perf_counter() - t0
+    readies = []  # navigation to ready, five fresh pages (one load is too noisy to quote)
+    for _ in range(5):
+        page = browser.new_page(viewport={"width": 1400, "height": 900})
+        urls: list[str] = []
+        page.on("requestfinished", lambda r, urls=urls: urls.append(r.url))
+        t0 = time.perf_counter()
+        page.goto(url)
+        page.wait_for_selector("body[data-ready='1']", timeout=60_000)
+        readies.append(time.perf_counter() - t0)
+        if len(readies) < 5:
+            page.close()
+    ready = statistics.median(readies)
     page.select_option("#preset", "thesis-2006")
     page.wait_for_selector("body[data-preset='thesis-2006']", timeout=20_000)
     page.fill("input[data-run='initial.omega0']", "100")
@@ -90,7 +96,8 @@ def _page_figures(url: str, browser) -> None:
                 wire.append(r.num_bytes_downloaded)
     print(f"  first load on the wire      {sum(wire) / 1e6:6.2f} MB in {len(wire)} files "
           "(target ≤ 1.5 MB)")
-    print(f"  navigation to ready         {ready * 1e3:6.0f} ms (target ≤ 1000 ms)")
+    print(f"  navigation to ready, median {ready * 1e3:6.0f} ms of 5, range "
+          f"{min(readies) * 1e3:.0f}–{max(readies) * 1e3:.0f} ms (target ≤ 1000 ms)")
     print(f"  click to plot, thesis 100 rad/s, median {statistics.median(times):6.1f} ms, "
           f"range {min(times):.1f}–{max(times):.1f} ms (target ≤ 150 ms)")
     print(f"  click to the 3D motion in, median {statistics.median(scene):6.1f} ms")
