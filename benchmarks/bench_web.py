@@ -74,6 +74,12 @@ def _page_figures(url: str, browser) -> None:
         page.goto(url)
         page.wait_for_selector("body[data-ready='1']", timeout=60_000)
         readies.append(time.perf_counter() - t0)
+        # the page's own analyses (eigenvalues, drawing) done: the next load finds the server
+        # at rest, as a user's would
+        page.wait_for_function("document.getElementById('sweep-status').innerText"
+                               ".startsWith('Whipple')", timeout=60_000)
+        page.wait_for_function("document.getElementById('drawing').src.startsWith('data:')",
+                               timeout=60_000)
         if len(readies) < 5:
             page.close()
     ready = statistics.median(readies)
