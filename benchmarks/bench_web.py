@@ -10,7 +10,9 @@
    page for the thesis-2006 run of 10 s at ω0 = 100 rad/s (median of 9), and the first PNG
    download of a run.
 No peer serves this (BicycleParameters' Dash app shows linear eigenvalues only), so the figures
-are printed against the issue's targets.
+are printed against the issue's targets, beside this machine's speed at the time: the bare numpy +
+matplotlib PNG script of ``bench_cli.py`` (0.63-0.76 s when the targets were set; this 2-core
+machine has since measured from 0.6 s to 1.4 s for it on the same day).
 Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_web.py``.
 """
 
@@ -111,7 +113,25 @@ def _page_figures(url: str, browser) -> None:
           "(target ≤ 500 ms)")
 
 
+def _yardstick() -> float:
+    """This machine's speed now: the median of 5 runs of bench_cli's bare script (s)."""
+    import subprocess
+    import sys
+
+    from bench_cli import BARE
+
+    folder = tempfile.mkdtemp(prefix="robi-bench-web-bare-")
+    times = []
+    for _ in range(6):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", BARE], cwd=folder, check=True, capture_output=True)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times[1:])
+
+
 def main() -> None:
+    print(f"machine yardstick: bench_cli's bare numpy + matplotlib script {_yardstick():.2f} s "
+          "(0.63-0.76 s when the targets were set)")
     data = tempfile.mkdtemp(prefix="robi-bench-web-")
     proc, url = serve(data)
     try:
