@@ -118,6 +118,25 @@ e = lean_run.total_energy
 rows.append(("leaning rider (Whipple) energy with the spring, 10 s", "drift / max kinetic",
              float(np.max(np.abs(e - e[0])) / np.max(lean_run.kinetic_energy))))
 
+# %%
+# The benchmark bicycle as a bicycle file
+# ---------------------------------------
+# Its rear wheel given apart (``rear_wheel``: 0.3 m beside the front wheel's 0.35 m), the
+# file gives back the published parameters, and its weave and capsize speeds (the GUI's
+# *Benchmark* preset).
+from robi.whipple.convert import benchmark_from_bicycle  # noqa: E402
+from robi.whipple.measured import measured_bicycle  # noqa: E402
+
+back = benchmark_from_bicycle(robi.Bicycle.from_toml(measured_bicycle("Benchmark").to_toml()))
+published = benchmark_parameters().model_dump()
+rows.append(("benchmark bicycle file back to its parameters", "max relative |Δ|",
+             max(abs(v - getattr(back.parameters, k)) / max(abs(v), 1.0)
+                 for k, v in published.items())))
+file_bike = LinearWhipple(back.parameters)
+rows.append(("benchmark bicycle file, weave and capsize speeds", "max |Δ| (m/s)",
+             max(abs(file_bike.weave_speed - ref["weave_speed"]),
+                 abs(file_bike.capsize_speed - ref["capsize_speed"]))))
+
 width = max(len(r[0]) for r in rows)
 for name, what, value in rows:
     print(f"{name:<{width}}  {what:<22} {value:.2e}")
