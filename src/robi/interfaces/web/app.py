@@ -177,7 +177,8 @@ class _Compress(GZipMiddleware):
 
     Packed float64 shrinks by only 40 % for 20-30 ms of the server's time, a loss on any link
     faster than about 50 Mbit/s (and on loopback, where the page usually is). Level 6, zlib's
-    own default: the page's scripts come out 1-2 % larger than at 9, in a third of the time.
+    own default, rather than 9: the page's scripts come out 0.2 % larger (548 kB against
+    547 kB) in 86 ms instead of 110 ms.
     """
 
     async def __call__(self, scope, receive, send) -> None:
