@@ -19,7 +19,7 @@ const state = {
   plotted: 0,
 };
 
-// the page's first questions go out before the 3D view's WebGL context is made (50-170 ms)
+// the page's first questions go out before anything else is built (the answers come meanwhile)
 const starting = Promise.all([api<Preset[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle")]);
 // three.js (most of the page's script) comes in its own chunk, so the form is usable before it
 // is parsed; the bicycle is drawn as soon as it is in
