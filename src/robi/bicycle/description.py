@@ -285,6 +285,12 @@ class Bicycle(BaseModel):
             self.rear_body()  # the rear part less the wheel must still be a body
         return self
 
+    @property
+    def rear_wheel_radius(self) -> float:
+        """The rear wheel's radius (m): :attr:`rear_wheel`'s, else the front wheel's."""
+        return self.rear_wheel.radius if self.rear_wheel is not None else \
+            self.geometry.wheel_radius
+
     def rear_body(self) -> MassProperties:
         """Give the rear part less its rear wheel (design frame, rider included): Whipple's B.
 

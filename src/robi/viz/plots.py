@@ -191,8 +191,7 @@ def bicycle_figure(bicycle, size: tuple[float, float] = (12.0, 8.5)) -> Figure:
                 top.add_patch(_rect(centre[0], centre[1], shape.lx, shape.ly, c))
     if not parts:  # a links-only bicycle: wheels as circles (a measured rear wheel its own)
         phi = np.linspace(0, 2 * np.pi, 90)
-        rR = bicycle.rear_wheel.radius if bicycle.rear_wheel is not None else R
-        for x, r in ((0.0, rR), (w, R)):
+        for x, r in ((0.0, bicycle.rear_wheel_radius), (w, R)):
             side.plot(x + r * np.cos(phi), r + r * np.sin(phi), color="0.5")
     rider = bicycle.rider_body()
     if rider is not None:

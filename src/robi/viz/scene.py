@@ -94,9 +94,7 @@ def scene_parts(bicycle: Bicycle) -> list[dict]:
             out.append({"name": LINK_LABELS[i], "link": i, "kind": "ellipsoid",
                         "radii": [float(v) for v in semi], "material": "",
                         "colour": _colour("", i), "pose": _pose(axes @ V, com)})
-        # a measured bicycle's rear wheel has its own radius (rear_wheel); else the front one's
-        rR = bicycle.rear_wheel.radius if bicycle.rear_wheel is not None else R
-        for name, x, link, r in (("rear wheel", 0.0, 0, rR),
+        for name, x, link, r in (("rear wheel", 0.0, 0, bicycle.rear_wheel_radius),
                                  ("front wheel", bicycle.geometry.wheelbase, 2, R)):
             rot = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]])  # local z along y
             out.append({"name": name, "link": link, "kind": "ring", "outer_radius": r,

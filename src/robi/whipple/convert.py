@@ -66,15 +66,14 @@ def benchmark_from_bicycle(bicycle: Bicycle) -> Conversion:
     R = geo.wheel_radius
     rear, front, wheel = _design_links(bicycle)
     parts = bicycle.parts()
-    rR = R
+    rR = bicycle.rear_wheel_radius
     if parts:
         rear_wheel = combine([p.properties for p in parts
                               if p.name in ("rear wheel", "rear wheel centre")])
         how = "components"
         body = subtract(rear, rear_wheel)
     elif bicycle.rear_wheel is not None:  # a measured bicycle: its own rear wheel
-        rear_wheel, rR, how = bicycle.rear_wheel.mass_properties(), bicycle.rear_wheel.radius, \
-            "given"
+        rear_wheel, how = bicycle.rear_wheel.mass_properties(), "given"
         body = bicycle.rear_body()
     else:
         shift = np.array([-geo.wheelbase, 0.0, 0.0])
