@@ -418,6 +418,8 @@ def test_api_docs_work_offline_and_the_bundle_is_sent_compressed(client):
     script = re.search(r"assets/[^\"']+\.js", index.text).group(0)
     r = client.get("/" + script, headers={"accept-encoding": "gzip"})
     assert r.headers["content-encoding"] == "gzip"
+    assert "immutable" in r.headers["cache-control"]  # named by its content: kept
+    assert index.headers["cache-control"] == "no-cache"  # the page: asked for anew
     largest = max((STATIC / "assets").glob("*.js"), key=lambda f: f.stat().st_size)
     r = client.get(f"/assets/{largest.name}", headers={"accept-encoding": "gzip"})
     assert r.headers["content-encoding"] == "gzip"

@@ -172,6 +172,21 @@ class _Busy:
             self._sem.release()
 
 
+class _FrontEnd(StaticFiles):
+    """The built front end: its scripts kept by the browser, the page itself asked for anew.
+
+    Vite names each file under ``assets/`` by a hash of its content, so a file of that name
+    never changes: a reload of the page takes them from the browser's cache without asking.
+    """
+
+    def file_response(self, full_path, stat_result, scope, status_code: int = 200) -> Response:
+        response = super().file_response(full_path, stat_result, scope, status_code)
+        immutable = Path(full_path).parent.name == "assets"
+        response.headers["Cache-Control"] = ("public, max-age=31536000, immutable" if immutable
+                                             else "no-cache")
+        return response
+
+
 class _Compress(GZipMiddleware):
     """gzip, except for a run's packed data (``encoding=base64``).
 
@@ -643,7 +658,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
                                    swagger_favicon_url="/swagger/favicon-32x32.png")
 
     if (STATIC / "index.html").exists():
-        app.mount("/", StaticFiles(directory=STATIC, html=True), name="front end")
+        app.mount("/", _FrontEnd(directory=STATIC, html=True), name="front end")
     else:
         @app.get("/", response_class=HTMLResponse, include_in_schema=False)
         def no_front_end() -> str:
