@@ -288,7 +288,8 @@ def rider_closed_form_rhs(t, y, out, row, dynamics, ops, args, starts, pool, wor
         out[row, i] = y[4 + i]
         tau[i] -= k[i] * y[i] + c[i] * y[4 + i]
     arm = dynamics.arms
-    if arm[0] != 0.0 or arm[1] != 0.0:  # the arms: their own (allocating) function, only then
+    if arm[0] != 0.0 or arm[1] != 0.0:  # the arms: called only then (merely being there
+        # doubled the right-hand side's time)
         arm_torques_into(y, dynamics, tau, work)
     robi_rider_forward_dynamics(y, tau, dynamics.P, out, row)
 
