@@ -43,7 +43,7 @@ export interface PlotRun { name: string; data: RunData }
 /** One drawn curve, as the page's tests read it back (`#plot-grid`.traces). */
 export interface Trace { panel: string; name: string; meta: string; run: number; colour: string; dash: string; y: ArrayLike<number | null> }
 
-interface Chart { panel: Panel; plot: uPlot; box: HTMLElement }
+interface Chart { plot: uPlot; box: HTMLElement }
 
 type Column = ArrayLike<number | null>;
 
@@ -73,7 +73,7 @@ export class Plots {
   async show(runs: PlotRun[]): Promise<void> {
     const present = (p: Panel) => runs.some((r) => p.series.some((s) => s in r.data.variables));
     const nonzero = (p: Panel) => !p.skipZero || runs.some((r) => p.series.some((s) =>
-      r.data.variables[s]?.columns.some((c) => Array.prototype.some.call(c, (x: number | null) => x !== 0 && x !== null && !Number.isNaN(x)))));
+      r.data.variables[s]?.columns.some((c) => Array.prototype.some.call(c, (x: number | null) => x !== 0 && x !== null))));  // NaN is null by now
     const panels = PANELS.filter((p) => present(p) && nonzero(p));
     const overlay = runs.length > 1;
     const traces: Trace[] = [];
@@ -82,14 +82,14 @@ export class Plots {
       const tables: uPlot.AlignedData[] = [];
       runs.forEach((run, r) => {
         const v = run.data.variables;
-        const columns: Column[] = [];
+        const columns: Column[] = [];  // this run's curves in this panel
         for (const name of panel.series) {
           const variable = v[name];
           if (!variable) continue;
           const labels = variable.dims.length === 2 ? run.data.labels[variable.dims[1]] ?? [] : [""];
           variable.columns.forEach((y, j) => {
             const label = labels[j] ? `${name.replace("_energy", "")} ${labels[j]}` : name;
-            const curve = curves.filter((c) => c.run === r).length;
+            const curve = columns.length;
             curves.push({
               panel: panel.title, name: label, meta: overlay ? `#${r + 1} ${label}` : label, run: r, y,
               colour: overlay ? COLOURS[r % COLOURS.length] : COLOURS[curve % COLOURS.length],
@@ -157,7 +157,7 @@ export class Plots {
       hooks: { setScale: [(u: uPlot, key: string) => { if (key === "x") this.follow(u); }] },
     };
     const plot = new uPlot(opts, data, box);
-    return { panel, plot, box };
+    return { plot, box };
   }
 
   /** Every chart's time axis as the one just zoomed (or reset). */
