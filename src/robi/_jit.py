@@ -25,7 +25,8 @@ from pathlib import Path
 
 import numba
 from numba.core import sigutils
-from numba.core.caching import FunctionCache
+from numba.core.caching import FunctionCache, IndexDataCacheFile
+from numba.core.runtime import rtsys
 
 __all__ = ["CACHE_DIR", "cache_key", "compiled_sources", "jit"]
 
@@ -72,28 +73,65 @@ def _foreign(ty) -> bool:
     return any(_foreign(t) for t in getattr(ty, "types", ()))
 
 
-class _PackageCache(FunctionCache):
-    """numba's file cache, for the package's own signatures only.
+def _classes(ty) -> set[str]:
+    """Return the modules of the classes (models' constants) a numba type involves."""
+    cls = getattr(ty, "instance_class", None)
+    found = {cls.__module__} if cls is not None else set()
+    for t in getattr(ty, "types", ()):
+        found |= _classes(t)
+    return found
 
-    See the module docstring; an index it cannot read is a cache miss, not an error.
+
+class _PackageCache(FunctionCache):
+    """numba's file cache, for the package's own signatures only, one index per model.
+
+    See the module docstring; an index it cannot read is a cache miss, not an error. numba
+    keeps one index per function, and reading it unpickles every signature filed there: the
+    integrator's index would import every model's module (the Whipple bicycle's kernels for a
+    ROBI run: 0.1 s). So a specialisation is filed in an index of its own for the modules of
+    the classes in its signature.
     """
+
+    def __init__(self, py_func):
+        super().__init__(py_func)
+        self._files = {"": self._cache_file}
 
     @staticmethod
     def _own(sig) -> bool:
         args, _ = sigutils.normalize_signature(sig)
         return not any(_foreign(t) for t in args)
 
+    def _file_for(self, sig) -> None:
+        """Point numba's cache at the index of ``sig``'s models."""
+        args, _ = sigutils.normalize_signature(sig)
+        modules = sorted(set().union(*(_classes(t) for t in args)))
+        tag = hashlib.sha1(" ".join(modules).encode()).hexdigest()[:8] if modules else ""
+        if tag not in self._files:
+            self._files[tag] = IndexDataCacheFile(
+                cache_path=self._cache_path, filename_base=f"{self._impl.filename_base}-{tag}",
+                source_stamp=self._impl.locator.get_source_stamp())
+        self._cache_file = self._files[tag]  # numba holds its compiler lock around loads/saves
+
     def load_overload(self, sig, target_context):
         if not self._own(sig):
             return None
+        # numba's own load refreshes the whole target context first: it imports every lowering
+        # registry there is (numpy's linear algebra and with it scipy.linalg, the random
+        # generators, typed containers …), 0.4-0.7 s of each process's start, which machine
+        # code from the cache does not use. Only the runtime it allocates with is set up here;
+        # a compilation (a cache miss) still refreshes everything (numba's compiler does).
+        rtsys.initialize(target_context)
         try:
-            return super().load_overload(sig, target_context)
+            self._file_for(sig)
+            with self._guard_against_spurious_io_errors():
+                return self._load_overload(sig, target_context)
         except (ImportError, AttributeError, EOFError, ValueError):  # an unreadable index
             return None
 
     def save_overload(self, sig, data):
         if self._own(sig):
             try:
+                self._file_for(sig)
                 super().save_overload(sig, data)
             except (ImportError, AttributeError, EOFError, ValueError):
                 pass  # an unreadable index: this specialisation stays in memory only

@@ -61,6 +61,21 @@ def test_piecewise_linear():
     np.testing.assert_allclose(_series(inp), np.interp(TIMES, [0, 1, 3], [0, 2, -1]), atol=1e-15)
 
 
+@pytest.mark.parametrize("npts", [1, 2, 3, 17])
+def test_piecewise_linear_is_numpys_interp_bit_for_bit(npts):
+    """The compiled table (written out, not numba's np.interp) gives numpy's every bit."""
+    rng = np.random.default_rng(npts)
+    xs = np.cumsum(rng.uniform(0.01, 2.0, npts)) - 3.0
+    ys = rng.normal(0, 50, npts)
+    if npts > 2:
+        ys[1] = ys[2]  # a flat piece
+    inp = PiecewiseLinear(tuple(xs), tuple(ys))
+    ts = np.concatenate([xs, xs - 1e-9, xs + 1e-9, rng.uniform(xs[0] - 2, xs[-1] + 2, 400),
+                         [-1e300, 1e300]])
+    got = np.array([inp.evaluate(t, Z, Z) for t in ts])
+    np.testing.assert_array_equal(got, np.interp(ts, xs, ys))
+
+
 def test_expression_of_time_and_state():
     e = Expression("-30*lean - 5*lean_rate + 0.2*sin(2*pi*t) + (1 if steer > 0 else -1)")
     q, qd = [0.1, 0.2, 0.0], [0.4, 0.0, 9.0]

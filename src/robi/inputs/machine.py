@@ -154,12 +154,43 @@ def eval_program(ops, args, start, stop, pool, t, y, n, stack):  # noqa: C901
             sp -= 2
             stack[sp - 1] = min(max(x, lo), hi)
         else:  # interp(x) over the table at pool[off]: npts, xs..., ys...
-            off = int(args[k])
-            npts = int(pool[off])
-            xs = pool[off + 1 : off + 1 + npts]
-            ys = pool[off + 1 + npts : off + 1 + 2 * npts]
-            stack[sp - 1] = np.interp(stack[sp - 1], xs, ys)
+            stack[sp - 1] = _interp(stack[sp - 1], pool, int(args[k]))
     return stack[0]
+
+
+@jit
+def _interp(x, pool, off):
+    """``np.interp(x, xs, ys)`` over the table at ``pool[off]`` (npts, xs…, ys…), bit for bit.
+
+    numpy's formula, written out: numba's own ``np.interp`` lives in ``numba.np.arraymath``,
+    which a cached kernel using it must import in every process, and that module imports
+    scipy.linalg (to check for a BLAS): 0.2-0.4 s of each command's start. ``xs`` is strictly
+    increasing (:class:`robi.inputs.kinds.PiecewiseLinear` checks it).
+    """
+    npts = int(pool[off])
+    xs = off + 1
+    ys = xs + npts
+    if x != x:
+        return x
+    if x < pool[xs]:
+        return pool[ys]
+    last = npts - 1
+    if x >= pool[xs + last]:
+        return pool[ys + last]
+    lo, hi = 0, last  # xs[lo] <= x < xs[hi]
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if pool[xs + mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    slope = (pool[ys + lo + 1] - pool[ys + lo]) / (pool[xs + lo + 1] - pool[xs + lo])
+    r = slope * (x - pool[xs + lo]) + pool[ys + lo]
+    if r != r:  # as numpy: an infinite slope at x = xs[lo] (ys overflowing their difference)
+        r = slope * (x - pool[xs + lo + 1]) + pool[ys + lo + 1]
+        if r != r and pool[ys + lo] == pool[ys + lo + 1]:
+            r = pool[ys + lo]
+    return r
 
 
 def program_depth(ops: Sequence[int]) -> int:
