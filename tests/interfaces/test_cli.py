@@ -7,6 +7,7 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import xarray as xr
 from typer.testing import CliRunner
@@ -320,6 +321,39 @@ def test_the_figure_is_the_same_drawn_beside_or_in_the_process(tmp_path, fork):
                           capture_output=True, text=True, timeout=120, env=env)
     assert proc.returncode == 2 and "could not save f.png: the folder does not exist" in \
         proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+
+
+def test_the_helpers_prepared_figure_is_pixel_for_pixel_the_one_drawn_in_the_process(tmp_path):
+    """The helper draws on panels it built ahead (robi.viz.plots.warm_up): the same picture."""
+    import os
+
+    from matplotlib.image import imread
+
+    pngs = []
+    for fork in ("", "1"):
+        out = tmp_path / f"fork{fork or 0}.nc"
+        proc = subprocess.run([sys.executable, "-m", "robi", "simulate", "--t-end", "2", "-o",
+                               str(out)], capture_output=True, text=True, timeout=120,
+                              env={**os.environ, "ROBI_NO_FORK": "" if fork else "1"})
+        assert proc.returncode == 0, proc.stderr
+        pngs.append(imread(out.with_suffix(".png")))
+    np.testing.assert_array_equal(*pngs)
+
+
+def test_a_simulation_loads_no_more_than_it_uses(tmp_path):
+    """Start-up is most of a command's time: numba's cached machine code loads without its
+    whole compiler (before: every lowering registry, numpy's linear algebra through numba's
+    np.interp and with it scipy.linalg: 0.4-0.9 s), the figure's libraries stay unloaded."""
+    code = ("import sys\nfrom robi.interfaces.cli.app import app\n"
+            "app(['simulate', '--t-end', '1', '--no-plot', '-o', sys.argv[1],"
+            " '--lean-torque', 'table:0=0;1=0.5'], standalone_mode=False)\n"
+            "print('loaded:', sorted(m for m in ('scipy.linalg', 'numba.np.arraymath',"
+            " 'numba.np.random.generator_methods', 'matplotlib', 'xarray', 'rich')"
+            " if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "r.nc")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "reached the end" in proc.stdout and "loaded: []" in proc.stdout, proc.stdout
 
 
 def _on_a_terminal(args: list[str], cwd) -> tuple[int, str]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
@@ -50,3 +51,40 @@ def test_the_side_view_has_its_x_scale(captured, tmp_path):
     labels = [t for t in side.get_xticklabels() if t.get_visible() and t.get_text()]
     assert labels, "the side view's x tick labels are hidden"  # before: shared and hidden
     assert "forward" in side.get_xlabel()
+
+
+def test_a_conserved_energy_is_drawn_flat_not_as_magnified_round_off(captured, tmp_path):
+    whipple = robi.simulation.simulate(robi.model_of(robi.load("thesis-2006"), "whipple"), 2.0,
+                                       4.5, lean0=0.01)
+    energy = np.asarray(whipple["total_energy"])
+    assert np.ptp(energy) < 1e-8 * abs(energy[0])  # conserved to round-off
+    plots.plot_whipple_run(whipple, tmp_path / "w.png")
+    (a,) = _energy_axes(_drawn(captured[0]))
+    lo, hi = a.get_ylim()
+    # before: the limits hugged the 1e-8 J wiggles, which then filled the panel as noise
+    assert hi - lo >= 1e-6 * abs(energy[0]) and lo < energy.min() and energy.max() < hi
+
+
+def _pixels(path):
+    from matplotlib.image import imread
+
+    return imread(path)
+
+
+@pytest.mark.parametrize("kind", ["runs", "whipple"])
+def test_a_warmed_up_figure_is_pixel_for_pixel_a_fresh_one(kind, tmp_path):
+    model = robi.load("thesis-2006")
+    if kind == "runs":
+        run = robi.simulate(robi.RobiModel(model), 2.0, 40.0)
+        draw = plots.plot_run
+    else:
+        run = robi.simulation.simulate(robi.model_of(model, "whipple"), 2.0, 4.5, lean0=0.01)
+        draw = plots.plot_whipple_run
+    draw(run, tmp_path / "fresh.png")
+    plots.warm_up(kind)
+    assert len(plots._WARM[kind]) == 1
+    draw(run, tmp_path / "warm.png")
+    assert plots._WARM[kind] == []  # taken by that figure, not by a later one
+    np.testing.assert_array_equal(_pixels(tmp_path / "warm.png"), _pixels(tmp_path / "fresh.png"))
+    with pytest.raises(ValueError, match="allowed: runs, whipple"):
+        plots.warm_up("eigenvalues")

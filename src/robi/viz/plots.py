@@ -15,7 +15,11 @@ if TYPE_CHECKING:  # runs are robi.Run or xarray Datasets; xarray is not needed 
     import xarray as xr
 
 __all__ = ["FIGURES", "draw_bicycle", "plot_any_run", "plot_comparison", "plot_eigenvalues",
-           "plot_model_run", "plot_run", "plot_runs", "plot_whipple_run", "save_figure"]
+           "plot_model_run", "plot_run", "plot_runs", "plot_whipple_run", "save_figure",
+           "warm_up"]
+
+#: the dots per inch of the run figures (their panels are built and drawn at it)
+RUN_DPI = 110
 
 
 def _label(ds) -> str:
@@ -27,10 +31,7 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Pat
 
     Runs are :class:`robi.Run` or Datasets. Returns the path of the PNG written.
     """
-    fig = Figure(figsize=(11, 9))
-    axes = fig.subplots(3, 2, sharex=True)
-    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.94, hspace=0.12, wspace=0.22)
-    ax = axes.ravel()
+    fig, ax = _panels("runs")
     for ds in runs:
         lab = _label(ds)
 
@@ -48,16 +49,8 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Pat
         if len(runs) == 1:
             ax[5].plot(t, get("kinetic_energy_total"), "--", label="kinetic")
             ax[5].plot(t, get("potential_energy_total"), ":", label="potential")
-    labels = ["lean χ (rider lean φ) / rad" if "rider_lean" in runs[0] else "lean χ / rad",
-              "steer ψ / rad", "wheel rate ω / (rad/s)",
-              "lean rate / (rad/s)", "steer rate / (rad/s)", "energy / J"]
-    for a, lab in zip(ax, labels, strict=True):
-        a.set_ylabel(lab)
-        a.grid(True, alpha=0.3)
-    # energies are conserved to round-off: an offset would make 1e-8 J look like a signal
-    ax[5].ticklabel_format(axis="y", useOffset=False)
-    for a in axes[-1]:
-        a.set_xlabel("time t / s")
+    if "rider_lean" in runs[0]:
+        ax[0].set_ylabel("lean χ (rider lean φ) / rad")
     ax[0].legend(fontsize=8)
     if "rider_lean" in runs[0]:
         ax[3].legend(fontsize=8)
@@ -66,8 +59,101 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Pat
     fig.suptitle(title or f"ROBI, bicycle {first.attrs.get('bicycle_name', '?')!r}, "
                  f"{first.attrs.get('method', '')}")
     path = Path(path)
-    save_figure(fig, path, dpi=110)
+    save_figure(fig, path, dpi=RUN_DPI)
     return path
+
+
+def _at_least(ax, y: np.ndarray, relative: float = 1e-6) -> None:
+    """Give a conserved quantity's axis a span of at least ``relative`` × its size.
+
+    Conserved to round-off (1e-8 of it), it is drawn flat, not as noise magnified to fill
+    the panel; a real drift larger than that keeps the automatic limits.
+    """
+    y = np.asarray(y, float)
+    y = y[np.isfinite(y)]
+    if not y.size:
+        return
+    lo, hi = float(y.min()), float(y.max())
+    least = relative * max(abs(lo), abs(hi), 1.0)
+    if hi - lo < least:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - least, mid + least)
+
+
+def _runs_panels() -> tuple[Figure, np.ndarray]:
+    """Build the empty panels of :func:`plot_runs`: the figure and its six axes (flat)."""
+    fig = Figure(figsize=(11, 9), dpi=RUN_DPI)
+    axes = fig.subplots(3, 2, sharex=True)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.94, hspace=0.12, wspace=0.22)
+    labels = ["lean χ / rad", "steer ψ / rad", "wheel rate ω / (rad/s)",
+              "lean rate / (rad/s)", "steer rate / (rad/s)", "energy / J"]
+    for a, lab in zip(axes.ravel(), labels, strict=True):
+        a.set_ylabel(lab)
+        a.grid(True, alpha=0.3)
+    # energies are conserved to round-off: an offset would make 1e-8 J look like a signal
+    axes[2, 1].ticklabel_format(axis="y", useOffset=False)
+    for a in axes[-1]:
+        a.set_xlabel("time t / s")
+    return fig, axes.ravel()
+
+
+def _whipple_panels() -> tuple[Figure, list]:
+    """Build the empty panels of :func:`plot_whipple_run`: four time series, the top view."""
+    fig = Figure(figsize=(11, 9), dpi=RUN_DPI)
+    grid = fig.add_gridspec(3, 2)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.94, hspace=0.3, wspace=0.28)
+    axes = []
+    for k, label in enumerate(("roll φ / rad", "steer δ / rad", "speed v / (m/s)",
+                               "total energy / J")):
+        a = fig.add_subplot(grid[k // 2, k % 2])
+        a.set_ylabel(label)
+        a.set_xlabel("time t / s")
+        a.grid(True, alpha=0.3)
+        axes.append(a)
+    # conserved to round-off: no offset that magnifies it
+    axes[3].ticklabel_format(axis="y", useOffset=False)
+    a = fig.add_subplot(grid[2, :])
+    a.set_xlabel("x / m")
+    a.set_ylabel("−y (left) / m")
+    a.set_aspect("equal", adjustable="datalim")
+    a.grid(True, alpha=0.3)
+    axes.append(a)
+    return fig, axes
+
+
+_PANELS = {"runs": _runs_panels, "whipple": _whipple_panels}
+#: empty panels already drawn once (:func:`warm_up`), each taken by the next figure of its kind
+_WARM: dict[str, list] = {}
+
+
+def _panels(kind: str):
+    """Return a figure of ``kind`` ("runs", "whipple") and its axes, a warmed one if any."""
+    try:
+        return _WARM.get(kind, []).pop()
+    except IndexError:
+        return _PANELS[kind]()
+
+
+def warm_up(kind: str = "runs") -> None:
+    """Build the empty panels of a standard run figure and draw them once, for the next one.
+
+    A figure's first drawing makes its ticks and lays out its text: about half of what drawing
+    it costs. A process that knows a figure is coming (the command line's figure helper, while
+    the run is computed) does that part ahead, and the next :func:`plot_runs` (``kind`` "runs")
+    or :func:`plot_whipple_run` ("whipple") takes these panels.
+
+    Parameters
+    ----------
+    kind : {"runs", "whipple"}
+        Which figure.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    if kind not in _PANELS:
+        raise ValueError(f"kind = {kind!r}: allowed: {', '.join(_PANELS)}")
+    fig, axes = _PANELS[kind]()
+    FigureCanvasAgg(fig).draw()  # the canvas savefig will use: its renderer and text kept
+    _WARM.setdefault(kind, []).append((fig, axes))
 
 
 def plot_run(ds, path: str | Path) -> Path:
@@ -84,39 +170,25 @@ def plot_whipple_run(ds, path: str | Path, title: str | None = None) -> Path:
     def get(name):
         return np.asarray(ds[name])
 
-    fig = Figure(figsize=(11, 9))
-    grid = fig.add_gridspec(3, 2)
-    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.94, hspace=0.3, wspace=0.22)
+    fig, axes = _panels("whipple")
     t = get("time")
-    panels = [("lean", "roll φ / rad"), ("steer", "steer δ / rad"), ("speed", "speed v / (m/s)"),
-              ("total_energy", "total energy / J")]
     leaning = "rider_lean" in ds
-    if leaning:
-        panels[0] = ("lean", "roll φ (rider lean φ_r, dashed) / rad")
-    for k, (name, label) in enumerate(panels):
-        a = fig.add_subplot(grid[k // 2, k % 2])
+    for a, name in zip(axes, ("lean", "steer", "speed", "total_energy"), strict=False):
         a.plot(t, get(name))
-        if leaning and name == "lean":  # the upper body on its hinge, beside the frame's roll
-            a.plot(t, get("rider_lean"), "--")
-        a.set_ylabel(label)
-        a.set_xlabel("time t / s")
-        a.grid(True, alpha=0.3)
-        if name == "total_energy":  # conserved to round-off: no offset that magnifies it
-            a.ticklabel_format(axis="y", useOffset=False)
-    a = fig.add_subplot(grid[2, :])
+    _at_least(axes[3], get("total_energy"))
+    if leaning:  # the upper body on its hinge, beside the frame's roll
+        axes[0].plot(t, get("rider_lean"), "--")
+        axes[0].set_ylabel("roll φ (rider lean φ_r, dashed) / rad")
+    a = axes[4]
     # ground axes: x forward, y right; drawn with y to the right of the direction of travel
     a.plot(get("x_rear"), -get("y_rear"), label="rear contact")
     a.plot(get("x_front"), -get("y_front"), label="front contact")
-    a.set_xlabel("x / m")
-    a.set_ylabel("−y (left) / m")
-    a.set_aspect("equal", adjustable="datalim")
     a.legend(fontsize=8)
-    a.grid(True, alpha=0.3)
     at = ds.attrs
     fig.suptitle(title or f"nonlinear Whipple bicycle, v0 = {at.get('speed0', 0):g} m/s, "
                  f"{at.get('message', '')}", fontsize=10)
     path = Path(path)
-    save_figure(fig, path, dpi=110)
+    save_figure(fig, path, dpi=RUN_DPI)
     return path
 
 

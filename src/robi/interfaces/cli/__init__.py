@@ -1,5 +1,22 @@
-"""The ``robi`` command line (typer)."""
+"""The ``robi`` command line (typer): the application is :data:`robi.interfaces.cli.app.app`.
 
-from robi.interfaces.cli.app import app, main
+This package imports nothing more itself: :func:`main` (the console script) forks the figure's
+helper of a command that draws one before it imports typer
+(:func:`robi.interfaces.cli._plotter.fork_early`).
+"""
 
-__all__ = ["app", "main"]
+from __future__ import annotations
+
+import sys
+
+__all__ = ["main"]
+
+
+def main() -> None:
+    """Run the ``robi`` command line on ``sys.argv``."""
+    from robi.interfaces.cli._plotter import fork_early
+
+    fork_early(sys.argv[1:])
+    from robi.interfaces.cli.app import main as run
+
+    run()

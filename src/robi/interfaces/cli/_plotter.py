@@ -2,22 +2,33 @@
 
 ``robi simulate`` spends most of its time importing: numba and its compiled code (about 0.4 s)
 and matplotlib (about 0.45 s). They do not depend on each other, so the command forks a helper
-process first thing (before any thread exists); the helper imports :mod:`robi.viz.plots` while
-the parent simulates, then receives the finished run through a pipe, draws and saves the
+process first thing (before any thread exists); the helper imports :mod:`robi.viz.plots` and
+builds and draws the figure's empty panels (:func:`robi.viz.plots.warm_up`, half of drawing it)
+while the parent simulates, then receives the finished run through a pipe, draws and saves the
 figure, and reports back. On a machine with two cores the imports overlap. Where ``fork`` is
 not allowed (:func:`robi._parallel.forking_allowed`: no ``fork``, other threads running, one
 core, or ``ROBI_NO_FORK`` set), the figure is drawn in the process itself, as before.
+
+The ``robi`` console script forks it before it even imports the command line
+(:func:`fork_early`): typer and the parsing of the options take 0.2-0.5 s, which the helper's
+imports then overlap too.
 """
 
 from __future__ import annotations
 
+import atexit
 import os
 import pickle
+import signal
+from collections.abc import Sequence
 from pathlib import Path
 
 from robi._parallel import forking_allowed
 
-__all__ = ["Plotter"]
+__all__ = ["FIGURE_OF", "Plotter", "fork_early", "take"]
+
+#: the commands that draw a figure, and its kind (:func:`robi.viz.plots.warm_up`)
+FIGURE_OF = {"simulate": "runs", "whipple-run": "whipple"}
 
 
 class Plotter:
@@ -27,10 +38,14 @@ class Plotter:
     ----------
     enabled : bool
         False: no figure will be asked for (no helper is started).
+    warm : str, optional
+        The kind of figure coming (:func:`robi.viz.plots.warm_up`): the helper prepares its
+        panels while it waits.
     """
 
-    def __init__(self, enabled: bool = True) -> None:
+    def __init__(self, enabled: bool = True, warm: str | None = None) -> None:
         self.pid: int | None = None
+        self.warm = warm
         self._send = self._receive = -1
         self._path: Path | None = None
         # the same rule as robi._parallel's: fork only where it is safe and can overlap
@@ -42,7 +57,7 @@ class Plotter:
         if pid == 0:  # the helper
             os.close(job_w)
             os.close(res_r)
-            _helper(job_r, res_w)
+            _helper(job_r, res_w, warm)
             os._exit(0)  # never returns into the command (no buffers flushed twice)
         os.close(job_r)
         os.close(res_w)
@@ -91,7 +106,13 @@ class Plotter:
         raise RuntimeError(f"the figure could not be drawn: {detail[0]}: {detail[1]}")
 
     def close(self) -> None:
-        """Let the helper go without a figure (the command ended early)."""
+        """Let the helper go without a figure (the command ended early).
+
+        A helper that was given no figure is stopped at once (it would finish its imports
+        first); one drawing is waited for (it may be writing its file).
+        """
+        if self.pid is not None and self._send >= 0:
+            os.kill(self.pid, signal.SIGKILL)
         for fd in (self._send, self._receive):
             if fd >= 0:
                 os.close(fd)
@@ -104,10 +125,54 @@ class Plotter:
             self.pid = None
 
 
-def _helper(job_r: int, res_w: int) -> None:
-    """In the helper: import, wait for the run, draw, answer."""
+_early: Plotter | None = None
+
+
+def fork_early(argv: Sequence[str]) -> None:
+    """Fork the figure's helper now, if the command ``argv`` will draw a figure.
+
+    Called by the console script before it imports the command line. Only a command named
+    first in :data:`FIGURE_OF`, without ``--no-plot`` or ``--help``; the command takes the
+    helper with :func:`take`, and one it does not take is stopped when the process exits.
+    """
+    global _early
+    if argv and argv[0] in FIGURE_OF and not {"--no-plot", "--help"} & set(argv):
+        _early = Plotter(True, warm=FIGURE_OF[argv[0]])
+        atexit.register(_drop_early)
+
+
+def take(enabled: bool, warm: str) -> Plotter:
+    """The helper for a figure of kind ``warm``: the one :func:`fork_early` started, or new."""
+    global _early
+    early, _early = _early, None
+    if early is not None:
+        if enabled and early.warm == warm and early.pid is not None:
+            return early
+        early.close()
+    return Plotter(enabled=enabled, warm=warm)
+
+
+def _drop_early() -> None:
+    """At exit: stop a helper forked early that no command took (its options were refused)."""
+    global _early
+    if _early is not None:
+        _early.close()
+        _early = None
+
+
+def _helper(job_r: int, res_w: int, warm: str | None) -> None:
+    """In the helper: import, prepare the panels, wait for the run, draw, answer."""
+    # nothing to say on the terminal (its answer goes through the pipe), and no output stream
+    # held open for whoever reads the command's after the command has exited
+    null = os.open(os.devnull, os.O_RDWR)
+    for fd in (0, 1, 2):
+        os.dup2(null, fd)
+    os.close(null)
     try:
         from robi.viz import plots  # the slow import, while the parent simulates
+
+        if warm is not None:
+            plots.warm_up(warm)
 
         with os.fdopen(job_r, "rb") as f:
             try:

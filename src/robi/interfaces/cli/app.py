@@ -10,8 +10,10 @@ from typing import Annotated
 
 import typer
 
+# Plain click help, not rich's panels: rich and markdown-it cost ~0.2 s of every start-up
 app = typer.Typer(
     add_completion=False,
+    rich_markup_mode=None,
     pretty_exceptions_enable=False,
     no_args_is_help=True,
     help="ROBI: bicycle dynamics as a 3-link Lagrange–Euler robot arm. SI units, radians.",
@@ -230,7 +232,8 @@ def simulate(
     """
     if out.suffix not in (".nc", ".csv"):
         _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
-    plotter = _plotter(no_plot)  # first: it imports matplotlib while this process simulates
+    # first: it imports matplotlib and prepares the figure while this process simulates
+    plotter = _plotter(no_plot, "runs")
     from robi.arm.simulate import simulate
 
     try:
@@ -270,11 +273,14 @@ def _bar(total: int, desc: str, unit: str):
     return tqdm(total=total, desc=desc, unit=unit, disable=None, leave=False)
 
 
-def _plotter(no_plot: bool):
-    """The figure's helper (a process that imports matplotlib meanwhile), unless no figure."""
-    from robi.interfaces.cli._plotter import Plotter
+def _plotter(no_plot: bool, warm: str):
+    """The figure's helper (a process that imports matplotlib meanwhile), unless no figure.
 
-    return Plotter(enabled=not no_plot)
+    ``warm`` is the kind of figure it will draw (:func:`robi.viz.plots.warm_up`).
+    """
+    from robi.interfaces.cli._plotter import take
+
+    return take(not no_plot, warm)
 
 
 def _write_run(ds, out: Path, png: Path | None, plotter, plot: str, **kwargs) -> list[Path]:
@@ -693,7 +699,7 @@ def whipple_run(
     """
     if out.suffix not in (".nc", ".csv"):
         _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
-    plotter = _plotter(no_plot)
+    plotter = _plotter(no_plot, "whipple")
     from robi.whipple.model import WhippleModel
     from robi.whipple.simulate import simulate_whipple
 
@@ -945,7 +951,8 @@ def sweep(
                f"({a['chunks_computed']} computed, {a['chunks_reused']} reused); wrote {out}")
 
 
-bicycle_app = typer.Typer(no_args_is_help=True, help="Look at and write bicycle files.")
+bicycle_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None,
+                          help="Look at and write bicycle files.")
 app.add_typer(bicycle_app, name="bicycle")
 
 
