@@ -21,8 +21,8 @@ def test_results_are_those_of_a_loop_in_order():
     import subprocess
     import sys
 
-    code = ("import json, os\nfrom robi._parallel import fork_map\n"
-            "def f(x):\n    return os.getpid(), x * x\n"
+    code = ("import json, os, time\nfrom robi._parallel import fork_map\n"
+            "def f(x):\n    time.sleep(0.02)\n    return os.getpid(), x * x\n"
             "out = fork_map(f, list(range(23)))\n"
             "print(json.dumps([[p for p, _ in out], [v for _, v in out], os.getpid()]))")
     for no_fork in ("", "1"):
@@ -34,6 +34,23 @@ def test_results_are_those_of_a_loop_in_order():
             assert set(pids) == {parent}
         else:  # it forked: one helper per further core, the parent doing a share too
             assert parent in pids and len(set(pids)) == min(23, os.cpu_count())
+
+
+def test_a_slow_item_does_not_hold_back_the_items_after_it():
+    """Each process takes the next item as it finishes one (before: a fixed share each, and
+    the process dealt the slow item also did every other item of its share after it)."""
+    import json
+    import subprocess
+    import sys
+
+    code = ("import json, os, time\nfrom robi._parallel import fork_map\n"
+            "def f(x):\n    time.sleep(1.0 if x == 0 else 0.01)\n    return os.getpid()\n"
+            "print(json.dumps(fork_map(f, list(range(9)), workers=2)))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**os.environ, "ROBI_NO_FORK": ""}, timeout=120)
+    pids = json.loads(proc.stdout)
+    if (os.cpu_count() or 1) > 1:
+        assert pids.count(pids[0]) == 1, pids  # the other process did the eight quick ones
 
 
 def test_an_error_in_a_helper_is_raised_here():

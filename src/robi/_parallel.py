@@ -2,16 +2,19 @@
 
 Fits (MINPACK calling back into Python) and matplotlib's drawing hold the GIL, so threads do
 not overlap them. :func:`fork_map` forks helpers that inherit the data as it is (nothing to
-pickle on the way in), each does a share of the items and sends its results back through a
-pipe. It runs serially where ``fork`` is missing, in a process that already runs other threads
-(a lock held by one of them would stay held in the helper), with one core, or when
-``ROBI_NO_FORK`` is set. Results are the same either way, in the order of the items.
+pickle on the way in); every process takes the next item from a shared queue (a pipe of item
+numbers) as it finishes one, so one slow item does not hold back the items dealt behind it, and
+sends its results back through a pipe. It runs serially where ``fork`` is missing, in a
+process that already runs other threads (a lock held by one of them would stay held in the
+helper), with one core, or when ``ROBI_NO_FORK`` is set. Results are the same either way, in
+the order of the items.
 """
 
 from __future__ import annotations
 
 import os
 import pickle
+import struct
 import threading
 from collections.abc import Callable, Sequence
 from typing import TypeVar
@@ -20,6 +23,12 @@ __all__ = ["fork_map", "forking_allowed"]
 
 T = TypeVar("T")
 R = TypeVar("R")
+
+#: an item's number in the queue
+_TICKET = struct.Struct("<I")
+#: what any pipe holds unread (one page; the queue is written before it is read, so a longer
+#: one could block: a user over the kernel's pipe quota gets one-page pipes)
+_PIPE_BUFFER = 4096
 
 
 def forking_allowed() -> bool:
@@ -54,19 +63,37 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
             out.append(fn(x))
             tick(1)
         return out
-    shares = [list(range(k, len(items), n)) for k in range(n)]
+    if len(items) * _TICKET.size > _PIPE_BUFFER:
+        n_queue = None  # more numbers than a pipe holds unread: a fixed share each
+    else:  # the queue: every item's number, written before any process reads
+        n_queue, queue_w = os.pipe()
+        os.write(queue_w, b"".join(_TICKET.pack(i) for i in range(len(items))))
+        os.close(queue_w)  # then a read past the last number is the end
+
+    def mine(k: int):
+        """Yield the item numbers process ``k`` (0: this one) works on."""
+        if n_queue is None:
+            yield from range(k, len(items), n)
+            return
+        while True:
+            # numbers written whole (4 bytes, below the pipe's atomic size) are read whole
+            ticket = os.read(n_queue, _TICKET.size)
+            if not ticket:
+                return
+            yield _TICKET.unpack(ticket)[0]
+
     children = []
-    for share in shares[1:]:
+    for k in range(1, n):
         r, w = os.pipe()
         tr, tw = os.pipe()  # a byte per item finished
         pid = os.fork()
-        if pid == 0:  # a helper: its share, then out without running the parent's cleanup
+        if pid == 0:  # a helper: its items, then out without running the parent's cleanup
             os.close(r)
             os.close(tr)
             try:
                 values = []
-                for i in share:
-                    values.append(fn(items[i]))
+                for i in mine(k):
+                    values.append((i, fn(items[i])))
                     os.write(tw, b".")
                 out: tuple = ("ok", values)
             except BaseException as exc:  # noqa: BLE001 - re-raised in the parent
@@ -81,7 +108,7 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
         os.close(w)
         os.close(tw)
         os.set_blocking(tr, False)
-        children.append((pid, r, share, tr))
+        children.append((pid, r, tr))
 
     def helpers_ticked() -> None:
         for *_, tr in children:
@@ -95,13 +122,22 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
     results: list = [None] * len(items)
     error: BaseException | None = None
     try:
-        for i in shares[0]:
+        for i in mine(0):
             results[i] = fn(items[i])
             tick(1)
             helpers_ticked()
     except BaseException as exc:  # noqa: BLE001 - after the helpers are collected
         error = exc
-    for pid, r, share, tr in children:
+        if n_queue is not None:  # the helpers finish the item they hold, then stop
+            os.set_blocking(n_queue, False)
+            try:
+                while os.read(n_queue, 4096):
+                    pass
+            except BlockingIOError:
+                pass
+    if n_queue is not None:
+        os.close(n_queue)
+    for pid, r, tr in children:
         with os.fdopen(r, "rb") as f:
             data = f.read()
         os.waitpid(pid, 0)
@@ -114,7 +150,7 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
         if kind == "error":
             error = error or value
         else:
-            for i, v in zip(share, value, strict=True):
+            for i, v in value:
                 results[i] = v
     if error is not None:
         raise error

@@ -59,6 +59,14 @@ def test_vectorised_over_speed_equals_one_at_a_time(bike):
         np.testing.assert_allclose(batch[k], bike.eigenvalues(v[k]), atol=1e-12)
 
 
+def test_the_batched_grid_is_the_speed_by_speed_one(bike):
+    """weave/capsize speeds bracket their crossing on a grid evaluated in one batch."""
+    grid = np.linspace(0.01, 50, 400)
+    for oscillating, one in ((True, bike._weave_real), (False, bike._capsize_real)):
+        np.testing.assert_array_equal(bike._grid_reals(grid, oscillating),
+                                      [one(v) for v in grid])
+
+
 def test_self_stable_exactly_between_weave_and_capsize(bike):
     v = np.linspace(0.5, 9.0, 400)
     stable = (bike.eigenvalues(v).real < 0).all(axis=-1)

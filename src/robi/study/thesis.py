@@ -342,13 +342,16 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
     folder.mkdir(parents=True, exist_ok=True)
     # the figures, the comparison with the Whipple model and the data file, side by side
     # (robi._parallel.fork_map: each holds the GIL)
-    jobs = [*_figures(res, runs), lambda: save_dataset(res, folder / "study.nc")]
+    # the slowest first (each process takes the next job as it finishes one)
+    figures = _figures(res, runs)
+    jobs = [figures[-1], *figures[:-1], lambda: save_dataset(res, folder / "study.nc")]
     if bicycle is not None:
         v_top = float(np.nanmax(res.speed.values))
-        jobs.append(lambda: _comparison_section(bicycle, v_top, folder))
+        jobs.insert(0, lambda: _comparison_section(bicycle, v_top, folder))
     done = fork_map(lambda job: job(), jobs)
-    figs = dict(done[:len(jobs) - (2 if bicycle is not None else 1)])
-    comparison = done[-1] if bicycle is not None else []
+    comparison = done.pop(0) if bicycle is not None else []
+    drawn = done[:len(figures)]
+    figs = dict([*drawn[1:], drawn[0]])  # in the report's order
     a = res.attrs
     # the definitions: the docstring after its summary and the paragraph that sums it up
     doc = rst_to_html((__doc__ or "").split("\n\n", 1)[1])

@@ -346,6 +346,16 @@ class LinearWhipple:
         real = ev[np.abs(ev.imag) <= 1e-9].real
         return float(real.max()) if real.size else math.nan
 
+    def _grid_reals(self, grid: np.ndarray, oscillating: bool) -> np.ndarray:
+        """:meth:`_weave_real` (``oscillating``) or :meth:`_capsize_real` at every grid speed.
+
+        One batched eigenvalue call (numpy's per-speed loop was most of the speeds' cost).
+        """
+        ev = np.linalg.eigvals(self.state_matrix(grid))
+        keep = (np.abs(ev.imag) > 1e-9) if oscillating else (np.abs(ev.imag) <= 1e-9)
+        real = np.where(keep, ev.real, -np.inf).max(axis=-1)
+        return np.where(keep.any(axis=-1), real, np.nan)
+
     def _crossing(self, fun, grid: np.ndarray, falling: bool,
                   vals: np.ndarray | None = None) -> float:
         from scipy.optimize import brentq  # a quarter second to import: only when needed
@@ -371,7 +381,9 @@ class LinearWhipple:
         """
         if self.rider is not None:
             return self.stable_speed_range[0]
-        return self._crossing(self._weave_real, np.linspace(0.01, 50, 2000), falling=True)
+        grid = np.linspace(0.01, 50, 2000)
+        return self._crossing(self._weave_real, grid, falling=True,
+                              vals=self._grid_reals(grid, oscillating=True))
 
     @cached_property
     def capsize_speed(self) -> float:
@@ -382,7 +394,9 @@ class LinearWhipple:
         if self.rider is not None:
             return self.stable_speed_range[1]
         start = self.weave_speed if math.isfinite(self.weave_speed) else 0.01
-        return self._crossing(self._capsize_real, np.linspace(start, 50, 2000), falling=False)
+        grid = np.linspace(start, 50, 2000)
+        return self._crossing(self._capsize_real, grid, falling=False,
+                              vals=self._grid_reals(grid, oscillating=False))
 
     @cached_property
     def stable_speed_range(self) -> tuple[float, float]:
