@@ -105,7 +105,9 @@ def _cli_page() -> None:
     env = {**os.environ, "COLUMNS": "100", "NO_COLOR": "1", "TERM": "dumb"}
     top = subprocess.run([*robi, "--help"], capture_output=True, text=True, env=env,
                          check=True).stdout
-    commands = re.findall(r"│ ([a-z][a-z-]+) {2,}", top.split("Commands", 1)[1])
+    # click's plain help: "Commands:", then one "  name   summary" line each
+    commands = re.findall(r"^  ([a-z][a-z-]+)(?: {2,}|$)", top.split("Commands:", 1)[1],
+                          re.MULTILINE)
     parts = ["# The command line\n",
              "Every command prints its own help (`robi COMMAND --help`); bad input exits with "
              "status 2 and a one-paragraph message, never a traceback. This page is generated "

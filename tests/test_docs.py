@@ -40,3 +40,14 @@ def test_the_site_has_its_parts(pages):
     assert len(images) >= 5  # every example drew its figure at this build
     validation = (SITE / "auto_examples" / "plot_05_validation.html").read_text(encoding="utf-8")
     assert "against Pinocchio" in validation and "max relative drift" in validation
+
+
+def test_the_cli_page_has_every_command(pages):
+    from robi.interfaces.cli.app import app
+
+    page = (SITE / "guide" / "cli.html").read_text(encoding="utf-8")
+    names = [c.name or c.callback.__name__.replace("_", "-") for c in app.registered_commands]
+    names += [g.name for g in app.registered_groups]
+    assert len(names) >= 15
+    for name in names:
+        assert f"robi {name}" in page, name
