@@ -86,5 +86,9 @@ def test_a_warmed_up_figure_is_pixel_for_pixel_a_fresh_one(kind, tmp_path):
     draw(run, tmp_path / "warm.png")
     assert plots._WARM[kind] == []  # taken by that figure, not by a later one
     np.testing.assert_array_equal(_pixels(tmp_path / "warm.png"), _pixels(tmp_path / "fresh.png"))
+    plots.warm_up(kind, keep=1)
+    plots.warm_up(kind, keep=1)  # a stock of one is not stacked higher
+    assert len(plots._WARM[kind]) == 1
+    plots._WARM[kind].clear()
     with pytest.raises(ValueError, match="allowed: runs, whipple"):
         plots.warm_up("eigenvalues")

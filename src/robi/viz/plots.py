@@ -134,7 +134,7 @@ def _panels(kind: str):
         return _PANELS[kind]()
 
 
-def warm_up(kind: str = "runs") -> None:
+def warm_up(kind: str = "runs", keep: int | None = None) -> None:
     """Build the empty panels of a standard run figure and draw them once, for the next one.
 
     A figure's first drawing makes its ticks and lays out its text: about half of what drawing
@@ -146,11 +146,16 @@ def warm_up(kind: str = "runs") -> None:
     ----------
     kind : {"runs", "whipple"}
         Which figure.
+    keep : int, optional
+        Only if fewer than this many are ready (a server refilling its stock after each
+        figure).
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     if kind not in _PANELS:
         raise ValueError(f"kind = {kind!r}: allowed: {', '.join(_PANELS)}")
+    if keep is not None and len(_WARM.get(kind, ())) >= keep:
+        return
     fig, axes = _PANELS[kind]()
     FigureCanvasAgg(fig).draw()  # the canvas savefig will use: its renderer and text kept
     _WARM.setdefault(kind, []).append((fig, axes))
@@ -403,6 +408,9 @@ def plot_any_run(run, path: str | Path, title: str | None = None) -> Path:
 def _units(run, name: str) -> str:
     return run.units(name) if hasattr(run, "units") else run[name].attrs.get("units", "")
 
+
+#: model kind → the kind of panels its standard figure is drawn on (:func:`warm_up`)
+PANELS_OF = {"robi": "runs", "whipple": "whipple"}
 
 #: model kind → its standard figure of one run, figure(run, path, title)
 FIGURES = {"robi": lambda run, path, title=None: plot_runs([run], path, title=title),

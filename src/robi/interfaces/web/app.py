@@ -517,9 +517,12 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
                 if ds is not None and fmt == "csv":
                     ds.to_csv(out)
                 elif ds is not None:
-                    from robi.viz.plots import plot_model_run
+                    from robi.viz import plots
 
-                    plot_model_run(ds, out, title=row["name"])
+                    plots.plot_model_run(ds, out, title=row["name"])
+                    kind = plots.PANELS_OF.get(str(ds.attrs.get("model")))
+                    if kind is not None:  # the next figure's panels, drawn meanwhile
+                        jobs.pool.submit(plots.warm_up, kind, 1)
             except SaveError as exc:
                 raise HTTPException(409, f"the {fmt.upper()} file could not be made: "
                                     f"{exc.reason}") from None

@@ -118,7 +118,10 @@ class Jobs:
         return run_id
 
     def warm_up(self) -> None:
-        """Load the compiled code and matplotlib on a pool thread (a quick first run and PNG)."""
+        """Load the compiled code and matplotlib on a pool thread (a quick first run and PNG).
+
+        The PNG figures' empty panels are drawn there too (:func:`robi.viz.plots.warm_up`).
+        """
         def warm() -> None:
             from robi.arm.model import RobiModel
             from robi.arm.simulate import simulate
@@ -126,7 +129,10 @@ class Jobs:
 
             simulate(RobiModel(load("thesis-2006")), 0.05, 10.0, method="DOP853",
                      progress=lambda t: True)
-            import robi.viz.plots  # noqa: F401 - matplotlib, for the first PNG download
+            from robi.viz import plots  # matplotlib, for the first PNG download
+
+            for kind in plots.PANELS_OF.values():  # the figures' panels, drawn ahead
+                plots.warm_up(kind, keep=1)
 
         self.pool.submit(warm)
 
