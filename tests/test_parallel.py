@@ -73,3 +73,20 @@ def test_no_fork_while_other_threads_run():
     finally:
         stop.set()
         worker.join()
+
+
+def test_meanwhile_runs_once_here_while_the_helpers_work():
+    import json
+    import subprocess
+    import sys
+
+    code = ("import json, os, time\nfrom robi._parallel import fork_map\n"
+            "calls = []\n"
+            "def f(x):\n    time.sleep(0.05)\n    return os.getpid()\n"
+            "pids = fork_map(f, list(range(6)), meanwhile=lambda: calls.append(os.getpid()))\n"
+            "print(json.dumps([calls, os.getpid(), pids]))")
+    for no_fork in ("", "1"):
+        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              env={**os.environ, "ROBI_NO_FORK": no_fork}, timeout=120)
+        calls, parent, pids = json.loads(proc.stdout)
+        assert calls == [parent] and len(pids) == 6

@@ -38,7 +38,8 @@ def forking_allowed() -> bool:
 
 
 def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = None,
-             progress: Callable[[int], object] | None = None) -> list[R]:
+             progress: Callable[[int], object] | None = None,
+             meanwhile: Callable[[], object] | None = None) -> list[R]:
     """Return ``[fn(x) for x in items]``, shared between this process and forked helpers.
 
     Parameters
@@ -53,11 +54,16 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
     progress : callable, optional
         Called here with the number of items just finished (by any process), e.g. a tqdm
         bar's ``update``.
+    meanwhile : callable, optional
+        Called here once the helpers are working, before this process takes items: what the
+        caller needs afterwards (an import), overlapping their work. Serially: first.
     """
     items = list(items)
     n = min(len(items), workers or (os.cpu_count() or 1))
     tick = progress or (lambda k: None)
     if n <= 1 or not forking_allowed():
+        if meanwhile is not None:
+            meanwhile()
         out = []
         for x in items:
             out.append(fn(x))
@@ -122,6 +128,8 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
     results: list = [None] * len(items)
     error: BaseException | None = None
     try:
+        if meanwhile is not None:
+            meanwhile()
         for i in mine(0):
             results[i] = fn(items[i])
             tick(1)

@@ -30,9 +30,9 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from robi._parallel import fork_map
 from robi.arm.linearise import growth_rate_and_frequency, lean_steer_eigenvalues
@@ -49,6 +49,9 @@ from robi.study.fit import (
     fit_run,
     simplified_form,
 )
+
+if TYPE_CHECKING:  # imported by run_study while the runs are computed (0.5-0.8 s)
+    import xarray as xr
 
 __all__ = ["StudyOptions", "onset_speed", "run_study", "write_report"]
 
@@ -104,6 +107,11 @@ def _one(model: RobiModel, omega0: float, opt: StudyOptions) -> tuple[dict, Run]
     return row, ds
 
 
+def _import_xarray() -> None:
+    """Import xarray (for the study's Dataset), while the helpers compute runs."""
+    import xarray  # noqa: F401
+
+
 def onset_speed(omegas: np.ndarray, oscillatory: np.ndarray) -> float:
     """Return the lowest of ``omegas`` from which every faster run is oscillatory (NaN if none).
 
@@ -145,7 +153,9 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None,
     if progress is not None:
         progress(1)
     done = [first, *fork_map(lambda task: _one(models[task[1]], task[3], opt), tasks[1:],
-                             progress=progress)]
+                             progress=progress, meanwhile=_import_xarray)]
+    import xarray as xr
+
     for (r, case, k, _), (row, ds) in zip(tasks, done, strict=True):
         for n in names:
             table[n][r, k] = row[n]
