@@ -107,8 +107,13 @@ def _one(model: RobiModel, omega0: float, opt: StudyOptions) -> tuple[dict, Run]
     return row, ds
 
 
-def _import_xarray() -> None:
-    """Import xarray (for the study's Dataset), while the helpers compute runs."""
+def _imports_for_the_results() -> None:
+    """Import xarray (the study's Dataset) and matplotlib (its figures) as the helpers run.
+
+    The report's processes are then forked with both loaded.
+    """
+    import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.figure  # noqa: F401
     import xarray  # noqa: F401
 
 
@@ -153,7 +158,7 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None,
     if progress is not None:
         progress(1)
     done = [first, *fork_map(lambda task: _one(models[task[1]], task[3], opt), tasks[1:],
-                             progress=progress, meanwhile=_import_xarray)]
+                             progress=progress, meanwhile=_imports_for_the_results)]
     import xarray as xr
 
     for (r, case, k, _), (row, ds) in zip(tasks, done, strict=True):
