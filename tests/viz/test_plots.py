@@ -92,3 +92,32 @@ def test_a_warmed_up_figure_is_pixel_for_pixel_a_fresh_one(kind, tmp_path):
     plots._WARM[kind].clear()
     with pytest.raises(ValueError, match="allowed: runs, whipple"):
         plots.warm_up("eigenvalues")
+
+
+def test_the_png_has_the_pixels_matplotlib_would_write(tmp_path):
+    """save_figure encodes PNG itself (RGB, a quicker zlib level): the picture is unchanged."""
+    import io
+
+    from matplotlib.figure import Figure
+    from matplotlib.image import imread
+
+    def figure():
+        fig = Figure(figsize=(4, 3))
+        ax = fig.add_subplot()
+        ax.plot([0, 1, 2], [0, 1, 4], label="a line")
+        ax.legend()
+        fig.suptitle("χ / rad")
+        return fig
+
+    plots.save_figure(figure(), tmp_path / "ours.png", dpi=110)
+    buf = io.BytesIO()
+    figure().savefig(buf, format="png", dpi=110)
+    buf.seek(0)
+    theirs = imread(buf)
+    ours = imread(tmp_path / "ours.png")
+    assert ours.shape == (330, 440, 3) and np.all(theirs[..., 3] == 1.0)
+    np.testing.assert_array_equal(ours, theirs[..., :3])
+    transparent = figure()
+    transparent.patch.set_alpha(0.0)  # not opaque: the alpha channel is kept
+    plots.save_figure(transparent, tmp_path / "clear.png", dpi=110)
+    assert imread(tmp_path / "clear.png").shape == (330, 440, 4)
