@@ -76,11 +76,10 @@ def rst_to_html(text: str) -> str:
 def figure_png(fig, dpi: int = 90) -> str:
     """Return a matplotlib figure as base64 PNG text, for an ``<img src='data:…'>``."""
     import base64
-    import io
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return base64.b64encode(buf.getvalue()).decode("ascii")
+    from robi.viz.plots import png_bytes
+
+    return base64.b64encode(png_bytes(fig, dpi)).decode("ascii")
 
 
 def figure_sections(figures: dict[str, str]) -> list[str]:

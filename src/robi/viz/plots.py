@@ -15,8 +15,8 @@ if TYPE_CHECKING:  # runs are robi.Run or xarray Datasets; xarray is not needed 
     import xarray as xr
 
 __all__ = ["FIGURES", "draw_bicycle", "plot_any_run", "plot_comparison", "plot_eigenvalues",
-           "plot_model_run", "plot_run", "plot_runs", "plot_whipple_run", "save_figure",
-           "warm_up"]
+           "plot_model_run", "plot_run", "plot_runs", "plot_whipple_run", "png_bytes",
+           "save_figure", "warm_up"]
 
 #: the dots per inch of the run figures (their panels are built and drawn at it)
 RUN_DPI = 110
@@ -440,6 +440,15 @@ def save_figure(fig, path: str | Path, dpi: int = 110) -> None:
         write_atomic(path, lambda f: _write_png(fig, f, dpi))
     else:
         write_atomic(path, lambda f: fig.savefig(f, format=fmt, dpi=dpi))
+
+
+def png_bytes(fig, dpi: int = 110) -> bytes:
+    """Return a figure as PNG (see :func:`save_figure`: savefig's pixels, quicker)."""
+    import io
+
+    buf = io.BytesIO()
+    _write_png(fig, buf, dpi)
+    return buf.getvalue()
 
 
 def _write_png(fig, f, dpi: int) -> None:
