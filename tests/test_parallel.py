@@ -15,20 +15,29 @@ def _pid_and_square(x: int) -> tuple[int, int]:
     return os.getpid(), x * x
 
 
-def test_results_are_those_of_a_loop_in_order():
-    """In a fresh process (this one may run threads, where fork_map stays serial)."""
+def _in_a_fresh_process(body: str, no_fork: str = ""):
+    """Run ``body`` (after ``import json, os, time`` and fork_map) in a new interpreter.
+
+    This one may run threads, where fork_map stays serial. Returns what the body printed as
+    JSON.
+    """
     import json
     import subprocess
     import sys
 
-    code = ("import json, os, time\nfrom robi._parallel import fork_map\n"
-            "def f(x):\n    time.sleep(0.02)\n    return os.getpid(), x * x\n"
+    code = "import json, os, time\nfrom robi._parallel import fork_map\n" + body
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**os.environ, "ROBI_NO_FORK": no_fork}, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
+def test_results_are_those_of_a_loop_in_order():
+    body = ("def f(x):\n    time.sleep(0.02)\n    return os.getpid(), x * x\n"
             "out = fork_map(f, list(range(23)))\n"
             "print(json.dumps([[p for p, _ in out], [v for _, v in out], os.getpid()]))")
     for no_fork in ("", "1"):
-        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                              env={**os.environ, "ROBI_NO_FORK": no_fork}, timeout=120)
-        pids, values, parent = json.loads(proc.stdout)
+        pids, values, parent = _in_a_fresh_process(body, no_fork)
         assert values == [x * x for x in range(23)]
         if no_fork or (os.cpu_count() or 1) == 1:
             assert set(pids) == {parent}
@@ -39,16 +48,9 @@ def test_results_are_those_of_a_loop_in_order():
 def test_a_slow_item_does_not_hold_back_the_items_after_it():
     """Each process takes the next item as it finishes one (before: a fixed share each, and
     the process dealt the slow item also did every other item of its share after it)."""
-    import json
-    import subprocess
-    import sys
-
-    code = ("import json, os, time\nfrom robi._parallel import fork_map\n"
-            "def f(x):\n    time.sleep(1.0 if x == 0 else 0.01)\n    return os.getpid()\n"
-            "print(json.dumps(fork_map(f, list(range(9)), workers=2)))")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          env={**os.environ, "ROBI_NO_FORK": ""}, timeout=120)
-    pids = json.loads(proc.stdout)
+    pids = _in_a_fresh_process(
+        "def f(x):\n    time.sleep(1.0 if x == 0 else 0.01)\n    return os.getpid()\n"
+        "print(json.dumps(fork_map(f, list(range(9)), workers=2)))")
     if (os.cpu_count() or 1) > 1:
         assert pids.count(pids[0]) == 1, pids  # the other process did the eight quick ones
 
@@ -76,17 +78,10 @@ def test_no_fork_while_other_threads_run():
 
 
 def test_meanwhile_runs_once_here_while_the_helpers_work():
-    import json
-    import subprocess
-    import sys
-
-    code = ("import json, os, time\nfrom robi._parallel import fork_map\n"
-            "calls = []\n"
+    body = ("calls = []\n"
             "def f(x):\n    time.sleep(0.05)\n    return os.getpid()\n"
             "pids = fork_map(f, list(range(6)), meanwhile=lambda: calls.append(os.getpid()))\n"
             "print(json.dumps([calls, os.getpid(), pids]))")
     for no_fork in ("", "1"):
-        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                              env={**os.environ, "ROBI_NO_FORK": no_fork}, timeout=120)
-        calls, parent, pids = json.loads(proc.stdout)
+        calls, parent, pids = _in_a_fresh_process(body, no_fork)
         assert calls == [parent] and len(pids) == 6
