@@ -65,14 +65,6 @@ def _cache_dir() -> str:
 CACHE_DIR = _cache_dir()
 
 
-def _foreign(ty) -> bool:
-    """Whether a numba type involves a class from outside the package (a user's model)."""
-    cls = getattr(ty, "instance_class", None)
-    if cls is not None and cls.__module__.partition(".")[0] != "robi":
-        return True
-    return any(_foreign(t) for t in getattr(ty, "types", ()))
-
-
 def _classes(ty) -> set[str]:
     """Return the modules of the classes (models' constants) a numba type involves."""
     cls = getattr(ty, "instance_class", None)
@@ -80,6 +72,17 @@ def _classes(ty) -> set[str]:
     for t in getattr(ty, "types", ()):
         found |= _classes(t)
     return found
+
+
+def _signature_modules(sig) -> list[str]:
+    """Return the modules of the classes in a signature's arguments, sorted."""
+    args, _ = sigutils.normalize_signature(sig)
+    return sorted(set().union(*(_classes(t) for t in args)))
+
+
+def _foreign(modules: list[str]) -> bool:
+    """Whether any of ``modules`` is outside the package (a user's model)."""
+    return any(m.partition(".")[0] != "robi" for m in modules)
 
 
 class _PackageCache(FunctionCache):
@@ -96,15 +99,8 @@ class _PackageCache(FunctionCache):
         super().__init__(py_func)
         self._files = {"": self._cache_file}
 
-    @staticmethod
-    def _own(sig) -> bool:
-        args, _ = sigutils.normalize_signature(sig)
-        return not any(_foreign(t) for t in args)
-
-    def _file_for(self, sig) -> None:
-        """Point numba's cache at the index of ``sig``'s models."""
-        args, _ = sigutils.normalize_signature(sig)
-        modules = sorted(set().union(*(_classes(t) for t in args)))
+    def _file_for(self, modules: list[str]) -> None:
+        """Point numba's cache at the index of the models in ``modules``."""
         tag = hashlib.sha1(" ".join(modules).encode()).hexdigest()[:8] if modules else ""
         if tag not in self._files:
             self._files[tag] = IndexDataCacheFile(
@@ -113,7 +109,8 @@ class _PackageCache(FunctionCache):
         self._cache_file = self._files[tag]  # numba holds its compiler lock around loads/saves
 
     def load_overload(self, sig, target_context):
-        if not self._own(sig):
+        modules = _signature_modules(sig)
+        if _foreign(modules):
             return None
         # numba's own load refreshes the whole target context first: it imports every lowering
         # registry there is (numpy's linear algebra and with it scipy.linalg, the random
@@ -122,16 +119,17 @@ class _PackageCache(FunctionCache):
         # a compilation (a cache miss) still refreshes everything (numba's compiler does).
         rtsys.initialize(target_context)
         try:
-            self._file_for(sig)
+            self._file_for(modules)
             with self._guard_against_spurious_io_errors():
                 return self._load_overload(sig, target_context)
         except (ImportError, AttributeError, EOFError, ValueError):  # an unreadable index
             return None
 
     def save_overload(self, sig, data):
-        if self._own(sig):
+        modules = _signature_modules(sig)
+        if not _foreign(modules):
             try:
-                self._file_for(sig)
+                self._file_for(modules)
                 super().save_overload(sig, data)
             except (ImportError, AttributeError, EOFError, ValueError):
                 pass  # an unreadable index: this specialisation stays in memory only

@@ -49,10 +49,9 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Pat
         if len(runs) == 1:
             ax[5].plot(t, get("kinetic_energy_total"), "--", label="kinetic")
             ax[5].plot(t, get("potential_energy_total"), ":", label="potential")
-    if "rider_lean" in runs[0]:
-        ax[0].set_ylabel("lean χ (rider lean φ) / rad")
     ax[0].legend(fontsize=8)
     if "rider_lean" in runs[0]:
+        ax[0].set_ylabel("lean χ (rider lean φ) / rad")
         ax[3].legend(fontsize=8)
     ax[5].legend(fontsize=8)
     first = runs[0]
@@ -191,7 +190,7 @@ def plot_whipple_run(ds, path: str | Path, title: str | None = None) -> Path:
     fig, axes = _panels("whipple")
     t = get("time")
     leaning = "rider_lean" in ds
-    for a, name in zip(axes, ("lean", "steer", "speed", "total_energy"), strict=False):
+    for a, name in zip(axes[:4], ("lean", "steer", "speed", "total_energy"), strict=True):
         a.plot(t, get(name))
     _at_least(axes[3], get("total_energy"))
     if leaning:  # the upper body on its hinge, beside the frame's roll
