@@ -61,6 +61,7 @@ def _lambdified():
     b = sp.lambdify([q, u, P], sp.Matrix(d["rate"]), cse=True)
     h = sp.lambdify([q, P], [d["hol"], d["dhol"]], cse=True)
     dep, ind = list(DEPENDENT), list(INDEPENDENT)
+    zero_torques = [0.0] * len(T)
 
     def rhs(t, y, Pv, pitch):
         qv = np.array([y[0], y[1], y[2], y[3], pitch, y[4], y[5], y[6]])
@@ -76,8 +77,8 @@ def _lambdified():
         uv[ind] = y[7:10]
         uv[dep] = -X @ y[7:10]
         w = np.linalg.solve(Am[:, dep], np.asarray(b(qv, uv, Pv), float).ravel())
-        Mm = np.asarray(M(qv, uv, [0.0, 0.0, 0.0], Pv), float)
-        fm = np.asarray(f(qv, uv, [0.0, 0.0, 0.0], Pv), float).ravel()
+        Mm = np.asarray(M(qv, uv, zero_torques, Pv), float)
+        fm = np.asarray(f(qv, uv, zero_torques, Pv), float).ravel()
         B = np.zeros((8, 3))
         B[ind] = np.eye(3)
         B[dep] = -X
