@@ -251,3 +251,42 @@ def test_the_modes_are_named_the_riders_by_its_eigenvector():
     soft = _thesis_rider(400.0, 20.0).linear
     names = soft.mode_names(10.0)
     assert names.count("rider") == 2 and names.count("weave") == 2
+
+
+@pytest.mark.parametrize("rider", [False, True])
+def test_projected_equations_equal_the_lagrange_multiplier_form(rider):
+    """The compiled core solves the constraints by blocks and the projected equations
+    (Bᵀ M B) u̇_i = Bᵀ (f − M w) by Cholesky; the same kernel's M, f, A and Ȧu solved in
+    numpy the other way, as one system with the constraint forces, [[M, Aᵀ], [A, 0]]
+    [u̇; λ] = [f; −Ȧu], must give the same speeds and accelerations, at yaws round the
+    circle, large roll and steer, and a leaning rider's own lean."""
+    from robi.whipple import _kernel as K
+
+    bike = WhippleBicycle(rider=_upper(k=30.0, c=5.0)) if rider else WhippleBicycle()
+    n = bike.n
+    rng = np.random.default_rng(7)
+    worst_u = worst_ud = 0.0
+    for _ in range(60):
+        q = bike.configuration(rng.uniform(-1.2, 1.2), rng.uniform(-1.3, 1.3),
+                               yaw=rng.uniform(-math.pi, math.pi), rider_lean=0.3)
+        ui = rng.normal(scale=[2.0, 10.0, 3.0, 1.0][:n - 5])
+        torques = rng.normal(size=4)
+        u = bike.dependent_speeds(q, ui)
+        ud = bike.accelerations(q, u, torques=torques[:n - 5])
+        A, M, f, b = np.zeros((5, n)), np.zeros((n, n)), np.zeros(n), np.zeros(5)
+        K.constraint_matrix(q, bike.P, A[:, :8])
+        K.constraint_rate(q, u, bike.P, b)
+        if rider:  # the hinge's spring and damper, which accelerations() adds to T9
+            torques[3] -= 30.0 * q[8] + 5.0 * u[8]
+        (K.mass_forcing_rider if rider else K.mass_forcing)(q, u, torques, bike.P, M, f)
+        ref_u = np.zeros(n)
+        ind = [3, 5, 6, 8][:n - 5]
+        dep = [0, 1, 2, 4, 7]
+        ref_u[ind] = ui
+        ref_u[dep] = -np.linalg.solve(A[:, dep], A[:, ind] @ ui)
+        kkt = np.block([[M, A.T], [A, np.zeros((5, 5))]])
+        ref_ud = np.linalg.solve(kkt, np.concatenate([f, -b]))[:n]
+        worst_u = max(worst_u, np.max(np.abs(u - ref_u)) / np.max(np.abs(ref_u)))
+        worst_ud = max(worst_ud, np.max(np.abs(ud - ref_ud)) / np.max(np.abs(ref_ud)))
+    assert worst_u < 1e-14
+    assert worst_ud < 1e-12

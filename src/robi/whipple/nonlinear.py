@@ -138,16 +138,15 @@ class WhippleWork(NamedTuple):
     f: np.ndarray  # forcing (n)
     b: np.ndarray  # constraint right-hand side (5)
     X: np.ndarray  # A_d⁻¹ [A_i | rhs] (5, ni + 1)
-    MB: np.ndarray  # M B (n, ni)
+    MB: np.ndarray  # M [B | −w], then f added to its last column (n, ni + 1)
     R: np.ndarray  # projected system Bᵀ M B | rhs (ni, ni + 1)
     q: np.ndarray  # coordinates (n)
     T: np.ndarray  # torques (T4, T6, T7, T9)
     s: np.ndarray  # the inputs' view of the state (2 ni)
-    LU: np.ndarray  # LU factors of A_d (5, 5)
-    perm: np.ndarray  # their row permutation (5)
+    LU: np.ndarray  # A_d's block factors (5, 5; _factor_dependent)
+    perm: np.ndarray  # the row order of its Schur complement's (first 3 of 5)
     ind: np.ndarray  # indices of the independent speeds (ni)
     qs: np.ndarray  # indices into q of the integrated coordinates (n − 1)
-    fb: np.ndarray  # f − M w (n)
     pos: np.ndarray  # a leaning rider's shoulders and grips (4, 3)
     J: np.ndarray  # their Jacobians (4, 9, 3)
 
@@ -164,9 +163,9 @@ def make_workspace(n=8):
     if n == 9:
         ind[3] = 8
     return WhippleWork(np.zeros(n), np.zeros(n), np.zeros((5, n)), np.zeros((n, n)), np.zeros(n),
-                       np.zeros(5), np.zeros((5, ni + 1)), np.zeros((n, ni)),
+                       np.zeros(5), np.zeros((5, ni + 1)), np.zeros((n, ni + 1)),
                        np.zeros((ni, ni + 1)), np.zeros(n), np.zeros(4), np.zeros(2 * ni),
-                       np.zeros((5, 5)), np.zeros(5, dtype=np.int64), ind, qs, np.zeros(n),
+                       np.zeros((5, 5)), np.zeros(5, dtype=np.int64), ind, qs,
                        np.zeros((4, 3)), np.zeros((4, 9, 3)))
 
 
@@ -192,82 +191,69 @@ def solve_pitch(q, P):
     return abs(h)
 
 
-@jit
-def _gauss(Mat, n, m):
-    """Solve Mat[:, :n] X = Mat[:, n:n+m] in place (partial pivoting): X lands in Mat[:, n:]."""
-    for k in range(n):
-        p = k
-        best = abs(Mat[k, k])
-        for i in range(k + 1, n):
-            if abs(Mat[i, k]) > best:
-                best = abs(Mat[i, k])
-                p = i
-        if p != k:
-            for j in range(k, n + m):
-                tmp = Mat[k, j]
-                Mat[k, j] = Mat[p, j]
-                Mat[p, j] = tmp
-        inv = 1.0 / Mat[k, k]
-        for i in range(k + 1, n):
-            factor = Mat[i, k] * inv
-            if factor != 0.0:
-                for j in range(k + 1, n + m):
-                    Mat[i, j] -= factor * Mat[k, j]
-    for c in range(n, n + m):
-        for i in range(n - 1, -1, -1):
-            acc = Mat[i, c]
-            for j in range(i + 1, n):
-                acc -= Mat[i, j] * Mat[j, c]
-            Mat[i, c] = acc / Mat[i, i]
+@jit(inline=True)
+def _factor_dependent(A, F, perm):
+    """Factor A_d = A[:, DEPENDENT] (5×5) by blocks into F (5×5) and perm (its first 3).
 
-
-@jit
-def _lu(LU, perm):
-    """LU factors of the square LU in place (partial pivoting, unit lower triangle).
-
-    The row order in perm.
+    The rear contact's rows 0–1 of A give u1, u2 through a rotation by the yaw (A11, 2×2,
+    determinant 1 at every q); eliminating them leaves the 3×3 Schur complement S = A22 −
+    A21 A11⁻¹ A12 for (u3, u5, u8), factored with partial pivoting. F holds A11⁻¹ (rows 0–1,
+    columns 0–1), A12 (rows 0–1, columns 2–4), G = A21 A11⁻¹ (rows 2–4, columns 0–1) and S's
+    LU factors (rows and columns 2–4: unit lower triangle, and the upper triangle with the
+    reciprocals of its pivots on the diagonal); perm[:3] S's row order.
     """
-    n = LU.shape[0]
-    for k in range(n):
+    a, b = A[0, DEPENDENT_[0]], A[0, DEPENDENT_[1]]
+    c, d = A[1, DEPENDENT_[0]], A[1, DEPENDENT_[1]]
+    inv = 1.0 / (a * d - b * c)
+    F[0, 0], F[0, 1], F[1, 0], F[1, 1] = d * inv, -b * inv, -c * inv, a * inv
+    for r in range(2):
+        for k in range(3):
+            F[r, 2 + k] = A[r, DEPENDENT_[2 + k]]
+    for r in range(3):
+        e, g = A[2 + r, DEPENDENT_[0]], A[2 + r, DEPENDENT_[1]]
+        F[2 + r, 0] = e * F[0, 0] + g * F[1, 0]
+        F[2 + r, 1] = e * F[0, 1] + g * F[1, 1]
+        for k in range(3):
+            F[2 + r, 2 + k] = (A[2 + r, DEPENDENT_[2 + k]] - F[2 + r, 0] * F[0, 2 + k]
+                               - F[2 + r, 1] * F[1, 2 + k])
+    for k in range(3):
         perm[k] = k
-    for k in range(n):
+    for k in range(3):  # S's LU with partial pivoting, in F[2:, 2:]
         p = k
-        best = abs(LU[k, k])
-        for i in range(k + 1, n):
-            if abs(LU[i, k]) > best:
-                best = abs(LU[i, k])
+        for i in range(k + 1, 3):
+            if abs(F[2 + i, 2 + k]) > abs(F[2 + p, 2 + k]):
                 p = i
         if p != k:
-            for j in range(n):
-                tmp = LU[k, j]
-                LU[k, j] = LU[p, j]
-                LU[p, j] = tmp
-            tmp_i = perm[k]
-            perm[k] = perm[p]
-            perm[p] = tmp_i
-        inv = 1.0 / LU[k, k]
-        for i in range(k + 1, n):
-            LU[i, k] *= inv
-            factor = LU[i, k]
-            if factor != 0.0:
-                for j in range(k + 1, n):
-                    LU[i, j] -= factor * LU[k, j]
+            for j in range(3):
+                F[2 + k, 2 + j], F[2 + p, 2 + j] = F[2 + p, 2 + j], F[2 + k, 2 + j]
+            perm[k], perm[p] = perm[p], perm[k]
+        pivot = 1.0 / F[2 + k, 2 + k]
+        F[2 + k, 2 + k] = pivot
+        for i in range(k + 1, 3):
+            F[2 + i, 2 + k] *= pivot
+            for j in range(k + 1, 3):
+                F[2 + i, 2 + j] -= F[2 + i, 2 + k] * F[2 + k, 2 + j]
 
 
-@jit
-def _lu_solve(LU, perm, rhs, out):
-    """Solve into out = LU⁻¹ rhs with the factors of :func:`_lu` (rhs, out of length n)."""
-    n = LU.shape[0]
-    for i in range(n):
-        acc = rhs[perm[i]]
-        for j in range(i):
-            acc -= LU[i, j] * out[j]
-        out[i] = acc
-    for i in range(n - 1, -1, -1):
-        acc = out[i]
-        for j in range(i + 1, n):
-            acc -= LU[i, j] * out[j]
-        out[i] = acc / LU[i, i]
+@jit(inline=True)
+def _solve_dependent(F, perm, r, out):
+    """Solve A_d out = r (5) with the factors of :func:`_factor_dependent`."""
+    r0, r1 = r[0], r[1]
+    z0 = r[2 + perm[0]] - F[2 + perm[0], 0] * r0 - F[2 + perm[0], 1] * r1
+    z1 = r[2 + perm[1]] - F[2 + perm[1], 0] * r0 - F[2 + perm[1], 1] * r1
+    z2 = r[2 + perm[2]] - F[2 + perm[2], 0] * r0 - F[2 + perm[2], 1] * r1
+    z1 -= F[3, 2] * z0
+    z2 -= F[4, 2] * z0 + F[4, 3] * z1
+    z2 *= F[4, 4]
+    z1 = (z1 - F[3, 4] * z2) * F[3, 3]
+    z0 = (z0 - F[2, 3] * z1 - F[2, 4] * z2) * F[2, 2]
+    s0 = r0 - F[0, 2] * z0 - F[0, 3] * z1 - F[0, 4] * z2
+    s1 = r1 - F[1, 2] * z0 - F[1, 3] * z1 - F[1, 4] * z2
+    out[0] = F[0, 0] * s0 + F[0, 1] * s1
+    out[1] = F[1, 0] * s0 + F[1, 1] * s1
+    out[2] = z0
+    out[3] = z1
+    out[4] = z2
 
 
 @jit
@@ -275,20 +261,18 @@ def dependent_speeds_into(q, ui, P, W):
     """Solve u (n, in W.u) from the independent speeds ui (W.ind) at a consistent q.
 
     ui = (u4, u6, u7), and u9 with a leaning rider. Leaves X = A_d⁻¹ A_i in W.X[:, :ni] (A_d:
-    columns of A for the dependent speeds) and the LU factors of A_d in W.LU, W.perm.
+    columns of A for the dependent speeds) and the factors of A_d in W.LU, W.perm
+    (:func:`_factor_dependent`).
     """
     u, A, X, LU, perm, ind = W.u, W.A, W.X, W.LU, W.perm, W.ind
     ni = ind.shape[0]
     col, sol = W.f, W.b  # f and b: not yet in use
     K.constraint_matrix(q, P, A)  # q9 enters no constraint: A's ninth column stays zero
-    for r in range(5):
-        for k in range(5):
-            LU[r, k] = A[r, DEPENDENT_[k]]
-    _lu(LU, perm)
+    _factor_dependent(A, LU, perm)
     for k in range(ni):
         for r in range(5):
             col[r] = A[r, ind[k]]
-        _lu_solve(LU, perm, col, sol)
+        _solve_dependent(LU, perm, col, sol)
         for r in range(5):
             X[r, k] = sol[r]
     for k in range(ni):
@@ -315,11 +299,11 @@ def accelerations_into(q, ui, T, P, W):
     (Bᵀ M B) u̇_i = Bᵀ (f − M w).
     """
     dependent_speeds_into(q, ui, P, W)
-    u, ud, M, f, b, X, MB, R, ind, fb = W.u, W.ud, W.M, W.f, W.b, W.X, W.MB, W.R, W.ind, W.fb
+    u, ud, M, f, b, X, MB, R, ind = W.u, W.ud, W.M, W.f, W.b, W.X, W.MB, W.R, W.ind
     n, ni = u.shape[0], ind.shape[0]
     K.constraint_rate(q, u, P, b)
     # w_d = −A_d⁻¹ b, with the factors of A_d already made for the dependent speeds
-    _lu_solve(W.LU, W.perm, b, f)
+    _solve_dependent(W.LU, W.perm, b, f)
     for r in range(5):
         X[r, ni] = -f[r]
     if n == 9:
@@ -328,40 +312,63 @@ def accelerations_into(q, ui, T, P, W):
             add_arm_forces(q, u, P, f, W.pos, W.J)
     else:
         K.mass_forcing(q, u, T, P, M, f)
-    # B (n×ni): rows of dependent speeds −X, identity on the independent ones; MB = M B
+    # the sizes as constants, so that the projection's loops are unrolled
+    if n == 9:
+        _project(M, f, X, MB, R, ud, IND_RIDER_, 9, 4)
+    else:
+        _project(M, f, X, MB, R, ud, IND_, 8, 3)
+
+
+@jit(inline=True)
+def _project(M, f, X, MB, R, ud, ind, n, ni):
+    """Solve the projected equations (Bᵀ M B) u̇_i = Bᵀ (f − M w) into ud (n).
+
+    B (n×ni) has the rows −X[:, :ni] for the dependent speeds and the identity for the
+    independent ones (``ind``), w the dependent part X[:, ni]. Bᵀ M B is symmetric positive
+    definite (the kinetic energy of the independent speeds): its upper triangle is formed and
+    solved by Cholesky's method.
+    """
+    # MB = M [B | −w], its last column −(f − M w) once f is added
     for i in range(n):
-        for j in range(ni):
-            acc = M[i, ind[j]]
+        for j in range(ni + 1):
+            acc = M[i, ind[j]] if j < ni else 0.0
             for r in range(5):
                 acc -= M[i, DEPENDENT_[r]] * X[r, j]
             MB[i, j] = acc
-    # reduced system R = [Bᵀ M B | Bᵀ (f − M w)]
-    for i in range(n):
-        acc = f[i]
-        for r in range(5):
-            acc -= M[i, DEPENDENT_[r]] * X[r, ni]
-        fb[i] = acc
+        MB[i, ni] = f[i] + MB[i, ni]
+    # R = [Bᵀ M B | Bᵀ (f − M w)], the upper triangle and the right-hand side
     for a in range(ni):
-        ia = ind[a]
-        for j in range(ni):
-            acc = MB[ia, j]
+        for j in range(a, ni + 1):
+            acc = MB[ind[a], j]
             for r in range(5):
                 acc -= X[r, a] * MB[DEPENDENT_[r], j]
             R[a, j] = acc
-        acc = fb[ia]
-        for r in range(5):
-            acc -= X[r, a] * fb[DEPENDENT_[r]]
-        R[a, ni] = acc
-    _gauss(R, ni, 1)
-    for a in range(ni):
-        ud[ind[a]] = R[a, ni]
+    # R = Uᵀ U in place (U upper, the reciprocals of its diagonal kept), then the two solves
+    for k in range(ni):
+        acc = R[k, k]
+        for m in range(k):
+            acc -= R[m, k] * R[m, k]
+        d = 1.0 / math.sqrt(acc)
+        R[k, k] = d
+        for j in range(k + 1, ni + 1):
+            acc = R[k, j]
+            for m in range(k):
+                acc -= R[m, k] * R[m, j]
+            R[k, j] = acc * d
+    for k in range(ni - 1, -1, -1):
+        acc = R[k, ni]
+        for j in range(k + 1, ni):
+            acc -= R[k, j] * ud[ind[j]]
+        ud[ind[k]] = acc * R[k, k]
     for r in range(5):
         acc = X[r, ni]
         for k in range(ni):
-            acc -= X[r, k] * R[k, ni]
+            acc -= X[r, k] * ud[ind[k]]
         ud[DEPENDENT_[r]] = acc
 
 
+IND_ = np.array(INDEPENDENT, dtype=np.int64)
+IND_RIDER_ = np.array((*INDEPENDENT, 8), dtype=np.int64)
 _KA = K.RIDER_PARAMETERS.index("ka")
 _CA = K.RIDER_PARAMETERS.index("ca")
 _LA = K.RIDER_PARAMETERS.index("La")
