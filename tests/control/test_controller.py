@@ -227,3 +227,33 @@ def test_progress_and_cancel_of_a_controlled_run(bike):
     assert ds.attrs["status"] == -2 and ds.attrs["message"] == "Cancelled.", ds.attrs
     assert len(seen) == 3 and seen == sorted(seen), seen
     assert seen[-1] <= ds["time"][-1] < 100.0, (ds["time"][-1], seen)
+
+
+def test_region_search_finds_the_bisections_grid_point_from_any_guess(monkeypatch):
+    """With recovery monotone in the initial lean (here an oracle: recovered up to a grid
+    point), galloping from any guess with any first step ends where the bisection does."""
+    import robi.study.control as control
+
+    opt = control.ControlOptions(bisections=5)
+    top, width = 32, (opt.lean_max - 1e-3) / 32
+    for answer in [None, *range(top + 1)]:
+        runs = []
+
+        def recovers(plant, ctrl, v, lean0, o, answer=answer, runs=runs):
+            runs.append(lean0)
+            return answer is not None and lean0 <= 1e-3 + answer * width + 1e-12
+
+        monkeypatch.setattr(control, "_recovers", recovers)
+        want = control.region_of_attraction(None, None, 1.0, opt)
+        assert want[1] == answer
+        assert want[0] == (0.0 if answer is None else opt.lean_max if answer == top
+                           else 1e-3 + answer * width)
+        assert len(runs) <= opt.bisections + 2 and len(set(runs)) == len(runs)
+        for guess in (-3, 0, 1, 7, 16, 31, 32, 40):
+            for step in (1, 2, 4, 9):
+                runs.clear()
+                assert control.region_of_attraction(None, None, 1.0, opt, guess, step) == want
+                assert len(set(runs)) == len(runs)  # no initial lean run twice
+    assert control._next_guess([], 3.0) == (None, 1)
+    assert control._next_guess([(2.0, 10)], 3.0) == (10, 1)
+    assert control._next_guess([(1.0, 10), (2.0, 20)], 4.0) == (40, 4)  # in speed, not in steps

@@ -100,8 +100,8 @@ def _recovers(plant, ctrl, v, lean0, opt: ControlOptions) -> bool:
                                             <= opt.tolerance)
 
 
-def region_of_attraction(plant, ctrl, v, opt: ControlOptions, guess: int | None = None
-                         ) -> tuple[float, int | None]:
+def region_of_attraction(plant, ctrl, v, opt: ControlOptions, guess: int | None = None,
+                         step: int = 1) -> tuple[float, int | None]:
     """Find the region of attraction along lean (rad), and its place on the grid (None: none).
 
     ``opt`` gives ``bisections``, ``lean_max`` (rad), ``recover_time`` (s), ``tolerance`` (rad)
@@ -131,7 +131,7 @@ def region_of_attraction(plant, ctrl, v, opt: ControlOptions, guess: int | None 
         lo, hi = 0, top
     else:
         g = min(max(guess, 0), top)
-        step = 1
+        step = max(1, step)
         if ok(g):
             lo, hi = g, None
             while hi is None:
@@ -156,6 +156,23 @@ def region_of_attraction(plant, ctrl, v, opt: ControlOptions, guess: int | None 
         mid = (lo + hi) // 2
         lo, hi = (mid, hi) if ok(mid) else (lo, mid)
     return 1e-3 + lo * width, lo
+
+
+def _next_guess(found: list[tuple[float, int]], v: float) -> tuple[int | None, int]:
+    """Where to look for the region at speed v (m/s): (grid point, first galloping step).
+
+    ``found``: (speed, grid point) of the answers so far. None (bisect) without one; the last
+    answer after one; after two, the straight line through the last two, which it misses by a
+    few grid points where the last answer misses by ten or more (the region grows with speed):
+    a first step of 4 then brackets it in fewest runs (counted on the default study).
+    """
+    if not found:
+        return None, 1
+    v1, k1 = found[-1]
+    if len(found) == 1 or found[-2][0] == v1:
+        return k1, 1
+    v0, k0 = found[-2]
+    return round(k1 + (k1 - k0) * (v - v1) / (v1 - v0)), 4
 
 
 def _effort(plant, ctrl, v, opt: ControlOptions) -> tuple[np.ndarray, float]:
@@ -203,11 +220,13 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
 
     def work(task):
         # one controller on one bicycle, speed after speed: each region search starts from
-        # the previous speed's answer
+        # the answers at the previous speeds
         idx, plant, ctrl = task
-        out, guess = [], None
+        out, found = [], []
         for v in speeds:
-            r, guess = region_of_attraction(plant, ctrl, float(v), opt, guess)
+            guess, step = _next_guess(found, float(v))
+            r, k = region_of_attraction(plant, ctrl, float(v), opt, guess, step)
+            found.append((float(v), 0 if k is None else k))
             out.append((r, *_effort(plant, ctrl, float(v), opt)))
         return idx, out
 
