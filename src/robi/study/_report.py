@@ -14,7 +14,8 @@ from pathlib import Path
 
 from robi._files import write_atomic
 
-__all__ = ["STYLE", "figure_png", "figure_sections", "rst_to_html", "table_block", "write_page"]
+__all__ = ["STYLE", "figure_png", "figure_sections", "legend_right", "rst_to_html",
+           "side_legend_panels", "table_block", "write_page"]
 
 #: the reports' CSS: readable at 1,280 px and on a phone, nothing wider than the page
 STYLE = ("<meta name='viewport' content='width=device-width, initial-scale=1'>"
@@ -80,6 +81,29 @@ def figure_png(fig, dpi: int = 90) -> str:
     from robi.viz.plots import png_bytes
 
     return base64.b64encode(png_bytes(fig, dpi)).decode("ascii")
+
+
+def side_legend_panels(fig, rows: int, cols: int, legend: float = 1.65) -> list:
+    """Add rows × cols panels to ``fig``, each with ``legend`` inches on its right for its legend.
+
+    The margins are fixed in inches (tick labels and axis labels of the reports' sizes):
+    matplotlib's constrained layout measures every text twice, about 0.3 s a figure here.
+    Returns the axes, row by row; put each legend with :func:`legend_right`.
+    """
+    width, height = fig.get_size_inches()
+    left, label = 0.75, 0.8  # inches: a panel's y tick labels and y label, left of it
+    panel_w = (width - left - cols * legend - (cols - 1) * label) / cols
+    bottom, top, between = 0.55, 0.35, 0.7  # x label below, title above, both between rows
+    panel_h = (height - bottom - top - (rows - 1) * between) / rows
+    fig.subplots_adjust(left=left / width, right=1 - legend / width, bottom=bottom / height,
+                        top=1 - top / height, wspace=(legend + label) / panel_w,
+                        hspace=between / panel_h)
+    return [fig.add_subplot(rows, cols, k + 1) for k in range(rows * cols)]
+
+
+def legend_right(ax, **kw) -> None:
+    """Put ``ax``'s legend outside it, top right, in the room :func:`side_legend_panels` left."""
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **kw)
 
 
 def figure_sections(figures: dict[str, str]) -> list[str]:

@@ -40,7 +40,15 @@ from robi.integrate.result import save_dataset
 from robi.models import kinds, model_of
 from robi.protocol import BicycleModel
 from robi.simulation import simulate_controlled
-from robi.study._report import figure_png, figure_sections, rst_to_html, table_block, write_page
+from robi.study._report import (
+    figure_png,
+    figure_sections,
+    legend_right,
+    rst_to_html,
+    side_legend_panels,
+    table_block,
+    write_page,
+)
 
 __all__ = ["CONTROLLERS", "ControlOptions", "controller_for", "region_of_attraction",
            "run_control_study", "write_control_report"]
@@ -270,60 +278,75 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
     return ds
 
 
-def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str, str]:
-    figs = {}
+def _per_model(ds: xr.Dataset, ylabel: str, curve, open_loop: bool = False,
+               **axis) -> Figure:
+    """One panel per model: ``curve(model, rider, controller)`` against speed."""
     models, v = list(ds.model.values), ds.speed.values
-    styles = {"off": "-", "on": "--"}
-
-    def per_model(title: str, ylabel: str, curve, open_loop: bool = False, **axis) -> None:
-        """One panel per model: ``curve(model, rider, controller)`` against speed."""
-        fig = Figure(figsize=(11, 4), layout="constrained")
-        for k, model in enumerate(models):
-            ax = fig.add_subplot(1, len(models), k + 1)
-            for rider in ("off", "on"):
-                if open_loop:
-                    ax.plot(v, ds.open_loop_real.sel(model=model, rider=rider).max("open_mode"),
-                            "k" + styles[rider], label=f"open loop, rider {rider}")
-                for c in ds.controller.values:
-                    ax.plot(v, curve(model, rider, c), styles[rider] + ("" if open_loop else "o"),
-                            ms=3, label=f"{c}, rider {rider}")
+    fig = Figure(figsize=(11, 4))
+    for ax, model in zip(side_legend_panels(fig, 1, len(models)), models, strict=True):
+        for rider in ("off", "on"):
             if open_loop:
-                ax.axhline(0, color="grey", lw=0.8)
-            ax.set(title=model, xlabel="speed v / (m/s)", ylabel=ylabel, **axis)
-            ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-            ax.grid(alpha=0.3)
-        figs[title] = figure_png(fig)
+                ax.plot(v, ds.open_loop_real.sel(model=model, rider=rider).max("open_mode"),
+                        "k" + _STYLES[rider], label=f"open loop, rider {rider}")
+            for c in ds.controller.values:
+                ax.plot(v, curve(model, rider, c), _STYLES[rider] + ("" if open_loop else "o"),
+                        ms=3, label=f"{c}, rider {rider}")
+        if open_loop:
+            ax.axhline(0, color="grey", lw=0.8)
+        ax.set(title=model, xlabel="speed v / (m/s)", ylabel=ylabel, **axis)
+        legend_right(ax)
+        ax.grid(alpha=0.3)
+    return fig
 
-    per_model("closed-loop eigenvalues against speed", "largest Re λ / (1/s)",
-              lambda m, r, c: ds.closed_loop_real.sel(model=m, rider=r, controller=c)
-              .max("mode"), open_loop=True)
-    per_model("region of attraction along lean", "largest lean recovered / deg",
-              lambda m, r, c: np.degrees(ds.region_of_attraction.sel(model=m, rider=r,
-                                                                     controller=c)))
-    per_model("actuator energy from 10° of lean", "actuator energy / J",
-              lambda m, r, c: ds.energy.sel(model=m, rider=r, controller=c), yscale="log")
-    fig = Figure(figsize=(11, 6), layout="constrained")
+
+def _push_figure(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> Figure:
+    """Each controller's recovery from a lateral push at the design speed."""
+    models = list(ds.model.values)
+    fig = Figure(figsize=(11, 6))
+    axes = side_legend_panels(fig, 2, len(models), legend=1.85)  # "scheduled: steer torque"
     for k, model in enumerate(models):
         plant = model_of(bicycle.without_rider(), model)
-        ax = fig.add_subplot(2, len(models), k + 1)
-        ax2 = fig.add_subplot(2, len(models), len(models) + k + 1)
+        ax, ax2 = axes[k], axes[len(models) + k]
         for c in ds.controller.values:
             run = simulate_controlled(plant, controller_for(str(c), plant, opt), 6.0,
                                       opt.design_speed, disturbances={
                                           "lean": f"pulse:amplitude={opt.push},period=100,"
                                                   "width=0.1,start=1"})
-            ax.plot(run["time"], np.degrees(run["lean"]), label=str(c))
+            (line,) = ax.plot(run["time"], np.degrees(run["lean"]), label=str(c))
             u = np.asarray(run["control_torque"])
-            ax2.plot(run["time"], u[:, 0], label=f"{c}: lean torque")
-            ax2.plot(run["time"], u[:, 1], ":", label=f"{c}: steer torque")
+            for a, (name, style) in enumerate((("lean", "-"), ("steer", ":"))):
+                if np.any(u[:, a] != 0):  # an actuator the controller does not use: no line
+                    ax2.plot(run["time"], u[:, a], style, color=line.get_color(),
+                             label=f"{c}: {name} torque")
         ax.set(title=f"{model}: push of {opt.push:g} N m for 0.1 s at 1 s, "
                f"{opt.design_speed:g} m/s", ylabel="lean / deg")
         ax2.set(xlabel="time t / s", ylabel="controller torque / N m")
         for a in (ax, ax2):
-            a.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+            legend_right(a)
             a.grid(alpha=0.3)
-    figs["recovery from a lateral push"] = figure_png(fig)
-    return figs
+    return fig
+
+
+_STYLES = {"off": "-", "on": "--"}
+
+
+def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str, str]:
+    """Draw the report's figures (base64 PNG by title), forked helpers beside this process."""
+    jobs = {  # the push figure (its six runs) first: it is the slowest
+        "recovery from a lateral push": lambda: _push_figure(ds, bicycle, opt),
+        "closed-loop eigenvalues against speed": lambda: _per_model(
+            ds, "largest Re λ / (1/s)", lambda m, r, c: ds.closed_loop_real.sel(
+                model=m, rider=r, controller=c).max("mode"), open_loop=True),
+        "region of attraction along lean": lambda: _per_model(
+            ds, "largest lean recovered / deg", lambda m, r, c: np.degrees(
+                ds.region_of_attraction.sel(model=m, rider=r, controller=c))),
+        "actuator energy from 10° of lean": lambda: _per_model(
+            ds, "actuator energy / J", lambda m, r, c: ds.energy.sel(
+                model=m, rider=r, controller=c), yscale="log"),
+    }
+    drawn = dict(fork_map(lambda item: (item[0], figure_png(item[1]())), list(jobs.items())))
+    order = [*list(jobs)[1:], next(iter(jobs))]  # in the report: the push last
+    return {title: drawn[title] for title in order}
 
 
 def _table(ds: xr.Dataset, model: str) -> str:
