@@ -410,3 +410,17 @@ def test_bicycle_show_and_model_name_their_inertia_reference():
     c = load("thesis-2006").links[0].inertia_about_com()
     assert f"COM Ixx {c[0, 0]:.4f}" in shown and f"{c[0, 0]:10.5f}" in model
     assert np.isclose(c[0, 0], 1.89532, atol=1e-5)
+
+
+def test_a_progress_bar_starts_no_thread():
+    """tqdm starts a monitor thread with every bar, shown or not; a second thread would stop
+    the study, control and sweep commands from forking their helpers (they then shared one
+    process: the control report drew its four figures one after another, 4.1 s against 2.8)."""
+    import threading
+
+    from robi.interfaces.cli.app import _bar
+
+    before = threading.active_count()
+    with _bar(3, "test", "case") as bar:
+        bar.update(1)
+        assert threading.active_count() == before

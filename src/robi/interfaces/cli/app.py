@@ -267,9 +267,14 @@ def simulate(
 
 
 def _bar(total: int, desc: str, unit: str):
-    """A tqdm progress bar on a terminal (stderr); quiet when the output is piped."""
+    """A tqdm progress bar on a terminal (stderr); quiet when the output is piped.
+
+    Without tqdm's monitor thread, which every bar starts, shown or not: a second thread
+    stops :func:`robi._parallel.fork_map` from forking (the work then shares one process).
+    """
     from tqdm import tqdm
 
+    tqdm.monitor_interval = 0
     return tqdm(total=total, desc=desc, unit=unit, disable=None, leave=False)
 
 
