@@ -133,11 +133,14 @@ def fit_run(t: np.ndarray, x: np.ndarray, b0: float = 1.0, omega0: float = 1.0
 
     ``b0`` and ``omega0`` are starting guesses (1/s), e.g. the linearised model's growth rate
     and frequency. The fit is separable: for each (ω, b) the amplitudes A and a are a linear
-    least-squares solution, so only ω and b are searched (MINPACK's Levenberg–Marquardt from
-    four starts near the guesses, the best kept; ω ≥ 0.1·omega0). Returns A, omega, a, b and
-    the fit's rmse (rad).
+    least-squares solution, so only ω and b are searched (MINPACK's Levenberg–Marquardt,
+    ``lmdif``, from four starts near the guesses, the best kept; ω ≥ 0.1·omega0). Returns A,
+    omega, a, b and the fit's rmse (rad).
     """
-    from scipy.optimize import least_squares
+    # leastsq calls lmdif, whose forward differences are taken in Fortran: least_squares'
+    # Jacobians in Python cost as much again as the residuals (2.4 s against 1.1 s for the
+    # study's 44 fits, the same minima)
+    from scipy.optimize import leastsq
 
     t, x = np.asarray(t, float), np.asarray(x, float)
     if t.shape != x.shape or t.ndim != 1 or t.size < 6:
@@ -165,13 +168,13 @@ def fit_run(t: np.ndarray, x: np.ndarray, b0: float = 1.0, omega0: float = 1.0
         bs = float(np.clip(b_start, -0.99 * b_cap, 0.99 * b_cap))
         start = np.array([math.sqrt(w), b_cap * math.atanh(bs / b_cap)])
         with np.errstate(over="ignore", invalid="ignore"):
-            res = least_squares(residual, start, method="lm", xtol=1e-14, ftol=1e-14,
-                                gtol=1e-14, max_nfev=4000)
-        if not np.all(np.isfinite(res.fun)):
+            z, _, info, _, _ = leastsq(residual, start, full_output=True, xtol=1e-14,
+                                       ftol=1e-14, gtol=1e-14, maxfev=4000)
+        if not np.all(np.isfinite(info["fvec"])):
             continue
-        r = float(np.sqrt(np.mean(res.fun ** 2)))
+        r = float(np.sqrt(np.mean(info["fvec"] ** 2)))
         if best is None or r < best[1]:
-            best = (unpack(res.x), r)
+            best = (unpack(z), r)
     if best is None:
         raise ValueError("fit_run: the fit did not converge")
     (omega, b), rmse = best
