@@ -50,3 +50,20 @@ def random_chain(rng: np.random.Generator, n: int, tree: str = "") -> DHChain:
     placement[:, :3, :3] = Rotation.random(n, random_state=rng).as_matrix()
     placement[:, :3, 3] = rng.uniform(-0.5, 0.5, (n, 3))
     return DHChain(dh, mass, com, inertia, g, parent, placement)
+
+
+def legends_inside(fig) -> None:
+    """Every legend of ``fig`` lies inside the figure and clear of every panel."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw(renderer)
+    box = fig.bbox
+    panels = [ax.get_window_extent(renderer) for ax in fig.axes]
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    assert legends
+    for legend in legends:
+        extent = legend.get_window_extent(renderer)
+        assert box.x0 <= extent.x0 and extent.x1 <= box.x1 and box.y0 <= extent.y0
+        assert not any(extent.overlaps(p) for p in panels)
+

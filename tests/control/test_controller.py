@@ -184,8 +184,7 @@ def test_control_report_figures_keep_their_legends_inside(bike):
     """The report's panels leave fixed room for their legends (no constrained layout): every
     legend, with the longest labels, lies inside its figure and clear of the other panels;
     the Whipple bicycle's torque panel draws only the steer torque it has."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
+    from _helpers import legends_inside
     from robi.study.control import ControlOptions, _per_model, _push_figure, run_control_study
 
     opt = ControlOptions(speeds=(3.0,), bisections=1)
@@ -194,14 +193,7 @@ def test_control_report_figures_keep_their_legends_inside(bike):
         ds, "largest Re λ / (1/s)", lambda m, r, c: ds.closed_loop_real.sel(
             model=m, rider=r, controller=c).max("mode"), open_loop=True)]
     for fig in figs:
-        renderer = FigureCanvasAgg(fig).get_renderer()
-        fig.draw(renderer)
-        box = fig.bbox
-        panels = [ax.get_window_extent(renderer) for ax in fig.axes]
-        for ax in fig.axes:
-            legend = ax.get_legend().get_window_extent(renderer)
-            assert box.x0 <= legend.x0 and legend.x1 <= box.x1 and legend.y0 >= box.y0
-            assert not any(legend.overlaps(p) for p in panels)
+        legends_inside(fig)
     whipple_torques = figs[0].axes[3]
     assert [t.get_text() for t in whipple_torques.get_legend().get_texts()] == [
         "lqr: steer torque", "scheduled: steer torque", "pid: steer torque"]

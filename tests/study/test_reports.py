@@ -77,3 +77,14 @@ def test_reports_fit_the_page_and_show_no_raw_markup(reports, width):
                 page.close()
         finally:
             browser.close()
+
+
+def test_study_figures_keep_their_legends_inside():
+    """The study's panels leave fixed room for their legends (no constrained layout, 0.3 s a
+    figure): with every speed of the default study, no legend is cut off or covers a curve."""
+    from _helpers import legends_inside
+    from robi.study.thesis import StudyOptions, _figures, run_study
+
+    res, runs = run_study(load("thesis-2006"), StudyOptions(t_end=3.0))
+    for make in _figures(res, runs):
+        legends_inside(make()[1])

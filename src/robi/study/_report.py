@@ -83,22 +83,28 @@ def figure_png(fig, dpi: int = 90) -> str:
     return base64.b64encode(png_bytes(fig, dpi)).decode("ascii")
 
 
-def side_legend_panels(fig, rows: int, cols: int, legend: float = 1.65) -> list:
-    """Add rows × cols panels to ``fig``, each with ``legend`` inches on its right for its legend.
+def side_legend_panels(fig, rows: int, cols: int, legend: float = 1.65,
+                       only_last: bool = False, sharey: bool = False) -> list:
+    """Add rows × cols panels to ``fig``, with ``legend`` inches on the right for legends.
 
-    The margins are fixed in inches (tick labels and axis labels of the reports' sizes):
+    Room right of every panel, or with ``only_last`` right of the last column only; with
+    ``sharey`` the panels of a row share their y axis (its labels on the first only). The
+    margins are fixed in inches (tick labels and axis labels of the reports' sizes):
     matplotlib's constrained layout measures every text twice, about 0.3 s a figure here.
     Returns the axes, row by row; put each legend with :func:`legend_right`.
     """
     width, height = fig.get_size_inches()
-    left, label = 0.75, 0.8  # inches: a panel's y tick labels and y label, left of it
-    panel_w = (width - left - cols * legend - (cols - 1) * label) / cols
-    bottom, top, between = 0.55, 0.35, 0.7  # x label below, title above, both between rows
-    panel_h = (height - bottom - top - (rows - 1) * between) / rows
+    left = 0.75  # inches: the y tick labels and y label of the first column
+    between = 0.25 if sharey else 0.8  # the next column's own labels, if it has them
+    if not only_last:
+        between += legend
+    panel_w = (width - left - legend - (cols - 1) * between) / cols
+    bottom, top, gap = 0.55, 0.35, 0.7  # x label below, title above, both between rows
+    panel_h = (height - bottom - top - (rows - 1) * gap) / rows
     fig.subplots_adjust(left=left / width, right=1 - legend / width, bottom=bottom / height,
-                        top=1 - top / height, wspace=(legend + label) / panel_w,
-                        hspace=between / panel_h)
-    return [fig.add_subplot(rows, cols, k + 1) for k in range(rows * cols)]
+                        top=1 - top / height, wspace=between / panel_w, hspace=gap / panel_h)
+    axes = fig.subplots(rows, cols, sharey=sharey, squeeze=False)
+    return [ax for row in axes for ax in row]
 
 
 def legend_right(ax, **kw) -> None:

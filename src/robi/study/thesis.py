@@ -41,7 +41,15 @@ from robi.arm.simulate import simulate
 from robi.bicycle import Bicycle
 from robi.bicycle.parts import Rider
 from robi.integrate.result import Run, save_dataset
-from robi.study._report import figure_png, figure_sections, rst_to_html, table_block, write_page
+from robi.study._report import (
+    figure_png,
+    figure_sections,
+    legend_right,
+    rst_to_html,
+    side_legend_panels,
+    table_block,
+    write_page,
+)
 from robi.study.fit import (
     THESIS_2006,
     CoefficientFunction,
@@ -52,6 +60,7 @@ from robi.study.fit import (
 
 if TYPE_CHECKING:  # imported by run_study while the runs are computed (0.5-0.8 s)
     import xarray as xr
+    from matplotlib.figure import Figure
 
 __all__ = ["StudyOptions", "onset_speed", "run_study", "write_report"]
 
@@ -233,14 +242,14 @@ def _fit_coefficients(v0: np.ndarray, coeffs: dict[str, np.ndarray], angle: str
 
 
 def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
-    """Give the report's figures: functions that each draw one, (title, base64 PNG)."""
+    """Give the report's figures: functions that each make one, (title, Figure)."""
     from matplotlib.figure import Figure
 
     v = res.speed.values
 
-    def _figure_0() -> tuple[str, str]:
-        fig = Figure(figsize=(11, 4.5), layout="constrained")
-        axes = fig.subplots(1, 2, sharey=True)
+    def _figure_0() -> tuple[str, Figure]:
+        fig = Figure(figsize=(11, 4.5))
+        axes = side_legend_panels(fig, 1, 2, legend=1.35, only_last=True, sharey=True)
         for ax, case in zip(axes, ("off", "on"), strict=True):
             for ds in runs[case]:
                 ax.plot(ds.time, ds.lean, lw=1, label=f"{ds.attrs['omega0']:g}")
@@ -248,13 +257,12 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
             ax.set_xlabel("time t / s")
             ax.grid(True, alpha=0.3)
         axes[0].set_ylabel("lean χ / rad")
-        axes[1].legend(title="ω0 / (rad/s)", fontsize=8, ncol=2, loc="upper left",
-                       bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-        return "lean against time", figure_png(fig)
+        legend_right(axes[1], title="ω0 / (rad/s)", ncol=2)
+        return "lean against time", fig
 
-    def _figure_1() -> tuple[str, str]:
-        fig = Figure(figsize=(11, 4.5), layout="constrained")
-        a1, a2 = fig.subplots(1, 2)
+    def _figure_1() -> tuple[str, Figure]:
+        fig = Figure(figsize=(11, 4.5))
+        a1, a2 = side_legend_panels(fig, 1, 2, legend=1.0)
         for case, marker in (("off", "o-"), ("on", "s-")):
             sel = res.sel(rider=case)
             a1.plot(res.omega0, sel.time_to_fall, marker, label=f"rider {case}")
@@ -264,12 +272,12 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
         for a in (a1, a2):
             a.set_xlabel("ω0 / (rad/s)")
             a.grid(True, alpha=0.3)
-            a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-        return "time to fall and oscillation", figure_png(fig)
+            legend_right(a)
+        return "time to fall and oscillation", fig
 
-    def _figure_2() -> tuple[str, str]:
-        fig = Figure(figsize=(11, 4.5), layout="constrained")
-        a1, a2 = fig.subplots(1, 2)
+    def _figure_2() -> tuple[str, Figure]:
+        fig = Figure(figsize=(11, 4.5))
+        a1, a2 = side_legend_panels(fig, 1, 2, legend=1.95)
         for case, marker in (("off", "o"), ("on", "s")):
             sel = res.sel(rider=case)
             a1.plot(v, sel.growth_rate, marker, label=f"linearised, rider {case}")
@@ -284,12 +292,12 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
         for a in (a1, a2):
             a.set_xlabel("initial speed v0 = R·ω0 / (m/s)")
             a.grid(True, alpha=0.3)
-            a.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-        return "growth rate and frequency", figure_png(fig)
+            legend_right(a)
+        return "growth rate and frequency", fig
 
-    def _figure_3() -> tuple[str, str]:
-        fig = Figure(figsize=(12, 4.8), layout="constrained")
-        axes = fig.subplots(1, 2, sharey=True)
+    def _figure_3() -> tuple[str, Figure]:
+        fig = Figure(figsize=(12, 4.8))
+        axes = side_legend_panels(fig, 1, 2, legend=2.4, only_last=True, sharey=True)
         for ax, (angle, prefix) in zip(axes, (("lean", ""), ("steer", "steer_")), strict=True):
             for case, marker in (("off", "o"), ("on", "s")):
                 sel = res.sel(rider=case)
@@ -303,11 +311,15 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
             ax.set_xlabel("initial speed v0 / (m/s)")
             ax.grid(True, alpha=0.3)
         axes[0].set_ylabel("RMSE of the simplified model / rad")
-        axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+        legend_right(axes[1])
         return ("RMSE of the simplified lean and steer models against v0 (cf. thesis Figures "
-                "16-17)", figure_png(fig))
+                "16-17)", fig)
 
     return [_figure_0, _figure_1, _figure_2, _figure_3]
+
+def _png(title: str, fig: Figure) -> tuple[str, str]:
+    return title, figure_png(fig)
+
 
 def _table(res: xr.Dataset, case: str) -> str:
     sel = res.sel(rider=case)
@@ -358,7 +370,7 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
     # the figures, the comparison with the Whipple model and the data file, side by side
     # (robi._parallel.fork_map: each holds the GIL)
     # the slowest first (each process takes the next job as it finishes one)
-    figures = _figures(res, runs)
+    figures = [lambda make=make: _png(*make()) for make in _figures(res, runs)]
     jobs = [figures[-1], *figures[:-1], lambda: save_dataset(res, folder / "study.nc")]
     if bicycle is not None:
         v_top = float(np.nanmax(res.speed.values))
