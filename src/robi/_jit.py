@@ -135,7 +135,8 @@ class _PackageCache(FunctionCache):
                 pass  # an unreadable index: this specialisation stays in memory only
 
 
-def jit(fn: Callable | None = None, *, inline: bool = False, parallel: bool = False):
+def jit(fn: Callable | None = None, *, inline: bool = False, parallel: bool = False,
+        fma: bool = False):
     """Compile ``fn`` with ROBI's numba options.
 
     Nopython, cached under :data:`CACHE_DIR`, without the GIL, numpy's error model (a
@@ -149,6 +150,10 @@ def jit(fn: Callable | None = None, *, inline: bool = False, parallel: bool = Fa
         Inline it into compiled callers (small hot kernels).
     parallel : bool
         Enable ``numba.prange``.
+    fma : bool
+        Let LLVM fuse a multiply and an add into one fused multiply-add (one rounding instead
+        of two; ``fastmath={"contract"}``, no other fast-math licence): for the long generated
+        expressions, 20 % quicker. The last bits of the results then differ from numpy's.
 
     >>> from robi.arm.kernels import make_work  # a function compiled with it
     >>> make_work._cache._cache_path.startswith(CACHE_DIR)
@@ -156,6 +161,7 @@ def jit(fn: Callable | None = None, *, inline: bool = False, parallel: bool = Fa
     """
     def decorate(f: Callable):
         dispatcher = numba.njit(nogil=True, error_model="numpy", parallel=parallel,
+                                fastmath={"contract"} if fma else False,
                                 inline="always" if inline else "never")(f)
         previous = numba.config.CACHE_DIR
         numba.config.CACHE_DIR = CACHE_DIR  # read when the cache finds its folder

@@ -11,7 +11,7 @@ RIDER_PARAMETERS = PARAMETERS + ('lam', 'xu', 'zu', 'zh', 'mu', 'Iu11', 'Iu22', 
 N_OPERATIONS = {'pitch_residual': 57, 'constraint_matrix': 183, 'mass_forcing': 1915, 'constraint_rate': 719, 'potential_energy': 38, 'points': 118, 'mass_forcing_rider': 2654, 'potential_energy_rider': 64, 'upper_body_point': 69, 'arm_points': 387}
 
 
-@jit
+@jit(fma=True)
 def pitch_residual(q, P):  # noqa: C901
     """(h, ∂h/∂q5): the front contact's height below the ground (m) and its pitch derivative."""
     q4 = q[3]
@@ -40,7 +40,7 @@ def pitch_residual(q, P):  # noqa: C901
     return h, dh
 
 
-@jit
+@jit(fma=True)
 def constraint_matrix(q, P, A):  # noqa: C901
     """A(q) (5×8) of the constraints A u = 0: rear and front contact velocities in A's axes."""
     q3 = q[2]
@@ -141,7 +141,7 @@ def constraint_matrix(q, P, A):  # noqa: C901
     A[4, 7] = 0
 
 
-@jit
+@jit(fma=True)
 def mass_forcing(q, u, T, P, M, f):  # noqa: C901
     """M (8×8) and f (8) of the unconstrained Kane equations M u̇ = f; T = (T4, T6, T7) N m."""
     q3 = q[2]
@@ -611,7 +611,7 @@ def mass_forcing(q, u, T, P, M, f):  # noqa: C901
     f[7] = -x371
 
 
-@jit
+@jit(fma=True)
 def constraint_rate(q, u, P, b):  # noqa: C901
     """b = Ȧ(q, u) u, so that A u̇ + b = 0."""
     q3 = q[2]
@@ -803,7 +803,7 @@ def constraint_rate(q, u, P, b):  # noqa: C901
     b[4] = u4*(-u3*(x102*x105 + x102*x106 - x102*x107 - x105*x154 - x106*x154 + x107*x154 - x118*x12 + x129*x140 + x129*x160 + x162*x46 + x163*x46 + x164*x46 - x165*x46 - x46*x71) - u4*(x12*x128 + x13*x162 + x13*x163 - x13*x71 + x146*x74 - x147*x6 - x45*x64 - x54) + u5*(x100*x12 + x125 + x139*x153) - u7*x165) + u5*(-u3*x6*(-x12*x55 + x12*x56 + x13*x160 + x148 - x157 - x161*x74 - x161*x83 + x39*x62 - x59*x6 + x86*x92) + u4*(x10*x140 + x10*x160 + x107*x12 - x116*x46 + x119 - x122 + x158*x74 + x158*x83 - x159*x46) + u7*x46*x86 + x151*x6) - u7*(u4*(rF*x13*x37*x95 - x13*x93 - x13*x94 - x13*x96 - x138*x6) + u7*x97 - x130*x46)
 
 
-@jit
+@jit(fma=True)
 def potential_energy(q, P):  # noqa: C901
     """Gravitational potential energy (J), zero with all mass centres on the ground."""
     q4 = q[3]
@@ -835,7 +835,7 @@ def potential_energy(q, P):  # noqa: C901
     return V
 
 
-@jit
+@jit(fma=True)
 def points(q, P, out):  # noqa: C901
     """Ground-frame positions (m, z down) of the front contact, rear and front wheel centres, rear and front frame mass centres: rows of out (5×3)."""
     q1 = q[0]
@@ -909,7 +909,7 @@ def points(q, P, out):  # noqa: C901
     out[4, 2] = d2*x38 + l4*x38 - x33 + x34*x37 + x36
 
 
-@jit
+@jit(fma=True)
 def mass_forcing_rider(q, u, T, P, M, f):  # noqa: C901
     """M (9×9) and f (9) with a leaning rider (q9 its lean on the hip hinge); T = (T4, T6, T7, T9) N m, T9 the rider's torque on the upper body (spring and damper included by the caller)."""
     q3 = q[2]
@@ -1547,7 +1547,7 @@ def mass_forcing_rider(q, u, T, P, M, f):  # noqa: C901
     f[8] = T9 + g*x451 - x264*x389 + x278*x300*x499 + x300*x378*x72 - x300*x385*x525*x73 - x452 + x496 - x512*x518
 
 
-@jit
+@jit(fma=True)
 def potential_energy_rider(q, P):  # noqa: C901
     """Gravitational potential energy (J) with a leaning rider, zero with all mass centres on the ground."""
     q4 = q[3]
@@ -1589,7 +1589,7 @@ def potential_energy_rider(q, P):  # noqa: C901
     return V
 
 
-@jit
+@jit(fma=True)
 def upper_body_point(q, P, out):  # noqa: C901
     """Ground-frame position (m, z down) of the upper body's mass centre, in out (3)."""
     q1 = q[0]
@@ -1629,7 +1629,7 @@ def upper_body_point(q, P, out):  # noqa: C901
     out[2] = -rR*x18 + x10*x18*xu + x12*x18*x8 - x15*(-x1*x17 + x18*x19)
 
 
-@jit
+@jit(fma=True)
 def arm_points(q, P, pos, J):  # noqa: C901
     """Ground-frame positions (m, z down) of the right shoulder, right grip, left shoulder and left grip (rows of pos, 4×3) and their Jacobians J[p, r, :] = ∂pos[p]/∂q_r (4×9×3), the partial velocities of u_r = q̇_r."""
     q1 = q[0]

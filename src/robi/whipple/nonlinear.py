@@ -169,7 +169,7 @@ def make_workspace(n=8):
                        np.zeros((4, 3)), np.zeros((4, 9, 3)))
 
 
-@jit
+@jit(fma=True)
 def _newton_pitch(q, P):
     """Solve for the pitch q[4] by Newton's method, from its value in q.
 
@@ -256,7 +256,7 @@ def _solve_dependent(F, perm, r, out):
     out[4] = z2
 
 
-@jit
+@jit(fma=True)
 def dependent_speeds_into(q, ui, P, W):
     """Solve u (n, in W.u) from the independent speeds ui (W.ind) at a consistent q.
 
@@ -287,7 +287,7 @@ def dependent_speeds_into(q, ui, P, W):
 DEPENDENT_ = np.array(DEPENDENT, dtype=np.int64)
 
 
-@jit
+@jit(fma=True)
 def accelerations_into(q, ui, T, P, W):
     """Solve u (W.u) and u̇ (W.ud) for a consistent q (pitch solved).
 
