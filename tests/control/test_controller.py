@@ -180,18 +180,28 @@ def test_control_study_and_report(tmp_path, bike):
         assert back.region_of_attraction.attrs["units"] == "rad"
 
 
-def test_control_report_figures_keep_their_legends_inside(bike):
+def test_control_report_figures_keep_their_legends_inside(bike, monkeypatch):
     """The report's panels leave fixed room for their legends (no constrained layout): every
     legend, with the longest labels, lies inside its figure and clear of the other panels;
-    the Whipple bicycle's torque panel draws only the steer torque it has."""
+    the Whipple bicycle's torque panel draws only the steer torque it has; the push runs use
+    the study's integrator, as all its runs do."""
+    import robi.study.control as control
     from _helpers import legends_inside
     from robi.study.control import ControlOptions, _per_model, _push_figure, run_control_study
 
-    opt = ControlOptions(speeds=(3.0,), bisections=1)
+    opt = ControlOptions(speeds=(3.0,), bisections=1, method="RK23")
     ds = run_control_study(bike, opt, workers=1)
+    methods = []
+
+    def recorded(*args, **kwargs):
+        methods.append(kwargs.get("method", "the default"))
+        return simulate_controlled(*args, **kwargs)
+
+    monkeypatch.setattr(control, "simulate_controlled", recorded)
     figs = [_push_figure(ds, bike, opt), _per_model(
         ds, "largest Re λ / (1/s)", lambda m, r, c: ds.closed_loop_real.sel(
             model=m, rider=r, controller=c).max("mode"), open_loop=True)]
+    assert methods == ["RK23"] * 6
     for fig in figs:
         legends_inside(fig)
     whipple_torques = figs[0].axes[3]

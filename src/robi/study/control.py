@@ -309,7 +309,7 @@ def _push_figure(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> Figur
         ax, ax2 = axes[k], axes[len(models) + k]
         for c in ds.controller.values:
             run = simulate_controlled(plant, controller_for(str(c), plant, opt), 6.0,
-                                      opt.design_speed, disturbances={
+                                      opt.design_speed, method=opt.method, disturbances={
                                           "lean": f"pulse:amplitude={opt.push},period=100,"
                                                   "width=0.1,start=1"})
             (line,) = ax.plot(run["time"], np.degrees(run["lean"]), label=str(c))
