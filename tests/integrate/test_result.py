@@ -3,6 +3,10 @@ that xarray reads back."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
+import h5py
 import numpy as np
 import pytest
 
@@ -98,3 +102,39 @@ def test_runs_written_from_many_threads_at_once_read_back_whole(tmp_path):
         assert back.attrs["fell"] == (k % 2 == 0)  # a boolean kept as 0/1
     ds = xr.open_dataset(tmp_path / "3.nc", engine="h5netcdf")
     assert ds["lean"].attrs["units"] == "rad" and ds.attrs["message"] == "run 3"
+
+
+def test_a_saved_dataset_reads_back_as_it_was_without_dask_distributed(tmp_path):
+    """save_dataset writes the studies' Datasets with netCDF-C: xarray reads back the same
+    Dataset (a coordinate on a dimension it does not index, text labels, NaN, int8, every
+    attribute), checksummed; and dask.distributed is not imported for it (xarray's own writer
+    asks dask for its scheduler, which imports distributed when installed: 0.55 s)."""
+    code = r"""
+import sys
+import numpy as np
+import xarray as xr
+from robi.integrate.result import save_dataset
+ds = xr.Dataset(
+    {"time_to_fall": (("rider", "omega0"), np.array([[1.5, np.nan], [2.0, 3.25]]),
+                      {"units": "s", "long_name": "time to fall"}),
+     "oscillatory": (("rider", "omega0"), np.array([[0, 1], [1, 1]], np.int8), {}),
+     "label": ((), "text")},
+    coords={"rider": ["off", "on"], "omega0": ("omega0", [10.0, 20.0], {"units": "rad/s"}),
+            "speed": ("omega0", [3.55, 7.1], {"units": "m/s"})},
+    attrs={"bicycle_name": "thesis-2006", "onset": np.nan, "bisections": 7, "fork": True})
+save_dataset(ds, sys.argv[1])
+assert "distributed" not in sys.modules, "dask.distributed imported"
+with xr.open_dataset(sys.argv[1]) as back:
+    back = back.load()
+want = ds.assign_attrs(fork=np.int8(1))  # NetCDF has no boolean type
+xr.testing.assert_identical(back.drop_encoding() if hasattr(back, "drop_encoding") else back,
+                            want)
+assert back.speed.attrs["units"] == "m/s" and "speed" in back.coords
+print("ok")
+"""
+    path = tmp_path / "study.nc"
+    proc = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr[-3000:]
+    with h5py.File(path) as f:  # every numeric array checksummed, as a run's are
+        assert f["time_to_fall"].fletcher32 and f["oscillatory"].fletcher32

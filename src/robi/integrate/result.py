@@ -160,37 +160,7 @@ class Run:
         in Python looking up dimension scales), which is most of the time from a finished run
         to its row saying done.
         """
-        import netCDF4
-
-        values_of = {**self.coords, **self.variables}
-        with _NETCDF_C:
-            return self._netcdf_c_bytes(netCDF4, values_of)
-
-    def _netcdf_c_bytes(self, netCDF4, values_of: dict) -> bytes:
-        # memory: the buffer grows in steps of 64 KiB (the file keeps at most one step unused)
-        f = netCDF4.Dataset("run.nc", "w", format="NETCDF4", memory=1 << 16)
-        try:
-            for dim, n in self.sizes.items():
-                f.createDimension(dim, n)
-            for name, (dims, values, attrs) in values_of.items():
-                values = np.asarray(values)
-                if values.dtype.kind in "UO":
-                    out = f.createVariable(str(name), str, tuple(dims))
-                    if values.size:
-                        out[:] = values.astype(str).astype(object)
-                elif values.ndim and values.size:
-                    out = f.createVariable(str(name), values.dtype, tuple(dims),
-                                           chunksizes=values.shape, fletcher32=True)
-                    out[:] = values
-                else:
-                    out = f.createVariable(str(name), values.dtype, tuple(dims))
-                    if values.size:
-                        out[...] = values
-                _set_attrs(out, attrs)
-            _set_attrs(f, self.attrs)
-        finally:
-            memory = f.close()
-        return bytes(memory)
+        return _netcdf_bytes(self.sizes, {**self.coords, **self.variables}, self.attrs)
 
     def to_csv(self, path: str | Path) -> None:
         """Write CSV, atomically.
@@ -222,6 +192,42 @@ class Run:
 _NETCDF_C = threading.Lock()
 
 
+def _netcdf_bytes(sizes: dict[str, int], values_of: dict[str, Entry], attrs: dict) -> bytes:
+    """Give a NetCDF-4 file's bytes, written by netCDF-C in memory.
+
+    ``sizes``: the dimensions' lengths; ``values_of``: name → (dims, values, attrs) of every
+    variable, coordinates included; ``attrs``: the file's. Numeric arrays carry Fletcher-32
+    checksums (one chunk each), text is NC_STRING.
+    """
+    import netCDF4
+
+    with _NETCDF_C:
+        # memory: the buffer grows in steps of 64 KiB (the file keeps at most one step unused)
+        f = netCDF4.Dataset("run.nc", "w", format="NETCDF4", memory=1 << 16)
+        try:
+            for dim, n in sizes.items():
+                f.createDimension(dim, n)
+            for name, (dims, values, var_attrs) in values_of.items():
+                values = np.asarray(values)
+                if values.dtype.kind in "UO":
+                    out = f.createVariable(str(name), str, tuple(dims))
+                    if values.size:
+                        out[:] = values.astype(str).astype(object)
+                elif values.ndim and values.size:
+                    out = f.createVariable(str(name), values.dtype, tuple(dims),
+                                           chunksizes=values.shape, fletcher32=True)
+                    out[:] = values
+                else:
+                    out = f.createVariable(str(name), values.dtype, tuple(dims))
+                    if values.size:
+                        out[...] = values
+                _set_attrs(out, var_attrs)
+            _set_attrs(f, attrs)
+        finally:
+            memory = f.close()
+    return bytes(memory)
+
+
 def _set_attrs(target, attrs: dict) -> None:
     """Set attributes as netCDF-C stores them.
 
@@ -249,11 +255,27 @@ def save_dataset(ds, path: str | Path) -> None:
     """Save an ``xarray.Dataset`` as NetCDF-4, atomically, with checksums on its arrays.
 
     For the studies' and sweeps' datasets; a full disk raises :class:`robi._files.SaveError`.
+    Written by netCDF-C as a run is (:meth:`Run.to_netcdf`), not by ``Dataset.to_netcdf``,
+    which asks dask for its scheduler and so imports dask.distributed when it is installed
+    (0.55 s here, for a file it has no part in). Coordinates that index no dimension are named in the variables'
+    ``coordinates`` attribute, as CF has it and xarray reads it.
     """
-    encoding = {name: {"fletcher32": True, "chunksizes": var.shape}
-                for name, var in ds.variables.items()
-                if var.ndim and var.size and var.dtype.kind in "biufc"}
-    write_atomic(path, ds.to_netcdf(engine="h5netcdf", encoding=encoding))
+    index = set(ds.dims)
+    extra = {name: set(c.dims) for name, c in ds.coords.items() if name not in index}
+    values_of = {}
+    for name, var in ds.variables.items():
+        attrs = dict(var.attrs)
+        if name in ds.data_vars:
+            near = [c for c, dims in extra.items() if dims <= set(var.dims)]
+            if near:
+                attrs["coordinates"] = " ".join(near)
+        values_of[name] = (tuple(var.dims), var.values, attrs)
+    attrs = dict(ds.attrs)
+    loose = [c for c, dims in extra.items()
+             if not any(dims <= set(v.dims) for v in ds.data_vars.values())]
+    if loose:
+        attrs["coordinates"] = " ".join(loose)
+    write_atomic(path, _netcdf_bytes(dict(ds.sizes), values_of, attrs))
 
 
 def to_csv(data, path: str | Path) -> None:
