@@ -32,7 +32,7 @@ from timing import median_time
 SPEED, ROLL0, T_END, TOL = 4.0, 0.05, 10.0, 1e-9
 
 
-@nb.njit(cache=True)
+@nb.njit  # not cached: numba would keep the inlined right-hand side of the tree it first saw
 def _loop(y, dynamics, prog, n):
     ops, args, starts, pool = prog
     out = np.zeros((1, y.shape[0]))
