@@ -257,8 +257,8 @@ def save_dataset(ds, path: str | Path) -> None:
     For the studies' and sweeps' datasets; a full disk raises :class:`robi._files.SaveError`.
     Written by netCDF-C as a run is (:meth:`Run.to_netcdf`), not by ``Dataset.to_netcdf``,
     which asks dask for its scheduler and so imports dask.distributed when it is installed
-    (0.55 s here, for a file it has no part in). Coordinates that index no dimension are named in the variables'
-    ``coordinates`` attribute, as CF has it and xarray reads it.
+    (0.55 s here, for a file it has no part in). Coordinates that index no dimension are
+    named in the variables' ``coordinates`` attribute, as CF has it and xarray reads it.
     """
     index = set(ds.dims)
     extra = {name: set(c.dims) for name, c in ds.coords.items() if name not in index}

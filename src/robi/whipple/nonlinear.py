@@ -155,13 +155,10 @@ class WhippleWork(NamedTuple):
 def make_workspace(n=8):
     """Scratch arrays for :func:`accelerations_into` (:class:`WhippleWork`), n = 8 or 9."""
     ni = n - 5
-    ind = np.zeros(ni, dtype=np.int64)
-    ind[0], ind[1], ind[2] = 3, 5, 6
+    ind = (IND_RIDER_ if n == 9 else IND_).copy()
     qs = np.zeros(n - 1, dtype=np.int64)
     for k in range(n - 1):
         qs[k] = k if k < 4 else k + 1
-    if n == 9:
-        ind[3] = 8
     return WhippleWork(np.zeros(n), np.zeros(n), np.zeros((5, n)), np.zeros((n, n)), np.zeros(n),
                        np.zeros(5), np.zeros((5, ni + 1)), np.zeros((n, ni + 1)),
                        np.zeros((ni, ni + 1)), np.zeros(n), np.zeros(4), np.zeros(2 * ni),
