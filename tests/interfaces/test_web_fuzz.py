@@ -16,6 +16,7 @@ from schemathesis.checks import not_a_server_error
 
 from robi.bicycle import load
 from robi.interfaces.web.app import LOOPBACK_HOSTS, create_app
+from robi.models import kinds
 
 # schemathesis calls the app as http://testserver
 app = create_app(tempfile.mkdtemp(prefix="robi-fuzz-"),
@@ -35,12 +36,19 @@ THESIS = load("thesis-2006").model_dump(mode="json", exclude_none=True)
 def test_no_server_errors_in_scenarios_on_real_runs():
     reached: Counter = Counter()
     errors: list[str] = []
+    calls: list[str] = []  # what was asked and answered, for the message of a failure
 
     class Scenarios(schema.as_state_machine()):
         def before_call(self, case):
             # a valid bicycle (random ones are almost never valid), short runs, the rest random
             if case.operation.label == "POST /api/runs" and isinstance(case.body, dict):
                 case.body["bicycle"] = THESIS
+                # a model and name it takes: random text there made most runs 422, so the
+                # scenarios reached few real run ids and how many hung on timing
+                if case.body.get("model") not in kinds():
+                    case.body["model"] = "robi"
+                if not (isinstance(case.body.get("name"), str) and case.body["name"].isprintable()):
+                    case.body.pop("name", None)
                 solver = case.body.get("solver")
                 if isinstance(solver, dict):
                     solver["t_end"] = min(float(solver.get("t_end", 1) or 1), 1.0)
@@ -57,9 +65,13 @@ def test_no_server_errors_in_scenarios_on_real_runs():
             if "{run_id}" in case.operation.path and case.path_parameters and \
                     response.status_code < 400:
                 reached[case.operation.label] += 1
+            calls.append(f"{case.operation.label} -> {response.status_code} "
+                         f"{response.content[:60]!r}")
 
     Scenarios.run(settings=settings(max_examples=40, stateful_step_count=6, deadline=None,
                                     derandomize=True, suppress_health_check=list(HealthCheck)))
     assert errors == []
-    # the scenarios used real run ids: operations on them were answered (not 404)
-    assert sum(reached.values()) >= 5 and len(reached) >= 2, reached
+    # the scenarios used real run ids: operations on them were answered (not 404); 42 over six
+    # operations here, alone and beside three busy processes (with random models and names
+    # the count went from 4 to 21 with the machine's load)
+    assert sum(reached.values()) >= 10 and len(reached) >= 3, (reached, "\n".join(calls))
