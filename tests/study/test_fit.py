@@ -10,6 +10,9 @@ from robi.arm.linearise import growth_rate_and_frequency, lean_steer_eigenvalues
 from robi.study.fit import (
     THESIS_2006,
     CoefficientFunction,
+    _columns,
+    _projected,
+    _separable,
     fit_coefficient,
     fit_run,
     simplified_form,
@@ -46,6 +49,40 @@ def test_fit_run_recovers_known_parameters():
     for k, v in {"A": 0.01, "omega": 6.0, "a": 0.002, "b": 0.7}.items():
         assert f[k] == pytest.approx(v, rel=1e-5), k
     assert f["rmse"] < 1e-9
+
+
+@pytest.mark.parametrize("t", [np.arange(900) * 0.01, np.arange(2063) * 0.005 + 0.37,
+                               np.arange(7) * 0.5, np.array([0.0, 1.0]),
+                               np.sort(np.random.default_rng(3).uniform(0, 9, 500))],
+                         ids=["even", "even-offset", "short", "two", "uneven"])
+@pytest.mark.parametrize(("omega", "b"), [(0.7, 0.3), (12.0, -0.5), (0.07, 3.0), (30.0, 0.01)])
+def test_fit_columns_are_sine_and_expm1(t, omega, b):
+    # the compiled columns (stepped on between fresh values on an even grid) against sin and
+    # expm1 in long double; numpy's own double values are within 6e-14 of the same
+    s, e = np.empty_like(t), np.empty_like(t)
+    _columns(t, omega, b, s, e)
+    tl = t.astype(np.longdouble)
+    sin, expm1 = np.sin(np.longdouble(omega) * tl), np.expm1(np.longdouble(b) * tl)
+    assert np.max(np.abs(s - sin)) < 3e-13
+    assert np.max(np.abs(e - expm1) / np.maximum(1.0, np.abs(expm1))) < 3e-13
+
+
+def test_projected_amplitudes_are_the_least_squares_ones():
+    t = np.linspace(0, 8, 801)
+    x = 0.02 * np.sin(3.0 * t) + 0.001 * np.expm1(0.4 * t) + 1e-4 * np.cos(7 * t)
+    B = np.column_stack([np.sin(3.1 * t), np.expm1(0.38 * t)])
+    c, r = _projected(t, x, 3.1, 0.38)
+    np.testing.assert_allclose(c, np.linalg.lstsq(B, x, rcond=None)[0], rtol=1e-10)
+    np.testing.assert_allclose(r, x - B @ c, atol=1e-15)
+    # columns nearly parallel (ω t and b t): the compiled solve declines, the minimum-norm
+    # solution is taken, and it fits as well as any
+    s, e = np.empty_like(t), np.empty_like(t)
+    assert not _separable(t, x, 1e-9, 1e-9, s, e, np.empty_like(t))[0]
+    c, r = _projected(t, x, 1e-9, 1e-9)
+    B = np.column_stack([np.sin(1e-9 * t), np.expm1(1e-9 * t)])
+    best = x - B @ np.linalg.lstsq(B, x, rcond=None)[0]
+    assert np.all(np.isfinite(c)) and np.linalg.norm(r) <= np.linalg.norm(best) * (1 + 1e-9)
+    np.testing.assert_allclose(r, x - c[0] * s - c[1] * e, atol=1e-15)
 
 
 @pytest.mark.parametrize(

@@ -251,6 +251,18 @@ def to_netcdf(data, path: str | Path) -> None:
     _as_run(data).to_netcdf(path)
 
 
+def import_xarray() -> None:
+    """Import xarray and make its first Dataset, for a caller that will make one later.
+
+    xarray's first Dataset imports dask.array when dask is installed, to recognise dask arrays
+    among the data (0.4-0.9 s here); a study calls this while its helpers compute
+    (:func:`robi._parallel.fork_map`'s ``meanwhile``), so that is not added to its end.
+    """
+    import xarray as xr
+
+    xr.Dataset({"x": ("x", np.zeros(1))})
+
+
 def save_dataset(ds, path: str | Path) -> None:
     """Save an ``xarray.Dataset`` as NetCDF-4, atomically, with checksums on its arrays.
 

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robi._jit import jit
+
 __all__ = ["THESIS_2006", "CoefficientFunction", "SimplifiedModel", "fit_coefficient",
            "fit_run", "simplified_form"]
 
@@ -105,26 +107,95 @@ THESIS_2006 = SimplifiedModel(
 )
 
 
-def _projected(t: np.ndarray, x: np.ndarray, omega: float, b: float
+#: on an evenly spaced grid the columns are stepped on by a rotation and a product, their
+#: values taken afresh every this many samples (so errors cannot grow beyond 32 steps' worth)
+_RESTART = 32
+
+
+@jit
+def _columns(t, omega, b, s, e):  # pragma: no cover - compiled
+    """Fill s = sin(ω t) and e = e^{b t} − 1 (rad, 1/s, s).
+
+    On an evenly spaced ``t`` (to 1e-9 of its step), 31 of every 32 samples come from the one
+    before: sin and cos by the rotation through ω·dt, and e_{i} = e_{i−1}·e^{b dt} + (e^{b dt}
+    − 1), which keeps expm1's accuracy near 0. Within 1.1e-13 of sin and expm1 taken in long
+    double (numpy's own: 5.7e-14; the rest is the sample times' rounding, which the even grid
+    smooths; tested to 3e-13). numpy's sine alone was 40 of the 60 µs of a residual on the
+    study's median run of 900 samples; the whole residual now takes 17 µs.
+    """
+    n = t.shape[0]
+    even = n > 2
+    dt = (t[n - 1] - t[0]) / (n - 1) if n > 1 else 0.0
+    for i in range(1, n):
+        if not abs(t[i] - t[i - 1] - dt) <= 1e-9 * abs(dt):
+            even = False
+            break
+    if not even:
+        for i in range(n):
+            s[i], e[i] = math.sin(omega * t[i]), math.expm1(b * t[i])
+        return
+    cd, sd = math.cos(omega * dt), math.sin(omega * dt)
+    q1 = math.expm1(b * dt)
+    q = q1 + 1.0
+    c = 0.0
+    for i in range(n):
+        if i % _RESTART == 0:
+            s[i], c, e[i] = math.sin(omega * t[i]), math.cos(omega * t[i]), math.expm1(b * t[i])
+        else:
+            si = s[i - 1]
+            s[i] = si * cd + c * sd
+            c = c * cd - si * sd
+            e[i] = e[i - 1] * q + q1
+
+
+@jit
+def _separable(t, x, omega, b, s, e, r):  # pragma: no cover - compiled
+    """Give (ok, A, a): the amplitudes for fixed ω and b, with the residual into ``r``.
+
+    ok is False where the two columns are nearly parallel (then nothing is solved). The
+    columns sin(ω t) and e^{b t} − 1 go into ``s`` and ``e`` (:func:`_columns`); the 2×2
+    normal equations are solved on the columns scaled to unit length.
+    """
+    _columns(t, omega, b, s, e)
+    ss = ee = se = sx = ex = 0.0
+    for i in range(t.shape[0]):
+        si, ei = s[i], e[i]
+        ss += si * si
+        ee += ei * ei
+        se += si * ei
+        sx += si * x[i]
+        ex += ei * x[i]
+    ns, ne = math.sqrt(ss), math.sqrt(ee)
+    ns, ne = ns if ns > 0.0 else 1.0, ne if ne > 0.0 else 1.0
+    se, sx, ex = se / (ns * ne), sx / ns, ex / ne
+    det = 1.0 - se * se
+    if not det > 1e-12:
+        return False, 0.0, 0.0
+    A, a = (sx - se * ex) / det / ns, (ex - se * sx) / det / ne
+    for i in range(t.shape[0]):
+        r[i] = x[i] - A * s[i] - a * e[i]
+    return True, A, a
+
+
+def _projected(t: np.ndarray, x: np.ndarray, omega: float, b: float,
+               scratch: tuple[np.ndarray, np.ndarray] | None = None
                ) -> tuple[np.ndarray, np.ndarray]:
     """For fixed ω and b, the best (A, a) by linear least squares, and the residual.
 
     The form is linear in A and a (variable projection): only ω and b are searched. The 2×2
     normal equations are solved on columns scaled to unit length (well conditioned unless
-    the two columns are nearly parallel, where the minimum-norm solution is taken).
+    the two columns are nearly parallel, where the minimum-norm solution is taken). Compiled
+    (:func:`_separable`).
     """
-    s_col, e_col = np.sin(omega * t), np.expm1(b * t)
-    ns, ne = math.sqrt(float(s_col @ s_col)) or 1.0, math.sqrt(float(e_col @ e_col)) or 1.0
-    s_col, e_col = s_col / ns, e_col / ne
-    se = float(s_col @ e_col)
-    sx, ex = float(s_col @ x), float(e_col @ x)
-    det = 1.0 - se * se
-    if det > 1e-12:
-        c = np.array([(sx - se * ex) / det / ns, (ex - se * sx) / det / ne])
-    else:
-        B = np.column_stack([s_col, e_col])
-        c = np.linalg.lstsq(B, x, rcond=None)[0] / np.array([ns, ne])
-    return c, x - c[0] * ns * s_col - c[1] * ne * e_col
+    s, e = scratch if scratch is not None else (np.empty_like(t), np.empty_like(t))
+    r = np.empty_like(t)
+    ok, A, a = _separable(t, x, omega, b, s, e, r)
+    if ok:
+        return np.array([A, a]), r
+    ns, ne = float(np.linalg.norm(s)) or 1.0, float(np.linalg.norm(e)) or 1.0
+    B = np.column_stack([s / ns, e / ne])
+    c = np.linalg.lstsq(B, x, rcond=None)[0] / np.array([ns, ne])
+    return c, x - c[0] * s - c[1] * e
 
 
 def fit_run(t: np.ndarray, x: np.ndarray, b0: float = 1.0, omega0: float = 1.0
@@ -158,8 +229,10 @@ def fit_run(t: np.ndarray, x: np.ndarray, b0: float = 1.0, omega0: float = 1.0
     def unpack(z: np.ndarray) -> tuple[float, float]:
         return omega_min + z[0] * z[0], b_cap * math.tanh(z[1] / b_cap)
 
+    scratch = (np.empty_like(t), np.empty_like(t))
+
     def residual(z: np.ndarray) -> np.ndarray:
-        return _projected(t, x, *unpack(z))[1]
+        return _projected(t, x, *unpack(z), scratch)[1]
 
     best = None
     for omega_start, b_start in ((omega0, b0), (omega0, 0.5 * b0), (1.1 * omega0, b0),

@@ -40,7 +40,7 @@ from robi.arm.model import RobiModel
 from robi.arm.simulate import simulate
 from robi.bicycle import Bicycle
 from robi.bicycle.parts import Rider
-from robi.integrate.result import Run, save_dataset
+from robi.integrate.result import Run, import_xarray, save_dataset
 from robi.study._report import (
     figure_png,
     figure_sections,
@@ -123,7 +123,8 @@ def _imports_for_the_results() -> None:
     """
     import matplotlib.backends.backend_agg  # noqa: F401
     import matplotlib.figure  # noqa: F401
-    import xarray  # noqa: F401
+
+    import_xarray()
 
 
 def onset_speed(omegas: np.ndarray, oscillatory: np.ndarray) -> float:
@@ -194,12 +195,19 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None,
     )
     out["oscillatory"] = (("rider", "omega0"), osc.astype(np.int8),
                           {"long_name": "regime: 1 oscillatory, 0 non-oscillatory"})
-    for angle, prefix in (("lean", ""), ("steer", "steer_")):
+    # the coefficient functions of each angle and case, shared between processes (the same
+    # bits as one after the other: tested), the steer's first (three Gaussians: the slowest)
+    angles = (("lean", ""), ("steer", "steer_"))
+    jobs = [(angle, prefix, r) for angle, prefix in angles[::-1] for r in (1, 0)]
+    fitted_of = dict(zip([(angle, r) for angle, _, r in jobs], fork_map(
+        lambda job: _fit_coefficients(R * omegas, {k: table[f"{job[1]}fit_{k}"][job[2]] for k in
+                                                   ("A", "omega", "a", "b")}, job[0]),
+        jobs), strict=True))
+    for angle, prefix in angles:
         rmse = {"fitted": np.full((2, omegas.size), np.nan),
                 "thesis": np.full((2, omegas.size), np.nan)}
         for r, case in enumerate(("off", "on")):
-            fitted = _fit_coefficients(R * omegas, {k: table[f"{prefix}fit_{k}"][r] for k in
-                                                    ("A", "omega", "a", "b")}, angle)
+            fitted = fitted_of[angle, r]
             for ds in runs[case]:
                 k = int(np.argmin(np.abs(omegas - ds.attrs["omega0"])))
                 keep = np.abs(ds.lean) < opt.fit_window
