@@ -36,7 +36,7 @@ from matplotlib.figure import Figure
 from robi._parallel import fork_map, forking_allowed
 from robi.bicycle import Bicycle
 from robi.control import closed_loop_eigenvalues, gain_scheduled, lqr, pid
-from robi.integrate.result import save_dataset
+from robi.integrate.result import import_xarray, save_dataset
 from robi.models import kinds, model_of
 from robi.protocol import BicycleModel
 from robi.simulation import simulate_controlled
@@ -241,7 +241,8 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
     # the slowest chains first, so the processes finish together (Whipple runs cost ~4× ROBI's)
     tasks.sort(key=lambda task: task[1].kind != "whipple")
     if forking_allowed():  # processes: the runs' Python parts then overlap as well
-        done = fork_map(work, tasks, workers, progress=progress)
+        # xarray's first Dataset (below) meanwhile: it imports dask.array
+        done = fork_map(work, tasks, workers, progress=progress, meanwhile=import_xarray)
     else:
         with ThreadPoolExecutor(workers or max(1, os.cpu_count() or 1)) as pool:
             done = []

@@ -40,7 +40,7 @@ import xarray as xr
 from robi._parallel import fork_map
 from robi.bicycle import Bicycle
 from robi.control import closed_loop_eigenvalues, lqr
-from robi.integrate.result import save_dataset
+from robi.integrate.result import import_xarray, save_dataset
 from robi.models import kinds, model_of
 from robi.simulation import simulate_controlled
 from robi.study._report import figure_png, figure_sections, rst_to_html, table_block, write_page
@@ -178,7 +178,8 @@ def run_hands_free_study(bicycle: Bicycle, options: HandsFreeOptions | None = No
 
     # the Whipple chains first: their runs cost a few times ROBI's
     tasks.sort(key=lambda t: opt.models[t[0]] != "whipple")
-    done = fork_map(work, tasks, workers, progress=progress)
+    # xarray's first Dataset (below) meanwhile: it imports dask.array
+    done = fork_map(work, tasks, workers, progress=progress, meanwhile=import_xarray)
     shape = (len(opt.models), len(opt.schemes), speeds.size)
     growth, region = np.full(shape, np.nan), np.full(shape, np.nan)
     peak = np.full((*shape, len(TORQUES)), np.nan)
