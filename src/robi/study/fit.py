@@ -114,7 +114,7 @@ _RESTART = 32
 
 @jit
 def _columns(t, omega, b, s, e):  # pragma: no cover - compiled
-    """Fill s = sin(ω t) and e = e^{b t} − 1 (rad, 1/s, s).
+    """Fill s = sin(ω t) and e = e^{b t} − 1 (ω in rad/s, b in 1/s, t in s).
 
     On an evenly spaced ``t`` (to 1e-9 of its step), 31 of every 32 samples come from the one
     before: sin and cos by the rotation through ω·dt, and e_{i} = e_{i−1}·e^{b dt} + (e^{b dt}

@@ -195,14 +195,18 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None,
     )
     out["oscillatory"] = (("rider", "omega0"), osc.astype(np.int8),
                           {"long_name": "regime: 1 oscillatory, 0 non-oscillatory"})
-    # the coefficient functions of each angle and case, shared between processes (the same
-    # bits as one after the other: tested), the steer's first (three Gaussians: the slowest)
+    # the coefficient functions of each angle and case, independent fits shared between
+    # processes, the steer's first (three Gaussians: the slowest)
     angles = (("lean", ""), ("steer", "steer_"))
     jobs = [(angle, prefix, r) for angle, prefix in angles[::-1] for r in (1, 0)]
-    fitted_of = dict(zip([(angle, r) for angle, _, r in jobs], fork_map(
-        lambda job: _fit_coefficients(R * omegas, {k: table[f"{job[1]}fit_{k}"][job[2]] for k in
-                                                   ("A", "omega", "a", "b")}, job[0]),
-        jobs), strict=True))
+
+    def fit(job: tuple[str, str, int]) -> dict[str, CoefficientFunction] | None:
+        angle, prefix, r = job
+        return _fit_coefficients(R * omegas, {k: table[f"{prefix}fit_{k}"][r] for k in
+                                              ("A", "omega", "a", "b")}, angle)
+
+    fitted_of = {(angle, r): f for (angle, _, r), f in zip(jobs, fork_map(fit, jobs),
+                                                           strict=True)}
     for angle, prefix in angles:
         rmse = {"fitted": np.full((2, omegas.size), np.nan),
                 "thesis": np.full((2, omegas.size), np.nan)}
