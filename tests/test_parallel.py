@@ -85,3 +85,13 @@ def test_meanwhile_runs_once_here_while_the_helpers_work():
     for no_fork in ("", "1"):
         calls, parent, pids = _in_a_fresh_process(body, no_fork)
         assert calls == [parent] and len(pids) == 6
+
+
+def test_every_core_has_a_helper_while_meanwhile_runs_here():
+    # the parent takes no items until meanwhile is done, so on two cores two helpers work
+    body = ("os.cpu_count = lambda: 2\n"
+            "def f(x):\n    time.sleep(0.05)\n    return os.getpid()\n"
+            "pids = fork_map(f, list(range(8)), meanwhile=lambda: time.sleep(0.6))\n"
+            "print(json.dumps([os.getpid(), pids]))")
+    parent, pids = _in_a_fresh_process(body)
+    assert len(pids) == 8 and len(set(pids) - {parent}) == 2

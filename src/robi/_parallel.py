@@ -50,7 +50,8 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
     items : sequence
         The items.
     workers : int, optional
-        Processes in all, this one included (default: the cores, at most the items).
+        Processes in all, this one included (default: the cores, at most the items; with
+        ``meanwhile``, one more: a helper on every core while this process does that).
     progress : callable, optional
         Called here with the number of items just finished (by any process), e.g. a tqdm
         bar's ``update``.
@@ -59,7 +60,9 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
         caller needs afterwards (an import), overlapping their work. Serially: first.
     """
     items = list(items)
-    n = min(len(items), workers or (os.cpu_count() or 1))
+    cores = os.cpu_count() or 1
+    # while this process runs ``meanwhile`` it takes no items: then every core gets a helper
+    n = min(len(items) + (meanwhile is not None), workers or cores + (meanwhile is not None))
     tick = progress or (lambda k: None)
     if n <= 1 or not forking_allowed():
         if meanwhile is not None:
