@@ -38,9 +38,22 @@ fig.savefig("bare.png")
 """
 
 
+def _user_env(**extra: str) -> dict[str, str]:
+    """This environment as a user's Python has it: bytecode written (and read) by the warm-up.
+
+    Where ``PYTHONDONTWRITEBYTECODE`` is set (as on our build machines), ROBI's own ~40 modules
+    of a command would otherwise be compiled from source at every start, which no installed
+    package (compiled by pip at install) or ordinary checkout does; numpy and matplotlib, the
+    bare script's, are compiled already.
+    """
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    return {**env, **extra}
+
+
 def _time(cmd: list[str], n: int, env: dict | None = None, cwd: str | None = None) -> float:
     """Median wall time (s) of ``n`` runs after one warm-up."""
     runs = []
+    env = env or _user_env()
     for k in range(n + 1):
         t = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cwd)
@@ -60,13 +73,12 @@ def main() -> None:
         _compare(before, n, quick)
         return
     folder = tempfile.mkdtemp(prefix="robi-bench-cli-")
-    env = dict(os.environ)
     bare = _time([sys.executable, "-c", BARE], n, cwd=folder)
     rows = [("robi --help", _time([ROBI, "--help"], n)),
             ("robi --version", _time([ROBI, "--version"], n))]
     sim_cmd = [ROBI, "simulate", "--omega0", "60", "-o", "run.nc"]
     sim = _time(sim_cmd, n, cwd=folder)
-    in_process = _time(sim_cmd, n, env={**env, "ROBI_NO_FORK": "1"}, cwd=folder)
+    in_process = _time(sim_cmd, n, env=_user_env(ROBI_NO_FORK="1"), cwd=folder)
     print(f"bare numpy + matplotlib PNG script        {bare:6.2f} s")
     for name, wall in rows:
         print(f"{name:<42s}{wall:6.2f} s   (target ≤ 0.30 s)")
@@ -85,7 +97,7 @@ def main() -> None:
 def _compare(before: str, n: int, quick: bool) -> None:
     """Each command on the earlier tree and on this one, alternately, in one run."""
     folder = tempfile.mkdtemp(prefix="robi-bench-cli-")
-    old = {**os.environ, "PYTHONPATH": before}
+    old = _user_env(PYTHONPATH=before)
     cmds = [("robi --help", [ROBI, "--help"]),
             ("robi simulate (NetCDF + PNG)", [ROBI, "simulate", "--omega0", "60", "-o",
                                               "run.nc"])]

@@ -356,6 +356,40 @@ def test_a_simulation_loads_no_more_than_it_uses(tmp_path):
     assert "reached the end" in proc.stdout and "loaded: []" in proc.stdout, proc.stdout
 
 
+def test_version_answers_without_the_command_line_library():
+    """``robi --version`` prints the package's version without importing typer (0.2 s)."""
+    from robi._version import __version__
+
+    code = ("import sys\nsys.argv = ['robi', '--version']\n"
+            "from robi.interfaces.cli import main\nmain()\n"
+            "print('typer loaded:', 'typer' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split("\n")[:2] == [f"robi {__version__}", "typer loaded: False"]
+    # beside other options it is typer's eager option, with the same answer
+    proc = subprocess.run([sys.executable, "-m", "robi", "--version", "simulate"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and proc.stdout == f"robi {__version__}\n", proc.stderr
+
+
+def test_command_annotations_are_not_strings():
+    """typer evaluates string annotations with eval and compile: 40-60 ms of each start-up."""
+    from robi.interfaces.cli.app import app
+
+    def callbacks(typer_app):
+        for info in typer_app.registered_commands:
+            yield info.callback
+        for group in typer_app.registered_groups:
+            yield from callbacks(group.typer_instance)
+
+    found = list(callbacks(app))
+    assert len(found) > 10
+    for fn in found:
+        strings = [k for k, v in fn.__annotations__.items() if isinstance(v, str)]
+        assert not strings, (fn.__name__, strings)
+
+
 def _on_a_terminal(args: list[str], cwd) -> tuple[int, str]:
     """Run the robi command on a pseudo-terminal of 100 columns: (exit code, what it showed)."""
     import fcntl

@@ -9,11 +9,21 @@ from __future__ import annotations
 
 import sys
 
-__all__ = ["main"]
+__all__ = ["main", "version_text"]
+
+
+def version_text() -> str:
+    """What ``robi --version`` prints."""
+    from robi._version import __version__
+
+    return f"robi {__version__}"
 
 
 def main() -> None:
     """Run the ``robi`` command line on ``sys.argv``."""
+    if sys.argv[1:] == ["--version"]:  # without typer's import and command tree (0.2 s)
+        print(version_text())
+        return
     from robi.interfaces.cli._plotter import fork_early
 
     fork_early(sys.argv[1:])

@@ -1,7 +1,7 @@
 """The ``robi`` command line. Bad input exits with status 2 and a one-paragraph message."""
 
-from __future__ import annotations
-
+# No ``from __future__ import annotations`` here: typer reads every option's annotation, and
+# string annotations cost it an eval and a compile each (40-60 ms of every start-up).
 import json
 import math
 import sys
@@ -22,9 +22,9 @@ app = typer.Typer(
 
 def _show_version(value: bool) -> None:
     if value:
-        from robi._version import __version__
+        from robi.interfaces.cli import version_text
 
-        typer.echo(f"robi {__version__}")
+        typer.echo(version_text())
         raise typer.Exit(0)
 
 
