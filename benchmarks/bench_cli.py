@@ -1,6 +1,7 @@
 """The command line's own cost: wall time of whole ``robi`` processes, as a user starts them.
 
-Side by side, median of 7 each (after one warm-up):
+Side by side, median of 7 each (after one warm-up), in rounds that run each command once in
+turn (the machine's speed drifts; ratios are of commands timed together):
 
 - ``robi --help`` and ``robi --version`` (target ≤ 0.3 s);
 - ``robi simulate --omega0 60 -o run.nc`` (a 10 s thesis run, its NetCDF and PNG) against the
@@ -50,19 +51,34 @@ def _user_env(**extra: str) -> dict[str, str]:
     return {**env, **extra}
 
 
+def _once(cmd: list[str], env: dict | None = None, cwd: str | None = None) -> float:
+    """Wall time (s) of one run of ``cmd``."""
+    t = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env or _user_env(), cwd=cwd)
+    wall = time.perf_counter() - t
+    if proc.returncode != 0:
+        raise RuntimeError(f"{cmd}: {proc.stderr[-2000:]}")
+    return wall
+
+
 def _time(cmd: list[str], n: int, env: dict | None = None, cwd: str | None = None) -> float:
     """Median wall time (s) of ``n`` runs after one warm-up."""
-    runs = []
-    env = env or _user_env()
+    return _interleaved({"": (cmd, env, cwd)}, n)[""]
+
+
+def _interleaved(cmds: dict[str, tuple], n: int) -> dict[str, float]:
+    """Median wall time (s) of each command over ``n`` rounds, after a warm-up round.
+
+    Each round runs every command once, in turn: this machine's speed drifts over seconds
+    to minutes, and a ratio of commands timed minutes apart measures the drift.
+    """
+    runs: dict[str, list[float]] = {name: [] for name in cmds}
     for k in range(n + 1):
-        t = time.perf_counter()
-        proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cwd)
-        wall = time.perf_counter() - t
-        if proc.returncode != 0:
-            raise RuntimeError(f"{cmd}: {proc.stderr[-2000:]}")
-        if k:
-            runs.append(wall)
-    return statistics.median(runs)
+        for name, (cmd, env, cwd) in cmds.items():
+            wall = _once(cmd, env, cwd)
+            if k:
+                runs[name].append(wall)
+    return {name: statistics.median(walls) for name, walls in runs.items()}
 
 
 def main() -> None:
@@ -73,24 +89,28 @@ def main() -> None:
         _compare(before, n, quick)
         return
     folder = tempfile.mkdtemp(prefix="robi-bench-cli-")
-    bare = _time([sys.executable, "-c", BARE], n, cwd=folder)
-    rows = [("robi --help", _time([ROBI, "--help"], n)),
-            ("robi --version", _time([ROBI, "--version"], n))]
     sim_cmd = [ROBI, "simulate", "--omega0", "60", "-o", "run.nc"]
-    sim = _time(sim_cmd, n, cwd=folder)
-    in_process = _time(sim_cmd, n, env=_user_env(ROBI_NO_FORK="1"), cwd=folder)
+    got = _interleaved({
+        "bare": ([sys.executable, "-c", BARE], None, folder),
+        "robi --help": ([ROBI, "--help"], None, None),
+        "robi --version": ([ROBI, "--version"], None, None),
+        "sim": (sim_cmd, None, folder),
+        "in process": (sim_cmd, _user_env(ROBI_NO_FORK="1"), folder)}, n)
+    bare, sim, in_process = got["bare"], got["sim"], got["in process"]
     print(f"bare numpy + matplotlib PNG script        {bare:6.2f} s")
-    for name, wall in rows:
-        print(f"{name:<42s}{wall:6.2f} s   (target ≤ 0.30 s)")
+    for name in ("robi --help", "robi --version"):
+        print(f"{name:<42s}{got[name]:6.2f} s   (target ≤ 0.30 s)")
     print(f"{'robi simulate (NetCDF + PNG)':<42s}{sim:6.2f} s   {sim / bare:4.2f}× bare "
           "(target ≤ 1.5×)")
     print(f"{'  … figure drawn in the process':<42s}{in_process:6.2f} s   "
           f"{in_process / bare:4.2f}× bare")
     if quick:
         return
-    study = _time([ROBI, "study", "--out", "study"], 3, cwd=folder)
+    got = _interleaved({"study": ([ROBI, "study", "--out", "study"], None, folder),
+                        "sim": (sim_cmd, None, folder)}, 3)
     control = _time([ROBI, "control", "--out", "control"], 1, cwd=folder)
-    print(f"{'robi study':<42s}{study:6.2f} s   {study / sim:4.2f}× simulate (target ≤ 2.5×)")
+    print(f"{'robi study':<42s}{got['study']:6.2f} s   {got['study'] / got['sim']:4.2f}× "
+          "simulate timed beside it (target ≤ 2.5×)")
     print(f"{'robi control':<42s}{control:6.2f} s   (target ≤ 8 s)")
 
 
@@ -104,14 +124,13 @@ def _compare(before: str, n: int, quick: bool) -> None:
     if not quick:
         cmds += [("robi study", [ROBI, "study", "--out", "study"]),
                  ("robi control", [ROBI, "control", "--out", "control"])]
-    bare = _time([sys.executable, "-c", BARE], n, cwd=folder)
-    print(f"bare numpy + matplotlib PNG script   {bare:6.2f} s")
     print(f"{'':<36}{'before':>8}{'after':>8}  after/before  after/bare")
     for name, cmd in cmds:
-        k = n if "study" not in name and "control" not in name else 1
-        was = _time(cmd, k, env=old, cwd=folder)
-        now = _time(cmd, k, cwd=folder)
-        print(f"{name:<36}{was:7.2f}s{now:7.2f}s  {now / was:11.2f}  {now / bare:9.2f}")
+        k = 1 if "control" in name else 3 if "study" in name else n
+        got = _interleaved({"bare": ([sys.executable, "-c", BARE], None, folder),
+                            "was": (cmd, old, folder), "now": (cmd, None, folder)}, k)
+        was, now = got["was"], got["now"]
+        print(f"{name:<36}{was:7.2f}s{now:7.2f}s  {now / was:11.2f}  {now / got['bare']:9.2f}")
 
 
 if __name__ == "__main__":

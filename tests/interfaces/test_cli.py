@@ -373,6 +373,21 @@ def test_version_answers_without_the_command_line_library():
     assert proc.returncode == 0 and proc.stdout == f"robi {__version__}\n", proc.stderr
 
 
+def test_the_last_exit_handler_freezes_the_collector(tmp_path):
+    """Exit without the interpreter's last collections over every object numba and xarray
+    made (0.25-0.45 s of each command): gc.freeze runs after the other exit handlers."""
+    code = ("import atexit, gc, os, sys\n"
+            "atexit.register(lambda: os.write(1, f'frozen {gc.get_freeze_count()}'.encode()))\n"
+            "sys.argv = ['robi', 'simulate', '--t-end', '0.5', '--no-plot', '-o', sys.argv[1]]\n"
+            "from robi.interfaces.cli import main\nmain()\n")
+    proc = subprocess.run([sys.executable, "-c", code, "r.nc"], capture_output=True,
+                          text=True, timeout=120, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "reached the end" in proc.stdout
+    frozen = int(proc.stdout.rsplit("frozen ", 1)[1])
+    assert frozen > 10_000, proc.stdout  # before: 0
+
+
 def test_command_annotations_are_not_strings():
     """typer evaluates string annotations with eval and compile: 40-60 ms of each start-up."""
     from robi.interfaces.cli.app import app

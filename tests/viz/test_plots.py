@@ -14,7 +14,7 @@ from robi.viz import plots
 def captured(monkeypatch):
     figures = []
 
-    def keep(fig, path, dpi=110):
+    def keep(fig, path, dpi=110, processes=1):
         figures.append(fig)
 
     monkeypatch.setattr(plots, "save_figure", keep)
@@ -121,3 +121,99 @@ def test_the_png_has_the_pixels_matplotlib_would_write(tmp_path):
     transparent.patch.set_alpha(0.0)  # not opaque: the alpha channel is kept
     plots.save_figure(transparent, tmp_path / "clear.png", dpi=110)
     assert imread(tmp_path / "clear.png").shape == (330, 440, 4)
+
+
+def test_png_encoding_round_trips_every_shape_and_refuses_others():
+    """The hand-written PNG (Up filter, zlib) decodes, with Pillow, to the very pixels."""
+    import io
+
+    from PIL import Image
+
+    rng = np.random.default_rng(7)
+    for shape in [(1, 1, 3), (1, 5, 4), (7, 1, 3), (33, 17, 4), (64, 48, 3)]:
+        pixels = rng.integers(0, 256, shape, dtype=np.uint8)
+        if shape[0] > 2:
+            pixels[1] = pixels[0]  # a repeated row (the filter's zeros) and wrap-around below
+            pixels[2] = 255 - pixels[1]
+        image = Image.open(io.BytesIO(plots._png(pixels)))
+        assert image.mode == ("RGB" if shape[2] == 3 else "RGBA")
+        np.testing.assert_array_equal(np.asarray(image), pixels)
+    for bad in (np.zeros((4, 4, 3), np.float64), np.zeros((4, 4, 2), np.uint8)):
+        with pytest.raises(ValueError, match="allowed: uint8"):
+            plots._png(bad)
+
+
+def test_a_figure_drawn_in_two_processes_is_the_one_drawn_in_one(tmp_path):
+    """The command line's helper draws half the panels in a forked process: the same bytes.
+
+    In a fresh interpreter (this one may run threads, where nothing forks). The process
+    asked for two draws only its first half of the axes; a forked process that fails leaves
+    everything drawn here, unchanged.
+    """
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = """
+import json, os
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.image import imread
+import robi
+from robi.viz import plots
+
+bike = robi.load("thesis-2006")
+runs = {"runs": (plots.plot_run, robi.simulate(robi.RobiModel(bike), 2.0, 40.0)),
+        "whipple": (plots.plot_whipple_run, robi.simulation.simulate(
+            robi.model_of(bike, "whipple"), 2.0, 4.5, lean0=0.01))}
+drawn, forks, real_fork = [], [], os.fork
+original = Axes.draw
+def draw(self, renderer):
+    if self.get_visible():
+        drawn.append(self.get_ylabel())
+    return original(self, renderer)
+Axes.draw = draw
+def fork():
+    pid = real_fork()
+    forks.append(pid)
+    return pid
+os.fork = fork
+out = {}
+for kind, (plot, run) in runs.items():
+    plot(run, kind + "1.png")
+    everything = list(drawn)
+    drawn.clear()
+    plot(run, kind + "2.png", processes=2)
+    out[kind] = {"same": bool(np.array_equal(imread(kind + "1.png"), imread(kind + "2.png"))),
+                 "all": everything, "here": list(drawn), "forks": len(forks)}
+    drawn.clear()
+    forks.clear()
+def failing():
+    pid = real_fork()
+    if pid == 0:
+        os._exit(1)
+    return pid
+os.fork = failing
+plots.plot_run(runs["runs"][1], "runs3.png", processes=2)
+out["failed"] = {"same": bool(np.array_equal(imread("runs1.png"), imread("runs3.png"))),
+                 "here": list(drawn)}
+print(json.dumps(out))
+"""
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=tmp_path, timeout=300, env={**os.environ, "ROBI_NO_FORK": ""})
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    two = (os.cpu_count() or 1) > 1
+    for kind in ("runs", "whipple"):
+        got = out[kind]
+        assert got["same"], kind
+        n = len(got["all"])
+        assert n == (6 if kind == "runs" else 5)
+        if two:  # only the first half here (before: every axes, and no fork)
+            assert got["forks"] == 1 and got["here"] == got["all"][:n // 2], got
+        else:
+            assert got["forks"] == 0 and got["here"] == got["all"]
+    if two:  # half here, the child failed: then all of them here
+        assert out["failed"]["same"] and out["failed"]["here"] == out["runs"]["all"][:3] + \
+            out["runs"]["all"]

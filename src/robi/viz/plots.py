@@ -26,10 +26,12 @@ def _label(ds) -> str:
     return f"ω0 = {ds.attrs.get('omega0', float(np.asarray(ds['wheel_rate'])[0])):g} rad/s"
 
 
-def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Path:
+def plot_runs(runs: Sequence, path: str | Path, title: str | None = None,
+              processes: int = 1) -> Path:
     """Plot one or more runs overlaid: lean, steer, wheel rate, their rates and energies.
 
-    Runs are :class:`robi.Run` or Datasets. Returns the path of the PNG written.
+    Runs are :class:`robi.Run` or Datasets. Returns the path of the PNG written. With
+    ``processes`` 2, half the panels are drawn by a forked process (see :func:`save_figure`).
     """
     fig, ax = _panels("runs")
     for ds in runs:
@@ -58,7 +60,7 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None) -> Pat
     fig.suptitle(title or f"ROBI, bicycle {first.attrs.get('bicycle_name', '?')!r}, "
                  f"{first.attrs.get('method', '')}")
     path = Path(path)
-    save_figure(fig, path, dpi=RUN_DPI)
+    save_figure(fig, path, dpi=RUN_DPI, processes=processes)
     return path
 
 
@@ -173,16 +175,18 @@ def warm_up(kind: str = "runs", keep: int | None = None) -> None:
     _WARM.setdefault(kind, []).append((fig, axes))
 
 
-def plot_run(ds, path: str | Path) -> Path:
+def plot_run(ds, path: str | Path, processes: int = 1) -> Path:
     """Return the standard figure of one run (see :func:`plot_runs`)."""
-    return plot_runs([ds], path)
+    return plot_runs([ds], path, processes=processes)
 
 
-def plot_whipple_run(ds, path: str | Path, title: str | None = None) -> Path:
+def plot_whipple_run(ds, path: str | Path, title: str | None = None,
+                     processes: int = 1) -> Path:
     """Plot one nonlinear Whipple run: roll, steer, speed, rates, energy and contact paths.
 
     The run is a :class:`robi.Run` or a Dataset; the paths are a top view. Returns the PNG's
-    path.
+    path. With ``processes`` 2, half the panels are drawn by a forked process (see
+    :func:`save_figure`).
     """
     def get(name):
         return np.asarray(ds[name])
@@ -205,7 +209,7 @@ def plot_whipple_run(ds, path: str | Path, title: str | None = None) -> Path:
     fig.suptitle(title or f"nonlinear Whipple bicycle, v0 = {at.get('speed0', 0):g} m/s, "
                  f"{at.get('message', '')}", fontsize=10)
     path = Path(path)
-    save_figure(fig, path, dpi=RUN_DPI)
+    save_figure(fig, path, dpi=RUN_DPI, processes=processes)
     return path
 
 
@@ -434,7 +438,7 @@ def plot_model_run(run, path: str | Path, title: str | None = None) -> Path:
     return FIGURES.get(run.attrs.get("model"), plot_any_run)(run, path, title=title)
 
 
-def save_figure(fig, path: str | Path, dpi: int = 110) -> None:
+def save_figure(fig, path: str | Path, dpi: int = 110, processes: int = 1) -> None:
     """Save a figure atomically (:func:`robi._files.write_atomic`), its format from the suffix.
 
     Parameters
@@ -445,11 +449,15 @@ def save_figure(fig, path: str | Path, dpi: int = 110) -> None:
         The file (``.png``, ``.svg``, ``.pdf``, …).
     dpi : int
         Dots per inch (raster formats).
+    processes : int
+        2: a PNG's second half of the axes is drawn by a forked process while this one draws
+        the first (:func:`_drawn`); for a caller whose other cores are idle, on a figure whose
+        axes and their contents do not overlap, on a white background. 1: all here.
     """
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower() or "png"
     if fmt == "png":
-        write_atomic(path, lambda f: _write_png(fig, f, dpi))
+        write_atomic(path, lambda f: _write_png(fig, f, dpi, processes))
     else:
         write_atomic(path, lambda f: fig.savefig(f, format=fmt, dpi=dpi))
 
@@ -463,20 +471,105 @@ def png_bytes(fig, dpi: int = 110) -> bytes:
     return buf.getvalue()
 
 
-def _write_png(fig, f, dpi: int) -> None:
-    """Write the PNG ``savefig`` would, in 60 % of its time: the same pixels, RGB where opaque.
+def _write_png(fig, f, dpi: int, processes: int = 1) -> None:
+    """Write the PNG ``savefig`` would, in a third of its time: the same pixels.
 
-    matplotlib compresses RGBA at zlib level 6; at level 3, without an alpha channel every
-    pixel has anyway, the file is 4 % larger and encoding (a fifth of a run figure's cost)
-    40 % quicker.
+    RGB where opaque (matplotlib writes an alpha channel every pixel has), encoded by
+    :func:`_png`.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from PIL import Image
 
     if fig.dpi != dpi:
         fig.set_dpi(dpi)
     canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
-    canvas.draw()
-    rgba = np.asarray(canvas.buffer_rgba())
+    rgba = _drawn(canvas, processes)
     opaque = bool(rgba[..., 3].min() == 255)
-    Image.fromarray(rgba[..., :3] if opaque else rgba).save(f, format="png", compress_level=3)
+    f.write(_png(rgba[..., :3] if opaque else rgba))
+
+
+def _png(pixels: np.ndarray, level: int = 3) -> bytes:
+    """Encode 8-bit RGB or RGBA pixels (height, width, 3 or 4) as a PNG file's bytes.
+
+    Every row with PNG's "Up" filter (each byte less the one above it: one numpy
+    subtraction), deflated by zlib at ``level``. Pillow (matplotlib's encoder) tries all five
+    filters on every row to pick one: on a run figure of 1210 × 990 pixels 108 ms and
+    102 kB at level 3, against 24 ms and 111 kB here (level 6: 52 ms, 97 kB).
+    """
+    import struct
+    import zlib
+
+    height, width, channels = pixels.shape
+    if pixels.dtype != np.uint8 or channels not in (3, 4):
+        raise ValueError(f"pixels: allowed: uint8 (height, width, 3 or 4), got {pixels.dtype} "
+                         f"{pixels.shape}")
+    rows = np.ascontiguousarray(pixels).reshape(height, width * channels)
+    filtered = np.empty((height, width * channels + 1), np.uint8)
+    filtered[:, 0] = 2  # the filter type of each row: Up (the first row's "above" is zeros)
+    filtered[0, 1:] = rows[0]
+    np.subtract(rows[1:], rows[:-1], out=filtered[1:, 1:])  # modulo 256, as PNG defines it
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(
+            ">I", zlib.crc32(kind + data))
+
+    header = struct.pack(">IIBBBBB", width, height, 8, 2 if channels == 3 else 6, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
+            + chunk(b"IDAT", zlib.compress(filtered.tobytes(), level)) + chunk(b"IEND", b""))
+
+
+def _drawn(canvas, processes: int = 1) -> np.ndarray:
+    """Draw an Agg canvas; its RGBA pixels. With ``processes`` 2, in two processes at once.
+
+    Drawing is matplotlib laying out and rasterising each axes' ticks, text and lines, one
+    axes after another: a run figure's six panels took 0.5-0.6 s here. A forked copy of this
+    process draws the second half of the axes (nothing else of the figure but its background)
+    into shared memory while this one draws the rest; on a white background, where the two
+    halves' ink does not overlap, the darker of the two pixels is the pixel the whole drawing
+    has (tested: identical bytes). Where ``fork`` is not allowed
+    (:func:`robi._parallel.forking_allowed`), the background is not opaque white, or the
+    forked process fails, everything is drawn here.
+    """
+    fig = canvas.figure
+    axes = [a for a in fig.axes if a.get_visible()]
+    if processes < 2 or len(axes) < 2 or tuple(fig.get_facecolor()) != (1.0, 1.0, 1.0, 1.0):
+        canvas.draw()
+        return np.asarray(canvas.buffer_rgba())
+    import mmap
+    import os
+
+    from robi._parallel import forking_allowed
+
+    if not forking_allowed():
+        canvas.draw()
+        return np.asarray(canvas.buffer_rgba())
+    theirs = axes[len(axes) // 2:]  # the larger half: this process composes and encodes after
+    renderer = canvas.get_renderer()  # the pixel buffer both draw into, at its size
+    width, height = int(renderer.width), int(renderer.height)
+    shared = mmap.mmap(-1, width * height * 4)  # anonymous and shared with the child
+    pid = os.fork()
+    if pid == 0:  # the child: only its axes, over the figure's background
+        code = 1
+        try:
+            for artist in fig.get_children():
+                if artist is not fig.patch and artist not in theirs:
+                    artist.set_visible(False)
+            canvas.draw()
+            pixels = np.asarray(canvas.buffer_rgba())
+            if pixels.shape == (height, width, 4):
+                np.frombuffer(shared, np.uint8)[:] = pixels.reshape(-1)
+                code = 0
+        finally:
+            os._exit(code)  # never back into the caller's code, whatever happened
+    try:
+        for a in theirs:
+            a.set_visible(False)
+        canvas.draw()
+    finally:
+        for a in theirs:
+            a.set_visible(True)
+        _, status = os.waitpid(pid, 0)
+    mine = np.asarray(canvas.buffer_rgba())
+    if status != 0 or mine.shape != (height, width, 4):
+        canvas.draw()
+        return np.asarray(canvas.buffer_rgba())
+    return np.minimum(mine, np.frombuffer(shared, np.uint8).reshape(height, width, 4))

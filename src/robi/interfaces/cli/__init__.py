@@ -7,6 +7,8 @@ helper of a command that draws one before it imports typer
 
 from __future__ import annotations
 
+import atexit
+import gc
 import sys
 
 __all__ = ["main", "version_text"]
@@ -24,6 +26,10 @@ def main() -> None:
     if sys.argv[1:] == ["--version"]:  # without typer's import and command tree (0.2 s)
         print(version_text())
         return
+    # Registered first, so it runs after every other exit handler: the interpreter's last
+    # collections then skip the objects numba, xarray and pandas made (0.25-0.45 s of
+    # every command's exit, measured on `robi simulate`); objects are still freed as ever.
+    atexit.register(gc.freeze)
     from robi.interfaces.cli._plotter import fork_early
 
     fork_early(sys.argv[1:])

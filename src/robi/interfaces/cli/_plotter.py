@@ -179,7 +179,8 @@ def _helper(job_r: int, res_w: int, warm: str | None) -> None:
                 name, run, path, kwargs = pickle.load(f)  # noqa: S301 - from our parent
             except EOFError:  # the command ended without a figure
                 return
-        answer: tuple = ("ok", str(getattr(plots, name)(run, path, **kwargs)))
+        # the parent now waits: a second process draws half the panels (the other core)
+        answer: tuple = ("ok", str(getattr(plots, name)(run, path, processes=2, **kwargs)))
     except OSError as exc:
         answer = ("save", str(getattr(exc, "path", "") or ""), getattr(exc, "reason", str(exc)))
     except BaseException as exc:  # noqa: BLE001 - reported to the parent, which decides
