@@ -147,7 +147,7 @@ def test_a_figure_drawn_in_two_processes_is_the_one_drawn_in_one(tmp_path):
     """The command line's helper draws half the panels in a forked process: the same bytes.
 
     In a fresh interpreter (this one may run threads, where nothing forks). The process
-    asked for two draws only its first half of the axes; a forked process that fails leaves
+    asked for two draws only every second axes; a forked process that fails leaves
     everything drawn here, unchanged.
     """
     import json
@@ -210,10 +210,10 @@ print(json.dumps(out))
         assert got["same"], kind
         n = len(got["all"])
         assert n == (6 if kind == "runs" else 5)
-        if two:  # only the first half here (before: every axes, and no fork)
-            assert got["forks"] == 1 and got["here"] == got["all"][:n // 2], got
+        if two:  # only every second axes here (before: every axes, and no fork)
+            assert got["forks"] == 1 and got["here"] == got["all"][::2], got
         else:
             assert got["forks"] == 0 and got["here"] == got["all"]
     if two:  # half here, the child failed: then all of them here
-        assert out["failed"]["same"] and out["failed"]["here"] == out["runs"]["all"][:3] + \
+        assert out["failed"]["same"] and out["failed"]["here"] == out["runs"]["all"][::2] + \
             out["runs"]["all"]

@@ -450,8 +450,8 @@ def save_figure(fig, path: str | Path, dpi: int = 110, processes: int = 1) -> No
     dpi : int
         Dots per inch (raster formats).
     processes : int
-        2: a PNG's second half of the axes is drawn by a forked process while this one draws
-        the first (:func:`_drawn`); for a caller whose other cores are idle, on a figure whose
+        2: every second axes of a PNG is drawn by a forked process while this one draws the
+        others (:func:`_drawn`); for a caller whose other cores are idle, on a figure whose
         axes and their contents do not overlap, on a white background. 1: all here.
     """
     path = Path(path)
@@ -522,7 +522,7 @@ def _drawn(canvas, processes: int = 1) -> np.ndarray:
 
     Drawing is matplotlib laying out and rasterising each axes' ticks, text and lines, one
     axes after another: a run figure's six panels took 0.5-0.6 s here. A forked copy of this
-    process draws the second half of the axes (nothing else of the figure but its background)
+    process draws every second axes (nothing else of the figure but its background)
     into shared memory while this one draws the rest; on a white background, where the two
     halves' ink does not overlap, the darker of the two pixels is the pixel the whole drawing
     has (tested: identical bytes). Where ``fork`` is not allowed
@@ -542,7 +542,9 @@ def _drawn(canvas, processes: int = 1) -> np.ndarray:
     if not forking_allowed():
         canvas.draw()
         return np.asarray(canvas.buffer_rgba())
-    theirs = axes[len(axes) // 2:]  # the larger half: this process composes and encodes after
+    # every second one: a run figure's columns, each about half the cost (the bottom row's
+    # tick labels and the energy panel's three lines and legend cost most)
+    theirs = axes[1::2]
     renderer = canvas.get_renderer()  # the pixel buffer both draw into, at its size
     width, height = int(renderer.width), int(renderer.height)
     shared = mmap.mmap(-1, width * height * 4)  # anonymous and shared with the child
