@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from robi.bicycle import load
@@ -88,3 +89,45 @@ def test_study_figures_keep_their_legends_inside():
     res, runs = run_study(load("thesis-2006"), StudyOptions(t_end=3.0))
     for make in _figures(res, runs):
         legends_inside(make()[1])
+
+
+def test_log_axes_label_decades_in_plain_text():
+    """Decades as "10⁻³" text, minor ticks at 2 and 5 (before: mathtext labels and eight minor
+    ticks a decade, half the drawing of the study's RMSE figure); narrow spans keep
+    matplotlib's own ticks."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from robi.study._report import _power_of_ten, plain_log_ticks
+
+    assert [_power_of_ten(x) for x in (1e-3, 1.0, 10.0, 1e12, 2e-3, 0.0, -10.0)] == [
+        "10⁻³", "10⁰", "10¹", "10¹²", "", "", ""]
+    fig = Figure()
+    wide, narrow = fig.subplots(1, 2)
+    wide.semilogy([1, 2, 3], [3e-5, 1e-2, 2.0])
+    narrow.semilogy([1, 2, 3], [2.0, 5.0, 9.0])
+    plain_log_ticks(wide.yaxis)
+    plain_log_ticks(narrow.yaxis)
+    FigureCanvasAgg(fig).draw()
+    lo, hi = wide.get_ylim()
+    shown = [t.get_text() for t in wide.get_yticklabels() if lo <= t.get_position()[1] <= hi]
+    assert shown == ["10⁻⁴", "10⁻³", "10⁻²", "10⁻¹", "10⁰"], shown
+    minor = [m for m in wide.yaxis.get_minorticklocs() if lo <= m <= hi]
+    assert np.allclose(sorted({round(m / 10 ** np.floor(np.log10(m)), 6) for m in minor}),
+                       [2, 5])
+    assert not any(t.get_text() for t in wide.yaxis.get_minorticklabels())
+    # under two decades: matplotlib's formatter, which labels minor ticks there
+    assert type(narrow.yaxis.get_major_formatter()).__name__ == "LogFormatterSciNotation"
+
+
+def test_the_study_rmse_figure_has_no_mathtext():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from robi.study.thesis import StudyOptions, _figures, run_study
+
+    res, runs = run_study(load("thesis-2006"), StudyOptions(t_end=3.0))
+    fig = _figures(res, runs)[3]()[1]
+    FigureCanvasAgg(fig).draw()
+    labels = [t.get_text() for ax in fig.axes for t in ax.get_yticklabels()]
+    assert any(label.startswith("10") for label in labels)
+    assert not any("$" in label for label in labels), labels

@@ -9,13 +9,14 @@ subset (escaping everything else), so no raw markup reaches the page.
 from __future__ import annotations
 
 import html
+import math
 import re
 from pathlib import Path
 
 from robi._files import write_atomic
 
-__all__ = ["STYLE", "figure_png", "figure_sections", "legend_right", "rst_to_html",
-           "side_legend_panels", "table_block", "write_page"]
+__all__ = ["STYLE", "figure_png", "figure_sections", "legend_right", "plain_log_ticks",
+           "rst_to_html", "side_legend_panels", "table_block", "write_page"]
 
 #: the reports' CSS: readable at 1,280 px and on a phone, nothing wider than the page
 STYLE = ("<meta name='viewport' content='width=device-width, initial-scale=1'>"
@@ -105,6 +106,39 @@ def side_legend_panels(fig, rows: int, cols: int, legend: float = 1.65,
                         top=1 - top / height, wspace=between / panel_w, hspace=gap / panel_h)
     axes = fig.subplots(rows, cols, sharey=sharey, squeeze=False)
     return [ax for row in axes for ax in row]
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _power_of_ten(value: float, _pos=None) -> str:
+    """Label a decade as 10 with a superscript exponent (plain text: "10⁻³"), others not."""
+    if not value > 0:
+        return ""
+    exponent = round(math.log10(value))
+    if abs(math.log10(value) - exponent) > 1e-9:
+        return ""
+    return "10" + str(exponent).translate(_SUPERSCRIPT)
+
+
+def plain_log_ticks(axis) -> None:
+    """Tick a log axis spanning two decades or more with plain-text decade labels.
+
+    ``axis``: an Axis (``ax.yaxis``, ``ax.xaxis``), after the data are plotted. matplotlib's
+    default labels each decade in mathtext (each label parsed and laid out as TeX) and puts
+    eight minor ticks in every decade, every tick an object with two lines and two texts:
+    the study's RMSE figure took 1.47 s to draw, 0.69 s with decade labels as text (the same
+    digits, as Unicode superscripts) and minor ticks at 2 and 5. Narrower spans keep
+    matplotlib's ticks (their minor ticks carry labels).
+    """
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    lo, hi = axis.get_data_interval()
+    if not (lo > 0 and hi > 0 and math.log10(hi / lo) >= 2):
+        return
+    axis.set_major_formatter(FuncFormatter(_power_of_ten))
+    axis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
+    axis.set_minor_formatter(NullFormatter())
 
 
 def legend_right(ax, **kw) -> None:

@@ -44,6 +44,7 @@ from robi.study._report import (
     figure_png,
     figure_sections,
     legend_right,
+    plain_log_ticks,
     rst_to_html,
     side_legend_panels,
     table_block,
@@ -295,6 +296,8 @@ def _per_model(ds: xr.Dataset, ylabel: str, curve, open_loop: bool = False,
         if open_loop:
             ax.axhline(0, color="grey", lw=0.8)
         ax.set(title=model, xlabel="speed v / (m/s)", ylabel=ylabel, **axis)
+        if ax.get_yscale() == "log":
+            plain_log_ticks(ax.yaxis)
         legend_right(ax)
         ax.grid(alpha=0.3)
     return fig

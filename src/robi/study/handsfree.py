@@ -43,7 +43,14 @@ from robi.control import closed_loop_eigenvalues, lqr
 from robi.integrate.result import import_xarray, save_dataset
 from robi.models import kinds, model_of
 from robi.simulation import simulate_controlled
-from robi.study._report import figure_png, figure_sections, rst_to_html, table_block, write_page
+from robi.study._report import (
+    figure_png,
+    figure_sections,
+    plain_log_ticks,
+    rst_to_html,
+    table_block,
+    write_page,
+)
 from robi.study.control import region_of_attraction
 
 __all__ = ["SCHEMES", "HandsFreeOptions", "hands_free_from", "run_hands_free_study",
@@ -278,6 +285,8 @@ def _figures(ds: xr.Dataset) -> dict[str, str]:
             ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0),
                       borderaxespad=0.0)
         ax.set(title=str(model), xlabel="speed v / (m/s)", ylabel="peak torque / (N m)")
+        if drawn:
+            plain_log_ticks(ax.yaxis)
         ax.grid(alpha=0.3, which="both")
     figs[f"Peak hip (○) and steer (□) torque recovering from {start:.3g}° of lean"] = \
         figure_png(fig)

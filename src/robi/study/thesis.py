@@ -45,6 +45,7 @@ from robi.study._report import (
     figure_png,
     figure_sections,
     legend_right,
+    plain_log_ticks,
     rst_to_html,
     side_legend_panels,
     table_block,
@@ -322,6 +323,7 @@ def _figures(res: xr.Dataset, runs: dict[str, list[xr.Dataset]]) -> list:
             ax.set_title(angle)
             ax.set_xlabel("initial speed v0 / (m/s)")
             ax.grid(True, alpha=0.3)
+            plain_log_ticks(ax.yaxis)
         axes[0].set_ylabel("RMSE of the simplified model / rad")
         legend_right(axes[1])
         return ("RMSE of the simplified lean and steer models against v0 (cf. thesis Figures "
