@@ -98,6 +98,60 @@ def test_fit_coefficient_recovers_each_form(kind, params):
     np.testing.assert_allclose(fitted(v), truth(v), rtol=1e-6, atol=1e-9)
 
 
+@pytest.mark.parametrize(("kind", "params"), [
+    ("exp2", (4.594, -0.2206, 0.8408, -0.0348)),
+    ("gauss3", (0.074, 9.58, 0.88, 0.0079, 23.9, 13.5, 0.011, 14.6, 3.7))])
+def test_coefficient_fits_use_the_analytic_jacobian(kind, params, monkeypatch):
+    """∂form/∂p against central differences, and the fit evaluating the form once a step
+    (before: forward differences, 62 evaluations of gauss3 where 8 now do)."""
+    from robi.study import fit
+
+    v = np.linspace(3.55, 35.5, 60)
+    p = np.asarray(params)
+    J = fit._jacobian(kind, p, v)
+    assert J.shape == (v.size, p.size)
+    for k in range(p.size):
+        h = 1e-6 * max(abs(p[k]), 1e-3)
+        up, down = p.copy(), p.copy()
+        up[k] += h
+        down[k] -= h
+        numeric = (fit._evaluate(kind, up, v) - fit._evaluate(kind, down, v)) / (2 * h)
+        np.testing.assert_allclose(J[:, k], numeric, rtol=1e-6, atol=1e-9 * np.abs(J).max())
+    calls = []
+    evaluate = fit._evaluate
+    monkeypatch.setattr(fit, "_evaluate", lambda *a: calls.append(1) or evaluate(*a))
+    truth = CoefficientFunction(kind, params)
+    fitted = fit_coefficient(kind, v, truth(v), p0=tuple(x * 1.05 for x in params))
+    np.testing.assert_allclose(fitted(v), truth(v), rtol=1e-6, atol=1e-9)
+    assert len(calls) < 3 * p.size, len(calls)
+
+
+def test_a_coefficient_fit_the_analytic_path_misses_is_fitted_by_differences(monkeypatch):
+    """exp2 through a per-run amplitude falling over four decades (7 speeds of the thesis
+    bicycle): MINPACK's lmder with the analytic Jacobian runs out of evaluations where the
+    forward differences of lmdif converge; the fit then takes that path (before the
+    fallback: RuntimeError, and the study had no coefficient model at all)."""
+    import scipy.optimize
+
+    from robi.study import fit
+
+    v = np.array([3.55, 7.1, 10.65, 14.2, 17.75, 21.3, 24.85])
+    a = np.array([5.60310850e-03, 3.94896819e-03, 1.41114768e-04, 7.41210138e-05,
+                  8.47304317e-06, 2.27664163e-06, 8.00497912e-07])
+    paths = []
+    curve_fit = scipy.optimize.curve_fit
+
+    def spy(*args, **kw):
+        paths.append("jacobian" if "jac" in kw else "differences")
+        return curve_fit(*args, **kw)
+
+    monkeypatch.setattr(scipy.optimize, "curve_fit", spy)
+    fitted = fit.fit_coefficient("exp2", v, a)
+    assert paths == ["jacobian", "differences"]
+    sigma = np.abs(a) + 1e-3 * a.max()
+    assert np.sqrt(np.mean(((fitted(v) - a) / sigma) ** 2)) < 0.5  # as the old fit: 0.36
+
+
 @pytest.mark.parametrize("omega0", [60.0, 100.0])
 def test_fitting_a_full_run(model, omega0):
     ds = robi.simulate(model, 30.0, omega0, method="DOP853", rtol=1e-10, atol=1e-12,

@@ -32,6 +32,20 @@ def _evaluate(kind: str, p: np.ndarray, v: np.ndarray) -> np.ndarray:
     return sum(p[3 * k] * np.exp(-(((v - p[3 * k + 1]) / p[3 * k + 2]) ** 2)) for k in range(3))
 
 
+def _jacobian(kind: str, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """∂ :func:`_evaluate` / ∂p at each v: shape (len(v), len(p)) (exp2 and gauss3)."""
+    if kind == "exp2":
+        e1, e2 = np.exp(p[1] * v), np.exp(p[3] * v)
+        return np.column_stack([e1, p[0] * v * e1, e2, p[2] * v * e2])
+    columns = []
+    for k in range(3):
+        a, b, c = p[3 * k:3 * k + 3]
+        z = (v - b) / c
+        g = np.exp(-z * z)
+        columns += [g, a * g * 2 * z / c, a * g * 2 * z * z / c]
+    return np.column_stack(columns)
+
+
 @dataclass(frozen=True)
 class CoefficientFunction:
     """One coefficient as a function of the initial linear speed v0 (m/s)."""
@@ -277,6 +291,14 @@ def fit_coefficient(kind: str, v0: np.ndarray, values: np.ndarray,
 
     with np.errstate(over="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", OptimizeWarning)
-        p, _ = curve_fit(lambda v, *q: _evaluate(kind, np.asarray(q), v), v0, values, p0=p0,
-                         sigma=sigma, maxfev=50000)
+        def form(v, *q):
+            return _evaluate(kind, np.asarray(q), v)
+
+        try:  # analytic Jacobians: Levenberg–Marquardt then evaluates the form once a step,
+            # not once per parameter more (9 for gauss3) by forward differences
+            p, _ = curve_fit(form, v0, values, p0=p0, sigma=sigma, maxfev=2000,
+                             jac=lambda v, *q: _jacobian(kind, np.asarray(q), v))
+        except RuntimeError:  # lmder's path wandered off where lmdif's converges (seen once
+            # for exp2 through values over four decades): the forward-difference fit
+            p, _ = curve_fit(form, v0, values, p0=p0, sigma=sigma, maxfev=50000)
     return CoefficientFunction(kind, tuple(float(x) for x in p))
