@@ -472,10 +472,10 @@ def png_bytes(fig, dpi: int = 110) -> bytes:
 
 
 def _write_png(fig, f, dpi: int, processes: int = 1) -> None:
-    """Write the PNG ``savefig`` would, in a third of its time: the same pixels.
+    """Write the PNG ``savefig`` would: the same pixels, encoded in a fifth of Pillow's time.
 
     RGB where opaque (matplotlib writes an alpha channel every pixel has), encoded by
-    :func:`_png`.
+    :func:`_png`; drawn by :func:`_drawn`.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
@@ -531,32 +531,37 @@ def _drawn(canvas, processes: int = 1) -> np.ndarray:
     """
     fig = canvas.figure
     axes = [a for a in fig.axes if a.get_visible()]
-    if processes < 2 or len(axes) < 2 or tuple(fig.get_facecolor()) != (1.0, 1.0, 1.0, 1.0):
+
+    def alone() -> np.ndarray:
         canvas.draw()
         return np.asarray(canvas.buffer_rgba())
+
+    if processes < 2 or len(axes) < 2 or tuple(fig.get_facecolor()) != (1.0, 1.0, 1.0, 1.0):
+        return alone()
     import mmap
     import os
 
     from robi._parallel import forking_allowed
 
     if not forking_allowed():
-        canvas.draw()
-        return np.asarray(canvas.buffer_rgba())
+        return alone()
     # every second one: a run figure's columns, each about half the cost (the bottom row's
     # tick labels and the energy panel's three lines and legend cost most)
     theirs = axes[1::2]
     renderer = canvas.get_renderer()  # the pixel buffer both draw into, at its size
     width, height = int(renderer.width), int(renderer.height)
     shared = mmap.mmap(-1, width * height * 4)  # anonymous and shared with the child
-    pid = os.fork()
+    try:
+        pid = os.fork()
+    except OSError:  # no process to be had (a limit): all here
+        return alone()
     if pid == 0:  # the child: only its axes, over the figure's background
         code = 1
         try:
             for artist in fig.get_children():
                 if artist is not fig.patch and artist not in theirs:
                     artist.set_visible(False)
-            canvas.draw()
-            pixels = np.asarray(canvas.buffer_rgba())
+            pixels = alone()
             if pixels.shape == (height, width, 4):
                 np.frombuffer(shared, np.uint8)[:] = pixels.reshape(-1)
                 code = 0
@@ -572,6 +577,5 @@ def _drawn(canvas, processes: int = 1) -> np.ndarray:
         _, status = os.waitpid(pid, 0)
     mine = np.asarray(canvas.buffer_rgba())
     if status != 0 or mine.shape != (height, width, 4):
-        canvas.draw()
-        return np.asarray(canvas.buffer_rgba())
+        return alone()
     return np.minimum(mine, np.frombuffer(shared, np.uint8).reshape(height, width, 4))
