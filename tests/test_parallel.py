@@ -95,3 +95,28 @@ def test_every_core_has_a_helper_while_meanwhile_runs_here():
             "print(json.dumps([os.getpid(), pids]))")
     parent, pids = _in_a_fresh_process(body)
     assert len(pids) == 8 and len(set(pids) - {parent}) == 2
+
+
+def test_progress_moves_while_this_process_waits_for_the_helpers():
+    """Once its own share is done this process waits on the helpers' pipes and ticks their
+    items as they finish (before: one jump when their answers were read)."""
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("one core: nothing forks")
+    body = (
+        "parent = os.getpid()\n"
+        "seen = {}\n"
+        "def f(x):\n"
+        "    if os.getpid() == parent:\n"
+        "        seen['mine'] = time.monotonic()\n"
+        "    else:\n"
+        "        time.sleep(0.001)\n"
+        "    return x\n"
+        "ticks = []\n"
+        # more items than the queue's pipe holds: a fixed share each, this process' at once
+        "out = fork_map(f, list(range(2000)), workers=2,\n"
+        "               progress=lambda k: ticks.append((time.monotonic(), k)))\n"
+        "late = [k for t, k in ticks if t > seen['mine']]\n"
+        "print(json.dumps([out == list(range(2000)), sum(k for _, k in ticks), len(late)]))")
+    same, total, late_calls = _in_a_fresh_process(body)
+    assert same and total == 2000
+    assert late_calls >= 5, late_calls  # before: 1

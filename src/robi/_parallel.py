@@ -148,14 +148,12 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
                 pass
     if n_queue is not None:
         os.close(n_queue)
-    for pid, r, tr in children:
-        with os.fdopen(r, "rb") as f:
-            data = f.read()
+    answers = _answers(children, tick)
+    for pid, _, tr in children:
         os.waitpid(pid, 0)
-        helpers_ticked()
         os.close(tr)
         try:
-            kind, value = pickle.loads(data)  # noqa: S301 - our own helper's answer
+            kind, value = pickle.loads(answers[pid])  # noqa: S301 - our own helper's answer
         except Exception:  # noqa: BLE001 - a helper that died before answering
             kind, value = "error", RuntimeError("a helper process stopped without answering")
         if kind == "error":
@@ -166,3 +164,50 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
     if error is not None:
         raise error
     return results
+
+
+def _answers(children: list[tuple[int, int, int]], tick: Callable[[int], object]
+             ) -> dict[int, bytes]:
+    """Read every helper's answer, ticking its finished items meanwhile: {pid: bytes}.
+
+    ``children``: (pid, answer pipe, tick pipe) each. Waits on all the pipes at once, so a
+    progress bar moves while this process has nothing left to do but wait (before: it moved
+    only between this process' own items, then jumped when the answers were read).
+    """
+    import selectors
+
+    pending = {r: (pid, bytearray()) for pid, r, _ in children}
+    ticking = {tr for *_, tr in children}
+    answers: dict[int, bytes] = {}
+    with selectors.DefaultSelector() as waiting:  # epoll where there is one: no fd limit
+        for fd in [*pending, *ticking]:
+            waiting.register(fd, selectors.EVENT_READ)
+        while pending:
+            for key, _ in waiting.select():
+                fd = key.fd
+                if fd in ticking:
+                    try:
+                        done = len(os.read(fd, 4096))
+                    except BlockingIOError:
+                        continue
+                    if done:
+                        tick(done)
+                    else:  # the helper has exited
+                        ticking.discard(fd)
+                        waiting.unregister(fd)
+                    continue
+                chunk = os.read(fd, 1 << 20)
+                if chunk:
+                    pending[fd][1].extend(chunk)
+                else:
+                    pid, data = pending.pop(fd)
+                    waiting.unregister(fd)
+                    os.close(fd)
+                    answers[pid] = bytes(data)
+    for fd in ticking:  # the ticks still unread of helpers that have answered
+        try:
+            while done := len(os.read(fd, 4096)):
+                tick(done)
+        except BlockingIOError:
+            pass
+    return answers
