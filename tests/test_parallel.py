@@ -120,3 +120,38 @@ def test_progress_moves_while_this_process_waits_for_the_helpers():
     same, total, late_calls = _in_a_fresh_process(body)
     assert same and total == 2000
     assert late_calls >= 5, late_calls  # before: 1
+
+
+def test_a_helper_that_cannot_answer_never_returns_into_the_callers_code():
+    """Its answer's write failing (the parent gone), a helper exits; before, the error rose
+    out of fork_map in the helper, which then ran the caller's code as a second parent."""
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("one core: nothing forks")
+    body = (
+        "parent = os.getpid()\n"
+        "def f(x):\n"
+        "    if os.getpid() != parent:\n"
+        "        def broken(*a, **k):\n"
+        "            raise BrokenPipeError('the parent is gone')\n"
+        "        os.fdopen = broken\n"
+        "    else:\n"
+        "        time.sleep(0.5)  # the helper takes the other item meanwhile\n"
+        "    return x\n"
+        "try:\n"
+        "    fork_map(f, [0, 1], workers=2)\n"
+        "    outcome = 'answered'\n"
+        "except Exception as exc:\n"
+        "    outcome = type(exc).__name__ + ': ' + str(exc)\n"
+        "print(json.dumps([os.getpid() == parent, outcome]), flush=True)\n")
+    import subprocess
+    import sys
+
+    code = "import json, os, time\nfrom robi._parallel import fork_map\n" + body
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**os.environ, "ROBI_NO_FORK": ""}, timeout=120)
+    lines = proc.stdout.splitlines()
+    assert len(lines) == 1, proc.stdout  # before: the helper printed a line of its own too
+    import json
+
+    here, outcome = json.loads(lines[0])
+    assert here and "stopped without answering" in outcome, outcome

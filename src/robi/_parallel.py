@@ -111,9 +111,11 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
                 data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
             except Exception as exc:  # noqa: BLE001 - an unpicklable result or exception
                 data = pickle.dumps(("error", RuntimeError(f"{type(exc).__name__}: {exc}")))
-            with os.fdopen(w, "wb") as f:
-                f.write(data)
-            os._exit(0)
+            try:
+                with os.fdopen(w, "wb") as f:
+                    f.write(data)
+            finally:
+                os._exit(0)  # never back into the caller's code, even if the write failed
         os.close(w)
         os.close(tw)
         os.set_blocking(tr, False)
