@@ -11,20 +11,15 @@ import atexit
 import gc
 import sys
 
-__all__ = ["main", "version_text"]
-
-
-def version_text() -> str:
-    """What ``robi --version`` prints."""
-    from robi._version import __version__
-
-    return f"robi {__version__}"
+__all__ = ["main"]
 
 
 def main() -> None:
     """Run the ``robi`` command line on ``sys.argv``."""
     if sys.argv[1:] == ["--version"]:  # without typer's import and command tree (0.2 s)
-        print(version_text())
+        from robi._version import __version__  # as the app's own --version option says it
+
+        print(f"robi {__version__}")
         return
     # Registered first, so it runs after every other exit handler: the interpreter's last
     # collections then skip the objects numba, xarray and pandas made (0.25-0.45 s of

@@ -22,9 +22,9 @@ app = typer.Typer(
 
 def _show_version(value: bool) -> None:
     if value:
-        from robi.interfaces.cli import version_text
+        from robi._version import __version__
 
-        typer.echo(version_text())
+        typer.echo(f"robi {__version__}")
         raise typer.Exit(0)
 
 
