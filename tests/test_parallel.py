@@ -143,15 +143,6 @@ def test_a_helper_that_cannot_answer_never_returns_into_the_callers_code():
         "except Exception as exc:\n"
         "    outcome = type(exc).__name__ + ': ' + str(exc)\n"
         "print(json.dumps([os.getpid() == parent, outcome]), flush=True)\n")
-    import subprocess
-    import sys
-
-    code = "import json, os, time\nfrom robi._parallel import fork_map\n" + body
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          env={**os.environ, "ROBI_NO_FORK": ""}, timeout=120)
-    lines = proc.stdout.splitlines()
-    assert len(lines) == 1, proc.stdout  # before: the helper printed a line of its own too
-    import json
-
-    here, outcome = json.loads(lines[0])
+    # before, the helper printed a line of its own too (not one JSON document: refused)
+    here, outcome = _in_a_fresh_process(body)
     assert here and "stopped without answering" in outcome, outcome
