@@ -10,6 +10,9 @@ import pytest
 from robi._files import SaveError
 from robi._parallel import fork_map, forking_allowed
 
+#: for tests of what helpers do: with one core nothing forks
+_TWO_CORES = pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core: nothing forks")
+
 
 def _pid_and_square(x: int) -> tuple[int, int]:
     return os.getpid(), x * x
@@ -97,11 +100,10 @@ def test_every_core_has_a_helper_while_meanwhile_runs_here():
     assert len(pids) == 8 and len(set(pids) - {parent}) == 2
 
 
+@_TWO_CORES
 def test_progress_moves_while_this_process_waits_for_the_helpers():
     """Once its own share is done this process waits on the helpers' pipes and ticks their
     items as they finish (before: one jump when their answers were read)."""
-    if (os.cpu_count() or 1) < 2:
-        pytest.skip("one core: nothing forks")
     body = (
         "parent = os.getpid()\n"
         "seen = {}\n"
@@ -122,11 +124,10 @@ def test_progress_moves_while_this_process_waits_for_the_helpers():
     assert late_calls >= 5, late_calls  # before: 1
 
 
+@_TWO_CORES
 def test_a_helper_that_cannot_answer_never_returns_into_the_callers_code():
     """Its answer's write failing (the parent gone), a helper exits; before, the error rose
     out of fork_map in the helper, which then ran the caller's code as a second parent."""
-    if (os.cpu_count() or 1) < 2:
-        pytest.skip("one core: nothing forks")
     body = (
         "parent = os.getpid()\n"
         "def f(x):\n"
