@@ -60,9 +60,9 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
         caller needs afterwards (an import), overlapping their work. Serially: first.
     """
     items = list(items)
-    cores = os.cpu_count() or 1
     # while this process runs ``meanwhile`` it takes no items: then every core gets a helper
-    n = min(len(items) + (meanwhile is not None), workers or cores + (meanwhile is not None))
+    idle_here = int(meanwhile is not None)
+    n = min(len(items) + idle_here, workers or (os.cpu_count() or 1) + idle_here)
     tick = progress or (lambda k: None)
     if n <= 1 or not forking_allowed():
         if meanwhile is not None:
