@@ -102,7 +102,8 @@ def simulate(
     rider_shift : (float, (float, float, float)), optional
         Move the rider by (dx, dy, dz) m in the design frame at time t (s).
     method : str
-        "RK23", "RK45" or "DOP853".
+        "RK23", "RK45" or "DOP853"; with a controller also "RK4" (fixed steps, see
+        :func:`simulate_controlled`).
     rtol, atol : float
         Tolerances as in :func:`scipy.integrate.solve_ivp`.
     fall_angle : float, optional
@@ -133,8 +134,8 @@ def simulate(
         return simulate_controlled(
             model, controller, t_end, speed, lean0, steer0, lean_rate0, steer_rate0,
             disturbances=torques, rider_shift=rider_shift, method=method, rtol=rtol, atol=atol,
-            fall_angle=fall, output_dt=output_dt, max_steps=max_steps, progress=progress,
-            further=start)
+            fall_angle=fall, output_dt=output_dt, max_step=max_step, max_steps=max_steps,
+            progress=progress, further=start)
     t_end = finite("t_end", t_end, 0.0, 1e6, lo_open=True, unit=" s")
     speed = finite("speed", speed, -1e5, 1e5, unit=" m/s")
     begin, rates = check_start(lean0, steer0, lean_rate0, steer_rate0)
@@ -269,6 +270,7 @@ def simulate_controlled(
     atol: float = 1e-9,
     fall_angle: float = 1.0,
     output_dt: float = 0.01,
+    max_step: float = math.inf,
     max_steps: int = 10_000_000,
     progress: Progress | None = None,
     further: Mapping[str, float] | None = None,
@@ -297,13 +299,19 @@ def simulate_controlled(
         Move the rider (which the bicycle must have) by (dx, dy, dz) m in the design frame at
         time t (s).
     method : str
-        "RK23", "RK45" or "DOP853".
+        "RK23", "RK45" or "DOP853" (adaptive steps within each control period), or "RK4":
+        the classical Runge–Kutta method in fixed steps, as few equal ones per period as keep
+        each within ``max_step`` (by default one a period), with no error control: four
+        right-hand sides a step where RK45 takes seven (the torques change every period, so
+        its first stage is never the last one's).
     rtol, atol : float
-        Tolerances as in :func:`scipy.integrate.solve_ivp`.
+        Tolerances as in :func:`scipy.integrate.solve_ivp` (unused by RK4).
     fall_angle : float
         The run stops when |lean| reaches it (rad).
     output_dt : float
         Output spacing (s).
+    max_step : float
+        Largest step (s; inf: none but the control period).
     max_steps : int
         Most integration steps.
     progress : callable, optional
@@ -332,7 +340,8 @@ def simulate_controlled(
     speed = finite("speed", speed, -100.0, 100.0, unit=" m/s")
     start, rates = check_start(lean0, steer0, lean_rate0, steer_rate0, angle=1.4, rate=100.0)
     limits, indices = model.events(fall_angle)
-    check_method(method, rk.COMPILED_METHODS)
+    check_method(method, (*rk.COMPILED_METHODS, *rk.FIXED_METHODS))
+    max_step = check_max_step(max_step)
     times = output_times(t_end, None, output_dt)
     ctrl = controller if controller is not None else Controller(
         np.zeros((3, 5) if na == 3 else (4, 7)), name="off")
@@ -347,8 +356,8 @@ def simulate_controlled(
     sense, scale = model.sensors
     cf, gains, schedule = ctrl.packed
     monitor = np.zeros(2)
-    loop_args = (y0, t_end, max(rtol, 1e-13), atol, limits, indices, rk.TABLEAUX[method],
-                 model.dynamics, after.dynamics, t_switch,
+    loop_args = (y0, t_end, max(rtol, 1e-13), atol, max_step, limits, indices,
+                 rk.TABLEAUX[method], model.dynamics, after.dynamics, t_switch,
                  (prog.ops, prog.args.copy(), prog.starts, prog.pool), prog.slots, sense, scale,
                  cf, gains, schedule, max_steps, monitor)
     status, t_event, T, Y, U, n = _watched(loop_args, progress, monitor)

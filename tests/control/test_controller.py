@@ -286,3 +286,51 @@ def test_region_search_finds_the_bisections_grid_point_from_any_guess(monkeypatc
     assert control._next_guess([], 3.0) == (None, 1)
     assert control._next_guess([(2.0, 10)], 3.0) == (10, 1)
     assert control._next_guess([(1.0, 10), (2.0, 20)], 4.0) == (40, 4)  # in speed, not in steps
+
+
+@pytest.mark.parametrize("model, rider", [("whipple", False), ("whipple", True),
+                                          ("robi", True)])
+def test_fixed_step_rk4_converges_to_dop853_at_fourth_order(bike, model, rider):
+    """RK4 (one fixed step a control period) against DOP853 at rtol 1e-13 on a controlled
+    recovery from 17°: close at the default step, and 16× closer at half of it (order 4)."""
+    plant = model_of(bike.with_rider(mass=50.5) if rider else bike.without_rider(), model)
+    ctrl = lqr(plant, 4.0)
+    kw = {"lean0": 0.3, "output_dt": 0.02}
+    ref = np.asarray(simulate_controlled(plant, ctrl, 6.0, 4.0, method="DOP853", rtol=1e-13,
+                                         atol=1e-13, **kw)["lean"])
+    errors = []
+    for max_step in (math.inf, ctrl.period / 2):
+        run = simulate_controlled(plant, ctrl, 6.0, 4.0, method="RK4", max_step=max_step, **kw)
+        assert run.attrs["status"] == 0 and run.attrs["method"] == "RK4"
+        errors.append(float(np.max(np.abs(np.asarray(run["lean"]) - ref))))
+    assert errors[0] < 1e-8
+    assert 12 < errors[0] / errors[1] < 20
+
+
+def test_fixed_step_rk4_finds_the_fall_where_dop853_does(bike):
+    """The uncontrolled Whipple bicycle at 1 m/s falls: RK4's fall time, from its Hermite
+    extension, is DOP853's to within a microsecond, at the fall angle."""
+    plant = model_of(bike, "whipple")
+    runs = [simulate_controlled(plant, None, 6.0, 1.0, lean0=TEN_DEG, method=m,
+                                output_dt=0.01, **tol)
+            for m, tol in (("DOP853", {"rtol": 1e-13, "atol": 1e-13}), ("RK4", {}))]
+    assert [r.attrs["status"] for r in runs] == [1, 1]
+    assert runs[1].attrs["t_event"] == pytest.approx(runs[0].attrs["t_event"], abs=1e-6)
+    assert abs(float(runs[1]["lean"][-1])) == pytest.approx(1.0, abs=1e-9)
+    with pytest.raises(Exception, match="max_step = 0"):
+        simulate_controlled(plant, None, 1.0, 1.0, method="RK4", max_step=0)
+
+
+def test_the_control_study_finds_rk45s_regions_with_rk4(bike):
+    """The study's integrator (RK4) against RK45 on a small grid: the same regions of
+    attraction to the grid point, energies to 1e-6."""
+    from robi.study.control import ControlOptions, run_control_study
+
+    got = {m: run_control_study(bike, ControlOptions(
+        speeds=(2.0, 5.0), models=("whipple",), controllers=("lqr", "pid"), bisections=5,
+        method=m)) for m in ("RK45", "RK4")}
+    assert ControlOptions().method == "RK4"
+    assert np.array_equal(got["RK4"].region_of_attraction, got["RK45"].region_of_attraction)
+    inside = got["RK4"].region_of_attraction.sel(speed=5.0)  # the bisection's answers:
+    assert np.all((inside > math.radians(20)) & (inside < 0.9))  # neither end of its grid
+    np.testing.assert_allclose(got["RK4"].energy, got["RK45"].energy, rtol=1e-6)

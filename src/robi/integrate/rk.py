@@ -1,10 +1,15 @@
-"""A compiled explicit Runge–Kutta integrator for any model (RK23, RK45, DOP853).
+"""A compiled explicit Runge–Kutta integrator for any model (RK23, RK45, DOP853; RK4 fixed).
 
 It does what :func:`scipy.integrate.solve_ivp` does for these methods — the same Butcher
 tableaux (SciPy's, see ``TABLEAUX``), the same error norms, step-size control (safety 0.9,
 factors 0.2–10), initial-step heuristic (Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.4) and
 continuous extensions for output at ``t_eval`` — so ``rtol``/``atol`` mean the same thing, but the
 whole loop and the right-hand side run in numba with no Python call per step.
+
+Beside them, the classical fourth-order Runge–Kutta method in equal fixed steps (``RK4``,
+:data:`FIXED_METHODS`): no error estimate and no step-size control, for the sampled control
+loop, whose torques are held over each control period, so that an adaptive method's steps are
+the period anyway; its continuous extension is the cubic Hermite interpolant.
 
 It also locates terminal events: |y[event_index[e]]| reaching ``event_limit[e]`` (a fall: the
 lean reaching the fall angle), found by bisection on the continuous extension.
@@ -27,8 +32,9 @@ from robi._jit import jit
 from robi.inputs import STACK_SIZE, eval_program
 from robi.integrate import _tableaux
 
-__all__ = ["COMPILED_METHODS", "TABLEAUX", "Tableau", "buffers", "integrate", "integrate_into",
-           "register_dynamics", "rhs_into", "run", "torques_batch", "workspace"]
+__all__ = ["COMPILED_METHODS", "FIXED_METHODS", "TABLEAUX", "Tableau", "buffers", "integrate",
+           "integrate_into", "register_dynamics", "rhs_into", "run", "torques_batch",
+           "workspace"]
 
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 #: a fall event on state 0 (the lean, for models whose state starts with it)
@@ -41,7 +47,7 @@ class Tableau(NamedTuple):
     Passed to the compiled integrator as one object.
     """
 
-    kind: int  # 0: RK23/RK45 polynomial P interpolant; 1: DOP853
+    kind: int  # 0: RK23/RK45 polynomial P interpolant; 1: DOP853; 2: fixed steps (RK4)
     n_stages: int
     error_order: int
     A: np.ndarray
@@ -61,6 +67,14 @@ COMPILED_METHODS = ("RK23", "RK45", "DOP853")
 #: SciPy's tableaux, copied into ``_tableaux.py`` by ``python -m robi._codegen`` so that a run does
 #: not import scipy.integrate (a quarter of a second); a test holds the copy equal to SciPy's.
 TABLEAUX = {m: _tableau(_tableaux.TABLEAUX[m]) for m in COMPILED_METHODS}
+#: fixed-step methods: :func:`integrate` takes equal steps of at most ``first_step`` (s)
+FIXED_METHODS = ("RK4",)
+#: the classical Runge–Kutta method (Kutta 1901): no error weights, a Hermite extension
+TABLEAUX["RK4"] = Tableau(
+    kind=2, n_stages=4, error_order=4,
+    A=np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 1.0]]),
+    B=np.array([1.0, 2.0, 2.0, 1.0]) / 6.0, C=np.array([0.0, 0.5, 0.5, 1.0]),
+    E=np.zeros(5), E3=np.zeros(5), P=np.zeros((5, 1)))
 
 #: dynamics class -> (right-hand side, workspace), filled by the models' modules
 _MODELS: dict[type, tuple[Callable, Callable]] = {}
@@ -184,7 +198,12 @@ def _rms(v, scale):
 def _dense(kind, x, h, y_old, K, P, F, out):
     """Continuous extension at fraction x of the last step into ``out``."""
     N = y_old.shape[0]
-    if kind == 0:
+    if kind == 2:  # cubic Hermite: F[0] = y_new − y_old, K[0] and K[-1] the slopes at the ends
+        last = K.shape[0] - 1
+        for i in range(N):
+            d, a, b = F[0, i], h * K[0, i], h * K[last, i]
+            out[i] = y_old[i] + x * (a + x * (3.0 * d - 2.0 * a - b + x * (a + b - 2.0 * d)))
+    elif kind == 0:
         ns, order = P.shape[0], P.shape[1]
         for i in range(N):
             acc = 0.0
@@ -234,6 +253,8 @@ def integrate(
     every t_eval ≤ the end, then (if a terminal event fired) the event time and state.
     status: 0 reached t_end, 1 + e terminal event e (|y[event_index[e]]| reached
     event_limit[e]), −1 step size too small or too many steps or non-finite state.
+    A fixed-step tableau (RK4) takes equal steps of at most ``first_step`` (s; > 0), as few
+    as cover the interval, and ignores ``rtol``, ``atol`` and ``max_step``.
     """
     bufs = buffers(y0.shape[0], t_eval.shape[0], tableau, dynamics, prog)
     return integrate_into(y0, t0, t_end, t_eval, rtol, atol, max_step, first_step, event_limit,
@@ -280,7 +301,10 @@ def integrate_into(  # noqa: C901
     exponent = -1.0 / (error_order + 1)
     # --- initial step
     interval = t_end - t0
-    if first_step > 0:
+    fixed = tab_kind == 2
+    if fixed:  # equal steps, as few as keep each within first_step
+        h_abs = interval / max(1.0, np.ceil(interval / first_step - 1e-9))
+    elif first_step > 0:
         h_abs = first_step
     else:
         for i in range(N):
@@ -309,12 +333,43 @@ def integrate_into(  # noqa: C901
             status = -1
             break
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
-        h_abs = min(h_abs, max_step)
-        if h_abs < min_step:
-            h_abs = min_step
+        if not fixed:
+            h_abs = min(h_abs, max_step)
+            if h_abs < min_step:
+                h_abs = min_step
         step_rejected = False
         failed = False
-        while True:
+        while fixed:  # one step, no error estimate: the slope at its end only when needed
+            t_new = t + h_abs
+            if t_new > t_end or t_end - t_new < 0.5 * h_abs:  # no sliver of a last step
+                t_new = t_end
+            h = t_new - t
+            for i in range(N):
+                K[0, i] = f[i]
+            for s in range(1, n_stages):
+                _stage_state(A, s, K, s, y, h, ytmp)
+                rhs_into(t + C[s] * h, ytmp, K, s, dynamics, ops, args, starts, pool, work, tau,
+                         stack)
+            nfev += n_stages - 1
+            _combine(B, K, n_stages, y_new)
+            for i in range(N):
+                y_new[i] = y[i] + h * y_new[i]
+                F[0, i] = y_new[i] - y[i]
+                if not np.isfinite(y_new[i]):
+                    failed = True
+            if failed:
+                break
+            need_slope = t_new < t_end or (k_eval < n_eval and t_eval[k_eval] < t_new)
+            for e in range(event_index.shape[0]):
+                k = event_index[e]
+                if abs(y[k]) - event_limit[e] < 0.0 and abs(y_new[k]) - event_limit[e] >= 0.0:
+                    need_slope = True
+            if need_slope:  # the next step's first stage, or the extension's end slope
+                rhs_into(t_new, y_new, K, n_stages, dynamics, ops, args, starts, pool, work,
+                         tau, stack)
+                nfev += 1
+            break
+        while not fixed:
             if not h_abs >= min_step:  # also catches a NaN step size
                 failed = True
                 break

@@ -23,10 +23,13 @@ __all__ = ["closed_loop"]
 
 
 @jit
-def closed_loop(y0, t_end, rtol, atol, event_limit, event_index, tableau, dyn_a, dyn_b, t_switch,
-                prog, slots, sense, speed_scale, cf, gains, schedule, max_steps,
+def closed_loop(y0, t_end, rtol, atol, max_step, event_limit, event_index, tableau, dyn_a, dyn_b,
+                t_switch, prog, slots, sense, speed_scale, cf, gains, schedule, max_steps,
                 monitor):  # noqa: C901 - one loop, in order
     """Integrate with the controller sampled every period.
+
+    ``max_step`` (s) bounds the integrator's steps; a fixed-step tableau (RK4) takes as few
+    equal steps of at most it as cover each period.
 
     Returns (status, t_event, T, Y, U, n): the state and the controller's torques (N m) at
     every sample. ``monitor`` is shared with the caller: monitor[1] is set to the time reached
@@ -139,8 +142,8 @@ def closed_loop(y0, t_end, rtol, atol, event_limit, event_index, tableau, dyn_a,
         before = t0 < t_switch
         dyn = dyn_a if before else dyn_b
         st, t_out, Y_out, n_out, t_ev, nfev, nacc, nrej = rk.integrate_into(
-            y, t0, t1, t_eval, rtol, atol, np.inf, period, event_limit, event_index, tableau,
-            dyn, prog, max_steps - steps, bufs_a if before else bufs_b)
+            y, t0, t1, t_eval, rtol, atol, max_step, min(period, max_step), event_limit,
+            event_index, tableau, dyn, prog, max_steps - steps, bufs_a if before else bufs_b)
         steps += nacc + nrej
         if n_out > 0:
             for i in range(N):

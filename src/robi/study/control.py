@@ -72,9 +72,11 @@ class ControlOptions:
     bisections: int = 7
     start_lean: float = math.radians(10.0)
     push: float = 100.0  # N m of lean torque for 0.1 s at t = 1 s
-    #: the integrator of every run: one step per 2 ms sampling period, where RK45 is as
-    #: accurate as DOP853 (final states agree to 1e-17 rad) at half the right-hand sides
-    method: str = "RK45"
+    #: the integrator of every run: classical Runge–Kutta, one fixed step per 2 ms control
+    #: period (its torques are held over the period): within 2e-9 rad of DOP853 at rtol 1e-13,
+    #: with 4 right-hand sides a period where RK45 takes 7 (and DOP853 12); the default
+    #: study's regions of attraction are RK45's to the grid point
+    method: str = "RK4"
 
     def __post_init__(self) -> None:
         """Check the options; a ValueError names the one refused."""

@@ -88,7 +88,9 @@ class HandsFreeOptions:
     tolerance: float = math.radians(0.5)
     lean_max: float = 0.6
     bisections: int = 6
-    method: str = "RK45"
+    #: the runs' integrator: one fixed RK4 step a control period, as in the control study
+    #: (robi.study.control.ControlOptions.method); the default study's answers are RK45's
+    method: str = "RK4"
 
     def __post_init__(self) -> None:
         """Check the options; a ValueError names the one refused."""
