@@ -75,6 +75,21 @@ def rst_to_html(text: str) -> str:
     return "\n".join(blocks)
 
 
+def imports_for_reports() -> None:
+    """Import what a study's results and report need: xarray (its first Dataset) and matplotlib.
+
+    A study passes this as :func:`robi._parallel.fork_map`'s ``meanwhile``: the imports
+    (1-2 s here) overlap the helpers' runs instead of preceding them, and the report's
+    processes are forked with both loaded.
+    """
+    import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.figure  # noqa: F401
+
+    from robi.integrate.result import import_xarray
+
+    import_xarray()
+
+
 def figure_png(fig, dpi: int = 90) -> str:
     """Return a matplotlib figure as base64 PNG text, for an ``<img src='data:…'>``."""
     import base64

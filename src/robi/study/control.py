@@ -28,21 +28,21 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
-from matplotlib.figure import Figure
 
 from robi._parallel import fork_map, forking_allowed
 from robi.bicycle import Bicycle
 from robi.control import closed_loop_eigenvalues, gain_scheduled, lqr, pid
-from robi.integrate.result import import_xarray, save_dataset
+from robi.integrate.result import save_dataset
 from robi.models import kinds, model_of
 from robi.protocol import BicycleModel
 from robi.simulation import simulate_controlled
 from robi.study._report import (
     figure_png,
     figure_sections,
+    imports_for_reports,
     legend_right,
     plain_log_ticks,
     rst_to_html,
@@ -50,6 +50,10 @@ from robi.study._report import (
     table_block,
     write_page,
 )
+
+if TYPE_CHECKING:  # imported while the runs are computed (imports_for_reports)
+    import xarray as xr
+    from matplotlib.figure import Figure
 
 __all__ = ["CONTROLLERS", "ControlOptions", "controller_for", "region_of_attraction",
            "run_control_study", "write_control_report"]
@@ -244,8 +248,8 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
     # the slowest chains first, so the processes finish together (Whipple runs cost ~4× ROBI's)
     tasks.sort(key=lambda task: task[1].kind != "whipple")
     if forking_allowed():  # processes: the runs' Python parts then overlap as well
-        # xarray's first Dataset (below) meanwhile: it imports dask.array
-        done = fork_map(work, tasks, workers, progress=progress, meanwhile=import_xarray)
+        # xarray (its first Dataset imports dask.array) and matplotlib meanwhile
+        done = fork_map(work, tasks, workers, progress=progress, meanwhile=imports_for_reports)
     else:
         with ThreadPoolExecutor(workers or max(1, os.cpu_count() or 1)) as pool:
             done = []
@@ -253,6 +257,8 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
                 done.append(row)
                 if progress is not None:
                     progress(1)
+    import xarray as xr
+
     for idx, rows in done:
         for s, (r, p, e) in enumerate(rows):
             roa[(*idx, s)], peak[(*idx, s)], energy[(*idx, s)] = r, p, e
@@ -285,6 +291,8 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
 def _per_model(ds: xr.Dataset, ylabel: str, curve, open_loop: bool = False,
                **axis) -> Figure:
     """One panel per model: ``curve(model, rider, controller)`` against speed."""
+    from matplotlib.figure import Figure
+
     models, v = list(ds.model.values), ds.speed.values
     fig = Figure(figsize=(11, 4))
     for ax, model in zip(side_legend_panels(fig, 1, len(models)), models, strict=True):
@@ -307,6 +315,8 @@ def _per_model(ds: xr.Dataset, ylabel: str, curve, open_loop: bool = False,
 
 def _push_figure(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> Figure:
     """Each controller's recovery from a lateral push at the design speed."""
+    from matplotlib.figure import Figure
+
     models = list(ds.model.values)
     fig = Figure(figsize=(11, 6))
     axes = side_legend_panels(fig, 2, len(models), legend=1.85)  # "scheduled: steer torque"

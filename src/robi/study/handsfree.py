@@ -33,25 +33,29 @@ import html
 import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from robi._parallel import fork_map
 from robi.bicycle import Bicycle
 from robi.control import closed_loop_eigenvalues, lqr
-from robi.integrate.result import import_xarray, save_dataset
+from robi.integrate.result import save_dataset
 from robi.models import kinds, model_of
 from robi.simulation import simulate_controlled
 from robi.study._report import (
     figure_png,
     figure_sections,
+    imports_for_reports,
     plain_log_ticks,
     rst_to_html,
     table_block,
     write_page,
 )
 from robi.study.control import region_of_attraction
+
+if TYPE_CHECKING:  # imported while the runs are computed (imports_for_reports)
+    import xarray as xr
 
 __all__ = ["SCHEMES", "HandsFreeOptions", "hands_free_from", "run_hands_free_study",
            "write_hands_free_report"]
@@ -187,8 +191,10 @@ def run_hands_free_study(bicycle: Bicycle, options: HandsFreeOptions | None = No
 
     # the Whipple chains first: their runs cost a few times ROBI's
     tasks.sort(key=lambda t: opt.models[t[0]] != "whipple")
-    # xarray's first Dataset (below) meanwhile: it imports dask.array
-    done = fork_map(work, tasks, workers, progress=progress, meanwhile=import_xarray)
+    # xarray (its first Dataset imports dask.array) and matplotlib meanwhile
+    done = fork_map(work, tasks, workers, progress=progress, meanwhile=imports_for_reports)
+    import xarray as xr
+
     shape = (len(opt.models), len(opt.schemes), speeds.size)
     growth, region = np.full(shape, np.nan), np.full(shape, np.nan)
     peak = np.full((*shape, len(TORQUES)), np.nan)

@@ -40,10 +40,11 @@ from robi.arm.model import RobiModel
 from robi.arm.simulate import simulate
 from robi.bicycle import Bicycle
 from robi.bicycle.parts import Rider
-from robi.integrate.result import Run, import_xarray, save_dataset
+from robi.integrate.result import Run, save_dataset
 from robi.study._report import (
     figure_png,
     figure_sections,
+    imports_for_reports,
     legend_right,
     plain_log_ticks,
     rst_to_html,
@@ -117,17 +118,6 @@ def _one(model: RobiModel, omega0: float, opt: StudyOptions) -> tuple[dict, Run]
     return row, ds
 
 
-def _imports_for_the_results() -> None:
-    """Import xarray (the study's Dataset) and matplotlib (its figures) as the helpers run.
-
-    The report's processes are then forked with both loaded.
-    """
-    import matplotlib.backends.backend_agg  # noqa: F401
-    import matplotlib.figure  # noqa: F401
-
-    import_xarray()
-
-
 def onset_speed(omegas: np.ndarray, oscillatory: np.ndarray) -> float:
     """Return the lowest of ``omegas`` from which every faster run is oscillatory (NaN if none).
 
@@ -169,7 +159,7 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None,
     if progress is not None:
         progress(1)
     done = [first, *fork_map(lambda task: _one(models[task[1]], task[3], opt), tasks[1:],
-                             progress=progress, meanwhile=_imports_for_the_results)]
+                             progress=progress, meanwhile=imports_for_reports)]
     import xarray as xr
 
     for (r, case, k, _), (row, ds) in zip(tasks, done, strict=True):
