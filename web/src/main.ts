@@ -21,11 +21,15 @@ const state = {
 
 // the page's first questions go out before anything else is built (the answers come meanwhile)
 const starting = Promise.all([api<Preset[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle")]);
-// three.js (most of the page's script) comes in its own chunk, so the form is usable before it
-// is parsed; the bicycle is drawn as soon as it is in
+// three.js (most of the page's script) comes in its own chunk, fetched and parsed now; the
+// view is made once the page is usable: its WebGL context and first frame (shaders compiled
+// in software GL: 250-400 ms of this thread here) then come after the form, not before it
 let view: View3D | null = null;
 let restParts: Parameters<View3D["setParts"]> | null = null;  // the bicycle at rest, meanwhile
-const viewReady: Promise<View3D> = import("./view3d").then((m) => {
+let pageUsable: () => void = () => undefined;
+const usable = new Promise<void>((resolve) => { pageUsable = resolve; });
+const viewModule = import("./view3d");
+const viewReady: Promise<View3D> = usable.then(() => viewModule).then((m) => {
   view = new m.View3D($("view3d"));
   if (restParts) view.setParts(...restParts);
   return view;
@@ -468,8 +472,10 @@ async function main(): Promise<void> {
   $("sweep").addEventListener("click", computeStability);
   $("sweep-vmax").addEventListener("input", stabilitySoon);
   await Promise.all([loadPreset(sel.value), refreshRuns()]);
+  document.body.dataset.readyMs = String(Math.round(performance.now()));  // since navigation
   document.body.dataset.ready = "1";
+  pageUsable();
   loadPlotly();  // fetched and parsed now, while the user reads the page
 }
 
-main().catch((e) => { $("bicycle-error").textContent = `could not start: ${e}`; });
+main().catch((e) => { $("bicycle-error").textContent = `could not start: ${e}`; pageUsable(); });

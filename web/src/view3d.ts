@@ -178,6 +178,7 @@ export class View3D {
         this.renderer.setSize(...this.size);
       }
       this.renderer.render(this.scene, this.camera);
+      this.root.dataset.drawn = String(Number(this.root.dataset.drawn ?? 0) + 1);  // frames drawn
     });
   }
   get canvas(): HTMLCanvasElement { return this.el; }
