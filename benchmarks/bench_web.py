@@ -6,7 +6,10 @@
 2. 20 concurrent simulation requests (threads with httpx): each submits a 10 s run, long-polls
    it to the end and fetches its data. All must succeed.
 3. Issue 12's page figures: the bytes of every response of the first load on the wire
-   (compressed), navigation to ``body[data-ready]`` (median of 5 fresh pages), click to plotted
+   (compressed), navigation to ``body[data-ready]`` (median of 5 fresh pages: the page's own
+   clock, ``body[data-ready-ms]``, and as Playwright sees it, which waits for the page's main
+   thread; and when that thread is next free, the end of the last long task, > 50 ms, of the
+   first 6 s, from a ``PerformanceObserver``), click to plotted
    page for the thesis-2006 run of 10 s at ω0 = 100 rad/s (median of 9), and the first PNG
    download of a run.
 No peer serves this (BicycleParameters' Dash app shows linear eigenvalues only), so the figures
@@ -26,6 +29,11 @@ from concurrent.futures import ThreadPoolExecutor
 import httpx
 
 from timing import serve
+
+#: every long task (> 50 ms of the main thread) of a page, as [start, duration] ms
+LONG_TASKS = ("window.__longTasks = []; new PerformanceObserver(l => { for (const e of "
+              "l.getEntries()) window.__longTasks.push([e.startTime, e.duration]); })"
+              ".observe({type: 'longtask', buffered: true});")
 
 ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -67,21 +75,26 @@ def _click_to_plot(page, runs: int) -> tuple[list[float], list[float]]:
 
 def _page_figures(url: str, browser) -> None:
     """Issue 12's item 8: page weight, time to ready, click-to-plot, PNG (median of 9)."""
-    readies = []  # navigation to ready, five fresh pages (one load is too noisy to quote)
+    readies, own, quiet = [], [], []  # five fresh pages (one load is too noisy to quote)
     for _ in range(5):
         page = browser.new_page(viewport={"width": 1400, "height": 900})
+        page.add_init_script(LONG_TASKS)
         urls: list[str] = []
         page.on("requestfinished", lambda r, urls=urls: urls.append(r.url))
         t0 = time.perf_counter()
         page.goto(url)
         page.wait_for_selector("body[data-ready='1']", timeout=60_000)
         readies.append(time.perf_counter() - t0)
+        own.append(float(page.get_attribute("body", "data-ready-ms")) / 1e3)
         # the page's own analyses (eigenvalues, drawing) done: the next load finds the server
         # at rest, as a user's would
         page.wait_for_function("document.getElementById('sweep-status').innerText"
                                ".startsWith('Whipple')", timeout=60_000)
         page.wait_for_function("document.getElementById('drawing').src.startsWith('data:')",
                                timeout=60_000)
+        page.wait_for_timeout(max(0.0, 6000 - 1e3 * (time.perf_counter() - t0)))
+        ends = page.evaluate("window.__longTasks.filter(t => t[0] < 6000).map(t => t[0] + t[1])")
+        quiet.append(max([own[-1] * 1e3, *ends]) / 1e3)
         if len(readies) < 5:
             page.close()
     ready = statistics.median(readies)
@@ -104,8 +117,12 @@ def _page_figures(url: str, browser) -> None:
                 wire.append(r.num_bytes_downloaded)
     print(f"  first load on the wire      {sum(wire) / 1e6:6.2f} MB in {len(wire)} files "
           "(target ≤ 1.5 MB)")
-    print(f"  navigation to ready, median {ready * 1e3:6.0f} ms of 5, range "
-          f"{min(readies) * 1e3:.0f}–{max(readies) * 1e3:.0f} ms (target ≤ 1000 ms)")
+    print(f"  navigation to ready, median {statistics.median(own) * 1e3:6.0f} ms of 5 (page's "
+          f"clock), range {min(own) * 1e3:.0f}–{max(own) * 1e3:.0f} ms (target ≤ 1000 ms)")
+    print(f"    … as Playwright sees it   {ready * 1e3:6.0f} ms, range "
+          f"{min(readies) * 1e3:.0f}–{max(readies) * 1e3:.0f} ms")
+    print(f"    … main thread free again  {statistics.median(quiet) * 1e3:6.0f} ms, range "
+          f"{min(quiet) * 1e3:.0f}–{max(quiet) * 1e3:.0f} ms (the end of the last long task)")
     print(f"  click to plot, thesis 100 rad/s, median {statistics.median(times):6.1f} ms, "
           f"range {min(times):.1f}–{max(times):.1f} ms (target ≤ 150 ms)")
     print(f"  click to the 3D motion in, median {statistics.median(scene):6.1f} ms")

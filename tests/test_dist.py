@@ -90,7 +90,7 @@ def test_installed_from_the_wheel_robi_serves_the_gui(wheel, tmp_path):
             raise AssertionError(server.stdout.read().decode())
         assert page.status_code == 200
         assert "The front end is not built" not in page.text
-        # the page names its entry script; the chunks it loads later (Plotly) come from the
+        # the page names its entry script; the chunks it loads later (three.js) come from the
         # installed wheel too
         scripts = [p.name for p in (STATIC / "assets").glob("*.js")]
         assert any(name in page.text for name in scripts)

@@ -445,14 +445,37 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
     page.wait_for_function("document.getElementById('sweep-status').innerText"
                            ".startsWith('Whipple: self-stable')", timeout=30_000)
     time.sleep(1.0)  # a recompute still on its way (the preset's) lands first
-    layout = page.evaluate("(() => { const l = document.getElementById('sweep-plot').layout; "
-                           "return [l.yaxis.title.text, l.yaxis2.title.text, l.xaxis2.matches,"
-                           " l.annotations.map(a => a.text)]; })()")
-    assert layout[0].startswith("Re λ") and layout[1].startswith("|Im λ|") and layout[2] == "x"
-    assert any(t.startswith("weave ") for t in layout[3])
-    assert any(t.startswith("capsize ") for t in layout[3])
+    view = page.evaluate("document.getElementById('sweep-plot').view")
+    assert view["panels"][0].startswith("Re λ") and view["panels"][1].startswith("|Im λ|")
+    assert view["linkedSpeed"] and view["legend"] == ["Whipple", "ROBI"]
+    assert any(t.startswith("weave ") for t in view["marks"])
+    assert any(t.startswith("capsize ") for t in view["marks"])
+    assert view["points"] > 1000  # 300 speeds, every mode of both models in both panels
     modes = page.get_attribute("#sweep-plot", "data-modes").split(",")
     assert {"weave", "capsize", "castering"} <= set(modes)
+    # two canvas panels, drawn, as wide as the section; zooming one zooms the other
+    panels = page.locator("#sweep-plot .uplot")
+    assert panels.count() == 2
+    assert all(panels.nth(k).bounding_box()["width"] > 300 for k in range(2))
+    over = page.locator("#sweep-plot .uplot").nth(0).locator(".u-over")
+    over.scroll_into_view_if_needed()
+    box = over.bounding_box()
+    page.mouse.move(box["x"] + 0.2 * box["width"], box["y"] + box["height"] / 2)
+    page.mouse.down()
+    page.mouse.move(box["x"] + 0.5 * box["width"], box["y"] + box["height"] / 2, steps=5)
+    page.mouse.up()
+    ranges = page.evaluate("document.getElementById('sweep-plot').view.speedRanges()")
+    assert ranges[0] == ranges[1] and 1.0 < ranges[0][0] < ranges[0][1] < 6.0, ranges
+    page.dblclick("#sweep-plot .uplot .u-over")
+    ranges = page.evaluate("document.getElementById('sweep-plot').view.speedRanges()")
+    assert ranges[0] == ranges[1] and ranges[0][0] < 0.5 and ranges[0][1] > 9.5, ranges
+    # a model's key toggles its points in both panels
+    shown = page.evaluate("document.getElementById('sweep-plot').view.shown()")
+    page.click("#sweep-plot .stability-key:has-text('ROBI')")
+    fewer = page.evaluate("document.getElementById('sweep-plot').view.shown()")
+    assert fewer[0] < shown[0] and fewer[1] < shown[1]
+    page.click("#sweep-plot .stability-key:has-text('ROBI')")
+    assert page.evaluate("document.getElementById('sweep-plot').view.shown()") == shown
     before = page.inner_text("#sweep-status")
     wheelbase = page.locator("input[data-path='geometry.wheelbase']")
     old = wheelbase.input_value()

@@ -2,7 +2,7 @@
 import "./style.css";
 import { api, ApiError, runData as fetchRunData, type Properties, type RunData, type RunRow, type SceneJson, type StabilityJson } from "./api";
 import { cleanMessage, markInvalid, parseValue, SchemaForm } from "./form";
-import { loadPlotly, Plots, plotStability, type PlotRun } from "./plots";
+import { Plots, plotStability, type PlotRun } from "./plots";
 import type { View3D } from "./view3d";
 
 const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
@@ -53,7 +53,7 @@ async function computeStability(): Promise<void> {
   try {
     const s = await api<StabilityJson>("/api/stability", { bicycle: form.value, speed_max: parseValue(($("sweep-vmax") as HTMLInputElement).value), points: 300, controller: controllerSpec(), model: ($("model") as HTMLSelectElement).value });
     if (round !== stabilityRound) return;  // an edit came since: its answer is on the way
-    await plotStability($("sweep-plot"), s);
+    plotStability($("sweep-plot"), s);
     $("sweep-status").textContent = s.weave_speed !== null ? `Whipple: self-stable from ${s.weave_speed.toFixed(3)} to ${s.capsize_speed?.toFixed(3)} m/s (shaded)` : "Whipple: not self-stable in this range";
     $("sweep-explanation").textContent = s.explanation;
     document.body.dataset.stability = String(Number(document.body.dataset.stability ?? 0) + 1);
@@ -475,7 +475,6 @@ async function main(): Promise<void> {
   document.body.dataset.readyMs = String(Math.round(performance.now()));  // since navigation
   document.body.dataset.ready = "1";
   pageUsable();
-  loadPlotly();  // fetched and parsed now, while the user reads the page
 }
 
 main().catch((e) => { $("bicycle-error").textContent = `could not start: ${e}`; pageUsable(); });

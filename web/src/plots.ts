@@ -1,18 +1,9 @@
 // Linked plots of one or more runs: uPlot's canvas charts (a run's 11-odd panels drawn in a few
 // ms, where Plotly's SVG subplots took 220-340 ms), zooming the time axis of one zooms them all;
-// the eigenvalue view below stays on Plotly.
+// the eigenvalue view below is uPlot's too.
 import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
-import type PlotlyType from "plotly.js-basic-dist-min";
 import type { RunData } from "./api";
-
-// Plotly's basic bundle (scatter, bar, pie), loaded apart (its own chunk) for the eigenvalue
-// view, so the page is ready before it is parsed.
-let plotly: Promise<typeof PlotlyType> | null = null;
-export function loadPlotly(): Promise<typeof PlotlyType> {
-  plotly ??= import("plotly.js-basic-dist-min").then((m) => m.default);
-  return plotly;
-}
 
 interface Panel { title: string; unit: string; series: string[]; skipZero?: boolean }
 
@@ -206,53 +197,196 @@ function whippleModes(s: StabilityData): { name: string; re: number; im: number 
 }
 
 /** Eigenvalues against speed, as the BicycleParameters app shows them and more: real parts
- * above, imaginary parts below (linked speed axes), the Whipple modes named, weave and capsize
- * speeds marked and the self-stable range shaded; ROBI beside it, and a closed loop if asked. */
-export async function plotStability(div: HTMLElement, s: StabilityData): Promise<void> {
-  const traces: object[] = [];
-  const dot = (color: string, size = 3) => ({ mode: "markers", marker: { size, color } });
-  const series = (name: string, rows: (number | null)[][], color: string, axis: "y" | "y2", group: string, abs = false) => {
-    const width = rows.reduce((n, r) => Math.max(n, r.length), 0);
-    for (let m = 0; m < width; m++) {
-      // one legend entry per model: its |Im| dots toggle with its Re dots
-      traces.push({ x: s.speed, y: rows.map((r) => (r[m] == null ? null : abs ? Math.abs(r[m] as number) : r[m])), ...dot(color), name, showlegend: m === 0 && axis === "y", legendgroup: group, xaxis: axis === "y" ? "x" : "x2", yaxis: axis });
+ * above, imaginary parts below (linked speed axes: zoom either, double-click to reset), the
+ * Whipple modes named, weave and capsize speeds marked and the self-stable range shaded; ROBI
+ * beside it, and a closed loop if asked. uPlot's canvas charts: ~8,000 points drawn in a few ms,
+ * where Plotly's SVG markers took 0.9 s (and its bundle 0.6 s to parse) here. */
+export function plotStability(div: HTMLElement, s: StabilityData): void {
+  stabilityView?.destroy();
+  stabilityView = new StabilityView(div, s);
+}
+
+let stabilityView: StabilityView | null = null;
+
+const STABILITY_GREEN = "#2ca02c";
+const RE_LABEL = "Re λ / (1/s)", IM_LABEL = "|Im λ| / (rad/s)";
+
+class StabilityView {
+  private charts: uPlot[] = [];
+  private readonly box = document.createElement("div");
+  private readonly observer: ResizeObserver;
+  private syncing = false;
+
+  constructor(div: HTMLElement, s: StabilityData) {
+    const groups: { name: string; colour: string; re: (number | null)[][]; im?: (number | null)[][] }[] = [];
+    if (s.closed_loop_real) groups.push({ name: `closed loop (${s.closed_loop_model}): ${s.closed_loop_name}`, colour: STABILITY_GREEN, re: s.closed_loop_real });
+    groups.push({ name: "Whipple", colour: "#1f77b4", re: s.whipple_real, im: s.whipple_imag });
+    groups.push({ name: "ROBI", colour: "#d62728", re: s.robi_real, im: s.robi_imag });
+    // one series per mode column (the eigenvalues at each speed, in the server's order)
+    const columns = (rows: (number | null)[][], abs: boolean) => {
+      const width = rows.reduce((n, r) => Math.max(n, r.length), 0);
+      return Array.from({ length: width }, (_, m) => rows.map((r) => {
+        const v = r[m];
+        return v == null || !Number.isFinite(v) ? null : abs ? Math.abs(v) : v;
+      }));
+    };
+    const reCols = groups.map((g) => columns(g.re, false));
+    const imCols = groups.map((g) => (g.im ? columns(g.im, true) : []));
+    // a range that shows the modes, not the castering root's −∞: a robust spread around zero
+    const reals = [...s.whipple_real, ...s.robi_real].flat().filter((v): v is number => v != null && Number.isFinite(v)).sort((a, b) => a - b);
+    const q = (f: number) => (reals.length ? reals[Math.floor(f * (reals.length - 1))] : 0);
+    const hi = Math.max(q(0.98), 1), lo = Math.max(q(0.01), -3 * Math.max(hi, 4));
+    const marks: { v: number; label: string }[] = [];
+    if (s.weave_speed !== null) marks.push({ v: s.weave_speed, label: `weave ${s.weave_speed.toFixed(2)} m/s` });
+    if (s.capsize_speed !== null) marks.push({ v: s.capsize_speed, label: `capsize ${s.capsize_speed.toFixed(2)} m/s` });
+    const band = s.weave_speed !== null && s.capsize_speed !== null && s.capsize_speed > s.weave_speed ? [s.weave_speed, s.capsize_speed] : null;
+    const modes = whippleModes(s);
+    const top = s.speed[s.speed.length - 1];
+    const legend = document.createElement("div");
+    legend.className = "stability-legend";
+    this.box.className = "stability-charts";
+    div.replaceChildren(this.box, legend);
+
+    const decorate = (labels: boolean) => ({
+      // under the points: the self-stable band; over them: the marked speeds and mode names
+      drawClear: [(u: uPlot) => {
+        if (!band) return;
+        const { ctx } = u, { top: y0, height } = u.bbox;
+        const x0 = u.valToPos(band[0], "x", true), x1 = u.valToPos(band[1], "x", true);
+        ctx.save();
+        ctx.fillStyle = "rgba(44, 160, 44, 0.1)";
+        ctx.fillRect(x0, y0, x1 - x0, height);
+        ctx.restore();
+      }],
+      draw: [(u: uPlot) => {
+        const { ctx } = u, { left, top: y0, width, height } = u.bbox, px = devicePixelRatio;
+        ctx.save();
+        ctx.beginPath();
+        ctx.rect(left, y0, width, height);
+        ctx.clip();
+        if (labels) {  // the zero line
+          const z = u.valToPos(0, "y", true);
+          ctx.strokeStyle = "#444";
+          ctx.lineWidth = px;
+          ctx.beginPath(); ctx.moveTo(left, z); ctx.lineTo(left + width, z); ctx.stroke();
+        }
+        ctx.font = `${10 * px}px sans-serif`;
+        for (const m of marks) {
+          const x = u.valToPos(m.v, "x", true);
+          ctx.strokeStyle = STABILITY_GREEN;
+          ctx.lineWidth = px;
+          ctx.setLineDash([5 * px, 4 * px]);
+          ctx.beginPath(); ctx.moveTo(x, y0); ctx.lineTo(x, y0 + height); ctx.stroke();
+          ctx.setLineDash([]);
+        }
+        if (labels) {  // the Whipple modes by name at the top speed, a leader to each
+          ctx.fillStyle = ctx.strokeStyle = "#1f77b4";
+          ctx.textBaseline = "bottom";
+          ctx.textAlign = "right";
+          for (const m of modes) {
+            const x = u.valToPos(top, "x", true), y = u.valToPos(Math.min(Math.max(m.re, lo), hi), "y", true);
+            ctx.beginPath(); ctx.moveTo(x, y); ctx.lineTo(x - 26 * px, y - 11 * px); ctx.stroke();
+            ctx.fillText(m.name, x - 28 * px, y - 11 * px);
+          }
+        }
+        ctx.restore();
+        if (!labels) return;
+        // the marked speeds named above the panel (off the points), on two lines, so that
+        // they do not overlap on a narrow screen
+        ctx.save();
+        ctx.font = `${10 * px}px sans-serif`;
+        ctx.fillStyle = STABILITY_GREEN;
+        ctx.textBaseline = "bottom";
+        marks.forEach((m, row) => {
+          const x = u.valToPos(m.v, "x", true), w = ctx.measureText(m.label).width;
+          ctx.fillText(m.label, Math.min(Math.max(x - w / 2, 0), u.ctx.canvas.width - w), y0 - (3 + 13 * (marks.length - 1 - row)) * px);
+        });
+        ctx.restore();
+      }],
+      setScale: [(u: uPlot, key: string) => { if (key === "x") this.follow(u); }],
+    });
+    const points = (colour: string) => ({ stroke: colour, fill: colour, width: 0, paths: () => null, points: { show: true, size: 4, width: 0, fill: colour, stroke: colour } });
+    const width = Math.max(this.box.clientWidth || div.clientWidth, 260);
+    const make = (cols: (number | null)[][][], label: string, height: number, bottom: boolean, range: uPlot.Scale["range"]) => {
+      const series: uPlot.Series[] = [{ label: "v / (m/s)" }];
+      cols.forEach((g, k) => g.forEach(() => series.push({ label: groups[k].name, ...points(groups[k].colour) } as uPlot.Series)));
+      const data = [s.speed, ...cols.flat()] as uPlot.AlignedData;
+      const opts: uPlot.Options = {
+        width, height, legend: { show: false }, padding: [bottom ? 8 : 34, 10, 0, 0],
+        scales: { x: { time: false }, y: { range } },
+        cursor: { sync: { key: "robi-speed" }, drag: { x: true, y: false }, points: { show: false } },
+        axes: [
+          bottom ? { label: "forward speed v / (m/s) (ROBI: ω = v/R)" } : { values: (_u, splits) => splits.map(() => ""), size: 12 },
+          { label, size: 52 },
+        ],
+        series, hooks: decorate(!bottom),
+      };
+      const el = document.createElement("div");
+      this.box.appendChild(el);
+      const chart = new uPlot(opts, data, el);
+      chart.root.dataset.panel = label;
+      return chart;
+    };
+    const pad = 0.05 * (hi - lo);
+    this.charts = [
+      make(reCols, RE_LABEL, 250, false, [lo - pad, hi + pad]),
+      make(imCols, IM_LABEL, 200, true, (_u, _min, max) => [0, Number.isFinite(max) && max > 0 ? 1.05 * max : 1]),
+    ];
+    // the legend: one entry per model, toggling its points in both panels
+    const readout = document.createElement("span");
+    readout.className = "stability-readout";
+    for (const [k, g] of groups.entries()) {
+      const entry = document.createElement("button");
+      entry.type = "button";
+      entry.className = "stability-key";
+      entry.innerHTML = `<i style="background:${g.colour}"></i>`;
+      entry.append(g.name);
+      entry.addEventListener("click", () => {
+        const off = entry.classList.toggle("off");
+        this.charts.forEach((chart, panel) => {
+          const before = (panel === 0 ? reCols : imCols).slice(0, k).reduce((n, c) => n + c.length, 0);
+          const count = (panel === 0 ? reCols : imCols)[k].length;
+          for (let i = 0; i < count; i++) chart.setSeries(1 + before + i, { show: !off });
+        });
+      });
+      legend.appendChild(entry);
     }
-  };
-  if (s.closed_loop_real) series(`closed loop (${s.closed_loop_model}): ${s.closed_loop_name}`, s.closed_loop_real, "#2ca02c", "y", "cl");
-  series("Whipple", s.whipple_real, "#1f77b4", "y", "w");
-  series("ROBI", s.robi_real, "#d62728", "y", "r");
-  series("Whipple", s.whipple_imag, "#1f77b4", "y2", "w", true);
-  series("ROBI", s.robi_imag, "#d62728", "y2", "r", true);
-  // a range that shows the modes, not the castering root's −∞: a robust spread around zero
-  const reals = [...s.whipple_real, ...s.robi_real].flat().filter((v): v is number => Number.isFinite(v)).sort((a, b) => a - b);
-  const q = (f: number) => reals.length ? reals[Math.floor(f * (reals.length - 1))] : 0;
-  const hi = Math.max(q(0.98), 1), lo = Math.max(q(0.01), -3 * Math.max(hi, 4));
-  const shapes: object[] = [];
-  const annotations: object[] = [];
-  const mark = (v: number | null, label: string, row: number) => {
-    if (v === null) return;
-    shapes.push({ type: "line", xref: "x", yref: "paper", x0: v, x1: v, y0: 0, y1: 1, line: { color: "#2ca02c", width: 1, dash: "dash" } });
-    // the two labels on two lines, so that they do not overlap on a narrow screen
-    annotations.push({ x: v, y: 1, xref: "x", yref: "paper", yanchor: "bottom", yshift: -12 * row, text: `${label} ${v.toFixed(2)} m/s`, showarrow: false, bgcolor: "rgba(255,255,255,0.8)", font: { size: 10, color: "#2ca02c" } });
-  };
-  if (s.weave_speed !== null && s.capsize_speed !== null && s.capsize_speed > s.weave_speed) {
-    shapes.push({ type: "rect", xref: "x", yref: "paper", x0: s.weave_speed, x1: s.capsize_speed, y0: 0, y1: 1, fillcolor: "#2ca02c", opacity: 0.1, line: { width: 0 } });
+    legend.appendChild(readout);
+    this.charts[0].hooks.setCursor = [(u: uPlot) => {
+      const i = u.cursor.idx;
+      readout.textContent = i == null ? "" : `v = ${s.speed[i].toFixed(2)} m/s`;
+    }];
+    // what the view shows, for tests and tools (the canvas has no text to read)
+    (div as unknown as { view: object }).view = {
+      panels: [RE_LABEL, IM_LABEL], linkedSpeed: true, marks: marks.map((m) => m.label),
+      modes: modes.map((m) => m.name), legend: groups.map((g) => g.name),
+      points: [reCols, imCols].flat(3).filter((v) => v !== null).length,
+      speedRanges: () => this.charts.map((c) => [c.scales.x.min, c.scales.x.max]),
+      shown: () => this.charts.map((c) => c.series.slice(1).filter((x) => x.show).length),
+    };
+    div.dataset.modes = modes.map((m) => m.name).join(",");
+    this.observer = new ResizeObserver(() => this.resize());
+    this.observer.observe(this.box);
   }
-  mark(s.weave_speed, "weave", 0);
-  mark(s.capsize_speed, "capsize", 1);
-  const top = s.speed[s.speed.length - 1];
-  for (const m of whippleModes(s)) {
-    const y = Math.min(Math.max(m.re, lo), hi);
-    annotations.push({ x: top, y, xref: "x", yref: "y", xanchor: "right", text: m.name, showarrow: true, arrowhead: 0, ax: -28, ay: -12, font: { size: 10, color: "#1f77b4" } });
+
+  /** Both panels' speed axes as the one just zoomed (or reset). */
+  private follow(source: uPlot): void {
+    if (this.syncing) return;
+    this.syncing = true;
+    const { min, max } = source.scales.x;
+    for (const c of this.charts) {
+      if (c !== source && min != null && max != null && (c.scales.x.min !== min || c.scales.x.max !== max)) c.setScale("x", { min, max });
+    }
+    this.syncing = false;
   }
-  div.dataset.modes = whippleModes(s).map((m) => m.name).join(",");
-  await (await loadPlotly()).react(div, traces, {
-    height: 460, margin: { l: 55, r: 10, t: 24, b: 40 }, shapes, annotations,
-    grid: { rows: 2, columns: 1, roworder: "top to bottom" },
-    legend: { orientation: "h", y: -0.14 },
-    xaxis: { anchor: "y", domain: [0, 1], showticklabels: false },
-    xaxis2: { anchor: "y2", matches: "x", title: { text: "forward speed v / (m/s) (ROBI: ω = v/R)" } },
-    yaxis: { domain: [0.52, 1], title: { text: "Re λ / (1/s)" }, range: [lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)], zeroline: true },
-    yaxis2: { domain: [0, 0.44], title: { text: "|Im λ| / (rad/s)" }, rangemode: "tozero" },
-  }, { responsive: true, displaylogo: false });
+
+  private resize(): void {
+    const width = Math.max(this.box.clientWidth, 260);
+    for (const c of this.charts) if (Math.abs(width - c.width) > 1) c.setSize({ width, height: c.height });
+  }
+
+  destroy(): void {
+    this.observer.disconnect();
+    for (const c of this.charts) c.destroy();
+  }
 }

@@ -1,8 +1,0 @@
-declare module "plotly.js-basic-dist-min" {
-  const Plotly: {
-    react(el: HTMLElement, data: object[], layout?: object, config?: object): Promise<unknown>;
-    relayout(el: HTMLElement, update: object): Promise<unknown>;
-    purge(el: HTMLElement): void;
-  };
-  export default Plotly;
-}
