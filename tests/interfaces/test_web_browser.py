@@ -476,6 +476,15 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
     assert fewer[0] < shown[0] and fewer[1] < shown[1]
     page.click("#sweep-plot .stability-key:has-text('ROBI')")
     assert page.evaluate("document.getElementById('sweep-plot').view.shown()") == shown
+    # choosing a controller adds its closed loop, with no button pressed
+    count = int(page.get_attribute("body", "data-stability"))
+    page.select_option("[data-ctrl='kind']", "lqr")
+    try:
+        page.wait_for_selector(f"body:not([data-stability='{count}'])", timeout=30_000)
+        legend = page.evaluate("document.getElementById('sweep-plot').view.legend")
+        assert legend[0].startswith("closed loop (robi)") and legend[1:] == ["Whipple", "ROBI"]
+    finally:
+        page.select_option("[data-ctrl='kind']", "none")
     before = page.inner_text("#sweep-status")
     wheelbase = page.locator("input[data-path='geometry.wheelbase']")
     old = wheelbase.input_value()

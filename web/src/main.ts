@@ -471,6 +471,10 @@ async function main(): Promise<void> {
   $("scrub").addEventListener("input", () => { view?.show(Number(($("scrub") as HTMLInputElement).value)); updateClock(); });
   $("sweep").addEventListener("click", computeStability);
   $("sweep-vmax").addEventListener("input", stabilitySoon);
+  // the view shows the chosen controller's closed loop (of the model chosen): follow them too
+  document.querySelectorAll("#controller-box input, #controller-box select, #model").forEach((el) => {
+    el.addEventListener("change", stabilitySoon);
+  });
   await Promise.all([loadPreset(sel.value), refreshRuns()]);
   document.body.dataset.readyMs = String(Math.round(performance.now()));  // since navigation
   document.body.dataset.ready = "1";
