@@ -485,6 +485,7 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
         assert legend[0].startswith("closed loop (robi)") and legend[1:] == ["Whipple", "ROBI"]
     finally:
         page.select_option("[data-ctrl='kind']", "none")
+    assert not page.errors
     before = page.inner_text("#sweep-status")
     wheelbase = page.locator("input[data-path='geometry.wheelbase']")
     old = wheelbase.input_value()
