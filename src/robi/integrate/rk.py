@@ -302,8 +302,9 @@ def integrate_into(  # noqa: C901
     # --- initial step
     interval = t_end - t0
     fixed = tab_kind == 2
-    if fixed:  # equal steps, as few as keep each within first_step
-        h_abs = interval / max(1.0, np.ceil(interval / first_step - 1e-9))
+    if fixed:  # equal steps, as few as keep each within first_step (none without one)
+        h_abs = interval / max(1.0, np.ceil(interval / first_step - 1e-9)) if first_step > 0 \
+            else 0.0
     elif first_step > 0:
         h_abs = first_step
     else:
@@ -338,8 +339,8 @@ def integrate_into(  # noqa: C901
             if h_abs < min_step:
                 h_abs = min_step
         step_rejected = False
-        failed = False
-        while fixed:  # one step, no error estimate: the slope at its end only when needed
+        failed = not h_abs > 0.0  # a fixed step of 0 (or NaN) would never reach the end
+        while fixed and not failed:  # one step, no error estimate: its end slope if needed
             t_new = t + h_abs
             if t_new > t_end or t_end - t_new < 0.5 * h_abs:  # no sliver of a last step
                 t_new = t_end
