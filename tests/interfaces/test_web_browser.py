@@ -75,6 +75,11 @@ def _preset(page, name: str) -> None:
     page.wait_for_selector(f"body[data-preset='{name}']", timeout=20_000)
 
 
+def _stability_shown(page) -> None:
+    """Wait until the eigenvalue view shows the latest recompute asked for (none pending)."""
+    page.wait_for_selector("body[data-stability-pending='0']", timeout=30_000)
+
+
 def _run(page, n: int) -> None:
     page.click("#run")
     page.wait_for_selector(f"body[data-plotted='{n}']", timeout=120_000)
@@ -442,9 +447,9 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
     page.select_option("#model", "robi")
     page.select_option("[data-ctrl='kind']", "none")
     page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
+    _stability_shown(page)
     page.wait_for_function("document.getElementById('sweep-status').innerText"
                            ".startsWith('Whipple: self-stable')", timeout=30_000)
-    time.sleep(1.0)  # a recompute still on its way (the preset's) lands first
     view = page.evaluate("document.getElementById('sweep-plot').view")
     assert view["panels"][0].startswith("Re λ") and view["panels"][1].startswith("|Im λ|")
     assert view["linkedSpeed"] and view["legend"] == ["Whipple", "ROBI"]
@@ -481,6 +486,7 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
     page.select_option("[data-ctrl='kind']", "lqr")
     try:
         page.wait_for_selector(f"body:not([data-stability='{count}'])", timeout=30_000)
+        _stability_shown(page)
         legend = page.evaluate("document.getElementById('sweep-plot').view.legend")
         assert legend[0].startswith("closed loop (robi)") and legend[1:] == ["Whipple", "ROBI"]
     finally:

@@ -61,9 +61,14 @@ async function computeStability(): Promise<void> {
     if (round !== stabilityRound) return;
     $("sweep-status").textContent = e instanceof ApiError ? e.fields().map((f) => `${f.loc.join(".")}: ${f.msg}`).join("; ") || e.message : String(e);
   }
+  document.body.dataset.stabilityPending = "0";  // the latest asked for is shown (tests wait)
 }
 // live: recomputed a moment after the bicycle (valid again) or the top speed changes
-const stabilitySoon = debounce(computeStability, 400);
+const stabilityLater = debounce(computeStability, 400);
+function stabilitySoon(): void {
+  document.body.dataset.stabilityPending = "1";
+  stabilityLater();
+}
 
 let drawingRound = 0;
 
@@ -172,6 +177,7 @@ function showOutcome(row: RunRow): void {
 }
 
 async function loadPreset(name: string): Promise<void> {
+  document.body.dataset.preset = "";  // until the form shows this one (tests wait for its name)
   form.set(await api(`/api/presets/${encodeURIComponent(name)}`));
   document.body.dataset.preset = name;  // the form now shows it (tests wait for this)
   state.showingRun = false;
