@@ -185,6 +185,21 @@ def _stage_state(W, s, K, rows, y, h, out):
         out[i] = y[i] + h * out[i]
 
 
+@jit(inline=True)
+def _stages(A, B, C, K, n_stages, t, y, h, f, ytmp, y_new, dynamics, ops, args, starts, pool,
+            work, tau, stack):
+    """Take the stages of one step from (t, y), f the slope there: y_new = y + h·Σ B_s K_s."""
+    N = y.shape[0]
+    for i in range(N):
+        K[0, i] = f[i]
+    for s in range(1, n_stages):
+        _stage_state(A, s, K, s, y, h, ytmp)
+        rhs_into(t + C[s] * h, ytmp, K, s, dynamics, ops, args, starts, pool, work, tau, stack)
+    _combine(B, K, n_stages, y_new)
+    for i in range(N):
+        y_new[i] = y[i] + h * y_new[i]
+
+
 @jit
 def _rms(v, scale):
     s = 0.0
@@ -345,16 +360,10 @@ def integrate_into(  # noqa: C901
             if t_new > t_end or t_end - t_new < 0.5 * h_abs:  # no sliver of a last step
                 t_new = t_end
             h = t_new - t
-            for i in range(N):
-                K[0, i] = f[i]
-            for s in range(1, n_stages):
-                _stage_state(A, s, K, s, y, h, ytmp)
-                rhs_into(t + C[s] * h, ytmp, K, s, dynamics, ops, args, starts, pool, work, tau,
-                         stack)
+            _stages(A, B, C, K, n_stages, t, y, h, f, ytmp, y_new, dynamics, ops, args, starts,
+                    pool, work, tau, stack)
             nfev += n_stages - 1
-            _combine(B, K, n_stages, y_new)
             for i in range(N):
-                y_new[i] = y[i] + h * y_new[i]
                 F[0, i] = y_new[i] - y[i]
                 if not np.isfinite(y_new[i]):
                     failed = True
@@ -380,16 +389,8 @@ def integrate_into(  # noqa: C901
                 t_new = t_end
             h = t_new - t
             h_abs = abs(h)
-            # stages
-            for i in range(N):
-                K[0, i] = f[i]
-            for s in range(1, n_stages):
-                _stage_state(A, s, K, s, y, h, ytmp)
-                rhs_into(t + C[s] * h, ytmp, K, s, dynamics, ops, args, starts, pool, work, tau,
-                         stack)
-            _combine(B, K, n_stages, y_new)
-            for i in range(N):
-                y_new[i] = y[i] + h * y_new[i]
+            _stages(A, B, C, K, n_stages, t, y, h, f, ytmp, y_new, dynamics, ops, args, starts,
+                    pool, work, tau, stack)
             finite = True
             for i in range(N):
                 if not np.isfinite(y_new[i]):
