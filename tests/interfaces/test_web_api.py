@@ -185,6 +185,68 @@ def test_a_long_poll_answers_when_the_run_ends(client, components):
     assert jobs.when_ended("0" * 16, lambda: None) is False
 
 
+def test_a_runs_results_are_served_as_soon_as_computed_while_its_file_is_saved(
+        client, components, monkeypatch):
+    """data?wait answers when the results are in memory; the row says done once saved."""
+    import threading
+
+    from robi.integrate import result
+
+    saving, release = threading.Event(), threading.Event()
+    real = result.write_atomic
+
+    def slow_save(path, data):
+        saving.set()
+        assert release.wait(30)  # the file is held back until the data have been served
+        return real(path, data)
+
+    monkeypatch.setattr(result, "write_atomic", slow_save)
+    r = client.post("/api/runs", json={"bicycle": components, "name": "early",
+                                       "initial": {"omega0": 40.0}})
+    assert r.json()["name"] == "early"  # the page names its plot before the list is read
+    run_id = r.json()["id"]
+    path = client.app.state.store.path(run_id)
+    try:
+        d = client.get(f"/api/runs/{run_id}/data", params={"wait": 2.0, "max_points": 50})
+        assert d.status_code == 200 and len(d.json()["time"]) == 50
+        assert not path.exists()  # served before its file was there (held back)
+        row = client.get(f"/api/runs/{run_id}").json()
+        assert row["status"] == "running"  # not "done" until the file is on the disk
+    finally:
+        release.set()
+    row = _wait(client, run_id)
+    assert row["status"] == "done" and path.exists()
+    again = client.get(f"/api/runs/{run_id}/data", params={"max_points": 50}).json()
+    assert again["variables"]["lean"] == d.json()["variables"]["lean"]
+
+
+def test_the_data_long_poll_answers_a_run_that_ends_without_results(client, components,
+                                                                    monkeypatch):
+    import threading
+
+    from robi.interfaces.web.jobs import Jobs
+
+    jobs, going = client.app.state.jobs, threading.Event()
+
+    def stuck(req, progress):  # a run that goes on until told, then fails
+        assert going.wait(30)
+        raise ValueError("no results")
+
+    monkeypatch.setattr(Jobs, "_simulate", staticmethod(stuck))
+    run_id = client.post("/api/runs", json={"bicycle": components}).json()["id"]
+    t = time.monotonic()
+    r = client.get(f"/api/runs/{run_id}/data", params={"wait": 0.3})
+    assert r.status_code == 409 and "no results yet" in r.text  # still going after 0.3 s
+    assert 0.25 < time.monotonic() - t < 5
+    threading.Timer(0.2, going.set).start()
+    t = time.monotonic()
+    r = client.get(f"/api/runs/{run_id}/data", params={"wait": 2.0})
+    assert r.status_code == 409 and "no results yet (failed)" in r.text
+    assert time.monotonic() - t < 1.5  # woken by the failure, not after the 2 s
+    assert jobs.when_computed(run_id, lambda: None) is False  # not active any more
+    assert jobs.when_computed("0" * 16, lambda: None) is False
+
+
 def test_a_run_end_to_end(client, components):
     r = client.post("/api/runs", json={"bicycle": components, "name": "first",
                                        "initial": {"omega0": 40.0, "lean0": 0.01},

@@ -129,6 +129,8 @@ def test_a_write_error_fails_the_run_in_words_and_keeps_every_saved_run(thesis, 
         monkeypatch.setattr(files.os, "write", full)
         row = _run(c, thesis)
         assert row["status"] == "failed"
+        # its results, in memory before the save failed, are not served (they are nowhere)
+        assert c.get(f"/api/runs/{row['id']}/data").status_code == 409
         assert row["message"] == ("The results could not be saved: the disk is full (no space "
                                   "left on the device).")
         r = c.get(f"/api/runs/{first['id']}/download/csv")

@@ -67,9 +67,11 @@ function gaps(c: Float64Array): Float64Array | (number | null)[] {
 }
 
 /** A run's outputs for the plots: at most `maxPoints` samples, sent packed (a third of the
- * bytes of number lists, and nothing printed or parsed digit by digit). */
-export async function runData(id: string, maxPoints: number): Promise<RunData> {
-  const d = await api<RunDataJson>(`/api/runs/${id}/data?max_points=${maxPoints}&encoding=base64`);
+ * bytes of number lists, and nothing printed or parsed digit by digit). With `wait` (s), a
+ * run still going is waited for until its results are computed, before they are saved. */
+export async function runData(id: string, maxPoints: number, wait = 0): Promise<RunData> {
+  // wait (s): a run still going is waited for until its results are computed (long poll)
+  const d = await api<RunDataJson>(`/api/runs/${id}/data?max_points=${maxPoints}&encoding=base64${wait > 0 ? `&wait=${wait}` : ""}`);
   const variables: Record<string, Variable> = {};
   for (const [name, v] of Object.entries(d.variables)) {
     const flat = unpack(v.values);

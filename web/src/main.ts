@@ -266,13 +266,25 @@ async function startRun(): Promise<void> {
   showRunErrors(null);
   $("run-error").textContent = "";
   if (refuseInvalidBicycle()) return;
-  let id: string;
+  let id: string, name: string | undefined;
   try {
-    id = (await api<{ id: string }>("/api/runs", runRequest())).id;
+    ({ id, name } = await api<{ id: string; name?: string }>("/api/runs", runRequest()));
   } catch (e) { showRunErrors(e); return; }
   state.running = id;
   ($("run") as HTMLButtonElement).disabled = true;
   ($("cancel") as HTMLButtonElement).disabled = false;
+  // plotted once, as soon as the results are computed (the server saves them meanwhile), or
+  // else when the run has ended
+  let plotting: Promise<void> | null = null;
+  const plot = (): Promise<void> => (plotting ??= (async () => {
+    state.active = id;
+    if (!state.runs.some((r) => r.id === id)) {  // named in the plots before the list is read
+      state.runs = [{ id, name: name ?? id.slice(0, 6) } as RunRow, ...state.runs];
+    }
+    await showActive(t0);
+  })());
+  const early = fetchRunData(id, 4000, 2).then((d) => { state.data.set(id, d); return plot(); },
+    () => undefined);  // not computed within 2 s (a long run), or no results: plotted at its end
   const progress = $("progress") as HTMLProgressElement;
   let row: RunRow;
   for (;;) {
@@ -288,11 +300,12 @@ async function startRun(): Promise<void> {
   $("run-status").textContent = `${row.status}: ${row.message}`;
   showOutcome(row);
   if (row.status === "done" || row.status === "cancelled") {
-    state.active = id;
     document.body.dataset.serverMs = (tDone - t0).toFixed(1);
-    await Promise.all([showActive(t0), refreshRuns()]);
+    await early;
+    await Promise.all([plot(), refreshRuns()]);
     document.body.dataset.sceneMs = (performance.now() - t0).toFixed(1);  // the 3D motion too
   } else {
+    await early;
     $("run-error").textContent = row.message;
     await refreshRuns();
   }

@@ -14,9 +14,10 @@ from robi._files import write_atomic
 if TYPE_CHECKING:  # runs are robi.Run or xarray Datasets; xarray is not needed here
     import xarray as xr
 
-__all__ = ["FIGURES", "draw_bicycle", "plot_any_run", "plot_comparison", "plot_eigenvalues",
-           "plot_model_run", "plot_run", "plot_runs", "plot_whipple_run", "png_bytes",
-           "save_figure", "warm_up"]
+__all__ = ["FIGURES", "any_run_figure", "draw_bicycle", "model_run_figure", "model_run_png",
+           "plot_any_run", "plot_comparison", "plot_eigenvalues", "plot_model_run", "plot_run",
+           "plot_runs", "plot_whipple_run", "png_bytes", "runs_figure", "save_figure", "warm_up",
+           "whipple_run_figure"]
 
 #: the dots per inch of the run figures (their panels are built and drawn at it)
 RUN_DPI = 110
@@ -33,6 +34,13 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None,
     Runs are :class:`robi.Run` or Datasets. Returns the path of the PNG written. With
     ``processes`` 2, half the panels are drawn by a forked process (see :func:`save_figure`).
     """
+    path = Path(path)
+    save_figure(runs_figure(runs, title), path, dpi=RUN_DPI, processes=processes)
+    return path
+
+
+def runs_figure(runs: Sequence, title: str | None = None) -> Figure:
+    """Return the figure :func:`plot_runs` saves (on warmed panels where there are some)."""
     fig, ax = _panels("runs")
     for ds in runs:
         lab = _label(ds)
@@ -59,9 +67,7 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None,
     first = runs[0]
     fig.suptitle(title or f"ROBI, bicycle {first.attrs.get('bicycle_name', '?')!r}, "
                  f"{first.attrs.get('method', '')}")
-    path = Path(path)
-    save_figure(fig, path, dpi=RUN_DPI, processes=processes)
-    return path
+    return fig
 
 
 def _at_least(ax, y: np.ndarray, relative: float = 1e-6) -> None:
@@ -188,6 +194,13 @@ def plot_whipple_run(ds, path: str | Path, title: str | None = None,
     path. With ``processes`` 2, half the panels are drawn by a forked process (see
     :func:`save_figure`).
     """
+    path = Path(path)
+    save_figure(whipple_run_figure(ds, title), path, dpi=RUN_DPI, processes=processes)
+    return path
+
+
+def whipple_run_figure(ds, title: str | None = None) -> Figure:
+    """Return the figure :func:`plot_whipple_run` saves."""
     def get(name):
         return np.asarray(ds[name])
 
@@ -208,9 +221,7 @@ def plot_whipple_run(ds, path: str | Path, title: str | None = None,
     at = ds.attrs
     fig.suptitle(title or f"nonlinear Whipple bicycle, v0 = {at.get('speed0', 0):g} m/s, "
                  f"{at.get('message', '')}", fontsize=10)
-    path = Path(path)
-    save_figure(fig, path, dpi=RUN_DPI, processes=processes)
-    return path
+    return fig
 
 
 def _ellipse_points(S: np.ndarray, centre: np.ndarray, n: int = 60) -> np.ndarray:
@@ -393,12 +404,19 @@ def plot_comparison(ds: xr.Dataset, path: str | Path) -> Path:
     return path
 
 
-def plot_any_run(run, path: str | Path, title: str | None = None) -> Path:
+def plot_any_run(run, path: str | Path, title: str | None = None, processes: int = 1) -> Path:
     """Lean, steer, speed, their rates and the torques of a run of any model.
 
-    Returns the PNG's path.
+    Returns the PNG's path (``processes``: see :func:`save_figure`).
     """
-    fig = Figure(figsize=(11, 9))
+    path = Path(path)
+    save_figure(any_run_figure(run, title), path, dpi=RUN_DPI, processes=processes)
+    return path
+
+
+def any_run_figure(run, title: str | None = None) -> Figure:
+    """Return the figure :func:`plot_any_run` saves."""
+    fig = Figure(figsize=(11, 9), dpi=RUN_DPI)
     axes = fig.subplots(3, 2, sharex=True)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.94, hspace=0.12, wspace=0.22)
     t = np.asarray(run["time"])
@@ -416,9 +434,7 @@ def plot_any_run(run, path: str | Path, title: str | None = None) -> Path:
     for a in axes[-1]:
         a.set_xlabel("time t / s")
     fig.suptitle(title or run.attrs.get("title", ""))
-    path = Path(path)
-    save_figure(fig, path, dpi=110)
-    return path
+    return fig
 
 
 def _units(run, name: str) -> str:
@@ -428,14 +444,30 @@ def _units(run, name: str) -> str:
 #: model kind → the kind of panels its standard figure is drawn on (:func:`warm_up`)
 PANELS_OF = {"robi": "runs", "whipple": "whipple"}
 
-#: model kind → its standard figure of one run, figure(run, path, title)
-FIGURES = {"robi": lambda run, path, title=None: plot_runs([run], path, title=title),
-           "whipple": plot_whipple_run}
+#: model kind → its standard figure of one run, figure(run, title) → Figure
+FIGURES = {"robi": lambda run, title=None: runs_figure([run], title),
+           "whipple": whipple_run_figure}
 
 
-def plot_model_run(run, path: str | Path, title: str | None = None) -> Path:
-    """Draw the standard figure of one run of any model (:data:`FIGURES`, else any run's)."""
-    return FIGURES.get(run.attrs.get("model"), plot_any_run)(run, path, title=title)
+def model_run_figure(run, title: str | None = None) -> Figure:
+    """Return the standard figure of one run of any model (:data:`FIGURES`, else any run's)."""
+    return FIGURES.get(run.attrs.get("model"), any_run_figure)(run, title)
+
+
+def plot_model_run(run, path: str | Path, title: str | None = None,
+                   processes: int = 1) -> Path:
+    """Save the standard figure of one run of any model as a PNG (:func:`model_run_figure`).
+
+    Returns the path; ``processes``: see :func:`save_figure`.
+    """
+    path = Path(path)
+    save_figure(model_run_figure(run, title), path, dpi=RUN_DPI, processes=processes)
+    return path
+
+
+def model_run_png(run, title: str | None = None, processes: int = 1) -> bytes:
+    """Return the PNG file :func:`plot_model_run` would save, as bytes."""
+    return png_bytes(model_run_figure(run, title), RUN_DPI, processes)
 
 
 def save_figure(fig, path: str | Path, dpi: int = 110, processes: int = 1) -> None:
@@ -462,12 +494,12 @@ def save_figure(fig, path: str | Path, dpi: int = 110, processes: int = 1) -> No
         write_atomic(path, lambda f: fig.savefig(f, format=fmt, dpi=dpi))
 
 
-def png_bytes(fig, dpi: int = 110) -> bytes:
+def png_bytes(fig, dpi: int = 110, processes: int = 1) -> bytes:
     """Return a figure as PNG (see :func:`save_figure`: savefig's pixels, quicker)."""
     import io
 
     buf = io.BytesIO()
-    _write_png(fig, buf, dpi)
+    _write_png(fig, buf, dpi, processes)
     return buf.getvalue()
 
 

@@ -33,8 +33,9 @@ from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import HTMLResponse, JSONResponse, Response, StreamingResponse
 from fastapi.staticfiles import StaticFiles
 from pydantic import ValidationError
+from starlette.concurrency import run_in_threadpool
 
-from robi._files import SaveError
+from robi._files import SaveError, write_atomic
 from robi.bicycle.description import bicycle_json_schema
 from robi.interfaces.web.jobs import Jobs, QueueFull
 from robi.interfaces.web.schemas import (
@@ -378,7 +379,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
             raise HTTPException(429, str(exc)) from None
         except StoreUnavailable as exc:
             raise HTTPException(409, str(exc)) from None
-        return {"id": run_id, "status": "queued"}
+        return {"id": run_id, "status": "queued", "name": jobs.name_of(run_id)}
 
     @app.get("/api/runs", tags=["runs"])
     def runs(response: Response,
@@ -414,23 +415,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         With ``wait`` (s), answers as soon as the run finishes or after that long (long polling).
         """
         if wait > 0:
-            # woken by the run's end (not polled): the answer follows it within a millisecond
-            loop = asyncio.get_running_loop()
-            ended = loop.create_future()
-
-            def wake() -> None:
-                try:
-                    loop.call_soon_threadsafe(lambda: ended.done() or ended.set_result(None))
-                except RuntimeError:  # the server stopped meanwhile: nobody waits any more
-                    pass
-
-            if jobs.when_ended(run_id, wake):
-                try:
-                    await asyncio.wait_for(ended, wait)
-                except TimeoutError:
-                    pass
-                finally:
-                    jobs.forget_waiter(run_id, wake)
+            await _until(jobs.when_ended, run_id, wait)
         return _live(_row(run_id))
 
     @app.post("/api/runs/{run_id}/cancel", tags=["runs"], operation_id="cancelRun")
@@ -454,15 +439,25 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         return {"id": run_id, "deleted": True}
 
     @app.get("/api/runs/{run_id}/data", tags=["runs"], operation_id="getRunData")
-    def data(run_id: RunId, max_points: Annotated[int, Query(ge=2, le=100_000)] = 5000,
-             encoding: Literal["json", "base64"] = "json") -> dict:
+    async def data(run_id: RunId, max_points: Annotated[int, Query(ge=2, le=100_000)] = 5000,
+                   encoding: Literal["json", "base64"] = "json",
+                   wait: Annotated[float, Query(ge=0.0, le=2.0)] = 0.0) -> Response:
         """The run's outputs (every variable, with units), at most ``max_points`` samples.
 
         ``encoding=json``: ``time`` and each variable's ``values`` as (nested) lists, NaN and
         ±inf as null. ``encoding=base64``: each of them as ``{"dtype": "<f8", "shape": […],
         "base64": …}``, the little-endian float64 array in C order, exactly as computed (NaN
         kept): a third of the bytes and none of the number printing (what the page asks for).
+
+        With ``wait`` (s), a run still going is waited for until its results are computed,
+        or that long (long polling; 409 if they are not there by then). They are served then,
+        while they are saved: the run's row says "done" once its file is on the disk.
         """
+        if wait > 0:
+            await _until(jobs.when_computed, run_id, wait)
+        return await run_in_threadpool(_data, run_id, max_points, encoding)
+
+    def _data(run_id: str, max_points: int, encoding: str) -> Response:
         run = _rundata(run_id)
         n = run.sizes["time"]
         idx = _subsample(n, max_points)
@@ -517,12 +512,15 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
                 if ds is not None and fmt == "csv":
                     ds.to_csv(out)
                 elif ds is not None:
-                    from robi.viz import plots
+                    # drawn by the helper process where it can (in two processes, off this
+                    # one's GIL), else here
+                    png = None if jobs.drawer is None else jobs.drawer.png(ds, row["name"])
+                    if png is not None:
+                        write_atomic(out, png)
+                    else:
+                        from robi.viz import plots
 
-                    plots.plot_model_run(ds, out, title=row["name"])
-                    kind = plots.PANELS_OF.get(str(ds.attrs.get("model")))
-                    if kind is not None:  # the next figure's panels, drawn meanwhile
-                        jobs.pool.submit(plots.warm_up, kind, 1)
+                        plots.plot_model_run(ds, out, title=row["name"])
             except SaveError as exc:
                 raise HTTPException(409, f"the {fmt.upper()} file could not be made: "
                                     f"{exc.reason}") from None
@@ -614,6 +612,28 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
         return LIMITS
 
     # ------------------------------------------------------------------ helpers ------------
+    async def _until(when, run_id: str, wait: float) -> None:
+        """Wait until ``when(run_id, wake)`` calls back (a run's end or results), or ``wait`` s.
+
+        Woken by the event itself (not polled): the answer follows it within a millisecond.
+        """
+        loop = asyncio.get_running_loop()
+        happened = loop.create_future()
+
+        def wake() -> None:
+            try:
+                loop.call_soon_threadsafe(lambda: happened.done() or happened.set_result(None))
+            except RuntimeError:  # the server stopped meanwhile: nobody waits any more
+                pass
+
+        if when(run_id, wake):
+            try:
+                await asyncio.wait_for(happened, wait)
+            except TimeoutError:
+                pass
+            finally:
+                jobs.forget_waiter(run_id, wake)
+
     def _row(run_id: str) -> dict:
         row = store.get(run_id)
         if row is None:
@@ -632,6 +652,11 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
     def _rundata(run_id: str):
         from robi.integrate.result import DamagedFile, read_netcdf
 
+        # in memory (a run just computed, its file perhaps still being written): the row read
+        # after it, so a run deleted meanwhile (row, then memory, under the lock) is not served
+        cached = jobs.results.get(run_id)
+        if cached is not None and store.get(run_id) is not None:
+            return cached
         with jobs.file_lock(run_id):  # a delete removes the file and the row under it
             row = _row(run_id)  # first: a deleted run is not served from memory
             cached = jobs.results.get(run_id)

@@ -42,6 +42,9 @@ class _Job:
     name: str = ""
     # called once the run has ended and its row says so (the long polls waiting on it)
     waiters: list = field(default_factory=list)
+    # its results are in memory (served before the file is saved), and who waits for them
+    computed: bool = False
+    result_waiters: list = field(default_factory=list)
 
 
 class Jobs:
@@ -58,6 +61,7 @@ class Jobs:
         self.unsaved: dict[str, dict] = {}
         self._file_locks: dict[str, threading.RLock] = {}
         self._lock = threading.Lock()
+        self.drawer = None  # the PNG figures' helper process, once warm_up has started it
 
     def file_lock(self, run_id: str) -> threading.RLock:
         """Give the lock held while a run's files are written, read or deleted (reentrant)."""
@@ -117,11 +121,26 @@ class Jobs:
         self.pool.submit(self._run, job)
         return run_id
 
-    def warm_up(self) -> None:
-        """Load the compiled code and matplotlib on a pool thread (a quick first run and PNG).
+    def name_of(self, run_id: str) -> str | None:
+        """Give a run's name (the one given, or made from its request), None if unknown."""
+        job = self.active.get(run_id)
+        if job is not None:
+            return job.name
+        row = self.store.get(run_id)
+        return None if row is None else row["name"]
 
-        The PNG figures' empty panels are drawn there too (:func:`robi.viz.plots.warm_up`).
+    def warm_up(self) -> None:
+        """Start the figure helper and load the compiled code and matplotlib on a pool thread.
+
+        The helper (:class:`robi.viz.drawer.Drawer`, :attr:`drawer`) draws the PNG downloads
+        in a process of its own; matplotlib is loaded here too, for the side drawing and for
+        a figure the helper cannot draw.
         """
+        from robi.viz.drawer import Drawer
+
+        self.drawer = Drawer()
+        self.drawer.start()
+
         def warm() -> None:
             from robi.arm.model import RobiModel
             from robi.arm.simulate import simulate
@@ -129,10 +148,7 @@ class Jobs:
 
             simulate(RobiModel(load("thesis-2006")), 0.05, 10.0, method="DOP853",
                      progress=lambda t: True)
-            from robi.viz import plots  # matplotlib, for the first PNG download
-
-            for kind in plots.PANELS_OF.values():  # the figures' panels, drawn ahead
-                plots.warm_up(kind, keep=1)
+            from robi.viz import plots  # noqa: F401 - matplotlib, for the drawings
 
         self.pool.submit(warm)
 
@@ -154,11 +170,33 @@ class Jobs:
             return True
 
     def forget_waiter(self, run_id: str, callback) -> None:
-        """Drop a callback given to :meth:`when_ended` (its long poll timed out or left)."""
+        """Drop a callback given to :meth:`when_ended` or :meth:`when_computed`."""
         with self._lock:
             job = self.active.get(run_id)
-            if job is not None and callback in job.waiters:
-                job.waiters.remove(callback)
+            for waiters in () if job is None else (job.waiters, job.result_waiters):
+                if callback in waiters:
+                    waiters.remove(callback)
+
+    def when_computed(self, run_id: str, callback) -> bool:
+        """Call ``callback()`` (from a pool thread) once an active run's results are in memory.
+
+        That is before they are saved (the row says "done" after that). False, and no call, if
+        the run is not active or its results are in memory already. A run that ends without
+        results calls it too, when it ends.
+        """
+        with self._lock:
+            job = self.active.get(run_id)
+            if job is None or job.computed or job.status not in ("queued", "running"):
+                return False
+            job.result_waiters.append(callback)
+            return True
+
+    def _computed(self, job: _Job) -> None:
+        with self._lock:
+            job.computed = True
+            waiters, job.result_waiters = job.result_waiters, []
+        for wake in waiters:
+            wake()
 
     def cancel(self, run_id: str) -> bool:
         """Ask an active run to stop; False if it is not active."""
@@ -178,6 +216,8 @@ class Jobs:
         end = time.monotonic() + timeout
         while self.active and time.monotonic() < end:
             time.sleep(0.01)
+        if self.drawer is not None:  # started again by the next figure asked for
+            self.drawer.close()
 
     # ------------------------------------------------------------------ the work ---------
     def _run(self, job: _Job) -> None:
@@ -213,14 +253,17 @@ class Jobs:
                 "id": job.id, "created": job.created, "name": job.name, "model": req.model,
                 "status": state, "message": message, "progress": progress_done,
                 "request": req.model_dump(mode="json"), "summary": summary})
+            # served from memory at once (the page plots them while the file is written)
+            self.remember(job.id, data)
+            self._computed(job)
             # the file first (atomically, fsync-ed), then the row: a run shown done has its
             # results on the disk, whenever the server is stopped
             with self.file_lock(job.id):
                 data.to_netcdf(self.store.path(job.id))
-                self.remember(job.id, data)
                 self._finish(job, state, message, summary, release=False)
             self._release(job)
         except Exception as exc:  # noqa: BLE001 - any failure is reported on the run
+            self.forget(job.id)  # results not saved are not served either
             self._finish(job, "failed", run_failure_words(exc), {})
 
     @staticmethod
@@ -264,6 +307,8 @@ class Jobs:
                 self.unsaved[job.id] = fields
         with self._lock:
             waiters, job.waiters = job.waiters, []
+            waiters += job.result_waiters  # a run that ended without results: they answer too
+            job.result_waiters = []
         for wake in waiters:  # the row says how it ended: the long polls may answer now
             wake()
         if release:
