@@ -81,8 +81,11 @@ def _stability_shown(page) -> None:
 
 
 def _run(page, n: int) -> None:
+    """Click Run; wait for plot ``n`` and for the run's end (its outcome shown, listed)."""
+    ended = int(page.get_attribute("body", "data-ended") or 0)
     page.click("#run")
     page.wait_for_selector(f"body[data-plotted='{n}']", timeout=120_000)
+    page.wait_for_selector(f"body[data-ended='{ended + 1}']", timeout=120_000)
 
 
 def _trace(page, name: str) -> np.ndarray:
@@ -201,6 +204,39 @@ def test_a_download_arrives(page, tmp_path):
     download.save_as(path)
     with xr.open_dataset(path) as ds:
         assert ds.lean.attrs["units"] == "rad" and ds.sizes["time"] > 50
+
+
+def test_a_run_is_plotted_while_its_file_is_saved(page, monkeypatch):
+    """The plots come when the results are computed; the status says done once saved."""
+    from robi.integrate import result
+
+    release, real = threading.Event(), result.write_atomic
+
+    def held(path, data):  # the server's save waits until the page has plotted
+        assert release.wait(60)
+        return real(path, data)
+
+    n = int(page.get_attribute("body", "data-plotted") or 0)
+    box = page.locator("#runs li input[type='checkbox']").first
+    box.check()  # overlaid on an earlier run: the plots' key names each run
+    page.wait_for_selector(f"body[data-plotted='{n + 1}']", timeout=20_000)
+    monkeypatch.setattr(result, "write_atomic", held)
+    page.fill("#run-name", "plotted early")
+    try:
+        page.click("#run")
+        # before: no plot until the run's row said done, after its file was written
+        page.wait_for_selector(f"body[data-plotted='{n + 2}']", timeout=30_000)
+        assert page.inner_text("#run-status").startswith("running")
+        assert "plotted early" in page.inner_text("#run-key")  # named before the list came
+    finally:
+        release.set()
+    page.wait_for_function("document.getElementById('run-status').innerText.startsWith('done')",
+                           timeout=30_000)
+    page.wait_for_function("[...document.querySelectorAll('#runs li')].some(li => "
+                           "li.innerText.includes('plotted early'))", timeout=30_000)
+    page.fill("#run-name", "")
+    page.locator("#runs li input[type='checkbox']:checked").uncheck()
+    page.wait_for_selector(f"body[data-plotted='{n + 3}']", timeout=20_000)
 
 
 def test_a_bad_torque_is_refused_beside_its_field(page):

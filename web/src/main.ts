@@ -17,6 +17,7 @@ const state = {
   playing: false,
   showingRun: false,
   plotted: 0,
+  ended: 0,
 };
 
 // the page's first questions go out before anything else is built (the answers come meanwhile)
@@ -309,6 +310,8 @@ async function startRun(): Promise<void> {
     $("run-error").textContent = row.message;
     await refreshRuns();
   }
+  state.ended += 1;
+  document.body.dataset.ended = String(state.ended);  // the run has ended and is listed
 }
 
 async function runData(id: string): Promise<RunData> {
