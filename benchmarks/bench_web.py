@@ -10,8 +10,8 @@
    clock, ``body[data-ready-ms]``, and as Playwright sees it, which waits for the page's main
    thread; and when that thread is next free, the end of the last long task, > 50 ms, of the
    first 6 s, from a ``PerformanceObserver``), click to plotted
-   page for the thesis-2006 run of 10 s at ω0 = 100 rad/s (median of 9), and the first PNG
-   download of a run.
+   page for the thesis-2006 run of 10 s at ω0 = 100 rad/s (median of 9), and the PNG download
+   of a run (the first of each of five runs, median).
 No peer serves this (BicycleParameters' Dash app shows linear eigenvalues only), so the figures
 are printed against the issue's targets, beside this machine's speed at the time: the bare numpy +
 matplotlib PNG script of ``bench_cli.py`` (0.63-0.76 s when the targets were set; this 2-core
@@ -102,10 +102,13 @@ def _page_figures(url: str, browser) -> None:
     page.wait_for_selector("body[data-preset='thesis-2006']", timeout=20_000)
     page.fill("input[data-run='initial.omega0']", "100")
     times, scene = _click_to_plot(page, 10)
-    run_id = httpx.get(url + "/api/runs").json()[0]["id"]
-    t1 = time.perf_counter()
-    png = httpx.get(f"{url}/api/runs/{run_id}/download/png", timeout=60)
-    png_s = time.perf_counter() - t1
+    pngs = []  # the first PNG of each of five runs, a second apart (as a user clicks them)
+    for row in httpx.get(url + "/api/runs").json()[:5]:
+        time.sleep(1.0)
+        t1 = time.perf_counter()
+        png = httpx.get(f"{url}/api/runs/{row['id']}/download/png", timeout=60)
+        pngs.append(time.perf_counter() - t1)
+        assert png.status_code == 200, png.text
     page.close()
     # the bytes on the wire: each response the page loaded, asked for as Chromium asks
     # (compressed), counted before decoding
@@ -126,7 +129,8 @@ def _page_figures(url: str, browser) -> None:
     print(f"  click to plot, thesis 100 rad/s, median {statistics.median(times):6.1f} ms, "
           f"range {min(times):.1f}–{max(times):.1f} ms (target ≤ 150 ms)")
     print(f"  click to the 3D motion in, median {statistics.median(scene):6.1f} ms")
-    print(f"  first PNG download          {png_s * 1e3:6.0f} ms, {len(png.content) / 1e3:.0f} kB "
+    print(f"  PNG download, median of 5   {statistics.median(pngs) * 1e3:6.0f} ms, range "
+          f"{min(pngs) * 1e3:.0f}–{max(pngs) * 1e3:.0f} ms, {len(png.content) / 1e3:.0f} kB "
           "(target ≤ 500 ms)")
 
 
