@@ -247,6 +247,25 @@ def test_the_data_long_poll_answers_a_run_that_ends_without_results(client, comp
     assert jobs.when_computed("0" * 16, lambda: None) is False
 
 
+def test_a_run_looks_ended_only_once_its_row_says_how(client, components, monkeypatch):
+    """A status read while the row is written says running, never done without a summary."""
+    from robi.interfaces.web.store import RunStore
+
+    jobs, seen = client.app.state.jobs, []
+    real = RunStore.update
+
+    def update(self, run_id, **fields):
+        if fields.get("status") == "done":
+            seen.append(jobs.progress(run_id))  # what a long poll would answer meanwhile
+        return real(self, run_id, **fields)
+
+    monkeypatch.setattr(RunStore, "update", update)
+    run_id = client.post("/api/runs", json={"bicycle": components}).json()["id"]
+    row = _wait(client, run_id)
+    assert row["status"] == "done" and row["summary"]["samples"] > 100
+    assert [s[0] for s in seen] == ["running"]  # before: "done", and the row had no summary
+
+
 def test_a_run_end_to_end(client, components):
     r = client.post("/api/runs", json={"bicycle": components, "name": "first",
                                        "initial": {"omega0": 40.0, "lean0": 0.01},

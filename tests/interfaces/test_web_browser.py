@@ -95,8 +95,11 @@ def _trace(page, name: str) -> np.ndarray:
 
 
 def _canvas_pixels(page) -> np.ndarray:
+    """The 3D view's pixels, once it has drawn all the page has told it (it draws in a worker)."""
     from matplotlib.image import imread
 
+    page.wait_for_function("(d => d.sent === d.shown)(document.getElementById('view3d').dataset)",
+                           timeout=20_000)
     return imread(io.BytesIO(page.locator("#view3d canvas").screenshot()), format="png")
 
 
@@ -175,6 +178,11 @@ def test_runs_overlay_to_compare(page):
 
 
 def test_the_3d_view_draws_and_moves(page):
+    # drawn in a worker, three.js and all: the page's thread never compiles a shader (before:
+    # 0.4-0.5 s of it held by the first frame) and never loads the page-side copy of the scene
+    assert page.get_attribute("#view3d", "data-drawing") == "worker"
+    assert not page.evaluate("performance.getEntriesByType('resource').some(e => "
+                             "e.name.includes('scene3d'))")
     first = _canvas_pixels(page)
     background = np.array([0xDF, 0xE8, 0xF0]) / 255.0
     differs = np.abs(first[..., :3] - background).max(axis=-1) > 0.08
@@ -191,6 +199,31 @@ def test_the_3d_view_draws_and_moves(page):
     page.click("#play")
     page.wait_for_function("document.getElementById('clock').innerText !== 't = 0.000 s'",
                            timeout=10_000)
+
+
+@pytest.mark.parametrize("without", ["OffscreenCanvas", "WebGL in a worker"])
+def test_the_3d_view_draws_on_the_page_where_a_worker_cannot(page, server, without):
+    """Without OffscreenCanvas, or with a worker that reports it cannot draw, the view is
+    drawn on the page's thread instead (three.js loaded there then), with the bicycle."""
+    script = ("delete HTMLCanvasElement.prototype.transferControlToOffscreen;"
+              if without == "OffscreenCanvas" else
+              "window.Worker = class { constructor() {} terminate() {} postMessage() {"
+              " setTimeout(() => this.onmessage({data: {kind: 'failed', message: 'test'}})); } };")
+    other = page.context.browser.new_page(viewport={"width": 1400, "height": 900})
+    try:
+        other.add_init_script(script)
+        errors: list[str] = []
+        other.on("pageerror", lambda e: errors.append(str(e)))
+        other.goto(server)
+        other.wait_for_selector("body[data-ready='1']", timeout=60_000)
+        other.wait_for_selector("#view3d[data-drawing='page']", timeout=20_000)
+        pixels = _canvas_pixels(other)
+        background = np.array([0xDF, 0xE8, 0xF0]) / 255.0
+        assert (np.abs(pixels[..., :3] - background).max(axis=-1) > 0.08).mean() > 0.02
+        assert other.locator("#view3d canvas").count() == 1  # a fresh one, in the old's place
+        assert not errors
+    finally:
+        other.close()
 
 
 def test_a_download_arrives(page, tmp_path):

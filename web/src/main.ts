@@ -22,9 +22,9 @@ const state = {
 
 // the page's first questions go out before anything else is built (the answers come meanwhile)
 const starting = Promise.all([api<Preset[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle")]);
-// three.js (most of the page's script) comes in its own chunk, fetched and parsed now; the
-// view is made once the page is usable: its WebGL context and first frame (shaders compiled
-// in software GL: 250-400 ms of this thread here) then come after the form, not before it
+// the 3D view draws in a worker (three.js, most of the page's script, is loaded there, and its
+// WebGL context and shaders, 0.4-0.5 s in software GL, are made there); it is made once the
+// page is usable, so that the worker's start does not compete with the form's
 let view: View3D | null = null;
 let restParts: Parameters<View3D["setParts"]> | null = null;  // the bicycle at rest, meanwhile
 let pageUsable: () => void = () => undefined;
@@ -274,6 +274,7 @@ async function startRun(): Promise<void> {
   state.running = id;
   ($("run") as HTMLButtonElement).disabled = true;
   ($("cancel") as HTMLButtonElement).disabled = false;
+  $("run-status").textContent = "running 0 %";  // not the last run's outcome meanwhile
   // plotted once, as soon as the results are computed (the server saves them meanwhile), or
   // else when the run has ended
   let plotting: Promise<void> | null = null;

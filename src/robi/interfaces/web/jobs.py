@@ -293,9 +293,8 @@ class Jobs:
 
     def _finish(self, job: _Job, status: str, message: str, summary: dict,
                 release: bool = True) -> None:
-        job.status = status
-        job.progress = 1.0 if status == "done" else job.progress
-        fields = {"status": status, "message": message, "progress": job.progress,
+        progress = 1.0 if status == "done" else job.progress
+        fields = {"status": status, "message": message, "progress": progress,
                   "summary": summary}
         try:
             self.store.update(job.id, **fields)
@@ -306,6 +305,9 @@ class Jobs:
             with self._lock:
                 self.unsaved[job.id] = fields
         with self._lock:
+            # only now does the run look ended: a status read before this said "running"
+            # (before: "done" with the row's summary and message still unwritten)
+            job.status, job.progress = status, progress
             waiters, job.waiters = job.waiters, []
             waiters += job.result_waiters  # a run that ended without results: they answer too
             job.result_waiters = []
