@@ -147,3 +147,31 @@ def test_a_helper_that_cannot_answer_never_returns_into_the_callers_code():
     # before, the helper printed a line of its own too (not one JSON document: refused)
     here, outcome = _in_a_fresh_process(body)
     assert here and "stopped without answering" in outcome, outcome
+
+
+def test_fork_call_computes_in_a_helper_while_meanwhile_runs_here():
+    body = ("from robi._parallel import fork_call\n"
+            "calls, ticks = [], []\n"
+            "def f(tick):\n"
+            "    for k in range(5):\n"
+            "        time.sleep(0.02)\n"
+            "        tick(1)\n"
+            "    tick(2)\n"
+            "    return os.getpid(), [x * x for x in range(4)]\n"
+            "pid, out = fork_call(f, meanwhile=lambda: calls.append(os.getpid()),\n"
+            "                     progress=ticks.append)\n"
+            "print(json.dumps([pid, out, calls, os.getpid(), sum(ticks)]))")
+    for no_fork in ("", "1"):
+        pid, out, calls, parent, ticked = _in_a_fresh_process(body, no_fork)
+        assert out == [0, 1, 4, 9] and calls == [parent] and ticked == 7
+        assert (pid == parent) == (bool(no_fork) or (os.cpu_count() or 1) == 1)
+
+
+def test_an_error_in_fork_calls_helper_is_raised_here():
+    from robi._parallel import fork_call
+
+    def fail(tick):
+        raise SaveError(__import__("pathlib").Path("study.nc"), "the disk is full")
+
+    with pytest.raises(SaveError, match="could not save study.nc: the disk is full"):
+        fork_call(fail, meanwhile=lambda: None)

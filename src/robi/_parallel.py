@@ -19,7 +19,7 @@ import threading
 from collections.abc import Callable, Sequence
 from typing import TypeVar
 
-__all__ = ["fork_map", "forking_allowed"]
+__all__ = ["fork_call", "fork_map", "forking_allowed"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -107,15 +107,7 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
                 out: tuple = ("ok", values)
             except BaseException as exc:  # noqa: BLE001 - re-raised in the parent
                 out = ("error", exc)
-            try:
-                data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
-            except Exception as exc:  # noqa: BLE001 - an unpicklable result or exception
-                data = pickle.dumps(("error", RuntimeError(f"{type(exc).__name__}: {exc}")))
-            try:
-                with os.fdopen(w, "wb") as f:
-                    f.write(data)
-            finally:
-                os._exit(0)  # never back into the caller's code, even if the write failed
+            _answer_and_exit(w, out)
         os.close(w)
         os.close(tw)
         os.set_blocking(tr, False)
@@ -154,10 +146,7 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
     for pid, _, tr in children:
         os.waitpid(pid, 0)
         os.close(tr)
-        try:
-            kind, value = pickle.loads(answers[pid])  # noqa: S301 - our own helper's answer
-        except Exception:  # noqa: BLE001 - a helper that died before answering
-            kind, value = "error", RuntimeError("a helper process stopped without answering")
+        kind, value = _loaded(answers[pid])
         if kind == "error":
             error = error or value
         else:
@@ -166,6 +155,80 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
     if error is not None:
         raise error
     return results
+
+
+def fork_call(fn: Callable[[Callable[[int], None]], R],
+              meanwhile: Callable[[], object] | None = None,
+              progress: Callable[[int], object] | None = None) -> R:
+    """Return ``fn(tick)``, computed in a forked helper while this process runs ``meanwhile``.
+
+    Parameters
+    ----------
+    fn : callable
+        Called in the helper with ``tick``: ``tick(k)`` there calls ``progress(k)`` here (a
+        tqdm bar's ``update``). Its result must pickle; an exception is raised here.
+    meanwhile : callable, optional
+        What this process needs afterwards (an import), overlapping the helper's work.
+    progress : callable, optional
+        Called here with the number of steps the helper has just finished.
+
+    Serially, where :func:`fork_map` would not fork: ``meanwhile()``, then ``fn(progress)``.
+    """
+    tick = progress or (lambda k: None)
+    if not forking_allowed():
+        if meanwhile is not None:
+            meanwhile()
+        return fn(tick)
+    r, w = os.pipe()
+    tr, tw = os.pipe()  # a byte per step
+    pid = os.fork()
+    if pid == 0:  # the helper: fn, then out without running the parent's cleanup
+        os.close(r)
+        os.close(tr)
+        try:
+            out: tuple = ("ok", fn(lambda k=1: os.write(tw, b"." * k) and None))
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the parent
+            out = ("error", exc)
+        _answer_and_exit(w, out)
+    os.close(w)
+    os.close(tw)
+    os.set_blocking(tr, False)
+    error: BaseException | None = None
+    try:
+        if meanwhile is not None:
+            meanwhile()
+    except BaseException as exc:  # noqa: BLE001 - after the helper is collected
+        error = exc
+    answers = _answers([(pid, r, tr)], tick)
+    os.waitpid(pid, 0)
+    os.close(tr)
+    kind, value = _loaded(answers[pid])
+    if error is not None:
+        raise error
+    if kind == "error":
+        raise value
+    return value
+
+
+def _answer_and_exit(w: int, out: tuple) -> None:
+    """In a helper: send ``out`` (kind, value) through pipe ``w``, then exit at once."""
+    try:
+        data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception as exc:  # noqa: BLE001 - an unpicklable result or exception
+        data = pickle.dumps(("error", RuntimeError(f"{type(exc).__name__}: {exc}")))
+    try:
+        with os.fdopen(w, "wb") as f:
+            f.write(data)
+    finally:
+        os._exit(0)  # never back into the caller's code, even if the write failed
+
+
+def _loaded(answer: bytes) -> tuple:
+    """Give a helper's (kind, value), or an error if it died before answering."""
+    try:
+        return pickle.loads(answer)  # noqa: S301 - our own helper's answer
+    except Exception:  # noqa: BLE001 - a helper that died before answering
+        return "error", RuntimeError("a helper process stopped without answering")
 
 
 def _answers(children: list[tuple[int, int, int]], tick: Callable[[int], object]

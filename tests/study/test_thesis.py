@@ -67,3 +67,28 @@ def test_a_full_study_fits_coefficient_functions(bicycle):
     res, _ = run_study(bicycle, opt)
     fitted = res.rmse_fitted_model.sel(rider="off")
     assert np.isfinite(fitted).all() and float(fitted.max()) < 0.1
+
+
+def test_the_comparison_with_whipple_is_computed_with_the_runs_and_kept(study, bicycle,
+                                                                        tmp_path):
+    """The report's ROBI/Whipple comparison comes with the runs (in their helper process, where
+    the compiled code is loaded): the same numbers as compare() computed apart, kept in
+    study.nc, and drawn by the report."""
+    from robi.study.compare import compare
+    from robi.study.thesis import comparison_speeds
+
+    res, runs = study
+    apart = compare(bicycle.without_rider(), comparison_speeds(res.omega0.values,
+                                                               bicycle.geometry.wheel_radius))
+    for model in ("robi", "whipple"):
+        for part in ("real", "imag"):
+            np.testing.assert_array_equal(res[f"compare_{model}_{part}"].values,
+                                          apart[f"{model}_{part}"].values)
+    np.testing.assert_array_equal(res.compare_speed.values, apart.speed.values)
+    assert res.attrs["compare_weave_speed"] == apart.attrs["weave_speed"]
+    assert res.attrs["compare_capsize_speed"] == apart.attrs["capsize_speed"]
+    report = write_report(res, runs, tmp_path, bicycle=bicycle)
+    assert f"{apart.attrs['weave_speed']:.3f} m/s" in report.read_text()
+    with xr.open_dataset(tmp_path / "study.nc") as saved:
+        assert saved.compare_robi_real.attrs["units"] == "1/s"
+        assert saved.sizes["compare_speed"] == 300

@@ -12,8 +12,9 @@ capsize speeds.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
 
 from robi.arm.linearise import lean_steer_eigenvalues
 from robi.arm.model import RobiModel
@@ -21,7 +22,10 @@ from robi.bicycle import Bicycle
 from robi.whipple.convert import benchmark_from_bicycle
 from robi.whipple.linear import LinearWhipple
 
-__all__ = ["EXPLANATION", "compare"]
+if TYPE_CHECKING:
+    import xarray as xr
+
+__all__ = ["EXPLANATION", "compare", "comparison", "comparison_dataset"]
 
 EXPLANATION = " ".join(__doc__.split("\n\n", 1)[1].split())
 
@@ -33,12 +37,35 @@ def compare(bicycle: Bicycle, speeds: np.ndarray) -> xr.Dataset:
     or 6 with a leaning rider: both models then have the rider's lean), and the Whipple weave
     and capsize speeds in ``attrs`` (with a leaning rider, the ends of its self-stable range).
     """
+    return comparison_dataset(comparison(bicycle, speeds))
+
+
+def comparison(bicycle: Bicycle, speeds: np.ndarray) -> dict:
+    """Compute what :func:`compare` gives, as plain arrays (no xarray): for a helper process.
+
+    Keys: ``speed`` (m/s), ``robi`` and ``whipple`` (complex eigenvalues, 1/s, by speed and
+    mode) and ``attrs``; :func:`comparison_dataset` makes the Dataset of it.
+    """
     speeds = np.asarray(speeds, float)
     robi_ev = lean_steer_eigenvalues(RobiModel(bicycle), speeds / bicycle.geometry.wheel_radius)
     conv = benchmark_from_bicycle(bicycle)
     whipple = LinearWhipple(conv.parameters, conv.rider)
     w_ev = whipple.eigenvalues(speeds)
+    return {"speed": speeds, "robi": robi_ev, "whipple": w_ev,
+            "attrs": {"bicycle_name": bicycle.name, "weave_speed": whipple.weave_speed,
+                      "capsize_speed": whipple.capsize_speed, "rear_wheel": conv.rear_wheel,
+                      "dropped_com_y_m": conv.dropped["com_y"],
+                      "dropped_products_kg_m2": conv.dropped["products"],
+                      "whipple_modes_at_top": ",".join(whipple.mode_names(float(speeds[-1]))),
+                      "explanation": EXPLANATION}}
+
+
+def comparison_dataset(numbers: dict) -> xr.Dataset:
+    """Make :func:`compare`'s Dataset of :func:`comparison`'s numbers."""
+    import xarray as xr
+
     attr = {"units": "1/s"}
+    robi_ev, w_ev = numbers["robi"], numbers["whipple"]
     return xr.Dataset(
         {
             "robi_real": (("speed", "mode"), robi_ev.real, {**attr, "long_name": "ROBI Re λ"}),
@@ -46,12 +73,8 @@ def compare(bicycle: Bicycle, speeds: np.ndarray) -> xr.Dataset:
             "whipple_real": (("speed", "mode"), w_ev.real, {**attr, "long_name": "Whipple Re λ"}),
             "whipple_imag": (("speed", "mode"), w_ev.imag, {**attr, "long_name": "Whipple Im λ"}),
         },
-        coords={"speed": ("speed", speeds, {"units": "m/s", "long_name": "forward speed"}),
+        coords={"speed": ("speed", numbers["speed"], {"units": "m/s",
+                                                      "long_name": "forward speed"}),
                 "mode": np.arange(w_ev.shape[-1])},
-        attrs={"bicycle_name": bicycle.name, "weave_speed": whipple.weave_speed,
-               "capsize_speed": whipple.capsize_speed, "rear_wheel": conv.rear_wheel,
-               "dropped_com_y_m": conv.dropped["com_y"],
-               "dropped_products_kg_m2": conv.dropped["products"],
-               "whipple_modes_at_top": ",".join(whipple.mode_names(float(speeds[-1]))),
-               "explanation": EXPLANATION},
+        attrs=dict(numbers["attrs"]),
     )

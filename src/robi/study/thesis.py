@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from robi._parallel import fork_map
+from robi._parallel import fork_call, fork_map
 from robi.arm.linearise import growth_rate_and_frequency, lean_steer_eigenvalues
 from robi.arm.model import RobiModel
 from robi.arm.simulate import simulate
@@ -130,62 +130,35 @@ def onset_speed(omegas: np.ndarray, oscillatory: np.ndarray) -> float:
     return math.nan
 
 
-def run_study(bicycle: Bicycle, options: StudyOptions | None = None,
-              progress: Callable[[int], object] | None = None
-              ) -> tuple[xr.Dataset, dict[str, list[xr.Dataset]]]:
-    """Run the sweeps without and with the rider.
+_COEFFS = ("A", "omega", "a", "b", "rmse")
+#: the per-run results of the study's Dataset
+_NAMES = ["time_to_fall", "sign_changes", "growth_rate", "frequency",
+          *[f"fit_{k}" for k in _COEFFS], *[f"steer_fit_{k}" for k in _COEFFS]]
 
-    Returns the per-speed results as a Dataset over (``rider``, ``omega0``) and every run's time
-    series. ``progress`` is called with the number of runs just finished (a tqdm ``update``).
+
+def _compute(cases: dict[str, Bicycle], omegas: np.ndarray, tasks: list, opt: StudyOptions,
+             R: float, tick: Callable[[int], object]) -> tuple[list, dict, list, dict]:
+    """Every run and fit of :func:`run_study` (no xarray): runs, the table, RMSEs, comparison.
+
+    ``tasks``: (rider index, case, speed index, ω0) of each run; ``tick(1)`` after each run.
+    Returns the (row, run) of each task, the table of :data:`_NAMES` (rider, ω0), for lean
+    and steer the RMSEs of the fitted and the thesis' simplified models by name, and the
+    comparison with the Whipple model (:func:`robi.study.compare.comparison`).
     """
-    opt = options or StudyOptions()
-    cases = {"off": bicycle.without_rider(),
-             "on": bicycle.without_rider().with_rider(opt.rider)}
-    omegas = np.array(sorted(set(opt.omegas) | set(opt.omegas_rider)), float)
-    coeffs = ("A", "omega", "a", "b", "rmse")
-    names = ["time_to_fall", "sign_changes", "growth_rate", "frequency",
-             *[f"fit_{k}" for k in coeffs], *[f"steer_fit_{k}" for k in coeffs]]
-    table = {k: np.full((2, omegas.size), np.nan) for k in names}
-    osc = np.zeros((2, omegas.size), bool)
-    runs: dict[str, list[xr.Dataset]] = {"off": [], "on": []}
-    onset = {}
     models = {case: RobiModel(bike) for case, bike in cases.items()}
-    wanted = {"off": set(opt.omegas), "on": set(opt.omegas_rider)}
-    tasks = [(r, case, k, float(w)) for r, case in enumerate(cases) for k, w in enumerate(omegas)
-             if w in wanted[case]]
-    # each run and its fits on its own; shared between processes (fits hold the GIL)
-    # the first here (it loads the compiled code once, before the helpers are forked)
-    first = _one(models[tasks[0][1]], tasks[0][3], opt)
-    if progress is not None:
-        progress(1)
-    done = [first, *fork_map(lambda task: _one(models[task[1]], task[3], opt), tasks[1:],
-                             progress=progress, meanwhile=imports_for_reports)]
-    import xarray as xr
-
+    # the first here (it loads the compiled code and SciPy's optimiser once), the others shared
+    # with a forked helper: the other core is the caller's, importing the report's libraries,
+    # until it is free
+    done = [_one(models[tasks[0][1]], tasks[0][3], opt)]
+    tick(1)
+    done += fork_map(lambda task: _one(models[task[1]], task[3], opt), tasks[1:], workers=2,
+                     progress=tick)
+    table = {n: np.full((2, omegas.size), np.nan) for n in _NAMES}
+    runs: dict[str, list[Run]] = {"off": [], "on": []}
     for (r, case, k, _), (row, ds) in zip(tasks, done, strict=True):
-        for n in names:
+        for n in _NAMES:
             table[n][r, k] = row[n]
-        osc[r, k] = row["oscillatory"]
         runs[case].append(ds)
-    for r, case in enumerate(cases):
-        mask = np.array([w in wanted[case] for w in omegas])
-        onset[case] = onset_speed(omegas[mask], osc[r, mask])
-    units = {"time_to_fall": "s", "sign_changes": "1", "growth_rate": "1/s",
-             "frequency": "rad/s"}
-    for prefix in ("fit_", "steer_fit_"):
-        units.update({f"{prefix}A": "rad", f"{prefix}omega": "rad/s", f"{prefix}a": "rad",
-                      f"{prefix}b": "1/s", f"{prefix}rmse": "rad"})
-    R = bicycle.geometry.wheel_radius
-    out = xr.Dataset(
-        {n: (("rider", "omega0"), table[n], {"units": units[n], "long_name": n.replace("_", " ")})
-         for n in names},
-        coords={"rider": ["off", "on"],
-                "omega0": ("omega0", omegas, {"units": "rad/s",
-                                              "long_name": "initial front-wheel rate"}),
-                "speed": ("omega0", R * omegas, {"units": "m/s", "long_name": "R·ω0"})},
-    )
-    out["oscillatory"] = (("rider", "omega0"), osc.astype(np.int8),
-                          {"long_name": "regime: 1 oscillatory, 0 non-oscillatory"})
     # the coefficient functions of each angle and case, independent fits shared between
     # processes, the steer's first (three Gaussians: the slowest)
     angles = (("lean", ""), ("steer", "steer_"))
@@ -196,9 +169,16 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None,
         return _fit_coefficients(R * omegas, {k: table[f"{prefix}fit_{k}"][r] for k in
                                               ("A", "omega", "a", "b")}, angle)
 
-    fitted_of = {(angle, r): f for (angle, _, r), f in zip(jobs, fork_map(fit, jobs),
-                                                           strict=True)}
-    for angle, prefix in angles:
+    # with them, the report's comparison with the Whipple model (the compiled code is loaded
+    # here, where the report's processes would load it afresh)
+    from robi.study.compare import comparison
+
+    compared, *fits = fork_map(
+        lambda job: comparison(cases["off"], comparison_speeds(omegas, R)) if job is None
+        else fit(job), [None, *jobs])
+    fitted_of = {(angle, r): f for (angle, _, r), f in zip(jobs, fits, strict=True)}
+    rmse_of = []
+    for angle, _ in angles:
         rmse = {"fitted": np.full((2, omegas.size), np.nan),
                 "thesis": np.full((2, omegas.size), np.nan)}
         for r, case in enumerate(("off", "on")):
@@ -212,10 +192,65 @@ def run_study(bicycle: Bicycle, options: StudyOptions | None = None,
                     if funcs is not None:
                         pred = simplified_form(t, **{c: float(f(v0)) for c, f in funcs.items()})
                         rmse[name][r, k] = float(np.sqrt(np.mean((pred - x) ** 2)))
+        rmse_of.append(rmse)
+    return done, table, rmse_of, compared
+
+
+def run_study(bicycle: Bicycle, options: StudyOptions | None = None,
+              progress: Callable[[int], object] | None = None
+              ) -> tuple[xr.Dataset, dict[str, list[xr.Dataset]]]:
+    """Run the sweeps without and with the rider.
+
+    Returns the per-speed results as a Dataset over (``rider``, ``omega0``) and every run's time
+    series. ``progress`` is called with the number of runs just finished (a tqdm ``update``).
+    """
+    opt = options or StudyOptions()
+    cases = {"off": bicycle.without_rider(),
+             "on": bicycle.without_rider().with_rider(opt.rider)}
+    omegas = np.array(sorted(set(opt.omegas) | set(opt.omegas_rider)), float)
+    names = _NAMES
+    wanted = {"off": set(opt.omegas), "on": set(opt.omegas_rider)}
+    tasks = [(r, case, k, float(w)) for r, case in enumerate(cases) for k, w in enumerate(omegas)
+             if w in wanted[case]]
+    R = bicycle.geometry.wheel_radius
+    # the runs and fits in a forked helper from the start (it loads the compiled code and
+    # SciPy's optimiser as it goes), while this process imports xarray (its first Dataset
+    # imports dask.array) and matplotlib for the report: the longest part, overlapped
+    done, table, rmse_of, compared = fork_call(
+        lambda tick: _compute(cases, omegas, tasks, opt, R, tick), meanwhile=imports_for_reports,
+        progress=progress)
+    import xarray as xr
+
+    osc = np.zeros((2, omegas.size), bool)
+    runs: dict[str, list[xr.Dataset]] = {"off": [], "on": []}
+    for (r, case, k, _), (row, ds) in zip(tasks, done, strict=True):
+        osc[r, k] = row["oscillatory"]
+        runs[case].append(ds)
+    onset = {}
+    for r, case in enumerate(cases):
+        mask = np.array([w in wanted[case] for w in omegas])
+        onset[case] = onset_speed(omegas[mask], osc[r, mask])
+    units = {"time_to_fall": "s", "sign_changes": "1", "growth_rate": "1/s",
+             "frequency": "rad/s"}
+    for prefix in ("fit_", "steer_fit_"):
+        units.update({f"{prefix}A": "rad", f"{prefix}omega": "rad/s", f"{prefix}a": "rad",
+                      f"{prefix}b": "1/s", f"{prefix}rmse": "rad"})
+    out = xr.Dataset(
+        {n: (("rider", "omega0"), table[n], {"units": units[n], "long_name": n.replace("_", " ")})
+         for n in names},
+        coords={"rider": ["off", "on"],
+                "omega0": ("omega0", omegas, {"units": "rad/s",
+                                              "long_name": "initial front-wheel rate"}),
+                "speed": ("omega0", R * omegas, {"units": "m/s", "long_name": "R·ω0"})},
+    )
+    out["oscillatory"] = (("rider", "omega0"), osc.astype(np.int8),
+                          {"long_name": "regime: 1 oscillatory, 0 non-oscillatory"})
+    for (angle, prefix), rmse in zip((("lean", ""), ("steer", "steer_")), rmse_of, strict=True):
         for name, arr in rmse.items():
             out[f"{prefix}rmse_{name}_model"] = (("rider", "omega0"), arr, {
                 "units": "rad",
                 "long_name": f"RMSE of the {name} simplified {angle} model against the run"})
+    _add_comparison(out, compared)
     out.attrs.update({"bicycle_name": bicycle.name,
                       "bicycle_toml": bicycle.without_rider().to_toml(),
                       "rider": opt.rider.model_dump_json(exclude_none=True),
@@ -346,11 +381,47 @@ def _table(res: xr.Dataset, case: str) -> str:
     return f"<table>{head}{''.join(rows)}</table>"
 
 
-def _comparison_section(bicycle: Bicycle, v_max: float, folder: Path) -> list[str]:
-    from robi.study.compare import compare
+def comparison_speeds(omegas: np.ndarray, wheel_radius: float) -> np.ndarray:
+    """Give the speeds (m/s) ROBI and Whipple are compared at: 300, to the study's fastest."""
+    v_max = float(np.nanmax(omegas)) * wheel_radius
+    return np.linspace(v_max / 300, v_max, 300)
+
+
+#: the comparison's attributes kept in the study's Dataset (with the prefix ``compare_``)
+_COMPARE_ATTRS = ("weave_speed", "capsize_speed", "rear_wheel", "whipple_modes_at_top")
+
+
+def _add_comparison(out: xr.Dataset, numbers: dict) -> None:
+    """Keep the comparison with the Whipple model in the study's Dataset (``compare_*``)."""
+    dims = ("compare_speed", "compare_mode")
+    out.coords["compare_speed"] = ("compare_speed", numbers["speed"], {
+        "units": "m/s", "long_name": "forward speed of the comparison (ROBI: ω0 = v/R)"})
+    for model, ev in (("robi", numbers["robi"]), ("whipple", numbers["whipple"])):
+        name = "ROBI" if model == "robi" else "Whipple"
+        out[f"compare_{model}_real"] = (dims, ev.real, {"units": "1/s",
+                                                       "long_name": f"{name} Re λ"})
+        out[f"compare_{model}_imag"] = (dims, ev.imag, {"units": "1/s",
+                                                       "long_name": f"{name} Im λ"})
+    out.attrs.update({f"compare_{k}": numbers["attrs"][k] for k in _COMPARE_ATTRS})
+
+
+def _comparison_of(res: xr.Dataset) -> dict:
+    """Give the comparison numbers (:func:`robi.study.compare.comparison`) kept in a study."""
+    from robi.study.compare import EXPLANATION
+
+    def ev(model: str) -> np.ndarray:
+        return (res[f"compare_{model}_real"].values + 1j * res[f"compare_{model}_imag"].values)
+
+    return {"speed": res.compare_speed.values, "robi": ev("robi"), "whipple": ev("whipple"),
+            "attrs": {"bicycle_name": res.attrs["bicycle_name"], "explanation": EXPLANATION,
+                      **{k: res.attrs[f"compare_{k}"] for k in _COMPARE_ATTRS}}}
+
+
+def _comparison_section(numbers: dict, folder: Path) -> list[str]:
+    from robi.study.compare import comparison_dataset
     from robi.viz.plots import plot_comparison
 
-    ds = compare(bicycle.without_rider(), np.linspace(v_max / 300, v_max, 300))
+    ds = comparison_dataset(numbers)
     png = plot_comparison(ds, folder / "compare.png")
     data = base64.b64encode(png.read_bytes()).decode("ascii")
     a = ds.attrs
@@ -377,8 +448,15 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
     figures = [lambda make=make: _png(*make()) for make in _figures(res, runs)]
     jobs = [figures[-1], *figures[:-1], lambda: save_dataset(res, folder / "study.nc")]
     if bicycle is not None:
-        v_top = float(np.nanmax(res.speed.values))
-        jobs.insert(0, lambda: _comparison_section(bicycle, v_top, folder))
+        def compared() -> list[str]:
+            if "compare_robi_real" in res:  # computed with the runs
+                return _comparison_section(_comparison_of(res), folder)
+            from robi.study.compare import comparison
+
+            return _comparison_section(comparison(bicycle.without_rider(), comparison_speeds(
+                res.omega0.values, bicycle.geometry.wheel_radius)), folder)
+
+        jobs.insert(0, compared)
     done = fork_map(lambda job: job(), jobs)
     comparison = done.pop(0) if bicycle is not None else []
     drawn = done[:len(figures)]
