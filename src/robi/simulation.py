@@ -274,6 +274,7 @@ def simulate_controlled(
     max_steps: int = 10_000_000,
     progress: Progress | None = None,
     further: Mapping[str, float] | None = None,
+    settle: float = 0.0,
 ) -> Run:
     """Run ``model`` under ``controller`` from a start.
 
@@ -320,6 +321,12 @@ def simulate_controlled(
     further : mapping, optional
         Further start values by state name, as ``start`` in :func:`simulate` (a leaning
         rider's ``rider_lean``, rad, and ``rider_lean_rate``, rad/s).
+    settle : float
+        > 0: stop as soon as every controller state (angles in rad, rates in rad/s, the lean
+        integral in rad s where the gains use it) is within this of upright, at a sample after
+        the start: status :data:`robi.integrate.sampled.SETTLED` (100), ``t_event`` its time
+        (the region-of-attraction search's runs,
+        with :func:`robi.control.design.settle_radius`). 0: run to ``t_end``.
 
     Returns
     -------
@@ -359,7 +366,8 @@ def simulate_controlled(
     loop_args = (y0, t_end, max(rtol, 1e-13), atol, max_step, limits, indices,
                  rk.TABLEAUX[method], model.dynamics, after.dynamics, t_switch,
                  (prog.ops, prog.args.copy(), prog.starts, prog.pool), prog.slots, sense, scale,
-                 cf, gains, schedule, max_steps, monitor)
+                 cf, gains, schedule, max_steps, monitor,
+                 finite("settle", settle, 0.0, 1.0, unit=" (rad, rad/s)"))
     status, t_event, T, Y, U, n = _watched(loop_args, progress, monitor)
     T, Y, U = T[:n], Y[:n], U[:n]
     # outputs every output_dt (and the final sample): the controller's torque is held
@@ -372,7 +380,11 @@ def simulate_controlled(
     dist = np.zeros_like(Us)
     rk.torques_batch(Ts, model.input_view(Ys), (prog.ops, dist_args, prog.starts, prog.pool),
                      dist)
-    message = model.messages[int(status)]
+    if status == sampled.SETTLED:
+        message = (f"Settled: every controller state within {settle:g} of upright at "
+                   f"t = {t_event:g} s; stopped there.")
+    else:
+        message = model.messages[int(status)]
     if status == -1:
         message = _why_it_stopped(model, Ts, Ys, None, Us + dist, max_steps, None)
     run = {"controller": ctrl.name, "model": model.kind, "status": int(status),

@@ -268,11 +268,12 @@ def test_region_search_finds_the_bisections_grid_point_from_any_guess(monkeypatc
     for answer in [None, *range(top + 1)]:
         runs = []
 
-        def recovers(plant, ctrl, v, lean0, o, answer=answer, runs=runs):
+        def recovers(plant, ctrl, v, lean0, o, settle=0.0, answer=answer, runs=runs):
             runs.append(lean0)
             return answer is not None and lean0 <= 1e-3 + answer * width + 1e-12
 
         monkeypatch.setattr(control, "_recovers", recovers)
+        monkeypatch.setattr(control, "settle_radius", lambda *a: 0.0)  # no plant here
         want = control.region_of_attraction(None, None, 1.0, opt)
         assert want[1] == answer
         assert want[0] == (0.0 if answer is None else opt.lean_max if answer == top
@@ -334,3 +335,63 @@ def test_the_control_study_finds_rk45s_regions_with_rk4(bike):
     inside = got["RK4"].region_of_attraction.sel(speed=5.0)  # the bisection's answers:
     assert np.all((inside > math.radians(20)) & (inside < 0.9))  # neither end of its grid
     np.testing.assert_allclose(got["RK4"].energy, got["RK45"].energy, rtol=1e-6)
+
+
+@pytest.mark.parametrize("model, rider, kind", [("whipple", False, "lqr"), ("whipple", True, "pid"),
+                                                ("robi", True, "lqr"), ("robi", False, "pid")])
+def test_from_anywhere_in_the_settle_radius_the_bicycle_stays_within_the_tolerance(
+        bike, model, rider, kind):
+    """settle_radius against the nonlinear sampled loop: from each corner of the box of that
+    radius (every angle and rate at ± it), 10 s of the controlled run never take the lean
+    beyond half the tolerance (the linearised bound, a margin of 2 to the tolerance)."""
+    import itertools
+
+    from robi.control.design import settle_radius
+    from robi.study.control import ControlOptions, controller_for
+
+    plant = model_of(bike.with_rider(mass=50.5) if rider else bike.without_rider(), model)
+    ctrl = controller_for(kind, plant, ControlOptions())
+    for v in (2.0, 5.0):
+        r = settle_radius(plant, ctrl, v, HALF_DEG)
+        if closed_loop_eigenvalues(plant, ctrl, v).real.max() >= 0:
+            assert r == 0.0  # an unstable loop has no such radius: its runs never settle
+            continue
+        assert 1e-6 < r < HALF_DEG / 2
+        worst = 0.0
+        for signs in itertools.product((-1.0, 1.0), repeat=4):
+            run = simulate_controlled(plant, ctrl, 10.0, v, *(s * r for s in signs),
+                                      method="RK4", output_dt=0.01)
+            assert run.attrs["status"] == 0
+            worst = max(worst, float(np.max(np.abs(run["lean"]))))
+        assert worst <= HALF_DEG / 2, (v, worst / HALF_DEG)
+
+
+def test_settled_runs_give_the_regions_full_runs_give(bike, monkeypatch):
+    """The region search's recovering runs stop once settled (status 100): the same regions of
+    attraction to the grid point as full 6 s runs, on both models and both controllers; and a
+    settled run, continued, stays within the tolerance to its end."""
+    import functools
+
+    import robi.study.control as control
+    from robi.control.design import settle_radius
+
+    opt = control.ControlOptions(speeds=(2.0, 5.0), controllers=("lqr", "pid"), bisections=5)
+    search = control.region_of_attraction
+    got = {}
+    for settle in (False, True):
+        monkeypatch.setattr(control, "region_of_attraction",
+                            functools.partial(search, settle=settle))
+        got[settle] = control.run_control_study(bike, opt)
+    assert np.array_equal(got[True].region_of_attraction, got[False].region_of_attraction)
+    np.testing.assert_array_equal(got[True].energy, got[False].energy)  # effort runs: full
+    plant = model_of(bike.without_rider(), "whipple")
+    ctrl = lqr(plant, 3.0)
+    r = settle_radius(plant, ctrl, 5.0, HALF_DEG)
+    short = simulate_controlled(plant, ctrl, 6.0, 5.0, lean0=0.2, method="RK4", settle=r)
+    assert short.attrs["status"] == 100 and short.attrs["t_event"] < 5.0  # stopped early
+    assert "Settled" in short.attrs["message"]
+    full = simulate_controlled(plant, ctrl, 6.0, 5.0, lean0=0.2, method="RK4", output_dt=0.01)
+    after = np.asarray(full["time"]) >= short.attrs["t_event"]
+    assert np.max(np.abs(np.asarray(full["lean"])[after])) <= HALF_DEG / 2
+    np.testing.assert_allclose(short["lean"], np.asarray(full["lean"])[:short["lean"].size],
+                               atol=1e-12)  # the same run, up to where it stopped

@@ -13,8 +13,8 @@ import numpy as np
 from robi.control.controller import Controller, pid
 from robi.protocol import BicycleModel
 
-__all__ = ["KINDS", "check_fits", "closed_loop_eigenvalues", "gain_scheduled", "lqr",
-           "make_controller"]
+__all__ = ["KINDS", "check_fits", "closed_loop_eigenvalues", "closed_loop_matrix",
+           "gain_scheduled", "lqr", "make_controller", "settle_radius"]
 
 
 def _columns(n_angles: int) -> list[int]:
@@ -164,6 +164,16 @@ def closed_loop_eigenvalues(model: BicycleModel, controller: Controller,
     Continuous time, without sampling, noise or delay; the lean integral as a last state (when
     the controller uses it).
     """
+    ev = np.linalg.eigvals(closed_loop_matrix(model, controller, speed))
+    return ev[np.lexsort((ev.imag, ev.real))]
+
+
+def closed_loop_matrix(model: BicycleModel, controller: Controller, speed: float) -> np.ndarray:
+    """Give the linearised closed loop's state matrix (1/s) at ``speed`` (m/s).
+
+    Its state: the model's (angles, then their rates), and the lean integral last when the
+    controller uses it; continuous time, as :func:`closed_loop_eigenvalues`.
+    """
     check_fits(model, controller)
     A, B = model.linearise(speed)
     K = controller.gain_at(speed)
@@ -173,8 +183,31 @@ def closed_loop_eigenvalues(model: BicycleModel, controller: Controller,
     Acl[:m, :m] = A - B @ Kx
     Acl[:m, m] = -B @ K[:, 4]
     Acl[m, 0] = 1.0
-    ev = np.linalg.eigvals(Acl if np.any(K[:, 4]) else Acl[:m, :m])
-    return ev[np.lexsort((ev.imag, ev.real))]
+    return Acl if np.any(K[:, 4]) else Acl[:m, :m]
+
+
+def settle_radius(model: BicycleModel, controller: Controller, speed: float,
+                  tolerance: float) -> float:
+    """Give a radius (rad, rad/s) inside which the closed loop stays within ``tolerance``.
+
+    From any state whose every entry (angles, rates, the lean integral) is within the radius
+    of upright, the linearised closed loop's lean never leaves ``tolerance`` (rad): the radius
+    is half of ``tolerance`` / κ, κ the largest ∞-norm of e^{A t} on 600 times over twelve of
+    its slowest time constants (by its eigenvectors; a factor 2 of margin for the grid, the
+    sampling and the nonlinear terms, which are of second order in a state that small). 0
+    where the loop is not stable or its eigenvectors are too ill-conditioned to say.
+    """
+    Acl = closed_loop_matrix(model, controller, speed)
+    lam, V = np.linalg.eig(Acl)
+    slowest = float(-lam.real.max())
+    if not slowest > 0 or np.linalg.cond(V) > 1e8:
+        return 0.0
+    t = np.linspace(0.0, 12.0 / slowest, 600)
+    Vinv = np.linalg.inv(V)
+    # e^{A t} = V e^{Λ t} V⁻¹ at every time at once: (time, row, column)
+    M = np.einsum("ik,tk,kj->tij", V, np.exp(np.outer(t, lam)), Vinv).real
+    kappa = max(1.0, float(np.abs(M).sum(axis=2).max()))
+    return 0.5 * tolerance / kappa
 
 
 def check_fits(model: BicycleModel, controller: Controller) -> None:

@@ -19,17 +19,23 @@ import numpy as np
 from robi._jit import jit
 from robi.integrate import rk
 
-__all__ = ["closed_loop"]
+__all__ = ["SETTLED", "closed_loop"]
+
+#: the status of a run stopped once settled (``settle``): apart from the events' 1, 2, …
+SETTLED = 100
 
 
 @jit
 def closed_loop(y0, t_end, rtol, atol, max_step, event_limit, event_index, tableau, dyn_a, dyn_b,
                 t_switch, prog, slots, sense, speed_scale, cf, gains, schedule, max_steps,
-                monitor):  # noqa: C901 - one loop, in order
+                monitor, settle):  # noqa: C901 - one loop, in order
     """Integrate with the controller sampled every period.
 
     ``max_step`` (s) bounds the integrator's steps; a fixed-step tableau (RK4) takes as few
-    equal steps of at most it as cover each period.
+    equal steps of at most it as cover each period. ``settle`` > 0: the run stops (status
+    :data:`SETTLED`, its time as t_event) at the first sample after the start where every
+    controller state (angles, rates, and the lean integral where the gains use it) is within
+    ``settle`` of its reference.
 
     Returns (status, t_event, T, Y, U, n): the state and the controller's torques (N m) at
     every sample. ``monitor`` is shared with the caller: monitor[1] is set to the time reached
@@ -109,6 +115,26 @@ def closed_loop(y0, t_end, rtol, atol, max_step, event_limit, event_index, table
             w = (v - schedule[j]) / (schedule[j + 1] - schedule[j])
             w = min(1.0, max(0.0, w))
             K[:, :] = (1.0 - w) * gains[j] + w * gains[j + 1]
+        if settle > 0.0 and k > 0:
+            inside = True
+            for s in range(nx):
+                if s == 4:  # the lean integral: only where a gain uses it
+                    used = False
+                    for a in range(na):
+                        used = used or K[a, 4] != 0.0
+                    if not used:
+                        continue
+                if abs(x[s] - ref[s]) > settle:
+                    inside = False
+                    break
+            if inside:
+                status = SETTLED
+                t_event = t0
+                T[n] = t0
+                Y[n, :] = y
+                U[n, :] = u
+                n += 1
+                break
         for a in range(na):
             acc = u0[a]
             for s in range(nx):

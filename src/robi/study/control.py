@@ -35,7 +35,9 @@ import numpy as np
 from robi._parallel import fork_map, forking_allowed
 from robi.bicycle import Bicycle
 from robi.control import closed_loop_eigenvalues, gain_scheduled, lqr, pid
+from robi.control.design import settle_radius
 from robi.integrate.result import save_dataset
+from robi.integrate.sampled import SETTLED
 from robi.models import kinds, model_of
 from robi.protocol import BicycleModel
 from robi.simulation import simulate_controlled
@@ -107,16 +109,18 @@ def controller_for(name: str, plant: BicycleModel, options: ControlOptions):
     return pid(g["kp"], g["kd"], g.get("ki", 0.0), actuator=g["actuator"])
 
 
-def _recovers(plant, ctrl, v, lean0, opt: ControlOptions) -> bool:
+def _recovers(plant, ctrl, v, lean0, opt: ControlOptions, settle: float = 0.0) -> bool:
     ds = simulate_controlled(plant, ctrl, opt.recover_time + 1.0, v, lean0=lean0,
-                             output_dt=0.02, method=opt.method)
+                             output_dt=0.02, method=opt.method, settle=settle)
+    if ds.attrs["status"] == SETTLED:  # where the loop cannot leave the tolerance
+        return True
     t, lean = ds["time"], ds["lean"]
     return ds.attrs["status"] == 0 and bool(np.max(np.abs(lean[t >= opt.recover_time]))
                                             <= opt.tolerance)
 
 
 def region_of_attraction(plant, ctrl, v, opt: ControlOptions, guess: int | None = None,
-                         step: int = 1) -> tuple[float, int | None]:
+                         step: int = 1, settle: bool = True) -> tuple[float, int | None]:
     """Find the region of attraction along lean (rad), and its place on the grid (None: none).
 
     ``opt`` gives ``bisections``, ``lean_max`` (rad), ``recover_time`` (s), ``tolerance`` (rad)
@@ -127,15 +131,21 @@ def region_of_attraction(plant, ctrl, v, opt: ControlOptions, guess: int | None 
     monotone in the initial lean. With ``guess`` (the grid point found at the previous speed)
     the boundary is looked for by galloping out from there and bisecting the bracket found,
     which asks for the same answer in a few runs instead of n + 2.
+
+    With ``settle``, a run that recovers stops once its every controller state is within
+    :func:`robi.control.design.settle_radius` of upright (half the radius from which the
+    linearised loop cannot leave the tolerance): the same answers, the recovering runs
+    shorter (tested against full runs).
     """
     top = 2 ** opt.bisections
     width = (opt.lean_max - 1e-3) / top
     memo: dict[int, bool] = {}
+    radius = settle_radius(plant, ctrl, v, opt.tolerance) if settle else 0.0
 
     def ok(k: int) -> bool:
         if k not in memo:
             lean0 = opt.lean_max if k == top else 1e-3 + k * width
-            memo[k] = _recovers(plant, ctrl, v, lean0, opt)
+            memo[k] = _recovers(plant, ctrl, v, lean0, opt, radius)
         return memo[k]
 
     if guess is None:  # the bisection itself
