@@ -91,27 +91,14 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], workers: int | None = Non
                 return
             yield _TICKET.unpack(ticket)[0]
 
-    children = []
-    for k in range(1, n):
-        r, w = os.pipe()
-        tr, tw = os.pipe()  # a byte per item finished
-        pid = os.fork()
-        if pid == 0:  # a helper: its items, then out without running the parent's cleanup
-            os.close(r)
-            os.close(tr)
-            try:
-                values = []
-                for i in mine(k):
-                    values.append((i, fn(items[i])))
-                    os.write(tw, b".")
-                out: tuple = ("ok", values)
-            except BaseException as exc:  # noqa: BLE001 - re-raised in the parent
-                out = ("error", exc)
-            _answer_and_exit(w, out)
-        os.close(w)
-        os.close(tw)
-        os.set_blocking(tr, False)
-        children.append((pid, r, tr))
+    def share(k: int, tick: Callable[[int], None]) -> list:
+        values = []
+        for i in mine(k):
+            values.append((i, fn(items[i])))
+            tick(1)
+        return values
+
+    children = [_spawn(lambda tick, k=k: share(k, tick)) for k in range(1, n)]
 
     def helpers_ticked() -> None:
         for *_, tr in children:
@@ -179,20 +166,7 @@ def fork_call(fn: Callable[[Callable[[int], None]], R],
         if meanwhile is not None:
             meanwhile()
         return fn(tick)
-    r, w = os.pipe()
-    tr, tw = os.pipe()  # a byte per step
-    pid = os.fork()
-    if pid == 0:  # the helper: fn, then out without running the parent's cleanup
-        os.close(r)
-        os.close(tr)
-        try:
-            out: tuple = ("ok", fn(lambda k=1: os.write(tw, b"." * k) and None))
-        except BaseException as exc:  # noqa: BLE001 - re-raised in the parent
-            out = ("error", exc)
-        _answer_and_exit(w, out)
-    os.close(w)
-    os.close(tw)
-    os.set_blocking(tr, False)
+    pid, r, tr = _spawn(fn)
     error: BaseException | None = None
     try:
         if meanwhile is not None:
@@ -208,6 +182,30 @@ def fork_call(fn: Callable[[Callable[[int], None]], R],
     if kind == "error":
         raise value
     return value
+
+
+def _spawn(work: Callable[[Callable[[int], None]], object]) -> tuple[int, int, int]:
+    """Fork a helper that answers ``work(tick)``; (pid, answer pipe, tick pipe) here.
+
+    In the helper ``tick(k)`` writes k bytes to the tick pipe; its result, or the exception it
+    raised, comes back pickled through the answer pipe, and the helper exits at once, never
+    running the caller's code after it.
+    """
+    r, w = os.pipe()
+    tr, tw = os.pipe()  # a byte per step done
+    pid = os.fork()
+    if pid == 0:
+        os.close(r)
+        os.close(tr)
+        try:
+            out: tuple = ("ok", work(lambda k=1: os.write(tw, b"." * k) and None))
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the parent
+            out = ("error", exc)
+        _answer_and_exit(w, out)
+    os.close(w)
+    os.close(tw)
+    os.set_blocking(tr, False)
+    return pid, r, tr
 
 
 def _answer_and_exit(w: int, out: tuple) -> None:
