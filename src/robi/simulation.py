@@ -24,6 +24,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from robi.control.controller import Controller
+from robi.control.design import FORECAST_STEP, check_fits, lean_forecast
 from robi.integrate import rk, sampled
 from robi.integrate._common import (
     SimulationError,
@@ -254,6 +255,34 @@ def _watched(loop_args: tuple, progress: Progress | None, monitor: np.ndarray):
                     return future.result()
 
 
+def _band(model: BicycleModel, ctrl: Controller, speed: float, t_end: float,
+          lean_band: tuple[float, float] | None, unforeseen: bool
+          ) -> tuple[float, float, np.ndarray]:
+    """Check a lean band: (t_from s, tolerance rad, forecast rows) for the compiled loop."""
+    nx = ctrl.gains.shape[2]
+    none = np.zeros((0, nx))
+    if lean_band is None:
+        return math.inf, math.inf, none
+    allowed = ("(t_from s, tolerance rad), and optionally the forecast already made: "
+               "lean_forecast(model, controller, speed, horizon ≥ t_end) or None")
+    if not isinstance(lean_band, tuple | list) or len(lean_band) not in (2, 3):
+        raise SimulationError(f"lean_band = {lean_band!r:.200}: allowed: {allowed}")
+    t_from = finite("lean_band's t_from", lean_band[0], 0.0, t_end, unit=" s")
+    tol = finite("lean_band's tolerance", lean_band[1], 0.0, 1.0, lo_open=True, unit=" rad")
+    if len(lean_band) == 3:  # many runs of one loop: made once
+        forecast = lean_band[2]
+        rows = int(np.ceil(t_end / FORECAST_STEP)) + 2
+        if forecast is not None and (not isinstance(forecast, np.ndarray) or forecast.ndim != 2
+                                     or forecast.shape[0] < rows or forecast.shape[1] != nx):
+            raise SimulationError(f"lean_band's forecast: shape {np.shape(forecast)}; allowed: "
+                                  f"at least ({rows}, {nx}), from {allowed.split(': ')[1]}")
+    else:
+        forecast = lean_forecast(model, ctrl, speed, t_end)
+    if unforeseen or forecast is None:
+        return t_from, tol, none
+    return t_from, tol, np.ascontiguousarray(forecast, dtype=float)
+
+
 def simulate_controlled(
     model: BicycleModel,
     controller: Controller | None,
@@ -274,7 +303,7 @@ def simulate_controlled(
     max_steps: int = 10_000_000,
     progress: Progress | None = None,
     further: Mapping[str, float] | None = None,
-    settle: float = 0.0,
+    lean_band: tuple[float, float] | None = None,
 ) -> Run:
     """Run ``model`` under ``controller`` from a start.
 
@@ -321,12 +350,20 @@ def simulate_controlled(
     further : mapping, optional
         Further start values by state name, as ``start`` in :func:`simulate` (a leaning
         rider's ``rider_lean``, rad, and ``rider_lean_rate``, rad/s).
-    settle : float
-        > 0: stop as soon as every controller state (angles in rad, rates in rad/s, the lean
-        integral in rad s where the gains use it) is within this of upright, at a sample after
-        the start: status :data:`robi.integrate.sampled.SETTLED` (100), ``t_event`` its time
-        (the region-of-attraction search's runs,
-        with :func:`robi.control.design.settle_radius`). 0: run to ``t_end``.
+    lean_band : (float, float), optional
+        (t_from, tolerance): stop as soon as it is decided whether |lean| stays within
+        ``tolerance`` (rad) at every control sample from ``t_from`` (s) to ``t_end``: at the
+        first sample beyond it (status :data:`robi.integrate.sampled.OUTSIDE`, 101), or at the
+        first sample after the start where every controller state is within ``tolerance`` of
+        upright and from which the (asymptotically stable) linearised closed loop keeps the
+        lean within half of it to ``t_end`` (status :data:`robi.integrate.sampled.SETTLED`,
+        100; :func:`robi.control.design.lean_forecast`, the other half left to the nonlinear
+        terms and the sampling; not for a controller with sensor noise, delay, a reference or
+        an offset, nor with disturbances or a rider shift, which it cannot foresee).
+        ``t_event`` is the time it stopped. A third entry, the forecast already made
+        (``lean_forecast(model, controller, speed, horizon)``, horizon ≥ ``t_end``, or None),
+        saves making it again for each of many runs of one loop: the region-of-attraction
+        search's runs.
 
     Returns
     -------
@@ -337,8 +374,6 @@ def simulate_controlled(
     model = _check_model(model)
     na = len(model.actuators)
     if controller is not None:
-        from robi.control.design import check_fits
-
         try:
             check_fits(model, controller)
         except ValueError as exc:
@@ -363,11 +398,13 @@ def simulate_controlled(
     sense, scale = model.sensors
     cf, gains, schedule = ctrl.packed
     monitor = np.zeros(2)
+    band_from, band, forecast = _band(model, ctrl, speed, t_end, lean_band,
+                                      bool(disturbances) or rider_shift is not None)
     loop_args = (y0, t_end, max(rtol, 1e-13), atol, max_step, limits, indices,
                  rk.TABLEAUX[method], model.dynamics, after.dynamics, t_switch,
                  (prog.ops, prog.args.copy(), prog.starts, prog.pool), prog.slots, sense, scale,
-                 cf, gains, schedule, max_steps, monitor,
-                 finite("settle", settle, 0.0, 1.0, unit=" (rad, rad/s)"))
+                 cf, gains, schedule, max_steps, monitor, band_from, band, forecast,
+                 FORECAST_STEP)
     status, t_event, T, Y, U, n = _watched(loop_args, progress, monitor)
     T, Y, U = T[:n], Y[:n], U[:n]
     # outputs every output_dt (and the final sample): the controller's torque is held
@@ -381,8 +418,11 @@ def simulate_controlled(
     rk.torques_batch(Ts, model.input_view(Ys), (prog.ops, dist_args, prog.starts, prog.pool),
                      dist)
     if status == sampled.SETTLED:
-        message = (f"Settled: every controller state within {settle:g} of upright at "
-                   f"t = {t_event:g} s; stopped there.")
+        message = (f"Settled: from t = {t_event:g} s the linearised loop keeps |lean| within "
+                   f"{band / 2:g} rad to the end; stopped there.")
+    elif status == sampled.OUTSIDE:
+        message = (f"Left the lean band: |lean| > {band:g} rad at t = {t_event:g} s (from "
+                   f"{band_from:g} s on); stopped there.")
     else:
         message = model.messages[int(status)]
     if status == -1:

@@ -268,12 +268,13 @@ def test_region_search_finds_the_bisections_grid_point_from_any_guess(monkeypatc
     for answer in [None, *range(top + 1)]:
         runs = []
 
-        def recovers(plant, ctrl, v, lean0, o, settle=0.0, answer=answer, runs=runs):
+        def recovers(plant, ctrl, v, lean0, o, decide=True, forecast=None, answer=answer,
+                     runs=runs):
             runs.append(lean0)
             return answer is not None and lean0 <= 1e-3 + answer * width + 1e-12
 
         monkeypatch.setattr(control, "_recovers", recovers)
-        monkeypatch.setattr(control, "settle_radius", lambda *a: 0.0)  # no plant here
+        monkeypatch.setattr(control, "lean_forecast", lambda *a: None)  # no plant here
         want = control.region_of_attraction(None, None, 1.0, opt)
         assert want[1] == answer
         assert want[0] == (0.0 if answer is None else opt.lean_max if answer == top
@@ -337,61 +338,127 @@ def test_the_control_study_finds_rk45s_regions_with_rk4(bike):
     np.testing.assert_allclose(got["RK4"].energy, got["RK45"].energy, rtol=1e-6)
 
 
+def test_the_lean_forecast_is_the_linearised_loops_lean(bike):
+    """lean_forecast's rows against e^{A t} at each time, taken apart with scipy's expm, in the
+    controller's state order (a leaning rider's too); none for a loop that is not
+    asymptotically stable, nor for a controller with noise, delay or a reference."""
+    import scipy.linalg
+
+    from robi.control.design import FORECAST_STEP, _columns, closed_loop_matrix, lean_forecast
+    from robi.study.control import ControlOptions, controller_for
+
+    for b, model, kind in ((bike.without_rider(), "whipple", "lqr"),
+                           (bike.without_rider(), "whipple", "pid"),
+                           (bike.with_rider(mass=50.5), "robi", "lqr")):
+        plant = model_of(b, model)
+        ctrl = controller_for(kind, plant, ControlOptions())
+        A = closed_loop_matrix(plant, ctrl, 4.0)
+        rows = lean_forecast(plant, ctrl, 4.0, 6.0)
+        assert rows.shape == (602, ctrl.gains.shape[2])
+        m = plant.linearise(4.0)[0].shape[0]
+        for j in (0, 1, 7, 250, 601):
+            want = scipy.linalg.expm(A * j * FORECAST_STEP)[0]
+            np.testing.assert_allclose(rows[j, _columns(m // 2)], want[:m], atol=1e-12)
+            if A.shape[0] > m:
+                assert rows[j, 4] == pytest.approx(want[m], abs=1e-12)
+    whipple = model_of(bike.without_rider(), "whipple")
+    slow = lqr(whipple, 3.0)
+    assert closed_loop_eigenvalues(whipple, slow, 1.0).real.max() > 0  # unstable at 1 m/s
+    assert lean_forecast(whipple, slow, 1.0, 6.0) is None
+    robi_pid = controller_for("pid", model_of(bike.without_rider(), "robi"), ControlOptions())
+    assert lean_forecast(model_of(bike.without_rider(), "robi"), robi_pid, 6.0, 6.0) is None
+    assert lean_forecast(whipple, slow.with_sensors([1e-3] * 5), 4.0, 6.0) is None
+    assert lean_forecast(whipple, slow.with_sensors(delay=2), 4.0, 6.0) is None
+
+
+def test_a_lean_band_stops_a_run_once_decided(bike):
+    """simulate_controlled's lean band: a run that leaves it stops at the first sample outside
+    it (status 101), and the samples before it are those of the full run; a run that
+    recovers stops once the forecast keeps it (status 100), from where the full run stays
+    within half the band; bad bands are refused by name."""
+    from robi.integrate.sampled import OUTSIDE, SETTLED
+    from robi.simulation import SimulationError
+    from robi.study.control import ControlOptions, controller_for
+
+    plant = model_of(bike.without_rider(), "robi")
+    ctrl = controller_for("pid", plant, ControlOptions())  # it rocks at about the band
+    full = simulate_controlled(plant, ctrl, 6.0, 6.0, lean0=0.2, method="RK4",
+                               output_dt=ctrl.period)
+    t, lean = np.asarray(full["time"]), np.abs(np.asarray(full["lean"]))
+    start = t[np.argmax((t >= 3.0) & (lean < HALF_DEG / 4))]  # the band begins inside it
+    first = int(np.argmax((t >= start - 1e-9) & (lean > HALF_DEG)))
+    assert t[first] > start + 0.1  # and it leaves it later
+    out = simulate_controlled(plant, ctrl, 6.0, 6.0, lean0=0.2, method="RK4",
+                              output_dt=ctrl.period, lean_band=(start, HALF_DEG))
+    assert out.attrs["status"] == OUTSIDE and out.attrs["t_event"] == pytest.approx(t[first])
+    assert "Left the lean band" in out.attrs["message"]
+    np.testing.assert_array_equal(np.asarray(out["lean"]), np.asarray(full["lean"])[:first + 1])
+
+    whipple = model_of(bike.without_rider(), "whipple")
+    good = lqr(whipple, 3.0)
+    short = simulate_controlled(whipple, good, 6.0, 5.0, lean0=0.2, method="RK4",
+                                lean_band=(5.0, HALF_DEG))
+    assert short.attrs["status"] == SETTLED and short.attrs["t_event"] < 5.0
+    assert "Settled" in short.attrs["message"]
+    full = simulate_controlled(whipple, good, 6.0, 5.0, lean0=0.2, method="RK4",
+                               output_dt=good.period)
+    after = np.asarray(full["time"]) >= short.attrs["t_event"]
+    assert np.max(np.abs(np.asarray(full["lean"])[after])) <= HALF_DEG / 2
+    for band, field in (((1.0,), "lean_band"), ((7.0, HALF_DEG), "t_from"),
+                        ((1.0, -1.0), "tolerance"), ((1.0, HALF_DEG, np.zeros((3, 5))),
+                                                     "forecast")):
+        with pytest.raises(SimulationError, match=field):
+            simulate_controlled(whipple, good, 6.0, 5.0, lean0=0.2, method="RK4",
+                                lean_band=band)
+
+
 @pytest.mark.parametrize("model, rider, kind", [("whipple", False, "lqr"), ("whipple", True, "pid"),
-                                                ("robi", True, "lqr"), ("robi", False, "pid")])
-def test_from_anywhere_in_the_settle_radius_the_bicycle_stays_within_the_tolerance(
-        bike, model, rider, kind):
-    """settle_radius against the nonlinear sampled loop: from each corner of the box of that
-    radius (every angle and rate at ± it), 10 s of the controlled run never take the lean
-    beyond half the tolerance (the linearised bound, a margin of 2 to the tolerance)."""
+                                                ("robi", True, "lqr"), ("robi", False, "lqr")])
+def test_from_any_state_the_forecast_keeps_the_bicycle_stays_in_the_band(bike, model, rider,
+                                                                         kind):
+    """The decision against the nonlinear sampled loop: from states near upright (every
+    controller state within the band: random, and each corner of that box) whose forecast
+    keeps |lean| within half the band, 10 s of the run never take it beyond the band."""
     import itertools
 
-    from robi.control.design import settle_radius
+    from robi.control.design import lean_forecast
     from robi.study.control import ControlOptions, controller_for
 
     plant = model_of(bike.with_rider(mass=50.5) if rider else bike.without_rider(), model)
     ctrl = controller_for(kind, plant, ControlOptions())
+    rng = np.random.default_rng(7)
     for v in (2.0, 5.0):
-        r = settle_radius(plant, ctrl, v, HALF_DEG)
-        if closed_loop_eigenvalues(plant, ctrl, v).real.max() >= 0:
-            assert r == 0.0  # an unstable loop has no such radius: its runs never settle
+        rows = lean_forecast(plant, ctrl, v, 10.0)
+        if rows is None:
+            assert closed_loop_eigenvalues(plant, ctrl, v).real.max() >= 0
             continue
-        assert 1e-6 < r < HALF_DEG / 2
-        worst = 0.0
-        for signs in itertools.product((-1.0, 1.0), repeat=4):
-            run = simulate_controlled(plant, ctrl, 10.0, v, *(s * r for s in signs),
-                                      method="RK4", output_dt=0.01)
+        starts = [np.array(c) * HALF_DEG for c in itertools.product((-1.0, 1.0), repeat=4)]
+        starts += list(rng.uniform(-HALF_DEG, HALF_DEG, (24, 4)))
+        tried = 0
+        for x in starts:
+            if np.max(np.abs(rows[:, :4] @ x)) > HALF_DEG / 2:
+                continue  # not one the forecast keeps
+            tried += 1
+            run = simulate_controlled(plant, ctrl, 10.0, v, *x, method="RK4", output_dt=0.01)
             assert run.attrs["status"] == 0
-            worst = max(worst, float(np.max(np.abs(run["lean"]))))
-        assert worst <= HALF_DEG / 2, (v, worst / HALF_DEG)
+            assert float(np.max(np.abs(run["lean"]))) <= HALF_DEG, (v, x)
+        assert tried >= 3, (v, tried)
 
 
-def test_settled_runs_give_the_regions_full_runs_give(bike, monkeypatch):
-    """The region search's recovering runs stop once settled (status 100): the same regions of
-    attraction to the grid point as full 6 s runs, on both models and both controllers; and a
-    settled run, continued, stays within the tolerance to its end."""
+def test_decided_runs_give_the_regions_full_runs_give(bike, monkeypatch):
+    """The default control study's region search with runs stopped once decided (the lean
+    band) against full 6 s runs checked at every sample: the same regions of attraction to
+    the grid point for every model, rider, controller and speed; the effort runs untouched."""
     import functools
 
     import robi.study.control as control
-    from robi.control.design import settle_radius
 
-    opt = control.ControlOptions(speeds=(2.0, 5.0), controllers=("lqr", "pid"), bisections=5)
+    opt = control.ControlOptions()
     search = control.region_of_attraction
     got = {}
-    for settle in (False, True):
+    for decide in (False, True):
         monkeypatch.setattr(control, "region_of_attraction",
-                            functools.partial(search, settle=settle))
-        got[settle] = control.run_control_study(bike, opt)
+                            functools.partial(search, decide=decide))
+        got[decide] = control.run_control_study(bike, opt)
     assert np.array_equal(got[True].region_of_attraction, got[False].region_of_attraction)
-    np.testing.assert_array_equal(got[True].energy, got[False].energy)  # effort runs: full
-    plant = model_of(bike.without_rider(), "whipple")
-    ctrl = lqr(plant, 3.0)
-    r = settle_radius(plant, ctrl, 5.0, HALF_DEG)
-    short = simulate_controlled(plant, ctrl, 6.0, 5.0, lean0=0.2, method="RK4", settle=r)
-    assert short.attrs["status"] == 100 and short.attrs["t_event"] < 5.0  # stopped early
-    assert "Settled" in short.attrs["message"]
-    full = simulate_controlled(plant, ctrl, 6.0, 5.0, lean0=0.2, method="RK4", output_dt=0.01)
-    after = np.asarray(full["time"]) >= short.attrs["t_event"]
-    assert np.max(np.abs(np.asarray(full["lean"])[after])) <= HALF_DEG / 2
-    np.testing.assert_allclose(short["lean"], np.asarray(full["lean"])[:short["lean"].size],
-                               atol=1e-12)  # the same run, up to where it stopped
+    np.testing.assert_array_equal(got[True].energy, got[False].energy)

@@ -14,7 +14,7 @@ from robi.control.controller import Controller, pid
 from robi.protocol import BicycleModel
 
 __all__ = ["KINDS", "check_fits", "closed_loop_eigenvalues", "closed_loop_matrix",
-           "gain_scheduled", "lqr", "make_controller", "settle_radius"]
+           "gain_scheduled", "lean_forecast", "lqr", "make_controller"]
 
 
 def _columns(n_angles: int) -> list[int]:
@@ -186,28 +186,48 @@ def closed_loop_matrix(model: BicycleModel, controller: Controller, speed: float
     return Acl if np.any(K[:, 4]) else Acl[:m, :m]
 
 
-def settle_radius(model: BicycleModel, controller: Controller, speed: float,
-                  tolerance: float) -> float:
-    """Give a radius (rad, rad/s) inside which the closed loop stays within ``tolerance``.
+#: the time step (s) of :func:`lean_forecast`'s rows, as the sampled loop reads them
+FORECAST_STEP = 0.01
 
-    From any state whose every entry (angles, rates, the lean integral) is within the radius
-    of upright, the linearised closed loop's lean never leaves ``tolerance`` (rad): the radius
-    is half of ``tolerance`` / κ, κ the largest ∞-norm of e^{A t} on 600 times over twelve of
-    its slowest time constants (by its eigenvectors; a factor 2 of margin for the grid, the
-    sampling and the nonlinear terms, which are of second order in a state that small). 0
-    where the loop is not stable or its eigenvectors are too ill-conditioned to say.
+
+def lean_forecast(model: BicycleModel, controller: Controller, speed: float,
+                  horizon: float) -> np.ndarray | None:
+    """Give the lean the linearised closed loop forecasts from each controller state.
+
+    Row j, column s: the lean (rad) at time j·h (h = :data:`FORECAST_STEP` s, j = 0 …
+    ⌈horizon/h⌉ + 1) after a start with controller state s at one unit (rad, rad/s; the lean
+    integral in rad s) and every other at zero: the lean row of e^{A t}, A the closed loop's
+    (:func:`closed_loop_matrix`) at ``speed`` (m/s), in the controller's state order. The
+    sampled loop uses it to stop a run once its lean band is decided kept
+    (:func:`robi.integrate.sampled.closed_loop`).
+
+    None where the linearised loop does not describe the runs near upright: a closed loop
+    that is not asymptotically stable (the nonlinear loop then wanders from upright, e.g.
+    ROBI's free steer spinning under a lean PID), a controller with sensor noise or delay, a
+    reference or an offset.
     """
+    import scipy.linalg
+
+    if (np.any(controller.noise) or controller.delay or np.any(controller.reference)
+            or np.any(controller.offset)):
+        return None
     Acl = closed_loop_matrix(model, controller, speed)
-    lam, V = np.linalg.eig(Acl)
-    slowest = float(-lam.real.max())
-    if not slowest > 0 or np.linalg.cond(V) > 1e8:
-        return 0.0
-    t = np.linspace(0.0, 12.0 / slowest, 600)
-    Vinv = np.linalg.inv(V)
-    # e^{A t} = V e^{Λ t} V⁻¹ at every time at once: (time, row, column)
-    M = np.einsum("ik,tk,kj->tij", V, np.exp(np.outer(t, lam)), Vinv).real
-    kappa = max(1.0, float(np.abs(M).sum(axis=2).max()))
-    return 0.5 * tolerance / kappa
+    if not np.linalg.eigvals(Acl).real.max() < 0:
+        return None
+    m = Acl.shape[0] - int(np.any(controller.gain_at(speed)[:, 4]))  # the model's states
+    E = scipy.linalg.expm(Acl * FORECAST_STEP)
+    n = int(np.ceil(horizon / FORECAST_STEP)) + 2
+    rows = np.zeros((1, Acl.shape[0]))
+    rows[0, 0] = 1.0
+    while rows.shape[0] < n:  # rows k … 2k−1 are rows 0 … k−1 times e^{A k h}
+        rows = np.vstack([rows, rows @ E])
+        E = E @ E
+    rows = rows[:n]
+    out = np.zeros((rows.shape[0], controller.gains.shape[2]))
+    out[:, _columns(m // 2)] = rows[:, :m]
+    if Acl.shape[0] > m:  # the lean integral
+        out[:, 4] = rows[:, m]
+    return out
 
 
 def check_fits(model: BicycleModel, controller: Controller) -> None:

@@ -32,9 +32,9 @@ from robi._jit import jit
 from robi.inputs import STACK_SIZE, eval_program
 from robi.integrate import _tableaux
 
-__all__ = ["COMPILED_METHODS", "FIXED_METHODS", "TABLEAUX", "Tableau", "buffers", "integrate",
-           "integrate_into", "register_dynamics", "rhs_into", "run", "torques_batch",
-           "workspace"]
+__all__ = ["COMPILED_METHODS", "FIXED_METHODS", "TABLEAUX", "Tableau", "buffers",
+           "fixed_steps_into", "integrate", "integrate_into", "register_dynamics", "rhs_into",
+           "run", "torques_batch", "workspace"]
 
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 #: a fall event on state 0 (the lean, for models whose state starts with it)
@@ -514,6 +514,72 @@ def integrate_into(  # noqa: C901
             y[i] = y_new[i]
             f[i] = K[n_stages, i]
     return status, t_out, Y_out, n_out, t_event, nfev, naccept, nreject
+
+
+@jit(inline=True)
+def fixed_steps_into(y, t0, t1, n_steps, event_limit, event_index, A, B, C, K, F, ytmp, y_new,
+                     f, dynamics, ops, args, starts, pool, work, tau, stack):
+    """Take ``n_steps`` equal fixed steps (RK4) from (t0, y) to t1, y updated in place.
+
+    The fixed-step part of :func:`integrate_into` for callers that integrate thousands of
+    short pieces (the sampled control loop): no output times, no sizes or tuples unpacked
+    per piece (each array taken from a tuple costs two atomic reference-count updates, which
+    measured a third of a period's time). The same steps, so the same numbers.
+
+    Returns (status, t_reached, t_event): 0, or 1 + e at terminal event e (y then the state
+    at the event, located on the cubic Hermite extension), or −1 at a non-finite state.
+    """
+    N = y.shape[0]
+    n_stages = A.shape[0]
+    h_abs = (t1 - t0) / n_steps
+    t = t0
+    for step in range(n_steps):
+        t_new = t1 if step == n_steps - 1 else t + h_abs
+        h = t_new - t
+        rhs_into(t, y, K, 0, dynamics, ops, args, starts, pool, work, tau, stack)
+        for i in range(N):
+            f[i] = K[0, i]
+        _stages(A, B, C, K, n_stages, t, y, h, f, ytmp, y_new, dynamics, ops, args, starts,
+                pool, work, tau, stack)
+        for i in range(N):
+            if not np.isfinite(y_new[i]):
+                return -1, t, np.nan
+        fell = False
+        hi = 1.0
+        status = 0
+        for e in range(event_index.shape[0]):
+            k = event_index[e]
+            limit = event_limit[e]
+            if abs(y[k]) - limit < 0.0 and abs(y_new[k]) - limit >= 0.0:
+                if not fell:  # the extension's end slope and difference, once
+                    rhs_into(t_new, y_new, K, n_stages, dynamics, ops, args, starts, pool,
+                             work, tau, stack)
+                    for i in range(N):
+                        F[0, i] = y_new[i] - y[i]
+                lo, up = 0.0, 1.0
+                for _ in range(60):
+                    mid = 0.5 * (lo + up)
+                    _dense(2, mid, h, y, K, K, F, ytmp)
+                    if abs(ytmp[k]) - limit >= 0.0:
+                        up = mid
+                    else:
+                        lo = mid
+                    if (up - lo) * h_abs < 1e-14 * max(1.0, abs(t)):
+                        break
+                if not fell or up < hi:
+                    hi = up
+                    status = 1 + e
+                fell = True
+        if fell:
+            _dense(2, hi, h, y, K, K, F, ytmp)
+            for i in range(N):
+                y[i] = ytmp[i]
+            t_event = t + hi * h
+            return status, t_event, t_event
+        for i in range(N):
+            y[i] = y_new[i]
+        t = t_new
+    return 0, t1, np.nan
 
 
 @jit

@@ -19,23 +19,33 @@ import numpy as np
 from robi._jit import jit
 from robi.integrate import rk
 
-__all__ = ["SETTLED", "closed_loop"]
+__all__ = ["OUTSIDE", "SETTLED", "closed_loop"]
 
-#: the status of a run stopped once settled (``settle``): apart from the events' 1, 2, …
+#: the status of a run stopped once its lean band is decided kept (``forecast``): apart from
+#: the events' 1, 2, …
 SETTLED = 100
+#: the status of a run stopped at the first sample with the lean outside its band (``band``)
+OUTSIDE = 101
 
 
 @jit
 def closed_loop(y0, t_end, rtol, atol, max_step, event_limit, event_index, tableau, dyn_a, dyn_b,
                 t_switch, prog, slots, sense, speed_scale, cf, gains, schedule, max_steps,
-                monitor, settle):  # noqa: C901 - one loop, in order
+                monitor, band_from, band, forecast, forecast_dt):  # noqa: C901 - one loop
     """Integrate with the controller sampled every period.
 
     ``max_step`` (s) bounds the integrator's steps; a fixed-step tableau (RK4) takes as few
-    equal steps of at most it as cover each period. ``settle`` > 0: the run stops (status
-    :data:`SETTLED`, its time as t_event) at the first sample after the start where every
-    controller state (angles, rates, and the lean integral where the gains use it) is within
-    ``settle`` of its reference.
+    equal steps of at most it as cover each period.
+
+    A lean band (``band`` < inf, rad) from ``band_from`` (s) on: the run stops at the first
+    sample from then on with |lean| > band (status :data:`OUTSIDE`). With a ``forecast`` (one
+    row per time j·``forecast_dt`` s, one column per controller state: the lean that unit of
+    the state gives then, as :func:`robi.control.design.lean_forecast` makes it; no rows:
+    none) it also stops (status :data:`SETTLED`) at the first sample after the start where
+    every controller state is within the band of its reference (rad, rad/s; the lean integral,
+    rad s, where the gains use it: near upright, where the linearised loop holds) and from
+    which the forecast keeps |lean| within band/2 to ``t_end``: the band is then kept. Either
+    way t_event is the time it stopped.
 
     Returns (status, t_event, T, Y, U, n): the state and the controller's torques (N m) at
     every sample. ``monitor`` is shared with the caller: monitor[1] is set to the time reached
@@ -65,6 +75,16 @@ def closed_loop(y0, t_end, rtol, atol, max_step, event_limit, event_index, table
     # the integrator's arrays, made once for the thousands of one-period pieces
     bufs_a = rk.buffers(N, 1, tableau, dyn_a, prog)
     bufs_b = rk.buffers(N, 1, tableau, dyn_b, prog)
+    # the fixed-step path's arrays, taken out of their tuples once (see rk.fixed_steps_into)
+    work_a, tau, stack, Kf, Ff, _, y_new, f, ytmp = bufs_a[:9]
+    work_b = bufs_b[0]
+    tA, tB, tC = tableau.A, tableau.B, tableau.C
+    fixed = tableau.kind == 2
+    first_step = min(period, max_step)
+    n_forecast = forecast.shape[0]
+    integral_used = False
+    for j in range(n_forecast):
+        integral_used = integral_used or forecast[j, 4] != 0.0
     y = y0.copy()
     integral = 0.0
     v_integral = 0.0
@@ -115,19 +135,31 @@ def closed_loop(y0, t_end, rtol, atol, max_step, event_limit, event_index, table
             w = (v - schedule[j]) / (schedule[j + 1] - schedule[j])
             w = min(1.0, max(0.0, w))
             K[:, :] = (1.0 - w) * gains[j] + w * gains[j + 1]
-        if settle > 0.0 and k > 0:
-            inside = True
+        if band < np.inf and t0 >= band_from - 1e-9 and abs(y[sense[0]]) > band:
+            status = OUTSIDE
+            t_event = t0
+            T[n] = t0
+            Y[n, :] = y
+            U[n, :] = u
+            n += 1
+            break
+        if n_forecast > 0 and k > 0:
+            # near upright (every state within the band: the linearised loop holds), the lean
+            # it gives from here at every forecast time to the end
+            kept = True
             for s in range(nx):
-                if s == 4:  # the lean integral: only where a gain uses it
-                    used = False
-                    for a in range(na):
-                        used = used or K[a, 4] != 0.0
-                    if not used:
-                        continue
-                if abs(x[s] - ref[s]) > settle:
-                    inside = False
+                if abs(x[s] - ref[s]) > band and (s != 4 or integral_used):
+                    kept = False
                     break
-            if inside:
+            last = min(n_forecast - 1, int((t_end - t0) / forecast_dt) + 1) if kept else 0
+            for j in range(1, last + 1):
+                lean = 0.0
+                for s in range(nx):
+                    lean += forecast[j, s] * (x[s] - ref[s])
+                if abs(lean) > 0.5 * band:
+                    kept = False
+                    break
+            if kept:
                 status = SETTLED
                 t_event = t0
                 T[n] = t0
@@ -164,20 +196,32 @@ def closed_loop(y0, t_end, rtol, atol, max_step, event_limit, event_index, table
             if v_ref == v_ref:
                 v_integral += (v_ref - v) * period
         t1 = min(t_end, t0 + period)
-        t_eval[0] = t1
         before = t0 < t_switch
         dyn = dyn_a if before else dyn_b
-        st, t_out, Y_out, n_out, t_ev, nfev, nacc, nrej = rk.integrate_into(
-            y, t0, t1, t_eval, rtol, atol, max_step, min(period, max_step), event_limit,
-            event_index, tableau, dyn, prog, max_steps - steps, bufs_a if before else bufs_b)
-        steps += nacc + nrej
-        if n_out > 0:
-            for i in range(N):
-                y[i] = Y_out[n_out - 1, i]
+        if fixed:  # as few equal steps of at most first_step as cover the period
+            n_fixed = max(1, int(math.ceil((t1 - t0) / first_step - 1e-9)))
+            if steps + n_fixed > max_steps:
+                st, t_out1, t_ev = -1, t0, np.nan
+            else:
+                st, t_out1, t_ev = rk.fixed_steps_into(
+                    y, t0, t1, n_fixed, event_limit, event_index, tA, tB, tC, Kf, Ff, ytmp,
+                    y_new, f, dyn, ops, args, starts, pool, work_a if before else work_b, tau,
+                    stack)
+                steps += n_fixed
+        else:
+            t_eval[0] = t1
+            st, t_out, Y_out, n_out, t_ev, nfev, nacc, nrej = rk.integrate_into(
+                y, t0, t1, t_eval, rtol, atol, max_step, first_step, event_limit,
+                event_index, tableau, dyn, prog, max_steps - steps, bufs_a if before else bufs_b)
+            steps += nacc + nrej
+            if n_out > 0:
+                for i in range(N):
+                    y[i] = Y_out[n_out - 1, i]
+            t_out1 = t_out[n_out - 1] if n_out > 0 else t0
         if st != 0:
             status = st
             t_event = t_ev
-            T[n] = t_out[n_out - 1] if n_out > 0 else t0
+            T[n] = t_out1
             Y[n, :] = y
             U[n, :] = u
             n += 1
@@ -187,5 +231,8 @@ def closed_loop(y0, t_end, rtol, atol, max_step, event_limit, event_index, table
             Y[n, :] = y
             U[n, :] = u
             n += 1
+            if band < np.inf and t1 >= band_from - 1e-9 and abs(y[sense[0]]) > band:
+                status = OUTSIDE  # the last sample is the band's too
+                t_event = t1
             break
     return status, t_event, T, Y, U, n

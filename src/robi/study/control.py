@@ -35,7 +35,7 @@ import numpy as np
 from robi._parallel import fork_map, forking_allowed
 from robi.bicycle import Bicycle
 from robi.control import closed_loop_eigenvalues, gain_scheduled, lqr, pid
-from robi.control.design import settle_radius
+from robi.control.design import lean_forecast
 from robi.integrate.result import save_dataset
 from robi.integrate.sampled import SETTLED
 from robi.models import kinds, model_of
@@ -109,18 +109,31 @@ def controller_for(name: str, plant: BicycleModel, options: ControlOptions):
     return pid(g["kp"], g["kd"], g.get("ki", 0.0), actuator=g["actuator"])
 
 
-def _recovers(plant, ctrl, v, lean0, opt: ControlOptions, settle: float = 0.0) -> bool:
-    ds = simulate_controlled(plant, ctrl, opt.recover_time + 1.0, v, lean0=lean0,
-                             output_dt=0.02, method=opt.method, settle=settle)
-    if ds.attrs["status"] == SETTLED:  # where the loop cannot leave the tolerance
-        return True
+def _recovers(plant, ctrl, v, lean0, opt: ControlOptions, decide: bool = True,
+              forecast: np.ndarray | None = None) -> bool:
+    """Tell whether the run from ``lean0`` keeps |lean| ≤ tolerance from recover_time on.
+
+    At every control sample from ``recover_time`` to the end of the run, which must neither
+    fall nor reach the steer limit. With ``decide`` the run stops once that is decided
+    (:func:`robi.simulation.simulate_controlled`'s ``lean_band``, with ``forecast``: the
+    loop's :func:`robi.control.design.lean_forecast` over the run); else it is run to the end
+    and checked.
+    """
+    t_end = opt.recover_time + 1.0
+    if decide:
+        ds = simulate_controlled(plant, ctrl, t_end, v, lean0=lean0, output_dt=1.0,
+                                 method=opt.method,
+                                 lean_band=(opt.recover_time, opt.tolerance, forecast))
+        return ds.attrs["status"] in (0, SETTLED)
+    ds = simulate_controlled(plant, ctrl, t_end, v, lean0=lean0, output_dt=ctrl.period,
+                             method=opt.method)
     t, lean = ds["time"], ds["lean"]
-    return ds.attrs["status"] == 0 and bool(np.max(np.abs(lean[t >= opt.recover_time]))
-                                            <= opt.tolerance)
+    return ds.attrs["status"] == 0 and bool(
+        np.max(np.abs(lean[t >= opt.recover_time - 1e-9])) <= opt.tolerance)
 
 
 def region_of_attraction(plant, ctrl, v, opt: ControlOptions, guess: int | None = None,
-                         step: int = 1, settle: bool = True) -> tuple[float, int | None]:
+                         step: int = 1, decide: bool = True) -> tuple[float, int | None]:
     """Find the region of attraction along lean (rad), and its place on the grid (None: none).
 
     ``opt`` gives ``bisections``, ``lean_max`` (rad), ``recover_time`` (s), ``tolerance`` (rad)
@@ -132,20 +145,20 @@ def region_of_attraction(plant, ctrl, v, opt: ControlOptions, guess: int | None 
     the boundary is looked for by galloping out from there and bisecting the bracket found,
     which asks for the same answer in a few runs instead of n + 2.
 
-    With ``settle``, a run that recovers stops once its every controller state is within
-    :func:`robi.control.design.settle_radius` of upright (half the radius from which the
-    linearised loop cannot leave the tolerance): the same answers, the recovering runs
-    shorter (tested against full runs).
+    With ``decide`` (the default), each run stops once its outcome is decided: at its first
+    sample outside the tolerance from ``recover_time`` on, or once the linearised closed loop
+    keeps it within half the tolerance to the end (:func:`_recovers`); the same answers as
+    full runs (tested on the default study), the runs shorter.
     """
     top = 2 ** opt.bisections
     width = (opt.lean_max - 1e-3) / top
     memo: dict[int, bool] = {}
-    radius = settle_radius(plant, ctrl, v, opt.tolerance) if settle else 0.0
+    forecast = lean_forecast(plant, ctrl, v, opt.recover_time + 1.0) if decide else None
 
     def ok(k: int) -> bool:
         if k not in memo:
             lean0 = opt.lean_max if k == top else 1e-3 + k * width
-            memo[k] = _recovers(plant, ctrl, v, lean0, opt, radius)
+            memo[k] = _recovers(plant, ctrl, v, lean0, opt, decide, forecast)
         return memo[k]
 
     if guess is None:  # the bisection itself
