@@ -178,19 +178,20 @@ def test_control_study_and_report(tmp_path, bike):
     assert "Region of attraction" in text and text.count("data:image/png;base64") == 4
     with xr.open_dataset(tmp_path / "control.nc") as back:
         assert back.region_of_attraction.attrs["units"] == "rad"
+        np.testing.assert_array_equal(back.push_lean, ds.push_lean)  # the push figure's data
 
 
 def test_control_report_figures_keep_their_legends_inside(bike, monkeypatch):
     """The report's panels leave fixed room for their legends (no constrained layout): every
     legend, with the longest labels, lies inside its figure and clear of the other panels;
-    the Whipple bicycle's torque panel draws only the steer torque it has; the push runs use
-    the study's integrator, as all its runs do."""
+    the Whipple bicycle's torque panel draws only the steer torque it has. The push's runs
+    are the study's (in its Dataset, so in control.nc), with the study's integrator: equal to
+    the same push run apart."""
     import robi.study.control as control
     from _helpers import legends_inside
     from robi.study.control import ControlOptions, _per_model, _push_figure, run_control_study
 
     opt = ControlOptions(speeds=(3.0,), bisections=1, method="RK23")
-    ds = run_control_study(bike, opt, workers=1)
     methods = []
 
     def recorded(*args, **kwargs):
@@ -198,10 +199,22 @@ def test_control_report_figures_keep_their_legends_inside(bike, monkeypatch):
         return simulate_controlled(*args, **kwargs)
 
     monkeypatch.setattr(control, "simulate_controlled", recorded)
-    figs = [_push_figure(ds, bike, opt), _per_model(
+    ds = run_control_study(bike, opt, workers=1)
+    assert methods == ["RK23"] * len(methods) and len(methods) > 6
+    assert ds.push_lean.dims == ("model", "controller", "push_time")
+    assert ds.push_lean.attrs["units"] == "rad" and ds.push_torque.attrs["units"] == "N m"
+    plant = model_of(bike.without_rider(), "whipple")
+    apart = simulate_controlled(plant, control.controller_for("pid", plant, opt), 6.0, 3.0,
+                                method="RK23", disturbances={
+                                    "lean": "pulse:amplitude=100,period=100,width=0.1,start=1"})
+    np.testing.assert_array_equal(ds.push_lean.sel(model="whipple", controller="pid"),
+                                  apart["lean"])
+    assert float(np.max(np.abs(apart["lean"]))) > math.radians(1.0)  # it was pushed
+    np.testing.assert_array_equal(ds.push_torque.sel(model="whipple", controller="pid"),
+                                  np.asarray(apart["control_torque"]))
+    figs = [_push_figure(ds, opt), _per_model(
         ds, "largest Re λ / (1/s)", lambda m, r, c: ds.closed_loop_real.sel(
             model=m, rider=r, controller=c).max("mode"), open_loop=True)]
-    assert methods == ["RK23"] * 6
     for fig in figs:
         legends_inside(fig)
     whipple_torques = figs[0].axes[3]

@@ -255,11 +255,20 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
                     ev = closed_loop_eigenvalues(plant, ctrl, v)
                     cl[a, b, c, s, :ev.size] = ev
                 tasks.append(((a, b, c), plant, ctrl))
+                if b == 0:  # the push, rider off, at the design speed
+                    tasks.append((("push", a, c), plant, ctrl))
+    push_time = np.round(np.arange(0.0, PUSH_TIME + 1e-9, 0.01), 10)
+    push_lean = np.full((len(opt.models), len(opt.controllers), push_time.size), np.nan)
+    push_torque = np.full((*push_lean.shape, 3), np.nan)
 
     def work(task):
+        idx, plant, ctrl = task
+        if idx[0] == "push":
+            run = _push(plant, ctrl, opt)
+            return idx, (np.asarray(run["time"]), np.asarray(run["lean"]),
+                         np.asarray(run["control_torque"])[:, :3])
         # one controller on one bicycle, speed after speed: each region search starts from
         # the answers at the previous speeds
-        idx, plant, ctrl = task
         out, found = [], []
         for v in speeds:
             guess, step = _next_guess(found, float(v))
@@ -268,8 +277,9 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
             out.append((r, *_effort(plant, ctrl, float(v), opt)))
         return idx, out
 
-    # the slowest chains first, so the processes finish together (Whipple runs cost ~4× ROBI's)
-    tasks.sort(key=lambda task: task[1].kind != "whipple")
+    # the slowest chains first, so the processes finish together (Whipple runs cost ~4× ROBI's),
+    # the pushes (six runs) last
+    tasks.sort(key=lambda task: (task[0][0] == "push", task[1].kind != "whipple"))
     if forking_allowed():  # processes: the runs' Python parts then overlap as well
         # xarray (its first Dataset imports dask.array) and matplotlib meanwhile
         done = fork_map(work, tasks, workers, progress=progress, meanwhile=imports_for_reports)
@@ -283,6 +293,11 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
     import xarray as xr
 
     for idx, rows in done:
+        if idx[0] == "push":
+            t, lean, u = rows
+            push_lean[idx[1:]][:t.size] = lean
+            push_torque[idx[1:]][:t.size] = u
+            continue
         for s, (r, p, e) in enumerate(rows):
             roa[(*idx, s)], peak[(*idx, s)], energy[(*idx, s)] = r, p, e
     dims = ("model", "rider", "controller", "speed")
@@ -300,10 +315,16 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
                             f"peak torque from {math.degrees(opt.start_lean):g}° of lean"}),
             "energy": (dims, energy, {"units": "J", "long_name": "actuator energy ∫Σ|u q̇|dt "
                        f"from {math.degrees(opt.start_lean):g}° of lean"}),
+            "push_lean": (("model", "controller", "push_time"), push_lean, {
+                "units": "rad", "long_name": f"lean after a push of {opt.push:g} N m for 0.1 s "
+                f"at 1 s, {opt.design_speed:g} m/s, rider off"}),
+            "push_torque": (("model", "controller", "push_time", "actuator"), push_torque, {
+                "units": "N m", "long_name": "controller torque after the push"}),
         },
         coords={"model": list(opt.models), "rider": ["off", "on"],
                 "controller": list(opt.controllers),
                 "speed": ("speed", speeds, {"units": "m/s", "long_name": "forward speed"}),
+                "push_time": ("push_time", push_time, {"units": "s", "long_name": "time"}),
                 "actuator": ["lean", "steer", "wheel"]},
         attrs={"bicycle_name": bicycle.name, "bicycle_toml": bicycle.to_toml(),
                **{k: (str(v) if isinstance(v, tuple) else v) for k, v in asdict(opt).items()}},
@@ -336,26 +357,34 @@ def _per_model(ds: xr.Dataset, ylabel: str, curve, open_loop: bool = False,
     return fig
 
 
-def _push_figure(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> Figure:
-    """Each controller's recovery from a lateral push at the design speed."""
+#: how long the push runs (s)
+PUSH_TIME = 6.0
+
+
+def _push(plant, ctrl, opt: ControlOptions):
+    """Run the push: a lean-torque pulse of ``opt.push`` N m for 0.1 s at 1 s."""
+    return simulate_controlled(plant, ctrl, PUSH_TIME, opt.design_speed, method=opt.method,
+                               disturbances={"lean": f"pulse:amplitude={opt.push},period=100,"
+                                                     "width=0.1,start=1"})
+
+
+def _push_figure(ds: xr.Dataset, opt: ControlOptions) -> Figure:
+    """Each controller's recovery from a lateral push at the design speed (the study's runs)."""
     from matplotlib.figure import Figure
 
     models = list(ds.model.values)
     fig = Figure(figsize=(11, 6))
     axes = side_legend_panels(fig, 2, len(models), legend=1.85)  # "scheduled: steer torque"
+    t = ds.push_time.values
     for k, model in enumerate(models):
-        plant = model_of(bicycle.without_rider(), model)
         ax, ax2 = axes[k], axes[len(models) + k]
         for c in ds.controller.values:
-            run = simulate_controlled(plant, controller_for(str(c), plant, opt), 6.0,
-                                      opt.design_speed, method=opt.method, disturbances={
-                                          "lean": f"pulse:amplitude={opt.push},period=100,"
-                                                  "width=0.1,start=1"})
-            (line,) = ax.plot(run["time"], np.degrees(run["lean"]), label=str(c))
-            u = np.asarray(run["control_torque"])
+            lean = ds.push_lean.sel(model=model, controller=c).values
+            (line,) = ax.plot(t, np.degrees(lean), label=str(c))
+            u = ds.push_torque.sel(model=model, controller=c).values
             for a, (name, style) in enumerate((("lean", "-"), ("steer", ":"))):
-                if np.any(u[:, a] != 0):  # an actuator the controller does not use: no line
-                    ax2.plot(run["time"], u[:, a], style, color=line.get_color(),
+                if np.any(u[:, a][np.isfinite(u[:, a])] != 0):  # an actuator it does not use:
+                    ax2.plot(t, u[:, a], style, color=line.get_color(),  # no line
                              label=f"{c}: {name} torque")
         ax.set(title=f"{model}: push of {opt.push:g} N m for 0.1 s at 1 s, "
                f"{opt.design_speed:g} m/s", ylabel="lean / deg")
@@ -369,10 +398,10 @@ def _push_figure(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> Figur
 _STYLES = {"off": "-", "on": "--"}
 
 
-def _figures(ds: xr.Dataset, bicycle: Bicycle, opt: ControlOptions) -> dict[str, str]:
+def _figures(ds: xr.Dataset, opt: ControlOptions) -> dict[str, str]:
     """Draw the report's figures (base64 PNG by title), forked helpers beside this process."""
-    jobs = {  # the push figure (its six runs) first: it is the slowest
-        "recovery from a lateral push": lambda: _push_figure(ds, bicycle, opt),
+    jobs = {  # the push figure first: it is the slowest to draw
+        "recovery from a lateral push": lambda: _push_figure(ds, opt),
         "closed-loop eigenvalues against speed": lambda: _per_model(
             ds, "largest Re λ / (1/s)", lambda m, r, c: ds.closed_loop_real.sel(
                 model=m, rider=r, controller=c).max("mode"), open_loop=True),
@@ -402,13 +431,16 @@ def _table(ds: xr.Dataset, model: str) -> str:
 
 def write_control_report(ds: xr.Dataset, folder: str | Path, bicycle: Bicycle,
                          options: ControlOptions | None = None) -> Path:
-    """Write ``control.html`` (figures embedded) and ``control.nc``; the report's path."""
+    """Write ``control.html`` (figures embedded) and ``control.nc``; the report's path.
+
+    Everything drawn comes from ``ds`` (the push's runs too); ``bicycle`` is the study's.
+    """
     opt = options or ControlOptions()
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out = ds.copy()
     save_dataset(out, folder / "control.nc")
-    figs = _figures(ds, bicycle, opt)
+    figs = _figures(ds, opt)
     # the definitions: the docstring after its summary and the paragraph that sums it up
     doc = rst_to_html((__doc__ or "").split("\n\n", 1)[1])
     parts = [f"<h1>Balancing bicycle {html.escape(ds.attrs['bicycle_name'])}</h1>",
