@@ -164,7 +164,9 @@ def test_control_study_and_report(tmp_path, bike):
 
     opt = ControlOptions(speeds=(2.0, 5.0), models=("robi", "whipple"),
                          controllers=("lqr", "pid"), bisections=2)
-    ds = run_control_study(bike, opt)
+    ticks = []
+    ds = run_control_study(bike, opt, progress=ticks.append)
+    assert sum(ticks) == 2 * 2 * 2  # one a (model, rider, controller) case, the pushes in them
     assert ds.region_of_attraction.dims == ("model", "rider", "controller", "speed")
     # LQR stabilises ROBI at every speed, rider off and on; the open loop is unstable
     assert float(ds.closed_loop_real.sel(model="robi", controller="lqr").max()) < 0

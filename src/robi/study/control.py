@@ -255,31 +255,28 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
                     ev = closed_loop_eigenvalues(plant, ctrl, v)
                     cl[a, b, c, s, :ev.size] = ev
                 tasks.append(((a, b, c), plant, ctrl))
-                if b == 0:  # the push, rider off, at the design speed
-                    tasks.append((("push", a, c), plant, ctrl))
     push_time = np.round(np.arange(0.0, PUSH_TIME + 1e-9, 0.01), 10)
     push_lean = np.full((len(opt.models), len(opt.controllers), push_time.size), np.nan)
     push_torque = np.full((*push_lean.shape, 3), np.nan)
 
     def work(task):
-        idx, plant, ctrl = task
-        if idx[0] == "push":
-            run = _push(plant, ctrl, opt)
-            return idx, (np.asarray(run["time"]), np.asarray(run["lean"]),
-                         np.asarray(run["control_torque"])[:, :3])
         # one controller on one bicycle, speed after speed: each region search starts from
-        # the answers at the previous speeds
+        # the answers at the previous speeds; then, rider off, the push at the design speed
+        idx, plant, ctrl = task
         out, found = [], []
         for v in speeds:
             guess, step = _next_guess(found, float(v))
             r, k = region_of_attraction(plant, ctrl, float(v), opt, guess, step)
             found.append((float(v), 0 if k is None else k))
             out.append((r, *_effort(plant, ctrl, float(v), opt)))
-        return idx, out
+        if idx[1] != 0:
+            return idx, out, None
+        run = _push(plant, ctrl, opt)
+        return idx, out, (np.asarray(run["time"]), np.asarray(run["lean"]),
+                          np.asarray(run["control_torque"])[:, :3])
 
-    # the slowest chains first, so the processes finish together (Whipple runs cost ~4× ROBI's),
-    # the pushes (six runs) last
-    tasks.sort(key=lambda task: (task[0][0] == "push", task[1].kind != "whipple"))
+    # the slowest chains first, so the processes finish together (Whipple runs cost ~4× ROBI's)
+    tasks.sort(key=lambda task: task[1].kind != "whipple")
     if forking_allowed():  # processes: the runs' Python parts then overlap as well
         # xarray (its first Dataset imports dask.array) and matplotlib meanwhile
         done = fork_map(work, tasks, workers, progress=progress, meanwhile=imports_for_reports)
@@ -292,12 +289,11 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
                     progress(1)
     import xarray as xr
 
-    for idx, rows in done:
-        if idx[0] == "push":
-            t, lean, u = rows
-            push_lean[idx[1:]][:t.size] = lean
-            push_torque[idx[1:]][:t.size] = u
-            continue
+    for idx, rows, push in done:
+        if push is not None:
+            t, lean, u = push
+            push_lean[idx[0], idx[2], :t.size] = lean
+            push_torque[idx[0], idx[2], :t.size] = u
         for s, (r, p, e) in enumerate(rows):
             roa[(*idx, s)], peak[(*idx, s)], energy[(*idx, s)] = r, p, e
     dims = ("model", "rider", "controller", "speed")
