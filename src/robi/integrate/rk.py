@@ -241,6 +241,26 @@ def _dense(kind, x, h, y_old, K, P, F, out):
 
 
 @jit
+def _event_fraction(kind, k, limit, h, h_abs, t_old, y_old, K, P, F, out):
+    """Find where in the last step |y[k]| reaches ``limit``: its fraction (upper end).
+
+    By bisection on the step's continuous extension (:func:`_dense`; ``out`` scratch), to
+    1e-14 of the time.
+    """
+    lo, up = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + up)
+        _dense(kind, mid, h, y_old, K, P, F, out)
+        if abs(out[k]) - limit >= 0.0:
+            up = mid
+        else:
+            lo = mid
+        if (up - lo) * h_abs < 1e-14 * max(1.0, abs(t_old)):
+            break
+    return up
+
+
+@jit
 def buffers(N, n_eval, tableau, dynamics, prog):
     """Allocate what :func:`integrate_into` works in: for a state of N, n_eval output times.
 
@@ -474,16 +494,7 @@ def integrate_into(  # noqa: C901
             k = event_index[e]
             limit = event_limit[e]
             if abs(y[k]) - limit < 0.0 and abs(y_new[k]) - limit >= 0.0:
-                lo, up = 0.0, 1.0
-                for _ in range(60):
-                    mid = 0.5 * (lo + up)
-                    _dense(tab_kind, mid, h, y, K, P, F, ytmp)
-                    if abs(ytmp[k]) - limit >= 0.0:
-                        up = mid
-                    else:
-                        lo = mid
-                    if (up - lo) * h_abs < 1e-14 * max(1.0, abs(t_old)):
-                        break
+                up = _event_fraction(tab_kind, k, limit, h, h_abs, t_old, y, K, P, F, ytmp)
                 if not fell or up < hi:
                     hi = up
                     status = 1 + e
@@ -556,16 +567,7 @@ def fixed_steps_into(y, t0, t1, n_steps, event_limit, event_index, A, B, C, K, F
                              work, tau, stack)
                     for i in range(N):
                         F[0, i] = y_new[i] - y[i]
-                lo, up = 0.0, 1.0
-                for _ in range(60):
-                    mid = 0.5 * (lo + up)
-                    _dense(2, mid, h, y, K, K, F, ytmp)
-                    if abs(ytmp[k]) - limit >= 0.0:
-                        up = mid
-                    else:
-                        lo = mid
-                    if (up - lo) * h_abs < 1e-14 * max(1.0, abs(t)):
-                        break
+                up = _event_fraction(2, k, limit, h, h_abs, t, y, K, K, F, ytmp)
                 if not fell or up < hi:
                     hi = up
                     status = 1 + e

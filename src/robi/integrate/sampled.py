@@ -135,15 +135,10 @@ def closed_loop(y0, t_end, rtol, atol, max_step, event_limit, event_index, table
             w = (v - schedule[j]) / (schedule[j + 1] - schedule[j])
             w = min(1.0, max(0.0, w))
             K[:, :] = (1.0 - w) * gains[j] + w * gains[j + 1]
+        stop = 0
         if band < np.inf and t0 >= band_from - 1e-9 and abs(y[sense[0]]) > band:
-            status = OUTSIDE
-            t_event = t0
-            T[n] = t0
-            Y[n, :] = y
-            U[n, :] = u
-            n += 1
-            break
-        if n_forecast > 0 and k > 0:
+            stop = OUTSIDE
+        elif n_forecast > 0 and k > 0:
             # near upright (every state within the band: the linearised loop holds), the lean
             # it gives from here at every forecast time to the end
             kept = True
@@ -160,13 +155,15 @@ def closed_loop(y0, t_end, rtol, atol, max_step, event_limit, event_index, table
                     kept = False
                     break
             if kept:
-                status = SETTLED
-                t_event = t0
-                T[n] = t0
-                Y[n, :] = y
-                U[n, :] = u
-                n += 1
-                break
+                stop = SETTLED
+        if stop:
+            status = stop
+            t_event = t0
+            T[n] = t0
+            Y[n, :] = y
+            U[n, :] = u
+            n += 1
+            break
         for a in range(na):
             acc = u0[a]
             for s in range(nx):
