@@ -255,9 +255,12 @@ def _watched(loop_args: tuple, progress: Progress | None, monitor: np.ndarray):
                     return future.result()
 
 
+#: a lean band: (t_from s, tolerance rad), or with the forecast already made (or None)
+LeanBand = tuple[float, float] | tuple[float, float, np.ndarray | None]
+
+
 def _band(model: BicycleModel, ctrl: Controller, speed: float, t_end: float,
-          lean_band: tuple[float, float] | None, unforeseen: bool
-          ) -> tuple[float, float, np.ndarray]:
+          lean_band: LeanBand | None, unforeseen: bool) -> tuple[float, float, np.ndarray]:
     """Check a lean band: (t_from s, tolerance rad, forecast rows) for the compiled loop."""
     nx = ctrl.gains.shape[2]
     none = np.zeros((0, nx))
@@ -277,7 +280,7 @@ def _band(model: BicycleModel, ctrl: Controller, speed: float, t_end: float,
             raise SimulationError(f"lean_band's forecast: shape {np.shape(forecast)}; allowed: "
                                   f"at least ({rows}, {nx}), from {allowed.split(': ')[1]}")
     else:
-        forecast = lean_forecast(model, ctrl, speed, t_end)
+        forecast = None if unforeseen else lean_forecast(model, ctrl, speed, t_end)
     if unforeseen or forecast is None:
         return t_from, tol, none
     return t_from, tol, np.ascontiguousarray(forecast, dtype=float)
@@ -303,7 +306,7 @@ def simulate_controlled(
     max_steps: int = 10_000_000,
     progress: Progress | None = None,
     further: Mapping[str, float] | None = None,
-    lean_band: tuple[float, float] | None = None,
+    lean_band: LeanBand | None = None,
 ) -> Run:
     """Run ``model`` under ``controller`` from a start.
 
@@ -350,7 +353,7 @@ def simulate_controlled(
     further : mapping, optional
         Further start values by state name, as ``start`` in :func:`simulate` (a leaning
         rider's ``rider_lean``, rad, and ``rider_lean_rate``, rad/s).
-    lean_band : (float, float), optional
+    lean_band : (float, float) or (float, float, ndarray or None), optional
         (t_from, tolerance): stop as soon as it is decided whether |lean| stays within
         ``tolerance`` (rad) at every control sample from ``t_from`` (s) to ``t_end``: at the
         first sample beyond it (status :data:`robi.integrate.sampled.OUTSIDE`, 101), or at the
