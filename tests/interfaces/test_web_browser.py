@@ -555,6 +555,10 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
     page.select_option("[data-ctrl='kind']", "lqr")
     try:
         page.wait_for_selector(f"body:not([data-stability='{count}'])", timeout=30_000)
+        # under load a recompute asked for before the choice may land first: wait for the
+        # closed loop's own
+        page.wait_for_function("(document.getElementById('sweep-plot').view.legend || [''])[0]"
+                               ".startsWith('closed loop (robi)')", timeout=30_000)
         _stability_shown(page)
         legend = page.evaluate("document.getElementById('sweep-plot').view.legend")
         assert legend[0].startswith("closed loop (robi)") and legend[1:] == ["Whipple", "ROBI"]
