@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -371,6 +372,31 @@ def test_version_answers_without_the_command_line_library():
     proc = subprocess.run([sys.executable, "-m", "robi", "--version", "simulate"],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and proc.stdout == f"robi {__version__}\n", proc.stderr
+
+
+def test_a_study_command_loads_neither_dask_nor_blas_threads(tmp_path):
+    """xarray's first Dataset would import dask and dask.array (0.7 s) only to ask whether the
+    data are dask arrays, and OpenBLAS's threads would spin beside the runs' processes after
+    each small matrix call (together 2 s of a `robi control`'s wall time on two cores)."""
+    code = ("import os, sys\n"
+            "sys.argv = ['robi', 'control', '--models', 'robi', '--controllers', 'lqr',"
+            " '--speeds', '3', '--bisections', '1', '-o', sys.argv[1]]\n"
+            "from robi.interfaces.cli import main\n"
+            "try:\n    main()\nexcept SystemExit as exc:\n    assert not exc.code, exc.code\n"
+            "print('dask', sys.modules.get('dask', 'unloaded'), 'threads',"
+            " os.environ['OPENBLAS_NUM_THREADS'])\n")
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "c")], env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "dask None threads 1" in proc.stdout, proc.stdout
+    with xr.open_dataset(tmp_path / "c" / "control.nc") as ds:  # the file as ever
+        assert ds.region_of_attraction.shape == (1, 2, 1, 1)
+    # a user's own thread count stands
+    proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "d")],
+                          env={**env, "OPENBLAS_NUM_THREADS": "2"}, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0 and "threads 2" in proc.stdout, proc.stderr
 
 
 def test_the_last_exit_handler_freezes_the_collector(tmp_path):

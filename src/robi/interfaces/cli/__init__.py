@@ -9,9 +9,14 @@ from __future__ import annotations
 
 import atexit
 import gc
+import os
 import sys
 
 __all__ = ["main"]
+
+#: the commands that make no Dask array (sweep, rider-study and serve can use a cluster)
+NO_DASK = frozenset({"simulate", "whipple-run", "study", "control", "hands-free", "stability",
+                     "compare", "demo", "whipple", "model"})
 
 
 def main() -> None:
@@ -21,6 +26,17 @@ def main() -> None:
 
         print(f"robi {__version__}")
         return
+    # ROBI's matrices are 10×10 at most, and its parallel work is whole runs: OpenBLAS's own
+    # threads only spin beside the runs' processes after each small call (3 s of CPU of a
+    # `robi control` on two cores, 1 s of its wall time). Read when numpy loads, which it has
+    # not yet; a user's own setting stands.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if sys.argv[1:2] and sys.argv[1] in NO_DASK and "dask" not in sys.modules:
+        # xarray imports dask and dask.array at its first Dataset, where dask is installed,
+        # only to ask whether the data are dask arrays (0.7 s, up to 2 s of CPU beside the
+        # runs); these commands make none, so dask is marked absent for this process, the
+        # import system's own way (a None entry in sys.modules: its import then fails)
+        sys.modules["dask"] = None
     # Registered first, so it runs after every other exit handler: the interpreter's last
     # collections then skip the objects numba, xarray and pandas made (0.25-0.45 s of
     # every command's exit, measured on `robi simulate`); objects are still freed as ever.
