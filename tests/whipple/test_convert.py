@@ -7,6 +7,7 @@ import pytest
 
 import robi
 from robi.bicycle.geometry import dh_frames_at_rest
+from robi.simulation import simulate
 from robi.study.compare import compare
 from robi.whipple import LinearWhipple, benchmark_parameters
 from robi.whipple.convert import benchmark_from_bicycle, bicycle_from_benchmark
@@ -92,3 +93,16 @@ def test_whipple_self_stable_where_robi_is_not():
     assert bool((ds.whipple_real.max("mode")[inside] < 0).all())
     assert bool((ds.robi_real.max("mode") > 0).all())  # ROBI never self-stabilises
     assert "Kelvin–Tait–Chetaev" in ds.attrs["explanation"]
+
+
+def test_a_whipple_runs_file_names_the_bicycle_it_ran_even_after_it_changes():
+    # the text is made once per description: a model given another one writes the other's
+    bike = robi.load("robi-components").without_rider()
+    model = robi.model_of(bike, "whipple")
+    first = simulate(model, 0.05, 3.0)
+    assert robi.Bicycle.from_toml(first.attrs["bicycle_toml"]) == bike
+    other = bike.with_rider(mass=60.0)
+    model.bicycle = other
+    second = simulate(model, 0.05, 3.0)
+    assert robi.Bicycle.from_toml(second.attrs["bicycle_toml"]) == other
+    assert first.attrs["bicycle_toml"] != second.attrs["bicycle_toml"]

@@ -57,6 +57,21 @@ class WhippleModel(WhippleBicycle):
         self.steer_limit = finite("steer_limit", steer_limit, 0.0, 1.5, lo_open=True,
                                   unit=" rad")
 
+    @property
+    def bicycle_toml(self) -> str | None:
+        """The bicycle as TOML text (stored in every result's metadata); None without one.
+
+        Made once per description (a frozen one): a study's hundreds of short runs would
+        otherwise spend 1-2 ms each writing the same text.
+        """
+        bike = self.bicycle
+        if bike is None:
+            return None
+        made = self.__dict__.get("_toml")
+        if made is None or made[0] is not bike:
+            made = self._toml = (bike, bike.to_toml())
+        return made[1]
+
     @classmethod
     def from_bicycle(cls, bicycle: Bicycle) -> WhippleModel:
         """Build the Whipple bicycle of a ROBI bicycle description.

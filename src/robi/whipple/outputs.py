@@ -143,5 +143,6 @@ def whipple_run(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, program: In
         attrs["steer_limit"] = model.steer_limit
     bicycle = getattr(model, "bicycle", None)
     if bicycle is not None:  # every model's file names its bicycle
-        attrs["bicycle_name"], attrs["bicycle_toml"] = bicycle.name, bicycle.to_toml()
+        toml = getattr(model, "bicycle_toml", None)
+        attrs["bicycle_name"], attrs["bicycle_toml"] = bicycle.name, toml or bicycle.to_toml()
     return Run(variables, coords, attrs)
