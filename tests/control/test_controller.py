@@ -477,3 +477,40 @@ def test_decided_runs_give_the_regions_full_runs_give(bike, monkeypatch):
         got[decide] = control.run_control_study(bike, opt)
     assert np.array_equal(got[True].region_of_attraction, got[False].region_of_attraction)
     np.testing.assert_array_equal(got[True].energy, got[False].energy)
+
+
+@pytest.mark.parametrize("model, name", [("whipple", "lqr"), ("robi", "scheduled"),
+                                         ("whipple", "pid")])
+def test_the_effort_to_recover_is_the_full_runs_until_it_settles(bike, model, name):
+    """An effort run stops once settled as a region run does (its forecast given): its peak
+    torques are the full run's, its energy the full run's integral to that time, within one
+    5 ms sample's share; and it stops well before the end (here 0.8-3.3 s of 6 s)."""
+    import robi.study.control as control
+    from robi.control.design import lean_forecast
+
+    opt = control.ControlOptions()
+    plant = model_of(bike.without_rider(), model)
+    ctrl = control.controller_for(name, plant, opt)
+    t_end = opt.recover_time + 1.0
+    for v in (3.0, 6.0):
+        forecast = lean_forecast(plant, ctrl, v, t_end)
+        assert forecast is not None
+        peak, energy = control._effort(plant, ctrl, v, opt, forecast)
+        stopped = simulate_controlled(plant, ctrl, t_end, v, lean0=opt.start_lean,
+                                      output_dt=0.005, method="RK4",
+                                      lean_band=(t_end, opt.tolerance, forecast))
+        assert stopped.attrs["status"] == 100 and stopped["time"][-1] < 0.7 * t_end
+        full = simulate_controlled(plant, ctrl, t_end, v, lean0=opt.start_lean,
+                                   output_dt=0.005, method="RK4")
+        t = np.asarray(full["time"])
+        u = np.asarray(full["control_torque"])
+        rates = np.column_stack([full["lean_rate"], full["steer_rate"], full["wheel_rate"]])
+        power = np.abs(u * rates).sum(axis=1)
+        upto = t <= stopped["time"][-1] + 1e-9
+        settled = np.trapezoid(power[upto], t[upto])
+        np.testing.assert_array_equal(peak, np.abs(u).max(axis=0))
+        assert abs(energy - settled) <= 0.005 * power[upto][-1] + 1e-12 * energy, (v, energy)
+        assert energy < np.trapezoid(power, t), v  # the rest is not counted
+        # without a forecast: the whole run
+        assert control._effort(plant, ctrl, v, opt)[1] == pytest.approx(
+            np.trapezoid(power, t), rel=1e-12)

@@ -10,7 +10,10 @@ the rider, for ROBI and the Whipple bicycle (``robi control``).
   ``recover_time`` (5 s) and stays there to the end of the run, found by bisection between 0
   and ``lean_max`` (1 rad, 57.3°; a value of ``lean_max`` means at least that much);
 * **peak torque** (N m) per actuator and **actuator energy** ∫ Σ|u_i q̇_i| dt (J) from a 10°
-  start;
+  start, to recover: until the run has settled as a region run does (every controller state
+  within ``tolerance`` of upright, and the linearised loop keeping the lean within half of
+  it to the end), or over the whole run where it does not settle or the loop cannot be
+  forecast (:func:`robi.control.design.lean_forecast`);
 * **a push**: the time history of recovering from a lateral push (a lean-torque pulse) at the
   design speed.
 
@@ -133,7 +136,8 @@ def _recovers(plant, ctrl, v, lean0, opt: ControlOptions, decide: bool = True,
 
 
 def region_of_attraction(plant, ctrl, v, opt: ControlOptions, guess: int | None = None,
-                         step: int = 1, decide: bool = True) -> tuple[float, int | None]:
+                         step: int = 1, decide: bool = True,
+                         forecast: np.ndarray | None = None) -> tuple[float, int | None]:
     """Find the region of attraction along lean (rad), and its place on the grid (None: none).
 
     ``opt`` gives ``bisections``, ``lean_max`` (rad), ``recover_time`` (s), ``tolerance`` (rad)
@@ -148,12 +152,17 @@ def region_of_attraction(plant, ctrl, v, opt: ControlOptions, guess: int | None 
     With ``decide`` (the default), each run stops once its outcome is decided: at its first
     sample outside the tolerance from ``recover_time`` on, or once the linearised closed loop
     keeps it within half the tolerance to the end (:func:`_recovers`); the same answers as
-    full runs (tested on the default study), the runs shorter.
+    full runs (tested on the default study), the runs shorter. ``forecast``: the loop's
+    :func:`~robi.control.design.lean_forecast` over ``recover_time`` + 1 s, where the caller
+    has made it (None: made here).
     """
     top = 2 ** opt.bisections
     width = (opt.lean_max - 1e-3) / top
     memo: dict[int, bool] = {}
-    forecast = lean_forecast(plant, ctrl, v, opt.recover_time + 1.0) if decide else None
+    if not decide:
+        forecast = None
+    elif forecast is None:
+        forecast = lean_forecast(plant, ctrl, v, opt.recover_time + 1.0)
 
     def ok(k: int) -> bool:
         if k not in memo:
@@ -213,9 +222,19 @@ def _next_guess(found: list[tuple[float, int]], v: float) -> tuple[int | None, i
     return round(k1 + (k1 - k0) * (v - v1) / (v1 - v0)), 4
 
 
-def _effort(plant, ctrl, v, opt: ControlOptions) -> tuple[np.ndarray, float]:
-    ds = simulate_controlled(plant, ctrl, opt.recover_time + 1.0, v, lean0=opt.start_lean,
-                             output_dt=0.005, method=opt.method)
+def _effort(plant, ctrl, v, opt: ControlOptions,
+            forecast: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """Peak torque per actuator (N m) and actuator energy (J) to recover from ``start_lean``.
+
+    The energy by the trapezoidal rule on 5 ms samples, until the run has settled: with the
+    loop's ``forecast`` (:func:`~robi.control.design.lean_forecast` over the run) it stops
+    there, as a region run does (its lean band from the end of the run: only the settling
+    decides); without one it runs to the end.
+    """
+    t_end = opt.recover_time + 1.0
+    band = None if forecast is None else (t_end, opt.tolerance, forecast)
+    ds = simulate_controlled(plant, ctrl, t_end, v, lean0=opt.start_lean, output_dt=0.005,
+                             method=opt.method, lean_band=band)
     u = np.asarray(ds["control_torque"])
     rates = np.column_stack([ds["lean_rate"], ds["steer_rate"], ds["wheel_rate"]])
     power = np.abs(u * rates).sum(axis=1)
@@ -266,9 +285,11 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
         out, found = [], []
         for v in speeds:
             guess, step = _next_guess(found, float(v))
-            r, k = region_of_attraction(plant, ctrl, float(v), opt, guess, step)
+            forecast = lean_forecast(plant, ctrl, float(v), opt.recover_time + 1.0)
+            r, k = region_of_attraction(plant, ctrl, float(v), opt, guess, step,
+                                        forecast=forecast)
             found.append((float(v), 0 if k is None else k))
-            out.append((r, *_effort(plant, ctrl, float(v), opt)))
+            out.append((r, *_effort(plant, ctrl, float(v), opt, forecast)))
         if idx[1] != 0:
             return idx, out, None
         run = _push(plant, ctrl, opt)
@@ -310,7 +331,7 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
             "peak_torque": ((*dims, "actuator"), peak, {"units": "N m", "long_name":
                             f"peak torque from {math.degrees(opt.start_lean):g}° of lean"}),
             "energy": (dims, energy, {"units": "J", "long_name": "actuator energy ∫Σ|u q̇|dt "
-                       f"from {math.degrees(opt.start_lean):g}° of lean"}),
+                       f"from {math.degrees(opt.start_lean):g}° of lean until settled"}),
             "push_lean": (("model", "controller", "push_time"), push_lean, {
                 "units": "rad", "long_name": f"lean after a push of {opt.push:g} N m for 0.1 s "
                 f"at 1 s, {opt.design_speed:g} m/s, rider off"}),
@@ -404,7 +425,7 @@ def _figures(ds: xr.Dataset, opt: ControlOptions) -> dict[str, str]:
         "region of attraction along lean": lambda: _per_model(
             ds, "largest lean recovered / deg", lambda m, r, c: np.degrees(
                 ds.region_of_attraction.sel(model=m, rider=r, controller=c))),
-        "actuator energy from 10° of lean": lambda: _per_model(
+        "actuator energy to recover from 10° of lean": lambda: _per_model(
             ds, "actuator energy / J", lambda m, r, c: ds.energy.sel(
                 model=m, rider=r, controller=c), yscale="log"),
     }
