@@ -264,37 +264,38 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
     for a, model in enumerate(opt.models):
         for b, (_, bike) in enumerate(riders.items()):
             plant = model_of(bike, model)
-            for s, v in enumerate(speeds):
-                A, _ = plant.linearise(v)
-                ev = np.linalg.eigvals(A)
+            for s, v in enumerate(speeds):  # (and what a model keeps of it, made once for all)
+                ev = np.linalg.eigvals(plant.linearise(float(v))[0])
                 ol[a, b, s] = ev[np.lexsort((ev.imag, ev.real))]
-            for c, name in enumerate(opt.controllers):
-                ctrl = controller_for(name, plant, opt)
-                for s, v in enumerate(speeds):
-                    ev = closed_loop_eigenvalues(plant, ctrl, v)
-                    cl[a, b, c, s, :ev.size] = ev
-                tasks.append(((a, b, c), plant, ctrl))
+            tasks += [((a, b, c), plant, name) for c, name in enumerate(opt.controllers)]
     push_time = np.round(np.arange(0.0, PUSH_TIME + 1e-9, 0.01), 10)
     push_lean = np.full((len(opt.models), len(opt.controllers), push_time.size), np.nan)
     push_torque = np.full((*push_lean.shape, 3), np.nan)
+    import scipy.linalg  # noqa: F401 - the designs' (0.3 s), once for every process
 
     def work(task):
-        # one controller on one bicycle, speed after speed: each region search starts from
-        # the answers at the previous speeds; then, rider off, the push at the design speed
-        idx, plant, ctrl = task
+        # one controller on one bicycle, designed here (each case in its process), then speed
+        # after speed: each region search starts from the answers at the previous speeds;
+        # then, rider off, the push at the design speed
+        idx, plant, name = task
+        ctrl = controller_for(name, plant, opt)
+        eig = np.full((len(speeds), 5), np.nan, complex)
         out, found = [], []
-        for v in speeds:
+        for s, v in enumerate(speeds):
+            ev = closed_loop_eigenvalues(plant, ctrl, float(v))
+            eig[s, :ev.size] = ev
             guess, step = _next_guess(found, float(v))
             forecast = lean_forecast(plant, ctrl, float(v), opt.recover_time + 1.0)
             r, k = region_of_attraction(plant, ctrl, float(v), opt, guess, step,
                                         forecast=forecast)
             found.append((float(v), 0 if k is None else k))
             out.append((r, *_effort(plant, ctrl, float(v), opt, forecast)))
-        if idx[1] != 0:
-            return idx, out, None
-        run = _push(plant, ctrl, opt)
-        return idx, out, (np.asarray(run["time"]), np.asarray(run["lean"]),
-                          np.asarray(run["control_torque"])[:, :3])
+        push = None
+        if idx[1] == 0:
+            run = _push(plant, ctrl, opt)
+            push = (np.asarray(run["time"]), np.asarray(run["lean"]),
+                    np.asarray(run["control_torque"])[:, :3])
+        return idx, out, push, eig
 
     # the slowest chains first, so the processes finish together (Whipple runs cost ~4× ROBI's)
     tasks.sort(key=lambda task: task[1].kind != "whipple")
@@ -310,7 +311,8 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
                     progress(1)
     import xarray as xr
 
-    for idx, rows, push in done:
+    for idx, rows, push, eig in done:
+        cl[idx] = eig
         if push is not None:
             t, lean, u = push
             push_lean[idx[0], idx[2], :t.size] = lean
