@@ -199,3 +199,24 @@ def test_short_inputs_that_crashed_the_parser_are_refused_in_words(text, message
 
 def test_a_long_unary_chain_within_the_limit_still_works():
     assert Expression("-" * 198 + "t").evaluate(2.0, Z, Z) == 2.0
+
+
+@pytest.mark.parametrize("held", [False, True])
+def test_input_values_short_cuts_are_the_stack_machines_values(held):
+    # constants and held constants skip the machine: the same value, bit for bit, compiled and
+    # interpreted, and every other program is still the machine's
+    from robi.inputs import STACK_SIZE, eval_program, input_value
+
+    prog = compile_inputs({"lean": 0.1 + 0.2, "steer": "0.3*sin(2*t) + lean", "wheel": -7e-17},
+                          held=held)
+    if held:
+        prog.args[prog.slots] = [1e-17, -2.5, 1.0 / 3.0]  # the controller's held torques
+    y = np.array([0.2, -0.1, 3.0, 0.5, 0.0, -1.0])
+    for t in (0.0, 0.7):
+        for i in range(3):
+            a, b = prog.starts[i], prog.starts[i + 1]
+            ref = eval_program.py_func(prog.ops, prog.args, a, b, prog.pool, t, y, 3,
+                                       np.zeros(STACK_SIZE))
+            for f in (input_value, input_value.py_func):
+                assert f(prog.ops, prog.args, a, b, prog.pool, t, y, 3,
+                         np.zeros(STACK_SIZE)) == ref

@@ -16,7 +16,7 @@ import numpy as np
 from robi._jit import jit
 from robi.arm._kernel import robi_forward_dynamics, robi_rider_forward_dynamics
 from robi.arm.kernels import ChainKernel, forward_dynamics_into, make_work
-from robi.inputs import eval_program
+from robi.inputs import input_value
 from robi.integrate.rk import register_dynamics
 
 __all__ = ["ARM_FLOATS", "ChainDynamics", "ClosedFormDynamics", "RiderClosedFormDynamics",
@@ -214,11 +214,7 @@ def dynamics_of(kernel: ChainKernel, sign: np.ndarray | None = None,
 def _joint_torques(t, y, ops, args, starts, pool, tau, stack, n):
     """τ_i of the n joints' programs at (t, y), skipping the stack machine for constants."""
     for i in range(n):
-        a = starts[i]
-        if starts[i + 1] == a + 1 and ops[a] == 0:
-            tau[i] = args[a]
-        else:
-            tau[i] = eval_program(ops, args, a, starts[i + 1], pool, t, y, n, stack)
+        tau[i] = input_value(ops, args, starts[i], starts[i + 1], pool, t, y, n, stack)
 
 
 @jit(inline=True)
@@ -257,11 +253,7 @@ def closed_form_rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau
     # the torque loop written out for three joints: through _joint_torques the whole
     # integration measured 7–50 % slower (benchmarks/bench_simulate.py)
     for i in range(3):
-        a = starts[i]
-        if starts[i + 1] == a + 1 and ops[a] == 0:
-            tau[i] = args[a]
-        else:
-            tau[i] = eval_program(ops, args, a, starts[i + 1], pool, t, y, 3, stack)
+        tau[i] = input_value(ops, args, starts[i], starts[i + 1], pool, t, y, 3, stack)
     for i in range(3):
         out[row, i] = y[3 + i]
     robi_forward_dynamics(y, tau, dynamics.P, out, row)

@@ -23,9 +23,9 @@ ceil min max clip heaviside where mod hypot. Operators: + − * / ** %, comparis
 
 from robi.inputs.expression import Expression
 from robi.inputs.kinds import Constant, Input, PiecewiseLinear, PulseTrain, Ramp, Sine, Step
-from robi.inputs.machine import STACK_SIZE, InputError, eval_program
+from robi.inputs.machine import STACK_SIZE, InputError, eval_program, input_value
 from robi.inputs.program import ACTUATORS, InputProgram, compile_inputs, parse_input
 
 __all__ = ["ACTUATORS", "STACK_SIZE", "Constant", "Expression", "Input", "InputError",
            "InputProgram", "PiecewiseLinear", "PulseTrain", "Ramp", "Sine", "Step",
-           "compile_inputs", "eval_program", "parse_input"]
+           "compile_inputs", "eval_program", "input_value", "parse_input"]

@@ -14,7 +14,7 @@ import numpy as np
 from robi._jit import jit
 
 __all__ = ["BINARY_FUNCS", "OP", "STACK_SIZE", "TERNARY_FUNCS", "UNARY", "Builder", "InputError",
-           "eval_program", "program_depth"]
+           "eval_program", "input_value", "program_depth"]
 
 
 class InputError(ValueError):
@@ -38,6 +38,24 @@ UNARY = {k: OP[k] for k in ("sin", "cos", "tan", "exp", "log", "sqrt", "abs", "t
 BINARY_FUNCS = {k: OP[k] for k in ("min", "max", "atan2", "hypot", "mod")}
 TERNARY_FUNCS = {"where": OP["where"], "clip": OP["clip"]}
 STACK_SIZE = 64
+_CONST, _ADD = OP["const"], OP["add"]  # module ints: compile-time constants to numba
+
+
+@jit(inline=True)
+def input_value(ops, args, start, stop, pool, t, y, n, stack):
+    """Evaluate one input, ops[start:stop], at (t, y): :func:`eval_program`'s value.
+
+    The two programs nearly every run has are read off without the stack machine: a constant
+    (one op) and a controller's held torque plus a constant disturbance (const, const, add:
+    the same sum, in the same order). Through :func:`eval_program` the held one cost 0.75 µs
+    a call here, twelve calls of a Whipple bicycle's 2 ms control period: 9 of its 24 µs.
+    """
+    if stop == start + 1 and ops[start] == _CONST:
+        return args[start]
+    if (stop == start + 3 and ops[start] == _CONST and ops[start + 1] == _CONST
+            and ops[start + 2] == _ADD):
+        return args[start] + args[start + 1]
+    return eval_program(ops, args, start, stop, pool, t, y, n, stack)
 
 
 @jit

@@ -29,7 +29,7 @@ from numba.core.errors import TypingError
 from numba.extending import overload
 
 from robi._jit import jit
-from robi.inputs import STACK_SIZE, eval_program
+from robi.inputs import STACK_SIZE, input_value
 from robi.integrate import _tableaux
 
 __all__ = ["COMPILED_METHODS", "FIXED_METHODS", "TABLEAUX", "Tableau", "buffers",
@@ -91,7 +91,7 @@ def register_dynamics(cls: type, rhs: Callable, workspace: Callable) -> None:
     rhs : numba dispatcher
         ``rhs(t, y, out, row, dynamics, ops, args, starts, pool, work, tau, stack)`` writes
         y'(t, y) into ``out[row]``: t in s, y the model's state, ``(ops, args, starts, pool)``
-        the torque programs (:func:`robi.inputs.eval_program`, one per actuator, evaluated into
+        the torque programs (:func:`robi.inputs.input_value`, one per actuator, evaluated into
         ``tau`` in N m with ``stack`` as scratch), ``work`` its scratch memory. Compiled with
         ``jit(inline=True)``.
     workspace : numba dispatcher
@@ -594,14 +594,9 @@ def torques_batch(T, Y, prog, out):
     n = Y.shape[1] // 2
     stack = np.zeros(STACK_SIZE)
     for i in range(out.shape[1]):
-        a = starts[i]
-        if starts[i + 1] == a + 1 and ops[a] == 0:  # a constant: no stack machine per sample
-            for k in range(T.shape[0]):
-                out[k, i] = args[a]
-        else:
-            for k in range(T.shape[0]):
-                out[k, i] = eval_program(ops, args, a, starts[i + 1], pool, T[k], Y[k], n,
-                                         stack)
+        for k in range(T.shape[0]):
+            out[k, i] = input_value(ops, args, starts[i], starts[i + 1], pool, T[k], Y[k], n,
+                                    stack)
 
 
 def run(y0, t_end, times, rtol, atol, max_step, event_limit, event_index, method, dynamics,

@@ -43,7 +43,7 @@ from typing import NamedTuple
 import numpy as np
 
 from robi._jit import jit
-from robi.inputs import eval_program
+from robi.inputs import input_value
 from robi.integrate.rk import register_dynamics
 from robi.whipple import _kernel as K
 from robi.whipple.linear import (
@@ -452,11 +452,7 @@ def whipple_rhs_into(t, y, out, row, dynamics, ops, args, starts, pool, W, tau, 
         s[3] = y[7]
         s[7] = y[11]
     for i in range(ni):
-        a = starts[i]
-        if starts[i + 1] == a + 1 and ops[a] == 0:  # a constant: skip the stack machine
-            tau[i] = args[a]
-        else:
-            tau[i] = eval_program(ops, args, a, starts[i + 1], pool, t, s, ni, stack)
+        tau[i] = input_value(ops, args, starts[i], starts[i + 1], pool, t, s, ni, stack)
     T[0] = tau[0]
     T[1] = -tau[2]
     T[2] = tau[1]
