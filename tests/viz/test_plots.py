@@ -94,6 +94,37 @@ def test_a_warmed_up_figure_is_pixel_for_pixel_a_fresh_one(kind, tmp_path):
         plots.warm_up("eigenvalues")
 
 
+@pytest.mark.parametrize("kind, ready", [("runs", 0), ("runs", 3), ("whipple", 4)])
+def test_a_warm_up_the_figure_interrupts_is_the_same_picture(kind, ready, tmp_path,
+                                                             monkeypatch):
+    # the figure's helper warms panel by panel until its run comes: it stops at once, and the
+    # panels left cold are drawn with the figure, to the same pixels
+    from matplotlib.figure import Figure
+
+    model = robi.load("thesis-2006")
+    if kind == "runs":
+        run = robi.simulate(robi.RobiModel(model), 2.0, 40.0)
+        draw = plots.plot_run
+    else:
+        run = robi.simulation.simulate(robi.model_of(model, "whipple"), 2.0, 4.5, lean0=0.01)
+        draw = plots.plot_whipple_run
+    draw(run, tmp_path / "fresh.png", processes=2)
+    drawn, asked = [], []
+    real = Figure.draw_artist
+    monkeypatch.setattr(Figure, "draw_artist", lambda fig, a: (drawn.append(a), real(fig, a)))
+
+    def wanted() -> bool:
+        asked.append(len(drawn))
+        return len(drawn) >= ready
+
+    plots.warm_up(kind, wanted=wanted)
+    fig, axes = plots._WARM[kind][-1]
+    assert drawn == list(axes[:ready]) and asked == list(range(ready + 1))
+    draw(run, tmp_path / "warm.png", processes=2)
+    assert plots._WARM[kind] == []
+    np.testing.assert_array_equal(_pixels(tmp_path / "warm.png"), _pixels(tmp_path / "fresh.png"))
+
+
 def test_the_png_has_the_pixels_matplotlib_would_write(tmp_path):
     """save_figure encodes PNG itself (RGB, a quicker zlib level): the picture is unchanged."""
     import io

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -154,7 +154,8 @@ def _panels(kind: str):
         return _PANELS[kind]()
 
 
-def warm_up(kind: str = "runs", keep: int | None = None) -> None:
+def warm_up(kind: str = "runs", keep: int | None = None,
+            wanted: Callable[[], bool] | None = None) -> None:
     """Build the empty panels of a standard run figure and draw them once, for the next one.
 
     A figure's first drawing makes its ticks and lays out its text: about half of what drawing
@@ -169,6 +170,10 @@ def warm_up(kind: str = "runs", keep: int | None = None) -> None:
     keep : int, optional
         Only if fewer than this many are ready (a server refilling its stock after each
         figure).
+    wanted : callable, optional
+        Asked before each panel is drawn: once it answers True (the figure's data have come),
+        the rest are left undrawn, to be drawn with the figure. Without it, the whole figure
+        is drawn.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
@@ -177,7 +182,17 @@ def warm_up(kind: str = "runs", keep: int | None = None) -> None:
     if keep is not None and len(_WARM.get(kind, ())) >= keep:
         return
     fig, axes = _PANELS[kind]()
-    FigureCanvasAgg(fig).draw()  # the canvas savefig will use: its renderer and text kept
+    canvas = FigureCanvasAgg(fig)  # the canvas savefig will use: its renderer and text kept
+    if wanted is None:
+        canvas.draw()
+    else:
+        # panel by panel, in the order the two drawing processes share them out
+        # (:func:`_drawn`): a figure wanted halfway waits for no more than one panel
+        canvas.get_renderer()
+        for a in axes:
+            if wanted():
+                break
+            fig.draw_artist(a)
     _WARM.setdefault(kind, []).append((fig, axes))
 
 

@@ -4,7 +4,7 @@
 and matplotlib (about 0.45 s). They do not depend on each other, so the command forks a helper
 process first thing (before any thread exists); the helper imports :mod:`robi.viz.plots` and
 builds and draws the figure's empty panels (:func:`robi.viz.plots.warm_up`, half of drawing it)
-while the parent simulates, then receives the finished run through a pipe, draws and saves the
+while the parent simulates, panel by panel until the run comes, then receives the finished run through a pipe, draws and saves the
 figure, and reports back. On a machine with two cores the imports overlap. Where ``fork`` is
 not allowed (:func:`robi._parallel.forking_allowed`: no ``fork``, other threads running, one
 core, or ``ROBI_NO_FORK`` set), the figure is drawn in the process itself, as before.
@@ -19,6 +19,7 @@ from __future__ import annotations
 import atexit
 import os
 import pickle
+import select
 import signal
 from collections.abc import Sequence
 from pathlib import Path
@@ -172,7 +173,9 @@ def _helper(job_r: int, res_w: int, warm: str | None) -> None:
         from robi.viz import plots  # the slow import, while the parent simulates
 
         if warm is not None:
-            plots.warm_up(warm)
+            # until the run comes (or the pipe closes): the parent's run may be ready before
+            # the whole figure is warmed, and the rest is drawn faster in two processes
+            plots.warm_up(warm, wanted=lambda: bool(select.select([job_r], [], [], 0)[0]))
 
         with os.fdopen(job_r, "rb") as f:
             try:
