@@ -4,7 +4,10 @@ source, so an edit to a file that is inlined elsewhere cannot leave stale machin
 from __future__ import annotations
 
 import ast
+import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import robi
@@ -122,3 +125,17 @@ def test_a_model_from_outside_the_package_does_not_poison_the_shared_cache(tmp_p
     hits_and_misses()  # the package's own kernels are in the cache
     subprocess.run([sys.executable, "-c", "import my_model"], check=True, cwd=user.parent)
     assert hits_and_misses() == [1, 0]  # read from the index the user's run left behind
+
+
+def test_a_fresh_installs_first_whipple_run_prints_no_numba_warnings(tmp_path):
+    # numba's inliner leaves variables out of scope when a branching function is inlined
+    # into the Whipple right-hand side, itself inlined through an overload (numba issue
+    # #9489, Python 3.11): a fresh cache's first run then printed six NumbaIRAssumptionWarnings
+    # ("an internal pedantic check ... please report") on the user's terminal
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "ROBI_NO_FORK": "1"}
+    proc = subprocess.run([sys.executable, "-m", "robi", "whipple-run", "--t-end", "0.1",
+                           "--no-plot", "-o", str(tmp_path / "w.nc")], capture_output=True,
+                          text=True, timeout=900, env=env, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert list((tmp_path / "cache").rglob("*.nbi")), "nothing was compiled afresh"
+    assert "Numba" not in proc.stderr and "pedantic" not in proc.stderr, proc.stderr[-3000:]

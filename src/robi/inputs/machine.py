@@ -41,14 +41,16 @@ STACK_SIZE = 64
 _CONST, _ADD = OP["const"], OP["add"]  # module ints: compile-time constants to numba
 
 
-@jit(inline=True)
+@jit
 def input_value(ops, args, start, stop, pool, t, y, n, stack):
     """Evaluate one input, ops[start:stop], at (t, y): :func:`eval_program`'s value.
 
     The two programs nearly every run has are read off without the stack machine: a constant
     (one op) and a controller's held torque plus a constant disturbance (const, const, add:
-    the same sum, in the same order). Through :func:`eval_program` the held one cost 0.75 µs
-    a call here, twelve calls of a Whipple bicycle's 2 ms control period: 9 of its 24 µs.
+    the same sum, in the same order). The models' right-hand sides call it for each actuator.
+    Not inlined: inlined into the Whipple right-hand side, itself inlined through an overload,
+    its branches made numba print six NumbaIRAssumptionWarnings at every fresh compilation
+    (numba issue #9489), and as a call the closed-loop runs measured the same.
     """
     if stop == start + 1 and ops[start] == _CONST:
         return args[start]

@@ -5,9 +5,10 @@ and matplotlib (about 0.45 s). They do not depend on each other, so the command 
 process first thing (before any thread exists); the helper imports :mod:`robi.viz.plots` and
 builds and draws the figure's empty panels (:func:`robi.viz.plots.warm_up`, half of drawing it)
 while the parent simulates, panel by panel until the run comes; then it receives the finished
-run through a pipe, draws and saves the figure, and reports back. On a machine with two cores the imports overlap. Where ``fork`` is
-not allowed (:func:`robi._parallel.forking_allowed`: no ``fork``, other threads running, one
-core, or ``ROBI_NO_FORK`` set), the figure is drawn in the process itself, as before.
+run through a pipe, draws and saves the figure, and reports back. On a machine with two cores
+the imports overlap. Where ``fork`` is not allowed (:func:`robi._parallel.forking_allowed`: no
+``fork``, other threads running, one core, or ``ROBI_NO_FORK`` set), the figure is drawn in
+the process itself, as before.
 
 The ``robi`` console script forks it before it even imports the command line
 (:func:`fork_early`): typer and the parsing of the options take 0.2-0.5 s, which the helper's
