@@ -117,6 +117,18 @@ def _cli_page() -> None:
         text = subprocess.run([*robi, *sub, "--help"], capture_output=True, text=True,
                               env=env, check=True).stdout
         parts += [f"## robi {name}\n", "```text", text.rstrip(), "```\n"]
+    parts += ["## Environment\n",
+              "- `ROBI_NO_FORK=1`: no forked helpers (the figure is drawn, and a study's runs "
+              "computed, in the command's own process). Helpers are forked only where `fork` "
+              "exists, the process has one thread and the machine more than one core.",
+              "- `NUMBA_CACHE_DIR`: where the compiled code is kept (under `robi/` in it); "
+              "without it `$XDG_CACHE_HOME/robi/numba`, else `~/.cache/robi/numba`. A fresh "
+              "folder means compiling again: minutes, on a first run.",
+              "- `OPENBLAS_NUM_THREADS`: the commands set it to 1 unless it is set (ROBI's "
+              "matrices are small and its parallel work is whole runs in processes).",
+              "- Dask: `sweep`, `rider-study` and `serve` can use a cluster; the other "
+              "commands that compute mark it absent in their process (xarray imported it at "
+              "its first Dataset, 0.7 s, only to ask whether the data were Dask arrays).\n"]
     (HERE / "guide" / "cli.md").write_text("\n".join(parts), encoding="utf-8")
 
 
