@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import robi
+import robi.bicycle
 from robi import _jit
 from robi.arm import kernels
 from robi.inputs import machine
@@ -127,15 +128,24 @@ def test_a_model_from_outside_the_package_does_not_poison_the_shared_cache(tmp_p
     assert hits_and_misses() == [1, 0]  # read from the index the user's run left behind
 
 
-def test_a_fresh_installs_first_whipple_run_prints_no_numba_warnings(tmp_path):
+def test_a_fresh_installs_first_run_says_it_compiles_and_prints_no_numba_warnings(tmp_path):
     # numba's inliner leaves variables out of scope when a branching function is inlined
     # into the Whipple right-hand side, itself inlined through an overload (numba issue
     # #9489, Python 3.11): a fresh cache's first run then printed six NumbaIRAssumptionWarnings
-    # ("an internal pedantic check ... please report") on the user's terminal
+    # ("an internal pedantic check ... please report") on the user's terminal. And the minutes
+    # a first run compiles are said, once: before, nothing was to be seen meanwhile.
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "ROBI_NO_FORK": "1"}
-    proc = subprocess.run([sys.executable, "-m", "robi", "whipple-run", "--t-end", "0.1",
-                           "--no-plot", "-o", str(tmp_path / "w.nc")], capture_output=True,
-                          text=True, timeout=900, env=env, cwd=tmp_path)
-    assert proc.returncode == 0, proc.stderr[-3000:]
+    said = "compiling ROBI's numerical code for this machine, once per version"
+
+    def whipple_run() -> str:
+        proc = subprocess.run([sys.executable, "-m", "robi", "whipple-run", "--t-end", "0.1",
+                               "--no-plot", "-o", str(tmp_path / "w.nc")], capture_output=True,
+                              text=True, timeout=900, env=env, cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        return proc.stderr
+
+    first = whipple_run()
     assert list((tmp_path / "cache").rglob("*.nbi")), "nothing was compiled afresh"
-    assert "Numba" not in proc.stderr and "pedantic" not in proc.stderr, proc.stderr[-3000:]
+    assert "Numba" not in first and "pedantic" not in first, first[-3000:]
+    assert said in first and str(tmp_path / "cache" / "robi") in first
+    assert said not in whipple_run()

@@ -12,7 +12,7 @@ PACKAGE = Path(robi.__file__).parent
 
 #: lowest first; a module may import its own layer and those before it, never one after it
 LAYERS = (
-    ("robi._jit", "robi._version", "robi._files", "robi._parallel"),
+    ("robi._jit", "robi._cache", "robi._version", "robi._files", "robi._parallel"),
     ("robi.bicycle",),
     ("robi.inputs",),
     ("robi.integrate",),

@@ -19,50 +19,19 @@ have to unpickle — and could not, without the user's module.
 from __future__ import annotations
 
 import hashlib
-import os
 from collections.abc import Callable
-from pathlib import Path
 
 import numba
 from numba.core import sigutils
 from numba.core.caching import FunctionCache, IndexDataCacheFile
 from numba.core.runtime import rtsys
 
-__all__ = ["CACHE_DIR", "cache_key", "compiled_sources", "jit"]
+from robi._cache import MARKER, PACKAGE, cache_dir, cache_key, compiled_sources
 
-PACKAGE = Path(__file__).parent
-#: what a compiling module's source contains (its import of this module)
-MARKER = "robi._jit"
-
-
-def compiled_sources(root: Path = PACKAGE) -> list[Path]:
-    """Every ``*.py`` file under ``root`` (recursively) that compiles with :func:`jit`."""
-    return sorted(p for p in root.rglob("*.py")
-                  if MARKER in p.read_text(encoding="utf-8", errors="replace"))
-
-
-def cache_key(root: Path = PACKAGE) -> str:
-    """Hash the path and text of every compiled source under ``root`` (16 hex digits)."""
-    digest = hashlib.sha1()
-    for path in compiled_sources(root):
-        digest.update(path.relative_to(root).as_posix().encode())
-        digest.update(b"\0")
-        digest.update(path.read_bytes())
-        digest.update(b"\0")
-    return digest.hexdigest()[:16]
-
-
-def _cache_dir() -> str:
-    base = os.environ.get("NUMBA_CACHE_DIR")
-    if base:
-        root = Path(base) / "robi"
-    else:
-        root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "robi" / "numba"
-    return str(root / cache_key())
-
+__all__ = ["CACHE_DIR", "MARKER", "PACKAGE", "cache_key", "compiled_sources", "jit"]
 
 #: the folder every ROBI kernel is cached in
-CACHE_DIR = _cache_dir()
+CACHE_DIR = cache_dir()
 
 
 def _classes(ty) -> set[str]:

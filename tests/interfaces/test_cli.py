@@ -108,8 +108,10 @@ def test_a_raised_tolerance_is_said(tmp_path):
                            "--t-end", "0.1", "-o", str(tmp_path / "r.nc")],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stderr.strip() == ("warning: rtol = 1e-300 is below 100 machine epsilons; the "
-                                   "run uses rtol = 2.22e-14")  # before: raised silently
+    said = [line for line in proc.stderr.splitlines()  # less a first run's compile notice
+            if not line.startswith("robi: compiling")]
+    assert said == ["warning: rtol = 1e-300 is below 100 machine epsilons; the run uses rtol = "
+                    "2.22e-14"]  # before: raised silently
     assert xr.open_dataset(tmp_path / "r.nc").attrs["rtol"] == pytest.approx(2.22e-14, rel=1e-3)
 
 

@@ -19,6 +19,28 @@ NO_DASK = frozenset({"simulate", "whipple-run", "study", "control", "hands-free"
                      "compare", "demo", "whipple", "model"})
 
 
+#: the commands that run compiled code (the first run of a version compiles it; the server
+#: warms a run up at its start); model, whipple, stability and compare need none
+COMPUTES = frozenset({"simulate", "whipple-run", "study", "control", "hands-free", "demo",
+                      "sweep", "rider-study", "serve"})
+
+
+def _say_if_first_compilation() -> None:
+    """Say on stderr that this run compiles, where no compiled code of this version is kept.
+
+    A fresh install's (or upgrade's) first runs compile ROBI's numerical code for the machine:
+    a minute or more a command, with nothing else to see; later runs load it in milliseconds.
+    Asked without importing numba (:mod:`robi._cache`: 5-10 ms).
+    """
+    from robi._cache import cache_dir, is_filled
+
+    folder = cache_dir()
+    if not is_filled(folder):
+        print(f"robi: compiling ROBI's numerical code for this machine, once per version: the "
+              f"first runs take a few minutes more (kept in {folder})", file=sys.stderr,
+              flush=True)
+
+
 def main() -> None:
     """Run the ``robi`` command line on ``sys.argv``."""
     if sys.argv[1:] == ["--version"]:  # without typer's import and command tree (0.2 s)
@@ -44,6 +66,8 @@ def main() -> None:
     from robi.interfaces.cli._plotter import fork_early
 
     fork_early(sys.argv[1:])
+    if sys.argv[1:2] and sys.argv[1] in COMPUTES and not {"--help", "-h"} & set(sys.argv):
+        _say_if_first_compilation()
     from robi.interfaces.cli.app import main as run
 
     run()
