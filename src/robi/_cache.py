@@ -7,6 +7,7 @@ yet before it imports numba, to say that the first runs will compile.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 from pathlib import Path
@@ -37,11 +38,16 @@ def cache_key(root: Path = PACKAGE) -> str:
 
 def cache_dir() -> str:
     """Return the folder this version's compiled code is kept in (see :mod:`robi._jit`)."""
-    base = os.environ.get("NUMBA_CACHE_DIR")
+    return _cache_dir(os.environ.get("NUMBA_CACHE_DIR"), os.environ.get("XDG_CACHE_HOME"))
+
+
+@functools.cache
+def _cache_dir(base: str | None, xdg: str | None) -> str:
+    # once a process: the command line asks before robi._jit does (the key reads ~100 files)
     if base:
         root = Path(base) / "robi"
     else:
-        root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "robi" / "numba"
+        root = Path(xdg or Path.home() / ".cache") / "robi" / "numba"
     return str(root / cache_key())
 
 

@@ -71,15 +71,18 @@ def _pixels(path):
     return imread(path)
 
 
-@pytest.mark.parametrize("kind", ["runs", "whipple"])
-def test_a_warmed_up_figure_is_pixel_for_pixel_a_fresh_one(kind, tmp_path):
+def _run_and_its_figure(kind: str):
+    """A short run of the figure kind's model, and the function that draws its figure."""
     model = robi.load("thesis-2006")
     if kind == "runs":
-        run = robi.simulate(robi.RobiModel(model), 2.0, 40.0)
-        draw = plots.plot_run
-    else:
-        run = robi.simulation.simulate(robi.model_of(model, "whipple"), 2.0, 4.5, lean0=0.01)
-        draw = plots.plot_whipple_run
+        return robi.simulate(robi.RobiModel(model), 2.0, 40.0), plots.plot_run
+    run = robi.simulation.simulate(robi.model_of(model, "whipple"), 2.0, 4.5, lean0=0.01)
+    return run, plots.plot_whipple_run
+
+
+@pytest.mark.parametrize("kind", ["runs", "whipple"])
+def test_a_warmed_up_figure_is_pixel_for_pixel_a_fresh_one(kind, tmp_path):
+    run, draw = _run_and_its_figure(kind)
     draw(run, tmp_path / "fresh.png")
     plots.warm_up(kind)
     assert len(plots._WARM[kind]) == 1
@@ -101,13 +104,7 @@ def test_a_warm_up_the_figure_interrupts_is_the_same_picture(kind, ready, tmp_pa
     # panels left cold are drawn with the figure, to the same pixels
     from matplotlib.figure import Figure
 
-    model = robi.load("thesis-2006")
-    if kind == "runs":
-        run = robi.simulate(robi.RobiModel(model), 2.0, 40.0)
-        draw = plots.plot_run
-    else:
-        run = robi.simulation.simulate(robi.model_of(model, "whipple"), 2.0, 4.5, lean0=0.01)
-        draw = plots.plot_whipple_run
+    run, draw = _run_and_its_figure(kind)
     draw(run, tmp_path / "fresh.png", processes=2)
     drawn, asked = [], []
     real = Figure.draw_artist
