@@ -37,7 +37,7 @@ from robi.arm.pinocchio_bridge import to_pinocchio
 from robi.arm.rhs import dynamics_of
 from robi.inputs import compile_inputs
 from robi.integrate import rk
-from robi.integrate._common import output_times
+from robi.integrate.checks import output_times
 from timing import median_time
 
 T_END, OMEGA0, TOL = 2.0, 40.0, 1e-10

@@ -28,7 +28,7 @@ import robi
 from robi.arm.pinocchio_bridge import to_pinocchio
 from robi.inputs import compile_inputs
 from robi.integrate import rk
-from robi.integrate._common import output_times
+from robi.integrate.checks import output_times
 from timing import median_time
 
 T_END, OMEGA0, TOL = 10.0, 60.0, 1e-9

@@ -19,7 +19,7 @@ from robi._jit import jit
 from robi.control import closed_loop_eigenvalues, lqr
 from robi.inputs import ACTUATORS, compile_inputs, eval_program
 from robi.integrate import rk
-from robi.integrate._common import MESSAGES, finite
+from robi.integrate.checks import MESSAGES, finite
 from robi.integrate.result import Run
 from robi.interfaces.web.app import create_app
 from robi.protocol import BicycleModel
@@ -115,9 +115,31 @@ class PendulumBicycle:
 
 
 @pytest.fixture()
-def toy(monkeypatch):
-    monkeypatch.setitem(models._FACTORIES, "pendulum", PendulumBicycle)  # undone after the test
-    return models.model_of(robi.load("thesis-2006"), "pendulum")
+def toy():
+    models.register_model("pendulum", PendulumBicycle, title="inverted pendulum",
+                          capabilities={"rolls"})
+    yield models.model_of(robi.load("thesis-2006"), "pendulum")
+    models.unregister_model("pendulum")
+
+
+def test_the_registry_lists_it_everywhere_a_model_is_listed(toy, tmp_path):
+    """Registered from this file, it is in the web API's model list (the GUI's), with the
+    registry's defaults (start as a speed in m/s, the figure every model has, no 3D scene)."""
+    with TestClient(create_app(tmp_path), base_url="http://127.0.0.1") as c:
+        listed = {m["kind"]: m for m in c.get("/api/models").json()}
+    assert set(listed) == set(models.kinds()) and {"robi", "whipple"} < set(listed)
+    assert listed["pendulum"]["title"] == "inverted pendulum"
+    assert listed["pendulum"]["start"] == {"name": "speed", "units": "m/s",
+                                           "label": "forward speed v", "default": 5.0}
+    assert listed["pendulum"]["figure"] == "any" and listed["pendulum"]["scene"] is False
+    assert listed["robi"]["start"]["units"] == "rad/s"
+    models.unregister_model("pendulum")
+    try:
+        assert "pendulum" not in models.kinds()
+        with pytest.raises(ValueError, match="model = 'pendulum': allowed: robi, whipple"):
+            models.model_of(robi.load("thesis-2006"), "pendulum")
+    finally:
+        models.register_model("pendulum", PendulumBicycle)
 
 
 def test_it_implements_the_model_interface(toy):
@@ -180,3 +202,36 @@ def test_it_runs_through_the_web_api(toy, tmp_path):
         assert design["stable"] is True
         bad = c.post("/api/runs", json={**body, "model": "unicycle"})
         assert bad.status_code == 422 and "pendulum" in bad.text
+
+
+def test_the_gui_lists_it_and_runs_it_with_its_start_field(toy, tmp_path):
+    """The page's model list and start field come from the registry: the toy is offered by its
+    title, its start is a speed (m/s, its default filled in), ROBI's a wheel rate (rad/s), and
+    a run of it started from the page is the toy's, at the speed typed."""
+    from _helpers import browser_page, live_server
+
+    with live_server(create_app(tmp_path)) as url, browser_page(url) as page:
+        options = page.eval_on_selector_all("#model option", "os => os.map(o => [o.value, "
+                                            "o.textContent])")
+        assert ["pendulum", "inverted pendulum"] in options
+        assert [o[0] for o in options] == list(models.kinds())
+        page.select_option("#model", "robi")
+        assert page.inner_text("#start-label") == "front-wheel rate ω0 / (rad/s)"
+        assert page.get_attribute("#start-value", "data-run") == "initial.omega0"
+        page.select_option("#model", "pendulum")
+        assert page.inner_text("#start-label") == "forward speed v / (m/s)"
+        assert page.input_value("input[data-run='initial.speed']") == "5"
+        page.fill("input[data-run='initial.speed']", "3")
+        page.fill("input[data-run='solver.t_end']", "1")
+        page.click("#run")
+        end = time.monotonic() + 120  # the toy's kernel is compiled on its first run
+        while (rows := page.evaluate("fetch('/api/runs').then(r => r.json())")) == [] or rows[
+                0]["status"] in ("queued", "running"):
+            assert time.monotonic() < end
+            time.sleep(0.2)
+        row = page.evaluate(f"fetch('/api/runs/{rows[0]['id']}').then(r => r.json())")
+        assert row["model"] == "pendulum" and row["status"] == "done", row
+        assert row["request"]["initial"]["speed"] == 3.0
+        data = page.evaluate(f"fetch('/api/runs/{row['id']}/data').then(r => r.json())")
+        assert data["variables"]["speed"]["values"][0] == pytest.approx(3.0)
+        assert page.errors == []

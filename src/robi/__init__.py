@@ -25,7 +25,7 @@ _WHERE = {
     "save": "robi.bicycle",
     **dict.fromkeys(("Constant", "Expression", "InputError", "PiecewiseLinear", "PulseTrain",
                      "Ramp", "Sine", "Step", "parse_input"), "robi.inputs"),
-    "SimulationError": "robi.integrate._common",
+    "SimulationError": "robi.integrate.checks",
     **dict.fromkeys(("Run", "read_netcdf", "to_csv", "to_netcdf"), "robi.integrate.result"),
     **dict.fromkeys(("kinds", "model_of", "register_model"), "robi.models"),
     "BicycleModel": "robi.protocol",

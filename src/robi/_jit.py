@@ -51,7 +51,7 @@ def _signature_modules(sig) -> list[str]:
 
 def _foreign(modules: list[str]) -> bool:
     """Whether any of ``modules`` is outside the package (a user's model)."""
-    return any(m.partition(".")[0] != "robi" for m in modules)
+    return any(m.partition(".")[0] != __package__ for m in modules)
 
 
 class _PackageCache(FunctionCache):

@@ -26,7 +26,7 @@ import numpy as np
 from robi.control.controller import Controller
 from robi.control.design import FORECAST_STEP, check_fits, lean_forecast
 from robi.integrate import rk, sampled
-from robi.integrate._common import (
+from robi.integrate.checks import (
     SimulationError,
     check_max_step,
     check_max_steps,

@@ -11,7 +11,7 @@ import robi
 from robi.arm.linearise import lean_steer_eigenvalues, linearise
 from robi.arm.model import RobiModel
 from robi.arm.pinocchio_bridge import to_pinocchio
-from robi.integrate._common import SimulationError
+from robi.integrate.checks import SimulationError
 
 pin = pytest.importorskip("pinocchio")
 

@@ -12,7 +12,7 @@ import pytest
 import robi
 from robi.control import Controller, closed_loop_eigenvalues, lqr, pid
 from robi.control.controller import RIDER_STATE
-from robi.integrate._common import SimulationError
+from robi.integrate.checks import SimulationError
 from robi.models import model_of
 from robi.simulation import simulate, simulate_controlled
 

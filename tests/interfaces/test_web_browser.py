@@ -6,57 +6,28 @@ from __future__ import annotations
 
 import io
 import math
-import socket
 import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-import uvicorn
 
+from _helpers import browser_page, live_server
 from robi.interfaces.web.app import STATIC, create_app
-
-CHROMIUM = Path("/usr/bin/chromium")
-ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-        "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
 
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
     assert (STATIC / "index.html").exists(), "the front end is not built: run `make test`"
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    config = uvicorn.Config(create_app(tmp_path_factory.mktemp("data"), warm_up=True),
-                            host="127.0.0.1", port=port, log_level="warning")
-    srv = uvicorn.Server(config)
-    thread = threading.Thread(target=srv.run, daemon=True)
-    thread.start()
-    end = time.monotonic() + 30
-    while not srv.started and time.monotonic() < end:
-        time.sleep(0.05)
-    yield f"http://127.0.0.1:{port}"
-    srv.should_exit = True
-    thread.join(10)
+    with live_server(create_app(tmp_path_factory.mktemp("data"), warm_up=True)) as url:
+        yield url
 
 
 @pytest.fixture(scope="module")
 def page(server):
-    from playwright.sync_api import sync_playwright
-
-    assert CHROMIUM.exists(), "Debian's chromium is not installed: run `make test`"
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
-        pg = browser.new_page(viewport={"width": 1500, "height": 1100}, accept_downloads=True)
-        errors: list[str] = []
-        pg.on("pageerror", lambda e: errors.append(str(e)))
-        pg.goto(server)
-        pg.wait_for_selector("body[data-ready='1']", timeout=60_000)
-        pg.errors = errors
+    with browser_page(server) as pg:
         yield pg
-        browser.close()
 
 
 def _total_mass(page) -> float:

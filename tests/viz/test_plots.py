@@ -74,13 +74,13 @@ def _pixels(path):
 def _run_and_its_figure(kind: str):
     """A short run of the figure kind's model, and the function that draws its figure."""
     model = robi.load("thesis-2006")
-    if kind == "runs":
+    if kind == "chain":
         return robi.simulate(robi.RobiModel(model), 2.0, 40.0), plots.plot_run
     run = robi.simulation.simulate(robi.model_of(model, "whipple"), 2.0, 4.5, lean0=0.01)
     return run, plots.plot_whipple_run
 
 
-@pytest.mark.parametrize("kind", ["runs", "whipple"])
+@pytest.mark.parametrize("kind", ["chain", "rolling"])
 def test_a_warmed_up_figure_is_pixel_for_pixel_a_fresh_one(kind, tmp_path):
     run, draw = _run_and_its_figure(kind)
     draw(run, tmp_path / "fresh.png")
@@ -93,11 +93,11 @@ def test_a_warmed_up_figure_is_pixel_for_pixel_a_fresh_one(kind, tmp_path):
     plots.warm_up(kind, keep=1)  # a stock of one is not stacked higher
     assert len(plots._WARM[kind]) == 1
     plots._WARM[kind].clear()
-    with pytest.raises(ValueError, match="allowed: runs, whipple"):
+    with pytest.raises(ValueError, match="allowed: chain, rolling"):
         plots.warm_up("eigenvalues")
 
 
-@pytest.mark.parametrize("kind, ready", [("runs", 0), ("runs", 3), ("whipple", 4)])
+@pytest.mark.parametrize("kind, ready", [("chain", 0), ("chain", 3), ("rolling", 4)])
 def test_a_warm_up_the_figure_interrupts_is_the_same_picture(kind, ready, tmp_path,
                                                              monkeypatch):
     # the figure's helper warms panel by panel until its run comes: it stops at once, and the

@@ -17,7 +17,7 @@ from scipy.integrate import cumulative_simpson
 
 import robi
 from robi.bicycle import BicycleError
-from robi.integrate._common import SimulationError
+from robi.integrate.checks import SimulationError
 from robi.whipple import LinearWhipple
 from robi.whipple.convert import benchmark_from_bicycle
 from robi.whipple.linear import UpperBodyParameters, benchmark_parameters, lower_body

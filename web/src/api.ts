@@ -37,6 +37,12 @@ export async function api<T>(path: string, body?: unknown, method?: string): Pro
   return parsed as T;
 }
 
+/** A registered model (`GET /api/models`, robi.models): the GUI's model list and start field. */
+export interface ModelInfo {
+  kind: string; title: string; description: string;
+  start: { name: string; units: "m/s" | "rad/s"; label: string; default: number };
+  capabilities: string[]; figure: string; scene: boolean; run_defaults: Record<string, unknown>;
+}
 export interface Link { name: string; mass: number; com: number[]; com_design: number[]; inertia: number[][] }
 export interface ScenePart {
   name: string; link: number; kind: string; colour: string; pose: number[];

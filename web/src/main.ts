@@ -1,6 +1,6 @@
 // ROBI's page: edit a bicycle, run it, see the plots and the bicycle move.
 import "./style.css";
-import { api, ApiError, runData as fetchRunData, type Properties, type RunData, type RunRow, type SceneJson, type StabilityJson } from "./api";
+import { api, ApiError, runData as fetchRunData, type ModelInfo, type Properties, type RunData, type RunRow, type SceneJson, type StabilityJson } from "./api";
 import { cleanMessage, markInvalid, parseValue, SchemaForm } from "./form";
 import { Plots, plotStability, type PlotRun } from "./plots";
 import type { View3D } from "./view3d";
@@ -21,7 +21,10 @@ const state = {
 };
 
 // the page's first questions go out before anything else is built (the answers come meanwhile)
-const starting = Promise.all([api<Preset[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle")]);
+const starting = Promise.all([api<Preset[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle"), api<ModelInfo[]>("/api/models")]);
+// the registered models (robi.models), as the server lists them; the chosen one's start field
+let models: ModelInfo[] = [];
+const startValues: Record<string, string> = {};  // what was typed in each start field (by name)
 // the 3D view draws in a worker (three.js, most of the page's script, is loaded there, and its
 // WebGL context and shaders, 0.4-0.5 s in software GL, are made there); it is made once the
 // page is usable, so that the worker's start does not compete with the form's
@@ -196,11 +199,9 @@ function download(name: string, text: string, type = "text/plain"): void {
 // ------------------------------------------------------------------ runs -------------------
 function runRequest(): Record<string, unknown> {
   const req: Record<string, any> = { name: ($("run-name") as HTMLInputElement).value, model: ($("model") as HTMLSelectElement).value, bicycle: form.value };
-  // the start's speed is ω0 for ROBI and a speed for the others: send only the field shown
-  const hidden = req.model === "robi" ? ".whipple-only" : ".robi-only";
   const leaning = document.body.classList.contains("leaning");
   document.querySelectorAll<HTMLInputElement | HTMLSelectElement>("[data-run]").forEach((el) => {
-    if (el.closest(hidden) || (!leaning && el.closest(".rider-only"))) return;
+    if (!leaning && el.closest(".rider-only")) return;
     const [group, key] = el.dataset.run!.split(".");
     req[group] ??= {};
     const value = group === "torques" || el instanceof HTMLSelectElement ? el.value : parseValue(el.value);
@@ -232,13 +233,43 @@ function controllerSpec(): Record<string, unknown> {
   return spec;
 }
 
+function chosenModel(): ModelInfo | undefined {
+  const kind = ($("model") as HTMLSelectElement).value;
+  return models.find((m) => m.kind === kind);
+}
+
+/** The start's forward speed (m/s): the start field, or a wheel rate (rad/s) times the radius. */
 function runSpeed(): number | string {
-  const model = ($("model") as HTMLSelectElement).value;
-  const get = (k: string) => (document.querySelector(`[data-run="initial.${k}"]`) as HTMLInputElement).value;
-  if (model === "whipple") return parseValue(get("speed"));
-  const omega = Number(get("omega0"));
+  const value = ($("start-value") as HTMLInputElement).value;
+  if (chosenModel()?.start.units !== "rad/s") return parseValue(value);
   const R = Number(form.value?.geometry?.wheel_radius ?? 0.355);
-  return Math.abs(omega * R) || 1.0;
+  return Math.abs(Number(value) * R) || 1.0;
+}
+
+/** The model list and the start field as the registry gives them (`GET /api/models`). */
+function showModels(list: ModelInfo[]): void {
+  models = list;
+  const sel = $("model") as HTMLSelectElement;
+  for (const m of list) {
+    const opt = new Option(m.title, m.kind);
+    opt.title = m.description;
+    sel.appendChild(opt);
+  }
+  sel.addEventListener("change", showStart);
+  showStart();
+}
+
+/** The chosen model's start field (its name, units and default; a value typed is kept). */
+function showStart(): void {
+  const m = chosenModel();
+  if (!m) return;
+  const input = $("start-value") as HTMLInputElement;
+  const was = input.dataset.run!.split(".")[1];
+  startValues[was] = input.value;
+  input.dataset.run = `initial.${m.start.name}`;
+  input.value = startValues[m.start.name] ?? String(m.start.default);
+  $("start-label").textContent = `${m.start.label} / (${m.start.units})`;
+  document.body.dataset.model = m.kind;
 }
 
 function showRunErrors(e: unknown): void {
@@ -427,7 +458,8 @@ function play(): void {
 
 // ------------------------------------------------------------------ start ------------------
 async function main(): Promise<void> {
-  const [presets, schema] = await starting;
+  const [presets, schema, modelList] = await starting;
+  showModels(modelList);
   form = new SchemaForm($("form"), schema, propertiesSoon);
   const sel = $("preset") as HTMLSelectElement;
   // ROBI's bicycles, then the measured ones of BicycleParameters (Moore 2012) and Meijaard's
@@ -463,7 +495,6 @@ async function main(): Promise<void> {
       $("bicycle-error").textContent = e instanceof ApiError ? e.fields().map((f) => f.msg).join("\n") || e.message : String(e);
     }
   });
-  $("model").addEventListener("change", () => document.body.classList.toggle("whipple", ($("model") as HTMLSelectElement).value === "whipple"));
   $("run").addEventListener("click", startRun);
   const pidOnly = () => document.body.classList.toggle("pid", (document.querySelector("[data-ctrl='kind']") as HTMLSelectElement).value === "pid");
   document.querySelector("[data-ctrl='kind']")!.addEventListener("change", pidOnly);

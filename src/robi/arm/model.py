@@ -50,7 +50,7 @@ from robi.bicycle import Bicycle
 from robi.bicycle.geometry import dh_frames_at_rest, to_frame
 from robi.inputs import InputProgram
 from robi.integrate import rk
-from robi.integrate._common import MESSAGES, finite
+from robi.integrate.checks import MESSAGES, finite
 from robi.integrate.result import Run
 
 __all__ = ["JOINTS", "LINKS", "RobiModel", "robi_dh_table"]

@@ -19,7 +19,7 @@ from robi.arm.model import RobiModel
 from robi.control.controller import Controller
 from robi.inputs import STACK_SIZE, InputProgram
 from robi.integrate import rk
-from robi.integrate._common import (
+from robi.integrate.checks import (
     MESSAGES,
     SimulationError,
     check_max_step,

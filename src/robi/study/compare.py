@@ -52,7 +52,8 @@ def comparison(bicycle: Bicycle, speeds: np.ndarray) -> dict:
     whipple = LinearWhipple(conv.parameters, conv.rider)
     w_ev = whipple.eigenvalues(speeds)
     return {"speed": speeds, "robi": robi_ev, "whipple": w_ev,
-            "attrs": {"bicycle_name": bicycle.name, "weave_speed": whipple.weave_speed,
+            "attrs": {"bicycle_name": bicycle.name, "models": "robi,whipple",
+                      "weave_speed": whipple.weave_speed,
                       "capsize_speed": whipple.capsize_speed, "rear_wheel": conv.rear_wheel,
                       "dropped_com_y_m": conv.dropped["com_y"],
                       "dropped_products_kg_m2": conv.dropped["products"],

@@ -41,7 +41,7 @@ from robi.control import closed_loop_eigenvalues, gain_scheduled, lqr, pid
 from robi.control.design import lean_forecast
 from robi.integrate.result import save_dataset
 from robi.integrate.sampled import SETTLED
-from robi.models import kinds, model_of
+from robi.models import entry, kinds, model_of
 from robi.protocol import BicycleModel
 from robi.simulation import simulate_controlled
 from robi.study._report import (
@@ -297,8 +297,8 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
                     np.asarray(run["control_torque"])[:, :3])
         return idx, out, push, eig
 
-    # the slowest chains first, so the processes finish together (Whipple runs cost ~4× ROBI's)
-    tasks.sort(key=lambda task: task[1].kind != "whipple")
+    # the dearest chains first (robi.models' costs), so the processes finish together
+    tasks.sort(key=lambda task: -entry(task[1].kind).cost)
     if forking_allowed():  # processes: the runs' Python parts then overlap as well
         # xarray (its first Dataset imports dask.array) and matplotlib meanwhile
         done = fork_map(work, tasks, workers, progress=progress, meanwhile=imports_for_reports)

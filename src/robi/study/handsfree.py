@@ -41,7 +41,7 @@ from robi._parallel import fork_map
 from robi.bicycle import Bicycle
 from robi.control import closed_loop_eigenvalues, lqr
 from robi.integrate.result import save_dataset
-from robi.models import kinds, model_of
+from robi.models import entry, kinds, model_of
 from robi.simulation import simulate_controlled
 from robi.study._report import (
     figure_png,
@@ -189,8 +189,8 @@ def run_hands_free_study(bicycle: Bicycle, options: HandsFreeOptions | None = No
             out.append((growth, region, peaks))
         return task, out
 
-    # the Whipple chains first: their runs cost a few times ROBI's
-    tasks.sort(key=lambda t: opt.models[t[0]] != "whipple")
+    # the dearest chains first (robi.models' costs), so the processes finish together
+    tasks.sort(key=lambda t: -entry(opt.models[t[0]]).cost)
     # xarray (its first Dataset imports dask.array) and matplotlib meanwhile
     done = fork_map(work, tasks, workers, progress=progress, meanwhile=imports_for_reports)
     import xarray as xr

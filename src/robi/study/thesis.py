@@ -41,6 +41,7 @@ from robi.arm.simulate import simulate
 from robi.bicycle import Bicycle
 from robi.bicycle.parts import Rider
 from robi.integrate.result import Run, save_dataset
+from robi.models import entry
 from robi.study._report import (
     figure_png,
     figure_sections,
@@ -388,7 +389,8 @@ def comparison_speeds(omegas: np.ndarray, wheel_radius: float) -> np.ndarray:
 
 
 #: the comparison's attributes kept in the study's Dataset (with the prefix ``compare_``)
-_COMPARE_ATTRS = ("weave_speed", "capsize_speed", "rear_wheel", "whipple_modes_at_top")
+_COMPARE_ATTRS = ("models", "weave_speed", "capsize_speed", "rear_wheel",
+                  "whipple_modes_at_top")
 
 
 def _add_comparison(out: xr.Dataset, numbers: dict) -> None:
@@ -396,8 +398,8 @@ def _add_comparison(out: xr.Dataset, numbers: dict) -> None:
     dims = ("compare_speed", "compare_mode")
     out.coords["compare_speed"] = ("compare_speed", numbers["speed"], {
         "units": "m/s", "long_name": "forward speed of the comparison (ROBI: ω0 = v/R)"})
-    for model, ev in (("robi", numbers["robi"]), ("whipple", numbers["whipple"])):
-        name = "ROBI" if model == "robi" else "Whipple"
+    for model in numbers["attrs"]["models"].split(","):
+        ev, name = numbers[model], entry(model).title
         out[f"compare_{model}_real"] = (dims, ev.real, {"units": "1/s",
                                                        "long_name": f"{name} Re λ"})
         out[f"compare_{model}_imag"] = (dims, ev.imag, {"units": "1/s",
@@ -412,9 +414,12 @@ def _comparison_of(res: xr.Dataset) -> dict:
     def ev(model: str) -> np.ndarray:
         return (res[f"compare_{model}_real"].values + 1j * res[f"compare_{model}_imag"].values)
 
-    return {"speed": res.compare_speed.values, "robi": ev("robi"), "whipple": ev("whipple"),
+    # a study saved before the comparison named its models compared these two
+    models = str(res.attrs.get("compare_models", "robi,whipple"))
+    return {"speed": res.compare_speed.values, **{m: ev(m) for m in models.split(",")},
             "attrs": {"bicycle_name": res.attrs["bicycle_name"], "explanation": EXPLANATION,
-                      **{k: res.attrs[f"compare_{k}"] for k in _COMPARE_ATTRS}}}
+                      **{k: res.attrs[f"compare_{k}"] for k in _COMPARE_ATTRS
+                         if k != "models"}, "models": models}}
 
 
 def _comparison_section(numbers: dict, folder: Path) -> list[str]:

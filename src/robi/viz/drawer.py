@@ -187,8 +187,8 @@ def main() -> None:
     source = sys.stdin.buffer
     from robi.viz import plots
 
-    for kind in plots.PANELS_OF.values():
-        plots.warm_up(kind, keep=1)
+    for layout in plots.WARM_LAYOUTS:
+        plots.warm_up(layout, keep=1)
     _send(out, pickle.dumps(("ready", None)))
     while True:
         header = source.read(_HEADER.size)
@@ -201,9 +201,9 @@ def main() -> None:
         except Exception as exc:  # noqa: BLE001 - reported; the caller draws and says why
             answer = ("error", f"{type(exc).__name__}: {exc}")
         _send(out, pickle.dumps(answer, protocol=pickle.HIGHEST_PROTOCOL))
-        kind = plots.PANELS_OF.get(str(getattr(run, "attrs", {}).get("model")))
-        if kind is not None:  # the next figure's panels, while the server saves this one
-            plots.warm_up(kind, keep=1)
+        layout = plots.layout_of(run)
+        if layout in plots.WARM_LAYOUTS:  # the next figure's panels, while the server saves
+            plots.warm_up(layout, keep=1)
 
 
 if __name__ == "__main__":

@@ -10,14 +10,15 @@ import numpy as np
 from matplotlib.figure import Figure  # no pyplot: no GUI backend, and a faster import
 
 from robi._files import write_atomic
+from robi.models import entry, kinds
 
 if TYPE_CHECKING:  # runs are robi.Run or xarray Datasets; xarray is not needed here
     import xarray as xr
 
-__all__ = ["FIGURES", "any_run_figure", "draw_bicycle", "model_run_figure", "model_run_png",
-           "plot_any_run", "plot_comparison", "plot_eigenvalues", "plot_model_run", "plot_run",
-           "plot_runs", "plot_whipple_run", "png_bytes", "runs_figure", "save_figure", "warm_up",
-           "whipple_run_figure"]
+__all__ = ["LAYOUT_FIGURES", "WARM_LAYOUTS", "any_run_figure", "draw_bicycle", "layout_of",
+           "model_run_figure", "model_run_png", "plot_any_run", "plot_comparison",
+           "plot_eigenvalues", "plot_model_run", "plot_run", "plot_runs", "plot_whipple_run",
+           "png_bytes", "runs_figure", "save_figure", "warm_up", "whipple_run_figure"]
 
 #: the dots per inch of the run figures (their panels are built and drawn at it)
 RUN_DPI = 110
@@ -41,7 +42,7 @@ def plot_runs(runs: Sequence, path: str | Path, title: str | None = None,
 
 def runs_figure(runs: Sequence, title: str | None = None) -> Figure:
     """Return the figure :func:`plot_runs` saves (on warmed panels where there are some)."""
-    fig, ax = _panels("runs")
+    fig, ax = _panels("chain")
     for ds in runs:
         lab = _label(ds)
 
@@ -122,7 +123,7 @@ def _whipple_panels() -> tuple[Figure, list]:
     grid = fig.add_gridspec(3, 2)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.94, hspace=0.3, wspace=0.28)
     axes = []
-    for k, label in enumerate(("roll φ / rad", "steer δ / rad", "speed v / (m/s)",
+    for k, label in enumerate(("lean φ / rad", "steer δ / rad", "speed v / (m/s)",
                                "total energy / J")):
         a = fig.add_subplot(grid[k // 2, k % 2])
         a.set_ylabel(label)
@@ -141,32 +142,34 @@ def _whipple_panels() -> tuple[Figure, list]:
     return fig, axes
 
 
-_PANELS = {"runs": _runs_panels, "whipple": _whipple_panels}
+#: the figure layouts (:data:`robi.models.FIGURE_LAYOUTS`) whose empty panels can be warmed
+_PANELS = {"chain": _runs_panels, "rolling": _whipple_panels}
+WARM_LAYOUTS = tuple(_PANELS)
 #: empty panels already drawn once (:func:`warm_up`), each taken by the next figure of its kind
 _WARM: dict[str, list] = {}
 
 
 def _panels(kind: str):
-    """Return a figure of ``kind`` ("runs", "whipple") and its axes, a warmed one if any."""
+    """Return a figure of layout ``kind`` ("chain", "rolling") and its axes, a warmed one if any."""
     try:
         return _WARM.get(kind, []).pop()
     except IndexError:
         return _PANELS[kind]()
 
 
-def warm_up(kind: str = "runs", keep: int | None = None,
+def warm_up(kind: str = "chain", keep: int | None = None,
             wanted: Callable[[], bool] | None = None) -> None:
     """Build the empty panels of a standard run figure and draw them once, for the next one.
 
     A figure's first drawing makes its ticks and lays out its text: about half of what drawing
     it costs. A process that knows a figure is coming (the command line's figure helper, while
-    the run is computed) does that part ahead, and the next :func:`plot_runs` (``kind`` "runs")
-    or :func:`plot_whipple_run` ("whipple") takes these panels.
+    the run is computed) does that part ahead, and the next :func:`plot_runs` (layout
+    ``kind`` "chain") or :func:`plot_whipple_run` ("rolling") takes these panels.
 
     Parameters
     ----------
-    kind : {"runs", "whipple"}
-        Which figure.
+    kind : {"chain", "rolling"}
+        Which figure layout (:data:`robi.models.FIGURE_LAYOUTS`; "any" has no panels to warm).
     keep : int, optional
         Only if fewer than this many are ready (a server refilling its stock after each
         figure).
@@ -203,7 +206,7 @@ def plot_run(ds, path: str | Path, processes: int = 1) -> Path:
 
 def plot_whipple_run(ds, path: str | Path, title: str | None = None,
                      processes: int = 1) -> Path:
-    """Plot one nonlinear Whipple run: roll, steer, speed, rates, energy and contact paths.
+    """Plot one run of a rolling model: lean, steer, speed, energy and the contact paths.
 
     The run is a :class:`robi.Run` or a Dataset; the paths are a top view. Returns the PNG's
     path. With ``processes`` 2, half the panels are drawn by a forked process (see
@@ -219,7 +222,7 @@ def whipple_run_figure(ds, title: str | None = None) -> Figure:
     def get(name):
         return np.asarray(ds[name])
 
-    fig, axes = _panels("whipple")
+    fig, axes = _panels("rolling")
     t = get("time")
     leaning = "rider_lean" in ds
     for a, name in zip(axes[:4], ("lean", "steer", "speed", "total_energy"), strict=True):
@@ -227,7 +230,7 @@ def whipple_run_figure(ds, title: str | None = None) -> Figure:
     _at_least(axes[3], get("total_energy"))
     if leaning:  # the upper body on its hinge, beside the frame's roll
         axes[0].plot(t, get("rider_lean"), "--")
-        axes[0].set_ylabel("roll φ (rider lean φ_r, dashed) / rad")
+        axes[0].set_ylabel("lean φ (rider lean φ_r, dashed) / rad")
     a = axes[4]
     # ground axes: x forward, y right; drawn with y to the right of the direction of travel
     a.plot(get("x_rear"), -get("y_rear"), label="rear contact")
@@ -384,6 +387,11 @@ def plot_eigenvalues(omega: np.ndarray, results: dict[str, np.ndarray], path: st
     return path
 
 
+def _compared(ds) -> list[str]:
+    """Name the models a comparison Dataset holds (its ``models`` attribute, in its order)."""
+    return [m for m in str(ds.attrs.get("models", "")).split(",") if f"{m}_real" in ds]
+
+
 def plot_comparison(ds: xr.Dataset, path: str | Path) -> Path:
     """Plot ROBI's and the Whipple model's eigenvalues against speed.
 
@@ -394,10 +402,11 @@ def plot_comparison(ds: xr.Dataset, path: str | Path) -> Path:
     re, im = fig.subplots(2, 1, sharex=True)
     fig.subplots_adjust(left=0.09, right=0.98, bottom=0.08, top=0.92, hspace=0.08)
     v = ds.speed.values
-    for name, colour in (("robi", "C3"), ("whipple", "C0")):
+    for k, name in enumerate(_compared(ds)):
+        colour = ("C3", "C0", "C1", "C4", "C5")[k % 5]
+        title = entry(name).title if name in kinds() else name
         for j in range(ds.sizes["mode"]):
-            label = ("ROBI (thesis, no ground contact)" if name == "robi" else
-                     "Whipple (rolling contact)") if j == 0 else None
+            label = title if j == 0 else None
             re.plot(v, ds[f"{name}_real"][:, j], ".", ms=2, color=colour, label=label)
             im.plot(v, ds[f"{name}_imag"][:, j], ".", ms=2, color=colour)
     lo, hi = ds.attrs["weave_speed"], ds.attrs["capsize_speed"]
@@ -413,7 +422,8 @@ def plot_comparison(ds: xr.Dataset, path: str | Path) -> Path:
     for ax in (re, im):
         ax.grid(True, alpha=0.3)
     re.legend(markerscale=5, fontsize=8)
-    fig.suptitle(f"{ds.attrs.get('bicycle_name', '')}: ROBI and Whipple eigenvalues")
+    names = " and ".join(entry(m).title if m in kinds() else m for m in _compared(ds))
+    fig.suptitle(f"{ds.attrs.get('bicycle_name', '')}: eigenvalues of {names}")
     path = Path(path)
     save_figure(fig, path, dpi=110)
     return path
@@ -456,17 +466,21 @@ def _units(run, name: str) -> str:
     return run.units(name) if hasattr(run, "units") else run[name].attrs.get("units", "")
 
 
-#: model kind → the kind of panels its standard figure is drawn on (:func:`warm_up`)
-PANELS_OF = {"robi": "runs", "whipple": "whipple"}
+#: each figure layout (:data:`robi.models.FIGURE_LAYOUTS`): figure(run, title) → Figure
+LAYOUT_FIGURES = {"chain": lambda run, title=None: runs_figure([run], title),
+                  "rolling": lambda run, title=None: whipple_run_figure(run, title),
+                  "any": lambda run, title=None: any_run_figure(run, title)}
 
-#: model kind → its standard figure of one run, figure(run, title) → Figure
-FIGURES = {"robi": lambda run, title=None: runs_figure([run], title),
-           "whipple": whipple_run_figure}
+
+def layout_of(run) -> str:
+    """Name the layout of a run's standard figure: its model's (:mod:`robi.models`), or "any"."""
+    kind = str(getattr(run, "attrs", {}).get("model", ""))
+    return entry(kind).figure if kind in kinds() else "any"
 
 
 def model_run_figure(run, title: str | None = None) -> Figure:
-    """Return the standard figure of one run of any model (:data:`FIGURES`, else any run's)."""
-    return FIGURES.get(run.attrs.get("model"), any_run_figure)(run, title)
+    """Return the standard figure of one run of any model (its layout, :func:`layout_of`)."""
+    return LAYOUT_FIGURES[layout_of(run)](run, title)
 
 
 def plot_model_run(run, path: str | Path, title: str | None = None,

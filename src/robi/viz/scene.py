@@ -18,11 +18,12 @@ from robi.arm.model import RobiModel
 from robi.bicycle import Bicycle
 from robi.bicycle.bodies import Annulus, Cuboid, HollowCylinder, PointMass, SolidCylinder
 from robi.bicycle.geometry import dh_frames_at_rest
+from robi.models import entry, kinds, resolve
 from robi.whipple import _kernel as whipple_kernel
 from robi.whipple.model import WhippleModel
 
-__all__ = ["SCENES", "link_motions", "register_scene", "robi_scene", "run_scene", "scene_parts",
-           "scene_ties", "still_scene", "whipple_body_poses", "whipple_scene"]
+__all__ = ["link_motions", "robi_scene", "run_scene", "scene_parts", "scene_ties", "still_scene",
+           "whipple_body_poses", "whipple_scene"]
 
 _COLOURS = {"mild_steel": "#8a949e", "chromoly_steel": "#7d8b99", "aluminium": "#c7ccd1",
             "titanium": "#a8a29a", "carbon_fibre_composite": "#333a40", "wood": "#9c6b3c",
@@ -244,20 +245,18 @@ def still_scene(bicycle: Bicycle, run, idx: np.ndarray) -> tuple[list[dict], np.
     return parts, np.tile(np.eye(4), (len(idx), n_links, 1, 1))
 
 
-#: each model's links that carry a leaning rider's shoulders and grips: (upper body, front frame)
-TIE_LINKS = {"robi": (3, 1), "whipple": (4, 2)}
-
-
 def scene_ties(bicycle: Bicycle, kind: str = "robi") -> list[dict]:
     """Give what a viewer draws between two links: a leaning rider's arms.
 
     Each a line from a point on one link to a point on another (design frame at rest, m), to be
     moved with those links' motions: ``{"name", "from": {"link", "point"}, "to": {...}}``;
-    none without arms or for a model without a scene of its own.
+    none without arms, or for a model whose registry entry names no arm bodies
+    (:attr:`robi.models.ModelEntry.arm_bodies`; an unregistered kind has none either).
     """
-    if not bicycle.has_rider_arms or kind not in TIE_LINKS:
+    bodies = entry(kind).arm_bodies if kind in kinds() else None
+    if not bicycle.has_rider_arms or bodies is None:
         return []
-    upper, front = TIE_LINKS[kind]
+    upper, front = bodies
     shoulder, grip = bicycle.rider_arm_points()
     mirror = np.array([1.0, -1.0, 1.0])
     return [{"name": f"{side} arm", "from": {"link": upper, "point": (shoulder * m).tolist()},
@@ -265,19 +264,12 @@ def scene_ties(bicycle: Bicycle, kind: str = "robi") -> list[dict]:
             for side, m in (("right", np.ones(3)), ("left", mirror))]
 
 
-#: model kind → scene(bicycle, run, sample indices) -> (parts, motions)
-SCENES = {"robi": robi_scene, "whipple": whipple_scene}
-
-
-def register_scene(kind: str, scene) -> None:
-    """Give the model ``kind`` (robi.models) a 3D scene of its own."""
-    SCENES[kind] = scene
-
-
 def run_scene(bicycle: Bicycle, run, idx: np.ndarray) -> tuple[list[dict], np.ndarray]:
     """Build the 3D scene of a run (parts, per-frame motions).
 
-    By its model's scene (:data:`SCENES`), or :func:`still_scene`.
+    By its model's scene (:attr:`robi.models.ModelEntry.scene`), else :func:`still_scene`.
     """
-    return SCENES.get(run.attrs.get("model"), still_scene)(bicycle, run, idx)
+    kind = str(run.attrs.get("model", ""))
+    scene = entry(kind).scene if kind in kinds() else None
+    return resolve(scene or still_scene)(bicycle, run, idx)
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from robi.bicycle import Bicycle, BicycleError
 from robi.inputs import ACTUATORS, InputProgram
-from robi.integrate._common import MESSAGES, finite
+from robi.integrate.checks import MESSAGES, finite
 from robi.integrate.result import Run
 from robi.whipple.convert import benchmark_from_bicycle
 from robi.whipple.linear import BenchmarkParameters, LinearWhipple, UpperBodyParameters

@@ -20,7 +20,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from robi.control.controller import Controller
-from robi.integrate._common import SimulationError, finite
+from robi.integrate.checks import SimulationError, finite
 from robi.integrate.result import Run
 from robi.simulation import simulate
 from robi.whipple.model import WhippleModel

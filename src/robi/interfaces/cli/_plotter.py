@@ -27,10 +27,30 @@ from pathlib import Path
 
 from robi._parallel import forking_allowed
 
-__all__ = ["FIGURE_OF", "Plotter", "fork_early", "take"]
+__all__ = ["Plotter", "figure_of", "fork_early", "take"]
 
-#: the commands that draw a figure, and its kind (:func:`robi.viz.plots.warm_up`)
-FIGURE_OF = {"simulate": "runs", "whipple-run": "whipple"}
+#: the commands that draw a run's figure, and the model each runs where ``--model`` is not given
+MODEL_OF = {"simulate": "robi", "whipple-run": "whipple"}
+
+
+def figure_of(argv: Sequence[str]) -> str | None:
+    """Name the layout of the figure the command ``argv`` draws (robi.models.FIGURE_LAYOUTS).
+
+    Its model's (``--model KIND`` or the command's own), without importing the model; None for
+    a command that draws no run figure, or one whose panels are not warmed ahead.
+    """
+    from robi.models import entry, kinds
+
+    if not argv or argv[0] not in MODEL_OF:
+        return None
+    kind = MODEL_OF[argv[0]]
+    for k, arg in enumerate(argv):
+        if arg == "--model" and k + 1 < len(argv):
+            kind = argv[k + 1]
+        elif arg.startswith("--model="):
+            kind = arg.partition("=")[2]
+    layout = entry(kind).figure if kind in kinds() else None
+    return layout if layout in ("chain", "rolling") else None
 
 
 class Plotter:
@@ -134,12 +154,14 @@ def fork_early(argv: Sequence[str]) -> None:
     """Fork the figure's helper now, if the command ``argv`` will draw a figure.
 
     Called by the console script before it imports the command line. Only a command named
-    first in :data:`FIGURE_OF`, without ``--no-plot`` or ``--help``; the command takes the
-    helper with :func:`take`, and one it does not take is stopped when the process exits.
+    that draws a run's figure (:func:`figure_of`), without ``--no-plot`` or ``--help``; the
+    command takes the helper with :func:`take`, and one it does not take is stopped when the
+    process exits.
     """
     global _early
-    if argv and argv[0] in FIGURE_OF and not {"--no-plot", "--help"} & set(argv):
-        _early = Plotter(True, warm=FIGURE_OF[argv[0]])
+    layout = figure_of(argv)
+    if layout is not None and not {"--no-plot", "--help"} & set(argv):
+        _early = Plotter(True, warm=layout)
         atexit.register(_drop_early)
 
 

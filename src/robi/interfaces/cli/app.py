@@ -10,6 +10,8 @@ from typing import Annotated
 
 import typer
 
+from robi.models import entry
+
 # Plain click help, not rich's panels: rich and markdown-it cost ~0.2 s of every start-up
 app = typer.Typer(
     add_completion=False,
@@ -167,7 +169,7 @@ def _controller(kind, model, speed, design_speed, kp, kd, ki, actuator, limits, 
         n = len(model.actuators)
         if len(lim) not in (3, n) or not all(math.isfinite(x) and x > 0 for x in lim):
             raise ValueError(f"--limits = {limits!r}: allowed: three torques > 0 N m, "
-                             "'LEAN,STEER,WHEEL'" + (" (or four, ',RIDER_LEAN')" if n > 3
+                             "'LEAN,STEER,WHEEL'" + (" (or four, ',RIDER_LEAN')" if n == 4
                                                       else ""))
     held = None
     if hold.strip():
@@ -233,7 +235,7 @@ def simulate(
     if out.suffix not in (".nc", ".csv"):
         _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
     # first: it imports matplotlib and prepares the figure while this process simulates
-    plotter = _plotter(no_plot, "runs")
+    plotter = _plotter(no_plot, entry("robi").figure)
     from robi.arm.simulate import simulate
 
     try:
@@ -243,7 +245,7 @@ def simulate(
                                       rider_lean_stiffness, rider_lean_damping, rider_arms))
         torques = {"lean": _torque_text(lean_torque), "steer": _torque_text(steer_torque),
                    "wheel": _torque_text(wheel_torque)}
-        if model.n > 3:
+        if "rider_lean" in model.actuators:
             torques["rider_lean"] = _torque_text(rider_lean_torque)
         elif rider_lean_torque.strip() not in ("0", "0.0") or rider_lean0:
             raise ValueError("--rider-lean-torque/--rider-lean0: the rider does not lean; give "
@@ -467,7 +469,7 @@ def compare(
         _fail(exc)
     _eigen_csv(out.with_suffix(".csv"), {"speed [m/s]": ds.speed.values},
                {name: ds[f"{name}_real"].values + 1j * ds[f"{name}_imag"].values
-                for name in ("robi", "whipple")})
+                for name in ds.attrs["models"].split(",")})
     png = plot_comparison(ds, out.with_suffix(".png"))
     a = ds.attrs
     typer.echo(f"Whipple: self-stable from the weave speed {a['weave_speed']:.4f} m/s to the "
@@ -619,6 +621,7 @@ def whipple(
     from robi.viz.plots import plot_eigenvalues
     from robi.whipple import LinearWhipple
     from robi.whipple.measured import measured_bicycles
+    from robi.whipple.model import WhippleModel
 
     if list_:
         typer.echo("\n".join(measured_bicycles()))
@@ -631,7 +634,7 @@ def whipple(
     bike = LinearWhipple(params)
     v = np.linspace(0.0, v_max, points)
     ev = bike.eigenvalues(v)
-    _eigen_csv(out.with_suffix(".csv"), {"speed [m/s]": v}, {"whipple": ev})
+    _eigen_csv(out.with_suffix(".csv"), {"speed [m/s]": v}, {WhippleModel.kind: ev})
     png = plot_eigenvalues(v, {bicycle: ev}, out.with_suffix(".png"),
                            title=f"Whipple bicycle {bicycle}", xlabel="forward speed v / (m/s)")
     typer.echo(f"{bicycle}: weave speed {bike.weave_speed:.6f} m/s, capsize speed "
@@ -704,7 +707,7 @@ def whipple_run(
     """
     if out.suffix not in (".nc", ".csv"):
         _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
-    plotter = _plotter(no_plot, "whipple")
+    plotter = _plotter(no_plot, entry("whipple").figure)
     from robi.whipple.model import WhippleModel
     from robi.whipple.simulate import simulate_whipple
 
@@ -724,7 +727,7 @@ def whipple_run(
                 rider_lean_damping, rider_arms))
         torques = {"roll": _torque_text(roll_torque), "steer": _torque_text(steer_torque),
                    "drive": _torque_text(drive_torque)}
-        if model.n == 9:
+        if "rider_lean" in model.actuators:
             torques["rider_lean"] = _torque_text(rider_lean_torque)
         elif rider_lean_torque.strip() not in ("0", "0.0") or rider_lean0:
             raise ValueError("--rider-lean-torque/--rider-lean0: the rider does not lean; give "

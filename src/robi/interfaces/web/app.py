@@ -300,6 +300,18 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
     async def _invalid(request: Request, exc: RequestValidationError):
         return JSONResponse(status_code=422, content={"detail": _clean(exc.errors())})
 
+    # ------------------------------------------------------------------ models --------------
+    @app.get("/api/models", tags=["models"])
+    async def models() -> list[dict]:
+        """The registered models (robi.models), the GUI's model list.
+
+        Each: kind, title, start field and units, what it can do, its figure layout and whether
+        it has a 3D scene.
+        """
+        from robi.models import entries
+
+        return [e.describe() for e in entries()]
+
     # ------------------------------------------------------------------ bicycles ------------
     @app.get("/api/presets", tags=["bicycles"])
     async def presets() -> list[dict]:

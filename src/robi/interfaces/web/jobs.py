@@ -328,7 +328,7 @@ def run_failure_words(exc: BaseException) -> str:
     """
     from robi.bicycle import BicycleError
     from robi.inputs import InputError
-    from robi.integrate._common import SimulationError
+    from robi.integrate.checks import SimulationError
 
     if isinstance(exc, SaveError):
         return f"The results could not be saved: {exc.reason}."

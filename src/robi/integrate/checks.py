@@ -1,4 +1,4 @@
-"""Checks every simulate shares.
+"""Checks every simulate shares, public for plug-in models (robi.models).
 
 As SciPy's ``_ivp/common.py`` holds ``validate_tol`` and ``validate_max_step``: finite numbers in
 a range, output times, step limits, method names. Each refusal names the field, the value and

@@ -1,0 +1,124 @@
+"""The registry (robi.models) is the one door: every model is described there once, and no module
+outside the models' own packages keeps a table of models or branches on a model's name.
+
+An AST walk of the package, as tests/test_layers.py walks its imports: a comparison with a
+model's name, a dict keyed by model names, a sort on one, or a model told apart by its
+coordinate count (``model.n > 3``) fails here, with the file and line."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+import robi
+from robi import models
+
+PACKAGE = Path(robi.__file__).parent
+KINDS = set(models.kinds())
+
+#: where a model's own name belongs: the registry, the models' packages, their generators
+OWN = ("models.py", "arm/", "whipple/", "_codegen/", "viz/scene.py")
+#: still naming models, each for a reason, each to go
+PENDING = {
+    # the ROBI–Whipple comparison (compare, stability): the issue's item 2 moves it onto the
+    # protocol (eigenvalues of model.linearise for any models)
+    "study/compare.py": "the ROBI–Whipple comparison",
+}
+
+
+def _name(node: ast.AST) -> str | None:
+    return node.value if isinstance(node, ast.Constant) and node.value in KINDS else None
+
+
+def _findings(tree: ast.AST) -> list[tuple[int, str]]:
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Compare):
+            sides = [node.left, *node.comparators]
+            named = [s for s in sides if _name(s)]
+            named += [e for s in sides if isinstance(s, ast.Tuple | ast.List | ast.Set)
+                      for e in s.elts if _name(e)]
+            if named:
+                found.append((node.lineno, f"compares with the model name {_name(named[0])!r}"))
+            for s in sides:  # model.n > 3: a model told apart by its coordinates
+                if isinstance(s, ast.Attribute) and s.attr == "n" and any(
+                        isinstance(o, ast.Constant) and isinstance(o.value, int)
+                        for o in sides):
+                    found.append((node.lineno, "tells models apart by their coordinate count"))
+        elif isinstance(node, ast.Dict):
+            keys = [k for k in node.keys if k is not None and _name(k)]
+            if keys:
+                found.append((node.lineno, f"a table keyed by model name ({_name(keys[0])!r})"))
+        elif isinstance(node, ast.Match):
+            found.append((node.lineno, "a match statement (on a model?)"))
+    return found
+
+
+def _modules():
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = path.relative_to(PACKAGE).as_posix()
+        if not rel.startswith(OWN) and rel not in PENDING:
+            yield rel, path
+
+
+def test_no_module_outside_the_models_names_a_model():
+    bad = [f"{rel}:{line}: {what}" for rel, path in _modules()
+           for line, what in _findings(ast.parse(path.read_text(encoding="utf-8")))]
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("source, caught", [
+    ("if model.kind == 'whipple': pass", "compares with the model name 'whipple'"),
+    ("x = kind in ('robi', 'pendulum')", "compares with the model name 'robi'"),
+    ("if model.n > 3: pass", "coordinate count"),
+    ("FIGURES = {'robi': f, 'whipple': g}", "a table keyed by model name"),
+    ("tasks.sort(key=lambda t: t.kind != 'whipple')", "compares with the model name"),
+])
+def test_the_walk_catches_what_it_is_for(source, caught):
+    assert any(caught in what for _, what in _findings(ast.parse(source)))
+
+
+def test_the_walk_lets_the_registry_be_asked():
+    source = ("layout = entry(kind).figure if kind in kinds() else 'any'\n"
+              "tasks.sort(key=lambda t: -entry(t.kind).cost)\n"
+              "torques = {'lean': a, 'steer': b}\n")
+    assert _findings(ast.parse(source)) == []
+
+
+def test_every_pending_exception_still_names_a_model():
+    """An exception that no longer names a model is stale: remove it from PENDING."""
+    for rel in PENDING:
+        assert _findings(ast.parse((PACKAGE / rel).read_text(encoding="utf-8"))), rel
+
+
+def test_every_entry_is_complete_and_builds_what_it_says():
+    bike = robi.load("thesis-2006")
+    for e in models.entries():
+        model = e.build(bike)
+        assert model.kind == e.kind and e.title and e.description
+        assert e.figure in models.FIGURE_LAYOUTS and e.capabilities <= set(models.CAPABILITIES)
+        assert e.start.units in ("m/s", "rad/s") and e.start.default > 0
+        if e.scene is not None:
+            assert callable(models.resolve(e.scene))
+        assert e.describe()["kind"] == e.kind
+
+
+@pytest.mark.parametrize("fields, message", [
+    ({"kind": "Robi"}, "kind = 'Robi': allowed: a lower-case identifier"),
+    ({"capabilities": {"flies"}}, "capabilities = ['flies']: allowed: rolls"),
+    ({"figure": "pie"}, "figure = 'pie': allowed: chain, rolling, any"),
+    ({"cost": 0}, "cost = 0: allowed: a number > 0"),
+    ({"run_defaults": {"speed": 3}}, "run_defaults = ['speed']: allowed: method, rtol, atol"),
+])
+def test_a_bad_entry_is_refused_naming_the_field(fields, message):
+    with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        models.ModelEntry(**{"kind": "toy", "title": "toy", "factory": "x:y", **fields})
+
+
+def test_an_unknown_kind_names_the_registered_ones():
+    with pytest.raises(ValueError, match="model = 'unicycle': allowed: robi, whipple"):
+        models.entry("unicycle")
+    with pytest.raises(ValueError, match="start.units = 'km/h': allowed: m/s, rad/s"):
+        models.StartSpeed("speed", "km/h", "speed", 5.0)
