@@ -11,7 +11,7 @@ SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 HOST   ?= 127.0.0.1
 PORT   ?= 8000
 
-.PHONY: setup run demo test lint bench chromium clean dist docs
+.PHONY: setup run demo test check lint bench chromium clean dist docs
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -39,8 +39,15 @@ run: setup
 demo: setup
 	$(BIN)/robi demo --out out
 
+# the whole suite, a process per core (pytest-xdist; a file's tests share one process and its
+# fixtures); the 25 slowest tests are listed at the end
 test: setup chromium lint docs
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n auto --dist loadfile --durations=25
+
+# while you work: lint and the tests not marked slow (browser, studies, subprocess runs)
+check: setup
+	$(BIN)/ruff check src tests benchmarks examples docs/conf.py
+	$(BIN)/pytest -q -n auto --dist loadfile -m "not slow"
 
 # the documentation site, strictly (a warning fails the build); the gallery's examples run
 docs: setup

@@ -108,7 +108,7 @@ def main() -> None:
             np.array([3, 5]), rk.TABLEAUX["DOP853"], dyn, ptuple, 10_000_000)
 
     t_int, res = median_time(integrate, 21)
-    t_sim, _ = median_time(lambda: simulate_whipple(bike, T_END, SPEED, roll0=ROLL0,
+    t_sim, _ = median_time(lambda: simulate_whipple(bike, T_END, SPEED, lean0=ROLL0,
                                                     steer_rate0=0.3), 11)
     print(f"nonlinear Whipple bicycle (benchmark parameters, {SPEED} m/s)")
     print(f"  robi RHS, compiled loop          {t_loop / n * 1e6:8.3f} µs per evaluation")

@@ -8,12 +8,14 @@ coordinate count (``model.n > 3``) fails here, with the file and line."""
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
 
 import robi
 from robi import models
+from robi.simulation import simulate
 
 PACKAGE = Path(robi.__file__).parent
 KINDS = set(models.kinds())
@@ -122,3 +124,23 @@ def test_an_unknown_kind_names_the_registered_ones():
         models.entry("unicycle")
     with pytest.raises(ValueError, match="start.units = 'km/h': allowed: m/s, rad/s"):
         models.StartSpeed("speed", "km/h", "speed", 5.0)
+
+
+@pytest.mark.parametrize("kind", models.kinds())
+def test_every_model_speaks_one_vocabulary(kind):
+    """Every registered model's run says lean, steer, wheel and rider_lean: the torque over
+    one axis, ``actuator``, labelled with the model's actuators; no name, label or attribute
+    says roll or drive (the Whipple bicycle's old words)."""
+    bike = robi.load("thesis-2006").with_rider(mass=70.0, hinge={"stiffness": 300.0})
+    model = models.model_of(bike, kind)
+    assert model.actuators == ("lean", "steer", "wheel", "rider_lean")
+    run = simulate(model, 0.2, 4.0, lean0=0.01, start={"rider_lean": 0.01})
+    for name in ("lean", "steer", "lean_rate", "steer_rate", "speed", "rider_lean"):
+        assert name in run, name
+    assert run.dims("torque") == ("time", "actuator")
+    assert list(run.coords["actuator"][1]) == list(model.actuators)
+    words = [*run, *run.coords, *run.attrs, *run.coords["actuator"][1]]
+    words += [attrs.get("long_name", "") for _, _, attrs in run.variables.values()]
+    for word in words:  # Moore's coordinate q4 may be named as his: "(Moore's roll q4)"
+        said = str(word).lower().replace("moore's roll", "")
+        assert not re.search(r"(?<![a-z])(roll|drive)(?![a-z])", said), (kind, word)

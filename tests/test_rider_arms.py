@@ -82,7 +82,7 @@ def test_energy_with_the_arms_is_conserved(bike):
     """No damping, no torques, 10 s: kinetic + potential + the hinge's and the arms' springs
     drift ≤ 1e-9 of the kinetic energy, in both models."""
     whipple = simulate_whipple(WhippleModel.from_bicycle(bike), t_end=10.0, speed=5.0,
-                               roll0=0.05, rider_lean0=0.05, rtol=1e-12, atol=1e-12)
+                               lean0=0.05, rider_lean0=0.05, rtol=1e-12, atol=1e-12)
     E, K = np.asarray(whipple.total_energy), np.asarray(whipple.kinetic_energy)
     stretch = np.asarray(whipple.arm_length_right) - bike_rest(bike)
     assert np.abs(stretch).max() > 1e-3  # the arms do stretch
@@ -108,7 +108,7 @@ def bike_rest(bike) -> float:
 
 def test_damped_arms_only_take_energy_away(bike):
     run = simulate_whipple(WhippleModel.from_bicycle(_bike(c_arm=100.0)), t_end=3.0,
-                           speed=5.0, roll0=0.05, rider_lean0=0.1, rtol=1e-11, atol=1e-11)
+                           speed=5.0, lean0=0.05, rider_lean0=0.1, rtol=1e-11, atol=1e-11)
     E = np.asarray(run.total_energy)
     assert np.all(np.diff(E) <= 1e-9 * np.abs(E).max()) and E[0] - E[-1] > 0.1
 
@@ -117,7 +117,7 @@ def test_slack_arms_are_no_arms():
     """Arms of no stiffness and no damping change nothing, in either model."""
     none = robi.load("robi-components").with_rider(mass=70.0, hinge={"stiffness": 300.0})
     slack = _bike(0.0, 0.0)
-    kw = {"t_end": 2.0, "speed": 4.0, "roll0": 0.05, "rider_lean0": 0.05}
+    kw = {"t_end": 2.0, "speed": 4.0, "lean0": 0.05, "rider_lean0": 0.05}
     a = simulate_whipple(WhippleModel.from_bicycle(slack), **kw)
     b = simulate_whipple(WhippleModel.from_bicycle(none), **kw)
     np.testing.assert_array_equal(np.asarray(a.lean), np.asarray(b.lean))

@@ -4,8 +4,12 @@ Open loop through the compiled integrator, or under a controller through the sam
 with torque inputs, a rider shift and progress; every run is a
 :class:`~robi.integrate.result.Run`.
 
-The model-specific entry points (:func:`robi.simulate` for ROBI with its wheel rate ω0 and SciPy
-engines, :func:`robi.whipple.simulate.simulate_whipple`) call these.
+The engines: the compiled integrator (RK23, RK45, DOP853), SciPy's
+:func:`~scipy.integrate.solve_ivp` on the same compiled right-hand side (Radau, LSODA and BDF
+too), or SciPy on a model's independent reference equations where it has them (ROBI's
+textbook Lagrange–Euler chain). A start given as a wheel rate is a speed by :func:`speed_of`.
+The model-specific entry points (:func:`robi.simulate` for ROBI with its wheel rate ω0,
+:func:`robi.whipple.simulate.simulate_whipple`) are thin wrappers of these.
 
 >>> import robi
 >>> from robi.models import model_of
@@ -25,6 +29,7 @@ import numpy as np
 
 from robi.control.controller import Controller
 from robi.control.design import FORECAST_STEP, check_fits, lean_forecast
+from robi.inputs import STACK_SIZE
 from robi.integrate import rk, sampled
 from robi.integrate.checks import (
     SimulationError,
@@ -40,7 +45,12 @@ from robi.integrate.checks import (
 from robi.integrate.result import Run
 from robi.protocol import BicycleModel
 
-__all__ = ["simulate", "simulate_controlled"]
+__all__ = ["ENGINES", "METHODS", "simulate", "simulate_controlled", "speed_of"]
+
+#: how a run is integrated (:func:`simulate`'s ``engine``)
+ENGINES = ("auto", "compiled", "scipy", "reference")
+#: the methods: the compiled integrator's, and SciPy's implicit ones (engine "scipy")
+METHODS = (*rk.COMPILED_METHODS, "Radau", "LSODA", "BDF")
 
 Progress = Callable[[float], bool | None]
 
@@ -56,6 +66,16 @@ def _check_model(model: object) -> BicycleModel:
                                   "interface (robi.protocol.BicycleModel)")
         _CHECKED.add(type(model))
     return model
+
+
+def speed_of(model: BicycleModel, wheel_rate: float) -> float:
+    """Give the forward speed (m/s) of a wheel rate (rad/s) of the wheel ``model`` senses.
+
+    By the model's own wheel (:attr:`robi.protocol.BicycleModel.sensors`: ROBI's front wheel,
+    the Whipple bicycle's rear one); a negative rate is a backward speed.
+    """
+    rate = finite("wheel_rate", wheel_rate, -1e5, 1e5, unit=" rad/s")
+    return rate * abs(float(model.sensors[1]))
 
 
 def simulate(
@@ -79,6 +99,7 @@ def simulate(
     max_steps: int = 10_000_000,
     progress: Progress | None = None,
     start: Mapping[str, float] | None = None,
+    engine: str = "auto",
 ) -> Run:
     """Integrate ``model`` from a start.
 
@@ -103,8 +124,8 @@ def simulate(
     rider_shift : (float, (float, float, float)), optional
         Move the rider by (dx, dy, dz) m in the design frame at time t (s).
     method : str
-        "RK23", "RK45" or "DOP853"; with a controller also "RK4" (fixed steps, see
-        :func:`simulate_controlled`).
+        "RK23", "RK45" or "DOP853" (compiled); "Radau", "LSODA" or "BDF" (SciPy); with a
+        controller also "RK4" (fixed steps, see :func:`simulate_controlled`).
     rtol, atol : float
         Tolerances as in :func:`scipy.integrate.solve_ivp`.
     fall_angle : float, optional
@@ -121,6 +142,12 @@ def simulate(
     start : mapping, optional
         Further start values by state name, in its units (a leaning rider's ``rider_lean``,
         rad, and ``rider_lean_rate``, rad/s).
+    engine : {"auto", "compiled", "scipy", "reference"}
+        "compiled": the compiled integrator; "scipy": :func:`scipy.integrate.solve_ivp` on the
+        model's compiled right-hand side; "reference": solve_ivp on the model's independent
+        reference equations (``model.reference_accelerations``, ROBI's textbook chain; slow,
+        for checks); "auto": compiled for its methods, SciPy for the others. A controlled run
+        is always the compiled sampled loop.
 
     Returns
     -------
@@ -128,6 +155,8 @@ def simulate(
         Every output of the model over ``time`` (s), with units.
     """
     model = _check_model(model)
+    engine = _engine(model, engine, method, controlled=controller is not None
+                     or rider_shift is not None)
     fall = model.default_fall_angle if fall_angle is None else fall_angle
     if controller is not None or rider_shift is not None:
         if t_eval is not None:
@@ -142,7 +171,7 @@ def simulate(
     begin, rates = check_start(lean0, steer0, lean_rate0, steer_rate0)
     rtol, atol = check_tolerances(rtol, atol)
     max_step, max_steps = check_max_step(max_step), check_max_steps(max_steps)
-    check_method(method, rk.COMPILED_METHODS)
+    check_method(method, rk.COMPILED_METHODS if engine == "compiled" else METHODS)
     limits, indices = model.events(fall)
     program = torque_program(torques, held=False, field_name="torques",
                              actuators=model.actuators)
@@ -152,19 +181,106 @@ def simulate(
     except ValueError as exc:
         raise SimulationError(f"lean0, steer0 = {lean0!r}, {steer0!r}: {exc}") from None
     extra = _further_start(model, y0, start)
-    status, T, Y, t_event, stats = rk.run(
-        y0, t_end, times, rtol, atol, max_step, limits, indices, method, model.dynamics,
-        program.arrays, max_steps, progress=progress)
+    _check_inside(model, y0, limits, indices)
+    if engine == "compiled":
+        status, T, Y, t_event, stats = rk.run(
+            y0, t_end, times, rtol, atol, max_step, limits, indices, method, model.dynamics,
+            program.arrays, max_steps, progress=progress)
+    else:
+        status, T, Y, t_event, stats = _solve_scipy(
+            model, y0, t_end, times, method, rtol, atol, max_step, limits, indices, program,
+            reference=engine == "reference")
     message = model.messages[int(status)]
-    if status == -1:
+    if status == -1 and engine == "compiled":
         message = _why_it_stopped(model, T, Y, program.arrays, None, max_steps,
                                   stats["n_steps"] + stats["n_rejected"])
-    run = {"model": model.kind, "method": method, "rtol": rtol, "atol": atol,
+    run = {"model": model.kind, "method": method, "engine": engine, "rtol": rtol, "atol": atol,
            "fall_angle": float(limits[0]), "t_end": t_end, "status": int(status),
            "message": message, "t_event": float(t_event), **stats,
            "speed0": speed, "lean0": begin[0], "steer0": begin[1], "lean_rate0": rates[0],
            "steer_rate0": rates[1], **extra}
     return model.outputs(T, Y, program, run)
+
+
+def _check_inside(model: BicycleModel, y0: np.ndarray, limits: np.ndarray,
+                  indices: np.ndarray) -> None:
+    """Refuse a start already beyond a terminal event (the fall, a steer limit)."""
+    for limit, index in zip(limits, indices, strict=True):
+        value = float(y0[index])
+        if abs(value) >= limit:
+            name = model.state[index]
+            raise SimulationError(f"{name}0 = {value!r}: beyond the run's end at |{name}| = "
+                                  f"{float(limit):g} rad; allowed: |{name}0| < {float(limit):g}")
+
+
+def _engine(model: BicycleModel, engine: str, method: str, controlled: bool) -> str:
+    """Give the engine a run uses ("compiled", "scipy" or "reference"), or refuse it."""
+    if engine not in ENGINES:
+        raise SimulationError(f"engine = {engine!r}: allowed: {', '.join(ENGINES)}")
+    if controlled:
+        if engine not in ("auto", "compiled"):
+            raise SimulationError(f"engine = {engine!r}: a controlled run is the compiled "
+                                  "sampled loop; allowed: auto, compiled")
+        return "compiled"
+    if engine == "auto":
+        return "compiled" if method in rk.COMPILED_METHODS else "scipy"
+    if engine == "compiled" and method in METHODS and method not in rk.COMPILED_METHODS:
+        raise SimulationError(f"method = {method!r}: the compiled engine runs "
+                              f"{', '.join(rk.COMPILED_METHODS)}; use engine='scipy'")
+    if engine == "reference" and not hasattr(model, "reference_accelerations"):
+        raise SimulationError(f"engine = 'reference': the {model.kind} model has no reference "
+                              "equations of its own; allowed: auto, compiled, scipy")
+    return engine
+
+
+def _solve_scipy(model: BicycleModel, y0: np.ndarray, t_end: float, times: np.ndarray,
+                 method: str, rtol: float, atol: float, max_step: float, limits: np.ndarray,
+                 indices: np.ndarray, program, reference: bool):
+    """Integrate with :func:`scipy.integrate.solve_ivp`; the model's events are terminal.
+
+    On the compiled right-hand side, or (``reference``) on the model's reference equations
+    ``model.reference_accelerations(q, q̇, τ)`` (a model whose state is its coordinates then
+    their rates). Returns what :func:`robi.integrate.rk.run` does.
+    """
+    from scipy.integrate import solve_ivp  # only here: importing it costs a quarter second
+
+    tau = np.zeros(len(model.actuators))
+    if reference:
+        n = len(model.state) // 2
+
+        def fun(t, y):
+            return np.concatenate([y[n:], model.reference_accelerations(
+                y[:n], y[n:], program.evaluate(t, y[:n], y[n:]))])
+    else:
+        dynamics = model.dynamics
+        work, stack = rk.workspace(dynamics), np.zeros(STACK_SIZE)
+
+        def fun(t, y):
+            f = np.empty((1, y.size))
+            rk.rhs_into(t, y, f, 0, dynamics, *program.arrays, work, tau, stack)
+            return f[0]
+
+    def event(k: int):
+        def crossed(t, y):
+            return abs(y[indices[k]]) - limits[k]
+
+        crossed.terminal, crossed.direction = True, 1
+        return crossed
+
+    sol = solve_ivp(fun, (0.0, t_end), y0, method=method, t_eval=times, rtol=rtol, atol=atol,
+                    max_step=max_step, events=[event(k) for k in range(len(limits))])
+    T, Y = sol.t, sol.y.T
+    t_event, status = np.nan, int(sol.status)
+    hit = [k for k in range(len(limits)) if len(sol.t_events[k])]
+    if sol.status == 1 and hit:
+        k = min(hit, key=lambda j: sol.t_events[j][0])
+        t_event = float(sol.t_events[k][0])
+        status = 1 + k  # 1: the first event (the fall), 2: the second, … as rk.run says
+        if T.size == 0 or T[-1] < t_event:
+            T = np.append(T, t_event)
+            Y = np.vstack([Y, sol.y_events[k][0]])
+    stats = {"nfev": int(sol.nfev), "n_steps": -1, "n_rejected": -1}
+    return status, np.ascontiguousarray(T), np.ascontiguousarray(Y), t_event, stats
 
 
 #: state entries a start may set beyond lean, steer, their rates and the speed

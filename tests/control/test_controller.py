@@ -251,10 +251,10 @@ def test_controllers_plug_into_both_simulations(bike):
                   torques={"steer": 0.0})
     assert _recovers(ds)
     whipple = WhippleModel()  # the benchmark bicycle, from its parameters
-    ds = simulate_whipple(whipple, 6.0, 3.0, roll0=TEN_DEG, controller=lqr(whipple, 3.0),
-                          torques={"roll": "pulse:amplitude=20,period=100,width=0.1,start=1"})
+    ds = simulate_whipple(whipple, 6.0, 3.0, lean0=TEN_DEG, controller=lqr(whipple, 3.0),
+                          torques={"lean": "pulse:amplitude=20,period=100,width=0.1,start=1"})
     assert _recovers(ds)
-    assert simulate_whipple(whipple, 6.0, 3.0, roll0=TEN_DEG).attrs[
+    assert simulate_whipple(whipple, 6.0, 3.0, lean0=TEN_DEG).attrs[
         "status"] in (1, 2)
 
 

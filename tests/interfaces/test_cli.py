@@ -13,6 +13,7 @@ import pytest
 import xarray as xr
 from typer.testing import CliRunner
 
+import robi
 from robi.interfaces.cli.app import app
 
 runner = CliRunner(env={"COLUMNS": "200", "NO_COLOR": "1"})
@@ -274,10 +275,52 @@ def test_whipple_run_command(tmp_path):
                "-o", str(tmp_path / "b.csv")])
     assert "termination event" in out  # it falls over at 2 m/s
     header = (tmp_path / "b.csv").read_text(encoding="utf-8").splitlines()[0]
-    assert "x_front [m]" in header and "torque_drive [N m]" in header
-    _refused(["whipple-run", "--roll-torque", "import os"], "torques.roll")
-    _refused(["whipple-run", "--roll0", "2"], "roll0 = 2.0")
+    assert "x_front [m]" in header and "torque_wheel [N m]" in header
+    _refused(["whipple-run", "--roll-torque", "import os"], "torques.lean")
+    _refused(["whipple-run", "--roll0", "2"], "lean0 = 2.0")
     _refused(["whipple-run", "-b", "Nope"], "measured bicycles: Benchmark")
+    result = runner.invoke(app, ["whipple-run", "--t-end", "0.1", "--no-plot", "-o",
+                                 str(tmp_path / "n.nc")])
+    assert result.exit_code == 0 and "'robi whipple-run' is deprecated" in result.output
+    assert "robi simulate --model whipple" in result.output
+
+
+def test_simulate_runs_every_registered_model_by_its_start(tmp_path):
+    """One simulate command for every model: its start field and solver defaults are the
+    registry's, --speed or --omega0 overrides, and the run's figure is its model's."""
+    import xarray as xr
+
+    from robi.models import entries
+
+    for e in entries():
+        out = _ok(["simulate", "--model", e.kind, "--t-end", "0.5", "--lean0", "0.02",
+                   "-o", str(tmp_path / f"{e.kind}.nc")])
+        assert "reached the end" in out
+        with xr.open_dataset(tmp_path / f"{e.kind}.nc") as ds:
+            assert ds.attrs["model"] == e.kind and ds.attrs["method"] == e.run_defaults["method"]
+            model = e.build(robi.load("thesis-2006"))
+            want = (e.start.default * abs(model.sensors[1]) if e.start.units == "rad/s"
+                    else e.start.default)
+            assert float(ds.speed[0]) == pytest.approx(want, rel=1e-9)
+        assert (tmp_path / f"{e.kind}.png").stat().st_size > 10_000
+    # the same start two ways: a speed, or the sensed wheel's rate
+    _ok(["simulate", "-m", "whipple", "--speed", "4", "--t-end", "0.2", "--no-plot", "-o",
+         str(tmp_path / "v.nc")])
+    radius = abs(robi.model_of(robi.load("thesis-2006"), "whipple").sensors[1])
+    _ok(["simulate", "-m", "whipple", "--omega0", str(4 / radius), "--t-end", "0.2",
+         "--no-plot", "-o", str(tmp_path / "w.nc")])
+    with xr.open_dataset(tmp_path / "v.nc") as v, xr.open_dataset(tmp_path / "w.nc") as w:
+        np.testing.assert_allclose(v.lean.values, w.lean.values, atol=1e-12)
+        assert float(w.speed[0]) == pytest.approx(4.0) and w.attrs["omega0"] > 0
+    _refused(["simulate", "--model", "unicycle"], "--model = 'unicycle': allowed: robi, whipple")
+    _refused(["simulate", "--speed", "3", "--omega0", "9"], "allowed: one of them")
+    _refused(["simulate", "-m", "whipple", "--engine", "reference"],
+             "the whipple model has no reference equations")
+    _refused(["simulate", "-m", "whipple", "-b", "Browser"], "Browser")
+    out = _ok(["simulate", "-m", "whipple", "--method", "Radau", "--t-end", "0.2", "--no-plot",
+               "-o", str(tmp_path / "r.nc")])
+    with xr.open_dataset(tmp_path / "r.nc") as r:
+        assert r.attrs["engine"] == "scipy" and r.attrs["method"] == "Radau"
 
 
 def test_unwritable_output_exits_2(tmp_path):
@@ -303,6 +346,12 @@ def test_controllers_from_the_command_line(tmp_path):
     assert "reached the end" in out  # without a controller it falls within a second
     _refused(["simulate", "--controller", "magic"], "allowed: none, lqr, scheduled, pid")
     _refused(["whipple-run", "--controller", "pid", "--limits", "1,2"], "three torques > 0")
+    out = _ok(["simulate", "-m", "whipple", "-b", "Benchmark", "--speed", "2", "--lean0",
+               "0.17", "--controller", "lqr", "--limits", "1e9,20,1e9", "--method", "DOP853",
+               "--rtol", "1e-9", "--fall-angle", "1", "--no-plot", "-o", str(tmp_path / "g.nc")])
+    with xr.open_dataset(tmp_path / "w.nc") as w, xr.open_dataset(tmp_path / "g.nc") as g:
+        # the alias is simulate: the measured benchmark as parameters, or as a description
+        np.testing.assert_allclose(w.lean.values, g.lean.values, atol=1e-9)
 
 
 @pytest.mark.parametrize("fork", ["1", ""])

@@ -342,7 +342,7 @@ def test_a_leaning_rider_on_the_whipple_bicycle(client, components):
     data = client.get(f"/api/runs/{row['id']}/data", params={"max_points": 50}).json()
     v = data["variables"]
     assert v["rider_lean"]["values"][0] == pytest.approx(0.05) and "spring_energy" in v
-    assert data["labels"]["input"] == ["roll", "steer", "drive", "rider_lean"]
+    assert data["labels"]["actuator"] == ["lean", "steer", "wheel", "rider_lean"]
     scene = client.get(f"/api/runs/{row['id']}/scene", params={"max_frames": 10}).json()
     assert len(scene["motions"][0]) == 5
     assert {p["link"] for p in scene["parts"] if p["name"].startswith("rider")} == {0, 4}

@@ -56,7 +56,7 @@ def test_a_whipple_runs_upper_body_follows_its_mass_centre():
     from robi.whipple.simulate import simulate_whipple
 
     bike = robi.load("robi-components").with_rider(mass=70.0, hinge={"stiffness": 300.0})
-    run = simulate_whipple(WhippleModel.from_bicycle(bike), t_end=2.0, speed=4.0, roll0=0.1,
+    run = simulate_whipple(WhippleModel.from_bicycle(bike), t_end=2.0, speed=4.0, lean0=0.1,
                            rider_lean0=0.2, torques={"steer": 0.5})
     idx = np.arange(0, len(run.time), 20)
     parts, motions = whipple_scene(bike, run, idx)
@@ -81,7 +81,7 @@ def test_the_arms_stretch_between_their_links_in_both_models():
         "stiffness": 300.0, "arms": {"stiffness": 3000.0, "damping": 20.0}})
     assert scene_ties(robi.load("robi-components")) == []
     runs = {"whipple": simulate_whipple(WhippleModel.from_bicycle(bike), t_end=1.5, speed=4.0,
-                                        roll0=0.1, rider_lean0=0.2, torques={"steer": 0.5}),
+                                        lean0=0.1, rider_lean0=0.2, torques={"steer": 0.5}),
             "robi": robi.simulate(robi.RobiModel(bike), t_end=1.0, omega0=30.0, lean0=0.05,
                                   rider_lean0=0.2, torques={"steer": 0.5})}
     for kind, scene in (("whipple", whipple_scene), ("robi", robi_scene)):

@@ -59,9 +59,9 @@ def test_accelerations_check_their_arguments(bike):
         bike.accelerations(q, u, torques=(1.0, 2.0))
 
 
-@pytest.mark.parametrize("speed, roll0", [(5.0, 0.05), (3.0, 0.02), (1.5, 0.05)])
-def test_energy_is_conserved_without_inputs(bike, speed, roll0):
-    ds = simulate_whipple(bike, 10.0, speed, roll0=roll0, rtol=1e-11, atol=1e-11)
+@pytest.mark.parametrize("speed, lean0", [(5.0, 0.05), (3.0, 0.02), (1.5, 0.05)])
+def test_energy_is_conserved_without_inputs(bike, speed, lean0):
+    ds = simulate_whipple(bike, 10.0, speed, lean0=lean0, rtol=1e-11, atol=1e-11)
     energy = ds["total_energy"]
     assert np.ptp(energy) / abs(energy[0]) < 1e-9
     assert ds.attrs["status"] in (0, 1, 2)  # ran on, fell, or turned the fork to its limit
@@ -72,9 +72,9 @@ def test_work_energy_with_torques(bike):
     the rear frame (u6), the steer torque on the steer rate."""
     from scipy.integrate import simpson
 
-    torques = {"roll": "0.5*sin(3*t)", "steer": "0.3*cos(2*t) - 2*steer_rate",
-               "drive": "1 + tanh(5*(t - 1))"}
-    ds = simulate_whipple(bike, 4.0, 4.5, roll0=0.02, torques=torques, rtol=1e-11, atol=1e-11,
+    torques = {"lean": "0.5*sin(3*t)", "steer": "0.3*cos(2*t) - 2*steer_rate",
+               "wheel": "1 + tanh(5*(t - 1))"}
+    ds = simulate_whipple(bike, 4.0, 4.5, lean0=0.02, torques=torques, rtol=1e-11, atol=1e-11,
                           output_dt=1e-3)
     assert ds.attrs["status"] == 0
     T = ds["torque"]
@@ -128,8 +128,8 @@ def test_rolling_without_slip_by_independent_kinematics(bike):
     """Along a run with all three inputs, checked with plain rotation matrices and central
     differences (not the generated constraint code): the wheels' material points at the contacts
     are at rest, the front contact is on the ground, the pitch residual is below 1e-10."""
-    torques = {"roll": "0.4*sin(2*t)", "steer": "0.2*sin(5*t)", "drive": 1.0}
-    ds = simulate_whipple(bike, 3.0, 4.0, roll0=0.1, steer0=0.05, torques=torques,
+    torques = {"lean": "0.4*sin(2*t)", "steer": "0.2*sin(5*t)", "wheel": 1.0}
+    ds = simulate_whipple(bike, 3.0, 4.0, lean0=0.1, steer0=0.05, torques=torques,
                           output_dt=0.05)
     assert ds.attrs["status"] == 0
     assert np.max(np.abs(ds["pitch_residual"])) < 1e-10
@@ -201,7 +201,7 @@ def test_small_perturbations_grow_at_the_linear_eigenvalues(bike, speed, mode):
     x0 = np.real(vecs[:, k])
     x0 = 1e-6 * x0 / np.max(np.abs(x0[:2]))
     duration = min(4.0, 3.0 / max(abs(lam.real), 0.3))
-    ds = simulate_whipple(bike, duration, speed, roll0=x0[0], steer0=x0[1], roll_rate0=x0[2],
+    ds = simulate_whipple(bike, duration, speed, lean0=x0[0], steer0=x0[1], lean_rate0=x0[2],
                           steer_rate0=x0[3], rtol=1e-12, atol=1e-15, output_dt=0.01)
     t, roll = ds["time"], ds["lean"]
     if mode == "weave":
@@ -241,11 +241,11 @@ def test_exactly_zero_steer_is_no_singularity(bike):
 
 
 def test_below_the_weave_speed_it_falls_and_above_it_recovers(bike):
-    slow = simulate_whipple(bike, 10.0, 2.0, roll0=0.05)
+    slow = simulate_whipple(bike, 10.0, 2.0, lean0=0.05)
     assert slow.attrs["status"] == 1 and abs(slow["lean"][-1]) == pytest.approx(1.0)
-    weaving = simulate_whipple(bike, 10.0, 3.5, roll0=0.05)  # weave unstable
+    weaving = simulate_whipple(bike, 10.0, 3.5, lean0=0.05)  # weave unstable
     assert np.max(np.abs(weaving["lean"][-100:])) > 3 * 0.05
-    fast = simulate_whipple(bike, 10.0, 5.0, roll0=0.05)
+    fast = simulate_whipple(bike, 10.0, 5.0, lean0=0.05)
     assert fast.attrs["status"] == 0 and abs(fast["lean"][-1]) < 0.01
 
 
@@ -253,13 +253,44 @@ def test_bad_inputs_are_refused_by_name(bike):
     from robi.arm.simulate import SimulationError
 
     with pytest.raises(SimulationError, match="unknown input"):
-        simulate_whipple(bike, 1.0, 5.0, torques={"wheel": 1.0})
+        simulate_whipple(bike, 1.0, 5.0, torques={"pedal": 1.0})
     with pytest.raises(SimulationError, match="torques.steer"):
         simulate_whipple(bike, 1.0, 5.0, torques={"steer": "import os"})
-    with pytest.raises(SimulationError, match="roll0"):
-        simulate_whipple(bike, 1.0, 5.0, roll0=2.0)
-    with pytest.raises(SimulationError, match="method"):
-        simulate_whipple(bike, 1.0, 5.0, method="Radau")
+    with pytest.raises(SimulationError, match="lean0"):
+        simulate_whipple(bike, 1.0, 5.0, lean0=2.0)
+    with pytest.raises(SimulationError, match="method = 'Euler'"):
+        simulate_whipple(bike, 1.0, 5.0, method="Euler")
+
+
+def test_the_old_words_still_run_for_one_release_with_a_warning(bike):
+    new = simulate_whipple(bike, 0.5, 4.0, lean0=0.05, torques={"lean": 0.3, "wheel": 1.0})
+    with pytest.warns(FutureWarning, match="'roll0' is now 'lean0'"):
+        old = simulate_whipple(bike, 0.5, 4.0, roll0=0.05, torques={"lean": 0.3, "wheel": 1.0})
+    np.testing.assert_array_equal(old.lean, new.lean)
+    with pytest.warns(FutureWarning) as said:
+        old = simulate_whipple(bike, 0.5, 4.0, lean0=0.05, torques={"roll": 0.3, "drive": 1.0})
+    assert sorted(str(w.message).split(":")[1].split("(")[0].strip() for w in said) == [
+        "'drive' is now 'wheel'", "'roll' is now 'lean'"]
+    np.testing.assert_array_equal(old.speed, new.speed)
+    assert list(new.coords["actuator"][1]) == ["lean", "steer", "wheel"]
+    with pytest.raises(TypeError, match="'yaw0'"):
+        simulate_whipple(bike, 0.5, 4.0, yaw0=0.1)
+
+
+@pytest.mark.parametrize("method", ["Radau", "LSODA"])
+def test_scipys_implicit_methods_run_the_same_right_hand_side(bike, method):
+    """engine 'scipy': solve_ivp on the compiled right-hand side, its events the model's;
+    the same motion as the compiled DOP853 to the tolerances, and the steer limit still ends
+    a run that reaches it (the second event: status 2)."""
+    kw = {"t_end": 3.0, "speed": 4.0, "lean0": 0.05, "torques": {"steer": "0.2*sin(3*t)"}}
+    ref = simulate_whipple(bike, method="DOP853", rtol=1e-11, atol=1e-11, **kw)
+    run = simulate_whipple(bike, method=method, rtol=1e-10, atol=1e-10, **kw)
+    assert run.attrs["engine"] == "scipy" and ref.attrs["engine"] == "compiled"
+    np.testing.assert_allclose(run.lean, ref.lean, atol=1e-6)
+    np.testing.assert_allclose(run.x_front, ref.x_front, atol=1e-6)
+    limited = simulate_whipple(bike, 3.0, 4.0, torques={"steer": 20.0}, method=method,
+                               steer_limit=0.5)
+    assert limited.attrs["status"] == 2 and abs(limited.steer[-1]) == pytest.approx(0.5, 1e-6)
 
 
 def test_generated_whipple_kernel_is_current():

@@ -90,7 +90,7 @@ def test_a_stiff_hinge_gives_back_the_rigid_rider(benchmark):
         ev = np.linalg.eigvals(stiff.state_matrix(v, h=1e-8))
         np.testing.assert_allclose(_slow(ev), LinearWhipple(benchmark_parameters())
                                    .eigenvalues(v), rtol=0, atol=1e-5)
-    kw = {"t_end": 1.0, "speed": 4.0, "roll0": 0.05, "steer_rate0": 0.3, "rtol": 1e-11,
+    kw = {"t_end": 1.0, "speed": 4.0, "lean0": 0.05, "steer_rate0": 0.3, "rtol": 1e-11,
           "atol": 1e-12}
     a, b = simulate_whipple(stiff, **kw), simulate_whipple(benchmark, **kw)
     for name in ("lean", "steer", "yaw", "x_rear", "y_rear"):
@@ -119,7 +119,7 @@ def test_energy_with_the_hinge_spring_is_conserved():
     """No damping, no torques: kinetic + gravitational + ½ k q9² drifts ≤ 1e-9 (relative to the
     kinetic energy) over 10 s, the upper body swinging on its spring."""
     model = WhippleModel(rider=_upper(300.0))
-    run = simulate_whipple(model, t_end=10.0, speed=5.0, roll0=0.05, rider_lean0=0.08,
+    run = simulate_whipple(model, t_end=10.0, speed=5.0, lean0=0.05, rider_lean0=0.08,
                            rtol=1e-12, atol=1e-12, output_dt=0.01)
     assert run.attrs["status"] == 0
     E, K = np.asarray(run.total_energy), np.asarray(run.kinetic_energy)
@@ -132,9 +132,9 @@ def test_work_energy_with_damping_and_torques():
     """dE/dt = τ·(rates) − c u9²: the energy's change equals the work done, integrated."""
     c = 25.0
     model = WhippleModel(rider=_upper(350.0, c))
-    torques = {"roll": "0.5*sin(3*t)", "steer": "0.3*cos(2*t)", "drive": 1.5,
+    torques = {"lean": "0.5*sin(3*t)", "steer": "0.3*cos(2*t)", "wheel": 1.5,
                "rider_lean": "4*sin(5*t)"}
-    run = simulate_whipple(model, t_end=3.0, speed=5.0, roll0=0.02, torques=torques,
+    run = simulate_whipple(model, t_end=3.0, speed=5.0, lean0=0.02, torques=torques,
                            rtol=1e-12, atol=1e-12, output_dt=0.0005)
     assert run.attrs["status"] == 0
     t = np.asarray(run.time)
@@ -149,7 +149,7 @@ def test_work_energy_with_damping_and_torques():
 
 def test_a_spring_as_a_torque_input_is_the_hinge_spring():
     """The same hinge two ways: k, c in the parameters, or −k q9 − c u9 as the rider's torque."""
-    kw = {"t_end": 3.0, "speed": 4.5, "roll0": 0.03, "rider_lean0": -0.04, "rtol": 1e-11,
+    kw = {"t_end": 3.0, "speed": 4.5, "lean0": 0.03, "rider_lean0": -0.04, "rtol": 1e-11,
           "atol": 1e-12}
     a = simulate_whipple(WhippleModel(rider=_upper(250.0, 15.0)), **kw)
     b = simulate_whipple(WhippleModel(rider=_upper()), torques={
@@ -178,10 +178,10 @@ def test_from_a_bicycle_file_the_locked_hinge_is_the_rigid_bicycle():
 def test_a_leaning_run_has_its_outputs_with_units(tmp_path):
     model = _thesis_rider(400.0, 20.0)
     assert model.actuators[-1] == "rider_lean" and model.state[7] == "rider_lean"
-    run = simulate_whipple(model, t_end=1.0, speed=4.0, roll0=0.02, rider_lean0=0.05,
+    run = simulate_whipple(model, t_end=1.0, speed=4.0, lean0=0.02, rider_lean0=0.05,
                            torques={"rider_lean": "-2*rider_lean"})
     assert run.rider_lean[0] == pytest.approx(0.05)
-    assert list(run.coords["input"][1]) == ["roll", "steer", "drive", "rider_lean"]
+    assert list(run.coords["actuator"][1]) == ["lean", "steer", "wheel", "rider_lean"]
     for name, unit in (("rider_lean", "rad"), ("rider_lean_rate", "rad/s"),
                        ("rider_lean_acceleration", "rad/s^2"), ("spring_energy", "J"),
                        ("z_upper_body", "m")):

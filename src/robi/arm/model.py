@@ -460,6 +460,19 @@ class RobiModel:
                 out[side, j] = e @ (dps - dpg) * self.sign[j]
         return out
 
+    def reference_accelerations(self, q: np.ndarray, qd: np.ndarray,
+                                tau: np.ndarray) -> np.ndarray:
+        """Give q̈ (rad/s²) of the textbook Lagrange–Euler chain (:attr:`reference`).
+
+        An independent right-hand side for checks (``engine="reference"`` of
+        :func:`robi.simulation.simulate`): joint angles ``q`` (rad), rates ``qd`` (rad/s) and
+        the input torques ``tau`` (N m) in this model's signs, the joint springs added.
+        """
+        tau = np.asarray(tau, float) + self.joint_springs(q, qd)
+        to_chain = self.to_chain
+        return to_chain(self.reference.forward_dynamics(to_chain(q), to_chain(qd),
+                                                        to_chain(tau)))
+
     def linearise(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
         """Return (A, B) about upright at ``speed`` (m/s; θ̇ = speed/R).
 

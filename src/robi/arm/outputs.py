@@ -112,7 +112,7 @@ def robi_run(model, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: di
         "lean": ("time", q[:, 0]), "steer": ("time", q[:, 1]), "wheel_angle": ("time", q[:, 2]),
         "lean_rate": ("time", qd[:, 0]), "steer_rate": ("time", qd[:, 1]),
         "wheel_rate": ("time", qd[:, 2]), "speed": ("time", model.wheel_radius * qd[:, 2]),
-        "torque": (("time", "joint"), tau),
+        "torque": (("time", "actuator"), tau),
     }
     if n > 3:
         variables.update(rider_lean=("time", q[:, 3]), rider_lean_rate=("time", qd[:, 3]))
@@ -121,6 +121,8 @@ def robi_run(model, T: np.ndarray, Y: np.ndarray, program: InputProgram, run: di
         "time": (("time",), T, {"long_name": "time", "units": "s"}),
         "joint": (("joint",), np.array(model.joints),
                   {"long_name": "joint (lean χ, steer ψ, wheel θ; rider lean φ)"}),
+        "actuator": (("actuator",), np.array(model.actuators),
+                     {"long_name": "actuator (lean, steer, wheel; rider lean)"}),
         "link": (("link",), np.array(model.links), {"long_name": "rigid link"}),
     }
     attrs = {

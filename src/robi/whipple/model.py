@@ -19,7 +19,7 @@ from robi.whipple.outputs import input_view, whipple_run
 __all__ = ["WHIPPLE_MESSAGES", "WhippleModel"]
 
 WHIPPLE_MESSAGES = {**MESSAGES,
-                    1: "A termination event occurred: the bicycle fell (|roll| reached "
+                    1: "A termination event occurred: the bicycle fell (|lean| reached "
                        "fall_angle).",
                     2: "A termination event occurred: |steer| reached steer_limit."}
 #: beyond this lean (rad) a knife-edge bicycle lies on the ground: fall angles are capped here

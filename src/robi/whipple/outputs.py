@@ -17,9 +17,10 @@ from robi.whipple.nonlinear import WhippleBicycle, arm_lengths_of, samples
 
 __all__ = ["RIDER_TORQUES", "TORQUES", "VARIABLES", "input_view", "whipple_run"]
 
-#: the torque dimension's labels: roll torque T4, steer torque T7, drive torque −T6 (N m), and a
-#: leaning rider's hip torque T9
-TORQUES = ("roll", "steer", "drive")
+#: the torque dimension's labels, the actuators (robi.protocol.ACTUATORS): lean torque T4 (on
+#: Moore's roll q4), steer torque T7, wheel torque −T6 (N m, positive speeds up), and a leaning
+#: rider's hip torque T9
+TORQUES = ("lean", "steer", "wheel")
 RIDER_TORQUES = (*TORQUES, "rider_lean")
 
 #: name → (long_name, units)
@@ -27,21 +28,22 @@ VARIABLES = {
     "x_rear": ("rear contact x (q1)", "m"), "y_rear": ("rear contact y (q2)", "m"),
     "x_front": ("front contact x", "m"), "y_front": ("front contact y", "m"),
     "yaw": ("yaw, heading of the rear frame (q3)", "rad"),
-    "lean": ("roll φ of the rear frame, positive to the right (q4)", "rad"),
+    "lean": ("lean φ of the rear frame, positive to the right (Moore's roll q4)", "rad"),
     "pitch": ("rear frame pitch (q5)", "rad"),
     "rear_wheel_angle": ("rear wheel angle, positive rolling forward (−q6)", "rad"),
     "steer": ("steer angle δ, positive to the right (q7)", "rad"),
     "front_wheel_angle": ("front wheel angle, positive rolling forward (−q8)", "rad"),
-    "yaw_rate": ("yaw rate (u3)", "rad/s"), "lean_rate": ("roll rate (u4)", "rad/s"),
+    "yaw_rate": ("yaw rate (u3)", "rad/s"), "lean_rate": ("lean rate (u4)", "rad/s"),
     "pitch_rate": ("pitch rate (u5)", "rad/s"),
     "rear_wheel_rate": ("rear wheel rate, positive rolling forward (−u6)", "rad/s"),
     "steer_rate": ("steer rate (u7)", "rad/s"),
     "wheel_rate": ("driven (rear) wheel rate, positive rolling forward (−u6)", "rad/s"),
     "front_wheel_rate": ("front wheel rate, positive rolling forward (−u8)", "rad/s"),
-    "lean_acceleration": ("roll acceleration (u̇4)", "rad/s^2"),
+    "lean_acceleration": ("lean acceleration (u̇4)", "rad/s^2"),
     "steer_acceleration": ("steer acceleration (u̇7)", "rad/s^2"),
     "speed": ("forward speed of the rear contact", "m/s"),
-    "torque": ("input torque (roll T4, steer T7, drive −T6: positive drives forward)", "N m"),
+    "torque": ("input torque on the actuators (lean T4, steer T7, wheel −T6: positive speeds "
+               "up)", "N m"),
     "kinetic_energy": ("kinetic energy", "J"),
     "potential_energy": ("gravitational potential energy (zero: mass centres on the ground)",
                          "J"),
@@ -124,17 +126,17 @@ def whipple_run(model: WhippleBicycle, T: np.ndarray, Y: np.ndarray, program: In
     variables = {k: (("time",), np.ascontiguousarray(v),
                      {"long_name": VARIABLES[k][0], "units": VARIABLES[k][1]})
                  for k, v in data.items()}
-    variables["torque"] = (("time", "input"), tau,
+    variables["torque"] = (("time", "actuator"), tau,
                            {"long_name": VARIABLES["torque"][0] + (
                                "; rider_lean T9 on the upper body" if rider else ""),
                             "units": "N m"})
     coords = {"time": (("time",), T, {"long_name": "time", "units": "s"}),
-              "input": (("input",), np.array(RIDER_TORQUES if rider else TORQUES),
-                        {"long_name": "torque input"})}
+              "actuator": (("actuator",), np.array(RIDER_TORQUES if rider else TORQUES),
+                           {"long_name": "actuator (lean, steer, wheel; rider lean)"})}
     attrs = {"title": "nonlinear Whipple bicycle (Moore's coordinates)", "model": "whipple",
              "benchmark_parameters": model.params.model_dump_json(),
-             "torque_roll": program.descriptions[0], "torque_steer": program.descriptions[1],
-             "torque_drive": program.descriptions[2], "robi_version": __version__,
+             "torque_lean": program.descriptions[0], "torque_steer": program.descriptions[1],
+             "torque_wheel": program.descriptions[2], "robi_version": __version__,
              **({"torque_rider_lean": program.descriptions[3],
                  "rider_hinge": model.rider.model_dump_json()} if rider else {}),
              "units": "SI; angles in rad; ground axes x forward, y right, z down",

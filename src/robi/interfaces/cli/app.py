@@ -10,8 +10,6 @@ from typing import Annotated
 
 import typer
 
-from robi.models import entry
-
 # Plain click help, not rich's panels: rich and markdown-it cost ~0.2 s of every start-up
 app = typer.Typer(
     add_completion=False,
@@ -182,31 +180,67 @@ def _controller(kind, model, speed, design_speed, kp, kd, ki, actuator, limits, 
                            lim, held, actuators=chosen)
 
 
+def _kinds_text() -> str:
+    from robi.models import kinds
+
+    return ", ".join(kinds())
+
+
+def _load_bicycle(name: str, rider_mass: float = 0.0, rider_yeadon: Path | None = None):
+    """A preset, a TOML file or a measured bicycle of BicycleParameters, with its rider."""
+    from robi.bicycle import list_presets
+
+    if name not in list_presets() and not name.endswith(".toml"):
+        from robi.whipple.measured import measured_bicycle, measured_bicycles
+
+        if name in measured_bicycles():
+            if rider_mass or rider_yeadon is not None:
+                raise ValueError(f"--bicycle = {name!r}: a measured bicycle's rider is part of "
+                                 "its rear body; the rider options need a ROBI bicycle "
+                                 "(preset or TOML)")
+            return measured_bicycle(name)
+    return _bicycle(name, rider_mass, rider_yeadon)
+
+
 @app.command()
 def simulate(
-    bicycle: BicycleOpt = "thesis-2006",
+    model_kind: Annotated[str, typer.Option("--model", "-m", help="the model (robi.models): "
+                                            f"{_kinds_text()}")] = "robi",
+    bicycle: Annotated[str, typer.Option("--bicycle", "-b", help="preset name (see 'robi "
+                                         "presets'), TOML path or a measured bicycle (see "
+                                         "'robi whipple --list')")] = "thesis-2006",
     rider_mass: RiderOpt = 0.0,
     rider_yeadon: YeadonOpt = None,
     t_end: Annotated[float, _num("end time (s)")] = 10.0,
-    omega0: Annotated[float, _num("initial front-wheel angular velocity (rad/s)")] = 40.0,
-    lean0: Annotated[float, _num("initial lean (rad)")] = 0.0,
-    steer0: Annotated[float, _num("initial steer (rad)")] = 0.0,
+    speed: Annotated[float | None, typer.Option(help="initial forward speed (m/s); default: "
+                                                "the model's start", parser=_number)] = None,
+    omega0: Annotated[float | None, typer.Option(help="or the initial rate of the wheel the "
+                                                 "model senses (rad/s; ROBI: the front wheel, "
+                                                 "as the thesis starts it)",
+                                                 parser=_number)] = None,
+    lean0: Annotated[float, _num("initial lean, positive right (rad)")] = 0.0,
+    steer0: Annotated[float, _num("initial steer, positive right (rad)")] = 0.0,
     lean_rate0: Annotated[float, _num("initial lean rate (rad/s)")] = 0.0,
     steer_rate0: Annotated[float, _num("initial steer rate (rad/s)")] = 0.0,
     lean_torque: Annotated[str, typer.Option(help="lean torque input (N m), see below")] = "0",
     steer_torque: Annotated[str, typer.Option(help="steer torque input (N m)")] = "0",
-    wheel_torque: Annotated[str, typer.Option(help="wheel (speed) torque input (N m)")] = "0",
+    wheel_torque: Annotated[str, typer.Option(help="wheel torque input (N m; positive speeds "
+                                              "up)")] = "0",
     rider_lean_stiffness: LeanStiffnessOpt = None,
     rider_lean_damping: LeanDampingOpt = None,
     rider_arms: ArmsOpt = None,
     rider_lean_torque: Annotated[str, typer.Option(
         help="a leaning rider's hip torque input (N m), upper body to rear frame")] = "0",
     rider_lean0: Annotated[float, _num("a leaning rider's initial lean (rad)")] = 0.0,
-    method: Annotated[str, typer.Option(help="RK45, RK23, DOP853, Radau or LSODA")] = "RK45",
-    rtol: Annotated[float, _num("relative tolerance")] = 1e-6,
-    atol: Annotated[float, _num("absolute tolerance")] = 1e-9,
-    fall_angle: Annotated[float, _num("stop when |lean| reaches this (rad)")] = math.pi
-    / 2,
+    method: Annotated[str | None, typer.Option(
+        help="RK45, RK23, DOP853 (compiled), Radau, LSODA or BDF (SciPy); default: the "
+        "model's")] = None,
+    rtol: Annotated[float | None, typer.Option(help="relative tolerance; default: the "
+                                               "model's", parser=_number)] = None,
+    atol: Annotated[float | None, typer.Option(help="absolute tolerance; default: the "
+                                               "model's", parser=_number)] = None,
+    fall_angle: Annotated[float | None, typer.Option(
+        help="stop when |lean| reaches this (rad); default: the model's", parser=_number)] = None,
     output_dt: Annotated[float, _num("output sample interval (s)")] = 0.01,
     engine: Annotated[str, typer.Option(help="auto, compiled, scipy or reference")] = "auto",
     out: Annotated[Path, typer.Option("--out", "-o", help="output .nc or .csv file")] = Path(
@@ -224,47 +258,86 @@ def simulate(
     speed_hold: HoldOpt = "",
     lqr_actuators: LqrActuatorsOpt = "",
 ) -> None:
-    """Simulate one run; write NetCDF (.nc) or CSV (.csv) and a PNG of lean, steer, ω, energies.
+    """Simulate one run of any model; write NetCDF (.nc) or CSV (.csv) and its figure (PNG).
 
-    A torque input is a number, 'const:V', 'step:time=T,value=V[,initial=V0]',
+    The start is a speed (--speed, m/s) or a wheel rate (--omega0, rad/s), by default the
+    model's own (ROBI: ω0 = 40 rad/s; the others: 5 m/s); the solver's defaults are the
+    model's too. A torque input is a number, 'const:V', 'step:time=T,value=V[,initial=V0]',
     'ramp:start=T,slope=S[,end=T1]', 'sine:amplitude=A,frequency=HZ[,phase=RAD,offset=V]',
     'pulse:amplitude=A,period=P,width=W[,start=T]', 'table:T0=V0;T1=V1;...' or an expression of
     t, lean, steer, wheel, lean_rate, steer_rate, wheel_rate, e.g. '-30*lean - 5*lean_rate'
     (and rider_lean, rider_lean_rate for a leaning rider).
     """
+    _simulate(model_kind, bicycle, rider_mass, rider_yeadon, rider_lean_stiffness,
+              rider_lean_damping, rider_arms, t_end, speed, omega0,
+              (lean0, steer0, lean_rate0, steer_rate0, rider_lean0),
+              {"lean": lean_torque, "steer": steer_torque, "wheel": wheel_torque,
+               "rider_lean": rider_lean_torque},
+              {"method": method, "rtol": rtol, "atol": atol}, fall_angle, output_dt, engine,
+              out, png, no_plot,
+              (controller, design_speed, kp, kd, ki, actuator, limits, speed_hold,
+               lqr_actuators))
+
+
+def _simulate(kind, bicycle, rider_mass, rider_yeadon, stiffness, damping, arms, t_end, speed,
+              omega0, start, torque_text, solver, fall_angle, output_dt, engine, out, png,
+              no_plot, ctrl_options, title=None, build=None) -> None:
+    """Run ``robi simulate`` (and its alias): any registered model, through the registry.
+
+    ``build()``, if given, makes the model instead of the registry's factory (the alias
+    ``whipple-run``'s measured parameters).
+    """
+    from robi.models import entry
+
     if out.suffix not in (".nc", ".csv"):
         _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
+    try:
+        chosen = entry(kind)
+    except ValueError as exc:
+        _fail(ValueError(f"--{exc}"))
     # first: it imports matplotlib and prepares the figure while this process simulates
-    plotter = _plotter(no_plot, entry("robi").figure)
-    from robi.arm.simulate import simulate
+    plotter = _plotter(no_plot, chosen.figure)
+    from robi.simulation import simulate as run_model
+    from robi.simulation import speed_of
 
     try:
-        from robi.arm.model import RobiModel
-
-        model = RobiModel(_with_hinge(_bicycle(bicycle, rider_mass, rider_yeadon),
-                                      rider_lean_stiffness, rider_lean_damping, rider_arms))
-        torques = {"lean": _torque_text(lean_torque), "steer": _torque_text(steer_torque),
-                   "wheel": _torque_text(wheel_torque)}
-        if "rider_lean" in model.actuators:
-            torques["rider_lean"] = _torque_text(rider_lean_torque)
-        elif rider_lean_torque.strip() not in ("0", "0.0") or rider_lean0:
+        model = build() if build is not None else chosen.build(_with_hinge(
+            _load_bicycle(bicycle, rider_mass, rider_yeadon), stiffness, damping, arms))
+        if speed is not None and omega0 is not None:
+            raise ValueError(f"--speed = {speed!r} and --omega0 = {omega0!r}: allowed: one of "
+                             "them (a speed in m/s, or a wheel rate in rad/s)")
+        if speed is None:
+            given = omega0 if omega0 is not None else chosen.start.default
+            as_rate = omega0 is not None or chosen.start.units == "rad/s"
+            speed = speed_of(model, given) if as_rate else given
+        leaning = "rider_lean" in model.actuators
+        torques = {k: _torque_text(v) for k, v in torque_text.items()
+                   if k != "rider_lean" or leaning}
+        lean0, steer0, lean_rate0, steer_rate0, rider_lean0 = start
+        if not leaning and (torque_text["rider_lean"].strip() not in ("0", "0.0")
+                            or rider_lean0):
             raise ValueError("--rider-lean-torque/--rider-lean0: the rider does not lean; give "
                              "it a hip hinge (--rider-lean-stiffness N_M_PER_RAD)")
-        ctrl = _controller(controller, model, omega0 * model.wheel_radius, design_speed, kp, kd,
-                           ki, actuator, limits, speed_hold, lqr_actuators)
-        ds = simulate(model, t_end, omega0, lean0, steer0, lean_rate0, steer_rate0,
-                      torques=torques, method=method, rtol=rtol, atol=atol,
-                      fall_angle=fall_angle, output_dt=output_dt, engine=engine,
-                      controller=ctrl, rider_lean0=rider_lean0)
+        ctrl = _controller(ctrl_options[0], model, speed, *ctrl_options[1:8],
+                           lqr_actuators=ctrl_options[8])
+        settings = {**chosen.run_defaults, **{k: v for k, v in solver.items() if v is not None}}
+        ds = run_model(model, t_end, speed, lean0, steer0, lean_rate0, steer_rate0,
+                       torques=torques, controller=ctrl, fall_angle=fall_angle,
+                       output_dt=output_dt, engine=engine,
+                       start={"rider_lean": rider_lean0} if leaning else None, **settings)
+        if omega0 is not None:
+            ds.attrs["omega0"] = float(omega0)
     except ValueError as exc:
         plotter.close()
         _fail(exc)
     written = _write_run(ds, out, None if no_plot else (png or out.with_suffix(".png")),
-                         plotter, "plot_run")
+                         plotter, "plot_model_run", title=title)
     a = ds.attrs
     fell = f", fell at t = {a['t_event']:.4f} s" if a["status"] == 1 else ""
     time = ds["time"]
-    typer.echo(f"{a['message']} ({len(time)} samples to t = {float(time[-1]):.4f} s{fell})")
+    typer.echo(f"{a['message']} ({len(time)} samples to t = {float(time[-1]):.4f} s{fell}; "
+               f"final lean {float(ds['lean'][-1]):.4g} rad, speed "
+               f"{float(ds['speed'][-1]):.4g} m/s)")
     typer.echo("wrote " + ", ".join(str(p) for p in written))
 
 
@@ -699,55 +772,38 @@ def whipple_run(
     speed_hold: HoldOpt = "",
     lqr_actuators: LqrActuatorsOpt = "",
 ) -> None:
-    """Simulate the nonlinear Whipple bicycle (rolling wheels); write .nc or .csv and a PNG.
+    """Deprecated: 'robi simulate --model whipple' (this alias goes in the next release).
 
-    Torque inputs take the forms of 'robi simulate'; expressions read lean (roll), steer,
-    wheel (rear wheel angle) and their rates, e.g. '-50*lean - 5*lean_rate' (and rider_lean,
-    rider_lean_rate for a leaning rider: a ROBI bicycle with --rider-lean-stiffness).
+    The nonlinear Whipple bicycle (rolling wheels); writes .nc or .csv and a PNG. Its options
+    are the old words for 'robi simulate''s: --roll0 is --lean0, --roll-rate0 --lean-rate0,
+    --roll-torque --lean-torque, --drive-torque --wheel-torque; a measured bicycle whose
+    inertia is not a body's (see 'robi whipple --list') runs here only, from its parameters.
     """
-    if out.suffix not in (".nc", ".csv"):
-        _fail(ValueError(f"--out = {str(out)!r}: allowed: a file name ending in .nc or .csv"))
-    plotter = _plotter(no_plot, entry("whipple").figure)
-    from robi.whipple.model import WhippleModel
-    from robi.whipple.simulate import simulate_whipple
+    typer.echo("note: 'robi whipple-run' is deprecated and goes in the next release; use "
+               "'robi simulate --model whipple' (--lean0, --lean-rate0, --lean-torque, "
+               "--wheel-torque)", err=True)
 
-    try:
+    def build():
+        from robi.whipple.model import WhippleModel
+
         rider = (rider_mass, rider_yeadon, rider_lean_stiffness, rider_lean_damping, rider_arms)
         if rider == (0.0, None, None, None, None):
-            model = WhippleModel(_benchmark_params(bicycle))
-        else:
-            from robi.whipple.measured import measured_bicycles
+            return WhippleModel(_benchmark_params(bicycle), steer_limit=steer_limit)
+        model = WhippleModel.from_bicycle(_with_hinge(
+            _load_bicycle(bicycle, rider_mass, rider_yeadon), rider_lean_stiffness,
+            rider_lean_damping, rider_arms))
+        return WhippleModel(model.params, bicycle=model.bicycle, steer_limit=steer_limit,
+                            rider=model.rider)
 
-            if bicycle in measured_bicycles():
-                raise ValueError(f"--bicycle = {bicycle!r}: a measured bicycle's rider is part "
-                                 "of its rear body; the rider options need a ROBI bicycle "
-                                 "(preset or TOML)")
-            model = WhippleModel.from_bicycle(_with_hinge(
-                _bicycle(bicycle, rider_mass, rider_yeadon), rider_lean_stiffness,
-                rider_lean_damping, rider_arms))
-        torques = {"roll": _torque_text(roll_torque), "steer": _torque_text(steer_torque),
-                   "drive": _torque_text(drive_torque)}
-        if "rider_lean" in model.actuators:
-            torques["rider_lean"] = _torque_text(rider_lean_torque)
-        elif rider_lean_torque.strip() not in ("0", "0.0") or rider_lean0:
-            raise ValueError("--rider-lean-torque/--rider-lean0: the rider does not lean; give "
-                             "it a hip hinge (--rider-lean-stiffness N_M_PER_RAD)")
-        ctrl = _controller(controller, model, speed, design_speed, kp, kd, ki, actuator, limits,
-                           speed_hold, lqr_actuators)
-        ds = simulate_whipple(model, t_end, speed, roll0, steer0, roll_rate0, steer_rate0,
-                              torques=torques, method=method, rtol=rtol, atol=atol,
-                              fall_angle=fall_angle, steer_limit=steer_limit,
-                              output_dt=output_dt, controller=ctrl, rider_lean0=rider_lean0)
-    except ValueError as exc:
-        plotter.close()
-        _fail(exc)
-    written = _write_run(ds, out, None if no_plot else (png or out.with_suffix(".png")),
-                         plotter, "plot_whipple_run", title=f"Whipple bicycle {bicycle}")
-    a = ds.attrs
-    time = ds["time"]
-    typer.echo(f"{a['message']} ({len(time)} samples to t = {float(time[-1]):.4f} s; final roll "
-               f"{float(ds['lean'][-1]):.4g} rad, speed {float(ds['speed'][-1]):.4g} m/s)")
-    typer.echo("wrote " + ", ".join(str(p) for p in written))
+    _simulate("whipple", bicycle, rider_mass, rider_yeadon, rider_lean_stiffness,
+              rider_lean_damping, rider_arms, t_end, speed, None,
+              (roll0, steer0, roll_rate0, steer_rate0, rider_lean0),
+              {"lean": roll_torque, "steer": steer_torque, "wheel": drive_torque,
+               "rider_lean": rider_lean_torque},
+              {"method": method, "rtol": rtol, "atol": atol}, fall_angle, output_dt, "auto",
+              out, png, no_plot,
+              (controller, design_speed, kp, kd, ki, actuator, limits, speed_hold,
+               lqr_actuators), title=f"Whipple bicycle {bicycle}", build=build)
 
 
 @app.command()
