@@ -20,6 +20,8 @@ from pathlib import Path
 import httpx
 import pytest
 
+pytestmark = pytest.mark.slow  # the whole file: `make check` leaves it out
+
 ROOT = Path(__file__).resolve().parents[1]
 STATIC = ROOT / "src" / "robi" / "interfaces" / "web" / "static"
 

@@ -9,6 +9,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 import robi
 
 ROOT = Path(robi.__file__).parents[2]
@@ -25,6 +27,7 @@ def _python(code: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_the_core_runs_without_the_extras():
     done = _python('''
         import robi

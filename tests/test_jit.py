@@ -10,6 +10,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import robi
 import robi.bicycle
 from robi import _jit
@@ -63,6 +65,7 @@ def test_kernels_that_inline_others_are_cached_under_the_key():
         assert dispatcher._cache._cache_path.startswith(_jit.CACHE_DIR), dispatcher
 
 
+@pytest.mark.slow
 def test_nothing_but_the_decorator_module_calls_numba_jit():
     offenders = []
     for path in PACKAGE.rglob("*.py"):
@@ -77,6 +80,7 @@ def test_nothing_but_the_decorator_module_calls_numba_jit():
     assert offenders == []
 
 
+@pytest.mark.slow
 def test_a_model_from_outside_the_package_does_not_poison_the_shared_cache(tmp_path):
     """A user's model (a type from their own module) compiles the integrator in their process;
     another process, without that module, still loads the package's cached kernels."""
@@ -128,6 +132,7 @@ def test_a_model_from_outside_the_package_does_not_poison_the_shared_cache(tmp_p
     assert hits_and_misses() == [1, 0]  # read from the index the user's run left behind
 
 
+@pytest.mark.slow
 def test_a_fresh_installs_first_run_says_it_compiles_and_prints_no_numba_warnings(tmp_path):
     # numba's inliner leaves variables out of scope when a branching function is inlined
     # into the Whipple right-hand side, itself inlined through an overload (numba issue

@@ -28,6 +28,8 @@ from robi.simulation import simulate
 G, H, B, MASS, I_STEER, C_STEER, I_WHEEL, R = 9.81, 1.0, 1.0, 80.0, 0.2, 2.0, 12.0, 0.35
 
 
+pytestmark = pytest.mark.slow  # the whole file: `make check` leaves it out
+
 class PendulumDynamics(NamedTuple):
     """[g, h, b, m, I_steer, c_steer, I_wheel, R] (SI)."""
 

@@ -87,6 +87,7 @@ def test_other_chains_are_refused(rng):
         closed_form_parameters(random_chain(rng, 3))
 
 
+@pytest.mark.slow
 def test_committed_kernel_is_what_the_generator_writes():
     from robi._codegen.arm import OUTPUT, generate_source
 

@@ -143,6 +143,7 @@ def test_work_energy_with_damping_and_torques():
     assert np.abs((E - E[0]) - work).max() <= 1e-7 * np.abs(E).max()
 
 
+@pytest.mark.slow
 def test_a_stiff_hinge_gives_back_the_rigid_rider(rigid):
     """k → ∞: the lean/steer eigenvalues to 1e-6; a run to 1e-6 rad."""
     stiff = _leaning(1e10, 0.0)

@@ -81,6 +81,7 @@ def test_fast_runs_oscillate_before_falling(model, omega0):
     assert _sign_changes(ds.lean_rate) >= 3
 
 
+@pytest.mark.slow
 def test_all_methods_and_engines_agree(model):
     kw = dict(t_end=2.0, omega0=40.0, lean0=0.02, steer_rate0=0.1, rtol=1e-10, atol=1e-10,
               torques={"steer": "0.05*sin(t)"})

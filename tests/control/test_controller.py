@@ -40,6 +40,7 @@ def _recovers(ds) -> bool:
 
 @pytest.mark.parametrize("model, speeds", [("robi", (2.0, 5.0, 8.0)),
                                            ("whipple", (1.5, 2.5, 3.0))])
+@pytest.mark.slow
 def test_from_ten_degrees_it_returns_within_half_a_degree_in_five_seconds(bike, model, speeds):
     plant = model_of(bike, model)
     for v in speeds:
@@ -157,6 +158,7 @@ def test_bad_controllers_are_refused_by_name():
         pid(1.0, actuator="pedal")
 
 
+@pytest.mark.slow
 def test_control_study_and_report(tmp_path, bike):
     import xarray as xr
 
@@ -183,6 +185,7 @@ def test_control_study_and_report(tmp_path, bike):
         np.testing.assert_array_equal(back.push_lean, ds.push_lean)  # the push figure's data
 
 
+@pytest.mark.slow
 def test_control_report_figures_keep_their_legends_inside(bike, monkeypatch):
     """The report's panels leave fixed room for their legends (no constrained layout): every
     legend, with the longest labels, lies inside its figure and clear of the other panels;
@@ -338,6 +341,7 @@ def test_fixed_step_rk4_finds_the_fall_where_dop853_does(bike):
         simulate_controlled(plant, None, 1.0, 1.0, method="RK4", max_step=0)
 
 
+@pytest.mark.slow
 def test_the_control_study_finds_rk45s_regions_with_rk4(bike):
     """The study's integrator (RK4) against RK45 on a small grid: the same regions of
     attraction to the grid point, energies to 1e-6."""
@@ -429,6 +433,7 @@ def test_a_lean_band_stops_a_run_once_decided(bike):
 
 @pytest.mark.parametrize("model, rider, kind", [("whipple", False, "lqr"), ("whipple", True, "pid"),
                                                 ("robi", True, "lqr"), ("robi", False, "lqr")])
+@pytest.mark.slow
 def test_from_any_state_the_forecast_keeps_the_bicycle_stays_in_the_band(bike, model, rider,
                                                                          kind):
     """The decision against the nonlinear sampled loop: from states near upright (every
@@ -460,6 +465,7 @@ def test_from_any_state_the_forecast_keeps_the_bicycle_stays_in_the_band(bike, m
         assert tried >= 3, (v, tried)
 
 
+@pytest.mark.slow
 def test_decided_runs_give_the_regions_full_runs_give(bike, monkeypatch):
     """The default control study's region search with runs stopped once decided (the lean
     band) against full 6 s runs checked at every sample: the same regions of attraction to

@@ -104,6 +104,7 @@ def test_runs_written_from_many_threads_at_once_read_back_whole(tmp_path):
     assert ds["lean"].attrs["units"] == "rad" and ds.attrs["message"] == "run 3"
 
 
+@pytest.mark.slow
 def test_a_saved_dataset_reads_back_as_it_was_without_dask_distributed(tmp_path):
     """save_dataset writes the studies' Datasets with netCDF-C: xarray reads back the same
     Dataset (a coordinate on a dimension it does not index, text labels, NaN, int8, every

@@ -7,11 +7,15 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+import pytest
 
 from robi._jit import jit
 from robi.inputs import compile_inputs
 from robi.integrate import rk
 
+# the whole file: its test model's integrator is compiled afresh in every process (numba
+# caches only the package's own), half a minute: `make check` leaves it out
+pytestmark = pytest.mark.slow
 
 class _Decay(NamedTuple):
     k: np.ndarray

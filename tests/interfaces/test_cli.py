@@ -40,6 +40,7 @@ def test_presets_and_model():
     assert '"LinkInertia"' in _ok(["schema"])
 
 
+@pytest.mark.slow
 def test_simulate_writes_netcdf_and_png(tmp_path):
     out = _ok(["simulate", "--omega0", "40", "--t-end", "2", "-o", str(tmp_path / "a.nc"),
                "--steer-torque", "sine:amplitude=0.1,frequency=1"])
@@ -56,6 +57,7 @@ def test_simulate_writes_csv(tmp_path):
     assert not (tmp_path / "a.png").exists()
 
 
+@pytest.mark.slow
 def test_demo_writes_runs_and_overview(tmp_path):
     out = _ok(["demo", "--omega0", "10,40", "--t-end", "3", "-o", str(tmp_path)])
     assert "falls at" in out
@@ -104,6 +106,7 @@ def test_bad_input_exits_2_without_traceback(args, message, tmp_path, monkeypatc
     _refused(args, message)
 
 
+@pytest.mark.slow
 def test_a_raised_tolerance_is_said(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "robi", "simulate", "--rtol", "1e-300",
                            "--t-end", "0.1", "-o", str(tmp_path / "r.nc")],
@@ -116,6 +119,7 @@ def test_a_raised_tolerance_is_said(tmp_path):
     assert xr.open_dataset(tmp_path / "r.nc").attrs["rtol"] == pytest.approx(2.22e-14, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_installed_entry_point_exits_2(tmp_path):
     exe = shutil.which("robi") or str(__import__("pathlib").Path(sys.executable).with_name("robi"))
     proc = subprocess.run([exe, "simulate", "--rtol", "-1", "-o", str(tmp_path / "r.nc")],
@@ -195,6 +199,7 @@ def test_simulate_with_a_leaning_rider(tmp_path):
               str(tmp_path / "x.nc")], "rider_lean needs a leaning rider")
 
 
+@pytest.mark.slow
 def test_hands_free_from_the_command_line(tmp_path):
     """A leaning rider balancing the Whipple bicycle by the hip alone, then the study."""
     out = _ok(["whipple-run", "-b", "thesis-2006", "--rider-mass", "70",
@@ -214,6 +219,7 @@ def test_hands_free_from_the_command_line(tmp_path):
               "-o", str(tmp_path / "x.nc")], "or four, ',RIDER_LEAN'")
 
 
+@pytest.mark.slow
 def test_the_rider_study_from_the_command_line(tmp_path):
     out = _ok(["rider-study", "--omegas", "20,60", "--stiffness", "100,1000", "--damping", "0",
                "--rider-masses", "70", "--t-end", "5", "-o", str(tmp_path / "rs")])
@@ -233,6 +239,7 @@ def test_compare_writes_both_models(tmp_path):
     assert "whipple_re0 [1/s]" in header and "robi_im3 [1/s]" in header
 
 
+@pytest.mark.slow
 def test_study_command_writes_report(tmp_path):
     out = _ok(["study", "--t-end", "8", "--omegas", "10,40", "--omegas-rider", "40",
                "-o", str(tmp_path)])
@@ -262,6 +269,7 @@ def test_whipple_command(tmp_path):
     _refused(["whipple", "-b", "Nope"], "measured bicycles: Benchmark")
 
 
+@pytest.mark.slow
 def test_whipple_run_command(tmp_path):
     import xarray as xr
 
@@ -285,6 +293,7 @@ def test_whipple_run_command(tmp_path):
     assert "robi simulate --model whipple" in result.output
 
 
+@pytest.mark.slow
 def test_simulate_runs_every_registered_model_by_its_start(tmp_path):
     """One simulate command for every model: its start field and solver defaults are the
     registry's, --speed or --omega0 overrides, and the run's figure is its model's."""
@@ -323,6 +332,7 @@ def test_simulate_runs_every_registered_model_by_its_start(tmp_path):
         assert r.attrs["engine"] == "scipy" and r.attrs["method"] == "Radau"
 
 
+@pytest.mark.slow
 def test_unwritable_output_exits_2(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x", encoding="utf-8")
@@ -333,6 +343,7 @@ def test_unwritable_output_exits_2(tmp_path):
     assert "error: cannot write" in proc.stderr and "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_controllers_from_the_command_line(tmp_path):
     import xarray as xr
 
@@ -355,6 +366,7 @@ def test_controllers_from_the_command_line(tmp_path):
 
 
 @pytest.mark.parametrize("fork", ["1", ""])
+@pytest.mark.slow
 def test_the_figure_is_the_same_drawn_beside_or_in_the_process(tmp_path, fork):
     """robi simulate draws its PNG in a forked helper (matplotlib imported meanwhile)."""
     import os
@@ -375,6 +387,7 @@ def test_the_figure_is_the_same_drawn_beside_or_in_the_process(tmp_path, fork):
         proc.stderr and "Traceback" not in proc.stderr, proc.stderr
 
 
+@pytest.mark.slow
 def test_the_helpers_prepared_figure_is_pixel_for_pixel_the_one_drawn_in_the_process(tmp_path):
     """The helper draws on panels it built ahead (robi.viz.plots.warm_up): the same picture."""
     import os
@@ -392,6 +405,7 @@ def test_the_helpers_prepared_figure_is_pixel_for_pixel_the_one_drawn_in_the_pro
     np.testing.assert_array_equal(*pngs)
 
 
+@pytest.mark.slow
 def test_a_simulation_loads_no_more_than_it_uses(tmp_path):
     """Start-up is most of a command's time: numba's cached machine code loads without its
     whole compiler (before: every lowering registry, numpy's linear algebra through numba's
@@ -425,6 +439,7 @@ def test_version_answers_without_the_command_line_library():
     assert proc.returncode == 0 and proc.stdout == f"robi {__version__}\n", proc.stderr
 
 
+@pytest.mark.slow
 def test_a_study_command_loads_neither_dask_nor_blas_threads(tmp_path):
     """xarray's first Dataset would import dask and dask.array (0.7 s) only to ask whether the
     data are dask arrays, and OpenBLAS's threads would spin beside the runs' processes after
@@ -450,6 +465,7 @@ def test_a_study_command_loads_neither_dask_nor_blas_threads(tmp_path):
     assert proc.returncode == 0 and "threads 2" in proc.stdout, proc.stderr
 
 
+@pytest.mark.slow
 def test_the_last_exit_handler_freezes_the_collector(tmp_path):
     """Exit without the interpreter's last collections over every object numba and xarray
     made (0.25-0.45 s of each command): gc.freeze runs after the other exit handlers."""
@@ -513,6 +529,7 @@ def _on_a_terminal(args: list[str], cwd) -> tuple[int, str]:
     (["control", "--speeds", "3", "--models", "robi", "--controllers", "lqr,pid"], "control:"),
     (["sweep", "--grid", "omega0=20:60:20", "--t-end", "2"], "sweep:"),
 ])
+@pytest.mark.slow
 def test_long_commands_show_progress_on_a_terminal_and_are_quiet_when_piped(tmp_path, args,
                                                                            bar):
     code, shown = _on_a_terminal(args, tmp_path)

@@ -16,6 +16,7 @@ import pytest
 from _helpers import browser_page, live_server
 from robi.interfaces.web.app import STATIC, create_app
 
+pytestmark = pytest.mark.slow  # the whole file: `make check` leaves it out
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):

@@ -229,6 +229,7 @@ def _namespace_command() -> list[str] | None:
     return None
 
 
+@pytest.mark.slow
 def test_a_really_full_disk_neither_crashes_the_server_nor_the_cli_nor_loses_a_run(
         thesis, tmp_path):
     """A 6 MB tmpfs that fills: before, libhdf5 segfaulted the server (5/5) and the CLI (3/3)."""
@@ -273,6 +274,7 @@ def test_delete_evicts_the_cache_and_leaves_no_file(thesis, tmp_path):
         assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == []
 
 
+@pytest.mark.slow
 def test_delete_during_a_first_download_leaves_no_file(thesis, tmp_path):
     with _client(tmp_path) as c:
         ids = [c.post("/api/runs", json={"bicycle": thesis, **QUICK}).json()["id"]
@@ -306,6 +308,7 @@ def _three_runs(thesis, folder) -> list[dict]:
 
 
 @pytest.mark.parametrize("damage", ["garbled", "truncated", "emptied", "removed"])
+@pytest.mark.slow
 def test_the_index_is_rebuilt_from_the_results_files(thesis, tmp_path, damage):
     rows = _three_runs(thesis, tmp_path)
     index = tmp_path / "runs.sqlite"
@@ -359,6 +362,7 @@ def test_a_damaged_results_file_is_refused_not_served(thesis, tmp_path):
                     "served: ", 1)[1].split(" (")[0]
 
 
+@pytest.mark.slow
 def test_every_4kb_of_garbage_in_a_results_file_is_detected(thesis, tmp_path):
     """Fletcher-32 on every array and HDF5's checksummed metadata: no damage reads as data."""
     from robi.integrate.result import DamagedFile, read_netcdf

@@ -10,6 +10,7 @@ import tempfile
 import time
 from collections import Counter
 
+import pytest
 import schemathesis
 from hypothesis import HealthCheck, settings
 from schemathesis.checks import not_a_server_error
@@ -17,6 +18,9 @@ from schemathesis.checks import not_a_server_error
 from robi.bicycle import load
 from robi.interfaces.web.app import LOOPBACK_HOSTS, create_app
 from robi.models import kinds
+
+# the whole file (its cases are built at collection, 20 s): `make check` leaves it out
+pytestmark = pytest.mark.slow
 
 # schemathesis calls the app as http://testserver
 app = create_app(tempfile.mkdtemp(prefix="robi-fuzz-"),

@@ -11,6 +11,9 @@ import time
 from pathlib import Path
 
 import httpx
+import pytest
+
+pytestmark = pytest.mark.slow  # the whole file: `make check` leaves it out
 
 ROBI = str(Path(sys.executable).with_name("robi"))
 

@@ -28,6 +28,7 @@ def res() -> xr.Dataset:
     return run_hands_free_study(robi.load("thesis-2006"), OPT, workers=1)
 
 
+@pytest.mark.slow
 def test_the_grid_and_its_units(res):
     assert dict(res.sizes) == {"model": 2, "scheme": 2, "speed": 2, "torque": 2}
     assert res.region_of_attraction.attrs["units"] == "rad"
@@ -74,6 +75,7 @@ def test_the_verdict_follows_the_regions(res):
     assert math.isnan(float(res.balances_from.sel(model="robi", scheme="hands-free")))
 
 
+@pytest.mark.slow
 def test_the_report(res, tmp_path):
     path = write_hands_free_report(res, tmp_path)
     page = path.read_text(encoding="utf-8")

@@ -14,6 +14,8 @@ import pytest
 from robi.bicycle import load
 from robi.study._report import rst_to_html
 
+pytestmark = pytest.mark.slow  # the whole file: `make check` leaves it out
+
 CHROMIUM = Path("/usr/bin/chromium")
 RAW = ("**", "``", ":func:", ":mod:", ":data:", ":class:", ":meth:")
 

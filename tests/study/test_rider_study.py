@@ -21,6 +21,7 @@ def res() -> xr.Dataset:
     return run_rider_study(robi.load("thesis-2006"), OPT)
 
 
+@pytest.mark.slow
 def test_the_study_grid_and_its_units(res):
     assert dict(res.sizes) == {"rider_mass": 1, "rider_height": 2, "stiffness": 2, "damping": 2,
                                "omega0": 3}
@@ -57,6 +58,7 @@ def test_a_locked_hinge_is_the_rigid_rider(res):
     assert np.nanmax(np.abs(soft - rigid.values)) > 0.01
 
 
+@pytest.mark.slow
 def test_the_report_and_data_file(res, tmp_path):
     path = write_rider_report(res, tmp_path)
     page = path.read_text(encoding="utf-8")

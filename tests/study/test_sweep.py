@@ -8,6 +8,7 @@ import pytest
 import robi
 from robi.study.sweep import SUMMARY, run_batch, sweep
 
+pytestmark = pytest.mark.slow  # the whole file: `make check` leaves it out
 
 def test_batch_agrees_with_single_runs(model):
     omegas = np.array([10.0, 30.0, 60.0, 100.0])

@@ -42,6 +42,7 @@ def test_per_speed_numbers(study):
                                                                       .time_to_fall)
 
 
+@pytest.mark.slow
 def test_report_and_data(study, tmp_path, bicycle):
     res, runs = study
     report = write_report(res, runs, tmp_path, bicycle=bicycle)
@@ -69,6 +70,7 @@ def test_a_full_study_fits_coefficient_functions(bicycle):
     assert np.isfinite(fitted).all() and float(fitted.max()) < 0.1
 
 
+@pytest.mark.slow
 def test_the_comparison_with_whipple_is_computed_with_the_runs_and_kept(study, bicycle,
                                                                         tmp_path):
     """The report's ROBI/Whipple comparison comes with the runs (in their helper process, where

@@ -15,6 +15,7 @@ from robi.integrate.result import Run, read_netcdf
 from robi.viz import plots
 from robi.viz.drawer import MAX_FAILURES, Drawer
 
+pytestmark = pytest.mark.slow  # the whole file: `make check` leaves it out
 
 @pytest.fixture(scope="module")
 def runs():

@@ -81,6 +81,7 @@ def _run_and_its_figure(kind: str):
 
 
 @pytest.mark.parametrize("kind", ["chain", "rolling"])
+@pytest.mark.slow
 def test_a_warmed_up_figure_is_pixel_for_pixel_a_fresh_one(kind, tmp_path):
     run, draw = _run_and_its_figure(kind)
     draw(run, tmp_path / "fresh.png")
@@ -98,6 +99,7 @@ def test_a_warmed_up_figure_is_pixel_for_pixel_a_fresh_one(kind, tmp_path):
 
 
 @pytest.mark.parametrize("kind, ready", [("chain", 0), ("chain", 3), ("rolling", 4)])
+@pytest.mark.slow
 def test_a_warm_up_the_figure_interrupts_is_the_same_picture(kind, ready, tmp_path,
                                                              monkeypatch):
     # the figure's helper warms panel by panel until its run comes: it stops at once, and the
@@ -171,6 +173,7 @@ def test_png_encoding_round_trips_every_shape_and_refuses_others():
             plots._png(bad)
 
 
+@pytest.mark.slow
 def test_a_figure_drawn_in_two_processes_is_the_one_drawn_in_one(tmp_path):
     """The command line's helper draws half the panels in a forked process: the same bytes.
 

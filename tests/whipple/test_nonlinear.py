@@ -293,6 +293,7 @@ def test_scipys_implicit_methods_run_the_same_right_hand_side(bike, method):
     assert limited.attrs["status"] == 2 and abs(limited.steer[-1]) == pytest.approx(0.5, 1e-6)
 
 
+@pytest.mark.slow
 def test_generated_whipple_kernel_is_current():
     from robi._codegen.whipple import OUTPUT as WHIPPLE_OUTPUT
     from robi._codegen.whipple import generate_source

@@ -78,6 +78,7 @@ def test_the_third_row_and_column_are_the_derived_ones():
         assert big[0, 2] == big[2, 0] or big is C1 or big is K2
 
 
+@pytest.mark.slow
 def test_a_stiff_hinge_gives_back_the_rigid_rider(benchmark):
     """k = 1e10 N m/rad: the four slow eigenvalues are the benchmark's (to 1e-6), linear and
     nonlinear; a 1 s run is the rigid bicycle's to 1e-6 rad."""
