@@ -43,11 +43,12 @@ def test_the_site_has_its_parts(pages):
 
 
 def test_the_cli_page_has_every_command(pages):
+    import typer
+
     from robi.interfaces.cli.app import app
 
     page = (SITE / "guide" / "cli.html").read_text(encoding="utf-8")
-    names = [c.name or c.callback.__name__.replace("_", "-") for c in app.registered_commands]
-    names += [g.name for g in app.registered_groups]
+    names = list(typer.main.get_command(app).commands)  # every group's, merged
     assert len(names) >= 15
     for name in names:
         assert f"robi {name}" in page, name

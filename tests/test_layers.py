@@ -107,4 +107,4 @@ def test_no_import_cycles():
 
 def test_the_walk_sees_function_local_imports():
     # a check that cannot pass vacuously: a known local import is in the graph
-    assert "robi.interfaces.web.app" in GRAPH["robi.interfaces.cli.app"]
+    assert "robi.interfaces.web.app" in GRAPH["robi.interfaces.cli.serve"]

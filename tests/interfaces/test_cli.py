@@ -561,7 +561,7 @@ def test_a_progress_bar_starts_no_thread():
     process: the control report drew its four figures one after another, 4.1 s against 2.8)."""
     import threading
 
-    from robi.interfaces.cli.app import _bar
+    from robi.interfaces.cli._common import _bar
 
     before = threading.active_count()
     with _bar(3, "test", "case") as bar:
