@@ -25,7 +25,8 @@ from robi.whipple.linear import LinearWhipple
 if TYPE_CHECKING:
     import xarray as xr
 
-__all__ = ["EXPLANATION", "compare", "comparison", "comparison_dataset"]
+__all__ = ["EXPLANATION", "closed_loop_over_speeds", "compare", "comparison",
+           "comparison_dataset"]
 
 EXPLANATION = " ".join(__doc__.split("\n\n", 1)[1].split())
 
@@ -79,3 +80,23 @@ def comparison_dataset(numbers: dict) -> xr.Dataset:
                 "mode": np.arange(w_ev.shape[-1])},
         attrs=dict(numbers["attrs"]),
     )
+
+
+def closed_loop_over_speeds(model, speeds: np.ndarray, controller_at, width: int = 7
+                            ) -> np.ndarray:
+    """Closed-loop eigenvalues (1/s) of ``model`` at each forward speed (m/s).
+
+    ``controller_at(v)`` gives the controller at speed v (one design for all, or a design at
+    each); a speed below 1 mm/s is taken as 1 mm/s. Shape (speeds, ``width``), NaN-padded:
+    a leaning rider's loop with an integral has 7.
+    """
+    from robi.control import closed_loop_eigenvalues
+
+    speeds = np.asarray(speeds, float)
+    out = np.full((speeds.size, width), np.nan, complex)
+    for k, v in enumerate(speeds):
+        v = max(float(v), 1e-3)
+        ev = closed_loop_eigenvalues(model, controller_at(v), v)
+        out[k, :ev.size] = ev
+    return out
+

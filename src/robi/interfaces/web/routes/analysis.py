@@ -1,0 +1,102 @@
+"""The analyses: eigenvalues against speed, a controller's design, the server's limits.
+
+The numbers come from the library (:mod:`robi.study.compare`, :mod:`robi.control`); a route
+checks the request, holds one of the analysis places (429 past them) and shapes the answer.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from fastapi import APIRouter
+
+from robi.interfaces.web.routes._common import BusyDep, finite_list, unprocessable
+from robi.interfaces.web.schemas import LIMITS, DesignRequest, StabilityRequest
+
+__all__ = ["router"]
+
+router = APIRouter(tags=["analysis"])
+
+
+@router.post("/api/stability")
+def stability(body: StabilityRequest, busy: BusyDep) -> dict:
+    """Eigenvalues (1/s) against forward speed (m/s).
+
+    ROBI at ω = v/R and the linear Whipple model of the same bicycle, with the Whipple weave
+    and capsize speeds.
+    """
+    with busy.slot("eigenvalues against speed"):
+        return _stability(body)
+
+
+def _stability(body: StabilityRequest) -> dict:
+    from robi.study.compare import EXPLANATION, closed_loop_over_speeds, compare
+
+    speeds = np.linspace(0.0, body.speed_max, body.points)
+    res = compare(body.bicycle, speeds)
+    out = {"speed": speeds.tolist(), "wheel_rate": (speeds / body.bicycle.geometry
+                                                     .wheel_radius).tolist()}
+    for key in ("robi_real", "robi_imag", "whipple_real", "whipple_imag"):
+        out[key] = finite_list(res[key].values)
+    for key in ("weave_speed", "capsize_speed"):
+        v = float(res.attrs[key])
+        out[key] = v if math.isfinite(v) else None
+    out["explanation"] = EXPLANATION
+    out["whipple_modes"] = res.attrs["whipple_modes_at_top"].split(",")  # the last speed's
+    if body.controller.kind != "none":
+        from robi.interfaces.web.jobs import build_controller
+        from robi.models import model_of
+
+        model = model_of(body.bicycle, body.model)
+        # a blank design speed means what it means in a run: the speed it runs at, so each
+        # speed's closed loop is a design at that speed; a given one, one design for all
+        fixed = body.controller.design_speed
+        ctrl = build_controller(body.controller, model, fixed) if fixed else None
+
+        def controller_at(v: float):
+            return ctrl or build_controller(body.controller, model, max(v, 0.1))
+
+        cl = closed_loop_over_speeds(model, speeds, controller_at)
+        out["closed_loop_real"] = finite_list(cl.real)
+        out["closed_loop_model"] = body.model
+        out["closed_loop_name"] = (ctrl.name if ctrl is not None else
+                                   f"{body.controller.kind} designed at each speed")
+    return out
+
+
+@router.post("/api/control/design")
+def design(body: DesignRequest, busy: BusyDep) -> dict:
+    """A controller at a speed (m/s): its gains and eigenvalues.
+
+    The gain matrix K (rows lean, steer, wheel torque; columns lean, steer, lean rate, steer
+    rate, lean integral) and the closed-loop and open-loop eigenvalues (1/s) of the
+    linearised bicycle.
+    """
+    with busy.slot("a controller design"):
+        return _design(body)
+
+
+def _design(body: DesignRequest) -> dict:
+    from robi import control
+    from robi.interfaces.web.jobs import build_controller
+    from robi.models import model_of
+
+    model = model_of(body.bicycle, body.model)
+    ctrl = build_controller(body.controller, model, body.speed)
+    if ctrl is None:
+        raise unprocessable(["body", "controller", "kind"], "kind = 'none' has no gains; "
+                            "allowed: lqr, scheduled, pid")
+    ev = control.closed_loop_eigenvalues(model, ctrl, body.speed)
+    A, _ = model.linearise(body.speed)
+    ol = np.linalg.eigvals(A)
+    return {"name": ctrl.name, "gains": finite_list(ctrl.gain_at(body.speed)),
+            "closed_loop": {"real": finite_list(ev.real), "imag": finite_list(ev.imag)},
+            "open_loop": {"real": finite_list(ol.real), "imag": finite_list(ol.imag)},
+            "stable": bool(np.all(ev.real < 0))}
+
+
+@router.get("/api/limits")
+def limits() -> dict:
+    """The server's request limits."""
+    return LIMITS
