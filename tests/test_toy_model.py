@@ -181,6 +181,38 @@ def test_a_controller_designed_on_it_holds_it_up(toy):
     assert np.abs(run.control_torque[:, 1]).max() > 0  # by steering
 
 
+def test_it_sweeps_from_the_library_and_the_command_line(toy, tmp_path):
+    """A sweep over its start runs it through the batch kernel: each summary is that of the
+    same run through simulate (same steps), and robi sweep --model offers it."""
+    import xarray as xr
+    from typer.testing import CliRunner
+
+    from robi.interfaces.cli.app import app
+    from robi.study.sweep import sweep
+
+    ds = sweep(robi.load("thesis-2006"), {"speed": [2.0, 6.0], "lean0": [0.0, 0.05]},
+               t_end=3.0, model="pendulum")
+    assert ds.attrs["model"] == "pendulum" and ds.status.dims == ("speed", "lean0")
+    for v in (2.0, 6.0):
+        for lean0 in (0.0, 0.05):
+            one = simulate(toy, 3.0, v, lean0=lean0, method="DOP853", rtol=1e-9, atol=1e-9)
+            got = ds.sel(speed=v, lean0=lean0)
+            assert float(got.status) == one.attrs["status"]
+            assert float(got.nfev) == one.attrs["nfev"]
+            assert float(got.final_wheel_rate) == pytest.approx(v / R)  # no wheel torque
+    assert float(ds.status.sel(lean0=0.05, speed=2.0)) == 1  # uncontrolled, it falls
+    assert float(ds.status.sel(lean0=0.0, speed=2.0)) == 0  # upright, it stays so
+    runner = CliRunner(env={"COLUMNS": "200", "NO_COLOR": "1"})
+    out = tmp_path / "sweep.nc"
+    done = runner.invoke(app, ["sweep", "--model", "pendulum", "--grid", "speed=2,6",
+                               "--grid", "lean0=0.05", "--t-end", "3", "-o", str(out)])
+    assert done.exit_code == 0, done.output
+    with xr.open_dataset(out) as back:
+        np.testing.assert_array_equal(back.nfev, ds.nfev.sel(lean0=[0.05]))
+    refused = runner.invoke(app, ["sweep", "--model", "unicycle", "--grid", "lean0=0"])
+    assert refused.exit_code == 2 and "pendulum" in refused.output
+
+
 def test_it_runs_through_the_web_api(toy, tmp_path):
     with TestClient(create_app(tmp_path), base_url="http://127.0.0.1") as c:
         bicycle = c.get("/api/presets/thesis-2006").json()

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
 import robi
+from robi.models import model_of
+from robi.simulation import simulate
 from robi.study.sweep import SUMMARY, run_batch, sweep
 
 pytestmark = pytest.mark.slow  # the whole file: `make check` leaves it out
@@ -49,6 +53,52 @@ def test_grid_has_one_dimension_per_parameter(bicycle):
                           method="DOP853", rtol=1e-9, atol=1e-9)
     assert got == pytest.approx(other.attrs["t_event"], rel=1e-12)
     assert one.attrs["t_event"] != pytest.approx(got, rel=1e-6)  # the tilt really changed
+
+
+def test_the_whipple_bicycle_sweeps_through_the_model_interface(bicycle):
+    """Its sweep is its simulate, run for run: start from its own initial state (pitch
+    solved), the same steps, the same fall or steer limit; speed in m/s, its wheel rate
+    sensed forward."""
+    whipple = model_of(bicycle, "whipple")
+    grid = {"speed": [2.0, 4.5], "lean0": [0.0, 0.08], "steer_rate0": [0.0, 0.3]}
+    ds = sweep(bicycle, grid, t_end=4.0, model="whipple")
+    assert ds.attrs["model"] == "whipple" and ds.speed.attrs["units"] == "m/s"
+    for v, lean0, steer_rate0 in itertools.product(*grid.values()):
+        one = simulate(whipple, 4.0, v, lean0=lean0, steer_rate0=steer_rate0,
+                            method="DOP853", rtol=1e-9, atol=1e-9)
+        got = ds.sel(speed=v, lean0=lean0, steer_rate0=steer_rate0)
+        assert float(got.status) == one.attrs["status"]
+        assert float(got.nfev) == one.attrs["nfev"]
+        assert float(got.final_wheel_rate) == pytest.approx(float(one.wheel_rate[-1]),
+                                                            rel=1e-9)
+        assert float(got.max_abs_lean) == pytest.approx(float(np.abs(one.lean).max()),
+                                                        rel=1e-12)
+        if one.attrs["status"] == 1:
+            assert float(got.time_to_fall) == pytest.approx(one.attrs["t_event"], rel=1e-12)
+    # below its weave speed the lean grows and the steer runs to its limit (event 2)
+    assert float(ds.status.sel(speed=2.0, lean0=0.08, steer_rate0=0.0)) == 2
+    assert "steer" in whipple.messages[2]
+
+
+def test_omega0_and_speed_start_robi_the_same(bicycle, model):
+    by_rate = sweep(bicycle, {"omega0": [10.0]}, t_end=4.0)
+    by_speed = sweep(bicycle, {"speed": [10.0 * model.sensors[1]]}, t_end=4.0)
+    assert by_rate.time_to_fall.item() == pytest.approx(1.65, abs=0.01)  # as the doctest
+    assert by_speed.time_to_fall.item() == pytest.approx(by_rate.time_to_fall.item(),
+                                                         rel=1e-9)
+    assert by_rate.omega0.attrs["units"] == "rad/s" and by_speed.speed.attrs["units"] == "m/s"
+
+
+@pytest.mark.parametrize(
+    ("grid", "model", "message"),
+    [({"wheel_angle0": [0.1]}, "whipple", "no wheel_angle state; allowed: speed, omega0"),
+     ({"rider_lean0": [0.1]}, "robi", "rider.hinge"),
+     ({"speed": [1.0], "omega0": [3.0]}, "robi", "one of them"),
+     ({"lean0": [0.1]}, "unicycle", "model = 'unicycle': allowed: robi, whipple")],
+)
+def test_starts_a_model_cannot_take_are_refused(bicycle, grid, model, message):
+    with pytest.raises(ValueError, match=message):
+        sweep(bicycle, grid, model=model)
 
 
 @pytest.mark.parametrize(

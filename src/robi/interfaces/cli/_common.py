@@ -112,6 +112,10 @@ def _with_hinge(bike, stiffness: float | None, damping: float | None,
 BicycleOpt = Annotated[
     str, typer.Option("--bicycle", "-b", help="preset name (see 'robi presets') or TOML path")
 ]
+#: a bicycle for any model: a preset, a TOML file or a measured bicycle of BicycleParameters
+AnyBicycleOpt = Annotated[str, typer.Option(
+    "--bicycle", "-b", help="preset name (see 'robi presets'), TOML path or a measured bicycle "
+    "(see 'robi whipple --list')")]
 
 
 ControllerOpt = Annotated[str, typer.Option(
@@ -179,6 +183,11 @@ def _kinds_text() -> str:
     from robi.models import kinds
 
     return ", ".join(kinds())
+
+
+#: the model a command runs (:mod:`robi.models`)
+ModelOpt = Annotated[str, typer.Option("--model", "-m", help="the model (robi.models): "
+                                       f"{_kinds_text()}")]
 
 
 def _load_bicycle(name: str, rider_mass: float = 0.0, rider_yeadon: Path | None = None):

@@ -9,6 +9,7 @@ import typer
 
 from robi.interfaces.cli._common import (
     ActuatorOpt,
+    AnyBicycleOpt,
     ArmsOpt,
     BicycleOpt,
     ControllerOpt,
@@ -19,12 +20,12 @@ from robi.interfaces.cli._common import (
     LeanStiffnessOpt,
     LimitsOpt,
     LqrActuatorsOpt,
+    ModelOpt,
     RiderOpt,
     YeadonOpt,
     _benchmark_params,
     _controller,
     _fail,
-    _kinds_text,
     _load_bicycle,
     _model,
     _num,
@@ -41,11 +42,8 @@ group = typer.Typer(rich_markup_mode=None)
 
 @group.command()
 def simulate(
-    model_kind: Annotated[str, typer.Option("--model", "-m", help="the model (robi.models): "
-                                            f"{_kinds_text()}")] = "robi",
-    bicycle: Annotated[str, typer.Option("--bicycle", "-b", help="preset name (see 'robi "
-                                         "presets'), TOML path or a measured bicycle (see "
-                                         "'robi whipple --list')")] = "thesis-2006",
+    model_kind: ModelOpt = "robi",
+    bicycle: AnyBicycleOpt = "thesis-2006",
     rider_mass: RiderOpt = 0.0,
     rider_yeadon: YeadonOpt = None,
     t_end: Annotated[float, _num("end time (s)")] = 10.0,

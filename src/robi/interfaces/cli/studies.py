@@ -9,10 +9,13 @@ from typing import Annotated
 import typer
 
 from robi.interfaces.cli._common import (
+    AnyBicycleOpt,
     BicycleOpt,
+    ModelOpt,
     _bar,
     _bicycle,
     _fail,
+    _load_bicycle,
     _num,
     _number,
     _speeds,
@@ -260,9 +263,11 @@ def _grid(specs: list[str]) -> dict[str, list[float]]:
 
 @group.command()
 def sweep(
-    grid: Annotated[list[str], typer.Option(help="a swept parameter, e.g. omega0=10:100:10 or "
+    grid: Annotated[list[str], typer.Option(help="a swept parameter, e.g. omega0=10:100:10, "
+                                                 "speed=2:8:0.5 (m/s), lean0=0,0.05 or "
                                                  "rider_mass=0,50.5 (repeat the option)")],
-    bicycle: BicycleOpt = "thesis-2006",
+    model_kind: ModelOpt = "robi",
+    bicycle: AnyBicycleOpt = "thesis-2006",
     t_end: Annotated[float, _num("end time of each run (s)")] = 10.0,
     scheduler: Annotated[str | None, typer.Option(
         help="'local' for a Dask cluster on this machine, or a Dask scheduler address")] = None,
@@ -275,15 +280,18 @@ def sweep(
 ) -> None:
     """Run every combination of a parameter grid; write the summaries as NetCDF.
 
-    One dimension per parameter.
+    Any model (--model); one dimension per parameter: the start (speed in m/s or omega0 in
+    rad/s, lean0, steer0, their rates, rider_lean0 ...), rider_mass (kg) or a field of the
+    bicycle by its dotted path (geometry.steer_axis_tilt).
     """
     from robi.integrate.result import to_netcdf
     from robi.study.sweep import sweep as run_sweep
 
     try:
-        bike = _bicycle(bicycle)
+        bike = _load_bicycle(bicycle)
         ds = run_sweep(bike, _grid(grid), t_end=t_end, scheduler=scheduler, store=store,
-                       chunk_size=chunk_size, keep_series=series, progress=True)
+                       chunk_size=chunk_size, keep_series=series, progress=True,
+                       model=model_kind)
     except (ValueError, OSError) as exc:
         _fail(exc)
     out.parent.mkdir(parents=True, exist_ok=True)
