@@ -520,3 +520,27 @@ def test_the_effort_to_recover_is_the_full_runs_until_it_settles(bike, model, na
         # without a forecast: the whole run
         assert control._effort(plant, ctrl, v, opt)[1] == pytest.approx(
             np.trapezoid(power, t), rel=1e-12)
+
+
+@pytest.mark.slow
+def test_the_control_command_runs_its_cases_on_a_dask_cluster(tmp_path, bike):
+    """robi control --scheduler local: the cases run on a Dask cluster's worker processes and
+    the study written is the one computed here."""
+    import xarray as xr
+    from typer.testing import CliRunner
+
+    from robi.interfaces.cli.app import app
+    from robi.study.control import ControlOptions, run_control_study
+
+    args = ["control", "--speeds", "3", "--models", "whipple,robi", "--controllers", "pid",
+            "--bisections", "1", "--scheduler", "local", "-o", str(tmp_path)]
+    done = CliRunner().invoke(app, args)
+    assert done.exit_code == 0, done.output
+    here = run_control_study(bike, ControlOptions(speeds=(3.0,), models=("whipple", "robi"),
+                                                  controllers=("pid",), bisections=1))
+    with xr.open_dataset(tmp_path / "control.nc") as there:
+        for name in ("region_of_attraction", "peak_torque", "energy", "closed_loop_real",
+                     "push_lean"):
+            np.testing.assert_array_equal(there[name], here[name])
+    refused = CliRunner().invoke(app, [*args[:-2], "--scheduler", "tcp:" + "/" * 600])
+    assert refused.exit_code == 2 and "allowed: 'local' or a Dask scheduler" in refused.output

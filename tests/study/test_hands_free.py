@@ -112,3 +112,11 @@ def test_arms_on_the_bar_let_the_hip_steer():
         HandsFreeOptions(arms=-1.0)
     with pytest.raises(ValueError, match=r"rider\.hinge\.arms\.grip: needed"):
         run_hands_free_study(robi.load("thesis-2006"), HandsFreeOptions(arms=3000.0, **opt))
+
+
+@pytest.mark.slow
+def test_on_a_dask_cluster_it_is_the_same_study(res):
+    """Each (model, scheme) case sent to a Dask cluster's worker processes comes back as the
+    case computed here: the same Dataset, to the bit."""
+    there = run_hands_free_study(robi.load("thesis-2006"), OPT, scheduler="local")
+    xr.testing.assert_identical(there, res)

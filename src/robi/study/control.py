@@ -26,16 +26,14 @@ from __future__ import annotations
 
 import html
 import math
-import os
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from robi._parallel import fork_map, forking_allowed
+from robi._parallel import fork_map
 from robi.bicycle import Bicycle
 from robi.control import closed_loop_eigenvalues, gain_scheduled, lqr, pid
 from robi.control.design import lean_forecast
@@ -55,6 +53,7 @@ from robi.study._report import (
     table_block,
     write_page,
 )
+from robi.study._tasks import run_tasks
 
 if TYPE_CHECKING:  # imported while the runs are computed (imports_for_reports)
     import xarray as xr
@@ -245,10 +244,14 @@ def _effort(plant, ctrl, v, opt: ControlOptions,
 
 def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
                       workers: int | None = None,
-                      progress: Callable[[int], object] | None = None) -> xr.Dataset:
+                      progress: Callable[[int], object] | None = None,
+                      scheduler: str | None = None) -> xr.Dataset:
     """Compute every quantity of the module docstring on a grid (model, rider, controller, speed).
 
     ``progress`` is called with the number of (model, rider, controller) cases just finished.
+    Each case (one controller on one bicycle, over the speeds) runs here, on ``workers``
+    processes, or with ``scheduler`` ("local" or a Dask scheduler's address, as
+    :func:`robi.study.sweep.sweep`) on a Dask cluster.
     """
     opt = options or ControlOptions()
     riders = {"off": bicycle.without_rider(), "on": bicycle.without_rider().with_rider(
@@ -299,16 +302,9 @@ def run_control_study(bicycle: Bicycle, options: ControlOptions | None = None,
 
     # the dearest chains first (robi.models' costs), so the processes finish together
     tasks.sort(key=lambda task: -entry(task[1].kind).cost)
-    if forking_allowed():  # processes: the runs' Python parts then overlap as well
-        # xarray (its first Dataset imports dask.array) and matplotlib meanwhile
-        done = fork_map(work, tasks, workers, progress=progress, meanwhile=imports_for_reports)
-    else:
-        with ThreadPoolExecutor(workers or max(1, os.cpu_count() or 1)) as pool:
-            done = []
-            for row in pool.map(work, tasks):  # the compiled loop releases the GIL
-                done.append(row)
-                if progress is not None:
-                    progress(1)
+    # xarray (its first Dataset imports dask.array) and matplotlib meanwhile
+    done = run_tasks(work, tasks, scheduler, workers, progress=progress,
+                     meanwhile=imports_for_reports)
     import xarray as xr
 
     for idx, rows, push, eig in done:

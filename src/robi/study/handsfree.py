@@ -37,7 +37,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from robi._parallel import fork_map
 from robi.bicycle import Bicycle
 from robi.control import closed_loop_eigenvalues, lqr
 from robi.integrate.result import save_dataset
@@ -52,6 +51,7 @@ from robi.study._report import (
     table_block,
     write_page,
 )
+from robi.study._tasks import run_tasks
 from robi.study.control import region_of_attraction
 
 if TYPE_CHECKING:  # imported while the runs are computed (imports_for_reports)
@@ -169,10 +169,14 @@ def hands_free_from(speeds: np.ndarray, region: np.ndarray, start_lean: float) -
 
 
 def run_hands_free_study(bicycle: Bicycle, options: HandsFreeOptions | None = None,
-                         workers: int | None = None, progress=None) -> xr.Dataset:
+                         workers: int | None = None, progress=None,
+                         scheduler: str | None = None) -> xr.Dataset:
     """Compute every quantity of the module docstring on the grid (model, scheme, speed).
 
-    ``progress`` is called with the number of (model, scheme) cases just finished.
+    ``progress`` is called with the number of (model, scheme) cases just finished. Each case
+    (one model and scheme, over the speeds) runs here, on ``workers`` processes, or with
+    ``scheduler`` ("local" or a Dask scheduler's address, as :func:`robi.study.sweep.sweep`)
+    on a Dask cluster.
     """
     opt = options or HandsFreeOptions()
     bike = _bicycle(bicycle, opt)
@@ -192,7 +196,8 @@ def run_hands_free_study(bicycle: Bicycle, options: HandsFreeOptions | None = No
     # the dearest chains first (robi.models' costs), so the processes finish together
     tasks.sort(key=lambda t: -entry(opt.models[t[0]]).cost)
     # xarray (its first Dataset imports dask.array) and matplotlib meanwhile
-    done = fork_map(work, tasks, workers, progress=progress, meanwhile=imports_for_reports)
+    done = run_tasks(work, tasks, scheduler, workers, progress=progress,
+                     meanwhile=imports_for_reports, threads=False)
     import xarray as xr
 
     shape = (len(opt.models), len(opt.schemes), speeds.size)

@@ -39,6 +39,7 @@ from robi.integrate import rk
 from robi.integrate.result import save_dataset
 from robi.models import entry, model_of
 from robi.protocol import BicycleModel
+from robi.study._tasks import dask_client
 
 __all__ = ["INITIAL", "SPEEDS", "SUMMARY", "open_series", "run_batch", "sweep"]
 
@@ -244,20 +245,6 @@ def open_series(store: str | Path) -> xr.Dataset:
     return xr.open_mfdataset(files, engine="h5netcdf", combine="nested", concat_dim="run")
 
 
-def _client(scheduler: str):
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:
-        raise ValueError(f"scheduler = {scheduler!r}: a Dask cluster needs the sweep extra: "
-                         "pip install 'robi[sweep]'") from None
-
-    if scheduler == "local":
-        cluster = LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
-                               dashboard_address=None, processes=True)
-        return Client(cluster), cluster
-    return Client(scheduler), None
-
-
 def sweep(bicycle: Bicycle, grid: Mapping[str, Sequence[float]], t_end: float = 10.0,
           scheduler: str | None = None, store: str | Path | None = None,
           chunk_size: int = 256, keep_series: bool = False, progress: bool = False,
@@ -388,7 +375,7 @@ def sweep(bicycle: Bicycle, grid: Mapping[str, Sequence[float]], t_end: float = 
     else:
         from distributed import as_completed
 
-        client, cluster = _client(scheduler)
+        client, cluster = dask_client(scheduler)
         try:
             futures = {client.submit(_chunk_task, model, tasks[i][0], tasks[i][1], t_end,
                                      options, series_path(i), pure=False): i for i in todo}

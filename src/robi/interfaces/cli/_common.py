@@ -112,6 +112,11 @@ def _with_hinge(bike, stiffness: float | None, damping: float | None,
 BicycleOpt = Annotated[
     str, typer.Option("--bicycle", "-b", help="preset name (see 'robi presets') or TOML path")
 ]
+#: where a study's cases run: here, or on a Dask cluster
+SchedulerOpt = Annotated[str | None, typer.Option(
+    help="'local' for a Dask cluster on this machine, or a Dask scheduler address (tcp://"
+    "host:port); default: here, a process per core", show_default=False)]
+
 #: a bicycle for any model: a preset, a TOML file or a measured bicycle of BicycleParameters
 AnyBicycleOpt = Annotated[str, typer.Option(
     "--bicycle", "-b", help="preset name (see 'robi presets'), TOML path or a measured bicycle "

@@ -12,6 +12,7 @@ from robi.interfaces.cli._common import (
     AnyBicycleOpt,
     BicycleOpt,
     ModelOpt,
+    SchedulerOpt,
     _bar,
     _bicycle,
     _fail,
@@ -75,8 +76,7 @@ def rider_study(
     rider_heights: Annotated[str, typer.Option(
         help="rider block-centre heights above ground (m); empty: the rider's own")] = "",
     t_end: Annotated[float, _num("end time of each run (s)")] = 30.0,
-    scheduler: Annotated[str | None, typer.Option(
-        help="'local' for a Dask cluster on this machine, or a Dask scheduler address")] = None,
+    scheduler: SchedulerOpt = None,
     out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path(
         "rider-study"),
 ) -> None:
@@ -149,6 +149,7 @@ def control(
     rider_mass: Annotated[float, _num("rider mass for the rider-on cases (kg)")] = 50.5,
     bisections: Annotated[int, typer.Option(help="bisection steps of the region of attraction",
                                             min=1, max=30)] = 7,
+    scheduler: SchedulerOpt = None,
     out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path("control"),
 ) -> None:
     """Controllers compared; writes control.html and control.nc.
@@ -168,7 +169,7 @@ def control(
         bike = _bicycle(bicycle)
         cases = len(opt.models) * 2 * len(opt.controllers)
         with _bar(cases, "control", "case") as bar:
-            res = run_control_study(bike, opt, progress=bar.update)
+            res = run_control_study(bike, opt, progress=bar.update, scheduler=scheduler)
         report = write_control_report(res, out, bike, opt)
     except ValueError as exc:
         _fail(exc)
@@ -193,6 +194,7 @@ def hands_free(
                                 "0: hands off the bar")] = 0.0,
     hip_limit: Annotated[float, _num("hip torque saturation (N m)")] = 150.0,
     steer_limit: Annotated[float, _num("steer torque saturation (N m)")] = 50.0,
+    scheduler: SchedulerOpt = None,
     out: Annotated[Path, typer.Option("--out", "-o", help="output folder")] = Path(
         "hands-free"),
 ) -> None:
@@ -217,7 +219,8 @@ def hands_free(
             hip_limit=hip_limit, steer_limit=steer_limit)
         bike = _bicycle(bicycle)
         with _bar(len(opt.models) * len(opt.schemes), "hands-free", "case") as bar:
-            res = run_hands_free_study(bike, opt, progress=bar.update)
+            res = run_hands_free_study(bike, opt, progress=bar.update,
+                                       scheduler=scheduler)
         report = write_hands_free_report(res, out)
     except ValueError as exc:
         _fail(exc)
@@ -269,8 +272,7 @@ def sweep(
     model_kind: ModelOpt = "robi",
     bicycle: AnyBicycleOpt = "thesis-2006",
     t_end: Annotated[float, _num("end time of each run (s)")] = 10.0,
-    scheduler: Annotated[str | None, typer.Option(
-        help="'local' for a Dask cluster on this machine, or a Dask scheduler address")] = None,
+    scheduler: SchedulerOpt = None,
     store: Annotated[Path | None, typer.Option(help="folder for finished chunks (resume)")] = None,
     chunk_size: Annotated[int, typer.Option(help="runs per task", min=1)] = 256,
     series: Annotated[bool, typer.Option("--series", help="also stream full series to --store")
