@@ -22,12 +22,8 @@ KINDS = set(models.kinds())
 
 #: where a model's own name belongs: the registry, the models' packages, their generators
 OWN = ("models.py", "arm/", "whipple/", "_codegen/", "viz/scene.py")
-#: still naming models, each for a reason, each to go
-PENDING = {
-    # the ROBI–Whipple comparison (compare, stability): the issue's item 2 moves it onto the
-    # protocol (eigenvalues of model.linearise for any models)
-    "study/compare.py": "the ROBI–Whipple comparison",
-}
+#: still naming models, each for a reason, each to go (none now)
+PENDING: dict[str, str] = {}
 
 
 def _name(node: ast.AST) -> str | None:

@@ -27,6 +27,12 @@ Torque inputs are written in these names for every model; expressions read the s
 ``lean``, ``steer``, ``wheel`` and their rates (rad, rad/s) through ``input_view``. A model with
 a leaning rider has a fourth, ``rider_lean`` (between rear frame and the rider's upper body):
 a model lists its own in ``actuators``, :data:`ACTUATORS` first.
+
+**Optional** (used where a model has them, :func:`robi.study.compare.compare`): a method
+``mode_names(speed) -> list[str]`` naming the eigenvalues of ``linearise(speed)``'s A, sorted
+by real then imaginary part ("weave", "capsize", ...), and a property ``notes -> dict[str,
+str]`` saying in words what the model made of the description (what it dropped, what it
+assumed).
 """
 
 from __future__ import annotations

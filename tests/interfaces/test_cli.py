@@ -233,7 +233,8 @@ def test_the_rider_study_from_the_command_line(tmp_path):
 
 def test_compare_writes_both_models(tmp_path):
     out = _ok(["compare", "--points", "40", "-o", str(tmp_path / "c")])
-    assert "self-stable from the weave speed" in out and "ROBI: never stable" in out
+    assert "Whipple (rolling): self-stable from 3.55" in out
+    assert "ROBI (thesis): not self-stable from" in out
     assert (tmp_path / "c.png").stat().st_size > 20_000
     header = (tmp_path / "c.csv").read_text(encoding="utf-8").splitlines()[0]
     assert "whipple_re0 [1/s]" in header and "robi_im3 [1/s]" in header

@@ -82,8 +82,10 @@ def test_measured_bicycles_are_presets(client):
     assert bench["rear_wheel"]["radius"] == 0.3 and bench["geometry"]["wheel_radius"] == 0.35
     s = client.post("/api/stability", json={"bicycle": bench, "speed_max": 10.0,
                                              "points": 51}).json()
-    assert s["weave_speed"] == pytest.approx(4.2923, abs=5e-4)
-    assert s["capsize_speed"] == pytest.approx(6.0243, abs=5e-4)
+    whipple = next(m for m in s["models"] if m["kind"] == "whipple")
+    assert whipple["stable"] == [{"from": pytest.approx(4.292382, abs=1e-6),
+                                  "to": pytest.approx(6.024262, abs=1e-6),
+                                  "from_mode": "weave", "to_mode": "capsize"}]
 
 
 def test_bad_values_are_422_with_the_field(client, components):
@@ -350,9 +352,11 @@ def test_a_leaning_rider_on_the_whipple_bicycle(client, components):
                                              "points": 21})
     assert st.status_code == 200, st.text
     res = st.json()
-    assert len(res["whipple_real"][0]) == 6 and len(res["robi_real"][0]) == 6
-    assert res["whipple_modes"].count("rider") == 2 and "weave" in res["whipple_modes"]
-    assert 0.0 < res["weave_speed"] < res["capsize_speed"] < 10.0
+    of = {m["kind"]: m for m in res["models"]}
+    assert len(of["whipple"]["real"][0]) == 6 and len(of["robi"]["real"][0]) == 6
+    assert of["whipple"]["modes"].count("rider") == 2 and "weave" in of["whipple"]["modes"]
+    (stable,) = of["whipple"]["stable"]
+    assert 0.0 < stable["from"] < stable["to"] < 10.0
     # hands-free: an LQR on the rider's hip torque alone balances it at 4 m/s
     r = client.post("/api/runs", json={
         "bicycle": leaning, "model": "whipple", "initial": {"speed": 4.0, "lean0": 0.05},
@@ -378,8 +382,12 @@ def test_whipple_run_and_stability(client, components):
     assert len(scene["motions"][0]) == 4  # rear frame, rear wheel, front frame, front wheel
     s = client.post("/api/stability", json={"bicycle": components, "speed_max": 8,
                                             "points": 50}).json()
-    assert len(s["speed"]) == 50 and 3.0 < s["weave_speed"] < s["capsize_speed"] < 6.0
-    assert max(max(row) for row in s["robi_real"]) > 0  # ROBI never self-stabilises
+    of = {m["kind"]: m for m in s["models"]}
+    assert len(s["speed"]) == 50 and 3.0 < of["whipple"]["stable"][0]["from"] < of[
+        "whipple"]["stable"][0]["to"] < 6.0
+    assert max(max(row) for row in of["robi"]["real"]) > 0  # ROBI never self-stabilises
+    assert of["robi"]["stable"] == [] and of["robi"]["modes"] is None
+    assert "rear wheel: components" in of["whipple"]["notes"]
     cl = client.post("/api/stability", json={"bicycle": components, "speed_max": 8, "points": 9,
                                              "model": "robi", "controller": {"kind": "lqr"}})
     worst = [max(x for x in row if x is not None) for row in cl.json()["closed_loop_real"]]

@@ -490,10 +490,10 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
     page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
     _stability_shown(page)
     page.wait_for_function("document.getElementById('sweep-status').innerText"
-                           ".startsWith('Whipple: self-stable')", timeout=30_000)
+                           ".startsWith('Whipple (rolling): self-stable')", timeout=30_000)
     view = page.evaluate("document.getElementById('sweep-plot').view")
     assert view["panels"][0].startswith("Re λ") and view["panels"][1].startswith("|Im λ|")
-    assert view["linkedSpeed"] and view["legend"] == ["Whipple", "ROBI"]
+    assert view["linkedSpeed"] and view["legend"] == ["Whipple (rolling)", "ROBI (thesis)"]
     assert any(t.startswith("weave ") for t in view["marks"])
     assert any(t.startswith("capsize ") for t in view["marks"])
     assert view["points"] > 1000  # 300 speeds, every mode of both models in both panels
@@ -533,7 +533,8 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
                                ".startsWith('closed loop (robi)')", timeout=30_000)
         _stability_shown(page)
         legend = page.evaluate("document.getElementById('sweep-plot').view.legend")
-        assert legend[0].startswith("closed loop (robi)") and legend[1:] == ["Whipple", "ROBI"]
+        assert legend[0].startswith("closed loop (robi)") and legend[1:] == [
+            "Whipple (rolling)", "ROBI (thesis)"]
     finally:
         page.select_option("[data-ctrl='kind']", "none")
     assert not page.errors

@@ -48,7 +48,7 @@ def test_report_and_data(study, tmp_path, bicycle):
     report = write_report(res, runs, tmp_path, bicycle=bicycle)
     text = report.read_text(encoding="utf-8")
     assert text.count("data:image/png;base64,") == 5
-    assert "ROBI and the Whipple bicycle" in text and "capsize speed 4.630 m/s" in text
+    assert "The models of this bicycle, linearised" in text and "to 4.6295 m/s" in text
     assert "Onset of the oscillatory regime" in text and "non-oscillatory" in text
     assert "[rear_part]" in text  # the parameters used
     back = xr.open_dataset(tmp_path / "study.nc", engine="h5netcdf")
@@ -87,10 +87,13 @@ def test_the_comparison_with_whipple_is_computed_with_the_runs_and_kept(study, b
             np.testing.assert_array_equal(res[f"compare_{model}_{part}"].values,
                                           apart[f"{model}_{part}"].values)
     np.testing.assert_array_equal(res.compare_speed.values, apart.speed.values)
-    assert res.attrs["compare_weave_speed"] == apart.attrs["weave_speed"]
-    assert res.attrs["compare_capsize_speed"] == apart.attrs["capsize_speed"]
+    for key in ("whipple_stable_from", "whipple_stable_to", "whipple_stable_modes",
+                "robi_self_stable"):
+        assert res.attrs[f"compare_{key}"] == apart.attrs[key]
     report = write_report(res, runs, tmp_path, bicycle=bicycle)
-    assert f"{apart.attrs['weave_speed']:.3f} m/s" in report.read_text()
+    text = report.read_text()
+    assert f"from {apart.attrs['whipple_stable_from']:.4f} to" in text
+    assert "ROBI (thesis): not self-stable" in text
     with xr.open_dataset(tmp_path / "study.nc") as saved:
         assert saved.compare_robi_real.attrs["units"] == "1/s"
         assert saved.sizes["compare_speed"] == 300

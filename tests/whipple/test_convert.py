@@ -86,12 +86,14 @@ def test_a_rear_wheel_is_checked_against_the_rear_part_that_holds_it():
 def test_whipple_self_stable_where_robi_is_not():
     bike = robi.load("robi-components")
     ds = compare(bike, np.linspace(0.5, 10.0, 96))
-    lo, hi = ds.attrs["weave_speed"], ds.attrs["capsize_speed"]
+    lo, hi = ds.attrs["whipple_stable_from"], ds.attrs["whipple_stable_to"]
     assert 0 < lo < hi
     inside = (ds.speed > lo) & (ds.speed < hi)
     assert bool(inside.any())
     assert bool((ds.whipple_real.max("mode")[inside] < 0).all())
     assert bool((ds.robi_real.max("mode") > 0).all())  # ROBI never self-stabilises
+    assert ds.attrs["robi_self_stable"] == "none" and ds.attrs["whipple_stable_modes"] == (
+        "weave,capsize")
     assert "Kelvin–Tait–Chetaev" in ds.attrs["explanation"]
 
 

@@ -95,4 +95,6 @@ export async function runData(id: string, maxPoints: number, wait = 0): Promise<
 /** A line between points on two links (a leaning rider's arm), design frame at rest (m). */
 export interface SceneTie { name: string; from: { link: number; point: number[] }; to: { link: number; point: number[] } }
 export interface SceneJson { time: number[]; parts: ScenePart[]; motions: number[][][]; ties?: SceneTie[] }
-export interface StabilityJson { speed: number[]; robi_real: number[][]; robi_imag: number[][]; whipple_real: number[][]; whipple_imag: number[][]; weave_speed: number | null; capsize_speed: number | null; explanation: string; whipple_modes?: string[]; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }
+/** One model's eigenvalues against speed (``/api/stability``'s ``models``). */
+export interface StabilityModel { kind: string; title: string; real: (number | null)[][]; imag: (number | null)[][]; stable: { from: number; to: number; from_mode: string; to_mode: string }[]; modes: string[] | null; notes: string }
+export interface StabilityJson { speed: number[]; wheel_rate: number[]; models: StabilityModel[]; explanation: string; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }

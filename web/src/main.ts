@@ -58,7 +58,7 @@ async function computeStability(): Promise<void> {
     const s = await api<StabilityJson>("/api/stability", { bicycle: form.value, speed_max: parseValue(($("sweep-vmax") as HTMLInputElement).value), points: 300, controller: controllerSpec(), model: ($("model") as HTMLSelectElement).value });
     if (round !== stabilityRound) return;  // an edit came since: its answer is on the way
     plotStability($("sweep-plot"), s);
-    $("sweep-status").textContent = s.weave_speed !== null ? `Whipple: self-stable from ${s.weave_speed.toFixed(3)} to ${s.capsize_speed?.toFixed(3)} m/s (shaded)` : "Whipple: not self-stable in this range";
+    $("sweep-status").textContent = stabilityText(s);
     $("sweep-explanation").textContent = s.explanation;
     document.body.dataset.stability = String(Number(document.body.dataset.stability ?? 0) + 1);
   } catch (e) {
@@ -66,6 +66,13 @@ async function computeStability(): Promise<void> {
     $("sweep-status").textContent = e instanceof ApiError ? e.fields().map((f) => `${f.loc.join(".")}: ${f.msg}`).join("; ") || e.message : String(e);
   }
   document.body.dataset.stabilityPending = "0";  // the latest asked for is shown (tests wait)
+}
+/** Each model's self-stable ranges in words, the stable first ("… (shaded)"). */
+function stabilityText(s: StabilityJson): string {
+  const said = s.models.map((m) => m.stable.length
+    ? `${m.title}: self-stable ${m.stable.map((r) => `from ${r.from.toFixed(3)} to ${r.to.toFixed(3)} m/s`).join(" and ")} (shaded)`
+    : `${m.title}: not self-stable in this range`);
+  return said.sort((a, b) => Number(b.includes("(shaded)")) - Number(a.includes("(shaded)"))).join("; ");
 }
 // live: recomputed a moment after the bicycle (valid again) or the top speed changes
 const stabilityLater = debounce(computeStability, 400);

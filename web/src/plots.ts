@@ -3,7 +3,7 @@
 // the eigenvalue view below is uPlot's too.
 import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
-import type { RunData } from "./api";
+import type { RunData, StabilityJson, StabilityModel } from "./api";
 
 interface Panel { title: string; unit: string; series: string[]; skipZero?: boolean }
 
@@ -171,30 +171,23 @@ export class Plots {
   }
 }
 
-export interface StabilityData { speed: number[]; robi_real: number[][]; whipple_real: number[][]; whipple_imag: number[][]; robi_imag: number[][]; weave_speed: number | null; capsize_speed: number | null; whipple_modes?: string[]; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }
+export type StabilityData = StabilityJson;
 
-/** Name the Whipple bicycle's modes at the top speed: the complex pair weave, the most negative
- * real root castering, the other real root capsize (Meijaard et al. 2007, fig. 3). */
-function whippleModes(s: StabilityData): { name: string; re: number; im: number }[] {
-  const k = s.speed.length - 1;
-  const re = s.whipple_real[k], im = s.whipple_imag[k];
-  if (s.whipple_modes) {  // the server's names (a leaning rider's own mode by its eigenvector)
-    const out: { name: string; re: number; im: number }[] = [];
-    s.whipple_modes.forEach((name, i) => {
-      if (name !== "mode" && Number.isFinite(re[i]) && !out.some((m) => m.name === name) && (im[i] ?? 0) >= 0)
-        out.push({ name, re: re[i], im: Math.abs(im[i] ?? 0) });
-    });
-    return out;
-  }
-  const roots = re.map((r, i) => ({ re: r, im: Math.abs(im[i] ?? 0) })).filter((r) => Number.isFinite(r.re));
-  const real = roots.filter((r) => r.im < 1e-9).sort((a, b) => a.re - b.re);
-  const pair = roots.filter((r) => r.im >= 1e-9);
+/** A model's modes named at the top speed by the server (``mode_names``): one label per name,
+ * on the eigenvalue's real part (the upper half of a complex pair). */
+function namedModes(m: StabilityModel, top: number): { name: string; re: number; im: number }[] {
+  const re = m.real[top] ?? [], im = m.imag[top] ?? [];
   const out: { name: string; re: number; im: number }[] = [];
-  if (pair.length) out.push({ name: "weave", ...pair[0] });
-  if (real.length >= 1) out.push({ name: "castering", ...real[0] });
-  if (real.length >= 2) out.push({ name: "capsize", ...real[real.length - 1] });
+  (m.modes ?? []).forEach((name, i) => {
+    const r = re[i], j = im[i] ?? 0;
+    if (name !== "mode" && r != null && Number.isFinite(r) && !out.some((o) => o.name === name) && (j ?? 0) >= 0)
+      out.push({ name, re: r, im: Math.abs(j ?? 0) });
+  });
   return out;
 }
+
+/** The models' colours, in the order the server lists them (the registry's). */
+const MODEL_COLOURS = ["#d62728", "#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2"];
 
 /** Eigenvalues against speed, as the BicycleParameters app shows them and more: real parts
  * above, imaginary parts below (linked speed axes: zoom either, double-click to reset), the
@@ -220,8 +213,10 @@ class StabilityView {
   constructor(div: HTMLElement, s: StabilityData) {
     const groups: { name: string; colour: string; re: (number | null)[][]; im?: (number | null)[][] }[] = [];
     if (s.closed_loop_real) groups.push({ name: `closed loop (${s.closed_loop_model}): ${s.closed_loop_name}`, colour: STABILITY_GREEN, re: s.closed_loop_real });
-    groups.push({ name: "Whipple", colour: "#1f77b4", re: s.whipple_real, im: s.whipple_imag });
-    groups.push({ name: "ROBI", colour: "#d62728", re: s.robi_real, im: s.robi_imag });
+    const colourOf = new Map(s.models.map((m, k) => [m.kind, MODEL_COLOURS[k % MODEL_COLOURS.length]]));
+    // the dearest to read first in the legend: a model that is self-stable somewhere
+    const listed = [...s.models].sort((a, b) => Number(b.stable.length > 0) - Number(a.stable.length > 0));
+    for (const m of listed) groups.push({ name: m.title, colour: colourOf.get(m.kind)!, re: m.real, im: m.imag });
     // one series per mode column (the eigenvalues at each speed, in the server's order)
     const columns = (rows: (number | null)[][], abs: boolean) => {
       const width = rows.reduce((n, r) => Math.max(n, r.length), 0);
@@ -233,15 +228,21 @@ class StabilityView {
     const reCols = groups.map((g) => columns(g.re, false));
     const imCols = groups.map((g) => (g.im ? columns(g.im, true) : []));
     // a range that shows the modes, not the castering root's −∞: a robust spread around zero
-    const reals = [...s.whipple_real, ...s.robi_real].flat().filter((v): v is number => v != null && Number.isFinite(v)).sort((a, b) => a - b);
+    const reals = s.models.flatMap((m) => m.real.flat()).filter((v): v is number => v != null && Number.isFinite(v)).sort((a, b) => a - b);
     const q = (f: number) => (reals.length ? reals[Math.floor(f * (reals.length - 1))] : 0);
     const hi = Math.max(q(0.98), 1), lo = Math.max(q(0.01), -3 * Math.max(hi, 4));
+    // each self-stable range shaded; its ends marked by the mode that crosses there
     const marks: { v: number; label: string }[] = [];
-    if (s.weave_speed !== null) marks.push({ v: s.weave_speed, label: `weave ${s.weave_speed.toFixed(2)} m/s` });
-    if (s.capsize_speed !== null) marks.push({ v: s.capsize_speed, label: `capsize ${s.capsize_speed.toFixed(2)} m/s` });
-    const band = s.weave_speed !== null && s.capsize_speed !== null && s.capsize_speed > s.weave_speed ? [s.weave_speed, s.capsize_speed] : null;
-    const modes = whippleModes(s);
-    const top = s.speed[s.speed.length - 1];
+    const bands: { from: number; to: number }[] = [];
+    for (const m of s.models) {
+      for (const r of m.stable) {
+        bands.push(r);
+        if (r.from_mode) marks.push({ v: r.from, label: `${r.from_mode} ${r.from.toFixed(2)} m/s` });
+        if (r.to_mode) marks.push({ v: r.to, label: `${r.to_mode} ${r.to.toFixed(2)} m/s` });
+      }
+    }
+    const top = s.speed.length - 1;
+    const modes = s.models.flatMap((m) => namedModes(m, top).map((n) => ({ ...n, colour: colourOf.get(m.kind)! })));
     const legend = document.createElement("div");
     legend.className = "stability-legend";
     this.box.className = "stability-charts";
@@ -250,12 +251,13 @@ class StabilityView {
     const decorate = (labels: boolean) => ({
       // under the points: the self-stable band; over them: the marked speeds and mode names
       drawClear: [(u: uPlot) => {
-        if (!band) return;
         const { ctx } = u, { top: y0, height } = u.bbox;
-        const x0 = u.valToPos(band[0], "x", true), x1 = u.valToPos(band[1], "x", true);
         ctx.save();
         ctx.fillStyle = "rgba(44, 160, 44, 0.1)";
-        ctx.fillRect(x0, y0, x1 - x0, height);
+        for (const band of bands) {
+          const x0 = u.valToPos(band.from, "x", true), x1 = u.valToPos(band.to, "x", true);
+          ctx.fillRect(x0, y0, x1 - x0, height);
+        }
         ctx.restore();
       }],
       draw: [(u: uPlot) => {
@@ -279,12 +281,12 @@ class StabilityView {
           ctx.beginPath(); ctx.moveTo(x, y0); ctx.lineTo(x, y0 + height); ctx.stroke();
           ctx.setLineDash([]);
         }
-        if (labels) {  // the Whipple modes by name at the top speed, a leader to each
-          ctx.fillStyle = ctx.strokeStyle = "#1f77b4";
+        if (labels) {  // the named modes at the top speed, a leader to each, in their colour
           ctx.textBaseline = "bottom";
           ctx.textAlign = "right";
           for (const m of modes) {
-            const x = u.valToPos(top, "x", true), y = u.valToPos(Math.min(Math.max(m.re, lo), hi), "y", true);
+            ctx.fillStyle = ctx.strokeStyle = m.colour;
+            const x = u.valToPos(s.speed[top], "x", true), y = u.valToPos(Math.min(Math.max(m.re, lo), hi), "y", true);
             ctx.beginPath(); ctx.moveTo(x, y); ctx.lineTo(x - 26 * px, y - 11 * px); ctx.stroke();
             ctx.fillText(m.name, x - 28 * px, y - 11 * px);
           }
@@ -316,7 +318,7 @@ class StabilityView {
         scales: { x: { time: false }, y: { range } },
         cursor: { sync: { key: "robi-speed" }, drag: { x: true, y: false }, points: { show: false } },
         axes: [
-          bottom ? { label: "forward speed v / (m/s) (ROBI: ω = v/R)" } : { values: (_u, splits) => splits.map(() => ""), size: 12 },
+          bottom ? { label: "forward speed v / (m/s)" } : { values: (_u, splits) => splits.map(() => ""), size: 12 },
           { label, size: 52 },
         ],
         series, hooks: decorate(!bottom),

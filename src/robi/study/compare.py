@@ -1,4 +1,11 @@
-"""ROBI and the Whipple bicycle on the same bicycle: eigenvalues against forward speed.
+"""Every model of one bicycle, linearised: eigenvalues against forward speed, self-stable ranges.
+
+Each model comes through the model interface (:mod:`robi.models`, :mod:`robi.protocol`): its
+``linearise(speed)`` about upright straight running gives the eigenvalues (1/s) at each forward
+speed (m/s), and a self-stable range is where every real part is negative, its ends refined
+to round-off (Brent's method on the largest real part between the speeds that bracket them). A
+model may name its modes (``mode_names(speed)``) and say what it made of the description
+(``notes``); the Whipple bicycle does both.
 
 ROBI (the thesis' model) is an open chain on a treadmill: no ground contact at the front wheel
 and no rear-wheel spin. Its gravity stiffness has det K < 0 at every speed (lean falls like an
@@ -12,54 +19,140 @@ capsize speeds.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from robi.arm.linearise import lean_steer_eigenvalues
-from robi.arm.model import RobiModel
 from robi.bicycle import Bicycle
-from robi.whipple.convert import benchmark_from_bicycle
-from robi.whipple.linear import LinearWhipple
+from robi.models import entry, kinds, model_of
+from robi.protocol import BicycleModel
 
 if TYPE_CHECKING:
     import xarray as xr
 
 __all__ = ["EXPLANATION", "closed_loop_over_speeds", "compare", "comparison",
-           "comparison_dataset"]
+           "comparison_dataset", "comparison_lines", "crossing_modes", "eigenvalues",
+           "self_stable"]
 
-EXPLANATION = " ".join(__doc__.split("\n\n", 1)[1].split())
+#: why the thesis' model and the Whipple bicycle differ (the module docstring's last paragraph)
+EXPLANATION = " ".join(__doc__.rsplit("\n\n", 1)[1].split())
 
 
-def compare(bicycle: Bicycle, speeds: np.ndarray) -> xr.Dataset:
-    """Eigenvalues (1/s) of ROBI and of the Whipple model of ``bicycle`` at forward speeds (m/s).
+def eigenvalues(model: BicycleModel, speeds: Sequence[float] | np.ndarray) -> np.ndarray:
+    """Eigenvalues (1/s) of ``model`` linearised at each forward speed (m/s).
 
-    ROBI runs at wheel rate ω0 = v / R. The Dataset has dimensions ``speed`` and ``mode`` (4,
-    or 6 with a leaning rider: both models then have the rider's lean), and the Whipple weave
-    and capsize speeds in ``attrs`` (with a leaning rider, the ends of its self-stable range).
+    Shape (speeds, modes); each row sorted by real, then imaginary part (the order a model's
+    ``mode_names`` follows).
     """
-    return comparison_dataset(comparison(bicycle, speeds))
+    rows = []
+    for v in np.asarray(speeds, float):
+        ev = np.linalg.eigvals(model.linearise(float(v))[0])
+        rows.append(ev[np.lexsort((ev.imag, ev.real))])
+    return np.array(rows, dtype=complex).reshape(len(rows), -1)
 
 
-def comparison(bicycle: Bicycle, speeds: np.ndarray) -> dict:
+def self_stable(model: BicycleModel, speeds: Sequence[float] | np.ndarray,
+                ev: np.ndarray | None = None) -> list[tuple[float, float]]:
+    """Find the speed ranges (m/s) where every eigenvalue's real part is negative.
+
+    Found on ``speeds`` (increasing; ``ev`` their :func:`eigenvalues`, if known), each end
+    between two of them refined by Brent's method on the largest real part; an end at the first
+    or last speed is that speed (the range may go on beyond).
+    """
+    from scipy.optimize import brentq
+
+    speeds = np.asarray(speeds, float)
+    ev = eigenvalues(model, speeds) if ev is None else ev
+    grow = np.nanmax(ev.real, axis=1)
+    stable = grow < 0
+
+    def largest(v: float) -> float:
+        return float(np.linalg.eigvals(model.linearise(v)[0]).real.max())
+
+    def edge(k: int) -> float:  # the crossing between speeds k and k + 1
+        a, b = speeds[k], speeds[k + 1]
+        return float(brentq(largest, a, b, xtol=1e-14, rtol=1e-14, maxiter=200))
+
+    out, start = [], None
+    for k in range(speeds.size):
+        if stable[k] and start is None:
+            start = speeds[0] if k == 0 else edge(k - 1)
+        if start is not None and (k == speeds.size - 1 or not stable[k + 1]):
+            out.append((float(start), float(speeds[k] if k == speeds.size - 1 else edge(k))))
+            start = None
+    return out
+
+
+def crossing_modes(model: BicycleModel, speeds: Sequence[float] | np.ndarray,
+                   ranges: list[tuple[float, float]]) -> list[tuple[str, str]]:
+    """Name the mode that crosses at each end of each self-stable range (``mode_names``).
+
+    Just outside an end, the mode with the largest real part is the one that turns stable
+    there (the Whipple bicycle's weave at the lower end, its capsize at the upper). "" for an
+    end at the first or last speed (no crossing seen) or a model that names no modes.
+    """
+    if not hasattr(model, "mode_names"):
+        return [("", "")] * len(ranges)
+    first, last = float(np.min(speeds)), float(np.max(speeds))
+
+    def named(v: float) -> str:
+        ev = np.linalg.eigvals(model.linearise(v)[0])
+        order = np.lexsort((ev.imag, ev.real))
+        return str(model.mode_names(v)[int(np.argmax(ev[order].real))])
+
+    step = 1e-6 * max(last - first, 1.0)
+    return [(named(lo - step) if lo > first else "", named(hi + step) if hi < last else "")
+            for lo, hi in ranges]
+
+
+def compare(bicycle: Bicycle, speeds: np.ndarray, models: Sequence[str] | None = None
+            ) -> xr.Dataset:
+    """Eigenvalues (1/s) of the models of ``bicycle`` at forward speeds (m/s), as a Dataset.
+
+    ``models``: kinds (:func:`robi.models.kinds`; default every registered one). For each,
+    ``{kind}_real`` and ``{kind}_imag`` over ``speed`` and ``mode`` (NaN where a model has
+    fewer modes: 4, or 6 with a leaning rider), and in ``attrs`` its first self-stable range
+    (``{kind}_stable_from``, ``{kind}_stable_to``, m/s, NaN if none), every range
+    (``{kind}_stable_ranges``: lo, hi, lo, hi, … m/s; ``{kind}_self_stable`` in words), the
+    modes that cross at those ends (``{kind}_stable_modes``, "weave,capsize"), its modes'
+    names at the last speed (``{kind}_modes_at_top``) and its notes on the description
+    (``{kind}_notes``).
+    """
+    return comparison_dataset(comparison(bicycle, speeds, models))
+
+
+def comparison(bicycle: Bicycle, speeds: np.ndarray, models: Sequence[str] | None = None
+               ) -> dict:
     """Compute what :func:`compare` gives, as plain arrays (no xarray): for a helper process.
 
-    Keys: ``speed`` (m/s), ``robi`` and ``whipple`` (complex eigenvalues, 1/s, by speed and
-    mode) and ``attrs``; :func:`comparison_dataset` makes the Dataset of it.
+    Keys: ``speed`` (m/s), each model's kind (complex eigenvalues, 1/s, by speed and mode) and
+    ``attrs``; :func:`comparison_dataset` makes the Dataset of it.
     """
     speeds = np.asarray(speeds, float)
-    robi_ev = lean_steer_eigenvalues(RobiModel(bicycle), speeds / bicycle.geometry.wheel_radius)
-    conv = benchmark_from_bicycle(bicycle)
-    whipple = LinearWhipple(conv.parameters, conv.rider)
-    w_ev = whipple.eigenvalues(speeds)
-    return {"speed": speeds, "robi": robi_ev, "whipple": w_ev,
-            "attrs": {"bicycle_name": bicycle.name, "models": "robi,whipple",
-                      "weave_speed": whipple.weave_speed,
-                      "capsize_speed": whipple.capsize_speed, "rear_wheel": conv.rear_wheel,
-                      "dropped_com_y_m": conv.dropped["com_y"],
-                      "dropped_products_kg_m2": conv.dropped["products"],
-                      "whipple_modes_at_top": ",".join(whipple.mode_names(float(speeds[-1]))),
-                      "explanation": EXPLANATION}}
+    chosen = list(kinds() if models is None else models)
+    out: dict = {"speed": speeds}
+    attrs: dict = {"bicycle_name": bicycle.name, "models": ",".join(chosen),
+                   "explanation": EXPLANATION}
+    for kind in chosen:
+        model = model_of(bicycle, kind)
+        ev = out[kind] = eigenvalues(model, speeds)
+        ranges = self_stable(model, speeds, ev)
+        lo, hi = ranges[0] if ranges else (math.nan, math.nan)
+        names = model.mode_names(float(speeds[-1])) if hasattr(model, "mode_names") else []
+        ends = crossing_modes(model, speeds, ranges)
+        notes = getattr(model, "notes", None) or {}
+        attrs.update({f"{kind}_stable_from": lo, f"{kind}_stable_to": hi,
+                      f"{kind}_stable_ranges": np.array(ranges or [(math.nan, math.nan)],
+                                                        float).ravel(),
+                      f"{kind}_self_stable": "; ".join(f"{a:.6g}–{b:.6g} m/s"
+                                                       for a, b in ranges) or "none",
+                      f"{kind}_stable_modes": ",".join(n for pair in ends for n in pair),
+                      f"{kind}_modes_at_top": ",".join(names),
+                      f"{kind}_notes": "; ".join(f"{k}: {v}" for k, v in notes.items())})
+    out["attrs"] = attrs
+    return out
 
 
 def comparison_dataset(numbers: dict) -> xr.Dataset:
@@ -67,19 +160,50 @@ def comparison_dataset(numbers: dict) -> xr.Dataset:
     import xarray as xr
 
     attr = {"units": "1/s"}
-    robi_ev, w_ev = numbers["robi"], numbers["whipple"]
+    chosen = [m for m in numbers["attrs"]["models"].split(",") if m]
+    width = max((numbers[m].shape[-1] for m in chosen), default=0)
+    data = {}
+    for kind in chosen:
+        ev = np.full((numbers["speed"].size, width), np.nan, complex)
+        ev[:, :numbers[kind].shape[-1]] = numbers[kind]
+        title = entry(kind).title if kind in kinds() else kind
+        data[f"{kind}_real"] = (("speed", "mode"), ev.real, {**attr, "long_name":
+                                                             f"{title} Re λ"})
+        data[f"{kind}_imag"] = (("speed", "mode"), ev.imag, {**attr, "long_name":
+                                                             f"{title} Im λ"})
     return xr.Dataset(
-        {
-            "robi_real": (("speed", "mode"), robi_ev.real, {**attr, "long_name": "ROBI Re λ"}),
-            "robi_imag": (("speed", "mode"), robi_ev.imag, {**attr, "long_name": "ROBI Im λ"}),
-            "whipple_real": (("speed", "mode"), w_ev.real, {**attr, "long_name": "Whipple Re λ"}),
-            "whipple_imag": (("speed", "mode"), w_ev.imag, {**attr, "long_name": "Whipple Im λ"}),
-        },
+        data,
         coords={"speed": ("speed", numbers["speed"], {"units": "m/s",
                                                       "long_name": "forward speed"}),
-                "mode": np.arange(w_ev.shape[-1])},
+                "mode": np.arange(width)},
         attrs=dict(numbers["attrs"]),
     )
+
+
+def comparison_lines(ds: xr.Dataset) -> list[str]:
+    """Say for each model of a :func:`compare` Dataset where it is self-stable, in words."""
+    out = []
+    for kind in [m for m in str(ds.attrs.get("models", "")).split(",") if m]:
+        title = entry(kind).title if kind in kinds() else kind
+        a = {k.removeprefix(f"{kind}_"): v for k, v in ds.attrs.items()
+             if k.startswith(f"{kind}_")}
+        grow = ds[f"{kind}_real"].max("mode")
+        v0, v1 = float(ds.speed[0]), float(ds.speed[-1])
+        if a.get("self_stable", "none") == "none":
+            line = (f"{title}: not self-stable from {v0:g} to {v1:g} m/s; its largest real "
+                    f"part stays between {float(grow.min()):.4f} and {float(grow.max()):.4f} "
+                    "1/s.")
+        else:
+            pairs = np.asarray(a["stable_ranges"], float).reshape(-1, 2)
+            line = f"{title}: self-stable " + " and ".join(
+                f"from {lo:.4f} to {hi:.4f} m/s" for lo, hi in pairs)
+            if a.get("modes_at_top"):
+                line += f" (modes at {v1:g} m/s: {a['modes_at_top'].replace(',', ', ')})"
+            line += "."
+        if a.get("notes"):
+            line += f" Of the description: {a['notes']}."
+        out.append(line)
+    return out
 
 
 def closed_loop_over_speeds(model, speeds: np.ndarray, controller_at, width: int = 7

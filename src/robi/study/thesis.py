@@ -41,7 +41,6 @@ from robi.arm.simulate import simulate
 from robi.bicycle import Bicycle
 from robi.bicycle.parts import Rider
 from robi.integrate.result import Run, save_dataset
-from robi.models import entry
 from robi.study._report import (
     figure_png,
     figure_sections,
@@ -53,6 +52,7 @@ from robi.study._report import (
     table_block,
     write_page,
 )
+from robi.study.compare import comparison_dataset
 from robi.study.fit import (
     THESIS_2006,
     CoefficientFunction,
@@ -388,23 +388,33 @@ def comparison_speeds(omegas: np.ndarray, wheel_radius: float) -> np.ndarray:
     return np.linspace(v_max / 300, v_max, 300)
 
 
-#: the comparison's attributes kept in the study's Dataset (with the prefix ``compare_``)
-_COMPARE_ATTRS = ("models", "weave_speed", "capsize_speed", "rear_wheel",
-                  "whipple_modes_at_top")
+#: the comparison's attributes not kept in the study's Dataset (it has its own)
+_NOT_KEPT = ("bicycle_name", "explanation")
 
 
 def _add_comparison(out: xr.Dataset, numbers: dict) -> None:
-    """Keep the comparison with the Whipple model in the study's Dataset (``compare_*``)."""
+    """Keep the comparison of the models in the study's Dataset (``compare_*``)."""
     dims = ("compare_speed", "compare_mode")
     out.coords["compare_speed"] = ("compare_speed", numbers["speed"], {
         "units": "m/s", "long_name": "forward speed of the comparison (ROBI: ω0 = v/R)"})
+    ds = comparison_dataset(numbers)
     for model in numbers["attrs"]["models"].split(","):
-        ev, name = numbers[model], entry(model).title
-        out[f"compare_{model}_real"] = (dims, ev.real, {"units": "1/s",
-                                                       "long_name": f"{name} Re λ"})
-        out[f"compare_{model}_imag"] = (dims, ev.imag, {"units": "1/s",
-                                                       "long_name": f"{name} Im λ"})
-    out.attrs.update({f"compare_{k}": numbers["attrs"][k] for k in _COMPARE_ATTRS})
+        for part in ("real", "imag"):
+            var = ds[f"{model}_{part}"]
+            out[f"compare_{model}_{part}"] = (dims, var.values, dict(var.attrs))
+    out.attrs.update({f"compare_{k}": v for k, v in numbers["attrs"].items()
+                      if k not in _NOT_KEPT})
+
+
+def _kept_comparison(res: xr.Dataset) -> bool:
+    """Tell whether the study holds its comparison whole.
+
+    One saved before 2026-12-24 has no self-stable ranges: the report computes it again.
+    """
+    models = str(res.attrs.get("compare_models", ""))
+    return bool(models) and all(f"compare_{m}_real" in res and
+                                f"compare_{m}_stable_ranges" in res.attrs
+                                for m in models.split(","))
 
 
 def _comparison_of(res: xr.Dataset) -> dict:
@@ -414,28 +424,26 @@ def _comparison_of(res: xr.Dataset) -> dict:
     def ev(model: str) -> np.ndarray:
         return (res[f"compare_{model}_real"].values + 1j * res[f"compare_{model}_imag"].values)
 
-    # a study saved before the comparison named its models compared these two
-    models = str(res.attrs.get("compare_models", "robi,whipple"))
+    models = str(res.attrs["compare_models"])
+    kept = {k.removeprefix("compare_"): v for k, v in res.attrs.items()
+            if k.startswith("compare_")}
     return {"speed": res.compare_speed.values, **{m: ev(m) for m in models.split(",")},
             "attrs": {"bicycle_name": res.attrs["bicycle_name"], "explanation": EXPLANATION,
-                      **{k: res.attrs[f"compare_{k}"] for k in _COMPARE_ATTRS
-                         if k != "models"}, "models": models}}
+                      **kept}}
 
 
 def _comparison_section(numbers: dict, folder: Path) -> list[str]:
-    from robi.study.compare import comparison_dataset
+    from robi.study.compare import comparison_lines
     from robi.viz.plots import plot_comparison
 
     ds = comparison_dataset(numbers)
     png = plot_comparison(ds, folder / "compare.png")
     data = base64.b64encode(png.read_bytes()).decode("ascii")
-    a = ds.attrs
-    return ["<h2>ROBI and the Whipple bicycle</h2>",
-            f"<p>The same bicycle as a Whipple bicycle (rolling contact; rear wheel: "
-            f"{html.escape(a['rear_wheel'])}) is self-stable from its weave speed "
-            f"{a['weave_speed']:.3f} m/s to its capsize speed {a['capsize_speed']:.3f} m/s. "
-            f"{html.escape(a['explanation'])}</p>",
-            f"<img alt='ROBI and Whipple eigenvalues' src='data:image/png;base64,{data}'>"]
+    said = " ".join(html.escape(line) for line in comparison_lines(ds))
+    return ["<h2>The models of this bicycle, linearised</h2>",
+            f"<p>{said} {html.escape(ds.attrs['explanation'])}</p>",
+            "<img alt='the models\' eigenvalues against speed' "
+            f"src='data:image/png;base64,{data}'>"]
 
 
 def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str | Path,
@@ -454,7 +462,7 @@ def write_report(res: xr.Dataset, runs: dict[str, list[xr.Dataset]], folder: str
     jobs = [figures[-1], *figures[:-1], lambda: save_dataset(res, folder / "study.nc")]
     if bicycle is not None:
         def compared() -> list[str]:
-            if "compare_robi_real" in res:  # computed with the runs
+            if _kept_comparison(res):  # computed with the runs
                 return _comparison_section(_comparison_of(res), folder)
             from robi.study.compare import comparison
 

@@ -392,11 +392,17 @@ def _compared(ds) -> list[str]:
     return [m for m in str(ds.attrs.get("models", "")).split(",") if f"{m}_real" in ds]
 
 
-def plot_comparison(ds: xr.Dataset, path: str | Path) -> Path:
-    """Plot ROBI's and the Whipple model's eigenvalues against speed.
+def _ranges(flat) -> list[tuple[float, float]]:
+    """Pair a comparison's ``{kind}_stable_ranges`` (m/s) as (lo, hi); none if NaN."""
+    pairs = np.asarray(flat if flat is not None else [], float).reshape(-1, 2)
+    return [(float(lo), float(hi)) for lo, hi in pairs if np.isfinite(lo) and np.isfinite(hi)]
 
-    From a :func:`robi.study.compare.compare` Dataset; the Whipple bicycle's self-stable speed
-    range shaded.
+
+def plot_comparison(ds: xr.Dataset, path: str | Path) -> Path:
+    """Plot the eigenvalues of the models compared against speed.
+
+    From a :func:`robi.study.compare.compare` Dataset; each model's self-stable speed ranges
+    shaded in its colour.
     """
     fig = Figure(figsize=(10, 7))
     re, im = fig.subplots(2, 1, sharex=True)
@@ -409,16 +415,15 @@ def plot_comparison(ds: xr.Dataset, path: str | Path) -> Path:
             label = title if j == 0 else None
             re.plot(v, ds[f"{name}_real"][:, j], ".", ms=2, color=colour, label=label)
             im.plot(v, ds[f"{name}_imag"][:, j], ".", ms=2, color=colour)
-    lo, hi = ds.attrs["weave_speed"], ds.attrs["capsize_speed"]
-    if np.isfinite(lo) and np.isfinite(hi):
-        for ax in (re, im):
-            ax.axvspan(lo, hi, color="C2", alpha=0.15,
-                       label=f"Whipple self-stable {lo:.2f}–{hi:.2f} m/s" if ax is re else None)
+        for lo, hi in _ranges(ds.attrs.get(f"{name}_stable_ranges")):
+            for ax in (re, im):
+                ax.axvspan(lo, hi, color=colour, alpha=0.12, label=(
+                    f"{title} self-stable {lo:.2f}–{hi:.2f} m/s" if ax is re else None))
     re.axhline(0, color="k", lw=0.8)
     re.set_ylim(-12, 12)
     re.set_ylabel("real part / (1/s)")
     im.set_ylabel("imaginary part / (rad/s)")
-    im.set_xlabel("forward speed v / (m/s)  (ROBI: wheel rate v/R)")
+    im.set_xlabel("forward speed v / (m/s)")
     for ax in (re, im):
         ax.grid(True, alpha=0.3)
     re.legend(markerscale=5, fontsize=8)

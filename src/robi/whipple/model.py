@@ -139,6 +139,28 @@ class WhippleModel(WhippleBicycle):
         """(lean, steer, wheel[, rider_lean], rates) = (q4, q7, −q6[, q9], u4, u7, −u6[, u9])."""
         return input_view(Y)
 
+    def mode_names(self, speed: float) -> list[str]:
+        """Name the eigenvalues of :meth:`linearise` at ``speed`` (m/s), sorted by real part.
+
+        Weave, castering, capsize, and a leaning rider's own mode (``rider``), as
+        :meth:`robi.whipple.linear.LinearWhipple.mode_names`.
+        """
+        return self.linear.mode_names(speed)
+
+    @property
+    def notes(self) -> dict[str, str]:
+        """What the conversion of the description made of it (empty without a description).
+
+        How the rear wheel was found, and the largest off-mid-plane quantities the Whipple
+        bicycle cannot hold (COM y, m; inertia products, kg m²), dropped.
+        """
+        if self.bicycle is None:
+            return {}
+        conv = benchmark_from_bicycle(self.bicycle)
+        return {"rear wheel": conv.rear_wheel,
+                "dropped off-mid-plane COM y": f"{conv.dropped['com_y']:.4f} m",
+                "dropped inertia products": f"{conv.dropped['products']:.4f} kg m²"}
+
     @property
     def linear(self) -> LinearWhipple:
         """The linear benchmark model of these parameters (with the leaning rider's third row)."""

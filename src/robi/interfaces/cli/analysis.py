@@ -119,10 +119,11 @@ def compare(
     out: Annotated[Path, typer.Option("--out", "-o", help="output stem (.png, .csv)")] = Path(
         "robi-compare"),
 ) -> None:
-    """Eigenvalues against speed of ROBI and the Whipple bicycle on the same bicycle."""
+    """Eigenvalues against speed of every model of one bicycle, and where each is self-stable."""
     import numpy as np
 
     from robi.study.compare import compare as run_compare
+    from robi.study.compare import comparison_lines
     from robi.viz.plots import plot_comparison
 
     _check_top("--v-max", v_max, MAX_SPEED, "a speed", "m/s")
@@ -135,15 +136,9 @@ def compare(
                {name: ds[f"{name}_real"].values + 1j * ds[f"{name}_imag"].values
                 for name in ds.attrs["models"].split(",")})
     png = plot_comparison(ds, out.with_suffix(".png"))
-    a = ds.attrs
-    typer.echo(f"Whipple: self-stable from the weave speed {a['weave_speed']:.4f} m/s to the "
-               f"capsize speed {a['capsize_speed']:.4f} m/s (rear wheel: {a['rear_wheel']}; "
-               f"dropped off-mid-plane terms up to {a['dropped_com_y_m']:.4f} m and "
-               f"{a['dropped_products_kg_m2']:.4f} kg m²).")
-    robi_max = ds.robi_real.max("mode")
-    typer.echo(f"ROBI: never stable; its largest real part stays between "
-               f"{float(robi_max.min()):.4f} and {float(robi_max.max()):.4f} 1/s.")
-    typer.echo(a["explanation"])
+    for line in comparison_lines(ds):
+        typer.echo(line)
+    typer.echo(ds.attrs["explanation"])
     typer.echo(f"wrote {out.with_suffix('.csv')}, {png}")
 
 

@@ -21,29 +21,41 @@ router = APIRouter(tags=["analysis"])
 
 @router.post("/api/stability")
 def stability(body: StabilityRequest, busy: BusyDep) -> dict:
-    """Eigenvalues (1/s) against forward speed (m/s).
+    """Eigenvalues (1/s) against forward speed (m/s) of every model of the bicycle.
 
-    ROBI at ω = v/R and the linear Whipple model of the same bicycle, with the Whipple weave
-    and capsize speeds.
+    Each registered model (``models``: kind, title, the real and imaginary parts by speed and
+    mode, its self-stable ranges with the modes that cross at their ends, its modes' names at
+    the top speed, its notes on the description), and with a controller its closed loop.
     """
     with busy.slot("eigenvalues against speed"):
         return _stability(body)
 
 
 def _stability(body: StabilityRequest) -> dict:
+    from robi.models import entry
     from robi.study.compare import EXPLANATION, closed_loop_over_speeds, compare
 
     speeds = np.linspace(0.0, body.speed_max, body.points)
     res = compare(body.bicycle, speeds)
     out = {"speed": speeds.tolist(), "wheel_rate": (speeds / body.bicycle.geometry
-                                                     .wheel_radius).tolist()}
-    for key in ("robi_real", "robi_imag", "whipple_real", "whipple_imag"):
-        out[key] = finite_list(res[key].values)
-    for key in ("weave_speed", "capsize_speed"):
-        v = float(res.attrs[key])
-        out[key] = v if math.isfinite(v) else None
+                                                     .wheel_radius).tolist(), "models": []}
+    for kind in res.attrs["models"].split(","):
+        a = {k.removeprefix(f"{kind}_"): v for k, v in res.attrs.items()
+             if k.startswith(f"{kind}_")}
+        pairs = np.asarray(a["stable_ranges"], float).reshape(-1, 2)
+        crossing = (a["stable_modes"].split(",") if a["stable_modes"] else [])
+        out["models"].append({
+            "kind": kind, "title": entry(kind).title,
+            "real": finite_list(res[f"{kind}_real"].values),
+            "imag": finite_list(res[f"{kind}_imag"].values),
+            "stable": [{"from": float(lo), "to": float(hi),
+                        "from_mode": crossing[2 * k] if crossing else "",
+                        "to_mode": crossing[2 * k + 1] if crossing else ""}
+                       for k, (lo, hi) in enumerate(pairs)
+                       if math.isfinite(lo) and math.isfinite(hi)],
+            "modes": [m for m in a["modes_at_top"].split(",") if m] or None,
+            "notes": a["notes"]})
     out["explanation"] = EXPLANATION
-    out["whipple_modes"] = res.attrs["whipple_modes_at_top"].split(",")  # the last speed's
     if body.controller.kind != "none":
         from robi.interfaces.web.jobs import build_controller
         from robi.models import model_of
