@@ -98,3 +98,5 @@ export interface SceneJson { time: number[]; parts: ScenePart[]; motions: number
 /** One model's eigenvalues against speed (``/api/stability``'s ``models``). */
 export interface StabilityModel { kind: string; title: string; real: (number | null)[][]; imag: (number | null)[][]; stable: { from: number; to: number; from_mode: string; to_mode: string }[]; modes: string[] | null; notes: string }
 export interface StabilityJson { speed: number[]; wheel_rate: number[]; models: StabilityModel[]; explanation: string; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }
+/** A controller's design (`POST /api/control/design`): its gains and eigenvalues (1/s). */
+export interface DesignJson { name: string; gains: (number | null)[][]; closed_loop: { real: (number | null)[]; imag: (number | null)[] }; open_loop: { real: (number | null)[]; imag: (number | null)[] }; stable: boolean }
