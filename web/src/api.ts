@@ -1,4 +1,7 @@
 // The JSON API of robi.interfaces.web.app. Every call resolves to the parsed body or throws ApiError.
+// An interface marked "(OpenAPI: Name)" mirrors that schema of /openapi.json (the server's
+// robi.interfaces.web.answers): the same fields, the same optional ones
+// (tests/interfaces/test_api_types.py checks them).
 
 export interface FieldError { loc: (string | number)[]; msg: string; type?: string }
 
@@ -37,22 +40,29 @@ export async function api<T>(path: string, body?: unknown, method?: string): Pro
   return parsed as T;
 }
 
-/** A registered model (`GET /api/models`, robi.models): the GUI's model list and start field. */
+/** A registered model (`GET /api/models`, robi.models): the GUI's model list and start field
+ * (OpenAPI: ModelInfo). */
 export interface ModelInfo {
   kind: string; title: string; description: string;
   start: { name: string; units: "m/s" | "rad/s"; label: string; default: number };
   capabilities: string[]; figure: string; scene: boolean; run_defaults: Record<string, unknown>;
 }
+/** A link's mass (kg), COM (m) and inertia (kg m²) (OpenAPI: Link). */
 export interface Link { name: string; mass: number; com: number[]; com_design: number[]; inertia: number[][] }
 export interface ScenePart {
   name: string; link: number; kind: string; colour: string; pose: number[];
   radius?: number; length?: number; outer_radius?: number; inner_radius?: number; size?: number[]; radii?: number[];
 }
-export interface Properties { name: string; links: Link[]; total_mass: number; rider_mass: number | null; scene: ScenePart[]; ties?: SceneTie[] }
+/** A bicycle's links, parts and 3D scene at rest (OpenAPI: Properties). */
+export interface Properties { name: string; links: Link[]; parts: { name: string; link: number; mass: number; material: string }[]; total_mass: number; rider_mass: number | null; scene: ScenePart[]; ties: SceneTie[]; units: Record<string, string> }
+/** A stored run; a list's rows have no request (OpenAPI: RunRow). */
 export interface RunRow { id: string; name: string; model: string; status: string; message: string; progress: number; created: number; summary: Record<string, unknown>; request?: Record<string, unknown> }
-/** An array as the server packs it (`encoding=base64`): little-endian float64, C order. */
+/** An array as the server packs it (`encoding=base64`): little-endian float64, C order
+ * (OpenAPI: Packed). */
 export interface Packed { dtype: "<f8"; shape: number[]; base64: string }
+/** (OpenAPI: Variable) */
 export interface VariableJson { dims: string[]; units: string; long_name: string; values: Packed }
+/** A run's outputs as the page asks for them, packed (OpenAPI: RunData). */
 export interface RunDataJson { id: string; time: Packed; labels: Record<string, string[]>; variables: Record<string, VariableJson>; attrs: Record<string, unknown>; samples: number }
 /** A run's variable, one column a curve (a (time, joint) torque: one column per joint); NaN as
  * null (a gap in the plot). */
@@ -94,9 +104,17 @@ export async function runData(id: string, maxPoints: number, wait = 0): Promise<
 }
 /** A line between points on two links (a leaning rider's arm), design frame at rest (m). */
 export interface SceneTie { name: string; from: { link: number; point: number[] }; to: { link: number; point: number[] } }
-export interface SceneJson { time: number[]; parts: ScenePart[]; motions: number[][][]; ties?: SceneTie[] }
-/** One model's eigenvalues against speed (``/api/stability``'s ``models``). */
-export interface StabilityModel { kind: string; title: string; real: (number | null)[][]; imag: (number | null)[][]; stable: { from: number; to: number; from_mode: string; to_mode: string }[]; modes: string[] | null; notes: string }
+/** (OpenAPI: Scene) */
+export interface SceneJson { time: number[]; parts: ScenePart[]; motions: number[][][]; ties: SceneTie[] }
+/** A self-stable speed range (m/s) and the modes that cross at its ends (OpenAPI:
+ * StabilityRange). */
+export interface StabilityRange { from: number; to: number; from_mode: string; to_mode: string }
+/** One model's eigenvalues against speed (`/api/stability`'s `models`) (OpenAPI: StabilityModel). */
+export interface StabilityModel { kind: string; title: string; real: (number | null)[][]; imag: (number | null)[][]; stable: StabilityRange[]; modes: string[] | null; notes: string }
+/** Eigenvalues against speed of every model (OpenAPI: Stability). */
 export interface StabilityJson { speed: number[]; wheel_rate: number[]; models: StabilityModel[]; explanation: string; closed_loop_real?: (number | null)[][]; closed_loop_name?: string; closed_loop_model?: string }
-/** A controller's design (`POST /api/control/design`): its gains and eigenvalues (1/s). */
-export interface DesignJson { name: string; gains: (number | null)[][]; closed_loop: { real: (number | null)[]; imag: (number | null)[] }; open_loop: { real: (number | null)[]; imag: (number | null)[] }; stable: boolean }
+/** Eigenvalues (1/s), a non-finite part as null (OpenAPI: Eigenvalues). */
+export interface Eigenvalues { real: (number | null)[]; imag: (number | null)[] }
+/** A controller's design (`POST /api/control/design`): its gains and eigenvalues (OpenAPI:
+ * Design). */
+export interface DesignJson { name: string; gains: (number | null)[][]; closed_loop: Eigenvalues; open_loop: Eigenvalues; stable: boolean }

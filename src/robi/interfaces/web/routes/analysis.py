@@ -11,6 +11,7 @@ import math
 import numpy as np
 from fastapi import APIRouter
 
+from robi.interfaces.web.answers import Design, Stability
 from robi.interfaces.web.routes._common import BusyDep, finite_list, unprocessable
 from robi.interfaces.web.schemas import LIMITS, DesignRequest, StabilityRequest
 
@@ -19,7 +20,7 @@ __all__ = ["router"]
 router = APIRouter(tags=["analysis"])
 
 
-@router.post("/api/stability")
+@router.post("/api/stability", response_model=Stability, response_model_exclude_unset=True)
 def stability(body: StabilityRequest, busy: BusyDep) -> dict:
     """Eigenvalues (1/s) against forward speed (m/s) of every model of the bicycle.
 
@@ -77,7 +78,7 @@ def _stability(body: StabilityRequest) -> dict:
     return out
 
 
-@router.post("/api/control/design")
+@router.post("/api/control/design", response_model=Design)
 def design(body: DesignRequest, busy: BusyDep) -> dict:
     """A controller at a speed (m/s): its gains and eigenvalues.
 

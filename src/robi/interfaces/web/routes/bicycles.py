@@ -11,6 +11,7 @@ from fastapi import Path as PathParam
 from pydantic import ValidationError
 
 from robi.bicycle.description import bicycle_json_schema
+from robi.interfaces.web.answers import Properties
 from robi.interfaces.web.routes._common import BusyDep, unprocessable
 from robi.interfaces.web.schemas import BicycleBody, TomlBody, WebBicycle
 
@@ -53,7 +54,7 @@ def bicycle_schema() -> Response:
     return Response(_schema_bytes(), media_type="application/json")
 
 
-@router.post("/api/bicycle/properties")
+@router.post("/api/bicycle/properties", response_model=Properties)
 def properties(body: BicycleBody) -> dict:
     """Link masses, centres of mass and inertias, the parts and the 3D scene of a bicycle.
 

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
+from robi.interfaces.web.answers import ModelInfo
+
 __all__ = ["router"]
 
 router = APIRouter(tags=["models"])
 
 
-@router.get("/api/models")
+@router.get("/api/models", response_model=list[ModelInfo])
 async def models() -> list[dict]:
     """The registered models (robi.models), the GUI's model list.
 

@@ -13,6 +13,7 @@ from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
 from robi._files import SaveError, write_atomic
+from robi.interfaces.web.answers import RunData, RunRow, Scene
 from robi.interfaces.web.jobs import QueueFull
 from robi.interfaces.web.routes._common import (
     JobsDep,
@@ -54,7 +55,7 @@ def submit(request: RunRequest, jobs: JobsDep) -> dict:
     return {"id": run_id, "status": "queued", "name": jobs.name_of(run_id)}
 
 
-@router.get("/api/runs")
+@router.get("/api/runs", response_model=list[RunRow], response_model_exclude_unset=True)
 def runs(response: Response, store: StoreDep, jobs: JobsDep,
          limit: Annotated[int, Query(ge=1, le=500, description="runs per page")] = 500,
          offset: Annotated[int, Query(ge=0, le=10**9, description="runs to skip")] = 0,
@@ -83,7 +84,8 @@ def health(store: StoreDep, jobs: JobsDep) -> dict:
             "cached_bytes": jobs.cached_bytes}
 
 
-@router.get("/api/runs/{run_id}", operation_id="getRun")
+@router.get("/api/runs/{run_id}", operation_id="getRun", response_model=RunRow,
+            response_model_exclude_unset=True)
 async def run(run_id: RunId, store: StoreDep, jobs: JobsDep,
               wait: Annotated[float, Query(ge=0.0, le=2.0)] = 0.0) -> dict:
     """A run's status, progress (0–1), request and summary.
@@ -117,7 +119,8 @@ def delete(run_id: RunId, store: StoreDep, jobs: JobsDep) -> dict:
     return {"id": run_id, "deleted": True}
 
 
-@router.get("/api/runs/{run_id}/data", operation_id="getRunData")
+@router.get("/api/runs/{run_id}/data", operation_id="getRunData",
+            responses={200: {"model": RunData}})
 async def data(run_id: RunId, store: StoreDep, jobs: JobsDep,
                max_points: Annotated[int, Query(ge=2, le=100_000)] = 5000,
                encoding: Literal["json", "base64"] = "json",
@@ -158,9 +161,10 @@ def _data(store, jobs, run_id: str, max_points: int, encoding: str) -> Response:
                         "variables": variables, "attrs": attrs, "samples": n})
 
 
-@router.get("/api/runs/{run_id}/scene", operation_id="getRunScene")
+@router.get("/api/runs/{run_id}/scene", operation_id="getRunScene",
+            responses={200: {"model": Scene}})
 def scene(run_id: RunId, store: StoreDep, jobs: JobsDep,
-          max_frames: Annotated[int, Query(ge=2, le=20_000)] = 2000) -> dict:
+          max_frames: Annotated[int, Query(ge=2, le=20_000)] = 2000) -> Response:
     """The bicycle's parts (design frame at rest) and, per frame, each link's 4×4 motion."""
     from robi.viz.scene import run_scene, scene_ties
 

@@ -1,0 +1,174 @@
+"""The web API's answers, as pydantic models: what ``/openapi.json`` says each route sends.
+
+The routes that answer plain JSON declare them as their ``response_model`` (FastAPI checks
+every answer against it, and sends what it declares); those that write their JSON themselves
+(a run's data and 3D motion, large arrays) name them in ``responses``, and the tests check
+their answers. The front end's
+types (``web/src/api.ts``) are checked against these schemas field by field
+(``tests/interfaces/test_api_types.py``), so the two are not written apart.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+__all__ = ["Design", "Eigenvalues", "Link", "ModelInfo", "ModelStart", "Packed", "Properties",
+           "RunData", "RunRow", "Scene", "Stability", "StabilityModel", "StabilityRange",
+           "Variable"]
+
+#: a number the server could not make finite (NaN, ±inf) is sent as null
+Number = float | None
+
+
+class _Answer(BaseModel):
+    # an answer is what its model says: a key the route computes beyond it is not sent (the
+    # front end's types are these, so it could not read it)
+    model_config = ConfigDict(populate_by_name=True)
+
+
+class ModelStart(_Answer):
+    """A model's start field: its name, unit, label and default."""
+
+    name: str
+    units: Literal["m/s", "rad/s"]
+    label: str
+    default: float
+
+
+class ModelInfo(_Answer):
+    """A registered model (:mod:`robi.models`), as ``GET /api/models`` lists it."""
+
+    kind: str
+    title: str
+    description: str
+    start: ModelStart
+    capabilities: list[str]
+    figure: str
+    scene: bool
+    run_defaults: dict[str, Any]
+
+
+class Link(_Answer):
+    """A link's mass (kg), centre of mass (m, own DH frame and design frame), inertia (kg m²)."""
+
+    name: str
+    mass: float
+    com: list[float]
+    com_design: list[float]
+    inertia: list[list[float]]
+
+
+class Properties(_Answer):
+    """A bicycle's links, parts, 3D scene at rest and the arms' ties, with the units."""
+
+    name: str
+    links: list[Link]
+    parts: list[dict[str, Any]]
+    total_mass: float
+    rider_mass: float | None
+    scene: list[dict[str, Any]]
+    ties: list[dict[str, Any]]
+    units: dict[str, str]
+
+
+class RunRow(_Answer):
+    """A stored run: its status, progress (0–1), summary and (one run's, not a list's) request."""
+
+    id: str
+    created: float
+    name: str
+    model: str
+    status: str
+    message: str
+    progress: float
+    summary: dict[str, Any]
+    request: dict[str, Any] | None = None
+
+
+class StabilityRange(_Answer):
+    """A self-stable speed range (m/s) and the modes that cross at its ends ("" if none)."""
+
+    from_: float = Field(alias="from")
+    to: float
+    from_mode: str
+    to_mode: str
+
+
+class StabilityModel(_Answer):
+    """One model's eigenvalues (1/s) by speed and mode, where it is self-stable, its modes."""
+
+    kind: str
+    title: str
+    real: list[list[Number]]
+    imag: list[list[Number]]
+    stable: list[StabilityRange]
+    modes: list[str] | None
+    notes: str
+
+
+class Stability(_Answer):
+    """Eigenvalues against forward speed (m/s) of every model, and a closed loop if asked."""
+
+    speed: list[float]
+    wheel_rate: list[float]
+    models: list[StabilityModel]
+    explanation: str
+    closed_loop_real: list[list[Number]] | None = None
+    closed_loop_name: str | None = None
+    closed_loop_model: str | None = None
+
+
+class Eigenvalues(_Answer):
+    """Eigenvalues (1/s): real and imaginary parts."""
+
+    real: list[Number]
+    imag: list[Number]
+
+
+class Design(_Answer):
+    """A controller's gains (rows: actuators' torques; columns: its states) and eigenvalues."""
+
+    name: str
+    gains: list[list[Number]]
+    closed_loop: Eigenvalues
+    open_loop: Eigenvalues
+    stable: bool
+
+
+class Packed(_Answer):
+    """An array as little-endian float64 bytes in base64, C order, with its shape."""
+
+    dtype: Literal["<f8"]
+    shape: list[int]
+    base64: str
+
+
+class Variable(_Answer):
+    """A run's variable: its dimensions, units, name and values (lists or packed)."""
+
+    dims: list[str]
+    units: str
+    long_name: str
+    values: Packed | list[Any]
+
+
+class RunData(_Answer):
+    """A run's outputs at most ``max_points`` samples: time (s), every variable, the attrs."""
+
+    id: str
+    time: Packed | list[Number]
+    labels: dict[str, list[str]]
+    variables: dict[str, Variable]
+    attrs: dict[str, Any]
+    samples: int
+
+
+class Scene(_Answer):
+    """The bicycle's parts at rest and, per frame, each link's 4×4 motion (row-major)."""
+
+    time: list[float]
+    parts: list[dict[str, Any]]
+    ties: list[dict[str, Any]]
+    motions: list[list[list[float]]]
