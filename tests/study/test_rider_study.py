@@ -77,6 +77,8 @@ def test_what_cannot_be_studied_is_said():
         run_rider_study(robi.load("thesis-2006"), RiderStudyOptions(stiffness=(-1.0,)))
     with pytest.raises(ValueError, match="omegas: allowed: at least one value"):
         run_rider_study(robi.load("thesis-2006"), RiderStudyOptions(omegas=()))
+    with pytest.raises(ValueError, match="model = 'unicycle': allowed: robi, whipple"):
+        run_rider_study(robi.load("thesis-2006"), RiderStudyOptions(model="unicycle"))
 
 
 def test_the_whipple_half_is_the_linear_whipple_bicycles(res):

@@ -18,15 +18,15 @@ Definitions used in the report (and here):
 * **passive rider**: k (N m/rad) and c (N m s/rad) on the hip hinge, no hip torque; the
   **rigid rider** is the same rider without the hinge (``k = ∞``);
 * **largest growth rate**: the largest real part (1/s) of the eigenvalues of the model
-  linearised about upright (:func:`robi.arm.linearise.lean_steer_eigenvalues`), with the rider's
-  lean among the states for the passive rider;
+  linearised about upright (its ``linearise``, :func:`robi.study.compare.eigenvalues`), with
+  the rider's lean among the states for the passive rider;
 * **rider height**: the height of the rider's block centre above the ground (m); the hinge and
   both halves of the rider move with it;
-* **self-stable range** (the Whipple bicycle of the same bicycle and rider,
-  :mod:`robi.whipple.linear`): the forward speeds (m/s) between which every eigenvalue of the
-  linear model has a negative real part — for the rigid rider from the weave speed to the
+* **self-stable range** (the Whipple bicycle of the same bicycle and rider, linearised
+  through the model interface): the forward speeds (m/s) between which every eigenvalue of
+  the linear model has a negative real part — for the rigid rider from the weave speed to the
   capsize speed, for the passive rider over all six modes, the rider's own included
-  (:attr:`robi.whipple.linear.LinearWhipple.stable_speed_range`); NaN where there is none in
+  (:func:`robi.study.compare.self_stable`, the first range); NaN where there is none in
   0.01–50 m/s.
 """
 
@@ -41,15 +41,13 @@ import numpy as np
 import xarray as xr
 
 from robi._parallel import fork_map
-from robi.arm.linearise import growth_rate_and_frequency, lean_steer_eigenvalues
-from robi.arm.model import RobiModel
 from robi.bicycle import Bicycle
 from robi.integrate.result import save_dataset
+from robi.models import entry, model_of
 from robi.study._report import figure_png, figure_sections, rst_to_html, table_block, write_page
+from robi.study.compare import eigenvalues, self_stable
 from robi.study.sweep import sweep
 from robi.study.thesis import onset_speed
-from robi.whipple.convert import benchmark_from_bicycle
-from robi.whipple.linear import LinearWhipple
 
 __all__ = ["RiderStudyOptions", "run_rider_study", "write_rider_report"]
 
@@ -60,7 +58,10 @@ class RiderStudyOptions:
 
     Speeds (rad/s), the hinge's k (N m/rad) and c (N m s/rad), rider masses (kg) and heights
     (m; block centre above ground, or () for the rider's own), the runs' end (s), fall angle
-    (rad), method and tolerance.
+    (rad), method and tolerance. ``model`` is the model whose runs and growth rates are
+    studied, started at each ``omegas`` (its sensed wheel's rate, as the thesis starts ROBI);
+    ``stable_model`` the rolling model whose self-stable ranges are reported (both through the
+    model interface, :mod:`robi.models`).
     """
 
     omegas: tuple[float, ...] = tuple(float(w) for w in range(10, 121, 10))
@@ -73,9 +74,16 @@ class RiderStudyOptions:
     method: str = "DOP853"
     tolerance: float = 1e-10
     output_dt: float = 0.005
+    model: str = "robi"
+    stable_model: str = "whipple"
 
     def check(self) -> None:
         """Refuse what cannot be run, naming the field (ValueError)."""
+        for name in ("model", "stable_model"):
+            kind = getattr(self, name)
+            if not entry(kind).can("rider_lean"):  # an unknown kind: named by the registry
+                raise ValueError(f"{name} = {kind!r}: allowed: a model with a leaning rider "
+                                 "(the study's passive rider leans)")
         for name, lo in (("omegas", 0.0), ("stiffness", 0.0), ("damping", -1e-300),
                          ("rider_masses", 0.0), ("rider_heights", 0.0)):
             values = getattr(self, name)
@@ -132,23 +140,21 @@ def run_rider_study(bicycle: Bicycle, options: RiderStudyOptions | None = None,
         for height in heights:
             bike = _rider_at(bicycle, mass, height)
             row_r.append(sweep(bike, {"omega0": omegas}, opt.t_end, scheduler=scheduler,
-                               progress=progress, **run_opts))
+                               progress=progress, model=opt.model, **run_opts))
             hinged = bike.with_rider(**{**bike.rider.model_dump(exclude_none=True),
                                         "hinge": {"stiffness": opt.stiffness[0]}})
             row_p.append(sweep(hinged, {"rider.hinge.stiffness": list(opt.stiffness),
                                         "rider.hinge.damping": list(opt.damping),
                                         "omega0": omegas}, opt.t_end, scheduler=scheduler,
-                               progress=progress, **run_opts))
-            gr_r.append(growth_rate_and_frequency(
-                lean_steer_eigenvalues(RobiModel(bike), omegas))[0])
+                               progress=progress, model=opt.model, **run_opts))
+            gr_r.append(_growth(model_of(bike, opt.model), omegas))
             grid = np.zeros((len(opt.stiffness), len(opt.damping), omegas.size))
             for i, k in enumerate(opt.stiffness):
                 for j, c in enumerate(opt.damping):
-                    model = RobiModel(bike.with_rider(**{
+                    model = model_of(bike.with_rider(**{
                         **bike.rider.model_dump(exclude_none=True),
-                        "hinge": {"stiffness": k, "damping": c}}))
-                    grid[i, j] = growth_rate_and_frequency(
-                        lean_steer_eigenvalues(model, omegas))[0]
+                        "hinge": {"stiffness": k, "damping": c}}), opt.model)
+                    grid[i, j] = _growth(model, omegas)
             gr_p.append(grid)
         rigid.append(row_r)
         passive.append(row_p)
@@ -202,9 +208,29 @@ def run_rider_study(bicycle: Bicycle, options: RiderStudyOptions | None = None,
     return res
 
 
+def _growth(model, omegas: np.ndarray) -> np.ndarray:
+    """Give the largest real part (1/s) of the model linearised at each wheel rate (rad/s)."""
+    speeds = np.abs(omegas) * abs(float(model.sensors[1]))  # its sensed wheel's radius
+    return eigenvalues(model, speeds).real.max(axis=1)
+
+
+#: the speeds (m/s) a self-stable range is looked for on
+_STABLE_GRID = np.linspace(0.01, 50.0, 2000)
+
+
+def _stable_range(model) -> tuple[float, float]:
+    """Give the first self-stable range (m/s) in 0.01–50 m/s; NaN for an end not in it."""
+    ranges = self_stable(model, _STABLE_GRID)
+    if not ranges:
+        return math.nan, math.nan
+    lo, hi = ranges[0]
+    return (math.nan if lo <= _STABLE_GRID[0] else lo,
+            math.nan if hi >= _STABLE_GRID[-1] else hi)
+
+
 def _whipple_ranges(bicycle: Bicycle, opt: RiderStudyOptions, heights: tuple
                     ) -> tuple[np.ndarray, np.ndarray]:
-    """Give the linear Whipple bicycle's self-stable ranges (m/s).
+    """Give the rolling model's (the Whipple bicycle's) self-stable ranges (m/s).
 
     Rigid rider: shape (mass, height, 2); passive: (mass, height, k, c, 2).
     """
@@ -214,15 +240,12 @@ def _whipple_ranges(bicycle: Bicycle, opt: RiderStudyOptions, heights: tuple
     for mi, mass in enumerate(opt.rider_masses):
         for hi, height in enumerate(heights):
             bike = _rider_at(bicycle, mass, height)
-            rigid[mi, hi] = LinearWhipple(benchmark_from_bicycle(bike).parameters
-                                          ).stable_speed_range
+            rigid[mi, hi] = _stable_range(model_of(bike, opt.stable_model))
             rider = bike.rider.model_dump(exclude_none=True)
             for i, k in enumerate(opt.stiffness):
                 for j, c in enumerate(opt.damping):
-                    conv = benchmark_from_bicycle(bike.with_rider(**{
-                        **rider, "hinge": {"stiffness": k, "damping": c}}))
-                    passive[mi, hi, i, j] = LinearWhipple(conv.parameters, conv.rider
-                                                          ).stable_speed_range
+                    passive[mi, hi, i, j] = _stable_range(model_of(bike.with_rider(**{
+                        **rider, "hinge": {"stiffness": k, "damping": c}}), opt.stable_model))
     return rigid, passive
 
 
