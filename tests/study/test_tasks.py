@@ -43,4 +43,4 @@ def test_on_a_local_dask_cluster_the_same_in_order():
 ])
 def test_a_scheduler_that_is_not_there_is_said_in_words(scheduler, message):
     with pytest.raises(ValueError, match=message):
-        dask_client(scheduler)
+        dask_client(scheduler, timeout=1.0)

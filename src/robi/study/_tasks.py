@@ -23,10 +23,11 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 
-def dask_client(scheduler: str):
+def dask_client(scheduler: str, timeout: float = 10.0):
     """Connect to ``scheduler`` ("local": start a cluster of 2 processes on loopback).
 
-    Returns (client, cluster); the cluster (None for an address) is this caller's to close.
+    Returns (client, cluster); the cluster (None for an address) is this caller's to close. An
+    address that does not answer within ``timeout`` (s) is said in words (ValueError).
     """
     if not (isinstance(scheduler, str) and 0 < len(scheduler) <= 500):
         raise ValueError(f"scheduler = {str(scheduler)[:100]!r}: allowed: 'local' or a Dask "
@@ -42,7 +43,7 @@ def dask_client(scheduler: str):
                                dashboard_address=None, processes=True)
         return Client(cluster), cluster
     try:
-        return Client(scheduler, timeout=10), None
+        return Client(scheduler, timeout=timeout), None
     except (OSError, TimeoutError, ValueError) as exc:
         raise ValueError(f"scheduler = {scheduler!r}: no Dask scheduler answers there "
                          f"({exc})") from None
