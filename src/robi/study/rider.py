@@ -49,7 +49,7 @@ from robi.study.compare import eigenvalues, self_stable
 from robi.study.sweep import sweep
 from robi.study.thesis import onset_speed
 
-__all__ = ["RiderStudyOptions", "run_rider_study", "write_rider_report"]
+__all__ = ["RiderStudyOptions", "run_rider_study", "summary_lines", "write_rider_report"]
 
 
 @dataclass(frozen=True)
@@ -328,6 +328,30 @@ def _figures(res: xr.Dataset) -> list:
             figure_png(fig)
 
     return [falls, onsets, growth, whipple]
+
+
+def summary_lines(res: xr.Dataset) -> list[str]:
+    """Say in one line per rider the onsets of oscillation and the self-stable ranges.
+
+    For a terminal (``robi rider-study``): the rigid rider's onset (rad/s), the passive
+    rider's over the hinges tried, the rolling model's self-stable range with the rigid rider
+    (m/s) and for how many hinges the passive rider's is somewhere.
+    """
+    out = []
+    for mi, m in enumerate(res.rider_mass.values):
+        for hi, h in enumerate(res.rider_height.values):
+            where = f"rider {m:g} kg" + ("" if np.isnan(h) else f" at {h:g} m")
+            passive = res.onset_passive[mi, hi].values
+            finite = passive[np.isfinite(passive)]
+            span = f"{finite.min():g}–{finite.max():g}" if finite.size else "none"
+            lo = float(res.whipple_stable_low_rigid[mi, hi])
+            hi_ = float(res.whipple_stable_high_rigid[mi, hi])
+            stable = np.isfinite(res.whipple_stable_low_passive[mi, hi].values)
+            out.append(f"{where}: onset of oscillation {float(res.onset_rigid[mi, hi]):g} "
+                       f"rad/s rigid, {span} rad/s passive; Whipple self-stable {lo:.3g}–"
+                       f"{hi_:.3g} m/s rigid, passive self-stable somewhere for "
+                       f"{int(stable.sum())} of {stable.size} hinges")
+    return out
 
 
 def _findings(res: xr.Dataset) -> list[str]:

@@ -86,7 +86,12 @@ def rider_study(
     range, against the hip's stiffness and damping, the rider's mass and height; writes
     rider-study.html and rider-study.nc.
     """
-    from robi.study.rider import RiderStudyOptions, run_rider_study, write_rider_report
+    from robi.study.rider import (
+        RiderStudyOptions,
+        run_rider_study,
+        summary_lines,
+        write_rider_report,
+    )
 
     positive = "comma-separated values > 0"
     opt = RiderStudyOptions(
@@ -100,7 +105,7 @@ def rider_study(
     except ValueError as exc:
         _fail(exc)
     report = write_rider_report(res, out)
-    for line in _rider_findings(res):
+    for line in summary_lines(res):
         typer.echo(line)
     typer.echo(f"wrote {report} and {out / 'rider-study.nc'}")
 
@@ -114,26 +119,6 @@ def _values(name: str, text: str) -> tuple[float, ...]:
     if not values or not all(math.isfinite(v) and v >= 0 for v in values):
         _fail(ValueError(f"{name} = {text!r}: allowed: comma-separated values ≥ 0"))
     return values
-
-
-def _rider_findings(res) -> list[str]:
-    """One line per rider: ROBI's onset of oscillation and the Whipple self-stable range."""
-    import numpy as np
-
-    out = []
-    for mi, m in enumerate(res.rider_mass.values):
-        for hi, _ in enumerate(res.rider_height.values):
-            passive = res.onset_passive[mi, hi].values
-            finite = passive[np.isfinite(passive)]
-            span = f"{finite.min():g}–{finite.max():g}" if finite.size else "none"
-            lo = float(res.whipple_stable_low_rigid[mi, hi])
-            hi_ = float(res.whipple_stable_high_rigid[mi, hi])
-            stable = np.isfinite(res.whipple_stable_low_passive[mi, hi].values)
-            out.append(f"rider {m:g} kg: onset of oscillation {float(res.onset_rigid[mi, hi]):g}"
-                       f" rad/s rigid, {span} rad/s passive; Whipple self-stable {lo:.3g}–"
-                       f"{hi_:.3g} m/s rigid, passive self-stable somewhere for "
-                       f"{int(stable.sum())} of {stable.size} hinges")
-    return out
 
 
 @group.command()
