@@ -1,0 +1,326 @@
+"""Steady turns of a rolling bicycle model: the nonlinear equations of a steady motion, solved.
+
+A **steady turn** is a motion in which lean φ, steer δ and pitch stay constant, the bicycle
+yaws at a constant rate and its wheels spin at constant rates: every independent speed of the
+model but the wheel's is zero, and every acceleration is zero. Given the forward speed v of
+the rear contact (m/s) and the lean (rad) — or the radius of the rear contact's circle (m)
+instead of the lean — the steer and the steer torque T_δ (N m) that hold the turn follow from
+two equations, the lean and steer accelerations being zero; with a leaning rider a third, the
+rider's lean acceleration, gives the upper body's lean where its hinge spring balances it
+(passive), or the hip torque that holds a given rider lean. No drive torque is needed (the
+energy is constant): the rear wheel's acceleration, not imposed, is reported and is zero to
+round-off at a solution.
+
+Everything comes through the model interface (:mod:`robi.protocol`): the state of a lean and
+steer from ``initial_state`` (the pitch and the dependent speeds solved), the accelerations
+from the compiled right-hand side the model registered (affine in the torques: evaluated at
+zero torque and at unit torques), yaw rate and pitch from ``outputs``. A model that cannot
+turn (ROBI, which has no ground contact: the registry's capability ``turns``) is refused in
+words. Signs are the project's: lean, steer and a turn to the right positive (yaw rate
+positive turning right, z down), the radius positive for a right turn.
+
+>>> import robi
+>>> from robi.models import model_of
+>>> from robi.whipple.measured import measured_bicycle
+>>> turn = steady_turn(model_of(measured_bicycle("Benchmark"), "whipple"), 5.0, lean=0.1)
+>>> round(turn.radius, 3) > 0 and abs(turn.wheel_acceleration) < 1e-9
+True
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from robi.inputs import STACK_SIZE, compile_inputs
+from robi.integrate import rk
+from robi.models import entry
+from robi.protocol import BicycleModel
+
+__all__ = ["SteadyTurn", "TurnError", "steady_turn", "turn_eigenvalues", "turn_linearisation"]
+
+
+class TurnError(ValueError):
+    """No steady turn where one was asked for (said in words: which, and why)."""
+
+
+@dataclass(frozen=True)
+class SteadyTurn:
+    """A steady turn of a model, SI units and radians.
+
+    Attributes
+    ----------
+    speed : float
+        Forward speed of the rear contact (m/s).
+    lean, steer, pitch : float
+        Lean and steer (rad, positive to the right) and the rear frame's pitch (rad).
+    steer_torque : float
+        The steer torque that holds the turn (N m, positive to the right).
+    yaw_rate : float
+        Heading rate (rad/s, positive turning right).
+    radius : float
+        Radius of the rear contact's circle, v / yaw rate (m; positive turning right, inf
+        going straight).
+    lateral_acceleration : float
+        v × yaw rate (m/s², towards the centre of the turn for a positive value).
+    rider_lean, hip_torque : float
+        A leaning rider's lean relative to the rear frame (rad) and the hip torque holding
+        it (N m); NaN without one.
+    wheel_acceleration : float
+        The rear wheel's acceleration in the turn (rad/s²; zero: no drive torque is needed).
+    residual : float
+        The largest acceleration the solution leaves (rad/s²).
+    state : ndarray
+        The model's integrated state of the turn (``model.state``).
+    """
+
+    speed: float
+    lean: float
+    steer: float
+    pitch: float
+    steer_torque: float
+    yaw_rate: float
+    radius: float
+    lateral_acceleration: float
+    rider_lean: float
+    hip_torque: float
+    wheel_acceleration: float
+    residual: float
+    state: np.ndarray
+
+    def as_dict(self) -> dict[str, float]:
+        """Give the turn's numbers by name (the state left out)."""
+        return {k: float(v) for k, v in asdict(self).items() if k != "state"}
+
+
+class _Equations:
+    """A model's accelerations at a lean, steer (and rider lean) under steer and hip torques."""
+
+    def __init__(self, model: BicycleModel) -> None:
+        kind = getattr(model, "kind", type(model).__name__)
+        if not entry(kind).can("turns"):
+            from robi.models import entries
+
+            able = [e.kind for e in entries() if e.can("turns")]
+            raise TurnError(f"model = {kind!r}: it cannot turn (no steady turns: "
+                            f"{entry(kind).description or 'its entry has no turns capability'}"
+                            f"); allowed: {', '.join(able) or 'none registered'}")
+        self.model = model
+        index, _ = model.sensors
+        self.lean_rate, self.steer_rate, self.wheel = int(index[2]), int(index[3]), int(index[4])
+        self.rider = "rider_lean" in model.state
+        names = model.actuators
+        self.programs = [compile_inputs(None, names=names),
+                         compile_inputs({"steer": 1.0}, names=names)]
+        if self.rider:
+            self.rider_at = model.state.index("rider_lean")
+            self.rider_rate = model.state.index("rider_lean_rate")
+            self.programs.append(compile_inputs({"rider_lean": 1.0}, names=names))
+        self.work, self.stack = rk.workspace(model.dynamics), np.zeros(STACK_SIZE)
+        self.tau, self.out = np.zeros(len(names)), np.zeros((1, len(model.state)))
+
+    def state(self, speed: float, lean: float, steer: float, rider_lean: float = 0.0
+              ) -> np.ndarray:
+        y = np.array(self.model.initial_state(speed, lean, steer, 0.0, 0.0), dtype=float)
+        if self.rider:
+            y[self.rider_at] = rider_lean
+        return y
+
+    def rates(self, y: np.ndarray) -> list[np.ndarray]:
+        """ẏ at zero torque, then the change per unit steer (and hip) torque."""
+        out = []
+        for prog in self.programs:
+            rk.rhs_into(0.0, y, self.out, 0, self.model.dynamics, *prog.arrays, self.work,
+                        self.tau, self.stack)
+            out.append(self.out[0].copy())
+        return [out[0], *(o - out[0] for o in out[1:])]
+
+    def accelerations(self, y: np.ndarray, steer_torque: float, hip_torque: float = 0.0
+                      ) -> np.ndarray:
+        base, *per = self.rates(y)
+        f = base + steer_torque * per[0] + (hip_torque * per[1] if self.rider else 0.0)
+        picks = [self.lean_rate, self.steer_rate] + ([self.rider_rate] if self.rider else [])
+        return np.append(f[picks], f[self.wheel])
+
+    def turn_outputs(self, y: np.ndarray) -> tuple[float, float, float]:
+        """(speed m/s, yaw rate rad/s, pitch rad) of a state, from the model's outputs."""
+        run = self.model.outputs(np.zeros(1), y[None, :], self.programs[0], {})
+        return (float(run["speed"][0]), float(run["yaw_rate"][0]),
+                float(run["pitch"][0]) if "pitch" in run else math.nan)
+
+
+def steady_turn(model: BicycleModel, speed: float, lean: float | None = None,
+                radius: float | None = None, rider_lean: float | None = None,
+                guess: SteadyTurn | None = None, tolerance: float = 1e-12) -> SteadyTurn:
+    """Solve for the steady turn of ``model`` at ``speed`` (m/s) and a lean or a radius.
+
+    Parameters
+    ----------
+    model : BicycleModel
+        A model that turns (:func:`robi.models.entry` capability ``turns``: the Whipple
+        bicycle, with or without a leaning rider).
+    speed : float
+        Forward speed of the rear contact (m/s), > 0.
+    lean : float, optional
+        The rear frame's lean (rad, positive to the right), |lean| < 1.4.
+    radius : float, optional
+        Or the rear contact's radius (m; positive turning right), |radius| ≥ 0.5 m.
+    rider_lean : float, optional
+        A leaning rider's lean relative to the rear frame (rad), held by a hip torque; none:
+        passive, where the hinge's spring balances it.
+    guess : SteadyTurn, optional
+        A nearby turn to start from (a continuation's last); default: the linearised model's
+        steady state.
+    tolerance : float
+        Largest acceleration left (rad/s²) for a solution.
+
+    Returns
+    -------
+    SteadyTurn
+
+    Raises
+    ------
+    TurnError
+        The model cannot turn, the input is out of bounds, or no steady turn was found (said
+        with the residual reached).
+    """
+    eq = _Equations(model)
+    speed = _bounded("speed", speed, 1e-3, 100.0, "m/s")
+    if (lean is None) == (radius is None):
+        raise TurnError("lean, radius: allowed: exactly one of them (rad, or m)")
+    if lean is not None:
+        lean = _bounded("lean", lean, -1.4, 1.4, "rad")
+    if radius is not None:
+        radius = float(radius)
+        if not (math.isfinite(radius) and abs(radius) >= 0.5):
+            raise TurnError(f"radius = {radius!r}: allowed: a finite radius of at least 0.5 m "
+                            "(positive turning right)")
+    if rider_lean is not None:
+        if not eq.rider:
+            raise TurnError("rider_lean: the bicycle has no leaning rider (give the rider a "
+                            "hip hinge: rider.hinge)")
+        rider_lean = _bounded("rider_lean", rider_lean, -1.2, 1.2, "rad")
+    from scipy.optimize import root
+
+    start = _first_guess(eq, speed, lean, radius, rider_lean, guess)
+    # unknowns: [lean if a radius is given], steer, steer torque, [rider lean (passive) or hip
+    # torque (rider lean given)]
+    def unpack(x):
+        k = 0
+        phi = lean
+        if radius is not None:
+            phi, k = x[0], 1
+        delta, torque = x[k], x[k + 1]
+        q9, hip = 0.0, 0.0
+        if eq.rider:
+            q9, hip = (x[k + 2], 0.0) if rider_lean is None else (rider_lean, x[k + 2])
+        return phi, delta, torque, q9, hip
+
+    def residual(x):
+        phi, delta, torque, q9, hip = unpack(x)
+        y = eq.state(speed, phi, delta, q9)
+        acc = eq.accelerations(y, torque, hip)[:-1]
+        if radius is None:
+            return acc
+        _, yaw_rate, _ = eq.turn_outputs(y)
+        return np.append(acc, yaw_rate - speed / radius)  # 1/s: the radius asked for
+
+    sol = root(residual, start, method="hybr", options={"xtol": 1e-14, "maxfev": 400})
+    phi, delta, torque, q9, hip = unpack(sol.x)
+    left = float(np.max(np.abs(residual(sol.x)))) if np.all(np.isfinite(sol.x)) else math.inf
+    if not (left <= tolerance and abs(phi) < 1.5 and abs(delta) < 1.5):
+        asked = f"lean = {lean:g} rad" if lean is not None else f"radius = {radius:g} m"
+        raise TurnError(f"no steady turn at speed = {speed:g} m/s, {asked}: the equations "
+                        f"were left at {left:.3g} rad/s² (lean {phi:.3g}, steer {delta:.3g} "
+                        "rad); there may be none (the bicycle would lie on the ground or "
+                        "steer past its limit)")
+    y = eq.state(speed, phi, delta, q9)
+    acc = eq.accelerations(y, torque, hip)
+    v, yaw_rate, pitch = eq.turn_outputs(y)
+    return SteadyTurn(
+        speed=v, lean=float(phi), steer=float(delta), pitch=pitch, steer_torque=float(torque),
+        yaw_rate=yaw_rate, radius=v / yaw_rate if yaw_rate != 0 else math.inf,
+        lateral_acceleration=v * yaw_rate, rider_lean=float(q9) if eq.rider else math.nan,
+        hip_torque=float(hip) if eq.rider else math.nan, wheel_acceleration=float(acc[-1]),
+        residual=float(np.max(np.abs(acc[:-1]))), state=y)
+
+
+def _first_guess(eq: _Equations, speed: float, lean, radius, rider_lean, guess) -> np.ndarray:
+    """Start from the linearised model's steady state, 0 = K q + B u (or a nearby turn)."""
+    if guess is not None:
+        x = [guess.steer, guess.steer_torque]
+        if radius is not None:
+            x = [guess.lean, *x]
+        if eq.rider:
+            x.append(guess.rider_lean if rider_lean is None else guess.hip_torque)
+        return np.array(x, float)
+    A, B = eq.model.linearise(speed)
+    m = A.shape[0] // 2  # (lean, steer[, rider lean]) then their rates
+    K, Bq = A[m:, :m], B[m:]  # q̈ = K q + B u at rest: 0 = K q + B u
+    if radius is not None:  # lean from the kinematic turn of a small steer: φ ≈ v² / (g R)
+        lean = math.atan(speed * speed / (9.81 * radius))
+    actuators = list(eq.model.actuators)
+    cols = [K[:, 1], Bq[:, actuators.index("steer")]]  # unknowns steer, steer torque, …
+    rhs = -K[:, 0] * lean
+    if eq.rider and rider_lean is None:  # … the passive rider's lean
+        cols.append(K[:, 2])
+    elif eq.rider:  # … the hip torque that holds the rider's lean
+        cols.append(Bq[:, actuators.index("rider_lean")])
+        rhs = rhs - K[:, 2] * rider_lean
+    sol, *_ = np.linalg.lstsq(np.column_stack(cols), rhs, rcond=None)
+    x = list(sol)
+    if radius is not None:
+        x = [lean, *x]
+    return np.array(x, float)
+
+
+def _bounded(name: str, value: float, lo: float, hi: float, unit: str) -> float:
+    value = float(value)
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise TurnError(f"{name} = {value!r}: allowed: {lo:g} to {hi:g} {unit}")
+    return value
+
+
+def turn_linearisation(model: BicycleModel, turn: SteadyTurn, step: float = 1e-4
+                       ) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Linearise ``model`` about a steady turn: ẋ = A x, and the names of x.
+
+    x is the state that is not cyclic — lean, steer (a leaning rider's lean), then their rates
+    (rad, rad/s) — at the turn's wheel rate and steer torque held; heading, position and wheel
+    angles do not enter the motion. A is the central difference of the compiled right-hand
+    side, Richardson-extrapolated (steps ``step`` and ``step``/2: error O(step⁴)). About a
+    straight run (lean 0) it is ``model.linearise(speed)``'s A.
+    """
+    eq = _Equations(model)
+    names = ("lean", "steer", *(("rider_lean",) if eq.rider else ()))
+    names = (*names, *(f"{n}_rate" for n in names))
+    at = [model.state.index(n) for n in names]
+    y0 = np.array(turn.state, float)
+    torque = turn.steer_torque
+    hip = turn.hip_torque if eq.rider and math.isfinite(turn.hip_torque) else 0.0
+
+    def f(y):
+        base, *per = eq.rates(y)
+        out = base + torque * per[0] + (hip * per[1] if eq.rider else 0.0)
+        return out[at]
+
+    def central(h):
+        cols = []
+        for j in at:
+            e = np.zeros_like(y0)
+            e[j] = h
+            cols.append((f(y0 + e) - f(y0 - e)) / (2 * h))
+        return np.column_stack(cols)
+
+    return (4 * central(step / 2) - central(step)) / 3, names
+
+
+def turn_eigenvalues(model: BicycleModel, turn: SteadyTurn) -> np.ndarray:
+    """Give the eigenvalues (1/s) of the model linearised about a steady turn, by real part.
+
+    A turn is stable where every real part is negative (:func:`turn_linearisation`).
+    """
+    ev = np.linalg.eigvals(turn_linearisation(model, turn)[0])
+    return ev[np.lexsort((ev.imag, ev.real))]

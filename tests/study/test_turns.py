@@ -1,0 +1,148 @@
+"""Steady turns: the nonlinear equations solved through the model interface, against the
+published linear benchmark (Meijaard et al. 2007), the nonlinear simulation, and the locked
+hinge."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import robi
+from robi.models import model_of
+from robi.simulation import simulate
+from robi.study.turns import TurnError, steady_turn, turn_eigenvalues, turn_linearisation
+from robi.whipple.measured import measured_bicycle
+
+# a copy of ../shared/reference/meijaard2007-benchmark.json (the published numbers)
+REF = json.loads((Path(__file__).parents[1] / "data" / "meijaard2007-benchmark.json")
+                 .read_text(encoding="utf-8"))
+G = 9.81  # the benchmark's gravity (m/s²)
+
+
+@pytest.fixture(scope="module")
+def benchmark():
+    return model_of(measured_bicycle("Benchmark"), "whipple")
+
+
+def _linear_steady(v: float, lean: float) -> tuple[float, float]:
+    """(steer, steer torque) of the published linear model at rest: K(v) (φ, δ) = (0, T)."""
+    K = G * np.array(REF["K0"]) + v * v * np.array(REF["K2"])
+    steer = -K[0, 0] / K[0, 1] * lean
+    return steer, K[1, 0] * lean + K[1, 1] * steer
+
+
+@pytest.mark.parametrize("v", [2.0, 4.0, 6.0, 9.0])
+def test_at_small_lean_the_turn_is_the_linear_benchmarks_steady_state(benchmark, v):
+    """The nonlinear turn's steer and steer torque agree with K(v) x = f to third order in the
+    lean (the error falls 1000 times when the lean falls 10 times)."""
+    errors = []
+    for lean in (1e-2, 1e-3):
+        turn = steady_turn(benchmark, v, lean=lean)
+        steer, torque = _linear_steady(v, lean)
+        errors.append((abs(turn.steer - steer), abs(turn.steer_torque - torque)))
+        assert turn.residual < 1e-12 and abs(turn.wheel_acceleration) < 1e-12
+    (s1, t1), (s2, t2) = errors
+    assert s2 < 2e-3 * s1 + 1e-15 and t2 < 2e-3 * t1 + 1e-15, errors
+    assert s2 < 1e-7 and t2 < 1e-5, errors  # rad, N m at 1 mrad of lean
+
+
+def test_the_steer_torque_reverses_at_the_capsize_speed(benchmark):
+    """T/φ = det K(v) / K12 at small lean: it changes sign where det K = 0, the benchmark's
+    published capsize speed, to 1e-8 m/s."""
+    from scipy.optimize import brentq
+
+    def torque(v: float) -> float:
+        return steady_turn(benchmark, v, lean=1e-6).steer_torque
+
+    assert torque(4.0) < 0 < torque(8.0)  # out of the turn below it, into it above
+    v = brentq(torque, 5.0, 7.0, xtol=1e-12)
+    assert v == pytest.approx(REF["capsize_speed"], abs=1e-8)
+
+
+def test_a_turn_by_its_radius_is_the_turn_of_its_lean(benchmark):
+    by_radius = steady_turn(benchmark, 5.0, radius=-10.0)  # to the left
+    assert by_radius.radius == pytest.approx(-10.0, rel=1e-12) and by_radius.lean < 0
+    by_lean = steady_turn(benchmark, 5.0, lean=by_radius.lean)
+    assert by_lean.steer == pytest.approx(by_radius.steer, abs=1e-10)
+    assert by_lean.steer_torque == pytest.approx(by_radius.steer_torque, abs=1e-9)
+    # mirror image: the same turn to the right, every sign but the pitch's turned
+    right = steady_turn(benchmark, 5.0, lean=-by_radius.lean)
+    assert right.steer == pytest.approx(-by_lean.steer, abs=1e-12)
+    assert right.radius == pytest.approx(10.0, rel=1e-9) and right.pitch == by_lean.pitch
+    # a coordinated turn: the lateral acceleration is nearly g tan(lean) (the mass centre's
+    # circle is not the rear contact's)
+    assert right.lateral_acceleration == pytest.approx(G * math.tan(right.lean), rel=0.05)
+
+
+def test_the_simulation_holds_a_stable_turn_and_departs_an_unstable_one_as_predicted(benchmark):
+    """Started in its steady turn with its torque held, the nonlinear bicycle stays in it to
+    1e-8 over 10 s where the turn's eigenvalues are all negative; where one is positive, a
+    small push away from the turn grows at that eigenvalue's rate."""
+    stable = steady_turn(benchmark, 5.0, lean=0.2)
+    assert turn_eigenvalues(benchmark, stable).real.max() < 0
+    run = simulate(benchmark, 10.0, 5.0, lean0=stable.lean, steer0=stable.steer,
+                   torques={"steer": stable.steer_torque}, method="DOP853", rtol=1e-13,
+                   atol=1e-13)
+    assert run.attrs["status"] == 0
+    for name, want in (("lean", stable.lean), ("steer", stable.steer),
+                       ("yaw_rate", stable.yaw_rate), ("speed", stable.speed)):
+        assert float(np.abs(run[name] - want).max()) < 1e-8, name
+    unstable = steady_turn(benchmark, 3.0, lean=0.2)
+    growth = turn_eigenvalues(benchmark, unstable).real.max()
+    assert growth > 1.0  # a real mode (capsize-like at low speed in a turn)
+    pushed = simulate(benchmark, 4.0, 3.0, lean0=unstable.lean + 1e-8, steer0=unstable.steer,
+                      torques={"steer": unstable.steer_torque}, method="DOP853", rtol=1e-13,
+                      atol=1e-13)
+    away = np.abs(np.asarray(pushed.lean) - unstable.lean)
+    t = np.asarray(pushed.time)
+    a, b = np.searchsorted(t, 2.0), np.searchsorted(t, 4.0)
+    rate = math.log(away[b] / away[a]) / (t[b] - t[a])
+    assert rate == pytest.approx(growth, rel=0.02)
+
+
+def test_about_a_straight_run_the_turn_linearisation_is_the_linear_model(benchmark):
+    for v in (3.0, 5.0, 8.0):
+        A, names = turn_linearisation(benchmark, steady_turn(benchmark, v, lean=0.0))
+        assert names == ("lean", "steer", "lean_rate", "steer_rate")
+        np.testing.assert_allclose(A, benchmark.linearise(v)[0], atol=1e-7)
+
+
+def test_a_leaning_rider_locked_is_the_rigid_rider_and_leans_held_by_the_hip():
+    bike = robi.load("thesis-2006").with_rider(mass=70.0)
+    rigid = steady_turn(model_of(bike, "whipple"), 5.0, lean=0.2)
+    locked = steady_turn(model_of(bike.with_rider(mass=70.0, hinge={
+        "stiffness": 1e7, "damping": 10.0}), "whipple"), 5.0, lean=0.2)
+    assert abs(locked.rider_lean) < 1e-7  # the stiff spring holds the upper body on the frame
+    assert locked.steer == pytest.approx(rigid.steer, abs=1e-8)
+    assert locked.steer_torque == pytest.approx(rigid.steer_torque, abs=1e-7)
+    assert math.isnan(rigid.rider_lean) and math.isnan(rigid.hip_torque)
+    hinged = model_of(bike.with_rider(mass=70.0, hinge={"stiffness": 400.0, "damping": 20.0}),
+                      "whipple")
+    passive = steady_turn(hinged, 5.0, lean=0.2)
+    assert passive.hip_torque == 0.0 and passive.residual < 1e-12
+    leaning = steady_turn(hinged, 5.0, lean=0.2, rider_lean=0.1)  # into the turn
+    assert leaning.rider_lean == 0.1 and leaning.residual < 1e-12
+    # the hip holds the spring's 400 N m/rad × 0.1 rad, less what the turn's gravity helps
+    assert 0 < leaning.hip_torque < 40.0 + 1e-9
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"speed": -1.0, "lean": 0.1}, "speed = -1.0: allowed: 0.001 to 100 m/s"),
+    ({"speed": 5.0, "lean": 2.0}, "lean = 2.0: allowed: -1.4 to 1.4 rad"),
+    ({"speed": 5.0, "lean": 0.1, "radius": 10.0}, "exactly one of them"),
+    ({"speed": 5.0, "radius": 0.1}, "at least 0.5 m"),
+    ({"speed": 5.0, "lean": 0.1, "rider_lean": 0.1}, "no leaning rider"),
+])
+def test_what_has_no_turn_is_said(benchmark, kwargs, message):
+    with pytest.raises(TurnError, match=message):
+        steady_turn(benchmark, **kwargs)
+
+
+def test_a_model_that_cannot_turn_says_so():
+    with pytest.raises(TurnError, match="model = 'robi': it cannot turn .*no ground contact"
+                       ".*allowed: whipple"):
+        steady_turn(model_of(robi.load("thesis-2006"), "robi"), 5.0, lean=0.1)
