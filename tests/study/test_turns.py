@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -146,3 +147,25 @@ def test_a_model_that_cannot_turn_says_so():
     with pytest.raises(TurnError, match="model = 'robi': it cannot turn .*no ground contact"
                        ".*allowed: whipple"):
         steady_turn(model_of(robi.load("thesis-2006"), "robi"), 5.0, lean=0.1)
+
+
+def test_the_hands_free_branch_leaves_straight_running_at_the_capsize_speed(benchmark):
+    """The benchmark's hands-free circles (steer torque zero) leave upright where det K(v) = 0,
+    the published capsize speed; every point is a steady turn whose holding torque, solved
+    the other way (the speed given, the torque unknown), is zero; the branch folds back once,
+    so a lean below the fold has two circles, one either side of the fold's speed."""
+    from robi.study.turns import hands_free_branch
+
+    branch = hands_free_branch(benchmark, lean_max=0.6)
+    assert branch.start_speed == pytest.approx(REF["capsize_speed"], abs=1e-9)
+    assert branch.lean[0] > 0 and "upright" in branch.stopped
+    for k in range(0, len(branch.lean), 20):
+        near = SimpleNamespace(steer=branch.steer[k] + 1e-3, steer_torque=0.1)
+        turn = steady_turn(benchmark, branch.speed[k], lean=branch.lean[k], guess=near)
+        assert abs(turn.steer_torque) < 1e-8 and turn.steer == pytest.approx(
+            branch.steer[k], abs=1e-8)
+    (fold,) = branch.folds
+    fast, slow = branch.turns_at(benchmark, 0.2)
+    assert slow.speed < branch.speed[fold] < fast.speed
+    assert fast.steer_torque == 0.0 and slow.residual < 1e-12
+    assert fast.radius > slow.radius > 0

@@ -39,7 +39,8 @@ from robi.integrate import rk
 from robi.models import entry
 from robi.protocol import BicycleModel
 
-__all__ = ["SteadyTurn", "TurnError", "steady_turn", "turn_eigenvalues", "turn_linearisation"]
+__all__ = ["HandsFreeBranch", "SteadyTurn", "TurnError", "hands_free_branch", "hands_free_turn",
+           "steady_turn", "turn_eigenvalues", "turn_linearisation"]
 
 
 class TurnError(ValueError):
@@ -324,3 +325,221 @@ def turn_eigenvalues(model: BicycleModel, turn: SteadyTurn) -> np.ndarray:
     """
     ev = np.linalg.eigvals(turn_linearisation(model, turn)[0])
     return ev[np.lexsort((ev.imag, ev.real))]
+
+
+# ------------------------------------------------------------------ hands-free circles -------
+def _result(eq: _Equations, speed: float, lean: float, steer: float, torque: float,
+            rider_lean: float, hip: float) -> SteadyTurn:
+    y = eq.state(speed, lean, steer, rider_lean)
+    acc = eq.accelerations(y, torque, hip)
+    v, yaw_rate, pitch = eq.turn_outputs(y)
+    return SteadyTurn(
+        speed=v, lean=float(lean), steer=float(steer), pitch=pitch, steer_torque=float(torque),
+        yaw_rate=yaw_rate, radius=v / yaw_rate if yaw_rate != 0 else math.inf,
+        lateral_acceleration=v * yaw_rate, rider_lean=float(rider_lean) if eq.rider else math.nan,
+        hip_torque=float(hip) if eq.rider else math.nan, wheel_acceleration=float(acc[-1]),
+        residual=float(np.max(np.abs(acc[:-1]))), state=y)
+
+
+def _free(eq: _Equations, z: np.ndarray) -> np.ndarray:
+    """Give the accelerations (rad/s²) with no torque at z = (lean, steer, speed[, rider]).
+
+    The lean and steer in rad, the speed in m/s, a passive rider's lean in rad.
+    """
+    y = eq.state(z[2], z[0], z[1], z[3] if eq.rider else 0.0)
+    return eq.accelerations(y, 0.0, 0.0)[:-1]
+
+
+def hands_free_turn(model: BicycleModel, lean: float, guess: SteadyTurn,
+                    tolerance: float = 1e-12) -> SteadyTurn:
+    """Solve for the hands-free circle (steer torque zero) at ``lean`` (rad), near ``guess``.
+
+    The unknowns are the steer and the speed (and a passive rider's lean); which of the
+    branches (:func:`hands_free_branch`) is found depends on the guess. TurnError if none
+    is found near it.
+    """
+    from scipy.optimize import root
+
+    eq = _Equations(model)
+    lean = _bounded("lean", lean, -1.4, 1.4, "rad")
+    x0 = [guess.steer, guess.speed, *([guess.rider_lean] if eq.rider else [])]
+
+    def residual(x):
+        return _free(eq, np.array([lean, *x]))
+
+    sol = root(residual, x0, method="hybr", options={"xtol": 1e-14, "maxfev": 400})
+    left = float(np.max(np.abs(residual(sol.x))))
+    if not (left <= tolerance and 1e-3 <= sol.x[1] <= 100.0):
+        raise TurnError(f"no hands-free circle at lean = {lean:g} rad near speed "
+                        f"{guess.speed:g} m/s: the equations were left at {left:.3g} rad/s²")
+    q9 = sol.x[2] if eq.rider else 0.0
+    return _result(eq, sol.x[1], lean, sol.x[0], 0.0, q9, 0.0)
+
+
+@dataclass(frozen=True)
+class HandsFreeBranch:
+    """A branch of hands-free circles (steer torque zero), point by point along its arc.
+
+    Attributes
+    ----------
+    lean, steer, speed, radius, rider_lean : ndarray
+        Each point's lean and steer (rad), speed (m/s), rear-contact radius (m) and a passive
+        rider's lean (rad; NaN without one).
+    start_speed : float
+        Where the branch leaves straight running: a speed (m/s) at which the linearised
+        model's stiffness is singular, det K(v) = 0 (the capsize speed for the benchmark).
+    folds : ndarray
+        Indices of the points where the lean turns back along the branch (a fold: two circles
+        of one lean on either side).
+    stopped : str
+        Why the continuation stopped, in words.
+    """
+
+    lean: np.ndarray
+    steer: np.ndarray
+    speed: np.ndarray
+    radius: np.ndarray
+    rider_lean: np.ndarray
+    start_speed: float
+    folds: np.ndarray
+    stopped: str
+
+    def turns_at(self, model: BicycleModel, lean: float) -> list[SteadyTurn]:
+        """Solve for every circle of the branch at ``lean`` (rad), in the branch's order.
+
+        One for each time the branch passes that lean (two where it folds back), each from
+        the branch's point just before it.
+        """
+        out = []
+        for k in np.nonzero((self.lean[:-1] - lean) * (self.lean[1:] - lean) <= 0)[0]:
+            guess = SteadyTurn(self.speed[k], self.lean[k], self.steer[k], math.nan, 0.0,
+                               math.nan, self.radius[k], math.nan, self.rider_lean[k], 0.0,
+                               math.nan, math.nan, np.zeros(0))
+            out.append(hands_free_turn(model, lean, guess))
+        return out
+
+
+def _singular_speeds(model: BicycleModel, top: float = 50.0) -> list[float]:
+    """Find the speeds (m/s) at which the linearised stiffness K(v) is singular.
+
+    There, steady states with no torque exist at vanishing lean; found by the sign changes of
+    det K on 0.01–``top`` m/s.
+    """
+    from scipy.optimize import brentq
+
+    def det(v: float) -> float:
+        A, _ = model.linearise(v)
+        m = A.shape[0] // 2
+        return float(np.linalg.det(A[m:, :m]))
+
+    grid = np.linspace(0.01, top, 1000)
+    vals = [det(v) for v in grid]
+    return [float(brentq(det, grid[k], grid[k + 1], xtol=1e-14))
+            for k in range(len(grid) - 1) if vals[k] * vals[k + 1] < 0]
+
+
+def hands_free_branch(model: BicycleModel, lean_max: float = 0.6, step: float = 0.01,
+                      max_points: int = 2000, start: int = 0) -> HandsFreeBranch:
+    """Follow the hands-free circles from straight running, by pseudo-arclength continuation.
+
+    Parameters
+    ----------
+    model : BicycleModel
+        A model that turns.
+    lean_max : float
+        Stop where |lean| passes it (rad), ≤ 1.3.
+    step : float
+        Arclength step in (lean rad, steer rad, speed/10 m/s) space.
+    max_points : int
+        At most this many points (≤ 20,000).
+    start : int
+        Which singular speed of the linearised stiffness to start from, lowest first.
+
+    Returns
+    -------
+    HandsFreeBranch
+        Its points; the folds where the lean turns back.
+    """
+    eq = _Equations(model)
+    lean_max = _bounded("lean_max", lean_max, 0.01, 1.3, "rad")
+    step = _bounded("step", step, 1e-4, 0.1, "")
+    if not (isinstance(max_points, int) and 2 <= max_points <= 20_000):
+        raise TurnError(f"max_points = {max_points!r}: allowed: a whole number 2 to 20,000")
+    starts = _singular_speeds(model)
+    if not starts:
+        raise TurnError("no hands-free circles leave straight running: the linearised "
+                        "stiffness K(v) is singular at no speed in 0.01–50 m/s")
+    if not (isinstance(start, int) and 0 <= start < len(starts)):
+        raise TurnError(f"start = {start!r}: allowed: 0 to {len(starts) - 1} (K(v) is singular "
+                        f"at {', '.join(f'{v:.6g}' for v in starts)} m/s)")
+    v0 = starts[start]
+    # the first point: a small lean, steer (and rider lean) along K(v0)'s null vector
+    A, _ = model.linearise(v0)
+    m = A.shape[0] // 2
+    null = np.linalg.svd(A[m:, :m])[2][-1]
+    null = null / null[0]
+    lean0 = 1e-3
+    first = _result(eq, v0, lean0, null[1] * lean0, 0.0,
+                    null[2] * lean0 if eq.rider else 0.0, 0.0)
+    first = hands_free_turn(model, lean0, first)
+    scale = np.array([1.0, 1.0, 0.1, *([1.0] if eq.rider else [])])  # speed in tens of m/s
+    z = np.array([first.lean, first.steer, first.speed, *([first.rider_lean] if eq.rider
+                                                          else [])])
+
+    def jacobian(z: np.ndarray) -> np.ndarray:
+        h = 1e-7
+        cols = []
+        for j in range(z.size):
+            e = np.zeros_like(z)
+            e[j] = h
+            cols.append((_free(eq, z + e) - _free(eq, z - e)) / (2 * h))
+        return np.column_stack(cols)
+
+    def tangent(z: np.ndarray, before: np.ndarray | None) -> np.ndarray:
+        t = np.linalg.svd(jacobian(z) * (1 / scale))[2][-1] / scale
+        t /= np.linalg.norm(t * scale)
+        if before is not None and t @ (before * scale * scale) < 0:
+            t = -t
+        elif before is None and t[0] < 0:
+            t = -t  # away from straight running, leaning to the right
+        return t
+
+    points, t = [z], tangent(z, None)
+    stopped = f"max_points = {max_points} reached"
+    while len(points) < max_points:
+        predicted = z + step * t
+        w = predicted.copy()
+        for _ in range(20):  # Newton on [R(w); t·(w − predicted)] = 0
+            J = np.vstack([jacobian(w), t * scale * scale])
+            r = np.append(_free(eq, w), (w - predicted) @ (t * scale * scale))
+            dw = np.linalg.solve(J, -r)
+            w = w + dw
+            if np.max(np.abs(dw * scale)) < 1e-13:
+                break
+        if w[0] * points[0][0] < 0:  # through upright again: this branch ends there
+            stopped = f"the branch returns to upright near {z[2]:.4g} m/s"
+            break
+        if np.max(np.abs(_free(eq, w))) > 1e-9:
+            stopped = f"the corrector did not converge at lean {w[0]:.4g} rad"
+            break
+        z, t = w, tangent(w, t)
+        points.append(z)
+        if abs(z[0]) > lean_max:
+            stopped = f"|lean| passed lean_max = {lean_max:g} rad"
+            break
+        if not (0.01 < z[2] < 100.0):
+            stopped = f"the speed left 0.01–100 m/s ({z[2]:.4g} m/s)"
+            break
+        if abs(z[1]) > 1.4:
+            stopped = f"the steer passed 1.4 rad ({z[1]:.4g} rad)"
+            break
+    P = np.array(points)
+    dlean = np.diff(P[:, 0])
+    folds = np.nonzero(np.sign(dlean[1:]) != np.sign(dlean[:-1]))[0] + 1
+    radius = []
+    for p in P:
+        _, yaw_rate, _ = eq.turn_outputs(eq.state(p[2], p[0], p[1], p[3] if eq.rider else 0.0))
+        radius.append(p[2] / yaw_rate if yaw_rate != 0 else math.inf)
+    return HandsFreeBranch(lean=P[:, 0], steer=P[:, 1], speed=P[:, 2], radius=np.array(radius),
+                           rider_lean=P[:, 3] if eq.rider else np.full(len(P), np.nan),
+                           start_speed=v0, folds=folds, stopped=stopped)
