@@ -169,3 +169,41 @@ def test_the_hands_free_branch_leaves_straight_running_at_the_capsize_speed(benc
     assert slow.speed < branch.speed[fold] < fast.speed
     assert fast.steer_torque == 0.0 and slow.residual < 1e-12
     assert fast.radius > slow.radius > 0
+
+
+def test_the_maps_reversal_speeds_are_the_hands_free_circles(benchmark):
+    """Two ways to the same speeds: where the map's steady steer torque changes sign along the
+    speeds (torque unknown, speed given) is where the hands-free branch has its circle of that
+    lean (speed unknown, torque zero)."""
+    from robi.study.turns import hands_free_branch, turn_map
+
+    ds = turn_map(benchmark, np.arange(3.0, 8.01, 0.5), [0.1, 0.2])
+    assert ds.steer_torque.dims == ("speed", "lean") and ds.attrs["failed"] == 0
+    assert ds.steer_torque.attrs["units"] == "N m" and ds.growth_rate.attrs["units"] == "1/s"
+    branch = hands_free_branch(benchmark)
+    for lean in (0.1, 0.2):
+        fast = max(branch.turns_at(benchmark, lean), key=lambda c: c.speed)
+        assert float(ds.reversal_speed.sel(lean=lean)) == pytest.approx(fast.speed, abs=1e-9)
+    with pytest.raises(TurnError, match="increasing speeds"):
+        turn_map(benchmark, [5.0, 4.0], [0.1])
+
+
+def test_the_turn_command(tmp_path):
+    import xarray as xr
+    from typer.testing import CliRunner
+
+    from robi.interfaces.cli.app import app
+
+    runner = CliRunner()
+    done = runner.invoke(app, ["turn", "--speeds", "4,8", "--leans", "0.2", "--hands-free",
+                               "-o", str(tmp_path / "t.nc")])
+    assert done.exit_code == 0, done.output
+    assert "hands-free circles leave straight running at 6.02426 m/s" in done.output
+    with xr.open_dataset(tmp_path / "t.nc") as ds:
+        assert ds.steer_torque.sel(speed=4.0, lean=0.2) < 0 < ds.steer_torque.sel(speed=8.0,
+                                                                                 lean=0.2)
+        assert ds.branch_speed.attrs["units"] == "m/s" and ds.sizes["point"] > 50
+    refused = runner.invoke(app, ["turn", "--model", "robi", "-b", "thesis-2006"])
+    assert refused.exit_code == 2 and "it cannot turn" in refused.output
+    bad = runner.invoke(app, ["turn", "--leans", "2"])
+    assert bad.exit_code == 2 and "--leans = '2': allowed" in bad.output

@@ -39,8 +39,22 @@ from robi.integrate import rk
 from robi.models import entry
 from robi.protocol import BicycleModel
 
-__all__ = ["HandsFreeBranch", "SteadyTurn", "TurnError", "hands_free_branch", "hands_free_turn",
-           "steady_turn", "turn_eigenvalues", "turn_linearisation"]
+__all__ = ["HandsFreeBranch", "SteadyTurn", "TurnError", "branch_dataset", "hands_free_branch",
+           "hands_free_turn", "steady_turn", "turn_eigenvalues", "turn_linearisation",
+           "turn_map"]
+
+#: a steer-torque map's quantities: name → (units, long name)
+MAP_VARIABLES = {
+    "steer": ("rad", "steady steer, positive to the right"),
+    "steer_torque": ("N m", "steer torque that holds the turn"),
+    "radius": ("m", "rear contact's radius, positive turning right"),
+    "yaw_rate": ("rad/s", "yaw rate, positive turning right"),
+    "lateral_acceleration": ("m/s^2", "lateral acceleration v × yaw rate"),
+    "pitch": ("rad", "rear frame pitch"),
+    "rider_lean": ("rad", "rider lean relative to the rear frame"),
+    "hip_torque": ("N m", "hip torque holding the rider's lean"),
+    "growth_rate": ("1/s", "largest real part of the eigenvalues about the turn"),
+}
 
 
 class TurnError(ValueError):
@@ -543,3 +557,87 @@ def hands_free_branch(model: BicycleModel, lean_max: float = 0.6, step: float = 
     return HandsFreeBranch(lean=P[:, 0], steer=P[:, 1], speed=P[:, 2], radius=np.array(radius),
                            rider_lean=P[:, 3] if eq.rider else np.full(len(P), np.nan),
                            start_speed=v0, folds=folds, stopped=stopped)
+
+
+# ------------------------------------------------------------------ maps and files ------------
+def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None):
+    """Steady turns over a grid of speeds (m/s) and leans (rad): a steer-torque map.
+
+    Each lean's turns are solved speed after speed from the previous one; one that has no
+    solution is NaN (``attrs["failed"]`` counts them). ``reversal_speed`` (lean): where the
+    steer torque changes sign along the speeds, refined by Brent's method (NaN if it does
+    not in the range); ``growth_rate``: the largest real part of the eigenvalues about each
+    turn (negative: a stable turn).
+
+    Returns
+    -------
+    xarray.Dataset
+        :data:`MAP_VARIABLES` over (speed, lean), with units.
+    """
+    import xarray as xr
+    from scipy.optimize import brentq
+
+    _Equations(model)  # a model that cannot turn is refused here, not turn by turn
+    speeds = np.asarray(speeds, float)
+    leans = np.asarray(leans, float)
+    if speeds.ndim != 1 or leans.ndim != 1 or not (1 <= speeds.size * leans.size <= 250_000):
+        raise TurnError("speeds, leans: allowed: lists whose grid has 1 to 250,000 turns")
+    if np.any(np.diff(speeds) <= 0):
+        raise TurnError("speeds: allowed: increasing speeds (m/s)")
+    out = {k: np.full((speeds.size, leans.size), np.nan) for k in MAP_VARIABLES}
+    failed = 0
+    reversal = np.full(leans.size, np.nan)
+    for j, lean in enumerate(leans):
+        guess = None
+        for i, v in enumerate(speeds):
+            try:
+                turn = steady_turn(model, v, lean=lean, rider_lean=rider_lean, guess=guess)
+            except TurnError:
+                failed += 1
+                guess = None
+                continue
+            guess = turn
+            for k in MAP_VARIABLES:
+                if k != "growth_rate":
+                    out[k][i, j] = getattr(turn, k)
+            out["growth_rate"][i, j] = float(turn_eigenvalues(model, turn).real.max())
+        torque = out["steer_torque"][:, j]
+        for i in range(speeds.size - 1):
+            a, b = torque[i], torque[i + 1]
+            if np.isfinite(a) and np.isfinite(b) and a * b < 0 and lean != 0:
+                def held(v: float, lean=lean) -> float:
+                    return steady_turn(model, v, lean=lean, rider_lean=rider_lean).steer_torque
+
+                try:
+                    reversal[j] = brentq(held, speeds[i], speeds[i + 1], xtol=1e-12)
+                except (TurnError, ValueError):
+                    reversal[j] = speeds[i] - a * (speeds[i + 1] - speeds[i]) / (b - a)
+                break
+    units = {"units": "m/s"}
+    data = {k: (("speed", "lean"), out[k], {"units": u, "long_name": n})
+            for k, (u, n) in MAP_VARIABLES.items()}
+    data["reversal_speed"] = (("lean",), reversal, {**units, "long_name": "speed where the "
+                              "steady steer torque changes sign"})
+    return xr.Dataset(data, coords={"speed": ("speed", speeds, {**units, "long_name":
+                                                                 "forward speed, rear contact"}),
+                                    "lean": ("lean", leans, {"units": "rad", "long_name":
+                                                             "lean of the rear frame"})},
+                      attrs={"model": getattr(model, "kind", ""), "failed": failed,
+                             "rider_lean": "passive" if rider_lean is None else rider_lean})
+
+
+def branch_dataset(branch: HandsFreeBranch):
+    """Make a hands-free branch a Dataset over its points (for NetCDF), with units."""
+    import xarray as xr
+
+    point = np.arange(branch.lean.size)
+    return xr.Dataset(
+        {"branch_lean": ("point", branch.lean, {"units": "rad", "long_name": "lean"}),
+         "branch_steer": ("point", branch.steer, {"units": "rad", "long_name": "steer"}),
+         "branch_speed": ("point", branch.speed, {"units": "m/s", "long_name": "speed"}),
+         "branch_radius": ("point", branch.radius, {"units": "m", "long_name":
+                                                    "rear contact's radius"}),
+         "branch_rider_lean": ("point", branch.rider_lean, {"units": "rad"})},
+        coords={"point": point},
+        attrs={"start_speed": branch.start_speed, "folds": ",".join(map(str, branch.folds)),
+               "stopped": branch.stopped})
