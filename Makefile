@@ -68,6 +68,7 @@ bench: setup chromium
 	$(BIN)/python benchmarks/bench_web.py
 	$(BIN)/python benchmarks/bench_robustness.py
 	$(BIN)/python benchmarks/bench_cli.py
+	$(BIN)/python benchmarks/bench_turns.py
 
 # the wheel and sdist, with the built front end inside (pip install them where there is no Node)
 dist: setup

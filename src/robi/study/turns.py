@@ -30,6 +30,7 @@ True
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -166,6 +167,21 @@ class _Equations:
                 float(run["pitch"][0]) if "pitch" in run else math.nan)
 
 
+#: each model's equations, made once (their torque programs and scratch memory)
+_MADE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _equations(model: BicycleModel) -> _Equations:
+    """Give the model's :class:`_Equations`, made on first use, kept while the model lives."""
+    try:
+        made = _MADE.get(model)
+    except TypeError:  # a model that cannot be weakly referenced: made each time
+        return _Equations(model)
+    if made is None:
+        made = _MADE[model] = _Equations(model)
+    return made
+
+
 def steady_turn(model: BicycleModel, speed: float, lean: float | None = None,
                 radius: float | None = None, rider_lean: float | None = None,
                 guess: SteadyTurn | None = None, tolerance: float = 1e-12) -> SteadyTurn:
@@ -201,7 +217,7 @@ def steady_turn(model: BicycleModel, speed: float, lean: float | None = None,
         The model cannot turn, the input is out of bounds, or no steady turn was found (said
         with the residual reached).
     """
-    eq = _Equations(model)
+    eq = _equations(model)
     speed = _bounded("speed", speed, 1e-3, 100.0, "m/s")
     if (lean is None) == (radius is None):
         raise TurnError("lean, radius: allowed: exactly one of them (rad, or m)")
@@ -242,9 +258,12 @@ def steady_turn(model: BicycleModel, speed: float, lean: float | None = None,
         _, yaw_rate, _ = eq.turn_outputs(y)
         return np.append(acc, yaw_rate - speed / radius)  # 1/s: the radius asked for
 
-    sol = root(residual, start, method="hybr", options={"xtol": 1e-14, "maxfev": 400})
-    phi, delta, torque, q9, hip = unpack(sol.x)
-    left = float(np.max(np.abs(residual(sol.x)))) if np.all(np.isfinite(sol.x)) else math.inf
+    if radius is None and not eq.rider:
+        x = _lean_given(eq, speed, lean, start)
+    else:
+        x = root(residual, start, method="hybr", options={"xtol": 1e-14, "maxfev": 200}).x
+    phi, delta, torque, q9, hip = unpack(x)
+    left = float(np.max(np.abs(residual(x)))) if np.all(np.isfinite(x)) else math.inf
     if not (left <= tolerance and abs(phi) < 1.5 and abs(delta) < 1.5):
         asked = f"lean = {lean:g} rad" if lean is not None else f"radius = {radius:g} m"
         raise TurnError(f"no steady turn at speed = {speed:g} m/s, {asked}: the equations "
@@ -260,6 +279,33 @@ def steady_turn(model: BicycleModel, speed: float, lean: float | None = None,
         lateral_acceleration=v * yaw_rate, rider_lean=float(q9) if eq.rider else math.nan,
         hip_torque=float(hip) if eq.rider else math.nan, wheel_acceleration=float(acc[-1]),
         residual=float(np.max(np.abs(acc[:-1]))), state=y)
+
+
+def _lean_given(eq: _Equations, speed: float, lean: float, start: np.ndarray) -> np.ndarray:
+    """Solve a rigid rider's turn of a given lean for (steer, steer torque), by the steer alone.
+
+    The accelerations are affine in the torque, a + T b: a turn is a steer at which a and b
+    are parallel (a₁b₂ − a₂b₁ = 0), found by the secant method; T is then −a·b / b·b. Half
+    the work of solving for both together. NaN where the secant method finds none.
+    """
+    from scipy.optimize import newton
+
+    def parts(delta: float) -> tuple[np.ndarray, np.ndarray]:
+        base, steer = eq.rates(eq.state(speed, lean, delta))
+        picks = [eq.lean_rate, eq.steer_rate]
+        return base[picks], steer[picks]
+
+    def cross(delta: float) -> float:
+        a, b = parts(delta)
+        return a[0] * b[1] - a[1] * b[0]
+
+    try:
+        delta = float(newton(cross, start[0], x1=start[0] * (1 + 1e-4) + 1e-7, tol=1e-14,
+                             maxiter=20))
+    except (RuntimeError, OverflowError, ZeroDivisionError):
+        return np.array([np.nan, np.nan])
+    a, b = parts(delta)
+    return np.array([delta, -float(a @ b) / float(b @ b)])
 
 
 def _first_guess(eq: _Equations, speed: float, lean, radius, rider_lean, guess) -> np.ndarray:
@@ -298,17 +344,18 @@ def _bounded(name: str, value: float, lo: float, hi: float, unit: str) -> float:
     return value
 
 
-def turn_linearisation(model: BicycleModel, turn: SteadyTurn, step: float = 1e-4
-                       ) -> tuple[np.ndarray, tuple[str, ...]]:
+def turn_linearisation(model: BicycleModel, turn: SteadyTurn, step: float = 1e-4,
+                       richardson: bool = True) -> tuple[np.ndarray, tuple[str, ...]]:
     """Linearise ``model`` about a steady turn: ẋ = A x, and the names of x.
 
     x is the state that is not cyclic — lean, steer (a leaning rider's lean), then their rates
     (rad, rad/s) — at the turn's wheel rate and steer torque held; heading, position and wheel
     angles do not enter the motion. A is the central difference of the compiled right-hand
-    side, Richardson-extrapolated (steps ``step`` and ``step``/2: error O(step⁴)). About a
+    side, Richardson-extrapolated (steps ``step`` and ``step``/2: error O(step⁴)), or with
+    ``richardson=False`` the plain central difference (error O(step²), half the work). About a
     straight run (lean 0) it is ``model.linearise(speed)``'s A.
     """
-    eq = _Equations(model)
+    eq = _equations(model)
     names = ("lean", "steer", *(("rider_lean",) if eq.rider else ()))
     names = (*names, *(f"{n}_rate" for n in names))
     at = [model.state.index(n) for n in names]
@@ -329,15 +376,20 @@ def turn_linearisation(model: BicycleModel, turn: SteadyTurn, step: float = 1e-4
             cols.append((f(y0 + e) - f(y0 - e)) / (2 * h))
         return np.column_stack(cols)
 
+    if not richardson:
+        return central(step), names
     return (4 * central(step / 2) - central(step)) / 3, names
 
 
-def turn_eigenvalues(model: BicycleModel, turn: SteadyTurn) -> np.ndarray:
+def turn_eigenvalues(model: BicycleModel, turn: SteadyTurn, richardson: bool = True
+                     ) -> np.ndarray:
     """Give the eigenvalues (1/s) of the model linearised about a steady turn, by real part.
 
     A turn is stable where every real part is negative (:func:`turn_linearisation`).
     """
-    ev = np.linalg.eigvals(turn_linearisation(model, turn)[0])
+    A, _ = (turn_linearisation(model, turn) if richardson else
+            turn_linearisation(model, turn, step=1e-5, richardson=False))
+    ev = np.linalg.eigvals(A)
     return ev[np.lexsort((ev.imag, ev.real))]
 
 
@@ -374,7 +426,7 @@ def hands_free_turn(model: BicycleModel, lean: float, guess: SteadyTurn,
     """
     from scipy.optimize import root
 
-    eq = _Equations(model)
+    eq = _equations(model)
     lean = _bounded("lean", lean, -1.4, 1.4, "rad")
     x0 = [guess.steer, guess.speed, *([guess.rider_lean] if eq.rider else [])]
 
@@ -474,7 +526,7 @@ def hands_free_branch(model: BicycleModel, lean_max: float = 0.6, step: float = 
     HandsFreeBranch
         Its points; the folds where the lean turns back.
     """
-    eq = _Equations(model)
+    eq = _equations(model)
     lean_max = _bounded("lean_max", lean_max, 0.01, 1.3, "rad")
     step = _bounded("step", step, 1e-4, 0.1, "")
     if not (isinstance(max_points, int) and 2 <= max_points <= 20_000):
@@ -577,7 +629,7 @@ def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None
     import xarray as xr
     from scipy.optimize import brentq
 
-    _Equations(model)  # a model that cannot turn is refused here, not turn by turn
+    _equations(model)  # a model that cannot turn is refused here, not turn by turn
     speeds = np.asarray(speeds, float)
     leans = np.asarray(leans, float)
     if speeds.ndim != 1 or leans.ndim != 1 or not (1 <= speeds.size * leans.size <= 250_000):
@@ -600,13 +652,18 @@ def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None
             for k in MAP_VARIABLES:
                 if k != "growth_rate":
                     out[k][i, j] = getattr(turn, k)
-            out["growth_rate"][i, j] = float(turn_eigenvalues(model, turn).real.max())
+            # the plain central difference (1e-10 here): a map's stability at half the work
+            out["growth_rate"][i, j] = float(turn_eigenvalues(model, turn, richardson=False)
+                                             .real.max())
         torque = out["steer_torque"][:, j]
         for i in range(speeds.size - 1):
             a, b = torque[i], torque[i + 1]
             if np.isfinite(a) and np.isfinite(b) and a * b < 0 and lean != 0:
-                def held(v: float, lean=lean) -> float:
-                    return steady_turn(model, v, lean=lean, rider_lean=rider_lean).steer_torque
+                near = steady_turn(model, speeds[i], lean=lean, rider_lean=rider_lean)
+
+                def held(v: float, lean=lean, near=near) -> float:
+                    return steady_turn(model, v, lean=lean, rider_lean=rider_lean,
+                                       guess=near).steer_torque
 
                 try:
                     reversal[j] = brentq(held, speeds[i], speeds[i + 1], xtol=1e-12)
