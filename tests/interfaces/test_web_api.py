@@ -521,3 +521,35 @@ def test_the_drawing_is_svg_and_bad_bicycles_are_422(client, components):
     assert r.text.lstrip().startswith("<?xml") and "<svg" in r.text
     bad = {**components, "geometry": {**components["geometry"], "wheel_radius": -1}}
     assert client.post("/api/bicycle/drawing", json={"bicycle": bad}).status_code == 422
+
+
+def test_a_steady_turn_and_the_hands_free_circles(client):
+    """POST /api/turn is the library's steady turn with its eigenvalues; the hands-free branch
+    leaves straight running at the benchmark's published capsize speed; what has no turn is a
+    422 naming the field."""
+    from robi.models import model_of
+    from robi.study.turns import steady_turn
+    from robi.whipple.measured import measured_bicycle
+
+    bench = client.get("/api/presets/Benchmark").json()
+    r = client.post("/api/turn", json={"bicycle": bench, "speed": 4.0, "lean": 0.2})
+    assert r.status_code == 200, r.text
+    got = r.json()
+    want = steady_turn(model_of(measured_bicycle("Benchmark"), "whipple"), 4.0, lean=0.2)
+    assert got["steer"] == pytest.approx(want.steer, abs=1e-12)
+    assert got["steer_torque"] == pytest.approx(want.steer_torque, abs=1e-10)
+    assert got["stable"] is True and len(got["eigenvalues"]["real"]) == 4
+    assert got["rider_lean"] is None and got["hip_torque"] is None
+    left = client.post("/api/turn", json={"bicycle": bench, "speed": 5.0, "lean": None,
+                                          "radius": -10.0}).json()
+    assert left["radius"] == pytest.approx(-10.0) and left["lean"] < 0
+    branch = client.post("/api/turn/hands-free", json={"bicycle": bench}).json()
+    assert branch["start_speed"] == pytest.approx(6.024262, abs=1e-6)
+    assert len(branch["folds"]) == 1 and "upright" in branch["stopped"]
+    for body, loc in (({"model": "robi"}, "model"), ({"radius": 3.0}, None),
+                      ({"lean": 2.0}, "lean"), ({"speed": 0.0}, "speed")):
+        bad = client.post("/api/turn", json={"bicycle": bench, "speed": 4.0, "lean": 0.2,
+                                             **body})
+        assert bad.status_code == 422, (body, bad.text)
+        if loc:
+            assert loc in bad.json()["detail"][0]["loc"], bad.text

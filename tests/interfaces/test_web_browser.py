@@ -691,3 +691,34 @@ def test_the_api_docs_render_offline(page, server):
     finally:
         page.goto(server)
         page.wait_for_selector("body[data-ready='1']", timeout=60_000)
+
+
+def test_the_steady_turn_panel_solves_a_turn_and_draws_the_hands_free_circles(page):
+    """Benchmark, 4 m/s, a lean of 0.2 rad typed in degrees: the panel says the library's
+    steer (in degrees) and torque, a stable turn; a bad speed is refused with its field; the
+    hands-free circles are drawn, from the capsize speed, with their fold."""
+    import math
+
+    try:
+        _preset(page, "Benchmark")
+        turns = int(page.get_attribute("body", "data-turn") or 0)
+        page.fill("#turn-speed", "4")
+        page.fill("#turn-lean", repr(math.degrees(0.2)))
+        page.click("#turn-solve")
+        page.wait_for_selector(f"body[data-turn='{turns + 1}']", timeout=30_000)
+        said = page.inner_text("#turn-out")
+        assert "steer 7.667°" in said and "steer torque -0.3893 N m (out of the turn)" in said
+        assert page.get_attribute("#turn-out", "data-stable") == "true"
+        page.fill("#turn-speed", "fast")
+        page.click("#turn-solve")
+        page.wait_for_function("document.getElementById('turn-out').innerText"
+                               ".startsWith('speed')", timeout=30_000)
+        page.fill("#turn-speed", "4")
+        page.click("#turn-branch")
+        page.wait_for_selector("body[data-branch]", timeout=30_000)
+        text = page.inner_text("#turn-branch-out")
+        assert "leave straight running at 6.024 m/s" in text and "folds back at a lean of" in text
+        assert page.locator("#turn-plot .uplot").count() == 1
+        assert not page.errors
+    finally:
+        _preset(page, "robi-components")

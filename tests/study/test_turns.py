@@ -144,8 +144,8 @@ def test_what_has_no_turn_is_said(benchmark, kwargs, message):
 
 
 def test_a_model_that_cannot_turn_says_so():
-    with pytest.raises(TurnError, match="model = 'robi': it cannot turn .*no ground contact"
-                       ".*allowed: whipple"):
+    with pytest.raises(TurnError, match=r"model = 'robi' \(ROBI \(thesis\)\) cannot turn: "
+                       ".*no ground contact.*allowed: whipple"):
         steady_turn(model_of(robi.load("thesis-2006"), "robi"), 5.0, lean=0.1)
 
 
@@ -204,6 +204,6 @@ def test_the_turn_command(tmp_path):
                                                                                  lean=0.2)
         assert ds.branch_speed.attrs["units"] == "m/s" and ds.sizes["point"] > 50
     refused = runner.invoke(app, ["turn", "--model", "robi", "-b", "thesis-2006"])
-    assert refused.exit_code == 2 and "it cannot turn" in refused.output
+    assert refused.exit_code == 2 and "cannot turn" in refused.output
     bad = runner.invoke(app, ["turn", "--leans", "2"])
     assert bad.exit_code == 2 and "--leans = '2': allowed" in bad.output

@@ -1,5 +1,6 @@
 // ROBI's page: edit a bicycle, run it, see the plots and the bicycle move. Each panel is a
-// module (bicycle, models, controller, stability, runs, player); page holds what they share.
+// module (bicycle, models, controller, stability, turns, runs, player); page holds what they
+// share.
 import "./style.css";
 import { api, type ModelInfo } from "./api";
 import { loadPreset, propertiesSoon, setupBicycle, type Preset } from "./bicycle";
@@ -10,6 +11,7 @@ import { $, markUsable, page, state } from "./page";
 import { play, updateClock } from "./player";
 import { refreshRuns, startRun } from "./runs";
 import { computeStability, stabilitySoon } from "./stability";
+import { setupTurns } from "./turns";
 
 // the page's first questions go out before anything else is built (the answers come meanwhile)
 const starting = Promise.all([api<Preset[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle"), api<ModelInfo[]>("/api/models")]);
@@ -22,6 +24,7 @@ async function main(): Promise<void> {
   const sel = setupBicycle(presets);
   $("run").addEventListener("click", startRun);
   setupController();
+  setupTurns();
   $("cancel").addEventListener("click", () => { if (state.running) api(`/api/runs/${state.running}/cancel`, {}); });
   $("play").addEventListener("click", play);
   $("reset-view").addEventListener("click", () => page.view?.reset());

@@ -120,9 +120,10 @@ class _Equations:
             from robi.models import entries
 
             able = [e.kind for e in entries() if e.can("turns")]
-            raise TurnError(f"model = {kind!r}: it cannot turn (no steady turns: "
-                            f"{entry(kind).description or 'its entry has no turns capability'}"
-                            f"); allowed: {', '.join(able) or 'none registered'}")
+            raise TurnError(f"model = {kind!r} ({entry(kind).title}) cannot turn: a steady turn "
+                            "needs a model that rolls on the ground, and this one does not "
+                            f"(its description: {entry(kind).description or 'none'}); allowed: "
+                            f"{', '.join(able) or 'none registered'}")
         self.model = model
         index, _ = model.sensors
         self.lean_rate, self.steer_rate, self.wheel = int(index[2]), int(index[3]), int(index[4])
@@ -258,12 +259,19 @@ def steady_turn(model: BicycleModel, speed: float, lean: float | None = None,
         _, yaw_rate, _ = eq.turn_outputs(y)
         return np.append(acc, yaw_rate - speed / radius)  # 1/s: the radius asked for
 
-    if radius is None and not eq.rider:
-        x = _lean_given(eq, speed, lean, start)
-    else:
-        x = root(residual, start, method="hybr", options={"xtol": 1e-14, "maxfev": 200}).x
-    phi, delta, torque, q9, hip = unpack(x)
-    left = float(np.max(np.abs(residual(x)))) if np.all(np.isfinite(x)) else math.inf
+    try:
+        if radius is None and not eq.rider:
+            x = _lean_given(eq, speed, lean, start)
+        else:
+            x = root(residual, start, method="hybr", options={"xtol": 1e-14, "maxfev": 200}).x
+        phi, delta, torque, q9, hip = unpack(x)
+        left = float(np.max(np.abs(residual(x)))) if np.all(np.isfinite(x)) else math.inf
+    except (ValueError, np.linalg.LinAlgError) as exc:  # a lean and steer no bicycle takes
+        if isinstance(exc, TurnError):
+            raise
+        x = np.full(len(start), np.nan)
+        phi, delta, torque, q9, hip = unpack(x)
+        left = math.inf
     if not (left <= tolerance and abs(phi) < 1.5 and abs(delta) < 1.5):
         asked = f"lean = {lean:g} rad" if lean is not None else f"radius = {radius:g} m"
         raise TurnError(f"no steady turn at speed = {speed:g} m/s, {asked}: the equations "
@@ -575,18 +583,22 @@ def hands_free_branch(model: BicycleModel, lean_max: float = 0.6, step: float = 
     while len(points) < max_points:
         predicted = z + step * t
         w = predicted.copy()
-        for _ in range(20):  # Newton on [R(w); t·(w − predicted)] = 0
-            J = np.vstack([jacobian(w), t * scale * scale])
-            r = np.append(_free(eq, w), (w - predicted) @ (t * scale * scale))
-            dw = np.linalg.solve(J, -r)
-            w = w + dw
-            if np.max(np.abs(dw * scale)) < 1e-13:
-                break
+        try:
+            for _ in range(20):  # Newton on [R(w); t·(w − predicted)] = 0
+                J = np.vstack([jacobian(w), t * scale * scale])
+                r = np.append(_free(eq, w), (w - predicted) @ (t * scale * scale))
+                dw = np.linalg.solve(J, -r)
+                w = w + dw
+                if np.max(np.abs(dw * scale)) < 1e-13:
+                    break
+            bad = not np.all(np.isfinite(w)) or np.max(np.abs(_free(eq, w))) > 1e-9
+        except (ValueError, np.linalg.LinAlgError):  # no configuration there, or singular
+            bad = True
         if w[0] * points[0][0] < 0:  # through upright again: this branch ends there
             stopped = f"the branch returns to upright near {z[2]:.4g} m/s"
             break
-        if np.max(np.abs(_free(eq, w))) > 1e-9:
-            stopped = f"the corrector did not converge at lean {w[0]:.4g} rad"
+        if bad:
+            stopped = f"the corrector did not converge near lean {z[0]:.4g} rad"
             break
         z, t = w, tangent(w, t)
         points.append(z)

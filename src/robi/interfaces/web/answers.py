@@ -14,9 +14,9 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-__all__ = ["Design", "Eigenvalues", "Link", "ModelInfo", "ModelStart", "Packed", "Properties",
-           "RunData", "RunRow", "Scene", "Stability", "StabilityModel", "StabilityRange",
-           "Variable"]
+__all__ = ["Design", "Eigenvalues", "HandsFree", "Link", "ModelInfo", "ModelStart", "Packed",
+           "Properties", "RunData", "RunRow", "Scene", "Stability", "StabilityModel",
+           "StabilityRange", "Turn", "Variable"]
 
 #: a number the server could not make finite (NaN, ±inf) is sent as null
 Number = float | None
@@ -135,6 +135,37 @@ class Design(_Answer):
     closed_loop: Eigenvalues
     open_loop: Eigenvalues
     stable: bool
+
+
+class Turn(_Answer):
+    """A steady turn (SI, rad) and the eigenvalues (1/s) of the model linearised about it."""
+
+    speed: float
+    lean: float
+    steer: float
+    pitch: float
+    steer_torque: float
+    yaw_rate: float
+    radius: Number
+    lateral_acceleration: float
+    rider_lean: Number
+    hip_torque: Number
+    wheel_acceleration: float
+    residual: float
+    eigenvalues: Eigenvalues
+    stable: bool
+
+
+class HandsFree(_Answer):
+    """A branch of hands-free circles: lean, steer (rad), speed (m/s), radius (m) by point."""
+
+    lean: list[float]
+    steer: list[float]
+    speed: list[float]
+    radius: list[Number]
+    start_speed: float
+    folds: list[int]
+    stopped: str
 
 
 class Packed(_Answer):

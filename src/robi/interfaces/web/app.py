@@ -24,15 +24,17 @@ from fastapi.responses import HTMLResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 
 from robi.interfaces.web.jobs import Jobs
-from robi.interfaces.web.routes import analysis, bicycles, models, runs
+from robi.interfaces.web.routes import analysis, bicycles, models, runs, turns
 from robi.interfaces.web.routes._common import Busy
 from robi.interfaces.web.schemas import (
     LIMITS,
     BicycleBody,
     DesignRequest,
+    HandsFreeRequest,
     RunRequest,
     StabilityRequest,
     TomlBody,
+    TurnRequest,
 )
 from robi.interfaces.web.store import RunStore
 
@@ -212,7 +214,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
     async def _invalid(request: Request, exc: RequestValidationError):
         return JSONResponse(status_code=422, content={"detail": _clean(exc.errors())})
 
-    for router in (models.router, bicycles.router, runs.router, analysis.router):
+    for router in (models.router, bicycles.router, runs.router, analysis.router, turns.router):
         app.include_router(router)
 
     @app.get("/docs", include_in_schema=False)
@@ -272,4 +274,5 @@ def _number(v) -> bool:
 
 _BOUNDS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal",
            "string_too_long", "string_too_short", "too_long", "too_short"}
-_REQUESTS = (RunRequest, StabilityRequest, DesignRequest, BicycleBody, TomlBody)
+_REQUESTS = (RunRequest, StabilityRequest, DesignRequest, TurnRequest, HandsFreeRequest,
+             BicycleBody, TomlBody)

@@ -258,6 +258,45 @@ class DesignRequest(BaseModel):
     speed: float = Field(3.0, gt=0.0, le=50.0, description="m/s")
 
 
+class TurnRequest(BaseModel):
+    """A steady turn: a bicycle, a rolling model, a speed and a lean or a radius."""
+
+    model_config = STRICT
+    bicycle: WebBicycle
+    model: ModelKind = "whipple"
+    speed: float = Field(5.0, gt=0.0, le=100.0, description="forward speed of the rear "
+                         "contact (m/s)")
+    lean: float | None = Field(0.2, ge=-1.4, le=1.4, description="lean of the rear frame "
+                               "(rad, positive right); or give radius")
+    radius: float | None = Field(None, ge=-1e6, le=1e6, description="or the rear contact's "
+                                 "radius (m, positive turning right, |radius| ≥ 0.5)")
+    rider_lean: float | None = Field(None, ge=-1.2, le=1.2, description="a leaning rider's "
+                                     "lean on the frame (rad), hip-held; none: passive")
+
+    @model_validator(mode="after")
+    def _one_way(self) -> TurnRequest:
+        if (self.lean is None) == (self.radius is None):
+            raise ValueError("lean, radius: allowed: exactly one of them (rad, or m)")
+        if self.radius is not None and abs(self.radius) < 0.5:
+            raise ValueError(f"radius = {self.radius!r}: allowed: |radius| ≥ 0.5 m")
+        if self.rider_lean is not None and not self.bicycle.has_rider_hinge:
+            raise ValueError("rider_lean: allowed only where the rider leans (a rider with "
+                             "rider.hinge)")
+        return self
+
+
+class HandsFreeRequest(BaseModel):
+    """The hands-free circles of a bicycle: a rolling model, how far to follow them."""
+
+    model_config = STRICT
+    bicycle: WebBicycle
+    model: ModelKind = "whipple"
+    lean_max: float = Field(0.6, ge=0.01, le=1.3, description="largest lean followed (rad)")
+    step: float = Field(0.01, ge=1e-3, le=0.1, description="arclength step")
+    max_points: int = Field(1000, ge=2, le=LIMITS["stability_points"] * 4,
+                            description="most points")
+
+
 class StabilityRequest(BaseModel):
     """Eigenvalues against speed for one bicycle (ROBI and the linear Whipple model)."""
 
