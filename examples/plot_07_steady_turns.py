@@ -1,6 +1,6 @@
 """
 Steady turns of the benchmark bicycle: the torque that holds them, the hands-free circles
-========================================================================================
+=========================================================================================
 
 The nonlinear equations of a steady turn solved for each speed and lean
 (``robi.study.turns.turn_map``): the steer torque that holds the turn changes sign near the
