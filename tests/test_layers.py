@@ -14,6 +14,7 @@ PACKAGE = Path(robi.__file__).parent
 LAYERS = (
     ("robi._jit", "robi._cache", "robi._version", "robi._files", "robi._parallel"),
     ("robi.bicycle",),
+    ("robi.course",),
     ("robi.inputs",),
     ("robi.integrate",),
     ("robi.protocol",),
