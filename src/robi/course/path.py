@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -87,6 +88,13 @@ class CoursePath:
     heading: np.ndarray
     curvature: np.ndarray
 
+    @cached_property
+    def _tree(self):
+        """The samples' k-d tree (made once a path)."""
+        from scipy.spatial import cKDTree
+
+        return cKDTree(np.column_stack([self.x, self.y]))
+
     @property
     def length(self) -> float:
         """The course's length (m)."""
@@ -98,22 +106,29 @@ class CoursePath:
         return tuple(np.interp(s, self.s, v) for v in (self.x, self.y, self.heading,
                                                        self.curvature))
 
-    def nearest(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray,
-                                                             np.ndarray]:
+    def nearest(self, x: np.ndarray, y: np.ndarray, near: float | None = None,
+                window: float = 5.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Give, for ground points (m), the nearest point of the path.
+
+        ``near`` (m): look only within ``window`` (m) of that arclength — a rider's progress,
+        where the path passes the same place twice (a circle's start and end, the middle of a
+        figure of eight).
 
         Returns
         -------
         s, lateral, heading : ndarray
             Its arclength (m), the signed distance to it (m, positive to the right of the
-            path) and the path's heading there (rad). The nearest sample (a k-d tree), then
-            the foot of the perpendicular on the segment either side of it.
+            path) and the path's heading there (rad). The nearest sample (a k-d tree, or the
+            window's), then the foot of the perpendicular on the segment either side of it.
         """
-        from scipy.spatial import cKDTree
-
         x, y = np.atleast_1d(np.asarray(x, float)), np.atleast_1d(np.asarray(y, float))
-        tree = cKDTree(np.column_stack([self.x, self.y]))
-        _, k = tree.query(np.column_stack([x, y]))
+        if near is None:
+            _, k = self._tree.query(np.column_stack([x, y]))
+        else:
+            lo, hi = np.searchsorted(self.s, [near - window, near + window])
+            lo, hi = max(int(lo) - 1, 0), min(int(hi) + 1, self.s.size)
+            d2 = (self.x[lo:hi, None] - x) ** 2 + (self.y[lo:hi, None] - y) ** 2
+            k = lo + np.argmin(d2, axis=0)
         best_s = np.empty(x.size)
         best_d = np.full(x.size, np.inf)
         best_lat = np.empty(x.size)

@@ -3,7 +3,7 @@
 The application is assembled here from its command groups, each a module: :mod:`.run`
 (simulate, whipple-run, demo), :mod:`.analysis` (model, presets, schema, stability, compare,
 whipple), :mod:`.studies` (study, rider-study, control, hands-free, sweep), :mod:`.turns`
-(turn), :mod:`.serve` and
+(turn, course), :mod:`.serve` and
 :mod:`.bicycle` (the ``bicycle`` subcommands); what they share is in :mod:`._common`.
 """
 

@@ -1,4 +1,4 @@
-"""Steady turns: ``turn``.
+"""Steady turns and courses: ``turn`` and ``course``.
 
 The turns over speeds and leans (the steer-torque map) and the hands-free circles.
 """
@@ -120,6 +120,92 @@ def turn(
                              f"{c.radius:.4g} m)" for c in circles) or "none on this branch"
             typer.echo(f"hands-free at lean {lean:g} rad: {said}")
         ds = xr.merge([ds, branch_dataset(branch)], combine_attrs="drop_conflicts")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    to_netcdf(ds, out)
+    typer.echo(f"wrote {out}")
+
+
+def _course(name: str):
+    from robi.course import Course, list_presets, preset
+
+    if name in list_presets():
+        return preset(name)
+    path = Path(name)
+    if path.suffix != ".toml" or not path.is_file():
+        raise ValueError(f"--course = {name[:100]!r}: allowed: {', '.join(list_presets())} "
+                         "or a course file (.toml)")
+    return Course.from_toml(path.read_text(encoding="utf-8"), source=str(path))
+
+
+@group.command()
+def course(
+    course_name: Annotated[str, typer.Option("--course", "-c", help="a preset (lane-change, "
+                                             "slalom, circle, figure-eight) or a course file "
+                                             "(.toml)")] = "lane-change",
+    model_kind: ModelOpt = "whipple",
+    bicycle: AnyBicycleOpt = "Benchmark",
+    rider_mass: RiderOpt = 0.0,
+    rider_lean_stiffness: LeanStiffnessOpt = None,
+    rider_lean_damping: LeanDampingOpt = None,
+    speeds: Annotated[str, typer.Option(help="speeds held (m/s), comma-separated")] = "3,5,7",
+    actuators: Annotated[str, typer.Option(help="the controller's torques: steer, "
+                                           "'steer,rider_lean' or rider_lean (the rider "
+                                           "steers by leaning)")] = "steer",
+    runs: Annotated[Path | None, typer.Option(help="a folder for each run's NetCDF file")
+                    ] = None,
+    out: Annotated[Path, typer.Option("--out", "-o", help="NetCDF file of the results")] = Path(
+        "robi-course.nc"),
+) -> None:
+    """Ride a course under the path-following controller on the nonlinear model.
+
+    At each speed: whether it finished, the lateral and heading errors (RMS, largest) and the
+    peak torques (robi.study.courses); the results as NetCDF over the speeds, and with --runs
+    each run's every output.
+    """
+    import numpy as np
+    import xarray as xr
+
+    from robi.integrate.result import to_netcdf
+    from robi.models import model_of
+    from robi.study.courses import design_path_controller, ride
+
+    v = _values("--speeds", speeds, 0.5, 30.0, "m/s", most=50)
+    chosen = tuple(a.strip() for a in actuators.split(",") if a.strip())
+    keys = ("finished", "lateral_rms", "lateral_max", "heading_rms", "heading_max")
+    rows = []
+    try:
+        track = _course(course_name)
+        bike = _with_hinge(_load_bicycle(bicycle, rider_mass), rider_lean_stiffness,
+                           rider_lean_damping)
+        model = model_of(bike, model_kind)
+        typer.echo(f"{track.name}: {track.description}")
+        typer.echo(f"{'v m/s':>6} {'finished':>8} {'lat rms m':>9} {'lat max m':>9} "
+                   f"{'head max':>9}  peak torques N m")
+        for speed in v:
+            run = ride(model, track, speed, controller=design_path_controller(
+                model, speed, actuators=chosen))
+            a = run.attrs
+            peaks = {k: a[k] for k in a if k.startswith("peak_")}
+            rows.append((a, peaks))
+            typer.echo(f"{speed:6.3g} {'yes' if a['finished'] else 'no':>8} "
+                       f"{a['lateral_rms']:9.4f} {a['lateral_max']:9.4f} "
+                       f"{a['heading_max']:9.4f}  " + ", ".join(
+                           f"{k.removeprefix('peak_').removesuffix('_torque')} {p:.3g}"
+                           for k, p in peaks.items()))
+            if runs is not None:
+                runs.mkdir(parents=True, exist_ok=True)
+                run.to_netcdf(runs / f"{track.name}-{speed:g}.nc")
+    except ValueError as exc:  # CourseError is one
+        _fail(exc)
+    units = {"finished": "1", "lateral_rms": "m", "lateral_max": "m", "heading_rms": "rad",
+             "heading_max": "rad"}
+    data = {k: ("speed", np.array([float(a[k]) for a, _ in rows]), {"units": units[k]})
+            for k in keys}
+    for k in rows[0][1]:
+        data[k] = ("speed", np.array([p[k] for _, p in rows]), {"units": "N m"})
+    ds = xr.Dataset(data, coords={"speed": ("speed", np.array(v), {"units": "m/s"})},
+                    attrs={"course": track.name, "course_toml": track.to_toml(),
+                           "model": model_kind, "actuators": ",".join(chosen)})
     out.parent.mkdir(parents=True, exist_ok=True)
     to_netcdf(ds, out)
     typer.echo(f"wrote {out}")

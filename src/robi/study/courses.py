@@ -1,0 +1,283 @@
+"""Riding a course: a path-following controller over the balance loop, on the nonlinear model.
+
+The controller is designed through the model interface: the model linearised about upright at
+the course speed (``linearise``: lean, steer, a rider's lean and their rates), augmented with
+the heading error e_ψ and the lateral error e_y of the rear contact from the path, whose rates
+are ė_ψ = h·x − v κ(s) and ė_y = v e_ψ (h the heading rate per state, found from the model's
+own yaw-rate output near upright, by central differences). An LQR on that system with the
+actuators chosen (steer; steer and hip; the hip alone: the rider steers by leaning) is the
+feedback; the feedforward is the linear steady turn of the path's curvature κ (the state and
+torques that hold ė = 0 there), so a constant curve is followed with no error in the linear
+model. The wheel torque holds the speed (proportional on the sensed wheel rate).
+
+The run samples the controller every ``period`` s (zero-order hold, the torques clipped to
+``limits``) and integrates the nonlinear model between samples with the compiled integrator:
+a course run is a :class:`robi.integrate.result.Run` like every other, with the course's
+``lateral_error`` (m, positive right of the path), ``heading_error`` (rad) and ``course_s``
+(m along the path), and in ``attrs`` whether it finished, the RMS and largest errors and the
+peak torques.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from robi.course import Course, CoursePath
+from robi.inputs import compile_inputs
+from robi.integrate import rk
+from robi.models import entry
+from robi.protocol import BicycleModel
+
+__all__ = ["CourseError", "PathController", "design_path_controller", "ride"]
+
+from robi.course import CourseError  # noqa: E402 - the one error type of courses
+
+#: what a rolling model's state names its ground position and heading
+_GROUND = ("x_rear", "y_rear", "yaw")
+
+
+@dataclass(frozen=True)
+class PathController:
+    """A path-following controller at a speed: gains on (balance states, e_ψ, e_y).
+
+    Attributes
+    ----------
+    speed : float
+        The design speed (m/s).
+    actuators : tuple of str
+        The torques it uses (of the model's actuators).
+    states : tuple of str
+        Its states: the model's linearised ones, then ``heading_error`` and ``lateral_error``.
+    K : ndarray
+        Gains, (actuators, states): u = u_ss(κ) − K (z − z_ss(κ)).
+    A, B, E : ndarray
+        The augmented linear model ż = A z + B u + E κ.
+    """
+
+    speed: float
+    actuators: tuple[str, ...]
+    states: tuple[str, ...]
+    K: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    E: np.ndarray
+
+    def steady(self, curvature: float) -> tuple[np.ndarray, np.ndarray]:
+        """Give the linear steady turn of a curvature (1/m): (z_ss, u_ss), errors zero."""
+        n = self.A.shape[0] - 2
+        m = n // 2
+        # unknowns: the coordinates (lean, steer[, rider]) and the torques; rates and errors 0
+        M = np.hstack([self.A[:, :m], self.B])
+        sol, *_ = np.linalg.lstsq(M, -self.E * curvature, rcond=None)
+        z = np.zeros(self.A.shape[0])
+        z[:m] = sol[:m]
+        return z, sol[m:]
+
+    def torques(self, z: np.ndarray, curvature: float) -> np.ndarray:
+        """Give the torques (N m) at state z and the path's curvature (1/m)."""
+        z_ss, u_ss = self.steady(curvature)
+        return u_ss - self.K @ (z - z_ss)
+
+
+def _heading_row(model: BicycleModel, speed: float, names: Sequence[str]) -> np.ndarray:
+    """∂(yaw rate)/∂x at upright straight running, x the linearised states (central diff.)."""
+    prog = compile_inputs(None, names=model.actuators)
+    h = 1e-6
+
+    def yaw_rate(values: dict) -> float:
+        y = np.array(model.initial_state(speed, values.get("lean", 0.0),
+                                         values.get("steer", 0.0),
+                                         values.get("lean_rate", 0.0),
+                                         values.get("steer_rate", 0.0)), float)
+        for k in ("rider_lean", "rider_lean_rate"):
+            if k in values:
+                y[model.state.index(k)] = values[k]
+        return float(model.outputs(np.zeros(1), y[None, :], prog, {})["yaw_rate"][0])
+
+    return np.array([(yaw_rate({n: h}) - yaw_rate({n: -h})) / (2 * h) for n in names])
+
+
+def design_path_controller(model: BicycleModel, speed: float,
+                           actuators: Sequence[str] = ("steer",),
+                           lateral_weight: float = 30.0, heading_weight: float = 5.0,
+                           lean_weight: float = 10.0, effort: float = 1.0) -> PathController:
+    """Design the path-following LQR of ``model`` at ``speed`` (m/s).
+
+    Parameters
+    ----------
+    model : BicycleModel
+        A model that rolls and turns (the registry's ``turns``).
+    speed : float
+        The design speed (m/s), > 0.
+    actuators : sequence of str
+        The torques it may use: ("steer",), ("steer", "rider_lean") or ("rider_lean",).
+    lateral_weight, heading_weight, lean_weight : float
+        State weights: per m² of lateral error, per rad² of heading error and of lean.
+    effort : float
+        The weight per (N m)² of each torque.
+    """
+    from scipy.linalg import solve_continuous_are
+
+    kind = getattr(model, "kind", "")
+    if not entry(kind).can("turns"):
+        raise CourseError(f"model = {kind!r} cannot ride a course: it does not roll on the "
+                          "ground (no position, no heading)")
+    if not (math.isfinite(speed) and 0.5 <= speed <= 30.0):
+        raise CourseError(f"speed = {speed!r}: allowed: 0.5 to 30 m/s")
+    actuators = tuple(actuators)
+    unknown = [a for a in actuators if a not in model.actuators or a == "wheel"]
+    if not actuators or unknown or len(set(actuators)) != len(actuators):
+        allowed = [a for a in model.actuators if a not in ("wheel", "lean")]
+        raise CourseError(f"actuators = {list(actuators)}: allowed: distinct ones of "
+                          f"{', '.join(allowed)}")
+    for name, w in (("lateral_weight", lateral_weight), ("heading_weight", heading_weight),
+                    ("lean_weight", lean_weight), ("effort", effort)):
+        if not (math.isfinite(w) and w > 0):
+            raise CourseError(f"{name} = {w!r}: allowed: a weight > 0")
+    A0, B0 = model.linearise(speed)
+    n = A0.shape[0]
+    m = n // 2
+    coords = ("lean", "steer", *(("rider_lean",) if m == 3 else ()))
+    names = (*coords, *(f"{c}_rate" for c in coords))
+    h = _heading_row(model, speed, names)
+    A = np.zeros((n + 2, n + 2))
+    A[:n, :n] = A0
+    A[n, :n] = h  # ė_ψ = h·x − v κ
+    A[n + 1, n] = speed  # ė_y = v e_ψ
+    cols = [list(model.actuators).index(a) for a in actuators]
+    B = np.zeros((n + 2, len(cols)))
+    B[:n] = B0[:, cols]
+    E = np.zeros(n + 2)
+    E[n] = -speed
+    q = np.full(n + 2, 1e-2)
+    q[0] = lean_weight
+    q[n], q[n + 1] = heading_weight, lateral_weight
+    P = solve_continuous_are(A, B, np.diag(q), effort * np.eye(len(cols)))
+    K = np.linalg.solve(effort * np.eye(len(cols)), B.T @ P)
+    return PathController(speed=float(speed), actuators=actuators,
+                          states=(*names, "heading_error", "lateral_error"), K=K, A=A, B=B,
+                          E=E)
+
+
+def ride(model: BicycleModel, course: Course | CoursePath, speed: float,
+         controller: PathController | None = None, period: float = 0.01,
+         limits: Sequence[float] | None = None, t_max: float | None = None,
+         preview: float | None = None, speed_gain: float = 50.0):
+    """Ride ``course`` at ``speed`` (m/s) on the nonlinear ``model`` under a path controller.
+
+    Parameters
+    ----------
+    model : BicycleModel
+        A rolling model.
+    course : Course or CoursePath
+        The course (its path sampled every 5 cm) or a path.
+    speed : float
+        The speed held (m/s) by the wheel torque, and the controller's design speed.
+    controller : PathController, optional
+        Default: :func:`design_path_controller` on the steer at ``speed``.
+    period : float
+        The control period (s; zero-order hold), 1 ms to 0.1 s.
+    limits : sequence of float, optional
+        The largest |torque| (N m) of each of the controller's actuators.
+    t_max : float, optional
+        The most time (s); default the course's length at the speed, plus 20 %.
+    preview : float, optional
+        The feedforward's curvature is the path's mean over this far ahead (m); default the
+        distance ridden in 0.75 s (0: the curvature at the nearest point).
+    speed_gain : float
+        Wheel torque per (m/s) of speed error (N m s/m).
+
+    Returns
+    -------
+    Run
+        Every output of the model, and ``lateral_error``, ``heading_error``, ``course_s``;
+        ``attrs``: ``finished``, ``lateral_rms``, ``lateral_max``, ``heading_rms``,
+        ``heading_max``, ``peak_steer_torque`` (and ``peak_hip_torque``), the course's name.
+    """
+    ctrl = controller or design_path_controller(model, speed)
+    path = course.path() if isinstance(course, Course) else course
+    missing = [g for g in _GROUND if g not in model.state]
+    if missing:
+        raise CourseError(f"model = {getattr(model, 'kind', '')!r}: its state has no "
+                          f"{', '.join(missing)}: it cannot ride a course")
+    if not (1e-3 <= period <= 0.1):
+        raise CourseError(f"period = {period!r}: allowed: 0.001 to 0.1 s")
+    if limits is not None and (len(limits) != len(ctrl.actuators) or
+                               not all(math.isfinite(v) and v > 0 for v in limits)):
+        raise CourseError(f"limits = {list(limits)}: allowed: one torque > 0 N m per actuator "
+                          f"({', '.join(ctrl.actuators)})")
+    t_max = 1.2 * path.length / speed if t_max is None else float(t_max)
+    preview = 0.75 * speed if preview is None else float(preview)
+    if not (0.0 <= preview <= 100.0):
+        raise CourseError(f"preview = {preview!r}: allowed: 0 to 100 m")
+    if not (0 < t_max <= 600.0):
+        raise CourseError(f"t_max = {t_max!r}: allowed: up to 600 s")
+    index, scale = model.sensors
+    at = [model.state.index(n) for n in ctrl.states[:-2]]
+    ix, iy, iyaw = (model.state.index(g) for g in _GROUND)
+    wheel = int(index[4])
+    limits_fall, event_index = model.events(model.default_fall_angle)
+    names = model.actuators
+    y = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
+    y[ix], y[iy], y[iyaw] = path.x[0], path.y[0], path.heading[0]
+    steps = int(math.ceil(t_max / period))
+    T, Y, U, errors = [0.0], [y.copy()], [], []
+    status, finished = 0, False
+    progress = 0.0  # the arclength reached: the nearest point is looked for near it
+    for _ in range(steps):
+        s, lat, heading = path.nearest(y[ix], y[iy], near=progress,
+                                       window=max(2.0, 20 * speed * period))
+        progress = float(s[0])
+        e_psi = math.remainder(float(y[iyaw] - heading[0]), 2 * math.pi)
+        # the path's curvature ahead: its mean over the next ``preview`` m (a step in the
+        # curvature, where an arc begins, is met as a ramp)
+        ahead = s[0] + np.linspace(0.0, preview, 9) if preview > 0 else s[:1]
+        kappa = float(np.mean(path.at(ahead)[3]))
+        z = np.append(y[at], [e_psi, lat[0]])
+        u = ctrl.torques(z, kappa)
+        if limits is not None:
+            u = np.clip(u, -np.asarray(limits), np.asarray(limits))
+        v_now = float(y[wheel]) * float(scale)
+        torques = dict(zip(ctrl.actuators, (float(x) for x in u), strict=True))
+        torques["wheel"] = speed_gain * (speed - v_now)
+        full = np.array([torques.get(a, 0.0) for a in names])
+        errors.append((s[0], lat[0], e_psi))
+        if s[0] >= path.length - 0.05:
+            finished = True
+            U.append(full)
+            break
+        prog = compile_inputs(torques, names=names)
+        status, t_piece, y_piece, _, _ = rk.run(
+            y, period, np.array([0.0, period]), 1e-9, 1e-9, math.inf, limits_fall,
+            event_index, "DOP853", model.dynamics, prog.arrays, 1_000_000)
+        U.append(full)
+        y = np.array(y_piece[-1], float)
+        T.append(T[-1] + float(t_piece[-1]))
+        Y.append(y.copy())
+        if status != 0:
+            break
+    n_out = len(U)
+    T_arr, Y_arr = np.array(T[:n_out]), np.array(Y[:n_out])
+    U_arr, err = np.array(U), np.array(errors)
+    run = model.outputs(T_arr, Y_arr, compile_inputs(None, names=names), {
+        "model": getattr(model, "kind", ""), "course": getattr(course, "name", "path"),
+        "speed0": speed, "period": period, "status": int(status), "finished": int(finished),
+        "message": ("finished the course" if finished else
+                    "fell or hit the steer limit" if status != 0 else
+                    f"did not finish within t_max = {t_max:g} s")}, torques=U_arr)
+    run.add("course_s", ("time",), err[:, 0], "arclength along the course", "m")
+    run.add("lateral_error", ("time",), err[:, 1], "rear contact's distance from the course "
+            "(positive to its right)", "m")
+    run.add("heading_error", ("time",), err[:, 2], "heading minus the course's heading", "rad")
+    run.attrs.update({
+        "lateral_rms": float(np.sqrt(np.mean(err[:, 1] ** 2))),
+        "lateral_max": float(np.abs(err[:, 1]).max()),
+        "heading_rms": float(np.sqrt(np.mean(err[:, 2] ** 2))),
+        "heading_max": float(np.abs(err[:, 2]).max()),
+        **{f"peak_{'hip' if a == 'rider_lean' else a}_torque":
+           float(np.abs(U_arr[:, list(names).index(a)]).max()) for a in ctrl.actuators}})
+    return run

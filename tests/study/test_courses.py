@@ -1,0 +1,102 @@
+"""Riding a course on the nonlinear Whipple bicycle under the path-following controller: every
+preset inside its corridor, a course file that changes the track, the run's errors in its
+file, a straight ridden without a wobble, a leaning rider steering by the hip."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import robi
+from robi.course import Course, CourseError, preset
+from robi.models import model_of
+from robi.study.courses import design_path_controller, ride
+from robi.whipple.measured import measured_bicycle
+
+
+@pytest.fixture(scope="module")
+def benchmark():
+    return model_of(measured_bicycle("Benchmark"), "whipple")
+
+
+@pytest.mark.parametrize("name", ["lane-change", "slalom", "circle", "figure-eight"])
+def test_every_preset_is_ridden_inside_its_corridor(benchmark, name):
+    course = preset(name)
+    run = ride(benchmark, course, 5.0)
+    assert run.attrs["finished"] == 1 and run.attrs["status"] == 0, run.attrs["message"]
+    assert run.attrs["lateral_max"] < course.half_width
+    assert float(np.abs(np.asarray(run.speed) - 5.0).max()) < 0.3  # the wheel holds it
+    # the errors are the track's: recomputed from the rear contact's positions
+    path = course.path()
+    _, lateral, _ = path.nearest(np.asarray(run.x_rear), np.asarray(run.y_rear))
+    if name not in ("circle", "figure-eight"):  # (these pass the same place twice)
+        np.testing.assert_allclose(np.asarray(run.lateral_error), lateral, atol=1e-9)
+
+
+def test_the_course_file_sets_the_track(benchmark):
+    """No path is built in: a circle of 12 m instead of 8 m is ridden at 12 m (the arc's
+    centre 12 m to the right of its start)."""
+    text = preset("circle").to_toml().replace("radius = 8.0", "radius = 12.0")
+    wide = Course.from_toml(text)
+    run = ride(benchmark, wide, 5.0)
+    assert run.attrs["finished"] == 1
+    x, y = np.asarray(run.x_rear), np.asarray(run.y_rear)
+    on_arc = np.asarray(run.course_s) > 20.0
+    radius = np.hypot(x[on_arc] - 10.0, y[on_arc] - 12.0)
+    assert np.abs(radius - 12.0).max() < 0.3
+
+
+def test_a_straight_is_ridden_upright_and_the_run_is_a_file(benchmark, tmp_path):
+    straight = Course(segments=({"kind": "straight", "length": 30.0},))
+    run = ride(benchmark, straight, 5.0)
+    assert run.attrs["lateral_max"] < 1e-6 and float(np.abs(run.lean).max()) < 1e-6
+    from robi.integrate.result import read_netcdf
+
+    run.to_netcdf(tmp_path / "run.nc")
+    back = read_netcdf(tmp_path / "run.nc")
+    assert back.units("lateral_error") == "m" and back.units("heading_error") == "rad"
+    np.testing.assert_array_equal(back.course_s, run.course_s)
+    assert back.attrs["course"] == "course" and back.attrs["finished"] == 1
+
+
+def test_a_leaning_rider_steers_by_the_hip_alone():
+    bike = robi.load("thesis-2006").with_rider(mass=70.0, hinge={"stiffness": 400.0,
+                                                                 "damping": 20.0})
+    model = model_of(bike, "whipple")
+    hip = design_path_controller(model, 5.0, actuators=("rider_lean",))
+    run = ride(model, preset("lane-change"), 5.0, controller=hip)
+    assert run.attrs["finished"] == 1 and run.attrs["lateral_max"] < 0.75
+    assert run.attrs["peak_hip_torque"] > 1.0 and "peak_steer_torque" not in run.attrs
+    steer = list(run.coords["actuator"][1]).index("steer")
+    assert float(np.abs(np.asarray(run.torque)[:, steer]).max()) == 0.0  # no hand on the bar
+
+
+def test_what_cannot_ride_is_said(benchmark):
+    with pytest.raises(CourseError, match="cannot ride a course"):
+        design_path_controller(model_of(robi.load("thesis-2006"), "robi"), 5.0)
+    with pytest.raises(CourseError, match="actuators = \\['rider_lean'\\]: allowed"):
+        design_path_controller(benchmark, 5.0, actuators=("rider_lean",))
+    with pytest.raises(CourseError, match="speed = 0.1: allowed"):
+        design_path_controller(benchmark, 0.1)
+    with pytest.raises(CourseError, match="period"):
+        ride(benchmark, preset("circle"), 5.0, period=1.0)
+
+
+def test_the_course_command(tmp_path):
+    import xarray as xr
+    from typer.testing import CliRunner
+
+    from robi.interfaces.cli.app import app
+
+    runner = CliRunner()
+    done = runner.invoke(app, ["course", "-c", "lane-change", "--speeds", "4,6", "--runs",
+                               str(tmp_path / "runs"), "-o", str(tmp_path / "c.nc")])
+    assert done.exit_code == 0, done.output
+    with xr.open_dataset(tmp_path / "c.nc") as ds:
+        assert ds.finished.values.tolist() == [1.0, 1.0]
+        assert ds.lateral_max.attrs["units"] == "m" and float(ds.lateral_max.max()) < 0.75
+    assert (tmp_path / "runs" / "lane-change-4.nc").exists()
+    mine = tmp_path / "mine.toml"
+    mine.write_text('name = "mine"\n[[segments]]\nkind = "arc"\nradius = 0.5\nangle = 1.0\n')
+    bad = runner.invoke(app, ["course", "-c", str(mine)])
+    assert bad.exit_code == 2 and "segments.0.arc.radius" in bad.output
