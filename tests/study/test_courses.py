@@ -89,14 +89,38 @@ def test_the_course_command(tmp_path):
     from robi.interfaces.cli.app import app
 
     runner = CliRunner()
-    done = runner.invoke(app, ["course", "-c", "lane-change", "--speeds", "4,6", "--runs",
-                               str(tmp_path / "runs"), "-o", str(tmp_path / "c.nc")])
+    done = runner.invoke(app, ["course", "-c", "lane-change", "--speeds", "4,6", "-o",
+                               str(tmp_path / "c")])
     assert done.exit_code == 0, done.output
-    with xr.open_dataset(tmp_path / "c.nc") as ds:
-        assert ds.finished.values.tolist() == [1.0, 1.0]
+    with xr.open_dataset(tmp_path / "c" / "course.nc") as ds:
+        assert ds.finished.values.tolist() == [[1.0, 1.0]]
         assert ds.lateral_max.attrs["units"] == "m" and float(ds.lateral_max.max()) < 0.75
-    assert (tmp_path / "runs" / "lane-change-4.nc").exists()
+    assert "lateral error" in (tmp_path / "c" / "course.html").read_text(encoding="utf-8")
+    refused = runner.invoke(app, ["course", "--riders", "passive"])
+    assert refused.exit_code == 2 and "a leaning rider needs a mass" in refused.output
     mine = tmp_path / "mine.toml"
     mine.write_text('name = "mine"\n[[segments]]\nkind = "arc"\nradius = 0.5\nangle = 1.0\n')
     bad = runner.invoke(app, ["course", "-c", str(mine)])
     assert bad.exit_code == 2 and "segments.0.arc.radius" in bad.output
+
+
+def test_the_course_study_over_riders_here_and_on_dask():
+    """Rigid, passive, active and hands-free riders on one course: a locked-in passive rider
+    steered as the rigid one rides (nearly) the same track; the study on a local Dask cluster
+    is the study computed here; the hip alone stays within a person's 150 N m."""
+    from robi.study.courses import run_course_study
+
+    bike = robi.load("thesis-2006")
+    kw = {"riders": ("rigid", "passive", "hands-free"), "rider_mass": 70.0,
+          "stiffness": 400.0, "damping": 20.0}
+    here = run_course_study(bike, preset("lane-change"), [5.0], **kw)
+    assert here.lateral_max.dims == ("rider", "speed")
+    at = here.isel(speed=0)
+    assert float(at.finished.sel(rider="rigid")) == 1.0
+    assert float(at.peak_hip_torque.sel(rider="hands-free")) <= 150.0 + 1e-9
+    assert float(at.peak_hip_torque.sel(rider="rigid")) == 0.0
+    assert abs(float(at.lateral_max.sel(rider="passive") - at.lateral_max.sel(
+        rider="rigid"))) < 0.01
+    there = run_course_study(bike, preset("lane-change"), [5.0], scheduler="local", **kw)
+    for name in ("lateral_max", "lateral_rms", "peak_steer_torque", "finished"):
+        np.testing.assert_array_equal(there[name], here[name])

@@ -281,3 +281,135 @@ def ride(model: BicycleModel, course: Course | CoursePath, speed: float,
         **{f"peak_{'hip' if a == 'rider_lean' else a}_torque":
            float(np.abs(U_arr[:, list(names).index(a)]).max()) for a in ctrl.actuators}})
     return run
+
+
+# ------------------------------------------------------------------ the course study ----------
+#: the riders a course study compares: name → (hinged, the controller's actuators)
+RIDERS = {"rigid": (False, ("steer",)), "passive": (True, ("steer",)),
+          "active": (True, ("steer", "rider_lean")), "hands-free": (True, ("rider_lean",))}
+#: a course study's torque limits (N m): a person's, as the hands-free study takes them
+LIMITS = {"steer": 50.0, "rider_lean": 150.0}
+#: a course study's results per (rider, speed), with units
+RESULTS = {"finished": "1", "lateral_rms": "m", "lateral_max": "m", "heading_rms": "rad",
+           "heading_max": "rad", "peak_steer_torque": "N m", "peak_hip_torque": "N m",
+           "time": "s"}
+
+
+def run_course_study(bicycle, course: Course, speeds: Sequence[float],
+                     riders: Sequence[str] = ("rigid",), model: str = "whipple",
+                     rider_mass: float = 0.0, stiffness: float = 400.0,
+                     damping: float = 20.0, scheduler: str | None = None,
+                     progress=None):
+    """Ride ``course`` at each speed with each rider; the results as a Dataset.
+
+    The riders (:data:`RIDERS`): ``rigid`` (a rider of ``rider_mass`` kg rigid on the frame,
+    or with 0 kg the bicycle as it is, steered), ``passive`` (the rider's upper body on a hip
+    hinge of ``stiffness`` N m/rad and ``damping`` N m s/rad, steered), ``active`` (steer and
+    hip torque), ``hands-free`` (the hip torque alone); the hinged ones need a mass. The
+    torques are held within a person's (:data:`LIMITS`: steer 50 N m, hip 150 N m). Each
+    (rider, speed) is one case, run here (a process per core) or with ``scheduler`` on a Dask
+    cluster (as :func:`robi.study.sweep.sweep`).
+
+    Returns
+    -------
+    xarray.Dataset
+        :data:`RESULTS` over (rider, speed), with units; the course's file in ``attrs``.
+    """
+    import xarray as xr
+
+    from robi.models import model_of
+    from robi.study._tasks import run_tasks
+
+    unknown = [r for r in riders if r not in RIDERS]
+    if not riders or unknown or len(set(riders)) != len(riders):
+        raise CourseError(f"riders = {list(riders)}: allowed: distinct ones of "
+                          f"{', '.join(RIDERS)}")
+    speeds = [float(v) for v in speeds]
+    if not speeds or len(speeds) > 200 or not all(0.5 <= v <= 30.0 for v in speeds):
+        raise CourseError(f"speeds = {speeds[:5]}: allowed: 1 to 200 speeds of 0.5 to 30 m/s")
+    leaning = [r for r in riders if RIDERS[r][0]]
+    if leaning and not (math.isfinite(rider_mass) and rider_mass > 0):
+        raise CourseError(f"riders {', '.join(leaning)}: a leaning rider needs a mass; "
+                          f"rider_mass = {rider_mass!r}: allowed: > 0 kg")
+    base = bicycle if rider_mass == 0 else bicycle.without_rider().with_rider(mass=rider_mass)
+    hinged = (base.with_rider(mass=rider_mass, hinge={"stiffness": stiffness,
+                                                      "damping": damping})
+              if leaning else base)
+    tasks = [(r, v) for r in riders for v in speeds]
+
+    def case(task):
+        rider, v = task
+        lean, actuators = RIDERS[rider]
+        plant = model_of(hinged if lean else base, model)
+        run = ride(plant, course, v, controller=design_path_controller(
+            plant, v, actuators=actuators), limits=[LIMITS[a] for a in actuators])
+        a = run.attrs
+        return task, {"finished": a["finished"], "lateral_rms": a["lateral_rms"],
+                      "lateral_max": a["lateral_max"], "heading_rms": a["heading_rms"],
+                      "heading_max": a["heading_max"],
+                      "peak_steer_torque": a.get("peak_steer_torque", 0.0),
+                      "peak_hip_torque": a.get("peak_hip_torque", 0.0),
+                      "time": float(run.time[-1])}
+
+    done = run_tasks(case, tasks, scheduler, progress=progress)
+    table = {k: np.full((len(riders), len(speeds)), np.nan) for k in RESULTS}
+    for (rider, v), row in done:
+        i, j = list(riders).index(rider), speeds.index(v)
+        for k in RESULTS:
+            table[k][i, j] = row[k]
+    return xr.Dataset(
+        {k: (("rider", "speed"), table[k], {"units": u}) for k, u in RESULTS.items()},
+        coords={"rider": list(riders), "speed": ("speed", speeds, {"units": "m/s"})},
+        attrs={"course": course.name, "course_toml": course.to_toml(), "model": model,
+               "bicycle_name": bicycle.name, "rider_mass_kg": rider_mass,
+               "stiffness_n_m_per_rad": stiffness, "damping_n_m_s_per_rad": damping})
+
+
+def write_course_report(ds, folder) -> object:
+    """Write ``course.html`` (a table and a figure per quantity) and ``course.nc``."""
+    import html
+    from pathlib import Path
+
+    from matplotlib.figure import Figure
+
+    from robi.integrate.result import save_dataset
+    from robi.study._report import figure_png, figure_sections, table_block, write_page
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    save_dataset(ds, folder / "course.nc")
+    figs = {}
+    for key, label in (("lateral_max", "largest lateral error / m"),
+                       ("lateral_rms", "RMS lateral error / m"),
+                       ("peak_steer_torque", "peak steer torque / (N m)"),
+                       ("peak_hip_torque", "peak hip torque / (N m)")):
+        fig = Figure(figsize=(7, 3.6), layout="constrained")
+        ax = fig.subplots()
+        for rider in ds.rider.values:
+            row = ds.sel(rider=rider)
+            ax.plot(ds.speed, row[key], "o-", label=str(rider))
+            failed = row.finished.values == 0
+            ax.plot(ds.speed.values[failed], row[key].values[failed], "kx", ms=9)
+        ax.set_xlabel("speed / (m/s)")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        figs[f"{label} (× did not finish)"] = figure_png(fig)
+    head = "".join(f"<th>{html.escape(str(v))} m/s</th>" for v in ds.speed.values)
+    rows = []
+    for rider in ds.rider.values:
+        cells = []
+        for v in ds.speed.values:
+            c = ds.sel(rider=rider, speed=v)
+            cells.append(f"<td>{'✓' if c.finished else '✗'} {float(c.lateral_max):.3f} m</td>")
+        rows.append(f"<tr><th>{html.escape(str(rider))}</th>{''.join(cells)}</tr>")
+    table = f"<table><tr><th>rider</th>{head}</tr>{''.join(rows)}</table>"
+    a = ds.attrs
+    parts = [f"<h1>Course {html.escape(a['course'])}: bicycle "
+             f"{html.escape(a['bicycle_name'])}</h1>",
+             "<p>Ridden on the nonlinear model by the path-following controller "
+             "(robi.study.courses); each cell: finished (✓) or not (✗) and the largest "
+             "lateral error of the rear contact from the course.</p>", table_block(table)]
+    parts += figure_sections(figs)
+    parts += ["<h2>The course</h2>", f"<pre>{html.escape(a['course_toml'])}</pre>"]
+    return write_page(folder / "course.html", f"ROBI course {a['course']}", parts)

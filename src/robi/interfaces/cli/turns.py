@@ -17,6 +17,7 @@ from robi.interfaces.cli._common import (
     LeanStiffnessOpt,
     ModelOpt,
     RiderOpt,
+    SchedulerOpt,
     _fail,
     _load_bicycle,
     _num,
@@ -144,68 +145,44 @@ def course(
                                              "(.toml)")] = "lane-change",
     model_kind: ModelOpt = "whipple",
     bicycle: AnyBicycleOpt = "Benchmark",
-    rider_mass: RiderOpt = 0.0,
-    rider_lean_stiffness: LeanStiffnessOpt = None,
-    rider_lean_damping: LeanDampingOpt = None,
     speeds: Annotated[str, typer.Option(help="speeds held (m/s), comma-separated")] = "3,5,7",
-    actuators: Annotated[str, typer.Option(help="the controller's torques: steer, "
-                                           "'steer,rider_lean' or rider_lean (the rider "
-                                           "steers by leaning)")] = "steer",
-    runs: Annotated[Path | None, typer.Option(help="a folder for each run's NetCDF file")
-                    ] = None,
-    out: Annotated[Path, typer.Option("--out", "-o", help="NetCDF file of the results")] = Path(
-        "robi-course.nc"),
+    riders: Annotated[str, typer.Option(help="rigid, passive, active (steer and hip) and "
+                                        "hands-free (hip alone), comma-separated")] = "rigid",
+    rider_mass: Annotated[float, _num("the rider's mass (kg); 0: the bicycle as it is (rigid "
+                                      "only)")] = 0.0,
+    rider_lean_stiffness: Annotated[float, _num("a leaning rider's hip stiffness (N m/rad)")
+                                    ] = 400.0,
+    rider_lean_damping: Annotated[float, _num("a leaning rider's hip damping (N m s/rad)")
+                                  ] = 20.0,
+    scheduler: SchedulerOpt = None,
+    out: Annotated[Path, typer.Option("--out", "-o", help="output folder (course.html, "
+                                      "course.nc)")] = Path("course"),
 ) -> None:
     """Ride a course under the path-following controller on the nonlinear model.
 
-    At each speed: whether it finished, the lateral and heading errors (RMS, largest) and the
-    peak torques (robi.study.courses); the results as NetCDF over the speeds, and with --runs
-    each run's every output.
+    For each rider and speed: whether it finished, the lateral and heading errors (RMS,
+    largest) and the peak torques (robi.study.courses); writes course.html and course.nc.
     """
-    import numpy as np
-    import xarray as xr
+    from robi.study.courses import run_course_study, write_course_report
 
-    from robi.integrate.result import to_netcdf
-    from robi.models import model_of
-    from robi.study.courses import design_path_controller, ride
-
-    v = _values("--speeds", speeds, 0.5, 30.0, "m/s", most=50)
-    chosen = tuple(a.strip() for a in actuators.split(",") if a.strip())
-    keys = ("finished", "lateral_rms", "lateral_max", "heading_rms", "heading_max")
-    rows = []
+    v = _values("--speeds", speeds, 0.5, 30.0, "m/s", most=200)
+    chosen = tuple(r.strip() for r in riders.split(",") if r.strip())
     try:
         track = _course(course_name)
-        bike = _with_hinge(_load_bicycle(bicycle, rider_mass), rider_lean_stiffness,
-                           rider_lean_damping)
-        model = model_of(bike, model_kind)
+        bike = _load_bicycle(bicycle)
         typer.echo(f"{track.name}: {track.description}")
-        typer.echo(f"{'v m/s':>6} {'finished':>8} {'lat rms m':>9} {'lat max m':>9} "
-                   f"{'head max':>9}  peak torques N m")
-        for speed in v:
-            run = ride(model, track, speed, controller=design_path_controller(
-                model, speed, actuators=chosen))
-            a = run.attrs
-            peaks = {k: a[k] for k in a if k.startswith("peak_")}
-            rows.append((a, peaks))
-            typer.echo(f"{speed:6.3g} {'yes' if a['finished'] else 'no':>8} "
-                       f"{a['lateral_rms']:9.4f} {a['lateral_max']:9.4f} "
-                       f"{a['heading_max']:9.4f}  " + ", ".join(
-                           f"{k.removeprefix('peak_').removesuffix('_torque')} {p:.3g}"
-                           for k, p in peaks.items()))
-            if runs is not None:
-                runs.mkdir(parents=True, exist_ok=True)
-                run.to_netcdf(runs / f"{track.name}-{speed:g}.nc")
+        ds = run_course_study(bike, track, v, riders=chosen, model=model_kind,
+                              rider_mass=rider_mass, stiffness=rider_lean_stiffness,
+                              damping=rider_lean_damping, scheduler=scheduler)
+        report = write_course_report(ds, out)
     except ValueError as exc:  # CourseError is one
         _fail(exc)
-    units = {"finished": "1", "lateral_rms": "m", "lateral_max": "m", "heading_rms": "rad",
-             "heading_max": "rad"}
-    data = {k: ("speed", np.array([float(a[k]) for a, _ in rows]), {"units": units[k]})
-            for k in keys}
-    for k in rows[0][1]:
-        data[k] = ("speed", np.array([p[k] for _, p in rows]), {"units": "N m"})
-    ds = xr.Dataset(data, coords={"speed": ("speed", np.array(v), {"units": "m/s"})},
-                    attrs={"course": track.name, "course_toml": track.to_toml(),
-                           "model": model_kind, "actuators": ",".join(chosen)})
-    out.parent.mkdir(parents=True, exist_ok=True)
-    to_netcdf(ds, out)
-    typer.echo(f"wrote {out}")
+    typer.echo(f"{'rider':>10} {'v m/s':>6} {'finished':>8} {'lat rms m':>9} {'lat max m':>9} "
+               f"{'steer N m':>9} {'hip N m':>8}")
+    for rider in ds.rider.values:
+        for speed in ds.speed.values:
+            c = ds.sel(rider=rider, speed=speed)
+            typer.echo(f"{rider:>10} {speed:6.3g} {'yes' if c.finished else 'no':>8} "
+                       f"{float(c.lateral_rms):9.4f} {float(c.lateral_max):9.4f} "
+                       f"{float(c.peak_steer_torque):9.3f} {float(c.peak_hip_torque):8.3f}")
+    typer.echo(f"wrote {report} and {out / 'course.nc'}")
