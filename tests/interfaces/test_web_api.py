@@ -553,3 +553,36 @@ def test_a_steady_turn_and_the_hands_free_circles(client):
         assert bad.status_code == 422, (body, bad.text)
         if loc:
             assert loc in bad.json()["detail"][0]["loc"], bad.text
+
+
+def test_a_course_ridden_through_the_api(client):
+    """GET /api/courses lists the presets with their files; POST /api/course rides one on the
+    nonlinear model as the library does; a course file is ridden too; what cannot be is a 422
+    naming the field."""
+    from robi.course import preset
+    from robi.models import model_of
+    from robi.study.courses import ride
+    from robi.whipple.measured import measured_bicycle
+
+    listed = {c["name"]: c for c in client.get("/api/courses").json()}
+    assert set(listed) == {"lane-change", "slalom", "circle", "figure-eight"}
+    bench = client.get("/api/presets/Benchmark").json()
+    got = client.post("/api/course", json={"bicycle": bench, "course": "lane-change",
+                                           "speed": 5.0}).json()
+    here = ride(model_of(measured_bicycle("Benchmark"), "whipple"), preset("lane-change"), 5.0,
+                limits=[50.0])
+    assert got["finished"] is True and got["lateral_max"] == pytest.approx(
+        here.attrs["lateral_max"], rel=1e-9)
+    assert got["peak_torques"]["steer"] == pytest.approx(here.attrs["peak_steer_torque"])
+    assert got["x"][0] == 0.0 and len(got["course_x"]) > 100
+    wide = listed["circle"]["toml"].replace("radius = 8.0", "radius = 12.0")
+    ridden = client.post("/api/course", json={"bicycle": bench, "course_toml": wide,
+                                              "speed": 5.0}).json()
+    assert ridden["finished"] is True and max(ridden["y"]) > 20.0  # the 12 m circle's far side
+    for body, loc in (({"course": "oval"}, "course"), ({"model": "robi"}, "model"),
+                      ({"course_toml": "[[segments]\n"}, "course_toml"),
+                      ({"actuators": ["rider_lean"]}, None), ({"speed": 50.0}, "speed")):
+        bad = client.post("/api/course", json={"bicycle": bench, **body})
+        assert bad.status_code == 422, (body, bad.text)
+        if loc:
+            assert loc in bad.json()["detail"][0]["loc"], bad.text

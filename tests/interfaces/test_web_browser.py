@@ -722,3 +722,26 @@ def test_the_steady_turn_panel_solves_a_turn_and_draws_the_hands_free_circles(pa
         assert not page.errors
     finally:
         _preset(page, "robi-components")
+
+
+def test_the_course_panel_rides_a_course_and_draws_its_track(page):
+    try:
+        _preset(page, "Benchmark")
+        rides = int(page.get_attribute("body", "data-course") or 0)
+        page.select_option("#course-name", "slalom")
+        page.fill("#course-speed", "5")
+        page.click("#course-ride")
+        page.wait_for_selector(f"body[data-course='{rides + 1}']", timeout=60_000)
+        said = page.inner_text("#course-out")
+        assert said.startswith("slalom: finished") and "largest 0.248 m" in said
+        assert page.get_attribute("#course-out", "data-finished") == "true"
+        assert page.locator("#course-plot .uplot").count() == 1
+        assert page.evaluate("document.getElementById('course-plot').view.points") > 100
+        page.fill("#course-speed", "slow")
+        page.click("#course-ride")
+        page.wait_for_function("document.getElementById('course-out').innerText"
+                               ".startsWith('speed')", timeout=30_000)
+        assert not page.errors
+    finally:
+        page.fill("#course-speed", "5")
+        _preset(page, "robi-components")

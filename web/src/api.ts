@@ -123,3 +123,8 @@ export interface TurnJson { speed: number; lean: number; steer: number; pitch: n
 /** The hands-free circles (`POST /api/turn/hands-free`): rad, m/s, m by point (OpenAPI:
  * HandsFree). */
 export interface HandsFreeJson { lean: number[]; steer: number[]; speed: number[]; radius: (number | null)[]; start_speed: number; folds: number[]; stopped: string }
+/** A bundled course (`GET /api/courses`) (OpenAPI: CourseInfo). */
+export interface CourseInfo { name: string; description: string; toml: string }
+/** A course ridden (`POST /api/course`): the centre line, the track and lateral error (m),
+ * the results (OpenAPI: CourseRide). */
+export interface CourseRideJson { course: string; course_x: number[]; course_y: number[]; half_width: number; cones: { x: number; y: number; pass_on: string }[]; time: number[]; x: number[]; y: number[]; lateral_error: number[]; course_s: number[]; finished: boolean; message: string; lateral_rms: number; lateral_max: number; heading_max: number; peak_torques: Record<string, number> }

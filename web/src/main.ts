@@ -1,5 +1,5 @@
 // ROBI's page: edit a bicycle, run it, see the plots and the bicycle move. Each panel is a
-// module (bicycle, models, controller, stability, turns, runs, player); page holds what they
+// module (bicycle, models, controller, stability, turns, courses, runs, player); page holds what they
 // share.
 import "./style.css";
 import { api, type ModelInfo } from "./api";
@@ -11,6 +11,7 @@ import { $, markUsable, page, state } from "./page";
 import { play, updateClock } from "./player";
 import { refreshRuns, startRun } from "./runs";
 import { computeStability, stabilitySoon } from "./stability";
+import { setupCourses } from "./courses";
 import { setupTurns } from "./turns";
 
 // the page's first questions go out before anything else is built (the answers come meanwhile)
@@ -25,6 +26,7 @@ async function main(): Promise<void> {
   $("run").addEventListener("click", startRun);
   setupController();
   setupTurns();
+  const courses = setupCourses();
   $("cancel").addEventListener("click", () => { if (state.running) api(`/api/runs/${state.running}/cancel`, {}); });
   $("play").addEventListener("click", play);
   $("reset-view").addEventListener("click", () => page.view?.reset());
@@ -36,7 +38,7 @@ async function main(): Promise<void> {
   document.querySelectorAll("#controller-box input, #controller-box select, #model").forEach((el) => {
     el.addEventListener("change", stabilitySoon);
   });
-  await Promise.all([loadPreset(sel.value), refreshRuns()]);
+  await Promise.all([loadPreset(sel.value), refreshRuns(), courses]);
   document.body.dataset.readyMs = String(Math.round(performance.now()));  // since navigation
   document.body.dataset.ready = "1";
   markUsable();

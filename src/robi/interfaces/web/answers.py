@@ -14,9 +14,9 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-__all__ = ["Design", "Eigenvalues", "HandsFree", "Link", "ModelInfo", "ModelStart", "Packed",
-           "Properties", "RunData", "RunRow", "Scene", "Stability", "StabilityModel",
-           "StabilityRange", "Turn", "Variable"]
+__all__ = ["CourseInfo", "CourseRide", "Design", "Eigenvalues", "HandsFree", "Link",
+           "ModelInfo", "ModelStart", "Packed", "Properties", "RunData", "RunRow", "Scene",
+           "Stability", "StabilityModel", "StabilityRange", "Turn", "Variable"]
 
 #: a number the server could not make finite (NaN, ±inf) is sent as null
 Number = float | None
@@ -166,6 +166,38 @@ class HandsFree(_Answer):
     start_speed: float
     folds: list[int]
     stopped: str
+
+
+class CourseInfo(_Answer):
+    """A bundled course: its name, what it is, and its file (TOML)."""
+
+    name: str
+    description: str
+    toml: str
+
+
+class CourseRide(_Answer):
+    """A course ridden: its centre line, the rear contact's track, and the results.
+
+    Positions and the lateral error in m (ground axes: x forward at the start, y right).
+    """
+
+    course: str
+    course_x: list[float]
+    course_y: list[float]
+    half_width: float
+    cones: list[dict[str, Any]]
+    time: list[float]
+    x: list[float]
+    y: list[float]
+    lateral_error: list[float]
+    course_s: list[float]
+    finished: bool
+    message: str
+    lateral_rms: float
+    lateral_max: float
+    heading_max: float
+    peak_torques: dict[str, float]
 
 
 class Packed(_Answer):

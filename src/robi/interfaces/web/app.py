@@ -29,6 +29,7 @@ from robi.interfaces.web.routes._common import Busy
 from robi.interfaces.web.schemas import (
     LIMITS,
     BicycleBody,
+    CourseRequest,
     DesignRequest,
     HandsFreeRequest,
     RunRequest,
@@ -275,4 +276,4 @@ def _number(v) -> bool:
 _BOUNDS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal",
            "string_too_long", "string_too_short", "too_long", "too_short"}
 _REQUESTS = (RunRequest, StabilityRequest, DesignRequest, TurnRequest, HandsFreeRequest,
-             BicycleBody, TomlBody)
+             CourseRequest, BicycleBody, TomlBody)

@@ -285,6 +285,33 @@ class TurnRequest(BaseModel):
         return self
 
 
+class CourseRequest(BaseModel):
+    """A course ridden: a bicycle, a rolling model, a course (preset or file), a speed, a rider.
+
+    The run is bounded: at most ``t_end_s`` of simulated time (the course's length at the speed
+    plus 20 %, or less).
+    """
+
+    model_config = STRICT
+    bicycle: WebBicycle
+    model: ModelKind = "whipple"
+    course: str = Field("lane-change", max_length=80, description="a preset: lane-change, "
+                        "slalom, circle, figure-eight")
+    course_toml: str | None = Field(None, max_length=LIMITS["toml_chars"],
+                                    description="or a course file (TOML text)")
+    speed: float = Field(5.0, ge=0.5, le=30.0, description="speed held (m/s)")
+    actuators: tuple[Literal["steer", "rider_lean"], ...] = Field(
+        ("steer",), min_length=1, max_length=2, description="the controller's torques")
+    max_points: int = Field(2000, ge=2, le=20_000, description="samples of the track sent")
+
+    @model_validator(mode="after")
+    def _a_rider_to_lean(self) -> CourseRequest:
+        if "rider_lean" in self.actuators and not self.bicycle.has_rider_hinge:
+            raise ValueError("actuators: rider_lean: allowed only where the rider leans (a "
+                             "rider with rider.hinge)")
+        return self
+
+
 class HandsFreeRequest(BaseModel):
     """The hands-free circles of a bicycle: a rolling model, how far to follow them."""
 

@@ -1,4 +1,8 @@
-"""Steady turns: one turn and its stability, and the hands-free circles (robi.study.turns)."""
+"""Steady turns and courses.
+
+A turn and its stability, the hands-free circles (robi.study.turns), and a course ridden by the
+path-following controller (robi.study.courses).
+"""
 
 from __future__ import annotations
 
@@ -7,9 +11,9 @@ import math
 import numpy as np
 from fastapi import APIRouter
 
-from robi.interfaces.web.answers import HandsFree, Turn
-from robi.interfaces.web.routes._common import BusyDep, finite_list, unprocessable
-from robi.interfaces.web.schemas import HandsFreeRequest, TurnRequest
+from robi.interfaces.web.answers import CourseInfo, CourseRide, HandsFree, Turn
+from robi.interfaces.web.routes._common import BusyDep, finite_list, subsample, unprocessable
+from robi.interfaces.web.schemas import LIMITS, CourseRequest, HandsFreeRequest, TurnRequest
 
 __all__ = ["router"]
 
@@ -67,3 +71,57 @@ def hands_free(body: HandsFreeRequest, busy: BusyDep) -> dict:
             "speed": branch.speed.tolist(), "radius": finite_list(branch.radius),
             "start_speed": branch.start_speed, "folds": branch.folds.tolist(),
             "stopped": branch.stopped}
+
+
+@router.get("/api/courses", response_model=list[CourseInfo])
+def courses() -> list[dict]:
+    """The bundled courses (robi.course presets): name, description and file."""
+    from robi.course import list_presets, preset
+
+    return [{"name": n, "description": preset(n).description, "toml": preset(n).to_toml()}
+            for n in list_presets()]
+
+
+@router.post("/api/course", response_model=CourseRide)
+def course(body: CourseRequest, busy: BusyDep) -> dict:
+    """Ride a course (a preset or a file) at a speed on the nonlinear model.
+
+    The path-following controller on the actuators asked for (steer; steer and hip; the hip
+    alone), within a person's torques (steer 50, hip 150 N m); at most 120 s of riding. The
+    course's centre line, the rear contact's track and lateral error (m), whether it
+    finished, the RMS and largest errors and the peak torques. 422 in words for a course or a
+    model that cannot be.
+    """
+    from robi.course import Course, preset
+    from robi.models import model_of
+    from robi.study.courses import LIMITS as TORQUE_LIMITS
+    from robi.study.courses import design_path_controller, ride
+
+    with busy.slot("a course ride"):
+        try:
+            track = (Course.from_toml(body.course_toml, source="course_toml")
+                     if body.course_toml is not None else preset(body.course))
+            path = track.path()
+            t_max = min(1.2 * path.length / body.speed, LIMITS["t_end_s"])
+            model = model_of(body.bicycle, body.model)
+            ctrl = design_path_controller(model, body.speed, actuators=body.actuators)
+            run = ride(model, path, body.speed, controller=ctrl, t_max=t_max,
+                       limits=[TORQUE_LIMITS[a] for a in body.actuators])
+        except ValueError as exc:  # CourseError, or a model that cannot ride
+            field = "course_toml" if body.course_toml is not None else "course"
+            loc = "model" if "cannot ride" in str(exc) else field
+            raise unprocessable(["body", loc], str(exc)) from None
+    a = run.attrs
+    k = subsample(len(run.time), body.max_points)
+    j = subsample(path.s.size, 4000)
+    return {"course": track.name, "course_x": path.x[j].tolist(), "course_y": path.y[j].tolist(),
+            "half_width": track.half_width, "cones": [c.model_dump() for c in track.cones],
+            "time": np.asarray(run.time)[k].tolist(), "x": np.asarray(run.x_rear)[k].tolist(),
+            "y": np.asarray(run.y_rear)[k].tolist(),
+            "lateral_error": np.asarray(run.lateral_error)[k].tolist(),
+            "course_s": np.asarray(run.course_s)[k].tolist(),
+            "finished": bool(a["finished"]), "message": a["message"],
+            "lateral_rms": a["lateral_rms"], "lateral_max": a["lateral_max"],
+            "heading_max": a["heading_max"],
+            "peak_torques": {key.removeprefix("peak_").removesuffix("_torque"): float(v)
+                             for key, v in a.items() if key.startswith("peak_")}}
