@@ -169,6 +169,14 @@ def test_the_hands_free_branch_leaves_straight_running_at_the_capsize_speed(benc
     assert slow.speed < branch.speed[fold] < fast.speed
     assert fast.steer_torque == 0.0 and slow.residual < 1e-12
     assert fast.radius > slow.radius > 0
+    # each circle's stability is that of its own linearisation
+    k = len(branch.lean) // 3
+    from robi.study.turns import hands_free_turn
+
+    circle = hands_free_turn(benchmark, branch.lean[k], SimpleNamespace(
+        steer=branch.steer[k], speed=branch.speed[k], rider_lean=math.nan))
+    assert branch.growth_rate[k] == pytest.approx(
+        turn_eigenvalues(benchmark, circle).real.max(), abs=1e-6)
 
 
 def test_the_maps_reversal_speeds_are_the_hands_free_circles(benchmark):
@@ -207,3 +215,27 @@ def test_the_turn_command(tmp_path):
     assert refused.exit_code == 2 and "cannot turn" in refused.output
     bad = runner.invoke(app, ["turn", "--leans", "2"])
     assert bad.exit_code == 2 and "--leans = '2': allowed" in bad.output
+
+
+def test_the_map_with_the_rider_leaning_into_and_out_of_the_turn():
+    """A rider who leans into the turn (hip-held) needs less steer torque to hold it than a
+    passive one, who needs less than one leaning out; the same for a left turn, mirrored."""
+    from robi.study.turns import turn_map
+
+    bike = robi.load("thesis-2006").with_rider(mass=70.0, hinge={"stiffness": 400.0,
+                                                                 "damping": 20.0})
+    model = model_of(bike, "whipple")
+    speeds, leans = [4.0, 5.0], [-0.2, 0.2]
+    into = turn_map(model, speeds, leans, into_turn=0.1)
+    passive = turn_map(model, speeds, leans)
+    out = turn_map(model, speeds, leans, into_turn=-0.1)
+    assert into.attrs["rider"] == "leaning into the turn by 0.1 rad"
+    np.testing.assert_allclose(into.rider_lean.sel(lean=0.2), 0.1)
+    np.testing.assert_allclose(into.rider_lean.sel(lean=-0.2), -0.1)
+    for ds in (into, passive, out):  # mirrored: a left turn's torque is the right turn's
+        np.testing.assert_allclose(ds.steer_torque.sel(lean=-0.2),
+                                   -ds.steer_torque.sel(lean=0.2), atol=1e-9)
+    a, b, c = (abs(ds.steer_torque.sel(lean=0.2)) for ds in (into, passive, out))
+    assert bool((a < b).all()) and bool((b < c).all())
+    with pytest.raises(TurnError, match="one of them"):
+        turn_map(model, speeds, leans, rider_lean=0.1, into_turn=0.1)

@@ -122,7 +122,7 @@ export interface DesignJson { name: string; gains: (number | null)[][]; closed_l
 export interface TurnJson { speed: number; lean: number; steer: number; pitch: number; steer_torque: number; yaw_rate: number; radius: number | null; lateral_acceleration: number; rider_lean: number | null; hip_torque: number | null; wheel_acceleration: number; residual: number; eigenvalues: Eigenvalues; stable: boolean }
 /** The hands-free circles (`POST /api/turn/hands-free`): rad, m/s, m by point (OpenAPI:
  * HandsFree). */
-export interface HandsFreeJson { lean: number[]; steer: number[]; speed: number[]; radius: (number | null)[]; start_speed: number; folds: number[]; stopped: string }
+export interface HandsFreeJson { lean: number[]; steer: number[]; speed: number[]; radius: (number | null)[]; start_speed: number; folds: number[]; stopped: string; growth_rate: (number | null)[] }
 /** A bundled course (`GET /api/courses`) (OpenAPI: CourseInfo). */
 export interface CourseInfo { name: string; description: string; toml: string }
 /** A course ridden (`POST /api/course`): the centre line, the track and lateral error (m),

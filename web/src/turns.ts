@@ -72,7 +72,7 @@ async function drawBranch(): Promise<void> {
     }, data, div);
     said.textContent = `Hands-free circles leave straight running at ${b.start_speed.toFixed(3)} m/s; ` +
       (b.folds.length ? `the branch folds back at a lean of ${b.folds.map((k) => (b.lean[k] * DEG).toFixed(2)).join(", ")}° (red): below it every lean has two circles, a wide fast one and a tight slow one; ` : "") +
-      `${b.lean.length} points; ${b.stopped}.`;
+      `${b.lean.length} points; ${b.stopped}; ${b.growth_rate.filter((g) => g != null && g < 0).length} of them stable (every real part about the circle negative).`;
     document.body.dataset.branch = String(b.lean.length);
   } catch (e) { fail(said, e); }
 }

@@ -467,6 +467,8 @@ class HandsFreeBranch:
         of one lean on either side).
     stopped : str
         Why the continuation stopped, in words.
+    growth_rate : ndarray
+        The largest real part (1/s) of the eigenvalues about each circle (negative: stable).
     """
 
     lean: np.ndarray
@@ -477,6 +479,7 @@ class HandsFreeBranch:
     start_speed: float
     folds: np.ndarray
     stopped: str
+    growth_rate: np.ndarray
 
     def turns_at(self, model: BicycleModel, lean: float) -> list[SteadyTurn]:
         """Solve for every circle of the branch at ``lean`` (rad), in the branch's order.
@@ -614,18 +617,25 @@ def hands_free_branch(model: BicycleModel, lean_max: float = 0.6, step: float = 
     P = np.array(points)
     dlean = np.diff(P[:, 0])
     folds = np.nonzero(np.sign(dlean[1:]) != np.sign(dlean[:-1]))[0] + 1
-    radius = []
+    radius, growth = [], []
     for p in P:
-        _, yaw_rate, _ = eq.turn_outputs(eq.state(p[2], p[0], p[1], p[3] if eq.rider else 0.0))
-        radius.append(p[2] / yaw_rate if yaw_rate != 0 else math.inf)
+        circle = _result(eq, p[2], p[0], p[1], 0.0, p[3] if eq.rider else 0.0, 0.0)
+        radius.append(circle.radius)
+        growth.append(float(turn_eigenvalues(model, circle, richardson=False).real.max()))
     return HandsFreeBranch(lean=P[:, 0], steer=P[:, 1], speed=P[:, 2], radius=np.array(radius),
                            rider_lean=P[:, 3] if eq.rider else np.full(len(P), np.nan),
-                           start_speed=v0, folds=folds, stopped=stopped)
+                           start_speed=v0, folds=folds, stopped=stopped,
+                           growth_rate=np.array(growth))
 
 
 # ------------------------------------------------------------------ maps and files ------------
-def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None):
+def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None,
+             into_turn: float | None = None):
     """Steady turns over a grid of speeds (m/s) and leans (rad): a steer-torque map.
+
+    A leaning rider is passive (its hinge's spring holds it), or held by the hip at
+    ``rider_lean`` (rad, to the right), or leaning ``into_turn`` (rad: into each turn, negative
+    out of it; the same handling diagram for right and left turns).
 
     Each lean's turns are solved speed after speed from the previous one; one that has no
     solution is NaN (``attrs["failed"]`` counts them). ``reversal_speed`` (lean): where the
@@ -642,6 +652,8 @@ def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None
     from scipy.optimize import brentq
 
     _equations(model)  # a model that cannot turn is refused here, not turn by turn
+    if rider_lean is not None and into_turn is not None:
+        raise TurnError("rider_lean, into_turn: allowed: one of them (rad)")
     speeds = np.asarray(speeds, float)
     leans = np.asarray(leans, float)
     if speeds.ndim != 1 or leans.ndim != 1 or not (1 <= speeds.size * leans.size <= 250_000):
@@ -651,7 +663,10 @@ def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None
     out = {k: np.full((speeds.size, leans.size), np.nan) for k in MAP_VARIABLES}
     failed = 0
     reversal = np.full(leans.size, np.nan)
+    fixed = rider_lean
     for j, lean in enumerate(leans):
+        if into_turn is not None:
+            rider_lean = float(into_turn * np.sign(lean))
         guess = None
         for i, v in enumerate(speeds):
             try:
@@ -673,7 +688,7 @@ def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None
             if np.isfinite(a) and np.isfinite(b) and a * b < 0 and lean != 0:
                 near = steady_turn(model, speeds[i], lean=lean, rider_lean=rider_lean)
 
-                def held(v: float, lean=lean, near=near) -> float:
+                def held(v: float, lean=lean, near=near, rider_lean=rider_lean) -> float:
                     return steady_turn(model, v, lean=lean, rider_lean=rider_lean,
                                        guess=near).steer_torque
 
@@ -692,7 +707,9 @@ def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None
                                     "lean": ("lean", leans, {"units": "rad", "long_name":
                                                              "lean of the rear frame"})},
                       attrs={"model": getattr(model, "kind", ""), "failed": failed,
-                             "rider_lean": "passive" if rider_lean is None else rider_lean})
+                             "rider": ("passive" if fixed is None and into_turn is None else
+                                       f"held at {fixed:g} rad" if fixed is not None else
+                                       f"leaning into the turn by {into_turn:g} rad")})
 
 
 def branch_dataset(branch: HandsFreeBranch):
@@ -706,7 +723,9 @@ def branch_dataset(branch: HandsFreeBranch):
          "branch_speed": ("point", branch.speed, {"units": "m/s", "long_name": "speed"}),
          "branch_radius": ("point", branch.radius, {"units": "m", "long_name":
                                                     "rear contact's radius"}),
-         "branch_rider_lean": ("point", branch.rider_lean, {"units": "rad"})},
+         "branch_rider_lean": ("point", branch.rider_lean, {"units": "rad"}),
+         "branch_growth_rate": ("point", branch.growth_rate, {
+             "units": "1/s", "long_name": "largest real part of the eigenvalues about it"})},
         coords={"point": point},
         attrs={"start_speed": branch.start_speed, "folds": ",".join(map(str, branch.folds)),
                "stopped": branch.stopped})

@@ -57,6 +57,9 @@ def turn(
     rider_lean: Annotated[float | None, typer.Option(
         help="a leaning rider's lean on the frame (rad), held by the hip; default: passive",
         parser=_number)] = None,
+    rider_into: Annotated[float | None, typer.Option(
+        help="or the rider leaning into each turn by this much (rad; negative: out of it)",
+        parser=_number)] = None,
     hands_free: Annotated[bool, typer.Option(
         "--hands-free", help="also follow the hands-free circles (no steer torque) from "
         "straight running, with their folds")] = False,
@@ -84,7 +87,7 @@ def turn(
         bike = _with_hinge(_load_bicycle(bicycle, rider_mass), rider_lean_stiffness,
                            rider_lean_damping)
         model = model_of(bike, model_kind)
-        ds = turn_map(model, v, phi, rider_lean=rider_lean)
+        ds = turn_map(model, v, phi, rider_lean=rider_lean, into_turn=rider_into)
         branch = hands_free_branch(model, lean_max=lean_max) if hands_free else None
     except ValueError as exc:  # TurnError is one: the model cannot turn, a bad value
         _fail(exc)

@@ -166,6 +166,7 @@ class HandsFree(_Answer):
     start_speed: float
     folds: list[int]
     stopped: str
+    growth_rate: list[Number]
 
 
 class CourseInfo(_Answer):

@@ -70,7 +70,7 @@ def hands_free(body: HandsFreeRequest, busy: BusyDep) -> dict:
     return {"lean": branch.lean.tolist(), "steer": branch.steer.tolist(),
             "speed": branch.speed.tolist(), "radius": finite_list(branch.radius),
             "start_speed": branch.start_speed, "folds": branch.folds.tolist(),
-            "stopped": branch.stopped}
+            "stopped": branch.stopped, "growth_rate": finite_list(branch.growth_rate)}
 
 
 @router.get("/api/courses", response_model=list[CourseInfo])
