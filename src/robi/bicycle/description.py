@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from collections.abc import Sequence
 from functools import cached_property
 from importlib import resources
@@ -54,7 +53,7 @@ from robi.bicycle.parts import (
     rider_mass_properties,
     rider_split,
 )
-from robi.bicycle.toml_limits import MAX_CHARS, TomlTooComplex, check_toml_shape
+from robi.bicycle.toml_limits import MAX_CHARS, read_toml
 
 __all__ = [
     "Bicycle",
@@ -483,14 +482,7 @@ class Bicycle(BaseModel):
     @classmethod
     def from_toml(cls, text: str, source: str = "<string>") -> Bicycle:
         """Parse and validate TOML text; raise :class:`BicycleError` naming any bad field."""
-        try:
-            check_toml_shape(text)
-            data = tomllib.loads(text)
-        except TomlTooComplex as exc:
-            raise BicycleError(f"{source}: {exc}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise BicycleError(f"{source}: not valid TOML: {exc}") from None
-        return cls.from_dict(data, source)
+        return cls.from_dict(read_toml(text, source, BicycleError), source)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "<dict>") -> Bicycle:

@@ -13,7 +13,10 @@ bracket inside them does not count, and one outside them cannot hide from the co
 
 from __future__ import annotations
 
-__all__ = ["MAX_CHARS", "MAX_KEY_PARTS", "MAX_NESTING", "TomlTooComplex", "check_toml_shape"]
+import tomllib
+
+__all__ = ["MAX_CHARS", "MAX_KEY_PARTS", "MAX_NESTING", "TomlTooComplex", "check_toml_shape",
+           "read_toml"]
 
 #: the most parts in one dotted key or table header (``a.b.c`` has 3)
 MAX_KEY_PARTS = 32
@@ -25,6 +28,21 @@ MAX_CHARS = 1_000_000
 
 class TomlTooComplex(ValueError):
     """TOML text past one of the bounds of :mod:`robi.bicycle.toml_limits`."""
+
+
+def read_toml(text: str, source: str, error: type[ValueError]) -> dict:
+    """Parse TOML text within the bounds; a bad text raises ``error`` naming ``source``.
+
+    The shape first (:func:`check_toml_shape`), then :mod:`tomllib`: what a bicycle file and a
+    course file are both read with.
+    """
+    try:
+        check_toml_shape(text)
+        return tomllib.loads(text)
+    except TomlTooComplex as exc:
+        raise error(f"{source}: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{source}: not valid TOML: {exc}") from None
 
 
 def check_toml_shape(text: str) -> None:

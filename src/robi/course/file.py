@@ -17,14 +17,13 @@ True
 from __future__ import annotations
 
 import math
-import tomllib
 from typing import Annotated, Literal
 
 import numpy as np
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from robi.bicycle.toml_limits import TomlTooComplex, check_toml_shape
+from robi.bicycle.toml_limits import read_toml
 from robi.course.path import CoursePath, clothoid
 
 __all__ = ["PRESETS", "Arc", "Clothoid", "Cone", "Course", "CourseError", "Straight",
@@ -176,14 +175,7 @@ class Course(BaseModel):
     @classmethod
     def from_toml(cls, text: str, source: str = "<string>") -> Course:
         """Read and check a course file; :class:`CourseError` names a bad field."""
-        try:
-            check_toml_shape(text)
-            data = tomllib.loads(text)
-        except TomlTooComplex as exc:
-            raise CourseError(f"{source}: {exc}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise CourseError(f"{source}: not valid TOML: {exc}") from None
-        return cls.from_dict(data, source)
+        return cls.from_dict(read_toml(text, source, CourseError), source)
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>") -> Course:
