@@ -278,15 +278,7 @@ def steady_turn(model: BicycleModel, speed: float, lean: float | None = None,
                         f"were left at {left:.3g} rad/s² (lean {phi:.3g}, steer {delta:.3g} "
                         "rad); there may be none (the bicycle would lie on the ground or "
                         "steer past its limit)")
-    y = eq.state(speed, phi, delta, q9)
-    acc = eq.accelerations(y, torque, hip)
-    v, yaw_rate, pitch = eq.turn_outputs(y)
-    return SteadyTurn(
-        speed=v, lean=float(phi), steer=float(delta), pitch=pitch, steer_torque=float(torque),
-        yaw_rate=yaw_rate, radius=v / yaw_rate if yaw_rate != 0 else math.inf,
-        lateral_acceleration=v * yaw_rate, rider_lean=float(q9) if eq.rider else math.nan,
-        hip_torque=float(hip) if eq.rider else math.nan, wheel_acceleration=float(acc[-1]),
-        residual=float(np.max(np.abs(acc[:-1]))), state=y)
+    return _result(eq, speed, phi, delta, torque, q9, hip)
 
 
 def _lean_given(eq: _Equations, speed: float, lean: float, start: np.ndarray) -> np.ndarray:
@@ -404,6 +396,7 @@ def turn_eigenvalues(model: BicycleModel, turn: SteadyTurn, richardson: bool = T
 # ------------------------------------------------------------------ hands-free circles -------
 def _result(eq: _Equations, speed: float, lean: float, steer: float, torque: float,
             rider_lean: float, hip: float) -> SteadyTurn:
+    """Make the :class:`SteadyTurn` of a solution: its state, outputs and what it leaves."""
     y = eq.state(speed, lean, steer, rider_lean)
     acc = eq.accelerations(y, torque, hip)
     v, yaw_rate, pitch = eq.turn_outputs(y)
@@ -668,6 +661,7 @@ def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None
         if into_turn is not None:
             rider_lean = float(into_turn * np.sign(lean))
         guess = None
+        solved: list[SteadyTurn | None] = [None] * speeds.size
         for i, v in enumerate(speeds):
             try:
                 turn = steady_turn(model, v, lean=lean, rider_lean=rider_lean, guess=guess)
@@ -675,7 +669,7 @@ def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None
                 failed += 1
                 guess = None
                 continue
-            guess = turn
+            guess = solved[i] = turn
             for k in MAP_VARIABLES:
                 if k != "growth_rate":
                     out[k][i, j] = getattr(turn, k)
@@ -686,7 +680,7 @@ def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None
         for i in range(speeds.size - 1):
             a, b = torque[i], torque[i + 1]
             if np.isfinite(a) and np.isfinite(b) and a * b < 0 and lean != 0:
-                near = steady_turn(model, speeds[i], lean=lean, rider_lean=rider_lean)
+                near = solved[i]
 
                 def held(v: float, lean=lean, near=near, rider_lean=rider_lean) -> float:
                     return steady_turn(model, v, lean=lean, rider_lean=rider_lean,
