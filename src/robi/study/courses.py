@@ -26,15 +26,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robi.course import Course, CoursePath
+from robi.course import Course, CourseError, CoursePath
 from robi.inputs import compile_inputs
 from robi.integrate import rk
 from robi.models import entry
 from robi.protocol import BicycleModel
 
-__all__ = ["CourseError", "PathController", "design_path_controller", "ride"]
-
-from robi.course import CourseError  # noqa: E402 - the one error type of courses
+__all__ = ["LIMITS", "RESULTS", "RIDERS", "CourseError", "PathController", "design_path_controller",
+           "ride", "run_course_study", "write_course_report"]
 
 #: what a rolling model's state names its ground position and heading
 _GROUND = ("x_rear", "y_rear", "yaw")
@@ -236,7 +235,8 @@ def ride(model: BicycleModel, course: Course | CoursePath, speed: float,
         # the path's curvature ahead: its mean over the next ``preview`` m (a step in the
         # curvature, where an arc begins, is met as a ramp)
         ahead = s[0] + np.linspace(0.0, preview, 9) if preview > 0 else s[:1]
-        kappa = float(np.mean(path.at(ahead)[3]))
+        kappa = float(np.mean(np.interp(np.clip(ahead, 0.0, path.length), path.s,
+                                        path.curvature)))  # the curvature alone: every step
         z = np.append(y[at], [e_psi, lat[0]])
         u = ctrl.torques(z, kappa)
         if limits is not None:
