@@ -239,3 +239,20 @@ def test_the_map_with_the_rider_leaning_into_and_out_of_the_turn():
     assert bool((a < b).all()) and bool((b < c).all())
     with pytest.raises(TurnError, match="one of them"):
         turn_map(model, speeds, leans, rider_lean=0.1, into_turn=0.1)
+
+
+def test_a_model_turned_once_is_not_kept_alive():
+    """The equations a model's turns are solved with are kept while it lives, not longer: a
+    server that solves one turn per request does not keep every request's model."""
+    import gc
+    import weakref
+
+    from robi.study import turns
+
+    model = model_of(measured_bicycle("Benchmark"), "whipple")
+    steady_turn(model, 5.0, lean=0.1)
+    assert model in turns._MADE
+    gone = weakref.ref(model)
+    del model
+    gc.collect()
+    assert gone() is None

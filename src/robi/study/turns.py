@@ -124,7 +124,12 @@ class _Equations:
                             "needs a model that rolls on the ground, and this one does not "
                             f"(its description: {entry(kind).description or 'none'}); allowed: "
                             f"{', '.join(able) or 'none registered'}")
-        self.model = model
+        # weakly: the equations are kept in _MADE for as long as the model lives, and a strong
+        # reference from them would keep every model ever turned alive (one a web request)
+        try:
+            self._model = weakref.ref(model)
+        except TypeError:  # a model that cannot be weakly referenced is not kept in _MADE
+            self._model = lambda: model
         index, _ = model.sensors
         self.lean_rate, self.steer_rate, self.wheel = int(index[2]), int(index[3]), int(index[4])
         self.rider = "rider_lean" in model.state
@@ -137,6 +142,11 @@ class _Equations:
             self.programs.append(compile_inputs({"rider_lean": 1.0}, names=names))
         self.work, self.stack = rk.workspace(model.dynamics), np.zeros(STACK_SIZE)
         self.tau, self.out = np.zeros(len(names)), np.zeros((1, len(model.state)))
+
+    @property
+    def model(self) -> BicycleModel:
+        """The model these are the equations of."""
+        return self._model()
 
     def state(self, speed: float, lean: float, steer: float, rider_lean: float = 0.0
               ) -> np.ndarray:
