@@ -268,11 +268,16 @@ def _torque_text(text: str) -> str | float:
         return text
 
 
-def _speeds(name: str, text: str, what: str = "wheel rates > 0 rad/s") -> tuple[float, ...]:
+def _numbers(text: str) -> tuple[float, ...]:
+    """Comma-separated numbers (blanks between commas passed over); () if one is not one."""
     try:
-        values = tuple(float(s) for s in text.split(",") if s.strip())
+        return tuple(float(s) for s in text.split(",") if s.strip())
     except ValueError:
-        values = ()
+        return ()
+
+
+def _speeds(name: str, text: str, what: str = "wheel rates > 0 rad/s") -> tuple[float, ...]:
+    values = _numbers(text)
     if not values or not all(math.isfinite(v) and v > 0 for v in values):
         _fail(ValueError(f"{name} = {text!r}: allowed: comma-separated {what}"))
     return values

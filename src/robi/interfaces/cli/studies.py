@@ -19,6 +19,7 @@ from robi.interfaces.cli._common import (
     _load_bicycle,
     _num,
     _number,
+    _numbers,
     _speeds,
 )
 
@@ -112,10 +113,7 @@ def rider_study(
 
 def _values(name: str, text: str) -> tuple[float, ...]:
     """Comma-separated numbers ≥ 0 (a damping may be zero)."""
-    try:
-        values = tuple(float(s) for s in text.split(",") if s.strip())
-    except ValueError:
-        values = ()
+    values = _numbers(text)
     if not values or not all(math.isfinite(v) and v >= 0 for v in values):
         _fail(ValueError(f"{name} = {text!r}: allowed: comma-separated values ≥ 0"))
     return values

@@ -22,6 +22,7 @@ from robi.interfaces.cli._common import (
     _load_bicycle,
     _num,
     _number,
+    _numbers,
     _with_hinge,
 )
 
@@ -32,10 +33,7 @@ group = typer.Typer(rich_markup_mode=None)
 def _values(name: str, text: str, lo: float, hi: float, unit: str, most: int = 500
             ) -> tuple[float, ...]:
     """Comma-separated numbers in [lo, hi], at most ``most`` of them."""
-    try:
-        values = tuple(float(s) for s in text.split(",") if s.strip())
-    except ValueError:
-        values = ()
+    values = _numbers(text)
     if not (0 < len(values) <= most and all(math.isfinite(v) and lo <= v <= hi
                                             for v in values)):
         _fail(ValueError(f"{name} = {text[:100]!r}: allowed: 1 to {most} comma-separated "
