@@ -26,7 +26,8 @@ async function main(): Promise<void> {
   $("run").addEventListener("click", startRun);
   setupController();
   setupTurns();
-  const courses = setupCourses();
+  // the course list fills in when it comes: the page does not wait for it to be usable
+  setupCourses().catch((e) => { $("course-out").textContent = `courses: ${e}`; });
   $("cancel").addEventListener("click", () => { if (state.running) api(`/api/runs/${state.running}/cancel`, {}); });
   $("play").addEventListener("click", play);
   $("reset-view").addEventListener("click", () => page.view?.reset());
@@ -38,7 +39,7 @@ async function main(): Promise<void> {
   document.querySelectorAll("#controller-box input, #controller-box select, #model").forEach((el) => {
     el.addEventListener("change", stabilitySoon);
   });
-  await Promise.all([loadPreset(sel.value), refreshRuns(), courses]);
+  await Promise.all([loadPreset(sel.value), refreshRuns()]);
   document.body.dataset.readyMs = String(Math.round(performance.now()));  // since navigation
   document.body.dataset.ready = "1";
   markUsable();

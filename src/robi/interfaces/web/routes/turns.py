@@ -78,8 +78,8 @@ def courses() -> list[dict]:
     """The bundled courses (robi.course presets): name, description and file."""
     from robi.course import list_presets, preset
 
-    return [{"name": n, "description": preset(n).description, "toml": preset(n).to_toml()}
-            for n in list_presets()]
+    made = [preset(n) for n in list_presets()]
+    return [{"name": c.name, "description": c.description, "toml": c.to_toml()} for c in made]
 
 
 @router.post("/api/course", response_model=CourseRide)
