@@ -44,6 +44,7 @@ from robi._parallel import fork_map
 from robi.bicycle import Bicycle
 from robi.integrate.result import save_dataset
 from robi.models import entry, model_of
+from robi.simulation import speed_of
 from robi.study._report import figure_png, figure_sections, rst_to_html, table_block, write_page
 from robi.study.compare import eigenvalues, self_stable
 from robi.study.sweep import sweep
@@ -210,7 +211,7 @@ def run_rider_study(bicycle: Bicycle, options: RiderStudyOptions | None = None,
 
 def _growth(model, omegas: np.ndarray) -> np.ndarray:
     """Give the largest real part (1/s) of the model linearised at each wheel rate (rad/s)."""
-    speeds = np.abs(omegas) * abs(float(model.sensors[1]))  # its sensed wheel's radius
+    speeds = np.array([speed_of(model, w) for w in omegas])  # by its sensed wheel
     return eigenvalues(model, speeds).real.max(axis=1)
 
 

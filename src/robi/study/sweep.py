@@ -39,6 +39,7 @@ from robi.integrate import rk
 from robi.integrate.result import save_dataset
 from robi.models import entry, model_of
 from robi.protocol import BicycleModel
+from robi.simulation import speed_of
 from robi.study._tasks import dask_client
 
 __all__ = ["INITIAL", "SPEEDS", "SUMMARY", "open_series", "run_batch", "sweep"]
@@ -215,7 +216,7 @@ class _Starts:
     def __call__(self, given: Mapping[str, float], speed_default: tuple[str, float]
                  ) -> np.ndarray:
         name, value = next(((k, given[k]) for k in SPEEDS if k in given), speed_default)
-        speed = value if name == "speed" else value * abs(self.scale)
+        speed = value if name == "speed" else speed_of(self.model, value)
         base = (speed, *(float(given.get(k, 0.0)) for k in INITIAL[:4]))
         y0 = self._made.get(base)
         if y0 is None:
