@@ -2,16 +2,27 @@
 (each turn and the largest real part of its eigenvalues) and the hands-free branch, beside the
 plain SciPy way on the same compiled equations (``scipy.optimize.fsolve`` for (steer, torque)
 at each grid point from the linear model's guess; the branch as fsolve for (steer, speed) lean
-after lean, which cannot pass its fold). Run: ``make bench`` or
+after lean, which cannot pass its fold). Then a 20 s slalom ridden by the path-following
+controller (steer and hip) on the nonlinear Whipple bicycle with a leaning rider, beside the
+same loop in Python with ``scipy.integrate.solve_ivp`` (RK45, the same tolerances) between
+samples on the same compiled right-hand side. Run: ``make bench`` or
 ``.venv/bin/python benchmarks/bench_turns.py``.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
+import math
+
+import robi
+from robi.course import preset
+from robi.inputs import STACK_SIZE, compile_inputs
+from robi.integrate import rk
 from robi.models import model_of
+from robi.study.courses import design_path_controller, ride
 from robi.study.turns import _equations, hands_free_branch, turn_map
 from robi.whipple.measured import measured_bicycle
 from timing import median_time
@@ -73,6 +84,62 @@ def main() -> None:
           f"past its fold at lean {branch.lean[branch.folds[0]]:.3f} rad); fsolve lean after "
           f"lean {t_plain_branch:.3f} s ({reached} leans of 600, to lean "
           f"{np.linspace(1e-3, 0.6, 600)[max(reached - 1, 0)]:.3f} rad)")
+    course()
+
+
+def course() -> None:
+    """A 20 s slalom: robi.study.courses.ride beside a Python loop with solve_ivp."""
+    bike = robi.load("thesis-2006").with_rider(mass=70.0, hinge={"stiffness": 400.0,
+                                                                 "damping": 20.0})
+    model = model_of(bike, "whipple")
+    slalom = preset("slalom")
+    path = slalom.path()
+    speed = path.length / 20.0
+    ctrl = design_path_controller(model, speed, actuators=("steer", "rider_lean"))
+    limits = [50.0, 150.0]
+    ride(model, slalom, speed, controller=ctrl, limits=limits)  # compiled code loaded
+    t_ours, run = median_time(lambda: ride(model, slalom, speed, controller=ctrl,
+                                           limits=limits), 5)
+    names = list(model.actuators)
+    at = [model.state.index(n) for n in ctrl.states[:-2]]
+    ix, iy, iyaw = (model.state.index(g) for g in ("x_rear", "y_rear", "yaw"))
+    index, scale = model.sensors
+    dyn = model.dynamics
+    work, stack = rk.workspace(dyn), np.zeros(STACK_SIZE)
+
+    def plain() -> float:
+        y = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
+        y[ix], y[iy], y[iyaw] = path.x[0], path.y[0], path.heading[0]
+        progress, worst = 0.0, 0.0
+        for _ in range(int(1.2 * 20.0 / 0.01)):
+            s, lat, heading = path.nearest(y[ix], y[iy], near=progress, window=2.0)
+            progress, worst = float(s[0]), max(worst, abs(float(lat[0])))
+            if progress >= path.length - 0.05:
+                break
+            kappa = float(np.mean(np.interp(s[0] + np.linspace(0, 0.75 * speed, 9), path.s,
+                                            path.curvature)))
+            z = np.append(y[at], [math.remainder(y[iyaw] - heading[0], 2 * math.pi), lat[0]])
+            u = np.clip(ctrl.torques(z, kappa), -np.array(limits), limits)
+            torques = {a: float(v) for a, v in zip(ctrl.actuators, u, strict=True)}
+            torques["wheel"] = 50.0 * (speed - y[int(index[4])] * scale)
+            prog = compile_inputs(torques, names=names)
+            tau = np.zeros(prog.starts.size - 1)
+
+            def f(t, q, prog=prog, tau=tau):
+                out = np.empty((1, q.size))
+                rk.rhs_into(t, q, out, 0, dyn, *prog.arrays, work, tau, stack)
+                return out[0]
+
+            y = solve_ivp(f, (0.0, 0.01), y, rtol=1e-9, atol=1e-9).y[:, -1]
+        return worst
+
+    t_plain, worst = median_time(plain, 3)
+    print(f"a {float(run.time[-1]):.1f} s slalom at {speed:.2f} m/s, steer and hip, leaning "
+          f"rider (largest lateral error {run.attrs['lateral_max']:.4f} m; the Python loop's "
+          f"{worst:.4f} m)")
+    print(f"  robi.study.courses.ride         {t_ours * 1e3:7.1f} ms")
+    print(f"  Python loop + solve_ivp (SciPy) {t_plain * 1e3:7.1f} ms")
+    print(f"  ratio {t_plain / t_ours:.0f}x")
 
 
 def _steps(model, y: np.ndarray, h: float = 1e-5) -> list[np.ndarray]:

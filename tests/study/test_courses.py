@@ -124,3 +124,54 @@ def test_the_course_study_over_riders_here_and_on_dask():
     there = run_course_study(bike, preset("lane-change"), [5.0], scheduler="local", **kw)
     for name in ("lateral_max", "lateral_rms", "peak_steer_torque", "finished"):
         np.testing.assert_array_equal(there[name], here[name])
+
+
+def test_the_compiled_loop_rides_as_a_plain_python_loop_with_solve_ivp():
+    """The compiled course loop (nearest point, preview, torques, RK45) against an independent
+    loop: the path's own ``nearest``, ``PathController.torques`` and SciPy's ``solve_ivp`` on
+    the model's right-hand side, period by period, for a leaning rider steering and leaning
+    through the slalom."""
+    import math
+
+    from scipy.integrate import solve_ivp
+
+    from robi.inputs import STACK_SIZE, compile_inputs
+    from robi.integrate import rk
+
+    bike = robi.load("thesis-2006").with_rider(mass=70.0, hinge={"stiffness": 400.0,
+                                                                 "damping": 20.0})
+    model = model_of(bike, "whipple")
+    ctrl = design_path_controller(model, 5.0, actuators=("steer", "rider_lean"))
+    course = preset("slalom")
+    run = ride(model, course, 5.0, controller=ctrl, t_max=4.0, rtol=1e-10, atol=1e-10)
+    path = course.path()
+    names = list(model.actuators)
+    at = [model.state.index(n) for n in ctrl.states[:-2]]
+    ix, iy, iyaw = (model.state.index(g) for g in ("x_rear", "y_rear", "yaw"))
+    index, scale = model.sensors
+    dyn = model.dynamics
+    work, stack = rk.workspace(dyn), np.zeros(STACK_SIZE)
+    y = np.array(model.initial_state(5.0, 0.0, 0.0, 0.0, 0.0), float)
+    y[ix], y[iy], y[iyaw] = path.x[0], path.y[0], path.heading[0]
+    progress, lateral = 0.0, []
+    for _ in range(400):
+        s, lat, heading = path.nearest(y[ix], y[iy], near=progress, window=2.0)
+        progress = float(s[0])
+        lateral.append(float(lat[0]))
+        kappa = float(np.mean(np.interp(s[0] + np.linspace(0, 3.75, 9), path.s,
+                                        path.curvature)))
+        z = np.append(y[at], [math.remainder(y[iyaw] - heading[0], 2 * math.pi), lat[0]])
+        u = ctrl.torques(z, kappa)
+        torques = dict(zip(ctrl.actuators, u, strict=True))
+        torques["wheel"] = 50.0 * (5.0 - y[int(index[4])] * scale)
+        prog = compile_inputs({k: float(v) for k, v in torques.items()}, names=names)
+        tau = np.zeros(prog.starts.size - 1)
+
+        def f(t, q, prog=prog, tau=tau):
+            out = np.empty((1, q.size))
+            rk.rhs_into(t, q, out, 0, dyn, *prog.arrays, work, tau, stack)
+            return out[0]
+
+        y = solve_ivp(f, (0, 0.01), y, rtol=1e-11, atol=1e-11).y[:, -1]
+    np.testing.assert_allclose(np.asarray(run.lateral_error)[:400], lateral, atol=1e-7)
+    assert max(abs(v) for v in lateral) > 0.05  # it weaves: the comparison is not of zeros

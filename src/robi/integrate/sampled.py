@@ -19,7 +19,7 @@ import numpy as np
 from robi._jit import jit
 from robi.integrate import rk
 
-__all__ = ["OUTSIDE", "SETTLED", "closed_loop"]
+__all__ = ["OUTSIDE", "SETTLED", "closed_loop", "course_loop"]
 
 #: the status of a run stopped once its lean band is decided kept (``forecast``): apart from
 #: the events' 1, 2, …
@@ -233,3 +233,152 @@ def closed_loop(y0, t_end, rtol, atol, max_step, event_limit, event_index, table
                 t_event = t1
             break
     return status, t_event, T, Y, U, n
+
+
+@jit
+def _nearest(ps, px, py, x, y, near, window):
+    """The nearest point of a sampled path to (x, y), looked for within ``window`` of ``near``.
+
+    As :meth:`robi.course.path.CoursePath.nearest` with ``near``: the nearest sample in the
+    window, then the foot of the perpendicular on the segment either side of it. Returns
+    (s, lateral, heading index a, fraction t): the arclength (m), the signed distance (m,
+    positive right of the path) and where on the path it is.
+    """
+    m = ps.shape[0]
+    lo = max(int(np.searchsorted(ps, near - window)) - 1, 0)
+    hi = min(int(np.searchsorted(ps, near + window)) + 1, m)
+    k, best = lo, np.inf
+    for i in range(lo, hi):
+        d2 = (px[i] - x) ** 2 + (py[i] - y) ** 2
+        if d2 < best:
+            best, k = d2, i
+    best_d, best_s, best_lat = np.inf, 0.0, 0.0
+    for j in (-1, 0):  # the segments before and after the nearest sample
+        a = min(max(k + j, 0), m - 2)
+        ex, ey = px[a + 1] - px[a], py[a + 1] - py[a]
+        seg = max(ex * ex + ey * ey, 1e-300)
+        t = min(max(((x - px[a]) * ex + (y - py[a]) * ey) / seg, 0.0), 1.0)
+        qx, qy = px[a] + t * ex, py[a] + t * ey
+        d = math.hypot(x - qx, y - qy)
+        if d < best_d:
+            cross = ex * (y - py[a]) - ey * (x - px[a])  # > 0: to the right (y right of x)
+            best_d, best_s = d, ps[a] + t * math.sqrt(seg)
+            best_lat = d if cross > 0 else (-d if cross < 0 else 0.0)
+    return best_s, best_lat
+
+
+@jit
+def course_loop(y0, t_max, period, rtol, atol, max_step, event_limit, event_index, tableau, dyn,
+                prog, slots, at, ground, wheel, speed_scale, cols, wheel_col, K, z_unit, u_unit,
+                limits, v_ref, speed_gain, ps, px, py, pheading, pcurv, preview, window,
+                max_steps, monitor):  # noqa: C901 - one loop
+    """Ride a sampled path with a path-following state feedback sampled every ``period`` s.
+
+    The controller's state z is the model's states ``at`` (indices into y), then the heading
+    error e_ψ (rad) and the lateral error e_y (m, positive right) of the ground point
+    ``ground`` = (x, y, yaw indices) from the path (arclength ``ps``, points ``px``, ``py``,
+    heading ``pheading``, curvature ``pcurv``: 1/m). Its torques, on the model's actuators
+    ``cols``, are u = κ u_unit − K (z − κ z_unit), κ the path's mean curvature over
+    ``preview`` m ahead (nine points), clipped to ±``limits`` (N m); the wheel actuator
+    ``wheel_col`` holds the speed: ``speed_gain`` (v_ref − v), v the wheel rate ``wheel``
+    times ``speed_scale``. The nearest point is looked for within ``window`` m of the
+    arclength reached. The run ends at the path's end (5 cm before it), at ``t_max``, at an
+    event or when ``monitor[0]`` ≠ 0 (status −2); monitor[1] is the time reached.
+
+    Returns (status, finished, T, Y, U, E, n): samples of time, state, the torques on every
+    actuator (N m) and (s, e_y, e_ψ) (m, m, rad), n of them.
+    """
+    ops, args, starts, pool = prog
+    N = y0.shape[0]
+    na_all = slots.shape[0]
+    na, nz = K.shape[0], K.shape[1]
+    nx = at.shape[0]
+    n_samples = int(math.ceil(t_max / period - 1e-9))
+    T = np.zeros(n_samples + 2)
+    Y = np.zeros((n_samples + 2, N))
+    U = np.zeros((n_samples + 2, na_all))
+    E = np.zeros((n_samples + 2, 3))
+    z = np.zeros(nz)
+    u = np.zeros(na_all)
+    bufs = rk.buffers(N, 1, tableau, dyn, prog)
+    work, tau, stack, Kf, Ff, _, y_new, f, ytmp = bufs[:9]
+    tA, tB, tC = tableau.A, tableau.B, tableau.C
+    fixed = tableau.kind == 2
+    first_step = min(period, max_step)
+    t_eval = np.zeros(1)
+    length = ps[ps.shape[0] - 1]
+    y = y0.copy()
+    status, finished, steps, n = 0, False, 0, 0
+    progress = 0.0
+    two_pi = 2.0 * math.pi
+    for k in range(n_samples):
+        t0 = k * period
+        monitor[1] = t0
+        if monitor[0] != 0.0:
+            status = -2
+            break
+        s, lat = _nearest(ps, px, py, y[ground[0]], y[ground[1]], progress, window)
+        progress = s
+        heading = np.interp(s, ps, pheading)
+        e = y[ground[2]] - heading
+        e_psi = e - two_pi * math.floor(e / two_pi + 0.5)  # in [−π, π)
+        kappa = 0.0
+        if preview > 0:
+            for i in range(9):
+                q = min(max(s + preview * i / 8.0, 0.0), length)
+                kappa += np.interp(q, ps, pcurv)
+            kappa /= 9.0
+        else:
+            kappa = np.interp(min(max(s, 0.0), length), ps, pcurv)
+        for i in range(nx):
+            z[i] = y[at[i]]
+        z[nx], z[nx + 1] = e_psi, lat
+        for i in range(na_all):
+            u[i] = 0.0
+        for a in range(na):
+            acc = kappa * u_unit[a]
+            for j in range(nz):
+                acc -= K[a, j] * (z[j] - kappa * z_unit[j])
+            u[cols[a]] = min(max(acc, -limits[a]), limits[a])
+        u[wheel_col] = speed_gain * (v_ref - speed_scale * y[wheel])
+        for i in range(na_all):
+            args[slots[i]] = u[i]
+        T[n] = t0
+        Y[n, :] = y
+        U[n, :] = u
+        E[n, 0], E[n, 1], E[n, 2] = s, lat, e_psi
+        n += 1
+        if s >= length - 0.05:
+            finished = True
+            break
+        t1 = t0 + period
+        if fixed:
+            n_fixed = max(1, int(math.ceil(period / first_step - 1e-9)))
+            if steps + n_fixed > max_steps:
+                st, t_out1 = -1, t0
+            else:
+                st, t_out1, _ = rk.fixed_steps_into(
+                    y, t0, t1, n_fixed, event_limit, event_index, tA, tB, tC, Kf, Ff, ytmp,
+                    y_new, f, dyn, ops, args, starts, pool, work, tau, stack)
+                steps += n_fixed
+        else:
+            t_eval[0] = t1
+            st, t_out, Y_out, n_out, _, _, nacc, nrej = rk.integrate_into(
+                y, t0, t1, t_eval, rtol, atol, max_step, first_step, event_limit,
+                event_index, tableau, dyn, prog, max_steps - steps, bufs)
+            steps += nacc + nrej
+            if n_out > 0:
+                for i in range(N):
+                    y[i] = Y_out[n_out - 1, i]
+            t_out1 = t_out[n_out - 1] if n_out > 0 else t0
+        if st != 0 or k == n_samples - 1:  # an event, a failure or t_max: the last state
+            status = st
+            s, lat = _nearest(ps, px, py, y[ground[0]], y[ground[1]], progress, window)
+            e = y[ground[2]] - np.interp(s, ps, pheading)
+            T[n] = t_out1
+            Y[n, :] = y
+            U[n, :] = u
+            E[n, 0], E[n, 1], E[n, 2] = s, lat, e - two_pi * math.floor(e / two_pi + 0.5)
+            n += 1
+            break
+    return status, finished, T, Y, U, E, n

@@ -11,7 +11,9 @@ torques that hold ė = 0 there), so a constant curve is followed with no error i
 model. The wheel torque holds the speed (proportional on the sensed wheel rate).
 
 The run samples the controller every ``period`` s (zero-order hold, the torques clipped to
-``limits``) and integrates the nonlinear model between samples with the compiled integrator:
+``limits``) and integrates the nonlinear model between samples, the whole loop — the nearest
+point of the path, the curvature ahead, the torques and the integrator — in compiled code
+(:func:`robi.integrate.sampled.course_loop`):
 a course run is a :class:`robi.integrate.result.Run` like every other, with the course's
 ``lateral_error`` (m, positive right of the path), ``heading_error`` (rad) and ``course_s``
 (m along the path), and in ``attrs`` whether it finished, the RMS and largest errors and the
@@ -28,7 +30,7 @@ import numpy as np
 
 from robi.course import Course, CourseError, CoursePath
 from robi.inputs import compile_inputs
-from robi.integrate import rk
+from robi.integrate import rk, sampled
 from robi.models import entry
 from robi.protocol import BicycleModel
 
@@ -165,7 +167,8 @@ def design_path_controller(model: BicycleModel, speed: float,
 def ride(model: BicycleModel, course: Course | CoursePath, speed: float,
          controller: PathController | None = None, period: float = 0.01,
          limits: Sequence[float] | None = None, t_max: float | None = None,
-         preview: float | None = None, speed_gain: float = 50.0):
+         preview: float | None = None, speed_gain: float = 50.0, method: str = "RK45",
+         rtol: float = 1e-9, atol: float = 1e-9):
     """Ride ``course`` at ``speed`` (m/s) on the nonlinear ``model`` under a path controller.
 
     Parameters
@@ -189,6 +192,12 @@ def ride(model: BicycleModel, course: Course | CoursePath, speed: float,
         distance ridden in 0.75 s (0: the curvature at the nearest point).
     speed_gain : float
         Wheel torque per (m/s) of speed error (N m s/m).
+    method : str
+        The integrator between samples: "RK45", "DOP853", "RK23" (adaptive, to ``rtol`` and
+        ``atol`` as :func:`scipy.integrate.solve_ivp`, in compiled code) or "RK4" (one fixed
+        step a period, no error control).
+    rtol, atol : float
+        Tolerances of the adaptive methods.
 
     Returns
     -------
@@ -215,57 +224,34 @@ def ride(model: BicycleModel, course: Course | CoursePath, speed: float,
         raise CourseError(f"preview = {preview!r}: allowed: 0 to 100 m")
     if not (0 < t_max <= 600.0):
         raise CourseError(f"t_max = {t_max!r}: allowed: up to 600 s")
+    if method not in (*rk.COMPILED_METHODS, *rk.FIXED_METHODS):
+        raise CourseError(f"method = {str(method)[:40]!r}: allowed: "
+                          f"{', '.join((*rk.COMPILED_METHODS, *rk.FIXED_METHODS))}")
     index, scale = model.sensors
-    at = [model.state.index(n) for n in ctrl.states[:-2]]
-    ix, iy, iyaw = (model.state.index(g) for g in _GROUND)
-    wheel = int(index[4])
+    names = tuple(model.actuators)
+    at = np.array([model.state.index(n) for n in ctrl.states[:-2]], dtype=np.int64)
+    ground = np.array([model.state.index(g) for g in _GROUND], dtype=np.int64)
     limits_fall, event_index = model.events(model.default_fall_angle)
-    names = model.actuators
     y = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
-    y[ix], y[iy], y[iyaw] = path.x[0], path.y[0], path.heading[0]
-    steps = int(math.ceil(t_max / period))
-    T, Y, U, errors = [0.0], [y.copy()], [], []
-    status, finished = 0, False
-    progress = 0.0  # the arclength reached: the nearest point is looked for near it
-    for _ in range(steps):
-        s, lat, heading = path.nearest(y[ix], y[iy], near=progress,
-                                       window=max(2.0, 20 * speed * period))
-        progress = float(s[0])
-        e_psi = math.remainder(float(y[iyaw] - heading[0]), 2 * math.pi)
-        # the path's curvature ahead: its mean over the next ``preview`` m (a step in the
-        # curvature, where an arc begins, is met as a ramp)
-        ahead = s[0] + np.linspace(0.0, preview, 9) if preview > 0 else s[:1]
-        kappa = float(np.mean(np.interp(np.clip(ahead, 0.0, path.length), path.s,
-                                        path.curvature)))  # the curvature alone: every step
-        z = np.append(y[at], [e_psi, lat[0]])
-        u = ctrl.torques(z, kappa)
-        if limits is not None:
-            u = np.clip(u, -np.asarray(limits), np.asarray(limits))
-        v_now = float(y[wheel]) * float(scale)
-        torques = dict(zip(ctrl.actuators, (float(x) for x in u), strict=True))
-        torques["wheel"] = speed_gain * (speed - v_now)
-        full = np.array([torques.get(a, 0.0) for a in names])
-        errors.append((s[0], lat[0], e_psi))
-        if s[0] >= path.length - 0.05:
-            finished = True
-            U.append(full)
-            break
-        prog = compile_inputs(torques, names=names)
-        status, t_piece, y_piece, _, _ = rk.run(
-            y, period, np.array([0.0, period]), 1e-9, 1e-9, math.inf, limits_fall,
-            event_index, "DOP853", model.dynamics, prog.arrays, 1_000_000)
-        U.append(full)
-        y = np.array(y_piece[-1], float)
-        T.append(T[-1] + float(t_piece[-1]))
-        Y.append(y.copy())
-        if status != 0:
-            break
-    n_out = len(U)
-    T_arr, Y_arr = np.array(T[:n_out]), np.array(Y[:n_out])
-    U_arr, err = np.array(U), np.array(errors)
+    y[ground] = path.x[0], path.y[0], path.heading[0]
+    z_unit, u_unit = ctrl.steady(1.0)  # the steady turn is linear in the curvature
+    prog = compile_inputs(None, held=True, names=names)
+    cols = np.array([names.index(a) for a in ctrl.actuators], dtype=np.int64)
+    bound = (np.full(len(cols), np.inf) if limits is None else
+             np.asarray(limits, dtype=float))
+    monitor = np.zeros(2)
+    status, finished, T, Y, U, err, n = sampled.course_loop(
+        y, t_max, period, rtol, atol, math.inf, limits_fall, event_index, rk.TABLEAUX[method],
+        model.dynamics, (prog.ops, prog.args.copy(), prog.starts, prog.pool), prog.slots, at,
+        ground, int(index[4]), float(scale), cols, names.index("wheel"),
+        np.ascontiguousarray(ctrl.K, dtype=float), z_unit, u_unit, bound, float(speed),
+        float(speed_gain), path.s, path.x, path.y, path.heading, path.curvature, preview,
+        max(2.0, 20 * speed * period), 10_000_000, monitor)
+    T_arr, Y_arr, U_arr, err = T[:n], Y[:n], U[:n], err[:n]
     run = model.outputs(T_arr, Y_arr, compile_inputs(None, names=names), {
         "model": getattr(model, "kind", ""), "course": getattr(course, "name", "path"),
-        "speed0": speed, "period": period, "status": int(status), "finished": int(finished),
+        "speed0": speed, "period": period, "method": method, "status": int(status),
+        "finished": int(finished),
         "message": ("finished the course" if finished else
                     "fell or hit the steer limit" if status != 0 else
                     f"did not finish within t_max = {t_max:g} s")}, torques=U_arr)
