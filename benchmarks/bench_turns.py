@@ -11,11 +11,11 @@ samples on the same compiled right-hand side. Run: ``make bench`` or
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
-
-import math
 
 import robi
 from robi.course import preset

@@ -237,12 +237,11 @@ def closed_loop(y0, t_end, rtol, atol, max_step, event_limit, event_index, table
 
 @jit
 def _nearest(ps, px, py, x, y, near, window):
-    """The nearest point of a sampled path to (x, y), looked for within ``window`` of ``near``.
+    """Find the nearest point of a sampled path to (x, y), within ``window`` m of ``near``.
 
     As :meth:`robi.course.path.CoursePath.nearest` with ``near``: the nearest sample in the
     window, then the foot of the perpendicular on the segment either side of it. Returns
-    (s, lateral, heading index a, fraction t): the arclength (m), the signed distance (m,
-    positive right of the path) and where on the path it is.
+    (s, lateral): the arclength (m) and the signed distance (m, positive right of the path).
     """
     m = ps.shape[0]
     lo = max(int(np.searchsorted(ps, near - window)) - 1, 0)
