@@ -575,13 +575,26 @@ def test_a_course_ridden_through_the_api(client):
         here.attrs["lateral_max"], rel=1e-9)
     assert got["peak_torques"]["steer"] == pytest.approx(here.attrs["peak_steer_torque"])
     assert got["x"][0] == 0.0 and len(got["course_x"]) > 100
+    assert got["scene"] is None  # no frames asked for
+    lane = listed["lane-change"]  # the ground of each preset, to draw before it is ridden
+    np.testing.assert_allclose([lane["x"][-1], lane["y"][-1]], [got["course_x"][-1],
+                                                                got["course_y"][-1]])
+    assert lane["half_width"] == got["half_width"] == 0.75
+    assert listed["slalom"]["cones"][0]["pass_on"] == "right"
+    # the ride's 3D motion: the rear frame goes where the track says (design axes: y left)
+    seen = client.post("/api/course", json={"bicycle": bench, "course": "lane-change",
+                                            "speed": 5.0, "max_frames": 50}).json()["scene"]
+    assert len(seen["time"]) == 50 and seen["time"][-1] == got["time"][-1]
+    rear = np.array(seen["motions"])[:, 0].reshape(50, 4, 4)
+    np.testing.assert_allclose(rear[-1, :2, 3], [here.x_rear[-1], -here.y_rear[-1]], atol=1e-6)
     wide = listed["circle"]["toml"].replace("radius = 8.0", "radius = 12.0")
     ridden = client.post("/api/course", json={"bicycle": bench, "course_toml": wide,
                                               "speed": 5.0}).json()
     assert ridden["finished"] is True and max(ridden["y"]) > 20.0  # the 12 m circle's far side
     for body, loc in (({"course": "oval"}, "course"), ({"model": "robi"}, "model"),
                       ({"course_toml": "[[segments]\n"}, "course_toml"),
-                      ({"actuators": ["rider_lean"]}, None), ({"speed": 50.0}, "speed")):
+                      ({"actuators": ["rider_lean"]}, None), ({"speed": 50.0}, "speed"),
+                      ({"max_frames": 5000}, "max_frames")):
         bad = client.post("/api/course", json={"bicycle": bench, **body})
         assert bad.status_code == 422, (body, bad.text)
         if loc:

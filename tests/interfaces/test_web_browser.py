@@ -737,11 +737,37 @@ def test_the_course_panel_rides_a_course_and_draws_its_track(page):
         assert page.get_attribute("#course-out", "data-finished") == "true"
         assert page.locator("#course-plot .uplot").count() == 1
         assert page.evaluate("document.getElementById('course-plot').view.points") > 100
+        # the ride in the 3D view, the course on its ground, and the player plays it
+        assert int(page.get_attribute("#view3d", "data-course") or 0) > 100
+        assert page.inner_text("#outcome").startswith("Course slalom: finished")
+        frames = int(page.get_attribute("#scrub", "max"))
+        assert frames > 1000
+        page.click("#course-play")
+        page.wait_for_function("Number(document.getElementById('scrub').value) > 50",
+                               timeout=30_000)
+        page.click("#play")  # pause
+        # the course file edited: refused in words beside it, then ridden as edited
+        page.select_option("#course-name", "circle")
+        page.click("#course-file-box summary")
+        text = page.input_value("#course-file")
+        page.fill("#course-file", text.replace("radius = 8.0", "radius = 0.5"))
+        assert page.inner_text("#course-edited").startswith("edited")
+        page.click("#course-ride")
+        page.wait_for_selector("#course-file-box .field-error", timeout=30_000)
+        assert "segments.1.arc.radius" in page.inner_text("#course-file-box .field-error")
+        page.fill("#course-file", text.replace("radius = 8.0", "radius = 12.0"))
+        page.click("#course-ride")
+        page.wait_for_selector(f"body[data-course='{rides + 2}']", timeout=60_000)
+        assert page.evaluate("document.getElementById('course-plot').view.span") > 20.0
         page.fill("#course-speed", "slow")
         page.click("#course-ride")
         page.wait_for_function("document.getElementById('course-out').innerText"
                                ".startsWith('speed')", timeout=30_000)
+        # a bicycle loaded: the 3D view shows it at rest, no course
+        _preset(page, "robi-components")
+        page.wait_for_function("!document.getElementById('view3d').dataset.course")
         assert not page.errors
     finally:
         page.fill("#course-speed", "5")
+        page.select_option("#course-name", "lane-change")
         _preset(page, "robi-components")

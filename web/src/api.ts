@@ -124,7 +124,9 @@ export interface TurnJson { speed: number; lean: number; steer: number; pitch: n
  * HandsFree). */
 export interface HandsFreeJson { lean: number[]; steer: number[]; speed: number[]; radius: (number | null)[]; start_speed: number; folds: number[]; stopped: string; growth_rate: (number | null)[] }
 /** A bundled course (`GET /api/courses`) (OpenAPI: CourseInfo). */
-export interface CourseInfo { name: string; description: string; toml: string }
+export interface CourseInfo { name: string; description: string; toml: string; x: number[]; y: number[]; half_width: number; cones: Cone[] }
+/** A slalom's cone: where it stands (m, ground axes) and the side it is passed on. */
+export interface Cone { x: number; y: number; pass_on: string }
 /** A course ridden (`POST /api/course`): the centre line, the track and lateral error (m),
  * the results (OpenAPI: CourseRide). */
-export interface CourseRideJson { course: string; course_x: number[]; course_y: number[]; half_width: number; cones: { x: number; y: number; pass_on: string }[]; time: number[]; x: number[]; y: number[]; lateral_error: number[]; course_s: number[]; finished: boolean; message: string; lateral_rms: number; lateral_max: number; heading_max: number; peak_torques: Record<string, number> }
+export interface CourseRideJson { course: string; course_x: number[]; course_y: number[]; half_width: number; cones: Cone[]; time: number[]; x: number[]; y: number[]; lateral_error: number[]; course_s: number[]; finished: boolean; message: string; lateral_rms: number; lateral_max: number; heading_max: number; peak_torques: Record<string, number>; scene?: SceneJson | null }

@@ -26,6 +26,7 @@ export async function refreshProperties(): Promise<void> {
     if (!state.showingRun) {
       page.restParts = [p.scene, p.ties ?? []];
       page.view?.setParts(...page.restParts);
+      if (page.view?.onCourse) page.view.setCourse(null);  // the bicycle at rest: no course
     }
     document.body.dataset.bicycleOk = "1";
     markStale(false);

@@ -6,6 +6,7 @@ export function updateClock(): void {
   const t = page.view.time[page.view.frame] ?? 0;
   $("clock").textContent = `t = ${t.toFixed(3)} s`;
   ($("scrub") as HTMLInputElement).value = String(page.view.frame);
+  document.dispatchEvent(new CustomEvent("robi:frame"));  // a course's top view marks it
 }
 
 export function play(): void {

@@ -11,7 +11,12 @@ export type SceneMessage =
   | { kind: "parts"; parts: ScenePart[]; ties: SceneTie[] }
   | { kind: "motions"; motions: Float64Array; links: number }
   | { kind: "frame"; frame: number }
-  | { kind: "camera"; position: number[]; target: number[]; grid: number[] };
+  | { kind: "camera"; position: number[]; target: number[]; grid: number[] }
+  | { kind: "course"; course: CourseGround | null };
+
+/** A course on the ground, in the design frame (x forward, y left; m): its centre line, the
+ * corridor's half width and the cones. */
+export interface CourseGround { x: number[]; y: number[]; halfWidth: number; cones: [number, number][] }
 
 const raf: (f: () => void) => void = typeof requestAnimationFrame === "function"
   ? (f) => requestAnimationFrame(f) : (f) => setTimeout(f, 16);
@@ -21,6 +26,7 @@ export class Scene3D {
   private scene = new THREE.Scene();
   private camera = new THREE.PerspectiveCamera(35, 1, 0.05, 200);
   private grid = new THREE.GridHelper(20, 40, 0x889aab, 0xb8c6d3);
+  private course: THREE.Group | null = null;
   private groups: THREE.Group[] = [];
   private ties: { tie: SceneTie; line: THREE.Line }[] = [];
   private motions: Float64Array = new Float64Array(0);
@@ -53,6 +59,7 @@ export class Scene3D {
       case "parts": this.setParts(m.parts, m.ties); break;
       case "motions": this.motions = m.motions; this.links = m.links; this.show(0); break;
       case "frame": this.show(m.frame); break;
+      case "course": this.setCourse(m.course); break;
       case "camera":
         this.camera.position.set(m.position[0], m.position[1], m.position[2]);
         this.camera.lookAt(m.target[0], m.target[1], m.target[2]);
@@ -85,6 +92,39 @@ export class Scene3D {
       const mesh = partMesh(part);
       if (mesh) this.groups[part.link].add(mesh);
     }
+  }
+
+  /** The course on the ground: the centre line, the corridor's edges and the cones. */
+  private setCourse(c: CourseGround | null): void {
+    if (this.course) this.scene.remove(this.course);
+    this.course = null;
+    if (!c || c.x.length < 2) return;
+    const group = new THREE.Group();
+    group.name = "course";
+    const line = (pts: THREE.Vector3[], color: number, name: string) => {
+      const l = new THREE.Line(new THREE.BufferGeometry().setFromPoints(pts), new THREE.LineBasicMaterial({ color }));
+      l.name = name;
+      group.add(l);
+    };
+    const z = 0.003;  // just above the grid
+    line(c.x.map((x, i) => new THREE.Vector3(x, c.y[i], z)), 0xd9480f, "centre line");
+    for (const side of [1, -1]) {  // the edges: the centre line moved along its normal
+      line(c.x.map((x, i) => {
+        const j = Math.min(i + 1, c.x.length - 1), k = Math.max(i - 1, 0);
+        const dx = c.x[j] - c.x[k], dy = c.y[j] - c.y[k], n = Math.hypot(dx, dy) || 1;
+        return new THREE.Vector3(x - (side * c.halfWidth * dy) / n, c.y[i] + (side * c.halfWidth * dx) / n, z);
+      }), 0x6b7b8c, side > 0 ? "left edge" : "right edge");
+    }
+    const coneGeometry = new THREE.ConeGeometry(0.12, 0.4, 16).rotateX(Math.PI / 2).translate(0, 0, 0.2);
+    const coneMaterial = new THREE.MeshStandardMaterial({ color: "#ff7f0e", roughness: 0.5 });
+    for (const [x, y] of c.cones) {
+      const cone = new THREE.Mesh(coneGeometry, coneMaterial);
+      cone.position.set(x, y, 0);
+      cone.name = "cone";
+      group.add(cone);
+    }
+    this.course = group;
+    this.scene.add(group);
   }
 
   private show(frame: number): void {

@@ -3,7 +3,7 @@
 // WebGL context, the shaders and each frame never hold the page's thread; where a worker cannot
 // draw, it runs here. No three.js is loaded on the page's thread unless then.
 import type { SceneJson, ScenePart, SceneTie } from "./api";
-import type { Scene3D, SceneMessage } from "./scene3d";
+import type { CourseGround, Scene3D, SceneMessage } from "./scene3d";
 
 export class View3D {
   private el = document.createElement("canvas");
@@ -12,6 +12,7 @@ export class View3D {
   private sent = 0;
   private motions: number[][][] = [];
   private parts: [ScenePart[], SceneTie[]] | null = null;
+  private course: CourseGround | null = null;
   private target = [0.5, 0, 0.5];  // the rear frame's place (followed)
   private pan = [0, 0];  // the user's offset from it, in the ground plane
   private heading = 0;  // the rear frame's heading (rad), for a camera that turns with it
@@ -70,6 +71,7 @@ export class View3D {
     this.post(this.sizeMessage());
     if (this.parts) this.setParts(...this.parts);
     if (this.motions.length) this.postMotions();
+    if (this.course) this.post({ kind: "course", course: this.course });
     this.show(this.frame);
   }
 
@@ -176,8 +178,10 @@ export class View3D {
     this.post({ kind: "parts", parts, ties });
   }
 
-  setMotion(scene: SceneJson): void {
+  /** Show a run's motion; with a course, the course on the ground under it (else none). */
+  setMotion(scene: SceneJson, course: CourseGround | null = null): void {
     this.setParts(scene.parts, scene.ties ?? []);
+    this.setCourse(course);
     this.motions = scene.motions;
     this.time = scene.time;
     this.postMotions();
@@ -201,6 +205,16 @@ export class View3D {
     this.post({ kind: "frame", frame: this.frame });
     this.place();
   }
+
+  /** Draw a course on the ground (null: none). */
+  setCourse(course: CourseGround | null): void {
+    this.course = course;
+    this.root.dataset.course = course ? String(course.x.length) : "";
+    this.post({ kind: "course", course });
+  }
+
+  /** Whether the motion shown is a course's (its ground drawn). */
+  get onCourse(): boolean { return this.course !== null; }
 
   get canvas(): HTMLCanvasElement { return this.el; }
 }

@@ -170,35 +170,19 @@ class HandsFree(_Answer):
 
 
 class CourseInfo(_Answer):
-    """A bundled course: its name, what it is, and its file (TOML)."""
+    """A bundled course: its name, what it is, its file (TOML), and its ground.
+
+    The centre line (m, ground axes: x forward at the start, y right; at most 1000 points), the
+    corridor's half width (m) and the cones.
+    """
 
     name: str
     description: str
     toml: str
-
-
-class CourseRide(_Answer):
-    """A course ridden: its centre line, the rear contact's track, and the results.
-
-    Positions and the lateral error in m (ground axes: x forward at the start, y right).
-    """
-
-    course: str
-    course_x: list[float]
-    course_y: list[float]
-    half_width: float
-    cones: list[dict[str, Any]]
-    time: list[float]
     x: list[float]
     y: list[float]
-    lateral_error: list[float]
-    course_s: list[float]
-    finished: bool
-    message: str
-    lateral_rms: float
-    lateral_max: float
-    heading_max: float
-    peak_torques: dict[str, float]
+    half_width: float
+    cones: list[dict[str, Any]]
 
 
 class Packed(_Answer):
@@ -236,3 +220,29 @@ class Scene(_Answer):
     parts: list[dict[str, Any]]
     ties: list[dict[str, Any]]
     motions: list[list[list[float]]]
+
+
+class CourseRide(_Answer):
+    """A course ridden: its centre line, the rear contact's track, and the results.
+
+    Positions and the lateral error in m (ground axes: x forward at the start, y right); the
+    run's 3D motion (``scene``, as ``GET /api/runs/{id}/scene``) where frames were asked for.
+    """
+
+    course: str
+    course_x: list[float]
+    course_y: list[float]
+    half_width: float
+    cones: list[dict[str, Any]]
+    time: list[float]
+    x: list[float]
+    y: list[float]
+    lateral_error: list[float]
+    course_s: list[float]
+    finished: bool
+    message: str
+    lateral_rms: float
+    lateral_max: float
+    heading_max: float
+    peak_torques: dict[str, float]
+    scene: Scene | None = None

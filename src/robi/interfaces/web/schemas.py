@@ -303,6 +303,8 @@ class CourseRequest(BaseModel):
     actuators: tuple[Literal["steer", "rider_lean"], ...] = Field(
         ("steer",), min_length=1, max_length=2, description="the controller's torques")
     max_points: int = Field(2000, ge=2, le=20_000, description="samples of the track sent")
+    max_frames: int = Field(0, ge=0, le=4000, description="frames of the 3D motion sent "
+                            "(0: none)")
 
     @model_validator(mode="after")
     def _a_rider_to_lean(self) -> CourseRequest:

@@ -78,8 +78,15 @@ def courses() -> list[dict]:
     """The bundled courses (robi.course presets): name, description and file."""
     from robi.course import list_presets, preset
 
-    made = [preset(n) for n in list_presets()]
-    return [{"name": c.name, "description": c.description, "toml": c.to_toml()} for c in made]
+    out = []
+    for name in list_presets():
+        c = preset(name)
+        path = c.path()
+        j = subsample(path.s.size, 1000)
+        out.append({"name": c.name, "description": c.description, "toml": c.to_toml(),
+                    "x": path.x[j].tolist(), "y": path.y[j].tolist(),
+                    "half_width": c.half_width, "cones": [k.model_dump() for k in c.cones]})
+    return out
 
 
 @router.post("/api/course", response_model=CourseRide)
@@ -89,8 +96,8 @@ def course(body: CourseRequest, busy: BusyDep) -> dict:
     The path-following controller on the actuators asked for (steer; steer and hip; the hip
     alone), within a person's torques (steer 50, hip 150 N m); at most 120 s of riding. The
     course's centre line, the rear contact's track and lateral error (m), whether it
-    finished, the RMS and largest errors and the peak torques. 422 in words for a course or a
-    model that cannot be.
+    finished, the RMS and largest errors and the peak torques; with ``max_frames`` the run's
+    3D motion. 422 in words for a course or a model that cannot be.
     """
     from robi.course import Course, preset
     from robi.models import model_of
@@ -112,6 +119,16 @@ def course(body: CourseRequest, busy: BusyDep) -> dict:
             loc = "model" if "cannot ride" in str(exc) else field
             raise unprocessable(["body", loc], str(exc)) from None
     a = run.attrs
+    scene = None
+    if body.max_frames:
+        from robi.viz.scene import run_scene, scene_ties
+
+        idx = subsample(len(run.time), body.max_frames)
+        parts, motions = run_scene(body.bicycle, run, idx)
+        scene = {"time": np.asarray(run.time)[idx].tolist(), "parts": parts,
+                 "ties": scene_ties(body.bicycle, body.model),
+                 "motions": np.round(motions.reshape(len(idx), motions.shape[1], 16),
+                                     7).tolist()}
     k = subsample(len(run.time), body.max_points)
     j = subsample(path.s.size, 4000)
     return {"course": track.name, "course_x": path.x[j].tolist(), "course_y": path.y[j].tolist(),
@@ -124,4 +141,5 @@ def course(body: CourseRequest, busy: BusyDep) -> dict:
             "lateral_rms": a["lateral_rms"], "lateral_max": a["lateral_max"],
             "heading_max": a["heading_max"],
             "peak_torques": {key.removeprefix("peak_").removesuffix("_torque"): float(v)
-                             for key, v in a.items() if key.startswith("peak_")}}
+                             for key, v in a.items() if key.startswith("peak_")},
+            "scene": scene}
