@@ -555,6 +555,40 @@ def test_a_steady_turn_and_the_hands_free_circles(client):
             assert loc in bad.json()["detail"][0]["loc"], bad.text
 
 
+def test_a_steer_torque_map_through_the_api(client):
+    """POST /api/turn/map is the library's map, by lean then speed, with each lean's reversal
+    speed; a leaning rider into the turn changes it; bad grids are 422s naming the field."""
+    from robi.models import model_of
+    from robi.study.turns import turn_map
+    from robi.whipple.measured import measured_bicycle
+
+    bench = client.get("/api/presets/Benchmark").json()
+    r = client.post("/api/turn/map", json={"bicycle": bench, "speed_min": 2.0,
+                                           "speed_max": 9.0, "speeds": 8,
+                                           "leans": [0.1, 0.2]})
+    assert r.status_code == 200, r.text
+    got = r.json()
+    want = turn_map(model_of(measured_bicycle("Benchmark"), "whipple"),
+                    np.linspace(2.0, 9.0, 8), [0.1, 0.2])
+    np.testing.assert_allclose(got["steer_torque"], want.steer_torque.values.T, rtol=1e-9)
+    np.testing.assert_allclose(got["reversal_speed"], want.reversal_speed.values, rtol=1e-9)
+    assert got["lean"] == [0.1, 0.2] and len(got["speed"]) == 8 and got["failed"] == 0
+    components = client.get("/api/presets/robi-components").json()
+    leaning = {**components, "rider": {"mass": 70.0, "hinge": {"stiffness": 400.0,
+                                                               "damping": 20.0}}}
+    body = {"bicycle": leaning, "speeds": 5, "leans": [0.2]}
+    passive = client.post("/api/turn/map", json=body).json()
+    into = client.post("/api/turn/map", json={**body, "into_turn": 0.1}).json()
+    assert passive["steer_torque"] != into["steer_torque"]
+    for bad, loc in (({"speeds": 500}, "speeds"), ({"leans": [2.0]}, None),
+                     ({"speed_max": 0.5}, None), ({"into_turn": 0.1}, None),
+                     ({"model": "robi"}, "model")):
+        answer = client.post("/api/turn/map", json={"bicycle": bench, **bad})
+        assert answer.status_code == 422, (bad, answer.text)
+        if loc:
+            assert loc in answer.json()["detail"][0]["loc"], answer.text
+
+
 def test_a_course_ridden_through_the_api(client):
     """GET /api/courses lists the presets with their files; POST /api/course rides one on the
     nonlinear model as the library does; a course file is ridden too; what cannot be is a 422

@@ -719,8 +719,20 @@ def test_the_steady_turn_panel_solves_a_turn_and_draws_the_hands_free_circles(pa
         text = page.inner_text("#turn-branch-out")
         assert "leave straight running at 6.024 m/s" in text and "folds back at a lean of" in text
         assert page.locator("#turn-plot .uplot").count() == 1
+        # the steer-torque map: each lean's reversal speed said, a line per lean drawn
+        page.fill("#map-leans", "3, 11.5")
+        page.click("#map-draw")
+        page.wait_for_selector("body[data-map]", timeout=30_000)
+        said = page.inner_text("#map-out")
+        assert "3.0°: 6.017 m/s" in said and "11.5°: 5.907 m/s" in said
+        assert page.locator("#map-plot .uplot").count() == 1
+        page.fill("#map-leans", "3, steep")
+        page.click("#map-draw")
+        page.wait_for_function("document.getElementById('map-out').innerText"
+                               ".startsWith('leans')", timeout=30_000)
         assert not page.errors
     finally:
+        page.fill("#map-leans", "3, 6, 11.5, 17")
         _preset(page, "robi-components")
 
 

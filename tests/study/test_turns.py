@@ -196,6 +196,26 @@ def test_the_maps_reversal_speeds_are_the_hands_free_circles(benchmark):
         turn_map(benchmark, [5.0, 4.0], [0.1])
 
 
+def test_a_map_follows_the_turns_joined_to_the_gentle_fast_ones(benchmark):
+    """Slow, a lean has tight turns of large steer besides the gentle ones: a map from 1 m/s
+    climbing in small steps landed on those (steer torques of −50 to −170 N m at 1.2–2.5
+    m/s, 17° of lean). Followed from the fastest down, each lean's steer grows smoothly as
+    the speed falls, and the fastest reversal is the hands-free circle's."""
+    from robi.study.turns import hands_free_branch, turn_map
+
+    leans = np.radians([3.0, 6.0, 11.5, 17.0])
+    ds = turn_map(benchmark, np.linspace(1.0, 10.0, 91), leans)
+    for j in range(leans.size):
+        steer = ds.steer.values[:, j]
+        solved = np.isfinite(steer)
+        assert solved[-60:].all()  # every speed from 4 m/s up
+        assert np.all(np.diff(steer[solved]) < 0)  # slower, more steer: one family of turns
+        assert np.nanmax(np.abs(ds.steer_torque.values[:, j])) < 10.0
+    fast = max(hands_free_branch(benchmark).turns_at(benchmark, leans[3]),
+               key=lambda c: c.speed)
+    assert float(ds.reversal_speed[3]) == pytest.approx(fast.speed, abs=1e-9)
+
+
 def test_the_turn_command(tmp_path):
     import xarray as xr
     from typer.testing import CliRunner

@@ -123,6 +123,8 @@ export interface TurnJson { speed: number; lean: number; steer: number; pitch: n
 /** The hands-free circles (`POST /api/turn/hands-free`): rad, m/s, m by point (OpenAPI:
  * HandsFree). */
 export interface HandsFreeJson { lean: number[]; steer: number[]; speed: number[]; radius: (number | null)[]; start_speed: number; folds: number[]; stopped: string; growth_rate: (number | null)[] }
+/** A steer-torque map, by lean then speed; null where no turn (OpenAPI: TurnMap). */
+export interface TurnMapJson { speed: number[]; lean: number[]; steer_torque: (number | null)[][]; growth_rate: (number | null)[][]; reversal_speed: (number | null)[]; failed: number }
 /** A bundled course (`GET /api/courses`) (OpenAPI: CourseInfo). */
 export interface CourseInfo { name: string; description: string; toml: string; x: number[]; y: number[]; half_width: number; cones: Cone[] }
 /** A slalom's cone: where it stands (m, ground axes) and the side it is passed on. */

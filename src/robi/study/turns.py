@@ -640,11 +640,12 @@ def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None
     ``rider_lean`` (rad, to the right), or leaning ``into_turn`` (rad: into each turn, negative
     out of it; the same handling diagram for right and left turns).
 
-    Each lean's turns are solved speed after speed from the previous one; one that has no
-    solution is NaN (``attrs["failed"]`` counts them). ``reversal_speed`` (lean): where the
-    steer torque changes sign along the speeds, refined by Brent's method (NaN if it does
-    not in the range); ``growth_rate``: the largest real part of the eigenvalues about each
-    turn (negative: a stable turn).
+    Each lean's turns are solved speed after speed from the fastest down, each from the one
+    before; one that has no solution is NaN (``attrs["failed"]`` counts them).
+    ``reversal_speed`` (lean): where the steer torque changes sign along the speeds (the
+    fastest such speed: slow, steep turns can reverse again), refined by Brent's method (NaN
+    if it does not in the range); ``growth_rate``: the largest real part of the eigenvalues
+    about each turn (negative: a stable turn).
 
     Returns
     -------
@@ -672,7 +673,11 @@ def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None
             rider_lean = float(into_turn * np.sign(lean))
         guess = None
         solved: list[SteadyTurn | None] = [None] * speeds.size
-        for i, v in enumerate(speeds):
+        # from the fastest down: there the steer is small and the linear guess good, so the
+        # turns followed are those joined to the gentle fast ones (slow, a lean also has
+        # tight turns of large steer, which a climb from the slowest speed can land on)
+        for i in range(speeds.size - 1, -1, -1):
+            v = speeds[i]
             try:
                 turn = steady_turn(model, v, lean=lean, rider_lean=rider_lean, guess=guess)
             except TurnError:
@@ -687,7 +692,8 @@ def turn_map(model: BicycleModel, speeds, leans, rider_lean: float | None = None
             out["growth_rate"][i, j] = float(turn_eigenvalues(model, turn, richardson=False)
                                              .real.max())
         torque = out["steer_torque"][:, j]
-        for i in range(speeds.size - 1):
+        for i in range(speeds.size - 2, -1, -1):  # the fastest reversal (slow, steep turns
+            # can reverse again)
             a, b = torque[i], torque[i + 1]
             if np.isfinite(a) and np.isfinite(b) and a * b < 0 and lean != 0:
                 near = solved[i]

@@ -156,6 +156,22 @@ class Turn(_Answer):
     stable: bool
 
 
+class TurnMap(_Answer):
+    """A steer-torque map over leans (rad) and speeds (m/s), by lean then speed.
+
+    The steady steer torque (N m) and the largest real part of the eigenvalues about the turn
+    (1/s), null where there is no turn; ``reversal_speed`` (m/s, per lean): where the torque
+    changes sign.
+    """
+
+    speed: list[float]
+    lean: list[float]
+    steer_torque: list[list[Number]]
+    growth_rate: list[list[Number]]
+    reversal_speed: list[Number]
+    failed: int
+
+
 class HandsFree(_Answer):
     """A branch of hands-free circles: lean, steer (rad), speed (m/s), radius (m) by point."""
 

@@ -285,6 +285,39 @@ class TurnRequest(BaseModel):
         return self
 
 
+class TurnMapRequest(BaseModel):
+    """A steer-torque map: a bicycle, a rolling model, speeds (m/s) and leans (rad), a rider.
+
+    Bounded: at most 100 speeds × 12 leans.
+    """
+
+    model_config = STRICT
+    bicycle: WebBicycle
+    model: ModelKind = "whipple"
+    speed_min: float = Field(1.0, ge=0.1, le=30.0, description="lowest speed (m/s)")
+    speed_max: float = Field(10.0, ge=0.2, le=30.0, description="highest speed (m/s)")
+    speeds: int = Field(46, ge=2, le=100, description="speeds, evenly spread")
+    leans: tuple[float, ...] = Field((0.05, 0.1, 0.2, 0.3), min_length=1, max_length=12,
+                                     description="leans of the rear frame (rad, each "
+                                     "within ±1.4)")
+    into_turn: float | None = Field(None, ge=-1.0, le=1.0, description="a leaning rider "
+                                    "held leaning into each turn (rad; negative: out of it); "
+                                    "none: passive")
+
+    @model_validator(mode="after")
+    def _a_grid(self) -> TurnMapRequest:
+        if self.speed_max <= self.speed_min:
+            raise ValueError(f"speed_max = {self.speed_max!r}: allowed: above speed_min = "
+                             f"{self.speed_min!r} m/s")
+        bad = [v for v in self.leans if not (math.isfinite(v) and abs(v) <= 1.4)]
+        if bad:
+            raise ValueError(f"leans: {bad[0]!r}: allowed: leans within ±1.4 rad")
+        if self.into_turn is not None and not self.bicycle.has_rider_hinge:
+            raise ValueError("into_turn: allowed only where the rider leans (a rider with "
+                             "rider.hinge)")
+        return self
+
+
 class CourseRequest(BaseModel):
     """A course ridden: a bicycle, a rolling model, a course (preset or file), a speed, a rider.
 

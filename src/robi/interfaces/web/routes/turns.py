@@ -11,9 +11,15 @@ import math
 import numpy as np
 from fastapi import APIRouter
 
-from robi.interfaces.web.answers import CourseInfo, CourseRide, HandsFree, Turn
+from robi.interfaces.web.answers import CourseInfo, CourseRide, HandsFree, Turn, TurnMap
 from robi.interfaces.web.routes._common import BusyDep, finite_list, subsample, unprocessable
-from robi.interfaces.web.schemas import LIMITS, CourseRequest, HandsFreeRequest, TurnRequest
+from robi.interfaces.web.schemas import (
+    LIMITS,
+    CourseRequest,
+    HandsFreeRequest,
+    TurnMapRequest,
+    TurnRequest,
+)
 
 __all__ = ["router"]
 
@@ -47,6 +53,31 @@ def turn(body: TurnRequest, busy: BusyDep) -> dict:
     out["eigenvalues"] = {"real": finite_list(ev.real), "imag": finite_list(ev.imag)}
     out["stable"] = bool(np.all(ev.real < 0))
     return out
+
+
+@router.post("/api/turn/map", response_model=TurnMap)
+def turn_map(body: TurnMapRequest, busy: BusyDep) -> dict:
+    """A steer-torque map (a handling diagram): steady turns over speeds and leans.
+
+    The steer torque that holds each turn and its stability, and for each lean the speed where
+    the torque reverses; a leaning rider passive or held ``into_turn``. 422 where the model
+    cannot turn, in words.
+    """
+    from robi.models import model_of
+    from robi.study.turns import turn_map as solve_map
+
+    speeds = np.linspace(body.speed_min, body.speed_max, body.speeds)
+    with busy.slot("a steer-torque map"):
+        try:
+            ds = solve_map(model_of(body.bicycle, body.model), speeds, list(body.leans),
+                           into_turn=body.into_turn)
+        except ValueError as exc:  # TurnError, or a bicycle no model takes
+            raise unprocessable(["body", "model"], str(exc)) from None
+    return {"speed": speeds.tolist(), "lean": list(body.leans),
+            "steer_torque": finite_list(ds.steer_torque.values.T),
+            "growth_rate": finite_list(ds.growth_rate.values.T),
+            "reversal_speed": finite_list(ds.reversal_speed.values),
+            "failed": int(ds.attrs["failed"])}
 
 
 @router.post("/api/turn/hands-free", response_model=HandsFree)
