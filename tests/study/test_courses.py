@@ -175,3 +175,41 @@ def test_the_compiled_loop_rides_as_a_plain_python_loop_with_solve_ivp():
         y = solve_ivp(f, (0, 0.01), y, rtol=1e-11, atol=1e-11).y[:, -1]
     np.testing.assert_allclose(np.asarray(run.lateral_error)[:400], lateral, atol=1e-7)
     assert max(abs(v) for v in lateral) > 0.05  # it weaves: the comparison is not of zeros
+
+
+def test_a_tight_fast_circle_is_held_at_the_nonlinear_steady_turn(benchmark):
+    """At 8 m/s on the 8 m circle (a lean of ~39°) the linear steady turn is far off: its
+    feedforward left the bicycle 0.88 m outside the circle all the way round. The nonlinear
+    steady turns (robi.study.turns) hold it on the circle, at their lean and steer."""
+    from robi.study.turns import steady_turn
+
+    run = ride(benchmark, preset("circle"), 8.0)
+    s, lateral = np.asarray(run.course_s), np.asarray(run.lateral_error)
+    on = (s > 30.0) & (s < 55.0)  # the circle, after its entry
+    assert abs(float(np.mean(lateral[on]))) < 0.02 and run.attrs["lateral_max"] < 0.45
+    # (right of the path is inside this right-hand circle)
+    turn = steady_turn(benchmark, 8.0, radius=8.0 - float(np.mean(lateral[on])))
+    assert float(np.mean(np.asarray(run.lean)[on])) == pytest.approx(turn.lean, abs=2e-3)
+    assert float(np.mean(np.asarray(run.steer)[on])) == pytest.approx(turn.steer, abs=2e-3)
+    linear = ride(benchmark, preset("circle"), 8.0,
+                  controller=design_path_controller(benchmark, 8.0, curvature_max=None))
+    s = np.asarray(linear.course_s)
+    on = (s > 30.0) & (s < 55.0)
+    assert float(np.mean(np.asarray(linear.lateral_error)[on])) > 0.5  # what it was
+
+
+def test_the_hands_free_feedforward_needs_no_steer_torque():
+    """Steered by the hip alone, each steady turn of the feedforward is one the bicycle holds
+    with no torque on the bar: the rider's lean found for it leaves none."""
+    from robi.study.turns import steady_turn
+
+    bike = robi.load("thesis-2006").with_rider(mass=70.0, hinge={"stiffness": 400.0,
+                                                                 "damping": 20.0})
+    model = model_of(bike, "whipple")
+    ctrl = design_path_controller(model, 5.0, actuators=("rider_lean",))
+    k, Z, U = ctrl.feedforward
+    r = ctrl.states.index("rider_lean")
+    assert k.max() >= 0.3 and np.all(np.diff(k) > 0)
+    for j in np.flatnonzero(k > 0)[::4]:
+        turn = steady_turn(model, 5.0, radius=1.0 / k[j], rider_lean=Z[j, r])
+        assert abs(turn.steer_torque) < 1e-8 and turn.hip_torque == pytest.approx(U[j, 0])

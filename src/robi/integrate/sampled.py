@@ -268,7 +268,7 @@ def _nearest(ps, px, py, x, y, near, window):
 
 @jit
 def course_loop(y0, t_max, period, rtol, atol, max_step, event_limit, event_index, tableau, dyn,
-                prog, slots, at, ground, wheel, speed_scale, cols, wheel_col, K, z_unit, u_unit,
+                prog, slots, at, ground, wheel, speed_scale, cols, wheel_col, K, ff_k, ff_z, ff_u,
                 limits, v_ref, speed_gain, ps, px, py, pheading, pcurv, preview, window,
                 max_steps, monitor):  # noqa: C901 - one loop
     """Ride a sampled path with a path-following state feedback sampled every ``period`` s.
@@ -277,12 +277,14 @@ def course_loop(y0, t_max, period, rtol, atol, max_step, event_limit, event_inde
     error e_ψ (rad) and the lateral error e_y (m, positive right) of the ground point
     ``ground`` = (x, y, yaw indices) from the path (arclength ``ps``, points ``px``, ``py``,
     heading ``pheading``, curvature ``pcurv``: 1/m). Its torques, on the model's actuators
-    ``cols``, are u = κ u_unit − K (z − κ z_unit), κ the path's mean curvature over
-    ``preview`` m ahead (nine points), clipped to ±``limits`` (N m); the wheel actuator
-    ``wheel_col`` holds the speed: ``speed_gain`` (v_ref − v), v the wheel rate ``wheel``
-    times ``speed_scale``. The nearest point is looked for within ``window`` m of the
-    arclength reached. The run ends at the path's end (5 cm before it), at ``t_max``, at an
-    event or when ``monitor[0]`` ≠ 0 (status −2); monitor[1] is the time reached.
+    ``cols``, are u = u_ss(κ) − K (z − z_ss(κ)), κ the path's mean curvature over
+    ``preview`` m ahead (nine points) and the steady turn (z_ss, u_ss) interpolated in the
+    table ``ff_k`` (1/m, increasing), ``ff_z`` (κ, z), ``ff_u`` (κ, u), clipped to
+    ±``limits`` (N m); the wheel actuator ``wheel_col`` holds the speed: ``speed_gain``
+    (v_ref − v), v the wheel rate ``wheel`` times ``speed_scale``. The nearest point is
+    looked for within ``window`` m of the arclength reached. The run ends at the path's end
+    (5 cm before it), at ``t_max``, at an event or when ``monitor[0]`` ≠ 0 (status −2);
+    monitor[1] is the time reached.
 
     Returns (status, finished, T, Y, U, E, n): samples of time, state, the torques on every
     actuator (N m) and (s, e_y, e_ψ) (m, m, rad), n of them.
@@ -334,10 +336,14 @@ def course_loop(y0, t_max, period, rtol, atol, max_step, event_limit, event_inde
         z[nx], z[nx + 1] = e_psi, lat
         for i in range(na_all):
             u[i] = 0.0
+        # the steady turn of that curvature: its place in the table
+        nk = ff_k.shape[0]
+        j0 = min(max(int(np.searchsorted(ff_k, kappa)) - 1, 0), nk - 2)
+        w = min(max((kappa - ff_k[j0]) / (ff_k[j0 + 1] - ff_k[j0]), 0.0), 1.0)
         for a in range(na):
-            acc = kappa * u_unit[a]
+            acc = (1.0 - w) * ff_u[j0, a] + w * ff_u[j0 + 1, a]
             for j in range(nz):
-                acc -= K[a, j] * (z[j] - kappa * z_unit[j])
+                acc -= K[a, j] * (z[j] - (1.0 - w) * ff_z[j0, j] - w * ff_z[j0 + 1, j])
             u[cols[a]] = min(max(acc, -limits[a]), limits[a])
         u[wheel_col] = speed_gain * (v_ref - speed_scale * y[wheel])
         for i in range(na_all):

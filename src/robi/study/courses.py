@@ -57,6 +57,9 @@ class PathController:
         Gains, (actuators, states): u = u_ss(κ) − K (z − z_ss(κ)).
     A, B, E : ndarray
         The augmented linear model ż = A z + B u + E κ.
+    feedforward : (ndarray, ndarray, ndarray), optional
+        The nonlinear steady turns by curvature: κ (1/m, increasing), z_ss (κ, states) and
+        u_ss (κ, actuators), interpolated between; None: the linear steady turn.
     """
 
     speed: float
@@ -66,6 +69,7 @@ class PathController:
     A: np.ndarray
     B: np.ndarray
     E: np.ndarray
+    feedforward: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def steady(self, curvature: float) -> tuple[np.ndarray, np.ndarray]:
         """Give the linear steady turn of a curvature (1/m): (z_ss, u_ss), errors zero."""
@@ -78,9 +82,27 @@ class PathController:
         z[:m] = sol[:m]
         return z, sol[m:]
 
+    def table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Give the steady turns by curvature the run interpolates: (κ, z_ss, u_ss).
+
+        The nonlinear ones where they were made, else the linear steady turn (exact: it is
+        linear in κ) on a grid wide enough for any course (|κ| ≤ 1000 1/m).
+        """
+        if self.feedforward is not None:
+            return self.feedforward
+        z1, u1 = self.steady(1.0)
+        k = np.array([-1e3, 0.0, 1e3])
+        return k, np.outer(k, z1), np.outer(k, u1)
+
+    def reference(self, curvature: float) -> tuple[np.ndarray, np.ndarray]:
+        """Give the steady turn (z_ss, u_ss) the controller holds at a curvature (1/m)."""
+        k, Z, U = self.table()
+        return (np.array([np.interp(curvature, k, Z[:, i]) for i in range(Z.shape[1])]),
+                np.array([np.interp(curvature, k, U[:, i]) for i in range(U.shape[1])]))
+
     def torques(self, z: np.ndarray, curvature: float) -> np.ndarray:
         """Give the torques (N m) at state z and the path's curvature (1/m)."""
-        z_ss, u_ss = self.steady(curvature)
+        z_ss, u_ss = self.reference(curvature)
         return u_ss - self.K @ (z - z_ss)
 
 
@@ -102,10 +124,67 @@ def _heading_row(model: BicycleModel, speed: float, names: Sequence[str]) -> np.
     return np.array([(yaw_rate({n: h}) - yaw_rate({n: -h})) / (2 * h) for n in names])
 
 
+def _steady_turns(model: BicycleModel, speed: float, names: Sequence[str],
+                  actuators: Sequence[str], curvature_max: float, points: int = 24):
+    """Solve the nonlinear steady turns of curvatures 0 to ``curvature_max`` (1/m), mirrored.
+
+    Steered (the steer among the actuators): the turn of that radius with a leaning rider
+    passive (no hip torque: the hip works in the transients); by the hip alone: the rider's
+    lean for which the turn needs no steer torque. Followed from straight running, turn by
+    turn, up to the first curvature with no such turn.
+    """
+    from scipy.optimize import brentq
+
+    from robi.study.turns import TurnError, steady_turn
+
+    at = [model.state.index(n) for n in names]
+    grid = curvature_max * (np.arange(1, points + 1) / points) ** 1.5  # finer where gentle
+    K, Z, U = [0.0], [np.zeros(len(names) + 2)], [np.zeros(len(actuators))]
+    guess = None
+    for kappa in grid:
+        try:
+            if "steer" in actuators:
+                turn = steady_turn(model, speed, radius=1.0 / kappa, guess=guess)
+            else:  # hands-free: the rider's lean that holds it with no steer torque
+                def no_hands(r: float, kappa=kappa, guess=guess) -> float:
+                    try:
+                        return steady_turn(model, speed, radius=1.0 / kappa, rider_lean=r,
+                                           guess=guess).steer_torque
+                    except TurnError:  # from the linear guess instead of the last turn
+                        return steady_turn(model, speed, radius=1.0 / kappa,
+                                           rider_lean=r).steer_torque
+                # the last turn's rider lean, scaled to this curvature
+                r0 = Z[-1][names.index("rider_lean")] * (kappa / K[-1] if K[-1] else 0.0)
+                step = 0.02 + 0.2 * abs(r0)
+                lo, hi = r0 - step, r0 + step
+                f_lo, f_hi = no_hands(lo), no_hands(hi)
+                for _ in range(6):  # widen until the torque changes sign between them
+                    if f_lo * f_hi < 0:
+                        break
+                    lo, hi = lo - step, hi + step
+                    f_lo, f_hi = no_hands(lo), no_hands(hi)
+                r = brentq(no_hands, lo, hi, xtol=1e-12)
+                turn = steady_turn(model, speed, radius=1.0 / kappa, rider_lean=r,
+                                   guess=guess)
+        except (TurnError, ValueError):
+            break
+        guess = turn
+        torque = {"steer": turn.steer_torque if "steer" in actuators else 0.0,
+                  "rider_lean": 0.0 if "steer" in actuators else turn.hip_torque}
+        K.append(kappa)
+        Z.append(np.append(turn.state[at], [0.0, 0.0]))
+        U.append(np.array([torque[a] for a in actuators]))
+    k, z, u = np.array(K), np.array(Z), np.array(U)
+    return (np.concatenate([-k[:0:-1], k]), np.concatenate([-z[:0:-1], z]),
+            np.concatenate([-u[:0:-1], u]))
+
+
 def design_path_controller(model: BicycleModel, speed: float,
                            actuators: Sequence[str] = ("steer",),
                            lateral_weight: float = 30.0, heading_weight: float = 5.0,
-                           lean_weight: float = 10.0, effort: float = 1.0) -> PathController:
+                           lean_weight: float = 10.0,
+                           effort: float | Sequence[float] = 1.0,
+                           curvature_max: float | None = 0.5) -> PathController:
     """Design the path-following LQR of ``model`` at ``speed`` (m/s).
 
     Parameters
@@ -118,8 +197,11 @@ def design_path_controller(model: BicycleModel, speed: float,
         The torques it may use: ("steer",), ("steer", "rider_lean") or ("rider_lean",).
     lateral_weight, heading_weight, lean_weight : float
         State weights: per m² of lateral error, per rad² of heading error and of lean.
-    effort : float
-        The weight per (N m)² of each torque.
+    effort : float or sequence of float
+        The weight per (N m)² of each torque, or one per actuator.
+    curvature_max : float or None
+        The feedforward holds the nonlinear steady turns of the path's curvature up to this
+        (1/m; where the model has such turns), interpolated; None: the linear steady turn.
     """
     from scipy.linalg import solve_continuous_are
 
@@ -135,8 +217,13 @@ def design_path_controller(model: BicycleModel, speed: float,
         allowed = [a for a in model.actuators if a not in ("wheel", "lean")]
         raise CourseError(f"actuators = {list(actuators)}: allowed: distinct ones of "
                           f"{', '.join(allowed)}")
+    efforts = np.broadcast_to(np.asarray(effort, dtype=float), (len(actuators),)) if (
+        np.ndim(effort) == 0 or np.size(effort) == len(actuators)) else None
+    if efforts is None:
+        raise CourseError(f"effort = {effort!r}: allowed: a weight > 0, or one per actuator "
+                          f"({', '.join(actuators)})")
     for name, w in (("lateral_weight", lateral_weight), ("heading_weight", heading_weight),
-                    ("lean_weight", lean_weight), ("effort", effort)):
+                    ("lean_weight", lean_weight), *(("effort", e) for e in efforts)):
         if not (math.isfinite(w) and w > 0):
             raise CourseError(f"{name} = {w!r}: allowed: a weight > 0")
     A0, B0 = model.linearise(speed)
@@ -157,11 +244,17 @@ def design_path_controller(model: BicycleModel, speed: float,
     q = np.full(n + 2, 1e-2)
     q[0] = lean_weight
     q[n], q[n + 1] = heading_weight, lateral_weight
-    P = solve_continuous_are(A, B, np.diag(q), effort * np.eye(len(cols)))
-    K = np.linalg.solve(effort * np.eye(len(cols)), B.T @ P)
+    if curvature_max is not None and not (math.isfinite(curvature_max) and
+                                          0 < curvature_max <= 2.0):
+        raise CourseError(f"curvature_max = {curvature_max!r}: allowed: 0 to 2 1/m, or None")
+    R = np.diag(efforts)
+    P = solve_continuous_are(A, B, np.diag(q), R)
+    K = np.linalg.solve(R, B.T @ P)
+    table = (None if curvature_max is None else
+             _steady_turns(model, speed, names, actuators, curvature_max))
     return PathController(speed=float(speed), actuators=actuators,
                           states=(*names, "heading_error", "lateral_error"), K=K, A=A, B=B,
-                          E=E)
+                          E=E, feedforward=table)
 
 
 def ride(model: BicycleModel, course: Course | CoursePath, speed: float,
@@ -234,7 +327,7 @@ def ride(model: BicycleModel, course: Course | CoursePath, speed: float,
     limits_fall, event_index = model.events(model.default_fall_angle)
     y = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
     y[ground] = path.x[0], path.y[0], path.heading[0]
-    z_unit, u_unit = ctrl.steady(1.0)  # the steady turn is linear in the curvature
+    ff_k, ff_z, ff_u = (np.ascontiguousarray(a, dtype=float) for a in ctrl.table())
     prog = compile_inputs(None, held=True, names=names)
     cols = np.array([names.index(a) for a in ctrl.actuators], dtype=np.int64)
     bound = (np.full(len(cols), np.inf) if limits is None else
@@ -244,7 +337,7 @@ def ride(model: BicycleModel, course: Course | CoursePath, speed: float,
         y, t_max, period, rtol, atol, math.inf, limits_fall, event_index, rk.TABLEAUX[method],
         model.dynamics, (prog.ops, prog.args.copy(), prog.starts, prog.pool), prog.slots, at,
         ground, int(index[4]), float(scale), cols, names.index("wheel"),
-        np.ascontiguousarray(ctrl.K, dtype=float), z_unit, u_unit, bound, float(speed),
+        np.ascontiguousarray(ctrl.K, dtype=float), ff_k, ff_z, ff_u, bound, float(speed),
         float(speed_gain), path.s, path.x, path.y, path.heading, path.curvature, preview,
         max(2.0, 20 * speed * period), 10_000_000, monitor)
     T_arr, Y_arr, U_arr, err = T[:n], Y[:n], U[:n], err[:n]
