@@ -122,8 +122,10 @@ def test_the_course_study_over_riders_here_and_on_dask():
     assert abs(float(at.lateral_max.sel(rider="passive") - at.lateral_max.sel(
         rider="rigid"))) < 0.01
     there = run_course_study(bike, preset("lane-change"), [5.0], scheduler="local", **kw)
+    # to round-off: Dask's workers run BLAS on one thread (OMP_NUM_THREADS=1), which may sum
+    # the controller design's products in another order than this process
     for name in ("lateral_max", "lateral_rms", "peak_steer_torque", "finished"):
-        np.testing.assert_array_equal(there[name], here[name])
+        np.testing.assert_allclose(there[name], here[name], rtol=1e-11, atol=1e-14)
 
 
 def test_the_compiled_loop_rides_as_a_plain_python_loop_with_solve_ivp():
