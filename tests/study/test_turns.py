@@ -231,6 +231,10 @@ def test_the_turn_command(tmp_path):
         assert ds.steer_torque.sel(speed=4.0, lean=0.2) < 0 < ds.steer_torque.sel(speed=8.0,
                                                                                  lean=0.2)
         assert ds.branch_speed.attrs["units"] == "m/s" and ds.sizes["point"] > 50
+        reversal = float(ds.reversal_speed.sel(lean=0.2))
+    page = (tmp_path / "t.html").read_text(encoding="utf-8")  # the report beside the file
+    assert f"{reversal:.6g} m/s" in page and "leave straight running at 6.02426 m/s" in page
+    assert page.count("<img") == 4  # torque, steer, stability, the hands-free circles
     refused = runner.invoke(app, ["turn", "--model", "robi", "-b", "thesis-2006"])
     assert refused.exit_code == 2 and "cannot turn" in refused.output
     bad = runner.invoke(app, ["turn", "--leans", "2"])

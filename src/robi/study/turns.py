@@ -42,7 +42,7 @@ from robi.protocol import BicycleModel
 
 __all__ = ["HandsFreeBranch", "SteadyTurn", "TurnError", "branch_dataset", "hands_free_branch",
            "hands_free_turn", "steady_turn", "turn_eigenvalues", "turn_linearisation",
-           "turn_map"]
+           "turn_map", "write_turn_report"]
 
 #: a steer-torque map's quantities: name → (units, long name)
 MAP_VARIABLES = {
@@ -739,3 +739,82 @@ def branch_dataset(branch: HandsFreeBranch):
         coords={"point": point},
         attrs={"start_speed": branch.start_speed, "folds": ",".join(map(str, branch.folds)),
                "stopped": branch.stopped})
+
+
+def write_turn_report(ds, path) -> object:
+    """Write a steer-torque map (and a hands-free branch merged in) as an HTML report.
+
+    ``ds``: :func:`turn_map`'s Dataset, with :func:`branch_dataset`'s variables if the branch
+    was followed. Figures: the steer torque against speed per lean (solid where the turn is
+    stable, dashed where not, a dot at each reversal), the steer, the largest real part of the
+    eigenvalues about each turn, and the branch's lean against speed with its folds; a table
+    of the reversal speeds. Atomic; returns the path.
+    """
+    import html
+    from pathlib import Path
+
+    from matplotlib.figure import Figure
+
+    from robi.study._report import figure_png, figure_sections, table_block, write_page
+
+    path = Path(path)
+    v = ds.speed.values
+    figs = {}
+    panels = (("steer_torque", "steady steer torque / (N m)", 1.0),
+              ("steer", "steady steer / (°)", 180.0 / math.pi),
+              ("growth_rate", "largest real part of the eigenvalues / (1/s)", 1.0))
+    for key, label, scale in panels:
+        fig = Figure(figsize=(7.5, 3.8), layout="constrained")
+        ax = fig.subplots()
+        for j, lean in enumerate(ds.lean.values):
+            y = ds[key].values[:, j] * scale
+            stable = ds.growth_rate.values[:, j] < 0
+            # the solid line runs on to the unstable points either side, so that they join
+            near = stable.copy()
+            near[1:] |= stable[:-1]
+            near[:-1] |= stable[1:]
+            solid, dashed = np.where(near, y, np.nan), np.where(stable, np.nan, y)
+            colour = f"C{j % 10}"
+            ax.plot(v, solid, "-", color=colour, label=f"lean {math.degrees(lean):.3g}°")
+            ax.plot(v, dashed, "--", color=colour, lw=1.2)
+            vr = float(ds.reversal_speed.values[j])
+            if key == "steer_torque" and math.isfinite(vr):
+                ax.plot([vr], [0.0], "o", color=colour)
+        ax.axhline(0.0, color="0.6", lw=0.8)
+        ax.set_xlabel("forward speed of the rear contact / (m/s)")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        figs[f"{label} against speed (solid: a stable turn, dashed: unstable"
+             f"{'; dots: the torque reverses' if key == 'steer_torque' else ''})"] = \
+            figure_png(fig)
+    if "branch_lean" in ds:
+        fig = Figure(figsize=(7.5, 3.8), layout="constrained")
+        ax = fig.subplots()
+        sv, lean = ds.branch_speed.values, np.degrees(ds.branch_lean.values)
+        stable = ds.branch_growth_rate.values < 0
+        ax.plot(sv, lean, "-", color="0.3", label="hands-free circles")
+        ax.plot(sv[stable], lean[stable], "o", ms=3, color="C2", label="stable")
+        folds = [int(k) for k in str(ds.attrs.get("folds", "")).split(",") if k]
+        ax.plot(sv[folds], lean[folds], "o", color="C3", ms=8, label="fold")
+        ax.set_xlabel("forward speed of the rear contact / (m/s)")
+        ax.set_ylabel("lean / (°)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        figs["The hands-free circles: lean against speed (no steer torque)"] = figure_png(fig)
+    rows = "".join(
+        f"<tr><td>{math.degrees(lean):.4g}° ({lean:.4g} rad)</td><td>"
+        f"{f'{vr:.6g} m/s' if math.isfinite(vr) else 'none in the range'}</td></tr>"
+        for lean, vr in zip(ds.lean.values, ds.reversal_speed.values, strict=True))
+    table = f"<table><tr><th>lean</th><th>the steer torque reverses at</th></tr>{rows}</table>"
+    a = ds.attrs
+    parts = [f"<h1>Steady turns: model {html.escape(str(a.get('model', '')))}</h1>",
+             f"<p>{v.size} speeds ({v[0]:g} to {v[-1]:g} m/s) × {ds.lean.size} leans, solved "
+             "from the nonlinear equations (robi.study.turns); the rider: "
+             f"{html.escape(str(a.get('rider', 'none')))}; "
+             f"{int(a.get('failed', 0))} turns without a solution.</p>", table_block(table)]
+    if "branch_lean" in ds:
+        parts.append(f"<p>The hands-free circles leave straight running at "
+                     f"{float(a['start_speed']):.6g} m/s; {html.escape(str(a['stopped']))}.</p>")
+    parts += figure_sections(figs)
+    return write_page(path, "ROBI steady turns", parts)

@@ -63,7 +63,8 @@ def turn(
         "straight running, with their folds")] = False,
     lean_max: Annotated[float, _num("the hands-free branch's largest lean (rad)")] = 0.6,
     out: Annotated[Path, typer.Option("--out", "-o", help="NetCDF file of the turns (and the "
-                                      "branch)")] = Path("robi-turns.nc"),
+                                      "branch); the report beside it (.html)")] = Path(
+        "robi-turns.nc"),
 ) -> None:
     """Steady turns of a rolling model: steer, steer torque, radius and stability.
 
@@ -77,7 +78,13 @@ def turn(
 
     from robi.integrate.result import to_netcdf
     from robi.models import model_of
-    from robi.study.turns import TurnError, branch_dataset, hands_free_branch, turn_map
+    from robi.study.turns import (
+        TurnError,
+        branch_dataset,
+        hands_free_branch,
+        turn_map,
+        write_turn_report,
+    )
 
     v = _values("--speeds", speeds, 1e-3, 100.0, "m/s")
     phi = _values("--leans", leans, -1.4, 1.4, "rad")
@@ -124,7 +131,8 @@ def turn(
         ds = xr.merge([ds, branch_dataset(branch)], combine_attrs="drop_conflicts")
     out.parent.mkdir(parents=True, exist_ok=True)
     to_netcdf(ds, out)
-    typer.echo(f"wrote {out}")
+    report = write_turn_report(ds, out.with_suffix(".html"))
+    typer.echo(f"wrote {out} and {report}")
 
 
 def _course(name: str):
