@@ -215,3 +215,23 @@ def test_the_hands_free_feedforward_needs_no_steer_torque():
     for j in np.flatnonzero(k > 0)[::4]:
         turn = steady_turn(model, 5.0, radius=1.0 / k[j], rider_lean=Z[j, r])
         assert abs(turn.steer_torque) < 1e-8 and turn.hip_torque == pytest.approx(U[j, 0])
+
+
+@pytest.fixture(scope="module")
+def hands_free():
+    bike = robi.load("thesis-2006").without_rider().with_rider(mass=70.0).with_rider(
+        mass=70.0, hinge={"stiffness": 400.0, "damping": 20.0})
+    model = model_of(bike, "whipple")
+    return model, design_path_controller(model, 4.0, actuators=("rider_lean",))
+
+
+@pytest.mark.parametrize("name", ["lane-change", "slalom", "circle", "figure-eight"])
+def test_the_hip_alone_rides_every_preset_inside_its_corridor(hands_free, name):
+    """Hands-free at 4 m/s, within a person's 150 N m at the hip: the rider leans, the frame
+    leans away first and the bicycle then steers itself, so the feedforward looks 1.5 s
+    ahead (at 0.75 s the slalom left its corridor: 1.26 m)."""
+    model, ctrl = hands_free
+    course = preset(name)
+    run = ride(model, course, 4.0, controller=ctrl, limits=[150.0])
+    assert run.attrs["finished"] == 1 and run.attrs["lateral_max"] < course.half_width
+    assert run.attrs["peak_hip_torque"] < 150.0

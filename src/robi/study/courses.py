@@ -282,7 +282,8 @@ def ride(model: BicycleModel, course: Course | CoursePath, speed: float,
         The most time (s); default the course's length at the speed, plus 20 %.
     preview : float, optional
         The feedforward's curvature is the path's mean over this far ahead (m); default the
-        distance ridden in 0.75 s (0: the curvature at the nearest point).
+        distance ridden in 0.75 s, or in 1.5 s steered by the hip alone (0: the curvature at
+        the nearest point).
     speed_gain : float
         Wheel torque per (m/s) of speed error (N m s/m).
     method : str
@@ -312,7 +313,9 @@ def ride(model: BicycleModel, course: Course | CoursePath, speed: float,
         raise CourseError(f"limits = {list(limits)}: allowed: one torque > 0 N m per actuator "
                           f"({', '.join(ctrl.actuators)})")
     t_max = 1.2 * path.length / speed if t_max is None else float(t_max)
-    preview = 0.75 * speed if preview is None else float(preview)
+    if preview is None:  # the hip alone steers late (the frame first leans away): farther
+        preview = (1.5 if "steer" not in ctrl.actuators else 0.75) * speed
+    preview = float(preview)
     if not (0.0 <= preview <= 100.0):
         raise CourseError(f"preview = {preview!r}: allowed: 0 to 100 m")
     if not (0 < t_max <= 600.0):
