@@ -23,6 +23,7 @@ LAYERS = (
     ("robi.arm",),
     ("robi.whipple",),
     ("robi.models",),
+    ("robi.optimal",),
     ("robi.viz",),
     ("robi.study",),
     ("robi.interfaces", "robi.__main__"),

@@ -42,6 +42,8 @@ CAPABILITIES = MappingProxyType({
     "rider_lean": "a rider whose upper body leans on a hip hinge (a fourth actuator, "
                   "rider_lean), with arms to the handlebar",
     "turns": "steady turns (the nonlinear equations solved for a steady motion)",
+    "optimal": "optimal manoeuvres by direct collocation (robi.optimal: its equations as "
+               "CasADi expressions)",
     "reference": "a second, independent right-hand side for checks (engine 'reference')",
 })
 
@@ -260,7 +262,7 @@ register_model(ModelEntry(
                 "contact (the speed is the front wheel's rate times its radius)."))
 register_model(ModelEntry(
     kind="whipple", title="Whipple (rolling)", factory="robi.whipple.model:WhippleModel."
-    "from_bicycle", start=SPEED, capabilities=frozenset({"rolls", "rider_lean", "turns"}),
+    "from_bicycle", start=SPEED, capabilities=frozenset({"rolls", "rider_lean", "turns", "optimal"}),
     figure="rolling", scene="robi.viz.scene:whipple_scene", arm_bodies=(4, 2), cost=4.0,
     run_defaults={"method": "DOP853", "rtol": 1e-9, "atol": 1e-9},
     description="The nonlinear Whipple–Carvallo bicycle (Meijaard et al. 2007 parameters, "

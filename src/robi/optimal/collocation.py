@@ -1,0 +1,313 @@
+"""Optimal manoeuvres of the nonlinear Whipple bicycle by direct collocation (CasADi + IPOPT).
+
+The state is the simulator's (the coordinates but the pitch, then the independent speeds), the
+pitch an algebraic unknown at every node held by the front wheel touching the ground; the
+dynamics are :mod:`robi.optimal.equations` (the compiled kernel's own expressions). The
+Hermite–Simpson rule joins the nodes (each step's midpoint collocated too, its pitch held
+there as well: fourth order, the replay error falls sixteen times when the nodes double; or
+the trapezoidal rule, second order), the torques are piecewise linear between nodes (as
+:class:`robi.inputs.kinds.PiecewiseLinear` replays them), and IPOPT solves the problem with
+CasADi's exact derivatives.
+
+A lane change: from upright straight running at a speed (the rear contact at the origin,
+heading 0) to upright straight running ``offset`` m to the right after ``duration`` s (the
+lean, steer and their rates zero, heading 0; a leaning rider's lean free), the speed free (no
+drive torque), minimising ∫ Σ w_a T_a² dt over the actuators chosen (N² m² s).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robi.optimal.equations import casadi, equations_of
+
+__all__ = ["COMPARED", "OptimalError", "OptimalManoeuvre", "lane_change"]
+
+
+class OptimalError(ValueError):
+    """A manoeuvre that cannot be posed: the field, the value and what is allowed."""
+
+
+@dataclass
+class OptimalManoeuvre:
+    """An optimal manoeuvre: the collocation's nodes and how the solver ended.
+
+    Attributes
+    ----------
+    model : BicycleModel
+        The Whipple model it was solved for.
+    time : ndarray
+        Node times (s).
+    state : ndarray
+        The integrated state at each node (``model.state``), (nodes, nx).
+    pitch : ndarray
+        The rear frame's pitch at each node (rad).
+    torques : ndarray
+        Every actuator's torque at each node (N m), (nodes, ``model.actuators``); the
+        unused ones zero.
+    actuators : tuple of str
+        The torques it was free to use.
+    cost : float
+        The objective ∫ Σ w_a T_a² dt (N² m² s), by the trapezoidal rule.
+    success : bool
+        Whether IPOPT converged.
+    status : str
+        IPOPT's word for how it ended.
+    iterations : int
+        IPOPT's iterations.
+    solve_time : float
+        Wall time of the solve (s), set-up excluded.
+    violation : float
+        The largest constraint residual at the solution (collocation defects, m or rad, and
+        the front contact's height, m).
+    """
+
+    model: object
+    time: np.ndarray
+    state: np.ndarray
+    pitch: np.ndarray
+    torques: np.ndarray
+    actuators: tuple[str, ...]
+    cost: float
+    success: bool
+    status: str
+    iterations: int
+    solve_time: float
+    violation: float
+    problem: dict = field(default_factory=dict)
+
+    def inputs(self) -> dict:
+        """Give the optimal torques as tables (:class:`robi.inputs.kinds.PiecewiseLinear`)."""
+        from robi.inputs.kinds import PiecewiseLinear
+
+        names = list(self.model.actuators)
+        return {a: PiecewiseLinear(tuple(self.time.tolist()),
+                                   tuple(self.torques[:, names.index(a)].tolist()))
+                for a in self.actuators}
+
+    def run(self):
+        """Give the nodes as a :class:`robi.integrate.result.Run` (every output)."""
+        from robi.inputs import compile_inputs
+
+        names = list(self.model.actuators)
+        return self.model.outputs(self.time, self.state, compile_inputs(None, names=names), {
+            "model": self.model.kind, "manoeuvre": "lane change", "cost": self.cost,
+            "solver": "IPOPT (CasADi)", "status": self.status, "nodes": int(self.time.size),
+            **{k: v for k, v in self.problem.items() if not isinstance(v, dict)}},
+            torques=self.torques)
+
+    def replay(self, rtol: float = 1e-11, atol: float = 1e-11):
+        """Run the optimal torques open loop through :func:`robi.simulation.simulate`.
+
+        Returns
+        -------
+        (Run, float)
+            The run, sampled at the nodes, and its largest difference from the collocation's
+            nodes in :data:`COMPARED` (m, rad, rad/s).
+        """
+        from robi.simulation import simulate
+
+        run = simulate(self.model, float(self.time[-1]), self.problem["speed"],
+                       torques=self.inputs(), method="DOP853", rtol=rtol, atol=atol,
+                       t_eval=self.time, fall_angle=1.4)
+        nodes = self.run()
+        k = min(len(run.time), len(nodes.time))
+        worst = max(float(np.abs(np.asarray(run[v])[:k] - np.asarray(nodes[v])[:k]).max())
+                    for v in COMPARED if v in nodes.variables)
+        return run, worst
+
+
+#: what a replay is compared on: the rear contact, the frame's angles, the speeds
+COMPARED = ("x_rear", "y_rear", "yaw", "lean", "pitch", "steer", "lean_rate", "steer_rate",
+            "speed", "rider_lean", "rider_lean_rate")
+
+
+_JIT: dict = {}
+
+
+def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float = 4.0,
+                actuators: Sequence[str] = ("steer",),
+                weights: Mapping[str, float] | None = None, nodes: int = 101,
+                method: str = "hermite-simpson",
+                tolerance: float = 1e-10, max_iterations: int = 500,
+                guess: OptimalManoeuvre | None = None) -> OptimalManoeuvre:
+    """Solve the least-effort lane change of a Whipple model.
+
+    Parameters
+    ----------
+    model : BicycleModel
+        A Whipple model (``robi.models.model_of(bicycle, "whipple")``), with or without a
+        leaning rider (no arms).
+    speed : float
+        The speed at the start (m/s, rear contact); free afterwards (no drive torque).
+    offset : float
+        The rear contact's lateral position at the end (m, positive to the right).
+    duration : float
+        The time to do it in (s).
+    actuators : sequence of str
+        The torques free to use: ("steer",), ("steer", "rider_lean"), ("rider_lean",)
+        (hands-free).
+    weights : mapping, optional
+        Each actuator's weight in the objective (default 1).
+    nodes : int
+        Collocation nodes (equal steps), 11 to 2001.
+    method : str
+        "hermite-simpson" (the midpoint of each step collocated too: fourth order) or
+        "trapezoidal" (second order).
+    tolerance : float
+        IPOPT's tolerance.
+    max_iterations : int
+        IPOPT's most iterations.
+    guess : OptimalManoeuvre, optional
+        A solution to start from (interpolated to these nodes); default: straight running
+        at the speed along a smooth step to the offset.
+
+    Returns
+    -------
+    OptimalManoeuvre
+    """
+    ca = casadi()
+    from robi.models import entry, kinds
+
+    kind = getattr(model, "kind", "")
+    if kind not in kinds() or not entry(kind).can("optimal"):
+        able = [k for k in kinds() if entry(k).can("optimal")]
+        raise OptimalError(f"model = {kind!r}: allowed: {', '.join(able)} (a model whose "
+                           "equations the collocation has)")
+    eq = equations_of(model)
+    names = tuple(model.actuators)
+    actuators = tuple(actuators)
+    allowed = [a for a in names if a in ("steer", "rider_lean")]
+    if not actuators or len(set(actuators)) != len(actuators) or any(
+            a not in allowed for a in actuators):
+        raise OptimalError(f"actuators = {list(actuators)}: allowed: distinct ones of "
+                           f"{', '.join(allowed)}")
+    weights = {a: 1.0 for a in actuators} | dict(weights or {})
+    for a, w in weights.items():
+        if a not in actuators or not (math.isfinite(w) and w > 0):
+            raise OptimalError(f"weights.{a} = {w!r}: allowed: a weight > 0 for each of "
+                               f"{', '.join(actuators)}")
+    for name, value, lo, hi, unit in (("speed", speed, 0.5, 30.0, "m/s"),
+                                      ("offset", offset, -100.0, 100.0, "m"),
+                                      ("duration", duration, 0.2, 120.0, "s")):
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise OptimalError(f"{name} = {value!r}: allowed: {lo:g} to {hi:g} {unit}")
+    if not (isinstance(nodes, int) and 11 <= nodes <= 2001):
+        raise OptimalError(f"nodes = {nodes!r}: allowed: 11 to 2001")
+    if method not in ("hermite-simpson", "trapezoidal"):
+        raise OptimalError(f"method = {str(method)[:40]!r}: allowed: hermite-simpson, "
+                           "trapezoidal")
+    state = tuple(model.state)
+    nx, na, N = eq.nx, len(actuators), nodes - 1
+    dt = duration / N
+    t = np.linspace(0.0, duration, nodes)
+    X = ca.MX.sym("X", nx, nodes)
+    Pt = ca.MX.sym("pitch", 1, nodes)
+    U = ca.MX.sym("U", na, nodes)
+    # every actuator's torque: the free ones from U, the others zero
+    full = ca.vertcat(*[U[actuators.index(a), :] if a in actuators else ca.MX.zeros(1, nodes)
+                        for a in names])
+    F = eq.rates.map(nodes)(X, Pt, full)
+    heights = eq.pitch.map(nodes)(X, Pt)
+    hermite = method == "hermite-simpson"
+    if hermite:  # the midpoints' states and pitches are unknowns too; torques linear there
+        Xm = ca.MX.sym("Xm", nx, N)
+        Pm = ca.MX.sym("pitch_m", 1, N)
+        Fm = eq.rates.map(N)(Xm, Pm, (full[:, 1:] + full[:, :-1]) / 2)
+        defects = ca.vertcat(
+            Xm - (X[:, 1:] + X[:, :-1]) / 2 - dt / 8 * (F[:, :-1] - F[:, 1:]),
+            X[:, 1:] - X[:, :-1] - dt / 6 * (F[:, :-1] + 4 * Fm + F[:, 1:]))
+        heights = ca.horzcat(heights, eq.pitch.map(N)(Xm, Pm))
+    else:
+        defects = X[:, 1:] - X[:, :-1] - dt / 2 * (F[:, 1:] + F[:, :-1])
+    y0 = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
+    # (a leaning rider's own lean is left free at the end: held to zero there, a stiff
+    # hinge's small oscillation, which the steer hardly reaches, would cost the most)
+    end = {"y_rear": offset, "yaw": 0.0, "lean": 0.0, "steer": 0.0, "lean_rate": 0.0,
+           "steer_rate": 0.0}
+    ends = [(state.index(k), v) for k, v in end.items() if k in state]
+    g = [ca.vec(defects), ca.vec(heights), X[:, 0] - y0,
+         ca.vertcat(*[X[i, -1] - v for i, v in ends])]
+    # ∫ T² dt of the piecewise linear torques, exactly: dt/3 (a² + a b + b²) a step
+    cost = sum(weights[a] * dt / 3 * ca.sum2(U[k, :-1] ** 2 + U[k, :-1] * U[k, 1:]
+                                             + U[k, 1:] ** 2)
+               for k, a in enumerate(actuators))
+    z = ca.veccat(X, Pt, U, *((Xm, Pm) if hermite else ()))
+    nlp = {"x": z, "f": cost, "g": ca.vertcat(*g)}
+    options = {"ipopt.tol": tolerance, "ipopt.max_iter": int(max_iterations),
+               "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+               **_JIT}
+    solver = ca.nlpsol("lane_change", "ipopt", nlp, options)
+    # bounds: the lean and steer within what the model rides, the pitch near its nominal
+    lbz, ubz = np.full((nx, nodes), -np.inf), np.full((nx, nodes), np.inf)
+    for name, limit in (("lean", 1.3), ("steer", 1.3)):
+        lbz[state.index(name)], ubz[state.index(name)] = -limit, limit
+    p0 = float(model.dynamics.nominal_pitch)
+    lb = [lbz.ravel(order="F"), np.full(nodes, p0 - 0.5), np.full(na * nodes, -np.inf)]
+    ub = [ubz.ravel(order="F"), np.full(nodes, p0 + 0.5), np.full(na * nodes, np.inf)]
+    x0 = _guess(model, eq, t, speed, offset, actuators, guess)
+    if hermite:
+        lb += [lbz[:, 1:].ravel(order="F"), np.full(N, p0 - 0.5)]
+        ub += [ubz[:, 1:].ravel(order="F"), np.full(N, p0 + 0.5)]
+        Xg = x0[: nx * nodes].reshape((nodes, nx))
+        Pg = x0[nx * nodes: (nx + 1) * nodes]
+        x0 = np.concatenate([x0, ((Xg[1:] + Xg[:-1]) / 2).ravel(), (Pg[1:] + Pg[:-1]) / 2])
+    lb, ub = np.concatenate(lb), np.concatenate(ub)
+    n_g = int(nlp["g"].shape[0])
+    started = time.perf_counter()
+    sol = solver(x0=x0, lbx=lb, ubx=ub, lbg=np.zeros(n_g), ubg=np.zeros(n_g))
+    solve_time = time.perf_counter() - started
+    stats = solver.stats()
+    zs = np.array(sol["x"]).ravel()
+    Xs = zs[: nx * nodes].reshape((nodes, nx))
+    pitch = zs[nx * nodes: (nx + 1) * nodes]
+    Us = zs[(nx + 1) * nodes: (nx + 1 + na) * nodes].reshape((nodes, na))
+    torques = np.zeros((nodes, len(names)))
+    for k, a in enumerate(actuators):
+        torques[:, names.index(a)] = Us[:, k]
+    violation = float(np.abs(np.array(sol["g"])).max())
+    return OptimalManoeuvre(
+        model=model, time=t, state=Xs, pitch=pitch, torques=torques, actuators=actuators,
+        cost=float(sol["f"]), success=bool(stats["success"]), status=str(stats["return_status"]),
+        iterations=int(stats["iter_count"]), solve_time=solve_time, violation=violation,
+        problem={"speed": float(speed), "offset": float(offset), "duration": float(duration),
+                 "weights": weights, "nodes": nodes, "method": method})
+
+
+def _guess(model, eq, t: np.ndarray, speed: float, offset: float,
+           actuators: tuple[str, ...], guess: OptimalManoeuvre | None) -> np.ndarray:
+    """Start: a solution interpolated to the nodes, or straight running along a smooth step."""
+    nodes = t.size
+    na = len(actuators)
+    names = list(model.actuators)
+    if guess is not None:  # by the states' names: a rigid rider's solution starts a leaning one
+        tg = guess.time * (t[-1] / guess.time[-1])
+        have = list(guess.model.state)
+        y0 = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
+        X = np.column_stack([np.interp(t, tg, guess.state[:, have.index(name)])
+                             if name in have else np.full(nodes, y0[k])
+                             for k, name in enumerate(model.state)])
+        pitch = np.interp(t, tg, guess.pitch)
+        U = np.column_stack([np.interp(t, tg, guess.torques[:, names.index(a)])
+                             if a in guess.actuators else np.zeros(nodes) for a in actuators])
+    else:
+        state = list(model.state)
+        y0 = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
+        X = np.tile(y0, (nodes, 1))
+        s = t / t[-1]
+        X[:, state.index("x_rear")] = speed * t
+        X[:, state.index("y_rear")] = offset * (3 * s**2 - 2 * s**3)
+        X[:, state.index("yaw")] = np.arctan2(offset * 6 * (s - s**2) / t[-1], speed)
+        for k in range(len(state)):
+            if state[k].startswith(("rear_wheel_angle", "front_wheel_angle")):
+                rate = y0[state.index("rear_wheel_rate_u6")] if "rear" in state[k] else None
+                if rate is not None:
+                    X[:, k] = rate * t
+        pitch = np.full(nodes, float(model.dynamics.nominal_pitch))
+        U = np.zeros((nodes, na))
+    return np.concatenate([X.T.ravel(order="F"), pitch, U.T.ravel(order="F")])

@@ -1,0 +1,122 @@
+"""Optimal manoeuvres by direct collocation: the CasADi equations are the compiled kernel's,
+the optimal torques replayed open loop through the simulator reproduce the collocation (the
+error falling at fourth order as the mesh is refined), no offset costs nothing, and a stiff hip
+hinge gives back the rigid rider's optimum."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("casadi")
+
+from robi.inputs import STACK_SIZE, compile_inputs  # noqa: E402
+from robi.integrate import rk  # noqa: E402
+from robi.models import model_of  # noqa: E402
+from robi.optimal import OptimalError, lane_change  # noqa: E402
+from robi.optimal.equations import equations_of  # noqa: E402
+from robi.whipple.linear import UpperBodyParameters, benchmark_parameters  # noqa: E402
+from robi.whipple.measured import measured_bicycle  # noqa: E402
+from robi.whipple.model import WhippleModel  # noqa: E402
+
+#: the reference problem's leaning rider (issue 31): the benchmark's rear body keeps its totals
+RIDER = {"mU": 51.0, "xU": 0.35, "zU": -1.1, "IUxx": 2.0, "IUyy": 2.2, "IUzz": 0.8,
+         "IUxz": 0.3, "zh": -0.8, "k": 200.0, "c": 20.0}
+
+
+@pytest.fixture(scope="module")
+def benchmark():
+    return model_of(measured_bicycle("Benchmark"), "whipple")
+
+
+def leaning(**change) -> WhippleModel:
+    return WhippleModel(benchmark_parameters(), rider=UpperBodyParameters(**(RIDER | change)))
+
+
+@pytest.mark.parametrize("rider", [False, True])
+def test_the_equations_are_the_compiled_kernels(benchmark, rider):
+    """At random states and torques, CasADi's rates equal the compiled right-hand side."""
+    model = leaning() if rider else benchmark
+    eq = equations_of(model)
+    rng = np.random.default_rng(3)
+    work, stack = rk.workspace(model.dynamics), np.zeros(STACK_SIZE)
+    for _ in range(5):
+        y = np.array(model.initial_state(rng.uniform(1, 8), *rng.uniform(-0.4, 0.4, 4)))
+        y[model.state.index("yaw")] = rng.uniform(-3, 3)
+        if rider:
+            y[model.state.index("rider_lean")] = rng.uniform(-0.3, 0.3)
+            y[model.state.index("rider_lean_rate")] = rng.uniform(-1, 1)
+        tau = rng.uniform(-5, 5, len(model.actuators))
+        prog = compile_inputs(dict(zip(model.actuators, map(float, tau), strict=True)),
+                              names=model.actuators)
+        out = np.empty((1, y.size))
+        rk.rhs_into(0.0, y, out, 0, model.dynamics, *prog.arrays, work,
+                    np.zeros(prog.starts.size - 1), stack)
+        pitch = _pitch(eq, y, model.dynamics.nominal_pitch)
+        np.testing.assert_allclose(np.array(eq.rates(y, pitch, tau)).ravel(), out[0],
+                                   rtol=1e-11, atol=1e-11)
+
+
+def _pitch(eq, y, pitch):
+    for _ in range(50):
+        h = float(eq.pitch(y, pitch))
+        dh = (float(eq.pitch(y, pitch + 1e-7)) - float(eq.pitch(y, pitch - 1e-7))) / 2e-7
+        pitch -= h / dh
+    return pitch
+
+
+def test_the_reference_lane_change_replays_and_converges(benchmark):
+    """The benchmark bicycle, 3 m to the right in 4 s from 5 m/s, steer torque only: the
+    optimal torques replayed through simulate (DOP853, 1e-11) reproduce the nodes; doubling
+    the nodes divides that error by more than ten (fourth order) and changes the cost less."""
+    coarse = lane_change(benchmark, nodes=41)
+    fine = lane_change(benchmark, nodes=81)
+    for solved in (coarse, fine):
+        assert solved.success and solved.violation < 1e-9
+        assert np.all(solved.torques[:, [0, 2]] == 0.0)  # the steer alone
+    _, e_coarse = coarse.replay()
+    run, e_fine = fine.replay()
+    assert e_fine < 1e-4 and e_coarse / e_fine > 10
+    assert abs(fine.cost - coarse.cost) < 1e-3 * fine.cost
+    assert float(np.asarray(run.y_rear)[-1]) == pytest.approx(3.0, abs=1e-4)
+    assert abs(float(np.asarray(run.lean)[-1])) < 1e-4
+    assert fine.cost == pytest.approx(0.864976, rel=1e-4)  # J, N² m² s (160 nodes: 0.864960)
+
+
+def test_no_offset_costs_nothing(benchmark):
+    still = lane_change(benchmark, offset=0.0, nodes=21)
+    assert still.success and still.cost < 1e-12
+    assert np.abs(still.torques).max() < 1e-6
+    assert np.abs(still.state[:, benchmark.state.index("lean")]).max() < 1e-8
+
+
+def test_a_stiff_hinge_is_the_rigid_riders_optimum(benchmark):
+    """The leaning rider's upper body belongs to the benchmark's rear body: locked (a hinge of
+    1e6 N m/rad) the optimum is the benchmark bicycle's."""
+    rigid = lane_change(benchmark, nodes=41)
+    locked = lane_change(leaning(k=1e6, c=2e3), nodes=41)
+    assert locked.success and locked.cost == pytest.approx(rigid.cost, rel=2e-3)
+    assert np.abs(locked.state[:, 7]).max() < 1e-4  # the rider's lean stays ~0
+
+
+def test_the_three_riders_of_the_reference_problem():
+    """Steer; steer and hip; the hip alone (hands-free): each solves, each replays; the hip
+    helps the steer (less effort) and alone it needs far more."""
+    model = leaning()
+    costs = {}
+    for actuators in (("steer",), ("steer", "rider_lean"), ("rider_lean",)):
+        solved = lane_change(model, actuators=actuators, nodes=41)
+        assert solved.success, solved.status
+        _, error = solved.replay()
+        assert error < 5e-3
+        costs[actuators] = solved.cost
+    assert costs[("steer", "rider_lean")] < costs[("steer",)] < costs[("rider_lean",)]
+
+
+def test_what_cannot_be_posed_is_said(benchmark):
+    with pytest.raises(OptimalError, match="actuators = \\['rider_lean'\\]: allowed"):
+        lane_change(benchmark, actuators=("rider_lean",))
+    with pytest.raises(OptimalError, match="nodes = 5: allowed"):
+        lane_change(benchmark, nodes=5)
+    with pytest.raises(OptimalError, match="model = .robi.: allowed: whipple"):
+        lane_change(model_of(measured_bicycle("Benchmark"), "robi"))
