@@ -262,7 +262,8 @@ register_model(ModelEntry(
                 "contact (the speed is the front wheel's rate times its radius)."))
 register_model(ModelEntry(
     kind="whipple", title="Whipple (rolling)", factory="robi.whipple.model:WhippleModel."
-    "from_bicycle", start=SPEED, capabilities=frozenset({"rolls", "rider_lean", "turns", "optimal"}),
+    "from_bicycle", start=SPEED,
+    capabilities=frozenset({"rolls", "rider_lean", "turns", "optimal"}),
     figure="rolling", scene="robi.viz.scene:whipple_scene", arm_bodies=(4, 2), cost=4.0,
     run_defaults={"method": "DOP853", "rtol": 1e-9, "atol": 1e-9},
     description="The nonlinear Whipple–Carvallo bicycle (Meijaard et al. 2007 parameters, "

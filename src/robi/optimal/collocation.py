@@ -171,7 +171,6 @@ def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float 
     -------
     OptimalManoeuvre
     """
-    ca = casadi()
     from robi.models import entry, kinds
 
     kind = getattr(model, "kind", "")
@@ -203,9 +202,31 @@ def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float 
         raise OptimalError(f"method = {str(method)[:40]!r}: allowed: hermite-simpson, "
                            "trapezoidal")
     state = tuple(model.state)
-    nx, na, N = eq.nx, len(actuators), nodes - 1
-    dt = duration / N
     t = np.linspace(0.0, duration, nodes)
+    y0 = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
+    # (a leaning rider's own lean is left free at the end: held to zero there, a stiff
+    # hinge's small oscillation, which the steer hardly reaches, would cost the most)
+    end = {"y_rear": offset, "yaw": 0.0, "lean": 0.0, "steer": 0.0, "lean_rate": 0.0,
+           "steer_rate": 0.0}
+    ends = [(state.index(k), v) for k, v in end.items() if k in state]
+    X0, U0 = _guess(model, t, speed, offset, actuators, guess)
+    solved = _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method,
+                        tolerance, max_iterations)
+    solved.problem.update({"speed": float(speed), "offset": float(offset),
+                           "duration": float(duration), "weights": weights, "nodes": nodes,
+                           "method": method})
+    return solved
+
+
+def _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method, tolerance,
+               max_iterations) -> OptimalManoeuvre:
+    """Pose and solve the collocation problem."""
+    ca = casadi()
+    names = tuple(model.actuators)
+    state = tuple(model.state)
+    nodes = t.size
+    nx, na, N = eq.nx, len(actuators), nodes - 1
+    dt = float(t[1] - t[0])
     X = ca.MX.sym("X", nx, nodes)
     Pt = ca.MX.sym("pitch", 1, nodes)
     U = ca.MX.sym("U", na, nodes)
@@ -213,54 +234,46 @@ def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float 
     full = ca.vertcat(*[U[actuators.index(a), :] if a in actuators else ca.MX.zeros(1, nodes)
                         for a in names])
     F = eq.rates.map(nodes)(X, Pt, full)
-    heights = eq.pitch.map(nodes)(X, Pt)
+    heights = [eq.pitch.map(nodes)(X, Pt)]
     hermite = method == "hermite-simpson"
-    if hermite:  # the midpoints' states and pitches are unknowns too; torques linear there
+    if hermite:  # the midpoints' states and pitches are unknowns too; the torques linear there
         Xm = ca.MX.sym("Xm", nx, N)
         Pm = ca.MX.sym("pitch_m", 1, N)
         Fm = eq.rates.map(N)(Xm, Pm, (full[:, 1:] + full[:, :-1]) / 2)
+        heights.append(eq.pitch.map(N)(Xm, Pm))
         defects = ca.vertcat(
             Xm - (X[:, 1:] + X[:, :-1]) / 2 - dt / 8 * (F[:, :-1] - F[:, 1:]),
             X[:, 1:] - X[:, :-1] - dt / 6 * (F[:, :-1] + 4 * Fm + F[:, 1:]))
-        heights = ca.horzcat(heights, eq.pitch.map(N)(Xm, Pm))
     else:
         defects = X[:, 1:] - X[:, :-1] - dt / 2 * (F[:, 1:] + F[:, :-1])
-    y0 = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
-    # (a leaning rider's own lean is left free at the end: held to zero there, a stiff
-    # hinge's small oscillation, which the steer hardly reaches, would cost the most)
-    end = {"y_rear": offset, "yaw": 0.0, "lean": 0.0, "steer": 0.0, "lean_rate": 0.0,
-           "steer_rate": 0.0}
-    ends = [(state.index(k), v) for k, v in end.items() if k in state]
-    g = [ca.vec(defects), ca.vec(heights), X[:, 0] - y0,
+    g = [ca.vec(defects), *[ca.vec(h) for h in heights], X[:, 0] - y0,
          ca.vertcat(*[X[i, -1] - v for i, v in ends])]
     # ∫ T² dt of the piecewise linear torques, exactly: dt/3 (a² + a b + b²) a step
     cost = sum(weights[a] * dt / 3 * ca.sum2(U[k, :-1] ** 2 + U[k, :-1] * U[k, 1:]
                                              + U[k, 1:] ** 2)
                for k, a in enumerate(actuators))
-    z = ca.veccat(X, Pt, U, *((Xm, Pm) if hermite else ()))
-    nlp = {"x": z, "f": cost, "g": ca.vertcat(*g)}
+    unknowns = [X, Pt, U, *((Xm, Pm) if hermite else ())]
+    nlp = {"x": ca.veccat(*unknowns), "f": cost, "g": ca.vertcat(*g)}
     options = {"ipopt.tol": tolerance, "ipopt.max_iter": int(max_iterations),
-               "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-               **_JIT}
-    solver = ca.nlpsol("lane_change", "ipopt", nlp, options)
+               "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", **_JIT}
+    solver = ca.nlpsol("collocation", "ipopt", nlp, options)
     # bounds: the lean and steer within what the model rides, the pitch near its nominal
-    lbz, ubz = np.full((nx, nodes), -np.inf), np.full((nx, nodes), np.inf)
-    for name, limit in (("lean", 1.3), ("steer", 1.3)):
-        lbz[state.index(name)], ubz[state.index(name)] = -limit, limit
     p0 = float(model.dynamics.nominal_pitch)
-    lb = [lbz.ravel(order="F"), np.full(nodes, p0 - 0.5), np.full(na * nodes, -np.inf)]
-    ub = [ubz.ravel(order="F"), np.full(nodes, p0 + 0.5), np.full(na * nodes, np.inf)]
-    x0 = _guess(model, eq, t, speed, offset, actuators, guess)
+    xlo, xhi = np.full(nx, -np.inf), np.full(nx, np.inf)
+    for name, limit in (("lean", 1.3), ("steer", 1.3)):
+        xlo[state.index(name)], xhi[state.index(name)] = -limit, limit
+    P0 = np.full(nodes, p0)
+    lb = [np.tile(xlo, nodes), P0 - 0.5, np.full(na * nodes, -np.inf)]
+    ub = [np.tile(xhi, nodes), P0 + 0.5, np.full(na * nodes, np.inf)]
+    start = [X0.ravel(), P0, U0.ravel()]
     if hermite:
-        lb += [lbz[:, 1:].ravel(order="F"), np.full(N, p0 - 0.5)]
-        ub += [ubz[:, 1:].ravel(order="F"), np.full(N, p0 + 0.5)]
-        Xg = x0[: nx * nodes].reshape((nodes, nx))
-        Pg = x0[nx * nodes: (nx + 1) * nodes]
-        x0 = np.concatenate([x0, ((Xg[1:] + Xg[:-1]) / 2).ravel(), (Pg[1:] + Pg[:-1]) / 2])
-    lb, ub = np.concatenate(lb), np.concatenate(ub)
+        lb += [np.tile(xlo, N), P0[1:] - 0.5]
+        ub += [np.tile(xhi, N), P0[1:] + 0.5]
+        start += [((X0[1:] + X0[:-1]) / 2).ravel(), P0[1:]]
     n_g = int(nlp["g"].shape[0])
     started = time.perf_counter()
-    sol = solver(x0=x0, lbx=lb, ubx=ub, lbg=np.zeros(n_g), ubg=np.zeros(n_g))
+    sol = solver(x0=np.concatenate(start), lbx=np.concatenate(lb), ubx=np.concatenate(ub),
+                 lbg=np.zeros(n_g), ubg=np.zeros(n_g))
     solve_time = time.perf_counter() - started
     stats = solver.stats()
     zs = np.array(sol["x"]).ravel()
@@ -270,44 +283,41 @@ def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float 
     torques = np.zeros((nodes, len(names)))
     for k, a in enumerate(actuators):
         torques[:, names.index(a)] = Us[:, k]
-    violation = float(np.abs(np.array(sol["g"])).max())
     return OptimalManoeuvre(
-        model=model, time=t, state=Xs, pitch=pitch, torques=torques, actuators=actuators,
-        cost=float(sol["f"]), success=bool(stats["success"]), status=str(stats["return_status"]),
-        iterations=int(stats["iter_count"]), solve_time=solve_time, violation=violation,
-        problem={"speed": float(speed), "offset": float(offset), "duration": float(duration),
-                 "weights": weights, "nodes": nodes, "method": method})
+        model=model, time=t, state=Xs, pitch=pitch, torques=torques,
+        actuators=tuple(actuators), cost=float(sol["f"]), success=bool(stats["success"]),
+        status=str(stats["return_status"]), iterations=int(stats["iter_count"]),
+        solve_time=solve_time, violation=float(np.abs(np.array(sol["g"])).max()),
+        problem={})
 
 
-def _guess(model, eq, t: np.ndarray, speed: float, offset: float,
-           actuators: tuple[str, ...], guess: OptimalManoeuvre | None) -> np.ndarray:
-    """Start: a solution interpolated to the nodes, or straight running along a smooth step."""
+def _guess(model, t: np.ndarray, speed: float, offset: float,
+           actuators: tuple[str, ...], guess: OptimalManoeuvre | None):
+    """Start: a solution interpolated to the nodes, or straight running along a smooth step.
+
+    Returns (states (nodes, nx), torques (nodes, actuators)).
+    """
     nodes = t.size
     na = len(actuators)
     names = list(model.actuators)
+    state = list(model.state)
+    y0 = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
     if guess is not None:  # by the states' names: a rigid rider's solution starts a leaning one
         tg = guess.time * (t[-1] / guess.time[-1])
         have = list(guess.model.state)
-        y0 = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
         X = np.column_stack([np.interp(t, tg, guess.state[:, have.index(name)])
                              if name in have else np.full(nodes, y0[k])
-                             for k, name in enumerate(model.state)])
-        pitch = np.interp(t, tg, guess.pitch)
+                             for k, name in enumerate(state)])
         U = np.column_stack([np.interp(t, tg, guess.torques[:, names.index(a)])
                              if a in guess.actuators else np.zeros(nodes) for a in actuators])
-    else:
-        state = list(model.state)
-        y0 = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
-        X = np.tile(y0, (nodes, 1))
-        s = t / t[-1]
-        X[:, state.index("x_rear")] = speed * t
-        X[:, state.index("y_rear")] = offset * (3 * s**2 - 2 * s**3)
-        X[:, state.index("yaw")] = np.arctan2(offset * 6 * (s - s**2) / t[-1], speed)
-        for k in range(len(state)):
-            if state[k].startswith(("rear_wheel_angle", "front_wheel_angle")):
-                rate = y0[state.index("rear_wheel_rate_u6")] if "rear" in state[k] else None
-                if rate is not None:
-                    X[:, k] = rate * t
-        pitch = np.full(nodes, float(model.dynamics.nominal_pitch))
-        U = np.zeros((nodes, na))
-    return np.concatenate([X.T.ravel(order="F"), pitch, U.T.ravel(order="F")])
+        return X, U
+    X = np.tile(y0, (nodes, 1))
+    s = t / t[-1]
+    X[:, state.index("x_rear")] = speed * t
+    X[:, state.index("y_rear")] = offset * (3 * s**2 - 2 * s**3)
+    X[:, state.index("yaw")] = np.arctan2(offset * 6 * (s - s**2) / t[-1], speed)
+    rear = [k for k, name in enumerate(state) if name.startswith("rear_wheel_angle")]
+    rate = [k for k, name in enumerate(state) if name.startswith("rear_wheel_rate")]
+    if rear and rate:
+        X[:, rear[0]] = y0[rate[0]] * t
+    return X, np.zeros((nodes, na))

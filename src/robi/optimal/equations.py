@@ -17,7 +17,7 @@ algebraic unknown beside it, held by the front wheel touching the ground.
 from __future__ import annotations
 
 import types
-from functools import cache
+from functools import cache, lru_cache
 
 import numpy as np
 
@@ -155,7 +155,7 @@ class WhippleEquations:
         self.speeds = ca.Function("speeds", [x, pitch], [uv], ["x", "pitch"], ["u"])
 
 
-@cache
+@lru_cache(maxsize=16)  # a few bicycles' equations kept, not every one ever asked for
 def _made(key: tuple) -> WhippleEquations:
     P, stiffness, damping = key
     return WhippleEquations(np.array(P), stiffness, damping)
