@@ -23,9 +23,9 @@ LAYERS = (
     ("robi.arm",),
     ("robi.whipple",),
     ("robi.models",),
-    ("robi.optimal",),
     ("robi.viz",),
     ("robi.study",),
+    ("robi.optimal",),
     ("robi.interfaces", "robi.__main__"),
     ("robi._codegen",),
 )

@@ -13,7 +13,7 @@ pytest.importorskip("casadi")
 from robi.inputs import STACK_SIZE, compile_inputs  # noqa: E402
 from robi.integrate import rk  # noqa: E402
 from robi.models import model_of  # noqa: E402
-from robi.optimal import OptimalError, lane_change  # noqa: E402
+from robi.optimal import OptimalError, course_manoeuvre, lane_change  # noqa: E402
 from robi.optimal.equations import equations_of  # noqa: E402
 from robi.whipple.linear import UpperBodyParameters, benchmark_parameters  # noqa: E402
 from robi.whipple.measured import measured_bicycle  # noqa: E402
@@ -120,3 +120,26 @@ def test_what_cannot_be_posed_is_said(benchmark):
         lane_change(benchmark, nodes=5)
     with pytest.raises(OptimalError, match="model = .robi.: allowed: whipple"):
         lane_change(model_of(measured_bicycle("Benchmark"), "robi"))
+
+
+def test_a_course_ridden_optimally_beats_the_controller_within_the_corridor(benchmark):
+    """The lane-change course at 5 m/s, steer and drive torque: the optimum keeps the rear
+    contact within the corridor at every node, replays, and costs less than the path-following
+    controller's torques on the same course (which are one feasible way); a wider corridor
+    costs less still."""
+    from robi.course import preset
+    from robi.study.courses import ride
+
+    course = preset("lane-change")
+    best = course_manoeuvre(benchmark, course, 5.0, actuators=("steer", "wheel"))
+    assert best.success and best.violation < 1e-7
+    assert np.abs(best.problem["lateral"]).max() <= course.half_width + 1e-6
+    _, error = best.replay()
+    assert error < 1e-3
+    controlled = ride(benchmark, course, 5.0, limits=[50.0])
+    torque, t = np.asarray(controlled.torque), np.asarray(controlled.time)
+    effort = float(np.trapezoid(torque[:, 1] ** 2 + torque[:, 2] ** 2, t))
+    assert best.cost < effort
+    wide = course.model_copy(update={"half_width": 1.5})
+    assert course_manoeuvre(benchmark, wide, 5.0, actuators=("steer", "wheel"),
+                            guess=best).cost < best.cost

@@ -4,6 +4,12 @@ CasADi builds the problem from the compiled kernel's own equations
 (:mod:`robi.optimal.equations`) and IPOPT solves it (:mod:`robi.optimal.collocation`).
 """
 
-from robi.optimal.collocation import COMPARED, OptimalError, OptimalManoeuvre, lane_change
+from robi.optimal.collocation import (
+    COMPARED,
+    OptimalError,
+    OptimalManoeuvre,
+    course_manoeuvre,
+    lane_change,
+)
 
-__all__ = ["COMPARED", "OptimalError", "OptimalManoeuvre", "lane_change"]
+__all__ = ["COMPARED", "OptimalError", "OptimalManoeuvre", "course_manoeuvre", "lane_change"]

@@ -26,7 +26,7 @@ import numpy as np
 
 from robi.optimal.equations import casadi, equations_of
 
-__all__ = ["COMPARED", "OptimalError", "OptimalManoeuvre", "lane_change"]
+__all__ = ["COMPARED", "OptimalError", "OptimalManoeuvre", "course_manoeuvre", "lane_change"]
 
 
 class OptimalError(ValueError):
@@ -219,8 +219,13 @@ def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float 
 
 
 def _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method, tolerance,
-               max_iterations) -> OptimalManoeuvre:
-    """Pose and solve the collocation problem."""
+               max_iterations, corridor=None) -> OptimalManoeuvre:
+    """Pose and solve the collocation problem.
+
+    ``corridor``: (path, half width m, first guess of each node's arclength m): the rear
+    contact held within the half width of the path at every node, each node's nearest point
+    of the path an unknown too (its arclength, never going back), the last at the path's end.
+    """
     ca = casadi()
     names = tuple(model.actuators)
     state = tuple(model.state)
@@ -248,11 +253,32 @@ def _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method, toler
         defects = X[:, 1:] - X[:, :-1] - dt / 2 * (F[:, 1:] + F[:, :-1])
     g = [ca.vec(defects), *[ca.vec(h) for h in heights], X[:, 0] - y0,
          ca.vertcat(*[X[i, -1] - v for i, v in ends])]
+    n_eq = sum(int(e.shape[0]) for e in g)
+    g_lo, g_hi = [np.zeros(n_eq)], [np.zeros(n_eq)]
+    extra, extra_lb, extra_ub, extra_start = [], [], [], []
+    if corridor is not None:
+        path, half_width, s_guess = corridor
+        S = ca.MX.sym("s", 1, nodes)
+        cx, cy, ch = (ca.interpolant(name, "linear", [path.s], values) for name, values in
+                      (("cx", path.x), ("cy", path.y), ("heading", path.heading)))
+        px, py = X[state.index("x_rear"), :], X[state.index("y_rear"), :]
+        cxs, cys, chs = cx(S), cy(S), ch(S)
+        dx, dy = px - cxs, py - cys
+        along = dx * ca.cos(chs) + dy * ca.sin(chs)  # zero: the nearest point's arclength
+        lateral = -dx * ca.sin(chs) + dy * ca.cos(chs)  # positive to the right (y right)
+        progress = S[1:] - S[:-1]
+        g += [ca.vec(along), ca.vec(lateral), ca.vec(progress), S[0], S[-1]]
+        g_lo += [np.zeros(nodes), np.full(nodes, -half_width), np.zeros(N), [0.0],
+                 [path.length]]
+        g_hi += [np.zeros(nodes), np.full(nodes, half_width), np.full(N, np.inf), [0.0],
+                 [path.length]]
+        extra, extra_lb, extra_ub = [S], [np.zeros(nodes)], [np.full(nodes, path.length)]
+        extra_start = [np.clip(s_guess, 0.0, path.length)]
     # ∫ T² dt of the piecewise linear torques, exactly: dt/3 (a² + a b + b²) a step
     cost = sum(weights[a] * dt / 3 * ca.sum2(U[k, :-1] ** 2 + U[k, :-1] * U[k, 1:]
                                              + U[k, 1:] ** 2)
                for k, a in enumerate(actuators))
-    unknowns = [X, Pt, U, *((Xm, Pm) if hermite else ())]
+    unknowns = [X, Pt, U, *((Xm, Pm) if hermite else ()), *extra]
     nlp = {"x": ca.veccat(*unknowns), "f": cost, "g": ca.vertcat(*g)}
     options = {"ipopt.tol": tolerance, "ipopt.max_iter": int(max_iterations),
                "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", **_JIT}
@@ -270,10 +296,10 @@ def _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method, toler
         lb += [np.tile(xlo, N), P0[1:] - 0.5]
         ub += [np.tile(xhi, N), P0[1:] + 0.5]
         start += [((X0[1:] + X0[:-1]) / 2).ravel(), P0[1:]]
-    n_g = int(nlp["g"].shape[0])
+    lb, ub, start = lb + extra_lb, ub + extra_ub, start + extra_start
     started = time.perf_counter()
     sol = solver(x0=np.concatenate(start), lbx=np.concatenate(lb), ubx=np.concatenate(ub),
-                 lbg=np.zeros(n_g), ubg=np.zeros(n_g))
+                 lbg=np.concatenate(g_lo), ubg=np.concatenate(g_hi))
     solve_time = time.perf_counter() - started
     stats = solver.stats()
     zs = np.array(sol["x"]).ravel()
@@ -283,12 +309,14 @@ def _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method, toler
     torques = np.zeros((nodes, len(names)))
     for k, a in enumerate(actuators):
         torques[:, names.index(a)] = Us[:, k]
+    g_val = np.array(sol["g"]).ravel()
+    lo, hi = np.concatenate(g_lo), np.concatenate(g_hi)
+    violation = float(np.max(np.maximum(lo - g_val, g_val - hi), initial=0.0))
     return OptimalManoeuvre(
         model=model, time=t, state=Xs, pitch=pitch, torques=torques,
         actuators=tuple(actuators), cost=float(sol["f"]), success=bool(stats["success"]),
         status=str(stats["return_status"]), iterations=int(stats["iter_count"]),
-        solve_time=solve_time, violation=float(np.abs(np.array(sol["g"])).max()),
-        problem={})
+        solve_time=solve_time, violation=violation, problem={})
 
 
 def _guess(model, t: np.ndarray, speed: float, offset: float,
@@ -321,3 +349,130 @@ def _guess(model, t: np.ndarray, speed: float, offset: float,
     if rear and rate:
         X[:, rear[0]] = y0[rate[0]] * t
     return X, np.zeros((nodes, na))
+
+
+def course_manoeuvre(model, course, speed: float, actuators: Sequence[str] = ("steer",),
+                     weights: Mapping[str, float] | None = None, nodes: int | None = None,
+                     duration: float | None = None, guess=None, tolerance: float = 1e-9,
+                     max_iterations: int = 500, method: str = "hermite-simpson"
+                     ) -> OptimalManoeuvre:
+    """Solve the least-effort ride of a course: within its corridor, start to end.
+
+    From upright straight running at ``speed`` (m/s) at the course's start, along its
+    heading, to upright straight running along its heading at its end after ``duration``
+    s (default: the course's length at the speed), the rear contact within the corridor
+    (``course.half_width``) of the centre line at every node, minimising ∫ Σ w_a T_a² dt.
+    ``actuators`` may include ``"wheel"`` (the drive torque: the speed then free to be
+    held); without it the speed is free but undriven.
+
+    Parameters
+    ----------
+    model : BicycleModel
+        A model with the capability ``optimal``.
+    course : robi.course.Course
+        The course (its path sampled every 5 cm).
+    speed : float
+        The speed at the start (m/s).
+    actuators, weights, tolerance, max_iterations, method
+        As :func:`lane_change`; the actuators of ``("steer", "rider_lean", "wheel")``.
+    nodes : int, optional
+        Collocation nodes; default one every 0.2 s (at least 21).
+    duration : float, optional
+        The time to ride it (s).
+    guess : Run or OptimalManoeuvre, optional
+        Where to start: a run of the course (the path-following controller's,
+        :func:`robi.study.courses.ride`, as by default) or an optimum.
+
+    Returns
+    -------
+    OptimalManoeuvre
+        ``problem`` has the course's name and file, and each node's lateral distance from
+        the centre line (``lateral``, m, positive right).
+    """
+    from robi.course import Course
+
+    _check_model(model)
+    if not isinstance(course, Course):
+        raise OptimalError(f"course: {type(course).__name__}; allowed: a robi.course.Course")
+    names = tuple(model.actuators)
+    actuators = tuple(actuators)
+    allowed = [a for a in names if a in ("steer", "rider_lean", "wheel")]
+    if not actuators or len(set(actuators)) != len(actuators) or any(
+            a not in allowed for a in actuators) or actuators == ("wheel",):
+        raise OptimalError(f"actuators = {list(actuators)}: allowed: distinct ones of "
+                           f"{', '.join(allowed)}, one of them to steer or lean")
+    weights = _weights(actuators, weights)
+    if not (math.isfinite(speed) and 0.5 <= speed <= 30.0):
+        raise OptimalError(f"speed = {speed!r}: allowed: 0.5 to 30 m/s")
+    path = course.path()
+    duration = path.length / speed if duration is None else float(duration)
+    if not (math.isfinite(duration) and 0.2 <= duration <= 120.0):
+        raise OptimalError(f"duration = {duration!r}: allowed: 0.2 to 120 s")
+    nodes = max(21, int(round(duration / 0.2)) + 1) if nodes is None else nodes
+    if not (isinstance(nodes, int) and 11 <= nodes <= 2001):
+        raise OptimalError(f"nodes = {nodes!r}: allowed: 11 to 2001")
+    eq = equations_of(model)
+    state = tuple(model.state)
+    t = np.linspace(0.0, duration, nodes)
+    y0 = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
+    y0[[state.index("x_rear"), state.index("y_rear"), state.index("yaw")]] = (
+        path.x[0], path.y[0], path.heading[0])
+    ends = [(state.index(k), v) for k, v in (
+        ("yaw", float(path.heading[-1])), ("lean", 0.0), ("steer", 0.0), ("lean_rate", 0.0),
+        ("steer_rate", 0.0))]
+    if guess is None:
+        from robi.study.courses import LIMITS, design_path_controller, ride
+
+        steer_by = tuple(a for a in actuators if a != "wheel")
+        ctrl = design_path_controller(model, speed, actuators=steer_by)
+        guess = ride(model, path, speed, controller=ctrl, t_max=duration * 1.5,
+                     limits=[LIMITS[a] for a in steer_by])
+    X0, U0 = _from_guess(model, guess, t, actuators)
+    s0 = path.nearest(X0[:, state.index("x_rear")], X0[:, state.index("y_rear")])[0]
+    s0 = np.maximum.accumulate(s0)
+    solved = _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method,
+                        tolerance, max_iterations, corridor=(path, course.half_width, s0))
+    _, lateral, _ = path.nearest(solved.state[:, state.index("x_rear")],
+                                 solved.state[:, state.index("y_rear")])
+    solved.problem.update({"speed": float(speed), "duration": duration, "weights": weights,
+                           "nodes": nodes, "method": method, "course": course.name,
+                           "course_toml": course.to_toml(), "lateral": lateral,
+                           "half_width": course.half_width})
+    return solved
+
+
+def _check_model(model) -> None:
+    from robi.models import entry, kinds
+
+    kind = getattr(model, "kind", "")
+    if kind not in kinds() or not entry(kind).can("optimal"):
+        able = [k for k in kinds() if entry(k).can("optimal")]
+        raise OptimalError(f"model = {kind!r}: allowed: {', '.join(able)} (a model whose "
+                           "equations the collocation has)")
+
+
+def _weights(actuators, weights) -> dict:
+    weights = {a: 1.0 for a in actuators} | dict(weights or {})
+    for a, w in weights.items():
+        if a not in actuators or not (math.isfinite(w) and w > 0):
+            raise OptimalError(f"weights.{a} = {w!r}: allowed: a weight > 0 for each of "
+                               f"{', '.join(actuators)}")
+    return weights
+
+
+def _from_guess(model, guess, t: np.ndarray, actuators: tuple[str, ...]):
+    """Sample a run (or an optimum) at the node times: states and torques, held past its end."""
+    names = list(model.actuators)
+    if isinstance(guess, OptimalManoeuvre):
+        return _guess(model, t, 0.0, 0.0, actuators, guess)
+    T = np.asarray(guess.time)
+    sign = {"rear_wheel_angle_q6": ("rear_wheel_angle", -1.0),
+            "front_wheel_angle_q8": ("front_wheel_angle", -1.0),
+            "rear_wheel_rate_u6": ("rear_wheel_rate", -1.0)}
+    cols = []
+    for name in model.state:
+        var, k = sign.get(name, (name, 1.0))
+        cols.append(k * np.interp(t, T, np.asarray(guess[var])))
+    torque = np.asarray(guess.torque)
+    U = np.column_stack([np.interp(t, T, torque[:, names.index(a)]) for a in actuators])
+    return np.column_stack(cols), U
