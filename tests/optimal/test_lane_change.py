@@ -143,3 +143,34 @@ def test_a_course_ridden_optimally_beats_the_controller_within_the_corridor(benc
     wide = course.model_copy(update={"half_width": 1.5})
     assert course_manoeuvre(benchmark, wide, 5.0, actuators=("steer", "wheel"),
                             guess=best).cost < best.cost
+
+
+def test_the_study_over_riders_is_each_riders_optimum_and_the_command_writes_it(tmp_path):
+    """The study's cells are the optima solved one by one; ``robi optimal`` writes the table
+    and the file; a leaning rider without a mass is refused in words."""
+    import xarray as xr
+    from typer.testing import CliRunner
+
+    import robi
+    from robi.interfaces.cli.app import app
+    from robi.optimal.study import optimal_study
+
+    bike = robi.load("thesis-2006")
+    ds = optimal_study(bike, [5.0], riders=("rigid", "active"), rider_mass=70.0, nodes=41)
+    one = lane_change(model_of(bike.without_rider().with_rider(mass=70.0).with_rider(
+        mass=70.0, hinge={"stiffness": 200.0, "damping": 20.0}), "whipple"),
+        actuators=("steer", "rider_lean"), nodes=41)
+    assert float(ds.cost.sel(rider="active", speed=5.0)) == pytest.approx(one.cost, rel=1e-9)
+    assert ds.cost.attrs["units"] == "N^2 m^2 s" and ds.feasible.values.tolist() == [[1.0],
+                                                                                     [1.0]]
+    assert float(ds.peak_hip_torque.sel(rider="rigid", speed=5.0)) == 0.0
+    runner = CliRunner()
+    done = runner.invoke(app, ["optimal", "--speeds", "5", "-o", str(tmp_path / "o")])
+    assert done.exit_code == 0, done.output
+    assert "lane change 3 m in 4 s" in done.output
+    with xr.open_dataset(tmp_path / "o" / "optimal.nc") as saved:
+        assert float(saved.cost.sel(rider="rigid", speed=5.0)) == pytest.approx(0.864964,
+                                                                                 rel=1e-5)
+    assert "least effort" in (tmp_path / "o" / "optimal.html").read_text(encoding="utf-8")
+    refused = runner.invoke(app, ["optimal", "--riders", "passive"])
+    assert refused.exit_code == 2 and "a leaning rider needs a mass" in refused.output

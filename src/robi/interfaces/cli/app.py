@@ -3,7 +3,7 @@
 The application is assembled here from its command groups, each a module: :mod:`.run`
 (simulate, whipple-run, demo), :mod:`.analysis` (model, presets, schema, stability, compare,
 whipple), :mod:`.studies` (study, rider-study, control, hands-free, sweep), :mod:`.turns`
-(turn, course), :mod:`.serve` and
+(turn, course), :mod:`.optimal` (optimal), :mod:`.serve` and
 :mod:`.bicycle` (the ``bicycle`` subcommands); what they share is in :mod:`._common`.
 """
 
@@ -41,10 +41,10 @@ def _root(version: Annotated[bool, typer.Option(
 
 
 # the command groups, each a module of its own (their commands are merged into this app)
-from robi.interfaces.cli import analysis, run, serve, studies, turns  # noqa: E402
+from robi.interfaces.cli import analysis, optimal, run, serve, studies, turns  # noqa: E402
 from robi.interfaces.cli.bicycle import bicycle_app  # noqa: E402
 
-for _module in (run, analysis, studies, turns, serve):
+for _module in (run, analysis, studies, turns, optimal, serve):
     app.add_typer(_module.group)
 app.add_typer(bicycle_app, name="bicycle")
 
