@@ -174,3 +174,12 @@ def test_the_study_over_riders_is_each_riders_optimum_and_the_command_writes_it(
     assert "least effort" in (tmp_path / "o" / "optimal.html").read_text(encoding="utf-8")
     refused = runner.invoke(app, ["optimal", "--riders", "passive"])
     assert refused.exit_code == 2 and "a leaning rider needs a mass" in refused.output
+
+
+def test_progress_is_said_each_iteration_and_can_stop_the_solve(benchmark):
+    seen = []
+    solved = lane_change(benchmark, nodes=21, progress=lambda *a: seen.append(a))
+    assert [s[0] for s in seen] == list(range(solved.iterations + 1))
+    assert seen[-1][1] == pytest.approx(solved.cost) and seen[-1][2] < 1e-9
+    stopped = lane_change(benchmark, nodes=21, progress=lambda i, f, v: i < 2)
+    assert not stopped.success and stopped.status == "User_Requested_Stop"

@@ -135,7 +135,8 @@ def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float 
                 weights: Mapping[str, float] | None = None, nodes: int = 101,
                 method: str = "hermite-simpson",
                 tolerance: float = 1e-10, max_iterations: int = 500,
-                guess: OptimalManoeuvre | None = None) -> OptimalManoeuvre:
+                guess: OptimalManoeuvre | None = None, progress=None,
+                max_time: float | None = None) -> OptimalManoeuvre:
     """Solve the least-effort lane change of a Whipple model.
 
     Parameters
@@ -166,6 +167,11 @@ def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float 
     guess : OptimalManoeuvre, optional
         A solution to start from (interpolated to these nodes); default: straight running
         at the speed along a smooth step to the offset.
+    progress : callable, optional
+        Called each IPOPT iteration with (iteration, cost N² m² s, largest constraint
+        residual); returning False stops the solve (``success`` False).
+    max_time : float, optional
+        The most wall time IPOPT may take (s).
 
     Returns
     -------
@@ -211,20 +217,68 @@ def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float 
     ends = [(state.index(k), v) for k, v in end.items() if k in state]
     X0, U0 = _guess(model, t, speed, offset, actuators, guess)
     solved = _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method,
-                        tolerance, max_iterations)
+                        tolerance, max_iterations, progress=progress, max_time=max_time)
     solved.problem.update({"speed": float(speed), "offset": float(offset),
                            "duration": float(duration), "weights": weights, "nodes": nodes,
                            "method": method})
     return solved
 
 
+def _watcher(ca, n_x: int, lo: np.ndarray, hi: np.ndarray, progress):
+    """Make an IPOPT iteration callback that calls ``progress(iteration, cost, violation)``.
+
+    Its returning False stops the solver (status User_Requested_Stop).
+    """
+
+    class Watch(ca.Callback):
+        def __init__(self) -> None:
+            ca.Callback.__init__(self)
+            self.iteration = 0
+            self.construct("watch", {})
+
+        def get_n_in(self) -> int:
+            return ca.nlpsol_n_out()
+
+        def get_n_out(self) -> int:
+            return 1
+
+        def get_name_in(self, i: int) -> str:
+            return ca.nlpsol_out(i)
+
+        def get_name_out(self, i: int) -> str:
+            return "stop"
+
+        def get_sparsity_in(self, i: int):
+            name = ca.nlpsol_out(i)
+            if name == "f":
+                return ca.Sparsity.scalar()
+            if name in ("x", "lam_x"):
+                return ca.Sparsity.dense(n_x)
+            if name in ("g", "lam_g"):
+                return ca.Sparsity.dense(lo.size)
+            return ca.Sparsity(0, 0)
+
+        def eval(self, arg):
+            g = np.array(arg[ca.nlpsol_out().index("g")]).ravel()
+            violation = float(np.max(np.maximum(lo - g, g - hi), initial=0.0))
+            keep = progress(self.iteration, float(arg[ca.nlpsol_out().index("f")]),
+                            violation)
+            self.iteration += 1
+            return [0 if keep is not False else 1]
+
+    return Watch()
+
+
 def _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method, tolerance,
-               max_iterations, corridor=None) -> OptimalManoeuvre:
+               max_iterations, corridor=None, progress=None,
+               max_time: float | None = None) -> OptimalManoeuvre:
     """Pose and solve the collocation problem.
 
     ``corridor``: (path, half width m, first guess of each node's arclength m): the rear
     contact held within the half width of the path at every node, each node's nearest point
     of the path an unknown too (its arclength, never going back), the last at the path's end.
+    ``progress(iteration, cost, violation)`` is called each iteration (False stops it);
+    ``max_time`` bounds IPOPT's wall time (s).
     """
     ca = casadi()
     names = tuple(model.actuators)
@@ -282,6 +336,13 @@ def _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method, toler
     nlp = {"x": ca.veccat(*unknowns), "f": cost, "g": ca.vertcat(*g)}
     options = {"ipopt.tol": tolerance, "ipopt.max_iter": int(max_iterations),
                "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", **_JIT}
+    if max_time is not None:
+        options["ipopt.max_wall_time"] = float(max_time)
+    watch = None
+    if progress is not None:
+        watch = _watcher(ca, int(nlp["x"].shape[0]), np.concatenate(g_lo),
+                         np.concatenate(g_hi), progress)
+        options["iteration_callback"] = watch
     solver = ca.nlpsol("collocation", "ipopt", nlp, options)
     # bounds: the lean and steer within what the model rides, the pitch near its nominal
     p0 = float(model.dynamics.nominal_pitch)
@@ -354,8 +415,8 @@ def _guess(model, t: np.ndarray, speed: float, offset: float,
 def course_manoeuvre(model, course, speed: float, actuators: Sequence[str] = ("steer",),
                      weights: Mapping[str, float] | None = None, nodes: int | None = None,
                      duration: float | None = None, guess=None, tolerance: float = 1e-9,
-                     max_iterations: int = 500, method: str = "hermite-simpson"
-                     ) -> OptimalManoeuvre:
+                     max_iterations: int = 500, method: str = "hermite-simpson",
+                     progress=None, max_time: float | None = None) -> OptimalManoeuvre:
     """Solve the least-effort ride of a course: within its corridor, start to end.
 
     From upright straight running at ``speed`` (m/s) at the course's start, along its
@@ -373,7 +434,7 @@ def course_manoeuvre(model, course, speed: float, actuators: Sequence[str] = ("s
         The course (its path sampled every 5 cm).
     speed : float
         The speed at the start (m/s).
-    actuators, weights, tolerance, max_iterations, method
+    actuators, weights, tolerance, max_iterations, method, progress, max_time
         As :func:`lane_change`; the actuators of ``("steer", "rider_lean", "wheel")``.
     nodes : int, optional
         Collocation nodes; default one every 0.2 s (at least 21).
@@ -431,7 +492,8 @@ def course_manoeuvre(model, course, speed: float, actuators: Sequence[str] = ("s
     s0 = path.nearest(X0[:, state.index("x_rear")], X0[:, state.index("y_rear")])[0]
     s0 = np.maximum.accumulate(s0)
     solved = _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method,
-                        tolerance, max_iterations, corridor=(path, course.half_width, s0))
+                        tolerance, max_iterations, corridor=(path, course.half_width, s0),
+                        progress=progress, max_time=max_time)
     _, lateral, _ = path.nearest(solved.state[:, state.index("x_rear")],
                                  solved.state[:, state.index("y_rear")])
     solved.problem.update({"speed": float(speed), "duration": duration, "weights": weights,
