@@ -633,3 +633,51 @@ def test_a_course_ridden_through_the_api(client):
         assert bad.status_code == 422, (body, bad.text)
         if loc:
             assert loc in bad.json()["detail"][0]["loc"], bad.text
+
+
+def _ended(client, job_id: str, seconds: float = 120.0) -> dict:
+    """Poll an optimisation until it has ended."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        got = client.get(f"/api/optimal/{job_id}").json()
+        if got["status"] not in ("queued", "running"):
+            return got
+        time.sleep(0.05)
+    raise AssertionError(f"optimisation {job_id} still running after {seconds} s")
+
+
+def test_an_optimal_manoeuvre_is_a_job_with_progress(client):
+    """POST /api/optimal queues it (202); polling gives the iterations as they come and the
+    result, the library's optimum, with its replay and 3D motion; a job can be cancelled;
+    what cannot be is a 422 naming the field; an unknown job a 404."""
+    pytest.importorskip("casadi")
+    from robi.models import model_of
+    from robi.optimal import lane_change
+    from robi.whipple.measured import measured_bicycle
+
+    bench = client.get("/api/presets/Benchmark").json()
+    queued = client.post("/api/optimal", json={"bicycle": bench, "nodes": 41,
+                                               "max_frames": 50})
+    assert queued.status_code == 202, queued.text
+    done = _ended(client, queued.json()["id"])
+    assert done["status"] == "done", done
+    want = lane_change(model_of(measured_bicycle("Benchmark"), "whipple"), nodes=41)
+    result = done["result"]
+    assert result["cost"] == pytest.approx(want.cost, rel=1e-9) and result["success"]
+    assert [h[0] for h in done["history"]] == list(range(want.iterations + 1))
+    assert result["replay_error"] < 1e-3 and len(result["scene"]["time"]) == 50
+    assert list(result["torques"]) == ["steer"] and result["course_x"] == []
+    # cancelled at its next iteration: a larger problem, stopped at once
+    slow = client.post("/api/optimal", json={"bicycle": bench, "nodes": 201}).json()
+    assert client.post(f"/api/optimal/{slow['id']}/cancel").status_code == 200
+    assert _ended(client, slow["id"])["status"] == "cancelled"
+    for body, loc in (({"model": "robi"}, "model"), ({"manoeuvre": "course",
+                                                       "course": "oval"}, "course"),
+                      ({"nodes": 5000}, "nodes"), ({"actuators": ["rider_lean"]}, None),
+                      ({"manoeuvre": "course", "course": "figure-eight", "speed": 0.5},
+                       "speed")):
+        bad = client.post("/api/optimal", json={"bicycle": bench, **body})
+        assert bad.status_code == 422, (body, bad.text)
+        if loc:
+            assert loc in bad.json()["detail"][0]["loc"], bad.text
+    assert client.get("/api/optimal/0123456789abcdef").status_code == 404

@@ -745,7 +745,14 @@ def test_the_course_panel_rides_a_course_and_draws_its_track(page):
         page.click("#course-ride")
         page.wait_for_selector(f"body[data-course='{rides + 1}']", timeout=60_000)
         said = page.inner_text("#course-out")
-        assert said.startswith("slalom: finished") and "largest 0.248 m" in said
+        from robi.course import preset
+        from robi.models import model_of
+        from robi.study.courses import ride
+        from robi.whipple.measured import measured_bicycle
+
+        here = ride(model_of(measured_bicycle("Benchmark"), "whipple"), preset("slalom"), 5.0,
+                    limits=[50.0]).attrs["lateral_max"]
+        assert said.startswith("slalom: finished") and f"largest {here:.3f} m" in said
         assert page.get_attribute("#course-out", "data-finished") == "true"
         assert page.locator("#course-plot .uplot").count() == 1
         assert page.evaluate("document.getElementById('course-plot').view.points") > 100
@@ -782,4 +789,31 @@ def test_the_course_panel_rides_a_course_and_draws_its_track(page):
     finally:
         page.fill("#course-speed", "5")
         page.select_option("#course-name", "lane-change")
+        _preset(page, "robi-components")
+
+
+def test_the_optimal_panel_solves_a_lane_change_and_plays_it(page):
+    pytest.importorskip("casadi")
+    try:
+        _preset(page, "Benchmark")
+        solved = int(page.get_attribute("body", "data-optimal") or 0)
+        page.select_option("#optimal-what", "lane-change")
+        page.fill("#optimal-speed", "5")
+        page.click("#optimal-solve")
+        page.wait_for_selector(f"body[data-optimal='{solved + 1}']", timeout=120_000)
+        said = page.inner_text("#optimal-out")
+        assert said.startswith("solved in") and "least effort 0.865" in said
+        assert page.get_attribute("#optimal-out", "data-success") == "true"
+        assert page.locator("#optimal-plot .uplot").count() == 1
+        assert page.locator("#optimal-torque-plot .uplot").count() == 1
+        assert page.evaluate("document.getElementById('optimal-plot').view.nodes") == 61
+        assert int(page.get_attribute("#view3d", "data-course") or 0) == 61  # its track
+        assert page.inner_text("#outcome").startswith("Optimal manoeuvre: solved")
+        page.fill("#optimal-speed", "fast")
+        page.click("#optimal-solve")
+        page.wait_for_function("document.getElementById('optimal-out').innerText"
+                               ".startsWith('speed')", timeout=30_000)
+        assert not page.errors
+    finally:
+        page.fill("#optimal-speed", "5")
         _preset(page, "robi-components")

@@ -183,3 +183,17 @@ def test_progress_is_said_each_iteration_and_can_stop_the_solve(benchmark):
     assert seen[-1][1] == pytest.approx(solved.cost) and seen[-1][2] < 1e-9
     stopped = lane_change(benchmark, nodes=21, progress=lambda i, f, v: i < 2)
     assert not stopped.success and stopped.status == "User_Requested_Stop"
+
+
+def test_the_slalom_is_ridden_past_each_cone_on_its_side(benchmark):
+    """The slalom's corridor (0.9 m either side of a path weaving 1 m either side of the
+    cones) leaves 0.1 m by each cone; the optimum keeps 0.3 m clear of each, on its side."""
+    from robi.course import preset
+
+    course = preset("slalom")
+    best = course_manoeuvre(benchmark, course, 5.0, actuators=("steer", "wheel"))
+    assert best.success
+    x, y = best.state[:, 0], best.state[:, 1]
+    for cone in course.cones:
+        passing = np.interp(cone.x, x, y) - cone.y  # the path runs along x here
+        assert (passing > 0.25) if cone.pass_on == "left" else (passing < -0.25), cone

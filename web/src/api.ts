@@ -132,3 +132,7 @@ export interface Cone { x: number; y: number; pass_on: string }
 /** A course ridden (`POST /api/course`): the centre line, the track and lateral error (m),
  * the results (OpenAPI: CourseRide). */
 export interface CourseRideJson { course: string; course_x: number[]; course_y: number[]; half_width: number; cones: Cone[]; time: number[]; x: number[]; y: number[]; lateral_error: number[]; course_s: number[]; finished: boolean; message: string; lateral_rms: number; lateral_max: number; heading_max: number; peak_torques: Record<string, number>; scene?: SceneJson | null }
+/** An optimal manoeuvre solved: nodes (SI, rad), torques (N m), how it ended (OpenAPI: OptimalResult). */
+export interface OptimalResultJson { success: boolean; status: string; message: string; cost: number; iterations: number; solve_time: number; violation: number; replay_error: number; time: number[]; x: number[]; y: number[]; lean: number[]; steer: number[]; speed: number[]; torques: Record<string, number[]>; course_x: number[]; course_y: number[]; half_width: number | null; cones: Cone[]; controller_x: number[]; controller_y: number[]; scene?: SceneJson | null }
+/** An optimisation's state, its iterations so far, its result once ended (OpenAPI: OptimalJob). */
+export interface OptimalJobJson { id: string; status: "queued" | "running" | "done" | "failed" | "cancelled"; iteration: number; cost: number | null; violation: number | null; history: number[][]; message: string; result?: OptimalResultJson | null }

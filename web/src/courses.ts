@@ -135,15 +135,37 @@ function markerAt(): [number, number] | null {
 }
 
 /** The course and the track seen from above (y to the right drawn downwards, x forward), on
- * equal scales, and the lateral error along the course. uPlot draws series against a shared
- * x, so the course, its edges, the track and the cones are each drawn as points in order. */
+ * equal scales, and the lateral error along the course. */
 function draw(g: Ground): void {
   shown = g;
   for (const p of plots) p.destroy();
   plots = [];
   const box = $("course-plot"), under = $("course-error-plot");
+  const tracks = g.track ? [{ x: g.track.x, y: g.track.y, colour: "#111", size: 2 }] : [];
+  plots.push(topView(box, g, tracks, markerAt));
   const width = Math.max(box.clientWidth || 320, 260);
-  const edges = [1, -1].map((side) => {
+  (box as unknown as { view: object }).view = { points: g.track?.x.length ?? 0, course: g.x.length, span: Math.max(...g.x, ...(g.track?.x ?? [])) - Math.min(...g.x, ...(g.track?.x ?? [])), name: g.name };
+  under.replaceChildren();
+  if (g.track) {
+    plots.push(new uPlot({
+      width, height: 180, legend: { show: false }, scales: { x: { time: false } },
+      axes: [{ label: "along the course / m" }, { label: "lateral error / m", size: 70, labelSize: 24 }],
+      series: [{}, { stroke: "#111", width: 1.5 }],
+    }, [g.track.s, g.track.lateral] as uPlot.AlignedData, under));
+  }
+}
+
+/** A track drawn over a course: its points (m, ground axes), colour and dot size. */
+export interface TopTrack { x: number[]; y: number[]; colour: string; size: number }
+
+/** Draw a course from above at equal scales in ``box``: its centre line (orange), the
+ * corridor's edges (grey), the cones and the tracks over it; ``marker`` (optional) a point
+ * (m) marked each time the chart is drawn. uPlot draws series against a shared x, so each is
+ * drawn as points in the order they go. */
+export function topView(box: HTMLElement, g: { x: number[]; y: number[]; half_width: number; cones: Cone[] },
+  tracks: TopTrack[], marker?: () => [number, number] | null): uPlot {
+  const width = Math.max(box.clientWidth || 320, 260);
+  const edges = g.half_width > 0 ? [1, -1].map((side) => {
     const x: number[] = [], y: number[] = [];
     for (let i = 0; i < g.x.length; i++) {
       const j = Math.min(i + 1, g.x.length - 1), k = Math.max(i - 1, 0);
@@ -152,30 +174,30 @@ function draw(g: Ground): void {
       y.push(g.y[i] + (side * g.half_width * dx) / n);
     }
     return { x, y };
-  });
-  const groups = [{ x: g.x, y: g.y }, ...edges, { x: g.track?.x ?? [], y: g.track?.y ?? [] },
-    { x: g.cones.map((c) => c.x), y: g.cones.map((c) => c.y) }];
+  }) : [];
+  const groups = [{ x: g.x, y: g.y }, ...edges, ...tracks, { x: g.cones.map((c) => c.x), y: g.cones.map((c) => c.y) }];
   const all = groups.flatMap((grp, k) => grp.x.map((x, i) => ({ x, y: grp.y[i], k }))).sort((p, q) => p.x - q.x);
   const data = [all.map((p) => p.x), ...groups.map((_, k) => all.map((p) => (p.k === k ? -p.y : null)))];
   const points = (stroke: string, size: number) => ({ stroke, width: 0, paths: () => null, points: { show: true, size, fill: stroke, stroke } });
-  // equal scales: the y range padded to the x range's aspect, so that a circle looks round
+  // equal scales: the ranges padded to the plot's aspect, so that a circle looks round, and
+  // as tall as the course is wide (within 180-440 px): a straight-ish one is not drawn in a
+  // tall empty box
   const xs = all.map((p) => p.x), ys = all.map((p) => -p.y);
   const [x0, x1] = [Math.min(...xs), Math.max(...xs)], [y0, y1] = [Math.min(...ys), Math.max(...ys)];
-  // as tall as the course is wide at equal scales (within 180-440 px): a straight-ish course
-  // is not drawn in a tall empty box
   const height = Math.round(Math.max(180, Math.min(440, 70 + (width - 90) * Math.max(y1 - y0 + 2, 4) / Math.max(x1 - x0, 1))));
   const perPx = Math.max((x1 - x0) / (width - 90), (y1 - y0) / (height - 70), 1e-3);
   const cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
   const xr: [number, number] = [cx - (perPx * (width - 90)) / 2, cx + (perPx * (width - 90)) / 2];
   const yr: [number, number] = [cy - (perPx * (height - 70)) / 2, cy + (perPx * (height - 70)) / 2];
-  const top = new uPlot({
+  return new uPlot({
     width, height, legend: { show: false }, cursor: { show: false },
     scales: { x: { time: false, range: () => xr }, y: { range: () => yr } },
     axes: [{ label: "x / m (forward at the start)" }, { label: "y / m (right ↓)", size: 64, values: (_u, t) => t.map((v) => String(-v)) }],
-    series: [{}, { ...points("#d9480f", 3) }, { ...points("#9aa7b4", 2) }, { ...points("#9aa7b4", 2) }, { ...points("#111", 2) }, { ...points("#ff7f0e", 10) }],
+    series: [{}, { ...points("#d9480f", 3) }, ...edges.map(() => ({ ...points("#9aa7b4", 2) })),
+      ...tracks.map((t) => ({ ...points(t.colour, t.size) })), { ...points("#ff7f0e", 10) }],
     hooks: {
-      draw: [(u) => {  // the rear contact at the 3D view's frame
-        const at = markerAt();
+      draw: [(u) => {
+        const at = marker?.();
         if (!at) return;
         const ctx = u.ctx, px = u.valToPos(at[0], "x", true), py = u.valToPos(-at[1], "y", true);
         ctx.save();
@@ -190,14 +212,4 @@ function draw(g: Ground): void {
       }],
     },
   }, data as uPlot.AlignedData, box);
-  plots.push(top);
-  (box as unknown as { view: object }).view = { points: g.track?.x.length ?? 0, course: g.x.length, span: x1 - x0, name: g.name };
-  under.replaceChildren();
-  if (g.track) {
-    plots.push(new uPlot({
-      width, height: 180, legend: { show: false }, scales: { x: { time: false } },
-      axes: [{ label: "along the course / m" }, { label: "lateral error / m", size: 70, labelSize: 24 }],
-      series: [{}, { stroke: "#111", width: 1.5 }],
-    }, [g.track.s, g.track.lateral] as uPlot.AlignedData, under));
-  }
 }

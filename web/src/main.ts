@@ -1,6 +1,6 @@
 // ROBI's page: edit a bicycle, run it, see the plots and the bicycle move. Each panel is a
-// module (bicycle, models, controller, stability, turns, courses, runs, player); page holds what they
-// share.
+// module (bicycle, models, controller, stability, turns, courses, optimal, runs, player); page
+// holds what they share.
 import "./style.css";
 import { api, type ModelInfo } from "./api";
 import { loadPreset, propertiesSoon, setupBicycle, type Preset } from "./bicycle";
@@ -12,6 +12,7 @@ import { play, updateClock } from "./player";
 import { refreshRuns, startRun } from "./runs";
 import { computeStability, stabilitySoon } from "./stability";
 import { setupCourses } from "./courses";
+import { setupOptimal } from "./optimal";
 import { setupTurns } from "./turns";
 
 // the page's first questions go out before anything else is built (the answers come meanwhile)
@@ -26,6 +27,7 @@ async function main(): Promise<void> {
   $("run").addEventListener("click", startRun);
   setupController();
   setupTurns();
+  setupOptimal();
   // the course list fills in when it comes: the page does not wait for it to be usable
   setupCourses().catch((e) => { $("course-out").textContent = `courses: ${e}`; });
   $("cancel").addEventListener("click", () => { if (state.running) api(`/api/runs/${state.running}/cancel`, {}); });

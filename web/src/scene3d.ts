@@ -108,7 +108,7 @@ export class Scene3D {
     };
     const z = 0.003;  // just above the grid
     line(c.x.map((x, i) => new THREE.Vector3(x, c.y[i], z)), 0xd9480f, "centre line");
-    for (const side of [1, -1]) {  // the edges: the centre line moved along its normal
+    for (const side of c.halfWidth > 0 ? [1, -1] : []) {  // the edges: the centre line moved along its normal
       line(c.x.map((x, i) => {
         const j = Math.min(i + 1, c.x.length - 1), k = Math.max(i - 1, 0);
         const dx = c.x[j] - c.x[k], dy = c.y[j] - c.y[k], n = Math.hypot(dx, dy) || 1;

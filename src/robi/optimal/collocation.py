@@ -311,7 +311,7 @@ def _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method, toler
     g_lo, g_hi = [np.zeros(n_eq)], [np.zeros(n_eq)]
     extra, extra_lb, extra_ub, extra_start = [], [], [], []
     if corridor is not None:
-        path, half_width, s_guess = corridor
+        path, half_width, s_guess, cones, clearance = corridor
         S = ca.MX.sym("s", 1, nodes)
         cx, cy, ch = (ca.interpolant(name, "linear", [path.s], values) for name, values in
                       (("cx", path.x), ("cy", path.y), ("heading", path.heading)))
@@ -320,12 +320,22 @@ def _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method, toler
         dx, dy = px - cxs, py - cys
         along = dx * ca.cos(chs) + dy * ca.sin(chs)  # zero: the nearest point's arclength
         lateral = -dx * ca.sin(chs) + dy * ca.cos(chs)  # positive to the right (y right)
-        progress = S[1:] - S[:-1]
-        g += [ca.vec(along), ca.vec(lateral), ca.vec(progress), S[0], S[-1]]
+        advance = S[1:] - S[:-1]
+        g += [ca.vec(along), ca.vec(lateral), ca.vec(advance), S[0], S[-1]]
         g_lo += [np.zeros(nodes), np.full(nodes, -half_width), np.zeros(N), [0.0],
                  [path.length]]
         g_hi += [np.zeros(nodes), np.full(nodes, half_width), np.full(N, np.inf), [0.0],
                  [path.length]]
+        # each cone passed on its side, ``clearance`` m clear of it, at the nodes abreast
+        # of it (the first guess's, and one either side)
+        for cone in cones:
+            s_cone, e_cone, _ = path.nearest(cone.x, cone.y)
+            j = int(np.argmin(np.abs(s_guess - s_cone[0])))
+            side = 1.0 if cone.pass_on == "left" else -1.0  # left: the bicycle right of it
+            for k in range(max(j - 1, 0), min(j + 2, nodes)):
+                g.append(side * (lateral[k] - float(e_cone[0])))
+                g_lo.append([clearance])
+                g_hi.append([np.inf])
         extra, extra_lb, extra_ub = [S], [np.zeros(nodes)], [np.full(nodes, path.length)]
         extra_start = [np.clip(s_guess, 0.0, path.length)]
     # ∫ T² dt of the piecewise linear torques, exactly: dt/3 (a² + a b + b²) a step
@@ -416,13 +426,16 @@ def course_manoeuvre(model, course, speed: float, actuators: Sequence[str] = ("s
                      weights: Mapping[str, float] | None = None, nodes: int | None = None,
                      duration: float | None = None, guess=None, tolerance: float = 1e-9,
                      max_iterations: int = 500, method: str = "hermite-simpson",
-                     progress=None, max_time: float | None = None) -> OptimalManoeuvre:
+                     progress=None, max_time: float | None = None,
+                     clearance: float = 0.3) -> OptimalManoeuvre:
     """Solve the least-effort ride of a course: within its corridor, start to end.
 
     From upright straight running at ``speed`` (m/s) at the course's start, along its
     heading, to upright straight running along its heading at its end after ``duration``
     s (default: the course's length at the speed), the rear contact within the corridor
-    (``course.half_width``) of the centre line at every node, minimising ∫ Σ w_a T_a² dt.
+    (``course.half_width``) of the centre line at every node, each cone passed on its side
+    at least ``clearance`` m clear of it (0.3 m: half a handlebar), minimising
+    ∫ Σ w_a T_a² dt.
     ``actuators`` may include ``"wheel"`` (the drive torque: the speed then free to be
     held); without it the speed is free but undriven.
 
@@ -465,6 +478,8 @@ def course_manoeuvre(model, course, speed: float, actuators: Sequence[str] = ("s
     weights = _weights(actuators, weights)
     if not (math.isfinite(speed) and 0.5 <= speed <= 30.0):
         raise OptimalError(f"speed = {speed!r}: allowed: 0.5 to 30 m/s")
+    if not (math.isfinite(clearance) and 0.0 <= clearance <= 5.0):
+        raise OptimalError(f"clearance = {clearance!r}: allowed: 0 to 5 m")
     path = course.path()
     duration = path.length / speed if duration is None else float(duration)
     if not (math.isfinite(duration) and 0.2 <= duration <= 120.0):
@@ -492,7 +507,8 @@ def course_manoeuvre(model, course, speed: float, actuators: Sequence[str] = ("s
     s0 = path.nearest(X0[:, state.index("x_rear")], X0[:, state.index("y_rear")])[0]
     s0 = np.maximum.accumulate(s0)
     solved = _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method,
-                        tolerance, max_iterations, corridor=(path, course.half_width, s0),
+                        tolerance, max_iterations,
+                        corridor=(path, course.half_width, s0, course.cones, clearance),
                         progress=progress, max_time=max_time)
     _, lateral, _ = path.nearest(solved.state[:, state.index("x_rear")],
                                  solved.state[:, state.index("y_rear")])

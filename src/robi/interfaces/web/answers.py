@@ -262,3 +262,53 @@ class CourseRide(_Answer):
     heading_max: float
     peak_torques: dict[str, float]
     scene: Scene | None = None
+
+
+class OptimalResult(_Answer):
+    """An optimal manoeuvre solved: the nodes (SI, rad), the torques (N m), how it ended.
+
+    ``cost`` J = ∫ Σ T² dt (N² m² s); ``replay_error`` the largest difference of the optimal
+    torques run open loop through the simulator from the nodes; the course's centre line and
+    the path-following controller's track (positions in m, ground axes) where it was a course;
+    ``scene`` the replayed run's 3D motion.
+    """
+
+    success: bool
+    status: str
+    message: str
+    cost: float
+    iterations: int
+    solve_time: float
+    violation: float
+    replay_error: float
+    time: list[float]
+    x: list[float]
+    y: list[float]
+    lean: list[float]
+    steer: list[float]
+    speed: list[float]
+    torques: dict[str, list[float]]
+    course_x: list[float]
+    course_y: list[float]
+    half_width: float | None
+    cones: list[dict[str, Any]]
+    controller_x: list[float]
+    controller_y: list[float]
+    scene: Scene | None = None
+
+
+class OptimalJob(_Answer):
+    """An optimisation's state, its iterations so far, and once ended its result.
+
+    ``status``: queued, running, done, failed or cancelled; ``history``: (iteration, cost
+    N² m² s, constraint violation) each iteration.
+    """
+
+    id: str
+    status: Literal["queued", "running", "done", "failed", "cancelled"]
+    iteration: int
+    cost: float | None
+    violation: float | None
+    history: list[list[float]]
+    message: str
+    result: OptimalResult | None = None

@@ -24,7 +24,8 @@ from fastapi.responses import HTMLResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 
 from robi.interfaces.web.jobs import Jobs
-from robi.interfaces.web.routes import analysis, bicycles, models, runs, turns
+from robi.interfaces.web.optimisations import Optimisations
+from robi.interfaces.web.routes import analysis, bicycles, models, optimal, runs, turns
 from robi.interfaces.web.routes._common import Busy
 from robi.interfaces.web.schemas import (
     LIMITS,
@@ -189,6 +190,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
     store = RunStore(data_dir)
     jobs = Jobs(store, workers)
     busy = Busy(LIMITS["analyses_at_once"])
+    optimisations = Optimisations()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
@@ -196,6 +198,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
             jobs.warm_up()
         yield
         jobs.stop_all()  # runs cut short are kept as cancelled, with what they had reached
+        optimisations.stop_all()
         store.checkpoint()
 
     from robi._version import __version__
@@ -207,6 +210,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
                   description="Bicycle dynamics: the thesis' ROBI model and the Whipple bicycle. "
                   "SI units and radians throughout.")
     app.state.store, app.state.jobs, app.state.busy = store, jobs, busy
+    app.state.optimisations = optimisations
     app.add_middleware(_Compress, minimum_size=1024, compresslevel=6)
     app.add_middleware(_BodyLimit, limit=LIMITS["body_bytes"])
     app.add_middleware(_HostAllowList, hosts=tuple(allowed_hosts))
@@ -215,7 +219,8 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
     async def _invalid(request: Request, exc: RequestValidationError):
         return JSONResponse(status_code=422, content={"detail": _clean(exc.errors())})
 
-    for router in (models.router, bicycles.router, runs.router, analysis.router, turns.router):
+    for router in (models.router, bicycles.router, runs.router, analysis.router, turns.router,
+                   optimal.router):
         app.include_router(router)
 
     @app.get("/docs", include_in_schema=False)

@@ -347,6 +347,42 @@ class CourseRequest(BaseModel):
         return self
 
 
+class OptimalRequest(BaseModel):
+    """An optimal manoeuvre: a bicycle, a model that has the equations, the manoeuvre, a rider.
+
+    The reference lane change (``offset`` m in ``duration`` s, no drive torque) or a course
+    (a preset or a file) within its corridor (the drive torque free). Bounded: at most 201
+    nodes, 300 IPOPT iterations and 120 s of solving.
+    """
+
+    model_config = STRICT
+    bicycle: WebBicycle
+    model: ModelKind = "whipple"
+    manoeuvre: Literal["lane-change", "course"] = "lane-change"
+    course: str = Field("lane-change", max_length=80, description="with manoeuvre course: a "
+                        "preset (lane-change, slalom, circle, figure-eight)")
+    course_toml: str | None = Field(None, max_length=LIMITS["toml_chars"],
+                                    description="or a course file (TOML text)")
+    speed: float = Field(5.0, ge=0.5, le=15.0, description="speed at the start (m/s)")
+    offset: float = Field(3.0, ge=-10.0, le=10.0, description="the lane change's offset "
+                          "(m, positive right)")
+    duration: float = Field(4.0, ge=1.0, le=30.0, description="the lane change's duration (s)")
+    actuators: tuple[Literal["steer", "rider_lean"], ...] = Field(
+        ("steer",), min_length=1, max_length=2, description="the torques free to use")
+    nodes: int | None = Field(None, ge=11, le=201, description="collocation nodes (default: "
+                              "61 for the lane change, one every 0.2 s on a course)")
+    max_frames: int = Field(600, ge=0, le=2000, description="frames of the 3D motion sent")
+
+    @model_validator(mode="after")
+    def _a_rider_to_lean(self) -> OptimalRequest:
+        if "rider_lean" in self.actuators and not self.bicycle.has_rider_hinge:
+            raise ValueError("actuators: rider_lean: allowed only where the rider leans (a "
+                             "rider with rider.hinge)")
+        if len(set(self.actuators)) != len(self.actuators):
+            raise ValueError(f"actuators = {list(self.actuators)}: allowed: distinct ones")
+        return self
+
+
 class HandsFreeRequest(BaseModel):
     """The hands-free circles of a bicycle: a rolling model, how far to follow them."""
 
