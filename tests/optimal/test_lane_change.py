@@ -197,3 +197,46 @@ def test_the_slalom_is_ridden_past_each_cone_on_its_side(benchmark):
     for cone in course.cones:
         passing = np.interp(cone.x, x, y) - cone.y  # the path runs along x here
         assert (passing > 0.25) if cone.pass_on == "left" else (passing < -0.25), cone
+
+
+def test_torque_limits_and_a_free_duration(benchmark):
+    """A steer torque bounded below the free optimum's peak is held to it, at a higher cost;
+    with the duration free, the optimum's duration is where fixed durations either side cost
+    more (effort plus the time's weight), and a dearer time makes it quicker."""
+    free = lane_change(benchmark, nodes=41)
+    bounded = lane_change(benchmark, nodes=41, limits={"steer": 0.8})
+    assert bounded.success and np.abs(bounded.torques[:, 1]).max() <= 0.8 + 1e-7
+    assert bounded.cost > free.cost
+    w = 0.1
+    best = lane_change(benchmark, nodes=41, time_weight=w)
+    T = float(best.time[-1])
+    assert best.success and 4.5 < T < 7.5
+    for other in (T - 0.3, T + 0.3):
+        fixed = lane_change(benchmark, nodes=41, duration=other)
+        assert fixed.cost + w * other > best.cost
+    assert float(lane_change(benchmark, nodes=41, time_weight=1.0).time[-1]) < T
+
+
+def test_a_missing_solver_is_named_in_words(monkeypatch):
+    import sys
+
+    from robi.optimal.equations import casadi
+
+    monkeypatch.setitem(sys.modules, "casadi", None)  # as if it were not installed
+    with pytest.raises(ImportError, match="optimal manoeuvres need CasADi, which is not "
+                                          "installed: pip install 'robi\\[optimal\\]'"):
+        casadi()
+
+
+@pytest.mark.slow
+def test_the_study_on_a_dask_cluster_is_the_study_here():
+    pytest.importorskip("distributed")
+    import robi
+    from robi.optimal.study import optimal_study
+
+    bike = robi.load("thesis-2006")
+    kw = {"riders": ("rigid", "hands-free"), "rider_mass": 70.0, "nodes": 21}
+    here = optimal_study(bike, [5.0], **kw)
+    there = optimal_study(bike, [5.0], scheduler="local", **kw)
+    for name in ("cost", "peak_steer_torque", "peak_hip_torque", "feasible"):
+        np.testing.assert_allclose(there[name], here[name], rtol=1e-8)

@@ -136,7 +136,8 @@ def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float 
                 method: str = "hermite-simpson",
                 tolerance: float = 1e-10, max_iterations: int = 500,
                 guess: OptimalManoeuvre | None = None, progress=None,
-                max_time: float | None = None) -> OptimalManoeuvre:
+                max_time: float | None = None, limits: Mapping[str, float] | None = None,
+                time_weight: float | None = None) -> OptimalManoeuvre:
     """Solve the least-effort lane change of a Whipple model.
 
     Parameters
@@ -172,6 +173,11 @@ def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float 
         residual); returning False stops the solve (``success`` False).
     max_time : float, optional
         The most wall time IPOPT may take (s).
+    limits : mapping, optional
+        The largest |torque| (N m) of any of the actuators.
+    time_weight : float, optional
+        Make the duration free too (``duration`` its first guess), this weight (N² m²) times
+        it added to the objective: the least effort plus time.
 
     Returns
     -------
@@ -216,11 +222,14 @@ def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float 
            "steer_rate": 0.0}
     ends = [(state.index(k), v) for k, v in end.items() if k in state]
     X0, U0 = _guess(model, t, speed, offset, actuators, guess)
+    limits, time_weight = _limits(actuators, limits), _time_weight(time_weight)
     solved = _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method,
-                        tolerance, max_iterations, progress=progress, max_time=max_time)
+                        tolerance, max_iterations, progress=progress, max_time=max_time,
+                        limits=limits, time_weight=time_weight)
     solved.problem.update({"speed": float(speed), "offset": float(offset),
-                           "duration": float(duration), "weights": weights, "nodes": nodes,
-                           "method": method})
+                           "duration": float(solved.time[-1]), "weights": weights,
+                           "nodes": nodes, "method": method, "limits": limits or {},
+                           "time_weight": time_weight})
     return solved
 
 
@@ -271,21 +280,26 @@ def _watcher(ca, n_x: int, lo: np.ndarray, hi: np.ndarray, progress):
 
 def _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method, tolerance,
                max_iterations, corridor=None, progress=None,
-               max_time: float | None = None) -> OptimalManoeuvre:
+               max_time: float | None = None, limits: Mapping[str, float] | None = None,
+               time_weight: float | None = None) -> OptimalManoeuvre:
     """Pose and solve the collocation problem.
 
     ``corridor``: (path, half width m, first guess of each node's arclength m): the rear
     contact held within the half width of the path at every node, each node's nearest point
     of the path an unknown too (its arclength, never going back), the last at the path's end.
     ``progress(iteration, cost, violation)`` is called each iteration (False stops it);
-    ``max_time`` bounds IPOPT's wall time (s).
+    ``max_time`` bounds IPOPT's wall time (s). ``limits``: the largest |torque| (N m) of
+    actuators. ``time_weight`` (N² m²): the duration is free too (from t[-1]), its weight
+    added to the objective.
     """
     ca = casadi()
     names = tuple(model.actuators)
     state = tuple(model.state)
     nodes = t.size
     nx, na, N = eq.nx, len(actuators), nodes - 1
-    dt = float(t[1] - t[0])
+    free_time = time_weight is not None
+    Tf = ca.MX.sym("duration") if free_time else None
+    dt = Tf / N if free_time else float(t[1] - t[0])
     X = ca.MX.sym("X", nx, nodes)
     Pt = ca.MX.sym("pitch", 1, nodes)
     U = ca.MX.sym("U", na, nodes)
@@ -342,6 +356,10 @@ def _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method, toler
     cost = sum(weights[a] * dt / 3 * ca.sum2(U[k, :-1] ** 2 + U[k, :-1] * U[k, 1:]
                                              + U[k, 1:] ** 2)
                for k, a in enumerate(actuators))
+    if free_time:
+        cost = cost + time_weight * Tf
+        extra, extra_lb, extra_ub = [*extra, Tf], [*extra_lb, [0.2]], [*extra_ub, [120.0]]
+        extra_start = [*extra_start, [float(t[-1])]]
     unknowns = [X, Pt, U, *((Xm, Pm) if hermite else ()), *extra]
     nlp = {"x": ca.veccat(*unknowns), "f": cost, "g": ca.vertcat(*g)}
     options = {"ipopt.tol": tolerance, "ipopt.max_iter": int(max_iterations),
@@ -360,8 +378,9 @@ def _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method, toler
     for name, limit in (("lean", 1.3), ("steer", 1.3)):
         xlo[state.index(name)], xhi[state.index(name)] = -limit, limit
     P0 = np.full(nodes, p0)
-    lb = [np.tile(xlo, nodes), P0 - 0.5, np.full(na * nodes, -np.inf)]
-    ub = [np.tile(xhi, nodes), P0 + 0.5, np.full(na * nodes, np.inf)]
+    bound = np.array([float((limits or {}).get(a, np.inf)) for a in actuators])
+    lb = [np.tile(xlo, nodes), P0 - 0.5, np.tile(-bound, nodes)]
+    ub = [np.tile(xhi, nodes), P0 + 0.5, np.tile(bound, nodes)]
     start = [X0.ravel(), P0, U0.ravel()]
     if hermite:
         lb += [np.tile(xlo, N), P0[1:] - 0.5]
@@ -380,6 +399,8 @@ def _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method, toler
     torques = np.zeros((nodes, len(names)))
     for k, a in enumerate(actuators):
         torques[:, names.index(a)] = Us[:, k]
+    if free_time:
+        t = np.linspace(0.0, float(zs[-1]), nodes)
     g_val = np.array(sol["g"]).ravel()
     lo, hi = np.concatenate(g_lo), np.concatenate(g_hi)
     violation = float(np.max(np.maximum(lo - g_val, g_val - hi), initial=0.0))
@@ -427,7 +448,8 @@ def course_manoeuvre(model, course, speed: float, actuators: Sequence[str] = ("s
                      duration: float | None = None, guess=None, tolerance: float = 1e-9,
                      max_iterations: int = 500, method: str = "hermite-simpson",
                      progress=None, max_time: float | None = None,
-                     clearance: float = 0.3) -> OptimalManoeuvre:
+                     clearance: float = 0.3, limits: Mapping[str, float] | None = None,
+                     time_weight: float | None = None) -> OptimalManoeuvre:
     """Solve the least-effort ride of a course: within its corridor, start to end.
 
     From upright straight running at ``speed`` (m/s) at the course's start, along its
@@ -447,8 +469,12 @@ def course_manoeuvre(model, course, speed: float, actuators: Sequence[str] = ("s
         The course (its path sampled every 5 cm).
     speed : float
         The speed at the start (m/s).
-    actuators, weights, tolerance, max_iterations, method, progress, max_time
+    actuators, weights, tolerance, max_iterations, method, progress, max_time, limits
         As :func:`lane_change`; the actuators of ``("steer", "rider_lean", "wheel")``.
+    time_weight : float, optional
+        As :func:`lane_change`: the duration free, ``duration`` its first guess.
+    clearance : float
+        How far clear of each cone (m).
     nodes : int, optional
         Collocation nodes; default one every 0.2 s (at least 21).
     duration : float, optional
@@ -509,10 +535,13 @@ def course_manoeuvre(model, course, speed: float, actuators: Sequence[str] = ("s
     solved = _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method,
                         tolerance, max_iterations,
                         corridor=(path, course.half_width, s0, course.cones, clearance),
-                        progress=progress, max_time=max_time)
+                        progress=progress, max_time=max_time,
+                        limits=_limits(actuators, limits),
+                        time_weight=_time_weight(time_weight))
     _, lateral, _ = path.nearest(solved.state[:, state.index("x_rear")],
                                  solved.state[:, state.index("y_rear")])
-    solved.problem.update({"speed": float(speed), "duration": duration, "weights": weights,
+    solved.problem.update({"speed": float(speed), "duration": float(solved.time[-1]),
+                           "weights": weights,
                            "nodes": nodes, "method": method, "course": course.name,
                            "course_toml": course.to_toml(), "lateral": lateral,
                            "half_width": course.half_width})
@@ -527,6 +556,23 @@ def _check_model(model) -> None:
         able = [k for k in kinds() if entry(k).can("optimal")]
         raise OptimalError(f"model = {kind!r}: allowed: {', '.join(able)} (a model whose "
                            "equations the collocation has)")
+
+
+def _limits(actuators, limits) -> dict | None:
+    if limits is None:
+        return None
+    limits = dict(limits)
+    for a, v in limits.items():
+        if a not in actuators or not (isinstance(v, int | float) and v > 0):
+            raise OptimalError(f"limits.{a} = {v!r}: allowed: a torque > 0 N m for any of "
+                               f"{', '.join(actuators)}")
+    return {a: float(v) for a, v in limits.items()}
+
+
+def _time_weight(weight) -> float | None:
+    if weight is not None and not (math.isfinite(weight) and weight > 0):
+        raise OptimalError(f"time_weight = {weight!r}: allowed: a weight > 0 (N² m²), or None")
+    return None if weight is None else float(weight)
 
 
 def _weights(actuators, weights) -> dict:

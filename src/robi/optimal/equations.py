@@ -31,7 +31,7 @@ def casadi():
     """Import CasADi, or say in words that the optional solver is missing."""
     try:
         import casadi as ca
-    except ImportError:  # pragma: no cover - the test set-up installs it
+    except ImportError:
         raise ImportError("optimal manoeuvres need CasADi, which is not installed: pip install "
                           "'robi[optimal]' (or: pip install casadi; its wheel brings IPOPT)"
                           ) from None
