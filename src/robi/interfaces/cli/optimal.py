@@ -42,6 +42,9 @@ def optimal(
                                     ] = 200.0,
     rider_lean_damping: Annotated[float, _num("a leaning rider's hip damping (N m s/rad)")
                                   ] = 20.0,
+    nodes: Annotated[int | None, typer.Option(
+        help="collocation nodes, 11 to 2001 (default: 101 for the lane change, one every "
+        "0.2 s on a course)")] = None,
     scheduler: SchedulerOpt = None,
     out: Annotated[Path, typer.Option("--out", "-o", help="output folder (optimal.html, "
                                       "optimal.nc)")] = Path("optimal"),
@@ -62,7 +65,8 @@ def optimal(
         bike = _load_bicycle(bicycle)
         ds = optimal_study(bike, v, course=track, riders=chosen, rider_mass=rider_mass,
                            stiffness=rider_lean_stiffness, damping=rider_lean_damping,
-                           offset=offset, duration=duration, scheduler=scheduler)
+                           offset=offset, duration=duration, nodes=nodes,
+                           scheduler=scheduler)
         report = write_optimal_report(ds, out)
     except (ValueError, ImportError) as exc:  # OptimalError is one; CasADi missing, the other
         _fail(exc)
