@@ -240,3 +240,16 @@ def test_the_study_on_a_dask_cluster_is_the_study_here():
     there = optimal_study(bike, [5.0], scheduler="local", **kw)
     for name in ("cost", "peak_steer_torque", "peak_hip_torque", "feasible"):
         np.testing.assert_allclose(there[name], here[name], rtol=1e-8)
+
+
+@pytest.mark.slow
+def test_the_figure_of_eight_is_ridden_where_it_crosses_itself(benchmark):
+    """Where the course crosses itself each node's nearest point is followed along it (the
+    nearest point overall is on the other branch there: the first guess jumped and IPOPT
+    did not converge in 500 iterations)."""
+    from robi.course import preset
+
+    course = preset("figure-eight")
+    best = course_manoeuvre(benchmark, course, 5.0, actuators=("steer", "wheel"))
+    assert best.success, best.status
+    assert np.abs(best.problem["lateral"]).max() <= course.half_width + 1e-6

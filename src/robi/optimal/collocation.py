@@ -530,16 +530,26 @@ def course_manoeuvre(model, course, speed: float, actuators: Sequence[str] = ("s
         guess = ride(model, path, speed, controller=ctrl, t_max=duration * 1.5,
                      limits=[LIMITS[a] for a in steer_by])
     X0, U0 = _from_guess(model, guess, t, actuators)
-    s0 = path.nearest(X0[:, state.index("x_rear")], X0[:, state.index("y_rear")])[0]
-    s0 = np.maximum.accumulate(s0)
+    # each node's nearest point looked for near the last one's: where the course crosses
+    # itself (a figure of eight) the nearest point overall may be on the other branch
+    s0, reached = np.zeros(nodes), 0.0
+    step = 3.0 * speed * float(t[1] - t[0]) + 2.0
+    for k in range(nodes):
+        found = path.nearest(X0[k, state.index("x_rear")], X0[k, state.index("y_rear")],
+                             near=reached, window=step)[0]
+        s0[k] = reached = max(reached, float(found[0]))
     solved = _collocate(model, eq, t, actuators, weights, y0, ends, X0, U0, method,
                         tolerance, max_iterations,
                         corridor=(path, course.half_width, s0, course.cones, clearance),
                         progress=progress, max_time=max_time,
                         limits=_limits(actuators, limits),
                         time_weight=_time_weight(time_weight))
-    _, lateral, _ = path.nearest(solved.state[:, state.index("x_rear")],
-                                 solved.state[:, state.index("y_rear")])
+    lateral, reached = np.zeros(nodes), 0.0
+    for k in range(nodes):  # along the course, as the first guess's
+        found, off, _ = path.nearest(solved.state[k, state.index("x_rear")],
+                                     solved.state[k, state.index("y_rear")], near=reached,
+                                     window=step)
+        reached, lateral[k] = max(reached, float(found[0])), float(off[0])
     solved.problem.update({"speed": float(speed), "duration": float(solved.time[-1]),
                            "weights": weights,
                            "nodes": nodes, "method": method, "course": course.name,
