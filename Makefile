@@ -69,6 +69,7 @@ bench: setup chromium
 	$(BIN)/python benchmarks/bench_robustness.py
 	$(BIN)/python benchmarks/bench_cli.py
 	$(BIN)/python benchmarks/bench_turns.py
+	$(BIN)/python benchmarks/bench_optimal.py
 
 # the wheel and sdist, with the built front end inside (pip install them where there is no Node)
 dist: setup
