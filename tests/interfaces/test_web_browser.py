@@ -817,3 +817,30 @@ def test_the_optimal_panel_solves_a_lane_change_and_plays_it(page):
     finally:
         page.fill("#optimal-speed", "5")
         _preset(page, "robi-components")
+
+
+def test_a_deleted_run_is_drawn_no_more(page):
+    """Deleting the run shown takes it out of the plots and the 3D view and says so (it stayed
+    plotted, gone from the list and the API, still in the curves: issue 32)."""
+    n = int(page.get_attribute("body", "data-plotted") or 0)
+    deleted = int(page.get_attribute("body", "data-deleted") or 0)
+    page.fill("#run-name", "to delete")
+    _run(page, n + 1)
+    assert page.get_attribute("#plot-grid", "data-panels")
+    page.locator("#runs li.active button").click()
+    page.wait_for_selector(f"body[data-deleted='{deleted + 1}']", timeout=20_000)
+    assert page.get_attribute("#plot-grid", "data-panels") == ""
+    assert page.inner_text("#outcome") == "to delete: deleted."
+    assert page.evaluate("window.robi.view.time.length") == 1  # the bicycle at rest
+    assert page.locator("#runs li.active").count() == 0
+    assert not page.errors
+
+
+def test_enter_in_a_run_field_runs(page):
+    n = int(page.get_attribute("body", "data-plotted") or 0)
+    ended = int(page.get_attribute("body", "data-ended") or 0)
+    page.fill("#run-name", "by enter")
+    page.press("#run-name", "Enter")
+    page.wait_for_selector(f"body[data-plotted='{n + 1}']", timeout=120_000)
+    page.wait_for_selector(f"body[data-ended='{ended + 1}']", timeout=120_000)
+    assert page.locator("#runs li.active .name").inner_text().startswith("by enter")

@@ -25,6 +25,10 @@ async function main(): Promise<void> {
   page.form = new SchemaForm($("form"), schema, propertiesSoon);
   const sel = setupBicycle(presets);
   $("run").addEventListener("click", startRun);
+  // Enter in a run field runs it, as the Run button does (not while one is running)
+  $("run-section").addEventListener("keydown", (e) => {
+    if (e.key === "Enter" && e.target instanceof HTMLInputElement && e.target.type !== "checkbox" && !($("run") as HTMLButtonElement).disabled) startRun();
+  });
   setupController();
   setupTurns();
   setupOptimal();

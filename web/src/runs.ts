@@ -173,10 +173,23 @@ export async function refreshRuns(): Promise<void> {
     del.textContent = "✕";
     del.title = "delete this run";
     del.addEventListener("click", async () => {
+      const plotted = state.active === r.id || state.overlay.has(r.id);
+      const active = state.active === r.id;
       await api(`/api/runs/${r.id}`, undefined, "DELETE").catch(() => undefined);
       state.overlay.delete(r.id);
-      if (state.active === r.id) state.active = null;
+      state.data.delete(r.id);
+      if (active) state.active = null;
       await refreshRuns();
+      if (plotted) await showActive();  // a deleted run is drawn no more
+      if (active) {  // nor moves in the 3D view, nor is the outcome said of it
+        state.showingRun = false;
+        if (page.restParts && page.view) page.view.rest(...page.restParts);
+        ($("scrub") as HTMLInputElement).max = "0";
+        updateClock();
+        $("outcome").textContent = `${r.name}: deleted.`;
+        $("outcome").className = "outcome";
+      }
+      document.body.dataset.deleted = String(Number(document.body.dataset.deleted ?? 0) + 1);
     });
     li.appendChild(del);
     return li;

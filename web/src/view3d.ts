@@ -206,6 +206,18 @@ export class View3D {
     this.place();
   }
 
+  /** Show the bicycle at rest: its parts, no run's motion, no course. */
+  rest(parts: ScenePart[], ties: SceneTie[] = []): void {
+    this.setParts(parts, ties);
+    const links = Math.max(0, ...parts.map((p) => p.link)) + 1;
+    const eye = [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1];
+    this.motions = [Array.from({ length: links }, () => eye)];
+    this.time = [0];
+    this.postMotions();
+    this.setCourse(null);
+    this.show(0);
+  }
+
   /** Draw a course on the ground (null: none). */
   setCourse(course: CourseGround | null): void {
     this.course = course;
