@@ -844,3 +844,24 @@ def test_enter_in_a_run_field_runs(page):
     page.wait_for_selector(f"body[data-plotted='{n + 1}']", timeout=120_000)
     page.wait_for_selector(f"body[data-ended='{ended + 1}']", timeout=120_000)
     assert page.locator("#runs li.active .name").inner_text().startswith("by enter")
+
+
+def test_refused_run_fields_are_named_beside_run(page):
+    """Bad run fields: said beside each and listed beside Run by their labels, each a link to
+    its field (the box beside Run stayed empty: issue 32)."""
+    start = page.locator("#start-value")
+    t_end = page.locator("[data-run='solver.t_end']")
+    good = (start.input_value(), t_end.input_value())
+    try:
+        start.fill("4O")
+        t_end.fill("ten")
+        page.click("#run")
+        page.wait_for_function("document.getElementById('run-error').innerText"
+                               ".startsWith('Not run: 2 fields')", timeout=20_000)
+        said = page.inner_text("#run-error")
+        assert "t_end / s" in said and "/ (" in said  # the labels, with their units
+        page.click("#run-error a[data-field='solver.t_end']")
+        assert page.evaluate("document.activeElement.dataset.run") == "solver.t_end"
+    finally:
+        start.fill(good[0])
+        t_end.fill(good[1])

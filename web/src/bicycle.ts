@@ -1,5 +1,6 @@
 // The bicycle panel: presets, the form's live properties (links, 3D at rest), the TOML file.
 import { api, ApiError, type Properties } from "./api";
+import { linkFields } from "./form";
 import { $, debounce, download, page, state } from "./page";
 import { redrawSoon, stabilitySoon } from "./stability";
 
@@ -66,22 +67,8 @@ function markStale(stale: boolean): void {
 export function refuseInvalidBicycle(): boolean {
   if (document.body.dataset.bicycleOk !== "0") return false;
   const box = $("run-error");
-  box.replaceChildren(document.createTextNode("Not run: the bicycle has invalid fields: "));
   const bad = [...document.querySelectorAll<HTMLElement>("#form .invalid")];
-  bad.forEach((el, k) => {
-    const a = document.createElement("a");
-    a.textContent = el.dataset.path ?? el.getAttribute("aria-label") ?? "a field";
-    a.dataset.field = el.dataset.path ?? "";
-    a.addEventListener("click", () => {
-      // open every closed section around it (a link of the advanced section sits two deep)
-      for (let f = el.closest("fieldset.collapsed"); f; f = f.parentElement?.closest("fieldset.collapsed") ?? null) {
-        f.classList.remove("collapsed");
-      }
-      el.scrollIntoView({ block: "center" });
-      (el as HTMLInputElement).focus();
-    });
-    box.append(a, document.createTextNode(k < bad.length - 1 ? ", " : "."));
-  });
+  linkFields(box, "Not run: the bicycle has invalid fields: ", bad);
   if (!bad.length) box.append(document.createTextNode($("bicycle-error").textContent || "see the bicycle panel."));
   return true;
 }

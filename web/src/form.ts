@@ -242,3 +242,37 @@ export function parseValue(text: string): number | string {
   if (t !== "" && /^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$/.test(t)) return Number(t);
   return text;
 }
+
+/** A field's label as the page shows it (its label's text, the field itself left out), or
+ * its path in the file where it has none. */
+export function labelOf(el: Element): string {
+  const label = el.closest("label");
+  if (label) {
+    const copy = label.cloneNode(true) as HTMLElement;
+    copy.querySelectorAll("input, select, textarea, .field-error").forEach((c) => c.remove());
+    const text = copy.textContent?.replace(/\s+/g, " ").trim();
+    if (text) return text;
+  }
+  return (el as HTMLElement).dataset.path ?? el.getAttribute("aria-label") ?? "a field";
+}
+
+/** Say in ``box`` which fields were refused: ``intro``, then each field's label a link that
+ * opens its section, scrolls it into view and focuses it, then ``rest`` (errors of no field). */
+export function linkFields(box: HTMLElement, intro: string, fields: Element[], rest: string[] = []): void {
+  box.replaceChildren(document.createTextNode(intro));
+  fields.forEach((el, k) => {
+    const a = document.createElement("a");
+    a.textContent = labelOf(el);
+    a.dataset.field = (el as HTMLElement).dataset.path ?? (el as HTMLElement).dataset.run ?? "";
+    a.addEventListener("click", () => {
+      // open every closed section around it (a link of the advanced section sits two deep)
+      for (let f = el.closest("fieldset.collapsed"); f; f = f.parentElement?.closest("fieldset.collapsed") ?? null) {
+        f.classList.remove("collapsed");
+      }
+      el.scrollIntoView({ block: "center" });
+      (el as HTMLInputElement).focus();
+    });
+    box.append(a, document.createTextNode(k < fields.length - 1 ? ", " : "."));
+  });
+  if (rest.length) box.append(document.createTextNode(` ${rest.join(" ")}`));
+}

@@ -2,7 +2,7 @@
 import { api, ApiError, runData as fetchRunData, type RunData, type RunRow, type SceneJson } from "./api";
 import { refuseInvalidBicycle } from "./bicycle";
 import { controllerSpec } from "./controller";
-import { cleanMessage, markInvalid, parseValue } from "./form";
+import { cleanMessage, linkFields, markInvalid, parseValue } from "./form";
 import { $, page, plots, state, viewReady } from "./page";
 import { updateClock } from "./player";
 import type { PlotRun } from "./plots";
@@ -41,16 +41,21 @@ function showRunErrors(e: unknown): void {
   if (!(e instanceof ApiError) || e.status !== 422) { box.textContent = String(e instanceof Error ? e.message : e); return; }
   const fields = e.fields();
   const rest = page.form.showErrors(fields.filter((f) => f.loc[0] === "bicycle")).map((m) => `bicycle: ${m}`);
+  const refused: Element[] = [...document.querySelectorAll("#form .invalid")];
   for (const f of fields) {
     if (f.loc[0] === "bicycle") continue;
     const el = f.loc[0] === "controller"
       ? document.querySelector(`[data-ctrl="${f.loc[1]}"], [data-ctrl-list="${f.loc[1]}"]`) ?? (f.loc[1] === "limits" ? document.querySelector("[data-ctrl-limit='0']") : null)
       : document.querySelector(`[data-run="${f.loc.slice(0, 2).join(".")}"]`);
     const msg = cleanMessage(f.msg);
-    if (el) markInvalid(el, el.parentElement!, msg);
-    else rest.push(`${f.loc.join(".")}: ${msg}`);
+    if (el) {
+      markInvalid(el, el.parentElement!, msg);
+      if (!refused.includes(el)) refused.push(el);
+    } else rest.push(`${f.loc.join(".")}: ${msg}`);
   }
-  box.textContent = rest.join("\n");
+  // beside Run, whatever is scrolled away: each refused field by its label, a link to it
+  if (refused.length) linkFields(box, `Not run: ${refused.length === 1 ? "this field was" : `${refused.length} fields were`} refused (each said beside it): `, refused, rest);
+  else box.textContent = rest.join("\n");
 }
 
 export async function startRun(): Promise<void> {
