@@ -568,3 +568,17 @@ def test_a_progress_bar_starts_no_thread():
     with _bar(3, "test", "case") as bar:
         bar.update(1)
         assert threading.active_count() == before
+
+
+@pytest.mark.parametrize(("option", "message"), [
+    (["--design-speed", "-1"], "--design-speed = -1.0: allowed"),
+    (["--design-speed", "1e6"], "--design-speed = 1000000.0: allowed"),
+    (["--design-speed", "nan"], "--design-speed = nan: allowed"),
+    (["--lqr-actuators", ","], "--lqr-actuators = ',': allowed: distinct ones"),
+    (["--lqr-actuators", "steer,steer"], "--lqr-actuators = 'steer,steer': allowed"),
+])
+def test_a_controller_out_of_the_apis_bounds_is_refused(tmp_path, option, message):
+    """The API's bounds in the command line too (it accepted these, or said 'the LQR problem
+    has no solution' for nan: issue 33)."""
+    _refused(["simulate", "--controller", "lqr", *option, "-o", str(tmp_path / "r.nc")],
+             message)

@@ -681,3 +681,18 @@ def test_an_optimal_manoeuvre_is_a_job_with_progress(client):
         if loc:
             assert loc in bad.json()["detail"][0]["loc"], bad.text
     assert client.get("/api/optimal/0123456789abcdef").status_code == 404
+
+
+def test_a_controller_that_cannot_be_is_refused_at_validation(client, components):
+    """Duplicate actuators, or the rider's lean where nobody leans: 422 naming the field, for
+    the design and the run alike (they answered 500 / failed late: issue 33)."""
+    for ctrl, loc in (({"kind": "lqr", "actuators": ["steer", "steer"]}, "actuators"),
+                      ({"kind": "lqr", "actuators": ["rider_lean"] * 3}, "actuators"),
+                      ({"kind": "lqr", "actuators": ["rider_lean"]}, None),
+                      ({"kind": "lqr", "limits": [1.0, 2.0, 3.0, 4.0]}, None)):
+        for path, body in (("/api/control/design", {"speed": 5.0}), ("/api/runs", {})):
+            answer = client.post(path, json={"bicycle": components, "model": "whipple",
+                                             "controller": ctrl, **body})
+            assert answer.status_code == 422, (path, ctrl, answer.text)
+            said = answer.json()["detail"][0]
+            assert (loc in said["loc"]) if loc else "only where the rider leans" in said["msg"]

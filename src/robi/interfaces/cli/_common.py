@@ -179,9 +179,16 @@ def _controller(kind, model, speed, design_speed, kp, kd, ki, actuator, limits, 
             held = float(hold)
         except ValueError:
             raise ValueError(f"--speed-hold = {hold!r}: allowed: a speed (m/s)") from None
-    chosen = tuple(a.strip() for a in lqr_actuators.split(",") if a.strip()) or None
+    # the API's bounds: a design speed in (0, 50] m/s (0: the run's), actuators distinct
+    if design_speed != 0 and not (math.isfinite(design_speed) and 0 < design_speed <= 50):
+        raise ValueError(f"--design-speed = {design_speed!r}: allowed: 0 (the run's speed) or "
+                         "a speed > 0 up to 50 m/s")
+    chosen = tuple(a.strip() for a in lqr_actuators.split(","))
+    if lqr_actuators.strip() and (not all(chosen) or len(set(chosen)) != len(chosen)):
+        raise ValueError(f"--lqr-actuators = {lqr_actuators[:80]!r}: allowed: distinct ones of "
+                         "lean, steer, rider_lean, comma-separated")
     return make_controller(kind, model, speed, design_speed or None, kp, kd, ki, actuator,
-                           lim, held, actuators=chosen)
+                           lim, held, actuators=tuple(a for a in chosen if a) or None)
 
 
 def _kinds_text() -> str:

@@ -197,6 +197,14 @@ class ControllerSpec(BaseModel):
             raise ValueError("noise: allowed: five standard deviations ≥ 0")
         return v
 
+    @field_validator("actuators")
+    @classmethod
+    def _distinct(cls, v):
+        if v is not None and len(set(v)) != len(v):
+            raise ValueError(f"actuators = {list(v)}: allowed: distinct ones of lean, steer, "
+                             "rider_lean")
+        return v
+
     @field_validator("limits")
     @classmethod
     def _positive(cls, v):
@@ -242,10 +250,15 @@ class RunRequest(BaseModel):
         if not hinged and (self.torques.leans or self.initial.rider_lean0 != 0.0):
             raise ValueError("torques.rider_lean, initial.rider_lean0: allowed: 0 unless the "
                              "rider leans (a rider with rider.hinge)")
-        if not hinged and self.controller.kind != "none" and self.controller.leans:
-            raise ValueError("controller: rider_lean (actuator, actuators or a fourth limit): "
-                             "allowed only where the rider leans (a rider with rider.hinge)")
+        _controller_fits(self.bicycle, self.controller)
         return self
+
+
+def _controller_fits(bicycle: WebBicycle, controller: ControllerSpec) -> None:
+    """Refuse a controller on a rider's lean where nobody leans (at validation: 422)."""
+    if (not bicycle.has_rider_hinge and controller.kind != "none" and controller.leans):
+        raise ValueError("controller: rider_lean (actuator, actuators or a fourth limit): "
+                         "allowed only where the rider leans (a rider with rider.hinge)")
 
 
 class DesignRequest(BaseModel):
@@ -256,6 +269,11 @@ class DesignRequest(BaseModel):
     model: ModelKind = "robi"
     controller: ControllerSpec = ControllerSpec(kind="lqr")
     speed: float = Field(3.0, gt=0.0, le=50.0, description="m/s")
+
+    @model_validator(mode="after")
+    def _a_rider_to_lean(self) -> DesignRequest:
+        _controller_fits(self.bicycle, self.controller)
+        return self
 
 
 class TurnRequest(BaseModel):
