@@ -154,3 +154,12 @@ def test_a_fresh_installs_first_run_says_it_compiles_and_prints_no_numba_warning
     assert "Numba" not in first and "pedantic" not in first, first[-3000:]
     assert said in first and str(tmp_path / "cache" / "robi") in first
     assert said not in whipple_run()
+    # a damaged cache (data files truncated, indexes garbled) is a cache miss, said in a line
+    # each, and filed anew: it was an UnpicklingError traceback on every run (issue 33)
+    for f in sorted((tmp_path / "cache").rglob("*.nbc")):
+        f.write_bytes(f.read_bytes()[: max(1, f.stat().st_size // 3)])
+    for f in sorted((tmp_path / "cache").rglob("*.nbi"))[::2]:
+        f.write_bytes(b"garbage, not a pickle")
+    damaged = whipple_run()
+    assert "damaged compile-cache entry" in damaged and "Traceback" not in damaged
+    assert "damaged" not in whipple_run()

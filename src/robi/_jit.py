@@ -19,6 +19,7 @@ have to unpickle — and could not, without the user's module.
 from __future__ import annotations
 
 import hashlib
+import pickle
 from collections.abc import Callable
 
 import numba
@@ -57,7 +58,9 @@ def _foreign(modules: list[str]) -> bool:
 class _PackageCache(FunctionCache):
     """numba's file cache, for the package's own signatures only, one index per model.
 
-    See the module docstring; an index it cannot read is a cache miss, not an error. numba
+    See the module docstring; an index it cannot read is a cache miss, not an error (a
+    damaged one, truncated or garbled, is removed and said in one line: it is compiled and
+    filed anew). numba
     keeps one index per function, and reading it unpickles every signature filed there: the
     integrator's index would import every model's module (the Whipple bicycle's kernels for a
     ROBI run: 0.1 s). So a specialisation is filed in an index of its own for the modules of
@@ -91,8 +94,24 @@ class _PackageCache(FunctionCache):
             self._file_for(modules)
             with self._guard_against_spurious_io_errors():
                 return self._load_overload(sig, target_context)
-        except (ImportError, AttributeError, EOFError, ValueError):  # an unreadable index
+        except (ImportError, AttributeError, ValueError):  # an index of another build
             return None
+        except (pickle.UnpicklingError, EOFError) as exc:  # a damaged index or data file
+            self._discard(exc)
+            return None
+
+    def _discard(self, exc: Exception) -> None:
+        """Drop a damaged entry's index, so that it is compiled and filed anew; say so once."""
+        import os
+        import warnings
+
+        path = self._cache_file._index_path
+        try:
+            os.remove(path)
+        except OSError:
+            pass  # gone already, or a read-only cache: compiled in memory only
+        warnings.warn(f"a damaged compile-cache entry ({os.path.basename(path)}: "
+                      f"{type(exc).__name__}) was discarded; compiling it again", stacklevel=2)
 
     def save_overload(self, sig, data):
         modules = _signature_modules(sig)
@@ -100,8 +119,9 @@ class _PackageCache(FunctionCache):
             try:
                 self._file_for(modules)
                 super().save_overload(sig, data)
-            except (ImportError, AttributeError, EOFError, ValueError):
-                pass  # an unreadable index: this specialisation stays in memory only
+            except (ImportError, AttributeError, EOFError, ValueError, pickle.UnpicklingError,
+                    OSError):
+                pass  # an unreadable index or a read-only cache: kept in memory only
 
 
 def jit(fn: Callable | None = None, *, inline: bool = False, parallel: bool = False,
