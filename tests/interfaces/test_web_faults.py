@@ -411,6 +411,28 @@ def test_the_results_cache_is_bounded_in_bytes():
     assert "huge" not in jobs.results  # larger than the whole cache: read from its file
 
 
+def test_the_cache_accounting_never_goes_below_zero():
+    """A run grows after it is remembered (its costly outputs are computed on first read):
+    counted out by what it held then, it took more away than it had brought, and the count
+    went negative (−2,080,608 after failed saves: issue 33), so the bound was no longer kept."""
+    from robi.integrate.result import Run
+    from robi.interfaces.web.jobs import Jobs
+    from robi.interfaces.web.store import RunStore
+
+    jobs = Jobs(RunStore(_tmp()), workers=2)
+    for k in range(3):
+        run = Run({"x": (("time",), np.zeros(1000), {})},
+                  {"time": (("time",), np.arange(1000.0), {})}, {})
+        jobs.remember(f"{k:016x}", run)
+        run.add("later", ("time",), np.zeros(100_000), "computed on first read", "1")
+    jobs.remember("0" * 15 + "1", Run({}, {"time": (("time",), np.zeros(10), {})}, {}))
+    jobs.forget("0" * 16)
+    jobs.remember("f" * 16, Run({}, {"time": (("time",), np.zeros(10), {})}, {}), keep=1)
+    assert jobs.cached_bytes == 80 and list(jobs.results) == ["f" * 16]
+    jobs.forget("f" * 16)
+    assert jobs.cached_bytes == 0
+
+
 def test_expensive_analyses_are_capped(thesis, monkeypatch):
     import robi.study.compare as compare_module
 

@@ -57,6 +57,7 @@ class Jobs:
         self.active: dict[str, _Job] = {}
         self.results: OrderedDict[str, object] = OrderedDict()  # recent runs (robi.Run)
         self._cached_bytes = 0
+        self._sizes: dict[str, int] = {}  # each remembered run's bytes, as counted in
         # a run's final status when the index could not be written (a full disk)
         self.unsaved: dict[str, dict] = {}
         self._file_locks: dict[str, threading.RLock] = {}
@@ -80,14 +81,18 @@ class Jobs:
         size = _nbytes(data)
         with self._lock:
             if run_id in self.results:
-                self._cached_bytes -= _nbytes(self.results.pop(run_id))
+                self.results.pop(run_id)
+                self._cached_bytes -= self._sizes.pop(run_id, 0)
             if size > max_bytes:  # too big to keep: read from its file each time
                 return
             self.results[run_id] = data
+            # the size counted in is the one counted out: a run's costly outputs are
+            # computed on first read, after it is remembered, and grow what it holds
+            self._sizes[run_id] = size
             self._cached_bytes += size
             while len(self.results) > keep or self._cached_bytes > max_bytes:
-                _, old = self.results.popitem(last=False)
-                self._cached_bytes -= _nbytes(old)
+                old, _ = self.results.popitem(last=False)
+                self._cached_bytes -= self._sizes.pop(old, 0)
 
     @property
     def cached_bytes(self) -> int:
@@ -97,9 +102,8 @@ class Jobs:
     def forget(self, run_id: str) -> None:
         """Drop a run from memory (it was deleted)."""
         with self._lock:
-            data = self.results.pop(run_id, None)
-            if data is not None:
-                self._cached_bytes -= _nbytes(data)
+            self.results.pop(run_id, None)
+            self._cached_bytes -= self._sizes.pop(run_id, 0)
             self.unsaved.pop(run_id, None)
 
     def submit(self, request: RunRequest) -> str:
