@@ -165,6 +165,35 @@ def test_a_start_on_a_full_disk_serves_the_stored_runs_and_says_why_none_can_be_
     monkeypatch.setattr(store_module.RunStore, "_connect", real)
 
 
+def test_health_reflects_the_disk_now_and_new_runs_wait_for_space(thesis, tmp_path,
+                                                                  monkeypatch):
+    """A nearly full disk: health says so at once, in words (it said ok until a run failed),
+    new runs are refused (409) while stored ones are served, and all is well again once
+    space is freed."""
+    from collections import namedtuple
+
+    from robi.interfaces.web import store as store_module
+
+    usage = namedtuple("usage", "total used free")
+    free = {"bytes": 10 * 2**30}
+    real = store_module.shutil.disk_usage
+    monkeypatch.setattr(store_module.shutil, "disk_usage",
+                        lambda path: usage(100 * 2**30, 0, free["bytes"]))
+    with _client(tmp_path) as c:
+        run_id = _run(c, thesis)["id"]
+        assert c.get("/api/health").json()["ok"]
+        free["bytes"] = 2**20  # 1 MiB left
+        health = c.get("/api/health").json()
+        assert not health["ok"] and "1.0 MiB free" in health["problem"]
+        r = c.post("/api/runs", json={"bicycle": thesis, **QUICK})
+        assert r.status_code == 409 and "new runs are refused" in r.text
+        assert c.get(f"/api/runs/{run_id}/data").status_code == 200
+        free["bytes"] = 10 * 2**30
+        assert c.get("/api/health").json()["ok"]
+        assert c.post("/api/runs", json={"bicycle": thesis, **QUICK}).status_code == 202
+    monkeypatch.setattr(store_module.shutil, "disk_usage", real)
+
+
 _FULL_DISK_SCRIPT = r"""
 import json, os, subprocess, sys, time
 from pathlib import Path

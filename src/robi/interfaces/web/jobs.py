@@ -107,7 +107,15 @@ class Jobs:
             self.unsaved.pop(run_id, None)
 
     def submit(self, request: RunRequest) -> str:
-        """Queue a run; its id. Raises :class:`QueueFull` beyond the queue limit."""
+        """Queue a run; its id.
+
+        Raises :class:`QueueFull` beyond the queue limit, and
+        :class:`~robi.interfaces.web.store.StoreUnavailable` where the disk is too full to
+        save it.
+        """
+        full = self.store.disk_problem()
+        if full:
+            raise StoreUnavailable(full)
         with self._lock:
             if len(self.active) >= LIMITS["queued_runs"]:
                 raise QueueFull(f"{len(self.active)} runs are queued or running; allowed: at "

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import logging
+import shutil
 import sqlite3
 import threading
 import time
@@ -175,6 +176,21 @@ class RunStore:
             self.problem = self.problem or _full_disk_words()
         for line in self.repairs:
             log.warning(line)
+
+    #: below this much free space (bytes) on the data folder's disk new runs are refused
+    MIN_FREE = 2 * 2**20
+
+    def disk_problem(self) -> str | None:
+        """Say, from the disk now, why new runs cannot be saved (too little free), or None."""
+        try:
+            free = shutil.disk_usage(self.folder).free
+        except OSError as exc:
+            return f"the data folder's disk cannot be read ({describe_os_error(exc)})"
+        if free < self.MIN_FREE:
+            return (f"the server's disk has {free / 2**20:.1f} MiB free (at least "
+                    f"{self.MIN_FREE // 2**20} MiB are needed to save runs): stored runs can "
+                    "be read, but new runs are refused until space is freed")
+        return None
 
     # ------------------------------------------------------------------ runs -------------
     def path(self, run_id: str) -> Path:

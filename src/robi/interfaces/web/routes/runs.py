@@ -79,7 +79,8 @@ def runs(response: Response, store: StoreDep, jobs: JobsDep,
 @router.get("/api/health")
 def health(store: StoreDep, jobs: JobsDep) -> dict:
     """Whether new runs can be saved (``problem``, in words) and what the start repaired."""
-    return {"ok": store.problem is None, "problem": store.problem,
+    problem = store.disk_problem() or store.problem  # the disk as it is now
+    return {"ok": problem is None, "problem": problem,
             "repairs": store.repairs, "runs": store.count(),
             "cached_bytes": jobs.cached_bytes}
 
