@@ -27,21 +27,13 @@ RESULTS = {"feasible": "1", "cost": "N^2 m^2 s", "peak_steer_torque": "N m",
 
 
 def _models(bicycle, riders, rider_mass, stiffness, damping):
-    from robi.study.courses import RIDERS
+    """Give the course study's riders' bicycles; a refusal in this module's words."""
+    from robi.study.courses import CourseError, rider_bicycles
 
-    unknown = [r for r in riders if r not in RIDERS]
-    if not riders or unknown or len(set(riders)) != len(riders):
-        raise OptimalError(f"riders = {list(riders)}: allowed: distinct ones of "
-                           f"{', '.join(RIDERS)}")
-    leaning = [r for r in riders if RIDERS[r][0]]
-    if leaning and not (math.isfinite(rider_mass) and rider_mass > 0):
-        raise OptimalError(f"riders {', '.join(leaning)}: a leaning rider needs a mass; "
-                           f"rider_mass = {rider_mass!r}: allowed: > 0 kg")
-    base = bicycle if rider_mass == 0 else bicycle.without_rider().with_rider(mass=rider_mass)
-    hinged = (base.with_rider(mass=rider_mass, hinge={"stiffness": stiffness,
-                                                      "damping": damping})
-              if leaning else base)
-    return base, hinged
+    try:
+        return rider_bicycles(bicycle, riders, rider_mass, stiffness, damping)
+    except CourseError as exc:
+        raise OptimalError(str(exc)) from None
 
 
 def optimal_study(bicycle, speeds: Sequence[float], course=None, riders: Sequence[str] = (

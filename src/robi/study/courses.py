@@ -35,7 +35,7 @@ from robi.models import entry
 from robi.protocol import BicycleModel
 
 __all__ = ["LIMITS", "RESULTS", "RIDERS", "CourseError", "PathController", "design_path_controller",
-           "ride", "run_course_study", "write_course_report"]
+           "ride", "rider_bicycles", "run_course_study", "write_course_report"]
 
 #: what a rolling model's state names its ground position and heading
 _GROUND = ("x_rear", "y_rear", "yaw")
@@ -377,6 +377,30 @@ RESULTS = {"finished": "1", "lateral_rms": "m", "lateral_max": "m", "heading_rms
            "time": "s"}
 
 
+def rider_bicycles(bicycle, riders: Sequence[str], rider_mass: float, stiffness: float,
+                   damping: float):
+    """Check the riders (of :data:`RIDERS`) and give the bicycles they ride: (base, hinged).
+
+    ``base``: ``bicycle`` with a rigid rider of ``rider_mass`` kg (or as it is, 0 kg);
+    ``hinged``: the same rider's upper body on a hip hinge of ``stiffness`` N m/rad and
+    ``damping`` N m s/rad, where a rider leans (else ``base``). :class:`CourseError` names
+    a rider that is not one, or a leaning rider without a mass.
+    """
+    unknown = [r for r in riders if r not in RIDERS]
+    if not riders or unknown or len(set(riders)) != len(riders):
+        raise CourseError(f"riders = {list(riders)}: allowed: distinct ones of "
+                          f"{', '.join(RIDERS)}")
+    leaning = [r for r in riders if RIDERS[r][0]]
+    if leaning and not (math.isfinite(rider_mass) and rider_mass > 0):
+        raise CourseError(f"riders {', '.join(leaning)}: a leaning rider needs a mass; "
+                          f"rider_mass = {rider_mass!r}: allowed: > 0 kg")
+    base = bicycle if rider_mass == 0 else bicycle.without_rider().with_rider(mass=rider_mass)
+    hinged = (base.with_rider(mass=rider_mass, hinge={"stiffness": stiffness,
+                                                      "damping": damping})
+              if leaning else base)
+    return base, hinged
+
+
 def run_course_study(bicycle, course: Course, speeds: Sequence[float],
                      riders: Sequence[str] = ("rigid",), model: str = "whipple",
                      rider_mass: float = 0.0, stiffness: float = 400.0,
@@ -402,21 +426,10 @@ def run_course_study(bicycle, course: Course, speeds: Sequence[float],
     from robi.models import model_of
     from robi.study._tasks import run_tasks
 
-    unknown = [r for r in riders if r not in RIDERS]
-    if not riders or unknown or len(set(riders)) != len(riders):
-        raise CourseError(f"riders = {list(riders)}: allowed: distinct ones of "
-                          f"{', '.join(RIDERS)}")
+    base, hinged = rider_bicycles(bicycle, riders, rider_mass, stiffness, damping)
     speeds = [float(v) for v in speeds]
     if not speeds or len(speeds) > 200 or not all(0.5 <= v <= 30.0 for v in speeds):
         raise CourseError(f"speeds = {speeds[:5]}: allowed: 1 to 200 speeds of 0.5 to 30 m/s")
-    leaning = [r for r in riders if RIDERS[r][0]]
-    if leaning and not (math.isfinite(rider_mass) and rider_mass > 0):
-        raise CourseError(f"riders {', '.join(leaning)}: a leaning rider needs a mass; "
-                          f"rider_mass = {rider_mass!r}: allowed: > 0 kg")
-    base = bicycle if rider_mass == 0 else bicycle.without_rider().with_rider(mass=rider_mass)
-    hinged = (base.with_rider(mass=rider_mass, hinge={"stiffness": stiffness,
-                                                      "damping": damping})
-              if leaning else base)
     tasks = [(r, v) for r in riders for v in speeds]
 
     def case(task):
