@@ -183,13 +183,7 @@ def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float 
     -------
     OptimalManoeuvre
     """
-    from robi.models import entry, kinds
-
-    kind = getattr(model, "kind", "")
-    if kind not in kinds() or not entry(kind).can("optimal"):
-        able = [k for k in kinds() if entry(k).can("optimal")]
-        raise OptimalError(f"model = {kind!r}: allowed: {', '.join(able)} (a model whose "
-                           "equations the collocation has)")
+    _check_model(model)
     eq = equations_of(model)
     names = tuple(model.actuators)
     actuators = tuple(actuators)
@@ -198,21 +192,13 @@ def lane_change(model, speed: float = 5.0, offset: float = 3.0, duration: float 
             a not in allowed for a in actuators):
         raise OptimalError(f"actuators = {list(actuators)}: allowed: distinct ones of "
                            f"{', '.join(allowed)}")
-    weights = {a: 1.0 for a in actuators} | dict(weights or {})
-    for a, w in weights.items():
-        if a not in actuators or not (math.isfinite(w) and w > 0):
-            raise OptimalError(f"weights.{a} = {w!r}: allowed: a weight > 0 for each of "
-                               f"{', '.join(actuators)}")
+    weights = _weights(actuators, weights)
     for name, value, lo, hi, unit in (("speed", speed, 0.5, 30.0, "m/s"),
                                       ("offset", offset, -100.0, 100.0, "m"),
                                       ("duration", duration, 0.2, 120.0, "s")):
         if not (math.isfinite(value) and lo <= value <= hi):
             raise OptimalError(f"{name} = {value!r}: allowed: {lo:g} to {hi:g} {unit}")
-    if not (isinstance(nodes, int) and 11 <= nodes <= 2001):
-        raise OptimalError(f"nodes = {nodes!r}: allowed: 11 to 2001")
-    if method not in ("hermite-simpson", "trapezoidal"):
-        raise OptimalError(f"method = {str(method)[:40]!r}: allowed: hermite-simpson, "
-                           "trapezoidal")
+    _check_mesh(nodes, method)
     state = tuple(model.state)
     t = np.linspace(0.0, duration, nodes)
     y0 = np.array(model.initial_state(speed, 0.0, 0.0, 0.0, 0.0), float)
@@ -511,8 +497,7 @@ def course_manoeuvre(model, course, speed: float, actuators: Sequence[str] = ("s
     if not (math.isfinite(duration) and 0.2 <= duration <= 120.0):
         raise OptimalError(f"duration = {duration!r}: allowed: 0.2 to 120 s")
     nodes = max(21, int(round(duration / 0.2)) + 1) if nodes is None else nodes
-    if not (isinstance(nodes, int) and 11 <= nodes <= 2001):
-        raise OptimalError(f"nodes = {nodes!r}: allowed: 11 to 2001")
+    _check_mesh(nodes, method)
     eq = equations_of(model)
     state = tuple(model.state)
     t = np.linspace(0.0, duration, nodes)
@@ -566,6 +551,14 @@ def _check_model(model) -> None:
         able = [k for k in kinds() if entry(k).can("optimal")]
         raise OptimalError(f"model = {kind!r}: allowed: {', '.join(able)} (a model whose "
                            "equations the collocation has)")
+
+
+def _check_mesh(nodes, method) -> None:
+    if not (isinstance(nodes, int) and 11 <= nodes <= 2001):
+        raise OptimalError(f"nodes = {nodes!r}: allowed: 11 to 2001")
+    if method not in ("hermite-simpson", "trapezoidal"):
+        raise OptimalError(f"method = {str(method)[:40]!r}: allowed: hermite-simpson, "
+                           "trapezoidal")
 
 
 def _limits(actuators, limits) -> dict | None:
