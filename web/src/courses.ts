@@ -3,8 +3,9 @@
 import uPlot from "uplot";
 import { api, ApiError, type Cone, type CourseInfo, type CourseRideJson } from "./api";
 import { cleanMessage, markInvalid, parseValue } from "./form";
-import { $, page, state, viewReady } from "./page";
-import { play, updateClock } from "./player";
+import { corridorEdges } from "./ground";
+import { $, page } from "./page";
+import { playInView, showRide } from "./player";
 import type { CourseGround } from "./scene3d";
 
 /** What the top view draws: the centre line, the corridor, the cones and (once ridden) the
@@ -23,10 +24,7 @@ export async function setupCourses(): Promise<void> {
   const sel = $("course-name") as HTMLSelectElement;
   const file = $("course-file") as HTMLTextAreaElement;
   $("course-ride").addEventListener("click", () => rideCourse(turning.kind));
-  $("course-play").addEventListener("click", () => {
-    $("view-section").scrollIntoView({ behavior: "smooth", block: "start" });
-    if (!state.playing) play();
-  });
+  $("course-play").addEventListener("click", playInView);
   sel.addEventListener("change", () => choose(sel.value));
   file.addEventListener("input", () => {
     const edited = file.value !== courses.get(sel.value)?.toml;
@@ -99,25 +97,17 @@ async function rideCourse(kind: string): Promise<void> {
   }
 }
 
-/** The run in the 3D view, the course on the ground under it (design axes: y left). */
+/** The run in the 3D view, the course on the ground under it. */
 async function showIn3D(r: CourseRideJson, words: string): Promise<void> {
-  const v = await viewReady;
-  const ground: CourseGround = {
-    x: r.course_x, y: r.course_y.map((y) => -y), halfWidth: r.half_width,
-    cones: r.cones.map((c) => [c.x, -c.y] as [number, number]),
-  };
-  state.playing = false;
-  $("play").textContent = "▶ Play";
-  state.showingRun = true;
-  v.setMotion(r.scene!, ground);
-  const scrub = $("scrub") as HTMLInputElement;
-  scrub.max = String(Math.max(0, r.scene!.time.length - 1));
-  scrub.value = "0";
-  updateClock();
+  await showRide(r.scene!, courseGround(r.course_x, r.course_y, r.half_width, r.cones), "course-play");
   const bar = $("outcome");
   bar.textContent = `Course ${words} Shown in the 3D view: ▶ Play.`;
   bar.className = `outcome ${r.finished ? "" : "fell"}`;
-  ($("course-play") as HTMLButtonElement).disabled = false;
+}
+
+/** A course's ground (m, ground axes: y right) in the 3D view's design axes (y left). */
+export function courseGround(x: number[], y: number[], halfWidth: number, cones: Cone[]): CourseGround {
+  return { x, y: y.map((v) => -v), halfWidth, cones: cones.map((c) => [c.x, -c.y] as [number, number]) };
 }
 
 /** The rear contact at the 3D view's frame, on the top view (where the view shows a course). */
@@ -165,16 +155,7 @@ export interface TopTrack { x: number[]; y: number[]; colour: string; size: numb
 export function topView(box: HTMLElement, g: { x: number[]; y: number[]; half_width: number; cones: Cone[] },
   tracks: TopTrack[], marker?: () => [number, number] | null): uPlot {
   const width = Math.max(box.clientWidth || 320, 260);
-  const edges = g.half_width > 0 ? [1, -1].map((side) => {
-    const x: number[] = [], y: number[] = [];
-    for (let i = 0; i < g.x.length; i++) {
-      const j = Math.min(i + 1, g.x.length - 1), k = Math.max(i - 1, 0);
-      const dx = g.x[j] - g.x[k], dy = g.y[j] - g.y[k], n = Math.hypot(dx, dy) || 1;
-      x.push(g.x[i] - (side * g.half_width * dy) / n);
-      y.push(g.y[i] + (side * g.half_width * dx) / n);
-    }
-    return { x, y };
-  }) : [];
+  const edges = corridorEdges(g.x, g.y, g.half_width);
   const groups = [{ x: g.x, y: g.y }, ...edges, ...tracks, { x: g.cones.map((c) => c.x), y: g.cones.map((c) => c.y) }];
   const all = groups.flatMap((grp, k) => grp.x.map((x, i) => ({ x, y: grp.y[i], k }))).sort((p, q) => p.x - q.x);
   const data = [all.map((p) => p.x), ...groups.map((_, k) => all.map((p) => (p.k === k ? -p.y : null)))];

@@ -4,10 +4,9 @@
 import uPlot from "uplot";
 import { api, ApiError, type OptimalJobJson, type OptimalResultJson } from "./api";
 import { cleanMessage, parseValue } from "./form";
-import { $, page, state, viewReady } from "./page";
-import { play, updateClock } from "./player";
-import { topView } from "./courses";
-import type { CourseGround } from "./scene3d";
+import { $, page } from "./page";
+import { playInView, showRide } from "./player";
+import { courseGround, topView } from "./courses";
 
 let plots: uPlot[] = [];
 let job: string | null = null;
@@ -22,10 +21,7 @@ export function setupOptimal(): void {
   lane();
   $("optimal-solve").addEventListener("click", () => solve(able.kind));
   $("optimal-cancel").addEventListener("click", () => { if (job) api(`/api/optimal/${job}/cancel`, {}); });
-  $("optimal-play").addEventListener("click", () => {
-    $("view-section").scrollIntoView({ behavior: "smooth", block: "start" });
-    if (!state.playing) play();
-  });
+  $("optimal-play").addEventListener("click", playInView);
 }
 
 async function solve(kind: string): Promise<void> {
@@ -74,22 +70,12 @@ async function solve(kind: string): Promise<void> {
 
 /** The ride in the 3D view: the course on the ground, or the optimal track drawn there. */
 async function showIn3D(r: OptimalResultJson): Promise<void> {
-  const v = await viewReady;
-  const onCourse = r.course_x.length > 1;
-  const ground: CourseGround = onCourse
-    ? { x: r.course_x, y: r.course_y.map((y) => -y), halfWidth: r.half_width ?? 0, cones: r.cones.map((c) => [c.x, -c.y] as [number, number]) }
-    : { x: r.x, y: r.y.map((y) => -y), halfWidth: 0, cones: [] };
-  state.playing = false;
-  $("play").textContent = "▶ Play";
-  state.showingRun = true;
-  v.setMotion(r.scene!, ground);
-  const scrub = $("scrub") as HTMLInputElement;
-  scrub.max = String(Math.max(0, r.scene!.time.length - 1));
-  scrub.value = "0";
-  updateClock();
+  const ground = r.course_x.length > 1
+    ? courseGround(r.course_x, r.course_y, r.half_width ?? 0, r.cones)
+    : courseGround(r.x, r.y, 0, []);
+  await showRide(r.scene!, ground, "optimal-play");
   $("outcome").textContent = `Optimal manoeuvre: ${r.message}. Shown in the 3D view: ▶ Play.`;
   $("outcome").className = "outcome";
-  ($("optimal-play") as HTMLButtonElement).disabled = false;
 }
 
 /** From above: the course with its corridor and cones, the controller's track (grey) and

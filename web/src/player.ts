@@ -1,5 +1,7 @@
 // The 3D player: play, pause, scrub and the clock.
-import { $, page, state } from "./page";
+import type { SceneJson } from "./api";
+import { $, page, state, viewReady } from "./page";
+import type { CourseGround } from "./scene3d";
 
 export function updateClock(): void {
   if (!page.view) return;
@@ -32,4 +34,25 @@ export function play(): void {
     requestAnimationFrame(step);
   };
   requestAnimationFrame(step);
+}
+
+/** Show a panel's ride (a course's, an optimum's) in the 3D view, stopped at its start, the
+ * course on the ground under it; the panel's button ``button`` then plays it. */
+export async function showRide(scene: SceneJson, ground: CourseGround, button: string): Promise<void> {
+  const v = await viewReady;
+  state.playing = false;
+  $("play").textContent = "▶ Play";
+  state.showingRun = true;
+  v.setMotion(scene, ground);
+  const scrub = $("scrub") as HTMLInputElement;
+  scrub.max = String(Math.max(0, scene.time.length - 1));
+  scrub.value = "0";
+  updateClock();
+  ($(button) as HTMLButtonElement).disabled = false;
+}
+
+/** A panel's "▶ Play in the 3D view": the view scrolled to, the ride played. */
+export function playInView(): void {
+  $("view-section").scrollIntoView({ behavior: "smooth", block: "start" });
+  if (!state.playing) play();
 }

@@ -4,6 +4,7 @@
 // the page's thread; or on the page itself where a worker cannot draw (view3d.ts).
 import * as THREE from "three";
 import type { ScenePart, SceneTie } from "./api";
+import { corridorEdges } from "./ground";
 
 /** What the page sends (main thread → scene), one message each. */
 export type SceneMessage =
@@ -108,13 +109,9 @@ export class Scene3D {
     };
     const z = 0.003;  // just above the grid
     line(c.x.map((x, i) => new THREE.Vector3(x, c.y[i], z)), 0xd9480f, "centre line");
-    for (const side of c.halfWidth > 0 ? [1, -1] : []) {  // the edges: the centre line moved along its normal
-      line(c.x.map((x, i) => {
-        const j = Math.min(i + 1, c.x.length - 1), k = Math.max(i - 1, 0);
-        const dx = c.x[j] - c.x[k], dy = c.y[j] - c.y[k], n = Math.hypot(dx, dy) || 1;
-        return new THREE.Vector3(x - (side * c.halfWidth * dy) / n, c.y[i] + (side * c.halfWidth * dx) / n, z);
-      }), 0x6b7b8c, side > 0 ? "left edge" : "right edge");
-    }
+    corridorEdges(c.x, c.y, c.halfWidth).forEach((edge, k) => {  // the corridor's edges
+      line(edge.x.map((x, i) => new THREE.Vector3(x, edge.y[i], z)), 0x6b7b8c, k ? "right edge" : "left edge");
+    });
     const coneGeometry = new THREE.ConeGeometry(0.12, 0.4, 16).rotateX(Math.PI / 2).translate(0, 0, 0.2);
     const coneMaterial = new THREE.MeshStandardMaterial({ color: "#ff7f0e", roughness: 0.5 });
     for (const [x, y] of c.cones) {
