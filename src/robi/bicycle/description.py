@@ -277,6 +277,13 @@ class Bicycle(BaseModel):
             if not all(math.isfinite(v) for v in values):
                 raise ValueError(f"{name}: its mass properties are not finite numbers (sizes or "
                                  "densities too large); allowed: a bicycle's sizes")
+        if self.has_rider_hinge:
+            try:  # the split and the arms now, so an impossible rider is refused at load
+                self._rider_split  # noqa: B018
+                if self.has_rider_arms:
+                    self.rider_arm_points()
+            except (BuildError, ShapeError) as exc:
+                raise ValueError(str(exc)) from None
         if self.rear_wheel is not None:
             if built:
                 raise ValueError("rear_wheel: allowed only beside the three links (a bicycle "

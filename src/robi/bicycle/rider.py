@@ -32,7 +32,7 @@ from __future__ import annotations
 from typing import Annotated
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, model_validator
 
 from robi.bicycle.bodies import MassProperties, subtract
 from robi.bicycle.geometry import STRICT
@@ -71,6 +71,15 @@ class UpperBody(BaseModel):
     inertia: tuple[tuple[Moment, Moment, Moment], tuple[Moment, Moment, Moment],
                    tuple[Moment, Moment, Moment]] = Field(
         description="inertia tensor about its centre of mass, design axes (kg m²)")
+
+    @model_validator(mode="after")
+    def _a_body(self) -> UpperBody:
+        problem = physical_inertia_problem(np.array(self.inertia, float))
+        if problem is not None:
+            raise ValueError(f"inertia: {problem}; allowed: a body's inertia about its centre "
+                             "of mass (symmetric, principal moments positive, each at most the "
+                             "sum of the other two)")
+        return self
 
     def mass_properties(self) -> MassProperties:
         """Return it as :class:`~robi.bicycle.bodies.MassProperties` (design frame)."""

@@ -48,6 +48,45 @@ LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
 STATIC = Path(__file__).with_name("static")
 
 
+class _Contain:
+    """ASGI middleware: an error inside the app is a 500 answer, and the connection lives on.
+
+    Starlette's own handler answers 500 and then raises the error again to the server, which
+    drops the connection: the next request on a kept-alive connection was reset. Here it is
+    logged with its traceback and answered in words; only an error after the answer began
+    (nothing left to say) goes on to the server.
+    """
+
+    def __init__(self, app) -> None:
+        self.app = app
+
+    async def __call__(self, scope, receive, send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        started = False
+
+        async def tracked(message) -> None:
+            nonlocal started
+            if message["type"] == "http.response.start":
+                started = True
+            await send(message)
+
+        try:
+            await self.app(scope, receive, tracked)
+        except Exception:
+            if started:
+                raise
+            import logging
+
+            logging.getLogger("robi.web").exception("%s %s failed", scope.get("method"),
+                                                    scope.get("path"))
+            answer = JSONResponse(status_code=500, content={
+                "detail": "the server failed on this request (a defect, logged on the "
+                          "server's terminal); the server goes on"})
+            await answer(scope, receive, send)
+
+
 class _BodyLimit:
     """ASGI middleware: refuse request bodies over ``limit`` bytes (413).
 
@@ -214,6 +253,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
     app.add_middleware(_Compress, minimum_size=1024, compresslevel=6)
     app.add_middleware(_BodyLimit, limit=LIMITS["body_bytes"])
     app.add_middleware(_HostAllowList, hosts=tuple(allowed_hosts))
+    app.add_middleware(_Contain)
 
     @app.exception_handler(RequestValidationError)
     async def _invalid(request: Request, exc: RequestValidationError):
