@@ -139,3 +139,56 @@ def test_the_web_app_serves_the_helpers_figure(runs, tmp_path):
                                    row["name"])
         assert np.array_equal(np.frombuffer(r.content, np.uint8), np.frombuffer(here, np.uint8))
     assert drawer._proc is None  # stopped with the app
+
+
+@pytest.mark.parametrize("size", ["small", "large"])
+def test_a_stopped_helper_holds_no_download(runs, monkeypatch, size):
+    """Issue 33, finding 3: a helper stopped by SIGSTOP held a PNG download for > 240 s.
+
+    The request's write had no deadline (a large run fills the pipe that nobody reads), and a
+    small one waited the whole figure timeout. Now the helper acknowledges at once or is taken
+    for stopped, killed, and the caller draws; the next figure has a new helper.
+    """
+    import os
+    import signal
+
+    import robi.viz.drawer as drawer_module
+
+    monkeypatch.setattr(drawer_module, "STALL", 1.0)
+    run = runs["robi"]
+    if size == "large":  # a pickle far over a pipe's 64 KiB
+        run = robi.simulate(robi.RobiModel(robi.load("thesis-2006")), 10.0, 40.0,
+                            output_dt=0.001)
+    drawer = Drawer(timeout=60.0)
+    try:
+        _ready(drawer, runs["robi"])
+        stopped = drawer._proc
+        os.kill(stopped.pid, signal.SIGSTOP)
+        t = time.monotonic()
+        assert drawer.png(run, "stopped") is None  # the caller draws
+        assert time.monotonic() - t < 5.0  # STALL (1 s), not the figure's 60 s, nor forever
+        assert stopped.poll() is not None and drawer.failures == 1  # killed
+        assert _ready(drawer, runs["robi"])[:8] == b"\x89PNG\r\n\x1a\n"  # a new helper draws
+        assert drawer._proc is not stopped
+    finally:
+        drawer.close()
+
+
+def test_close_does_not_wait_for_ever_on_a_drawing_thread(runs, monkeypatch):
+    import robi.viz.drawer as drawer_module
+
+    monkeypatch.setattr(drawer_module, "STALL", 0.2)
+    hang = ("import pickle, struct, sys, time\n"
+            "m = pickle.dumps(('ready', None))\n"
+            "sys.stdout.buffer.write(struct.pack('>Q', len(m)) + m)\n"
+            "sys.stdout.buffer.flush()\n"
+            "time.sleep(600)\n")
+    drawer = Drawer(timeout=0.5, command=[sys.executable, "-c", hang])
+    drawer._lock.acquire()  # a drawing thread that holds the lock and never returns
+    try:
+        drawer._start()
+        t = time.monotonic()
+        drawer.close()
+        assert time.monotonic() - t < 3.0 and drawer._proc is None
+    finally:
+        drawer._lock.release()

@@ -10,6 +10,10 @@ figure asked for in two processes. It answers with the PNG's bytes; the caller s
 
 Whatever happens to the helper (not started yet, busy with another figure, stopped, too slow,
 or failing), :meth:`Drawer.png` answers None and the caller draws the figure itself, as before.
+Every wait on the helper has a deadline: the request is written without blocking (a stopped
+helper that reads nothing fills the pipe), the helper says it has the request at once
+(:data:`STALL` seconds at most, else it is taken for stopped), and the figure comes within the
+drawer's ``timeout``; a helper past a deadline is killed and the next figure starts a new one.
 
 The messages, both ways: an 8-byte big-endian length, then a pickle (the helper is our own
 child and the only writer of what is unpickled).
@@ -38,6 +42,9 @@ _HEADER = struct.Struct(">Q")
 MAX_MESSAGE = 256 * 2**20
 #: helpers that may fail (stop, hang, answer nonsense) before the caller draws every figure
 MAX_FAILURES = 3
+#: seconds a request may take to be written and acknowledged: the helper reads it at once, or
+#: after drawing the next figure's empty panels (well under a second)
+STALL = 10.0
 
 
 class Drawer:
@@ -46,13 +53,13 @@ class Drawer:
     Parameters
     ----------
     timeout : float
-        Seconds to wait for one figure; past that the helper is stopped (and started again for
-        the next figure) and the caller draws this one.
+        Seconds to wait for one figure once the helper has it; past that the helper is
+        stopped (and started again for the next figure) and the caller draws this one.
     command : list of str, optional
         The helper's command (default: this Python, ``-m robi.viz.drawer``).
     """
 
-    def __init__(self, timeout: float = 60.0, command: list[str] | None = None) -> None:
+    def __init__(self, timeout: float = 30.0, command: list[str] | None = None) -> None:
         self.timeout = timeout
         self.command = command or [sys.executable, "-m", "robi.viz.drawer"]
         self._proc: subprocess.Popen | None = None
@@ -79,6 +86,7 @@ class Drawer:
         try:
             self._proc = subprocess.Popen(self.command, stdin=subprocess.PIPE,
                                           stdout=subprocess.PIPE, env=env, close_fds=True)
+            os.set_blocking(self._proc.stdin.fileno(), False)  # written by _write, with a deadline
         except OSError as exc:  # no process to be had: the caller draws
             log.warning("the figure helper could not start: %s", exc)
             self._proc = None
@@ -102,7 +110,12 @@ class Drawer:
             if len(message) > MAX_MESSAGE:
                 return None
             try:
-                _send(proc.stdin, message)
+                stall = min(STALL, self.timeout)
+                _write(proc.stdin.fileno(), _HEADER.pack(len(message)) + message,
+                       time.monotonic() + stall)
+                if pickle.loads(_receive(proc.stdout, time.monotonic() + stall)) != (  # noqa: S301
+                        "got", None):
+                    raise pickle.UnpicklingError("the helper did not acknowledge the figure")
                 kind, body = pickle.loads(_receive(proc.stdout, time.monotonic()  # noqa: S301
                                                    + self.timeout))
             except (OSError, EOFError, TimeoutError, pickle.UnpicklingError) as exc:
@@ -145,15 +158,32 @@ class Drawer:
                 pass
 
     def close(self) -> None:
-        """Stop the helper (waiting for a figure being drawn first)."""
-        with self._lock:
-            self._stop(failed=False)
+        """Stop the helper (waiting for a figure being drawn first, at most its deadlines)."""
+        held = self._lock.acquire(timeout=self.timeout + 2 * STALL)
+        try:
+            self._stop(failed=False)  # past the wait: killed under the drawing thread
+        finally:
+            if held:
+                self._lock.release()
 
 
 def _send(pipe, message: bytes) -> None:
     pipe.write(_HEADER.pack(len(message)))
     pipe.write(message)
     pipe.flush()
+
+
+def _write(fd: int, data: bytes, deadline: float) -> None:
+    """Write all of ``data`` to the non-blocking ``fd`` by ``deadline`` (time.monotonic)."""
+    view = memoryview(data)
+    while view:
+        left = deadline - time.monotonic()
+        if left <= 0 or not select.select([], [fd], [], left)[1]:
+            raise TimeoutError("the helper does not read its requests")
+        try:
+            view = view[os.write(fd, view[:1 << 20]):]
+        except BlockingIOError:
+            continue
 
 
 def _read(fd: int, n: int, deadline: float) -> bytes:
@@ -196,6 +226,7 @@ def main() -> None:
             return  # the server has gone
         (size,) = _HEADER.unpack(header)
         run, title = pickle.loads(source.read(size))  # noqa: S301 - our own parent's
+        _send(out, pickle.dumps(("got", None)))
         try:
             answer = ("png", plots.model_run_png(run, title, processes=2))
         except Exception as exc:  # noqa: BLE001 - reported; the caller draws and says why
