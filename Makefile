@@ -67,6 +67,7 @@ bench: setup chromium
 	$(BIN)/python benchmarks/bench_control.py
 	$(BIN)/python benchmarks/bench_web.py
 	$(BIN)/python benchmarks/bench_robustness.py
+	$(BIN)/python benchmarks/bench_load.py
 	$(BIN)/python benchmarks/bench_cli.py
 	$(BIN)/python benchmarks/bench_turns.py
 	$(BIN)/python benchmarks/bench_optimal.py

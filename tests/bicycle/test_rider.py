@@ -10,7 +10,6 @@ import pytest
 import robi
 from robi.bicycle import Bicycle, BicycleError
 from robi.bicycle.bodies import MassProperties, combine
-from robi.bicycle.parts import BuildError
 from robi.bicycle.rider import HAT_FRACTION, physical_inertia_problem
 
 YEADON_FILE = str(Path(__file__).parents[1] / "data" / "yeadon-synthetic.txt")
@@ -73,16 +72,17 @@ def test_an_upper_body_given_directly_is_used_and_checked():
     assert up.mass == 40.0 and lower.mass == pytest.approx(30.0)
     _same_body(combine([lower, up]), whole)
     np.testing.assert_array_equal(hinge, whole.com)
-    with pytest.raises(BuildError, match=r"rider\.hinge\.hinge_point: needed"):
-        _split(base.with_rider(mass=70.0, hinge={"upper_body": upper}))
+    # each refused when the bicycle is validated (not later, when a model is built)
+    with pytest.raises(BicycleError, match=r"rider\.hinge\.hinge_point: needed"):
+        base.with_rider(mass=70.0, hinge={"upper_body": upper})
     heavy = {**upper, "mass": 80.0}
-    with pytest.raises(BuildError, match=r"rider\.hinge\.upper_body\.mass = 80 kg: allowed: less "
-                                         r"than the rider's 70 kg"):
-        _split(base.with_rider(mass=70.0, hinge={"upper_body": heavy, "hinge_point": (0, 0, 1)}))
+    with pytest.raises(BicycleError, match=r"rider\.hinge\.upper_body\.mass = 80 kg: allowed: "
+                                           r"less than the rider's 70 kg"):
+        base.with_rider(mass=70.0, hinge={"upper_body": heavy, "hinge_point": (0, 0, 1)})
     # an upper body far from the rider leaves a lower body that is no body at all
     far = {**upper, "com": (3.0, 0.0, 1.0), "inertia": ((9.0, 0, 0), (0, 9.0, 0), (0, 0, 9.0))}
-    with pytest.raises(BuildError, match="would not be a physical body"):
-        _split(base.with_rider(mass=70.0, hinge={"upper_body": far, "hinge_point": (0, 0, 1)}))
+    with pytest.raises(BicycleError, match="would not be a physical body"):
+        base.with_rider(mass=70.0, hinge={"upper_body": far, "hinge_point": (0, 0, 1)})
 
 
 def test_hinge_fields_are_bounded_and_named():

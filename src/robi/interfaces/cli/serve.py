@@ -14,6 +14,10 @@ from robi.interfaces.cli._common import (
 #: this group's commands, merged into :data:`robi.interfaces.cli.app.app`
 group = typer.Typer(rich_markup_mode=None)
 
+#: seconds an idle kept-alive connection stays open: longer than a page's polls are apart, so
+#: a client rarely sends a request on a connection the server is closing (it gets no answer)
+KEEP_ALIVE_S = 30
+
 
 @group.command()
 def serve(
@@ -61,4 +65,5 @@ def serve(
         typer.echo("note: the front end is not built (make run builds it); serving the API only",
                    err=True)
     typer.echo(f"ROBI at http://{host}:{port}/ (runs in {data_dir})")
-    uvicorn.run(app_, host=host, port=port, log_level="warning")
+    uvicorn.run(app_, host=host, port=port, log_level="warning",
+                timeout_keep_alive=KEEP_ALIVE_S)

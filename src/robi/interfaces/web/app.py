@@ -26,7 +26,7 @@ from fastapi.staticfiles import StaticFiles
 from robi.interfaces.web.jobs import Jobs
 from robi.interfaces.web.optimisations import Optimisations
 from robi.interfaces.web.routes import analysis, bicycles, models, optimal, runs, turns
-from robi.interfaces.web.routes._common import Busy
+from robi.interfaces.web.routes._common import Busy, Serving
 from robi.interfaces.web.schemas import (
     LIMITS,
     BicycleBody,
@@ -229,6 +229,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
     store = RunStore(data_dir)
     jobs = Jobs(store, workers)
     busy = Busy(LIMITS["analyses_at_once"])
+    serving = Serving(LIMITS["answers_at_once"], LIMITS["waiters"])
     optimisations = Optimisations()
 
     @asynccontextmanager
@@ -249,7 +250,7 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
                   description="Bicycle dynamics: the thesis' ROBI model and the Whipple bicycle. "
                   "SI units and radians throughout.")
     app.state.store, app.state.jobs, app.state.busy = store, jobs, busy
-    app.state.optimisations = optimisations
+    app.state.optimisations, app.state.serving = optimisations, serving
     app.add_middleware(_Compress, minimum_size=1024, compresslevel=6)
     app.add_middleware(_BodyLimit, limit=LIMITS["body_bytes"])
     app.add_middleware(_HostAllowList, hosts=tuple(allowed_hosts))

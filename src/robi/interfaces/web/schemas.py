@@ -24,7 +24,8 @@ LIMITS = {"t_end_s": 120.0, "output_points": 100_000, "max_steps": 2_000_000,
           "run_wall_s": 60.0, "queued_runs": 200, "body_bytes": 1_000_000,
           "stability_points": 2_000, "stability_points_controlled": 400,
           "toml_chars": 200_000, "cache_runs": 32, "cache_bytes": 256 * 2**20,
-          "analyses_at_once": max(2, min(8, os.cpu_count() or 2))}
+          "analyses_at_once": max(2, min(8, os.cpu_count() or 2)),
+          "answers_at_once": max(2, min(8, os.cpu_count() or 2)), "waiters": 1000}
 
 STRICT = ConfigDict(extra="forbid")
 

@@ -22,8 +22,9 @@ from fastapi import Path as PathParam
 from robi.interfaces.web.jobs import Jobs
 from robi.interfaces.web.store import RunStore
 
-__all__ = ["Busy", "BusyDep", "JobsDep", "RunId", "StoreDep", "finite_list", "json_answer",
-           "live", "packed", "row_of", "rundata", "subsample", "unprocessable", "until"]
+__all__ = ["Busy", "BusyDep", "JobsDep", "RunId", "Serving", "ServingDep", "StoreDep",
+           "accepts_gzip", "finite_list", "json_answer", "live", "packed", "row_of", "rundata",
+           "subsample", "unprocessable", "until"]
 
 RunId = Annotated[str, PathParam(pattern=r"^[0-9a-f]{16}$", description="run id")]
 
@@ -47,32 +48,75 @@ class Busy:
             self._sem.release()
 
 
-def _store(request: Request) -> RunStore:
+class Serving:
+    """What long polls and large answers may hold, so the quick routes never wait behind them.
+
+    A run's data or 3D motion is made on a worker thread, at most ``heavy`` at once (the
+    others wait on the event loop, holding no thread): the health, list and status routes
+    always find a free thread. At most ``waiters`` long polls wait at once; past that a poll
+    is answered at once, as if it had not asked to wait (its client simply asks again).
+    """
+
+    def __init__(self, heavy: int, waiters: int) -> None:
+        self.heavy, self.waiters = heavy, waiters
+        self._heavy = asyncio.Semaphore(heavy)
+        self.waiting = 0  # long polls waiting now (changed on the event loop only)
+
+    async def compute(self, fn, *args):
+        """Return ``fn(*args)``, computed on a worker thread once one of ``heavy`` is free."""
+        from starlette.concurrency import run_in_threadpool
+
+        async with self._heavy:
+            return await run_in_threadpool(fn, *args)
+
+
+async def _store(request: Request) -> RunStore:
     return request.app.state.store
 
 
-def _jobs(request: Request) -> Jobs:
+async def _jobs(request: Request) -> Jobs:
     return request.app.state.jobs
 
 
-def _busy(request: Request) -> Busy:
+async def _busy(request: Request) -> Busy:
     return request.app.state.busy
 
 
+async def _serving(request: Request) -> Serving:
+    return request.app.state.serving
+
+
+# async: FastAPI runs a plain function dependency on a worker thread, so every route needed a
+# free thread before it began (the health route too, behind long polls)
 #: the app's run store, its simulation jobs and its limit on analyses at once
 StoreDep = Annotated[RunStore, Depends(_store)]
 JobsDep = Annotated[Jobs, Depends(_jobs)]
 BusyDep = Annotated[Busy, Depends(_busy)]
+#: the bounds on long polls and large answers
+ServingDep = Annotated[Serving, Depends(_serving)]
 
 
-def json_answer(content: dict) -> Response:
+def json_answer(content: dict, gzip: bool = False) -> Response:
     """A large answer of plain lists, numbers and text, serialised by :mod:`json` directly.
 
     FastAPI's ``jsonable_encoder`` walks every element in Python first: 100-130 ms for a
-    run's data or its 3D motion, where ``json.dumps`` takes a fifth of that.
+    run's data or its 3D motion, where ``json.dumps`` takes a fifth of that. With ``gzip``
+    (the client accepts it) compressed here, on the caller's worker thread: the app's gzip
+    middleware would compress it on the event loop, where every other request waits.
     """
-    body = json.dumps(content, separators=(",", ":"), allow_nan=False)
+    body = json.dumps(content, separators=(",", ":"), allow_nan=False).encode()
+    if gzip and len(body) >= 1024:
+        import zlib
+
+        packer = zlib.compressobj(6, zlib.DEFLATED, 31)  # wbits 31: the gzip format
+        return Response(packer.compress(body) + packer.flush(), media_type="application/json",
+                        headers={"Content-Encoding": "gzip", "Vary": "Accept-Encoding"})
     return Response(body, media_type="application/json")
+
+
+def accepts_gzip(request: Request) -> bool:
+    """Whether the request's ``Accept-Encoding`` names gzip."""
+    return "gzip" in request.headers.get("accept-encoding", "").lower()
 
 
 def packed(a: np.ndarray) -> dict:
@@ -148,11 +192,14 @@ def rundata(store: RunStore, jobs: Jobs, run_id: str):
         return run
 
 
-async def until(jobs: Jobs, when, run_id: str, wait: float) -> None:
+async def until(jobs: Jobs, serving: Serving, when, run_id: str, wait: float) -> None:
     """Wait until ``when(run_id, wake)`` calls back (a run's end or results), or ``wait`` s.
 
-    Woken by the event itself (not polled): the answer follows it within a millisecond.
+    Woken by the event itself (not polled): the answer follows it within a millisecond. With
+    :attr:`Serving.waiters` polls waiting already, no wait (the answer is given now).
     """
+    if serving.waiting >= serving.waiters:
+        return
     loop = asyncio.get_running_loop()
     happened = loop.create_future()
 
@@ -163,9 +210,11 @@ async def until(jobs: Jobs, when, run_id: str, wait: float) -> None:
             pass
 
     if when(run_id, wake):
+        serving.waiting += 1
         try:
             await asyncio.wait_for(happened, wait)
         except TimeoutError:
             pass
         finally:
+            serving.waiting -= 1
             jobs.forget_waiter(run_id, wake)

@@ -24,7 +24,7 @@ router = APIRouter(tags=["optimal"])
 JobId = Annotated[str, PathParam(pattern=r"^[0-9a-f]{16}$", description="optimisation id")]
 
 
-def _optimisations(request: Request) -> Optimisations:
+async def _optimisations(request: Request) -> Optimisations:
     return request.app.state.optimisations
 
 

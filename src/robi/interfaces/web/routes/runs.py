@@ -8,9 +8,8 @@ from collections.abc import Iterator
 from typing import Annotated, Literal
 
 import numpy as np
-from fastapi import APIRouter, HTTPException, Query, Response
+from fastapi import APIRouter, HTTPException, Query, Request, Response
 from fastapi.responses import StreamingResponse
-from starlette.concurrency import run_in_threadpool
 
 from robi._files import SaveError, write_atomic
 from robi.interfaces.web.answers import RunData, RunRow, Scene
@@ -18,7 +17,9 @@ from robi.interfaces.web.jobs import QueueFull
 from robi.interfaces.web.routes._common import (
     JobsDep,
     RunId,
+    ServingDep,
     StoreDep,
+    accepts_gzip,
     finite_list,
     json_answer,
     live,
@@ -77,8 +78,9 @@ def runs(response: Response, store: StoreDep, jobs: JobsDep,
 
 
 @router.get("/api/health")
-def health(store: StoreDep, jobs: JobsDep) -> dict:
+async def health(store: StoreDep, jobs: JobsDep) -> dict:
     """Whether new runs can be saved (``problem``, in words) and what the start repaired."""
+    # on the event loop (a statvfs and a count): answered even while every thread is busy
     problem = store.disk_problem() or store.problem  # the disk as it is now
     return {"ok": problem is None, "problem": problem,
             "repairs": store.repairs, "runs": store.count(),
@@ -87,14 +89,14 @@ def health(store: StoreDep, jobs: JobsDep) -> dict:
 
 @router.get("/api/runs/{run_id}", operation_id="getRun", response_model=RunRow,
             response_model_exclude_unset=True)
-async def run(run_id: RunId, store: StoreDep, jobs: JobsDep,
+async def run(run_id: RunId, store: StoreDep, jobs: JobsDep, serving: ServingDep,
               wait: Annotated[float, Query(ge=0.0, le=2.0)] = 0.0) -> dict:
     """A run's status, progress (0–1), request and summary.
 
     With ``wait`` (s), answers as soon as the run finishes or after that long (long polling).
     """
     if wait > 0:
-        await until(jobs, jobs.when_ended, run_id, wait)
+        await until(jobs, serving, jobs.when_ended, run_id, wait)
     return live(jobs, row_of(store, run_id))
 
 
@@ -122,8 +124,8 @@ def delete(run_id: RunId, store: StoreDep, jobs: JobsDep) -> dict:
 
 @router.get("/api/runs/{run_id}/data", operation_id="getRunData",
             responses={200: {"model": RunData}})
-async def data(run_id: RunId, store: StoreDep, jobs: JobsDep,
-               max_points: Annotated[int, Query(ge=2, le=100_000)] = 5000,
+async def data(run_id: RunId, request: Request, store: StoreDep, jobs: JobsDep,
+               serving: ServingDep, max_points: Annotated[int, Query(ge=2, le=100_000)] = 5000,
                encoding: Literal["json", "base64"] = "json",
                wait: Annotated[float, Query(ge=0.0, le=2.0)] = 0.0) -> Response:
     """The run's outputs (every variable, with units), at most ``max_points`` samples.
@@ -138,11 +140,12 @@ async def data(run_id: RunId, store: StoreDep, jobs: JobsDep,
     while they are saved: the run's row says "done" once its file is on the disk.
     """
     if wait > 0:
-        await until(jobs, jobs.when_computed, run_id, wait)
-    return await run_in_threadpool(_data, store, jobs, run_id, max_points, encoding)
+        await until(jobs, serving, jobs.when_computed, run_id, wait)
+    return await serving.compute(_data, store, jobs, run_id, max_points, encoding,
+                                 encoding == "json" and accepts_gzip(request))
 
 
-def _data(store, jobs, run_id: str, max_points: int, encoding: str) -> Response:
+def _data(store, jobs, run_id: str, max_points: int, encoding: str, gzip: bool) -> Response:
     run = rundata(store, jobs, run_id)
     n = run.sizes["time"]
     idx = subsample(n, max_points)
@@ -159,14 +162,19 @@ def _data(store, jobs, run_id: str, max_points: int, encoding: str) -> Response:
     attrs = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
              for k, v in attrs.items()}
     return json_answer({"id": run_id, "time": pack(run["time"][idx]), "labels": labels,
-                        "variables": variables, "attrs": attrs, "samples": n})
+                        "variables": variables, "attrs": attrs, "samples": n}, gzip)
 
 
 @router.get("/api/runs/{run_id}/scene", operation_id="getRunScene",
             responses={200: {"model": Scene}})
-def scene(run_id: RunId, store: StoreDep, jobs: JobsDep,
-          max_frames: Annotated[int, Query(ge=2, le=20_000)] = 2000) -> Response:
+async def scene(run_id: RunId, request: Request, store: StoreDep, jobs: JobsDep,
+                serving: ServingDep,
+                max_frames: Annotated[int, Query(ge=2, le=20_000)] = 2000) -> Response:
     """The bicycle's parts (design frame at rest) and, per frame, each link's 4×4 motion."""
+    return await serving.compute(_scene, store, jobs, run_id, max_frames, accepts_gzip(request))
+
+
+def _scene(store, jobs, run_id: str, max_frames: int, gzip: bool) -> Response:
     from robi.viz.scene import run_scene, scene_ties
 
     row = row_of(store, run_id)
@@ -178,7 +186,7 @@ def scene(run_id: RunId, store: StoreDep, jobs: JobsDep,
     return json_answer({"time": t.tolist(), "parts": parts,
                         "ties": scene_ties(bike, str(ds.attrs.get("model", ""))),
                         "motions": np.round(motions.reshape(len(t), motions.shape[1], 16),
-                                            7).tolist()})
+                                            7).tolist()}, gzip)
 
 
 @router.get("/api/runs/{run_id}/download/{fmt}", operation_id="downloadRun")
