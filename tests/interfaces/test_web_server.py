@@ -144,3 +144,41 @@ def test_twenty_concurrent_runs_all_succeed(tmp_path):
     finally:
         proc.terminate()
         proc.wait(10)
+
+
+def test_a_second_server_on_a_data_folder_refuses_naming_the_first(tmp_path):
+    """Issue 33, finding 7: two servers ran on one folder; the second marked the first's
+    running run interrupted until it finished."""
+    first, url = _serve(tmp_path)
+    try:
+        bike = httpx.get(f"{url}/api/presets/thesis-2006").json()
+        going = httpx.post(f"{url}/api/runs", json={
+            "bicycle": bike, "initial": {"omega0": 5.0, "lean0": 0.05},
+            "torques": {"lean": "-4000*lean - 400*lean_rate"},
+            "solver": {"t_end": 120, "rtol": 1e-13, "atol": 1e-14, "method": "RK23",
+                       "fall_angle": 3.14}}).json()["id"]
+        time.sleep(0.3)
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            port = s.getsockname()[1]
+        try:
+            second = subprocess.run([ROBI, "serve", "--port", str(port), "--data-dir",
+                                     str(tmp_path)], capture_output=True, text=True, timeout=20)
+        except subprocess.TimeoutExpired:
+            raise AssertionError("the second server started on the folder") from None
+        assert second.returncode == 2 and "Traceback" not in second.stderr, second.stderr
+        words = second.stderr
+        assert "in use by another ROBI server" in words and f"pid {first.pid}" in words
+        assert url in words  # the first's address
+        row = httpx.get(f"{url}/api/runs/{going}").json()
+        assert row["status"] in ("queued", "running"), row  # not marked interrupted
+    finally:
+        first.send_signal(signal.SIGKILL)
+        first.wait(30)
+    # the claim goes with the process, however it ended: a new server starts on the folder
+    again, url = _serve(tmp_path)
+    try:
+        assert httpx.get(f"{url}/api/runs/{going}").json()["status"] == "interrupted"
+    finally:
+        again.terminate()
+        again.wait(30)

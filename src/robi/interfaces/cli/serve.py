@@ -52,6 +52,14 @@ def serve(
         if len(name) > 253 or not name or any(c.isspace() for c in name):
             _fail(ValueError(f"--allow-host = {name[:60]!r}: allowed: a host name, an address "
                              "or '*'"))
+    from robi.interfaces.web.store import FolderInUse, FolderLock
+
+    try:  # first: a second server's start would mark the first's running runs interrupted
+        claim = FolderLock(data_dir, f"http://{host}:{port}/")
+    except FolderInUse as exc:
+        _fail(exc)
+    except OSError as exc:
+        _fail(ValueError(f"--data-dir = {str(data_dir)!r}: cannot be used: {exc}"))
     try:
         app_ = create_app(data_dir, workers or None, warm_up=True, allowed_hosts=hosts)
     except (OSError, sqlite3.Error) as exc:
@@ -65,5 +73,8 @@ def serve(
         typer.echo("note: the front end is not built (make run builds it); serving the API only",
                    err=True)
     typer.echo(f"ROBI at http://{host}:{port}/ (runs in {data_dir})")
-    uvicorn.run(app_, host=host, port=port, log_level="warning",
-                timeout_keep_alive=KEEP_ALIVE_S)
+    try:
+        uvicorn.run(app_, host=host, port=port, log_level="warning",
+                    timeout_keep_alive=KEEP_ALIVE_S)
+    finally:
+        claim.release()

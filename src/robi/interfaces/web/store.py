@@ -25,7 +25,7 @@ from pathlib import Path
 
 from robi._files import TMP_SUFFIX, describe_os_error
 
-__all__ = ["META_ATTR", "RunStore", "StoreUnavailable"]
+__all__ = ["LOCK_NAME", "META_ATTR", "FolderInUse", "FolderLock", "RunStore", "StoreUnavailable"]
 
 log = logging.getLogger("robi.web")
 
@@ -341,3 +341,65 @@ def _is_full(exc: sqlite3.Error) -> bool:
 def _full_disk_words() -> str:
     return ("the server's disk is full (or its data folder cannot be written): stored runs "
             "can be read, but no new run can be saved until space is freed")
+
+
+#: the file in a data folder that names the server owning it
+LOCK_NAME = "server.lock"
+
+
+class FolderInUse(ValueError):
+    """The data folder is owned by another running server; the message names it."""
+
+
+class FolderLock:
+    """One server's claim on a data folder: ``server.lock``, locked while the server lives.
+
+    The lock is the operating system's (``flock``), so it goes with the process however it
+    ends (a crash or a SIGKILL leaves no stale claim); the file says who holds it (pid, address,
+    start time) for the refusal's words.
+    """
+
+    def __init__(self, folder: str | Path, address: str) -> None:
+        import fcntl
+        import os
+
+        self.path = Path(folder) / LOCK_NAME
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            owner = _owner(fd)
+            os.close(fd)
+            raise FolderInUse(
+                f"the data folder {str(folder)!r} is in use by another ROBI server{owner}; "
+                "a second server on it would mark that one's running runs interrupted: stop it "
+                "first, or give this one another --data-dir") from None
+        except OSError:  # a file system without locks: served as before, unclaimed
+            os.close(fd)
+            self._fd = None
+            return
+        self._fd = fd
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps({"pid": os.getpid(), "address": address,
+                                  "since": time.strftime("%Y-%m-%d %H:%M:%S")}).encode(), 0)
+
+    def release(self) -> None:
+        """Give the folder up (the process's end does too)."""
+        import os
+
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+
+def _owner(fd: int) -> str:
+    """Who holds the lock, from its file: " (pid 12, at http://127.0.0.1:8000/, since …)"."""
+    import os
+
+    try:
+        info = json.loads(os.pread(fd, 4096, 0) or b"{}")
+        return (f" (pid {int(info['pid'])}, at {str(info['address'])[:200]}, since "
+                f"{str(info['since'])[:40]})")
+    except (OSError, ValueError, KeyError, TypeError):
+        return ""
