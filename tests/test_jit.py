@@ -163,3 +163,65 @@ def test_a_fresh_installs_first_run_says_it_compiles_and_prints_no_numba_warning
     damaged = whipple_run()
     assert "damaged compile-cache entry" in damaged and "Traceback" not in damaged
     assert "damaged" not in whipple_run()
+
+
+def _read_only(folder: Path):
+    """Make ``folder`` read-only for this process: a read-only bind mount (root ignores file
+    modes), else its modes; None, with the reason, if neither holds."""
+    import contextlib
+
+    @contextlib.contextmanager
+    def mounted():
+        subprocess.run(["mount", "--bind", "-o", "ro", str(folder), str(folder)], check=True,
+                       capture_output=True)
+        try:
+            yield folder
+        finally:
+            subprocess.run(["umount", str(folder)], check=False, capture_output=True)
+
+    @contextlib.contextmanager
+    def modes():
+        for p in [folder, *folder.rglob("*")]:
+            p.chmod(p.stat().st_mode & ~0o222)
+        try:
+            yield folder
+        finally:
+            for p in [folder, *folder.rglob("*")]:
+                p.chmod(p.stat().st_mode | 0o200)
+
+    if os.geteuid() != 0:
+        return modes()
+    if shutil.which("mount") and subprocess.run(
+            ["mount", "--bind", "-o", "ro", str(folder), str(folder)],
+            capture_output=True).returncode == 0:
+        subprocess.run(["umount", str(folder)], check=False, capture_output=True)
+        return mounted()
+    return None
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("filled", [True, False])
+def test_a_read_only_cache_is_read_and_nothing_is_written_elsewhere(tmp_path, filled):
+    """numba fell back, when the cache folder could not be written, to the source tree's
+    ``__pycache__``, keyed by each file's time stamp alone (stale code for inlined callers);
+    the filled read-only cache was not even read. Issue 33, item 3."""
+    base = tmp_path / "cache"
+    base.mkdir()
+    if filled:  # this version's compiled code, copied
+        shutil.copytree(_jit.CACHE_DIR, base / "robi" / Path(_jit.CACHE_DIR).name)
+    guard = _read_only(base)
+    if guard is None:
+        pytest.skip("no way to make a folder read-only for root here (no bind mount)")
+    before = sorted(PACKAGE.rglob("*.nb[ic]"))
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(base), "ROBI_NO_FORK": "1"}
+    with guard:
+        proc = subprocess.run([sys.executable, "-m", "robi", "simulate", "-m", "whipple",
+                               "--t-end", "0.1", "--no-plot", "-o", str(tmp_path / "w.nc")],
+                              capture_output=True, text=True, timeout=900, env=env,
+                              cwd=tmp_path)
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr[-2000:]
+    assert sorted(PACKAGE.rglob("*.nb[ic]")) == before  # nothing filed in the source tree
+    if filled:
+        assert "compiling" not in proc.stderr  # read from the read-only folder
+    else:
+        assert "cannot be written" in proc.stderr and "kept in" not in proc.stderr

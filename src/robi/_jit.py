@@ -24,7 +24,12 @@ from collections.abc import Callable
 
 import numba
 from numba.core import sigutils
-from numba.core.caching import FunctionCache, IndexDataCacheFile
+from numba.core.caching import (
+    CompileResultCacheImpl,
+    FunctionCache,
+    IndexDataCacheFile,
+    UserProvidedCacheLocator,
+)
 from numba.core.runtime import rtsys
 
 from robi._cache import MARKER, PACKAGE, cache_dir, cache_key, compiled_sources
@@ -55,6 +60,26 @@ def _foreign(modules: list[str]) -> bool:
     return any(m.partition(".")[0] != __package__ for m in modules)
 
 
+class _PackageLocator(UserProvidedCacheLocator):
+    """The versioned folder, and nowhere else: a read-only one is read, never written.
+
+    numba's own locators fall back, when the folder cannot be written, to the source tree's
+    ``__pycache__`` (or a user-wide cache), keyed by each file's time stamp alone: code that
+    inlines other files' functions could then run stale. Here a folder that cannot be made or
+    written is still the one read; what it lacks is compiled in memory for the process.
+    """
+
+    def ensure_cache_path(self) -> None:
+        try:
+            super().ensure_cache_path()
+        except OSError:
+            pass  # read-only, or not creatable: read what is there, keep the rest in memory
+
+
+class _PackageCacheImpl(CompileResultCacheImpl):
+    _locator_classes = [_PackageLocator]  # noqa: RUF012 - numba's own class attribute
+
+
 class _PackageCache(FunctionCache):
     """numba's file cache, for the package's own signatures only, one index per model.
 
@@ -66,6 +91,8 @@ class _PackageCache(FunctionCache):
     ROBI run: 0.1 s). So a specialisation is filed in an index of its own for the modules of
     the classes in its signature.
     """
+
+    _impl_class = _PackageCacheImpl
 
     def __init__(self, py_func):
         super().__init__(py_func)

@@ -32,13 +32,22 @@ def _say_if_first_compilation() -> None:
     a minute or more a command, with nothing else to see; later runs load it in milliseconds.
     Asked without importing numba (:mod:`robi._cache`: 5-10 ms).
     """
+    import os
+
     from robi._cache import cache_dir, is_filled
 
     folder = cache_dir()
     if not is_filled(folder):
-        print(f"robi: compiling ROBI's numerical code for this machine, once per version: the "
-              f"first runs take a few minutes more (kept in {folder})", file=sys.stderr,
-              flush=True)
+        root = next((p for p in (folder, os.path.dirname(folder), os.path.dirname(
+            os.path.dirname(folder))) if os.path.isdir(p)), None)
+        if root is None or os.access(root, os.W_OK):
+            print(f"robi: compiling ROBI's numerical code for this machine, once per version: "
+                  f"the first runs take a few minutes more (kept in {folder})", file=sys.stderr,
+                  flush=True)
+        else:
+            print(f"robi: compiling ROBI's numerical code for this machine: a few minutes more "
+                  f"for every command, since the cache folder {root} cannot be written (set "
+                  "NUMBA_CACHE_DIR to a folder that can)", file=sys.stderr, flush=True)
 
 
 def main() -> None:
