@@ -865,3 +865,49 @@ def test_refused_run_fields_are_named_beside_run(page):
     finally:
         start.fill(good[0])
         t_end.fill(good[1])
+
+
+def test_a_lost_server_and_a_health_problem_are_said_on_a_banner(page):
+    """"TypeError: Failed to fetch", then a stale note asking to fix red fields where none was
+    red; a full disk (/api/health's problem) was not shown at all (issue 32, item 7)."""
+    banner = page.locator("#banner")
+    assert banner.is_hidden()
+    field = page.locator("input[data-path='geometry.wheel_radius']")
+    good = field.input_value()
+    page.route("**/api/**", lambda route: route.abort())
+    try:
+        field.fill(str(float(good) + 0.01))
+        banner.wait_for(state="visible", timeout=10_000)
+        assert "cannot be reached" in banner.inner_text()
+        assert page.locator("#stale-note").is_hidden()  # the bicycle is not invalid for it
+        assert "Failed to fetch" not in page.inner_text("#bicycle-error")
+    finally:
+        page.unroute("**/api/**")
+        field.fill(good)
+    banner.wait_for(state="hidden", timeout=10_000)  # the health check finds it back
+    problem = "the server's disk has 1.0 MiB free (at least 2 MiB are needed to save runs)"
+    page.route("**/api/health", lambda route: route.fulfill(
+        status=200, content_type="application/json",
+        body='{"ok": false, "problem": "%s", "repairs": [], "runs": 0, "cached_bytes": 0}'
+        % problem))
+    try:
+        page.evaluate("window.robi.checkHealth()")
+        banner.wait_for(state="visible", timeout=10_000)
+        assert problem in banner.inner_text()
+    finally:
+        page.unroute("**/api/health")
+    page.evaluate("window.robi.checkHealth()")
+    banner.wait_for(state="hidden", timeout=10_000)
+
+
+def test_a_loaded_file_names_itself_in_the_preset_box(page, tmp_path):
+    """After Load TOML the preset box kept the old preset's name (issue 32, item 8)."""
+    import robi
+
+    path = tmp_path / "my-bike.toml"
+    path.write_text(robi.load("thesis-2006").to_toml())
+    page.set_input_files("#load-toml", str(path))
+    page.wait_for_function("document.getElementById('preset').selectedOptions[0].text"
+                           " === 'file: my-bike.toml'", timeout=20_000)
+    _preset(page, "robi-components")
+    assert page.locator("#preset option[data-source]").count() == 0

@@ -16,19 +16,62 @@ export class ApiError extends Error {
   }
 }
 
+/** The server's state as the page last saw it: reachable or not, and the health's problem. */
+export const server = { lost: false, problem: null as string | null };
+let watching: number | undefined;
+
+/** Show (or clear) the banner for a server that cannot be reached or says it has a problem. */
+function showBanner(): void {
+  const el = document.getElementById("banner");
+  if (!el) return;
+  const text = server.lost
+    ? "The ROBI server cannot be reached: it may have stopped. Start it again (make run, or robi serve in a terminal); this page keeps what you entered and goes on when the server is back."
+    : server.problem ? `The server says: ${server.problem}` : "";
+  el.textContent = text;
+  el.hidden = !text;
+  el.classList.toggle("lost", server.lost);
+}
+
+/** Ask the server's health now, then every few seconds while it is lost or has a problem. */
+export async function checkHealth(): Promise<void> {
+  try {
+    const res = await fetch("/api/health");
+    const body = res.ok ? await res.json() as { ok: boolean; problem: string | null } : null;
+    server.lost = false;
+    server.problem = body && !body.ok ? body.problem : null;
+  } catch {
+    server.lost = true;
+  }
+  showBanner();
+  window.clearTimeout(watching);
+  watching = window.setTimeout(checkHealth, server.lost || server.problem ? 2000 : 15000);
+}
+
+/** fetch, where a lost server is said on the banner and thrown in words (not "Failed to fetch"). */
+async function reach(path: string, init: RequestInit): Promise<Response> {
+  try {
+    const res = await fetch(path, init);
+    if (server.lost) { server.lost = false; void checkHealth(); }
+    return res;
+  } catch {
+    if (!server.lost) { server.lost = true; showBanner(); void checkHealth(); }
+    throw new ApiError(0, "the server cannot be reached (see the note at the top of the page)");
+  }
+}
+
 export async function api<T>(path: string, body?: unknown, method?: string): Promise<T> {
   const init: RequestInit = { method: method ?? (body === undefined ? "GET" : "POST") };
   if (body !== undefined) {
     init.headers = { "content-type": "application/json" };
     init.body = JSON.stringify(body);
   }
-  let res = await fetch(path, init);
+  let res = await reach(path, init);
   // the server runs a few analyses at once and says when to come back (429, Retry-After): the
   // page's own requests (live eigenvalues, the drawing, a design) then wait their turn
   for (let tries = 0; res.status === 429 && tries < 8; tries++) {
     const wait = Math.min(Number(res.headers.get("retry-after")) || 1, 5);
     await new Promise((done) => setTimeout(done, wait * 1000));
-    res = await fetch(path, init);
+    res = await reach(path, init);
   }
   const text = await res.text();
   let parsed: unknown = text;

@@ -34,6 +34,8 @@ export async function refreshProperties(): Promise<void> {
     stabilitySoon();
     redrawSoon();
   } catch (e) {
+    // a lost server is said on the banner: the bicycle is not invalid for it
+    if (e instanceof ApiError && e.status === 0) return;
     document.body.dataset.bicycleOk = "0";
     markStale(true);
     if (e instanceof ApiError && e.status === 422) {
@@ -73,7 +75,23 @@ export function refuseInvalidBicycle(): boolean {
   return true;
 }
 
+/** Say where the form's bicycle came from in the preset box: a file or a stored run's, which
+ * no preset is (the box kept the last preset's name). */
+export function showSource(label: string): void {
+  const sel = $("preset") as HTMLSelectElement;
+  let opt = sel.querySelector<HTMLOptionElement>("option[data-source]");
+  if (!opt) {
+    opt = new Option("", "");
+    opt.dataset.source = "1";
+    sel.prepend(opt);
+  }
+  opt.textContent = label;
+  opt.value = `\u0000${label}`;  // no preset has this name
+  sel.value = opt.value;
+}
+
 export async function loadPreset(name: string): Promise<void> {
+  ($("preset") as HTMLSelectElement).querySelector("option[data-source]")?.remove();
   document.body.dataset.preset = "";  // until the form shows this one (tests wait for its name)
   page.form.set(await api(`/api/presets/${encodeURIComponent(name)}`));
   document.body.dataset.preset = name;  // the form now shows it (tests wait for this)
@@ -112,7 +130,9 @@ export function setupBicycle(presets: Preset[]): HTMLSelectElement {
     const file = (ev.target as HTMLInputElement).files?.[0];
     if (!file) return;
     try {
-      page.form.set(await api("/api/bicycle/from-toml", { toml: await file.text() }));
+      const bike = await api<{ name?: string }>("/api/bicycle/from-toml", { toml: await file.text() });
+      page.form.set(bike);
+      showSource(`file: ${file.name}`);
       state.showingRun = false;
       await refreshProperties();
     } catch (e) {

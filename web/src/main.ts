@@ -2,7 +2,7 @@
 // module (bicycle, models, controller, stability, turns, courses, optimal, runs, player); page
 // holds what they share.
 import "./style.css";
-import { api, type ModelInfo } from "./api";
+import { api, checkHealth, type ModelInfo } from "./api";
 import { loadPreset, propertiesSoon, setupBicycle, type Preset } from "./bicycle";
 import { setupController } from "./controller";
 import { SchemaForm } from "./form";
@@ -17,7 +17,7 @@ import { setupTurns } from "./turns";
 
 // the page's first questions go out before anything else is built (the answers come meanwhile)
 const starting = Promise.all([api<Preset[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle"), api<ModelInfo[]>("/api/models")]);
-(window as unknown as { robi: unknown }).robi = { state, get view() { return page.view; } };
+(window as unknown as { robi: unknown }).robi = { state, get view() { return page.view; }, checkHealth };
 
 async function main(): Promise<void> {
   const [presets, schema, modelList] = await starting;
@@ -49,6 +49,7 @@ async function main(): Promise<void> {
   document.body.dataset.readyMs = String(Math.round(performance.now()));  // since navigation
   document.body.dataset.ready = "1";
   markUsable();
+  void checkHealth();  // and every 15 s: a full disk or a lost server on the banner
 }
 
 main().catch((e) => { $("bicycle-error").textContent = `could not start: ${e}`; markUsable(); });
