@@ -140,3 +140,20 @@ def test_every_model_speaks_one_vocabulary(kind):
     for word in words:  # Moore's coordinate q4 may be named as his: "(Moore's roll q4)"
         said = str(word).lower().replace("moore's roll", "")
         assert not re.search(r"(?<![a-z])(roll|drive)(?![a-z])", said), (kind, word)
+
+
+@pytest.mark.parametrize("kind", ["robi", "whipple"])
+def test_every_model_says_how_a_run_ended_in_words_and_degrees(kind):
+    """"A termination event occurred: the bicycle fell (|lean| reached fall_angle)" and "The
+    solver successfully reached the end of the integration interval" were SciPy's words and a
+    variable's name; a user reads an angle in degrees (issue 32, item 6)."""
+    import math
+
+    model = robi.model_of(robi.load("robi-components"), kind)
+    fell = simulate(model, t_end=10.0, speed=3.0, lean0=0.05, fall_angle=math.radians(30))
+    t = float(fell.attrs["t_event"])
+    assert fell.attrs["message"] == (f"The bicycle fell at t = {t:.4g} s: its lean reached 30° "
+                                     "(the fall angle).")
+    assert abs(abs(float(fell.lean[-1])) - math.radians(30)) < 1e-6
+    ended = simulate(model, t_end=0.5, speed=5.0)
+    assert ended.attrs["message"] == "Reached the end of the run, t = 0.5 s."

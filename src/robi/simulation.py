@@ -38,6 +38,7 @@ from robi.integrate.checks import (
     check_method,
     check_start,
     check_tolerances,
+    end_message,
     finite,
     output_times,
     torque_program,
@@ -190,7 +191,7 @@ def simulate(
         status, T, Y, t_event, stats = _solve_scipy(
             model, y0, t_end, times, method, rtol, atol, max_step, limits, indices, program,
             reference=engine == "reference")
-    message = model.messages[int(status)]
+    message = end_message(model, int(status), float(t_event), limits, t_end)
     if status == -1 and engine == "compiled":
         message = _why_it_stopped(model, T, Y, program.arrays, None, max_steps,
                                   stats["n_steps"] + stats["n_rejected"])
@@ -543,7 +544,7 @@ def simulate_controlled(
         message = (f"Left the lean band: |lean| > {band:g} rad at t = {t_event:g} s (from "
                    f"{band_from:g} s on); stopped there.")
     else:
-        message = model.messages[int(status)]
+        message = end_message(model, int(status), float(t_event), limits, t_end)
     if status == -1:
         message = _why_it_stopped(model, Ts, Ys, None, Us + dist, max_steps, None)
     run = {"controller": ctrl.name, "model": model.kind, "status": int(status),

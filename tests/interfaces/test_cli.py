@@ -282,7 +282,7 @@ def test_whipple_run_command(tmp_path):
     assert (tmp_path / "w.png").stat().st_size > 10_000
     out = _ok(["whipple-run", "-b", "Browser", "--speed", "2", "--t-end", "5", "--no-plot",
                "-o", str(tmp_path / "b.csv")])
-    assert "termination event" in out  # it falls over at 2 m/s
+    assert "the steer reached 80.21° (the steer limit)" in out  # at 2 m/s the steer runs away
     header = (tmp_path / "b.csv").read_text(encoding="utf-8").splitlines()[0]
     assert "x_front [m]" in header and "torque_wheel [N m]" in header
     _refused(["whipple-run", "--roll-torque", "import os"], "torques.lean")

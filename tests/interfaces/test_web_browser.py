@@ -886,10 +886,12 @@ def test_a_lost_server_and_a_health_problem_are_said_on_a_banner(page):
         field.fill(good)
     banner.wait_for(state="hidden", timeout=10_000)  # the health check finds it back
     problem = "the server's disk has 1.0 MiB free (at least 2 MiB are needed to save runs)"
+    import json
+
+    said = json.dumps({"ok": False, "problem": problem, "repairs": [], "runs": 0,
+                       "cached_bytes": 0})
     page.route("**/api/health", lambda route: route.fulfill(
-        status=200, content_type="application/json",
-        body='{"ok": false, "problem": "%s", "repairs": [], "runs": 0, "cached_bytes": 0}'
-        % problem))
+        status=200, content_type="application/json", body=said))
     try:
         page.evaluate("window.robi.checkHealth()")
         banner.wait_for(state="visible", timeout=10_000)

@@ -138,6 +138,8 @@ class RobiModel:
     #: the model interface (robi.protocol.BicycleModel)
     kind: ClassVar[str] = "robi"
     title: ClassVar[str] = "ROBI: the thesis' bicycle as a 3-link robot arm (no ground contact)"
+    #: the terminal events' coordinates, in :meth:`events`' order (their end in words)
+    event_words: ClassVar[tuple[str, ...]] = ("lean",)
     messages: ClassVar[dict[int, str]] = MESSAGES
     #: ROBI balances with lean and steer torque (its steer alone cannot move a ground contact
     #: under it) and a lean integral (a component bicycle's mass is off its mid-plane)

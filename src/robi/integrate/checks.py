@@ -16,6 +16,7 @@ import numpy as np
 from robi.inputs import ACTUATORS, InputError, InputProgram, compile_inputs
 
 __all__ = ["MAX_OUTPUT_POINTS", "MESSAGES", "SimulationError", "check_max_step", "check_start",
+           "end_message",
            "check_max_steps", "check_method", "check_tolerances", "finite", "output_times",
            "torque_program"]
 
@@ -27,6 +28,34 @@ MESSAGES = {
     -1: "Integration step failed.",
     -2: "Cancelled.",
 }
+
+
+#: what each terminal event's |y| is, in words (a model's ``event_words`` names its events)
+_LIMIT_WORDS = {"lean": ("the bicycle fell", "its lean", "the fall angle"),
+                "steer": ("it stopped", "the steer", "the steer limit"),
+                "rider_lean": ("it stopped", "the rider's lean on the hip",
+                               "the hip's range of motion")}
+
+
+def end_message(model, status: int, t_event: float, limits: Sequence[float],
+                t_end: float) -> str:
+    """Say how a run ended, in the field's words, angles in degrees.
+
+    "Reached the end of the run, t = 10 s."; "The bicycle fell at t = 3.97 s: its lean reached
+    90° (the fall angle)." Event ``k`` (status ``k``) is named by the model's ``event_words[k - 1]``
+    (lean, steer, rider_lean); a model without them, or another status, keeps its
+    ``messages``.
+    """
+    words = getattr(model, "event_words", None)
+    if status == 0:
+        return f"Reached the end of the run, t = {t_end:g} s."
+    if status >= 1 and words is not None and status <= len(words) and \
+            words[status - 1] in _LIMIT_WORDS:
+        what, which, limit = _LIMIT_WORDS[words[status - 1]]
+        angle = math.degrees(float(limits[status - 1]))
+        return (f"{what[0].upper()}{what[1:]} at t = {t_event:.4g} s: {which} reached "
+                f"{angle:.4g}° ({limit}).")
+    return model.messages[int(status)]
 
 
 class SimulationError(ValueError):

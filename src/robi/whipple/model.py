@@ -38,6 +38,8 @@ class WhippleModel(WhippleBicycle):
 
     kind: ClassVar[str] = "whipple"
     title: ClassVar[str] = "the nonlinear Whipple bicycle (rolling, knife-edge wheels)"
+    #: the terminal events' coordinates, in :meth:`events`' order (their end in words)
+    event_words: ClassVar[tuple[str, ...]] = ("lean", "steer")
     messages: ClassVar[dict[int, str]] = WHIPPLE_MESSAGES
     #: a rider balances a bicycle with steer torque alone
     lqr_defaults: ClassVar[dict] = {"actuators": ("steer",), "Q": (100.0, 10.0, 1.0, 1.0),

@@ -9,6 +9,7 @@ has run longer than the wall-time limit.
 from __future__ import annotations
 
 import logging
+import math
 import os
 import threading
 import time
@@ -371,8 +372,8 @@ def _default_name(req: RunRequest) -> str:
     start = (f"v0 {_speed(req):g} m/s" if "omega0" not in i.model_fields_set
              else f"ω0 {i.omega0:g} rad/s")
     parts = [req.bicycle.name, req.model, start]
-    if i.lean0:
-        parts.append(f"lean0 {i.lean0:g} rad")
+    if i.lean0:  # in degrees, as the page shows angles
+        parts.append(f"lean0 {math.degrees(i.lean0):.4g}°")
     rider = req.bicycle.rider
     if rider is not None:
         parts.append(f"rider {req.bicycle.rider_mass_properties().mass:g} kg")
