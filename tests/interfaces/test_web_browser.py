@@ -913,3 +913,70 @@ def test_a_loaded_file_names_itself_in_the_preset_box(page, tmp_path):
                            " === 'file: my-bike.toml'", timeout=20_000)
     _preset(page, "robi-components")
     assert page.locator("#preset option[data-source]").count() == 0
+
+
+def test_angles_are_plotted_in_degrees_in_the_fields_words(page):
+    """Angles were entered in degrees but plotted in radians; legends said lean_rate and
+    kinetic_energy; an energy axis showed "550.904" at two ticks (issue 32, items 6 and 10)."""
+    n = int(page.get_attribute("body", "data-plotted") or 0)
+    lean0 = page.locator("[data-run='initial.lean0']")
+    lean0.fill("5")
+    try:
+        _run(page, n + 1)
+    finally:
+        lean0.fill("0")
+    panels = page.get_attribute("#plot-grid", "data-panels").split("|")
+    assert "lean / °" in panels and "lean and steer rates / °/s" in panels
+    assert "wheel rate ω / rad/s" in panels  # as ω0 is entered
+    drawn = page.evaluate("(g => [g.plots[0].data[1][0], g.traces[0].y[0], g.traces[0].scale])"
+                          "(document.getElementById('plot-grid'))")
+    assert drawn[1] == pytest.approx(math.radians(5), abs=1e-12)  # the data: radians
+    assert drawn[0] == pytest.approx(5.0, abs=1e-9) and drawn[2] == pytest.approx(180 / math.pi)
+    words = page.evaluate("document.getElementById('plot-grid').traces.map(t => t.meta)")
+    assert not [w for w in words if "_" in w], words
+    assert "lean rate" in words and "kinetic rear part" in words, words
+    ticks = page.evaluate("document.getElementById('plot-grid').plots.map(p => p.axes[1]._values)")
+    assert all(len(set(t)) == len(t) for t in ticks if t), ticks
+    page.select_option("#angle-unit", "rad")
+    try:
+        page.wait_for_function("document.getElementById('plot-grid').dataset.panels"
+                               ".includes('lean / rad')", timeout=10_000)
+        assert page.evaluate("document.getElementById('plot-grid').plots[0].data[1][0]") == \
+            pytest.approx(math.radians(5), abs=1e-12)
+    finally:
+        page.select_option("#angle-unit", "deg")
+    page.wait_for_function("document.getElementById('plot-grid').dataset.panels"
+                           ".includes('lean / °')", timeout=10_000)
+
+
+def test_overlaid_runs_keep_their_colours(page):
+    """A run's colour followed its place in the overlay: unticking one recoloured the others
+    (issue 32, item 9)."""
+    for k in range(3):
+        n = int(page.get_attribute("body", "data-plotted") or 0)
+        page.fill("#run-name", f"colour {k}")
+        _run(page, n + 1)
+    rows = page.locator("#runs li")
+    ids = [rows.nth(k).get_attribute("data-id") for k in range(3)]  # newest first: 2, 1, 0
+    for k in (1, 2):
+        n = int(page.get_attribute("body", "data-plotted"))
+        rows.nth(k).locator("input[type=checkbox]").check()
+        page.wait_for_selector(f"body[data-plotted='{n + 1}']", timeout=20_000)
+
+    def colours() -> dict:
+        return page.evaluate("Object.fromEntries([...document.querySelectorAll('#runs li')]"
+                             ".map(li => [li.dataset.id, li.dataset.colour]))")
+
+    before = colours()
+    assert len({before[i] for i in ids}) == 3 and all(before[i] for i in ids)
+    n = int(page.get_attribute("body", "data-plotted"))
+    page.locator(f"#runs li[data-id='{ids[1]}'] input[type=checkbox]").uncheck()
+    page.wait_for_selector(f"body[data-plotted='{n + 1}']", timeout=20_000)
+    after = colours()
+    assert after[ids[0]] == before[ids[0]] and after[ids[2]] == before[ids[2]]
+    key = page.evaluate("[...document.querySelectorAll('#run-key .run-key')]"
+                        ".map(k => k.style.color)")
+    assert len(key) == 2
+    full = page.locator(f"#runs li[data-id='{ids[2]}'] .name").get_attribute("title")
+    assert full.startswith("colour 0\n")  # the whole name on hover
+    page.locator(f"#runs li[data-id='{ids[2]}'] input[type=checkbox]").uncheck()

@@ -7,7 +7,7 @@ import { loadPreset, propertiesSoon, setupBicycle, type Preset } from "./bicycle
 import { setupController } from "./controller";
 import { SchemaForm } from "./form";
 import { showModels } from "./models";
-import { $, markUsable, page, state } from "./page";
+import { $, markUsable, page, plots, state } from "./page";
 import { play, updateClock } from "./player";
 import { refreshRuns, startRun } from "./runs";
 import { computeStability, stabilitySoon } from "./stability";
@@ -36,6 +36,9 @@ async function main(): Promise<void> {
   setupCourses().catch((e) => { $("course-out").textContent = `courses: ${e}`; });
   $("cancel").addEventListener("click", () => { if (state.running) api(`/api/runs/${state.running}/cancel`, {}); });
   $("play").addEventListener("click", play);
+  const angles = $("angle-unit") as HTMLSelectElement;
+  angles.value = plots.degrees ? "deg" : "rad";
+  angles.addEventListener("change", () => plots.setDegrees(angles.value === "deg"));
   $("reset-view").addEventListener("click", () => page.view?.reset());
   $("follow-heading").addEventListener("change", (e) => { if (!page.view) return; page.view.followHeading = (e.target as HTMLInputElement).checked; page.view.show(page.view.frame); });
   $("scrub").addEventListener("input", () => { page.view?.show(Number(($("scrub") as HTMLInputElement).value)); updateClock(); });

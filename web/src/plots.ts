@@ -5,15 +5,17 @@ import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
 import type { RunData, StabilityJson, StabilityModel } from "./api";
 
-interface Panel { title: string; unit: string; series: string[]; skipZero?: boolean }
+interface Panel { title: string; unit: string; series: string[]; skipZero?: boolean; angle?: boolean }
 
+// angle: the panel's values are angles (rad) or their rates (rad/s), shown in degrees unless the
+// unit toggle says radians; the wheel's rate stays in rad/s, as ω0 is entered
 const PANELS: Panel[] = [
-  { title: "lean", unit: "rad", series: ["lean"] },
-  { title: "steer", unit: "rad", series: ["steer"] },
+  { title: "lean", unit: "rad", series: ["lean"], angle: true },
+  { title: "steer", unit: "rad", series: ["steer"], angle: true },
   { title: "wheel rate ω", unit: "rad/s", series: ["wheel_rate"] },  // every model: the driven wheel, positive forward
   { title: "speed", unit: "m/s", series: ["speed"] },
-  { title: "lean and steer rates", unit: "rad/s", series: ["lean_rate", "steer_rate"] },
-  { title: "rider lean φ (upper body to frame) and its rate", unit: "rad, rad/s", series: ["rider_lean", "rider_lean_rate"] },
+  { title: "lean and steer rates", unit: "rad/s", series: ["lean_rate", "steer_rate"], angle: true },
+  { title: "rider lean φ (upper body to frame) and its rate", unit: "rad, rad/s", series: ["rider_lean", "rider_lean_rate"], angle: true },
   { title: "input torques", unit: "N m", series: ["torque"], skipZero: true },
   { title: "controller torques", unit: "N m", series: ["control_torque"], skipZero: true },
   { title: "inertial terms D q̈", unit: "N m", series: ["inertial"] },
@@ -21,18 +23,56 @@ const PANELS: Panel[] = [
   { title: "Coriolis & centrifugal h", unit: "N m", series: ["coriolis"] },
   { title: "energy per part", unit: "J", series: ["kinetic_energy", "potential_energy"] },
   { title: "total energy", unit: "J", series: ["total_energy", "kinetic_energy_total", "potential_energy_total", "spring_energy"] },
-  { title: "yaw and pitch", unit: "rad", series: ["yaw", "pitch"] },
+  { title: "yaw and pitch", unit: "rad", series: ["yaw", "pitch"], angle: true },
 ];
-const COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"];
+
+/** A curve's name in the legend: the field's words (lean, steer, wheel), never a variable's. */
+const WORDS: Record<string, string> = {
+  lean_rate: "lean rate", steer_rate: "steer rate", wheel_rate: "wheel rate", rider_lean: "rider lean",
+  rider_lean_rate: "rider lean rate", kinetic_energy: "kinetic", potential_energy: "potential",
+  total_energy: "total", kinetic_energy_total: "kinetic", potential_energy_total: "potential",
+  spring_energy: "hip spring", torque: "torque", control_torque: "torque", inertial: "", gravity: "", coriolis: "",
+};
+export function curveLabel(name: string, part: string): string {
+  const word = WORDS[name] ?? name.replace(/_/g, " ");
+  const what = part.replace(/_/g, " ");
+  if (!part) return word || name;
+  if (name === "torque" || name === "control_torque") return `${what} torque`;
+  return word ? `${word} ${what}` : what;
+}
+
+/** Tick labels with as many digits as it takes to tell them apart (an energy conserved to
+ * 1e-6 J showed "550.904" at two ticks). */
+export function distinctTicks(splits: number[]): string[] {
+  const fmt = (x: number, p: number) => (x === 0 ? "0" : Math.abs(x) < 1e-3 || Math.abs(x) >= 1e7
+    ? x.toExponential(Math.max(0, p - 1)) : String(Number(x.toPrecision(p))));
+  for (let p = 3; p <= 15; p++) {
+    const out = splits.map((x) => fmt(x, p));
+    if (new Set(out).size === out.length) return out;
+  }
+  return splits.map(String);
+}
+
+/** The unit shown for an angle panel: degrees (the page's default) or the library's radians. */
+function shownUnit(panel: Panel, degrees: boolean): string {
+  return panel.angle && degrees ? panel.unit.replace(/rad/g, "°") : panel.unit;
+}
+
+/** The runs' colours: one per run while overlaid (see PlotRun.colour). */
+export const RUN_COLOURS: readonly string[] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"];
+const COLOURS = RUN_COLOURS;
 const DASH = ["solid", "dash", "dot", "dashdot"];
 const DASH_PATTERN: Record<string, number[] | undefined> = { solid: undefined, dash: [7, 4], dot: [2, 3], dashdot: [7, 3, 2, 3] };
 const DASH_BORDER: Record<string, string> = { solid: "solid", dash: "dashed", dot: "dotted", dashdot: "double" };  // the legend's marker
 const CHART_HEIGHT = 200;
 
-export interface PlotRun { name: string; data: RunData }
+/** A run to plot; `colour`: its own, kept while it is shown (else by its place). */
+export interface PlotRun { name: string; data: RunData; colour?: string }
 
-/** One drawn curve, as the page's tests read it back (`#plot-grid`.traces). */
-export interface Trace { panel: string; name: string; meta: string; run: number; colour: string; dash: string; y: ArrayLike<number | null> }
+/** One drawn curve, as the page's tests read it back (`#plot-grid`.traces): `name` the
+ * variable's (and its part's), `meta` the legend's words, `y` in SI units (radians), drawn
+ * times `scale` (180/π for an angle shown in degrees). */
+export interface Trace { panel: string; name: string; meta: string; run: number; colour: string; dash: string; y: ArrayLike<number | null>; scale: number }
 
 interface Chart { plot: uPlot; box: HTMLElement }
 
@@ -61,7 +101,19 @@ export class Plots {
    * colour (one per run, named in the key above the plots) and a run's curves in a panel by
    * dash. Panels of torques that are all zero are left out. Drawing the same panels and curves
    * again (a new run of the same model) only replaces the data. */
+  /** Angles in degrees (the default) or radians: the unit toggle above the plots. */
+  degrees = localStorage.getItem("robi.angles") !== "rad";
+  private last: PlotRun[] = [];
+
+  /** Show angles in degrees or radians, and draw the runs shown again. */
+  setDegrees(degrees: boolean): Promise<void> {
+    this.degrees = degrees;
+    localStorage.setItem("robi.angles", degrees ? "deg" : "rad");
+    return this.show(this.last);
+  }
+
   async show(runs: PlotRun[]): Promise<void> {
+    this.last = runs;
     const present = (p: Panel) => runs.some((r) => p.series.some((s) => s in r.data.variables));
     const nonzero = (p: Panel) => !p.skipZero || runs.some((r) => p.series.some((s) =>
       r.data.variables[s]?.columns.some((c) => Array.prototype.some.call(c, (x: number | null) => x !== 0 && x !== null))));  // NaN is null by now
@@ -78,15 +130,17 @@ export class Plots {
           const variable = v[name];
           if (!variable) continue;
           const labels = variable.dims.length === 2 ? run.data.labels[variable.dims[1]] ?? [] : [""];
+          const scale = panel.angle && this.degrees ? 180 / Math.PI : 1;
           variable.columns.forEach((y, j) => {
             const label = labels[j] ? `${name.replace("_energy", "")} ${labels[j]}` : name;
+            const words = curveLabel(name, labels[j] ?? "");
             const curve = columns.length;
             curves.push({
-              panel: panel.title, name: label, meta: overlay ? `#${r + 1} ${label}` : label, run: r, y,
-              colour: overlay ? COLOURS[r % COLOURS.length] : COLOURS[curve % COLOURS.length],
+              panel: panel.title, name: label, meta: overlay ? `#${r + 1} ${words}` : words, run: r, y, scale,
+              colour: overlay ? run.colour ?? COLOURS[r % COLOURS.length] : COLOURS[curve % COLOURS.length],
               dash: overlay ? DASH[curve % DASH.length] : "solid",
             });
-            columns.push(y);
+            columns.push(scale === 1 ? y : Array.from(y, (v) => (v === null ? null : v * scale)));
           });
         }
         tables.push([run.data.time, ...columns] as uPlot.AlignedData);
@@ -96,7 +150,7 @@ export class Plots {
       const data = tables.length === 1 ? tables[0] : uPlot.join(tables);
       return { panel, curves, data };
     });
-    const shape = JSON.stringify(built.map((b) => [b.panel.title, b.curves.map((c) => [c.meta, c.colour, c.dash])]));
+    const shape = JSON.stringify([this.degrees, built.map((b) => [b.panel.title, b.curves.map((c) => [c.meta, c.colour, c.dash])])]);
     if (shape === this.shape) {
       built.forEach((b, k) => this.charts[k].plot.setData(b.data));
     } else {
@@ -105,12 +159,13 @@ export class Plots {
       this.charts = built.map((b) => this.chart(b.panel, b.curves, b.data));
       this.shape = shape;
     }
-    this.div.dataset.panels = panels.map((p) => `${p.title} / ${p.unit}`).join("|");
+    this.div.dataset.panels = panels.map((p) => `${p.title} / ${shownUnit(p, this.degrees)}`).join("|");
     (this.div as unknown as { traces: Trace[] }).traces = traces;
+    (this.div as unknown as { plots: uPlot[] }).plots = this.charts.map((c) => c.plot);  // for tests
     this.key.replaceChildren(...(overlay ? runs.map((run, r) => {
       const item = document.createElement("span");
       item.className = "run-key";
-      item.style.color = COLOURS[r % COLOURS.length];
+      item.style.color = run.colour ?? COLOURS[r % COLOURS.length];
       item.textContent = `— #${r + 1} ${run.name}`;
       return item;
     }) : []));
@@ -123,7 +178,7 @@ export class Plots {
     title.className = "plot-title";
     const bold = document.createElement("b");
     bold.textContent = panel.title;
-    title.append(bold, ` / ${panel.unit}`);
+    title.append(bold, ` / ${shownUnit(panel, this.degrees)}`);
     box.append(title);
     this.div.append(box);
     // six significant digits; small values in powers of ten (not 0.00000902084)
@@ -137,9 +192,10 @@ export class Plots {
       legend: { live: true, markers: { dash: (_u, i) => DASH_BORDER[curves[i - 1]?.dash ?? "solid"] } },
       axes: [
         { label: "time t / s", labelSize: 16, size: 34, font: "11px sans-serif", labelFont: "11px sans-serif" },
-        { label: panel.unit, labelSize: 16, font: "11px sans-serif", labelFont: "11px sans-serif",
+        { label: shownUnit(panel, this.degrees), labelSize: 16, font: "11px sans-serif", labelFont: "11px sans-serif",
           // wide enough for the longest tick label (an energy of 1234.5678 J)
-          size: (_u, values) => 22 + 6.5 * Math.max(3, ...(values ?? []).map((s) => String(s).length)) },
+          size: (_u, values) => 22 + 6.5 * Math.max(3, ...(values ?? []).map((s) => String(s).length)),
+          values: (_u, splits) => distinctTicks(splits) },
       ],
       series: [
         { label: "t / s", value: (_u, v) => number(v) },

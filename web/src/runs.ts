@@ -5,7 +5,20 @@ import { controllerSpec } from "./controller";
 import { cleanMessage, linkFields, markInvalid, parseValue } from "./form";
 import { $, page, plots, state, viewReady } from "./page";
 import { updateClock } from "./player";
-import type { PlotRun } from "./plots";
+import { RUN_COLOURS, type PlotRun } from "./plots";
+
+/** Each run's colour while it is plotted beside others: given when it first shows and kept
+ * (it followed the run's place in the overlay and changed when another was unticked). */
+const colours = new Map<string, string>();
+function colourOf(id: string, shown: string[]): string {
+  let c = colours.get(id);
+  if (!c) {
+    const taken = new Set(shown.map((s) => colours.get(s)).filter(Boolean));
+    c = RUN_COLOURS.find((k) => !taken.has(k)) ?? RUN_COLOURS[colours.size % RUN_COLOURS.length];
+    colours.set(id, c);
+  }
+  return c;
+}
 
 function runRequest(): Record<string, unknown> {
   const req: Record<string, any> = { name: ($("run-name") as HTMLInputElement).value, model: ($("model") as HTMLSelectElement).value, bicycle: page.form.value };
@@ -125,7 +138,10 @@ async function showActive(clicked?: number): Promise<void> {
   if (state.active && !ids.includes(state.active)) ids.unshift(state.active);
   const names = ids.map((id) => state.runs.find((r) => r.id === id)?.name ?? id.slice(0, 6));
   const unique = names.map((n, i) => (names.indexOf(n) !== i || names.lastIndexOf(n) !== i ? `${n} #${ids[i].slice(0, 4)}` : n));
-  const runs: PlotRun[] = await Promise.all(ids.map(async (id, i) => ({ name: unique[i], data: await runData(id) })));
+  for (const id of [...colours.keys()]) if (!ids.includes(id)) colours.delete(id);  // free again
+  ids.forEach((id) => colourOf(id, ids));
+  markColours(ids.length > 1);
+  const runs: PlotRun[] = await Promise.all(ids.map(async (id, i) => ({ name: unique[i], data: await runData(id), colour: colours.get(id) })));
   const scene = state.active ? api<SceneJson>(`/api/runs/${state.active}/scene`) : null;
   const tPlot = performance.now();
   await plots.show(runs);
@@ -146,6 +162,16 @@ async function showActive(clicked?: number): Promise<void> {
   }
 }
 
+/** Mark each listed run with its colour in the plots while runs are overlaid. */
+function markColours(overlaid: boolean): void {
+  document.querySelectorAll<HTMLElement>("#runs li").forEach((li) => {
+    const c = overlaid ? colours.get(li.dataset.id!) : undefined;
+    const name = li.querySelector<HTMLElement>(".name")!;
+    name.style.borderLeft = c ? `4px solid ${c}` : "";
+    li.dataset.colour = c ?? "";
+  });
+}
+
 export async function refreshRuns(): Promise<void> {
   state.runs = await api<RunRow[]>("/api/runs");
   const list = $("runs");
@@ -162,7 +188,7 @@ export async function refreshRuns(): Promise<void> {
     const name = document.createElement("span");
     name.className = "name";
     name.textContent = `${r.name} — ${r.model}, ${r.status}`;
-    name.title = r.message;
+    name.title = `${r.name}\n${r.model}, ${r.status}${r.message ? `: ${r.message}` : ""}`;  // whole, on hover
     name.addEventListener("click", () => { if (box.disabled) return; state.active = r.id; refreshRuns(); showActive(); });
     li.append(box, name);
     if (["done", "cancelled"].includes(r.status)) {
@@ -199,5 +225,6 @@ export async function refreshRuns(): Promise<void> {
     li.appendChild(del);
     return li;
   }));
+  markColours(state.overlay.size > 0 && [...state.overlay, state.active].filter(Boolean).length > 1);
 }
 
