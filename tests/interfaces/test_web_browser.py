@@ -980,3 +980,79 @@ def test_overlaid_runs_keep_their_colours(page):
     full = page.locator(f"#runs li[data-id='{ids[2]}'] .name").get_attribute("title")
     assert full.startswith("colour 0\n")  # the whole name on hover
     page.locator(f"#runs li[data-id='{ids[2]}'] input[type=checkbox]").uncheck()
+
+
+def test_opening_a_stored_run_puts_its_bicycle_and_settings_back(page):
+    """Opening a stored run plotted it but the outcome said "No run yet" and the form kept
+    whatever it showed (issue 32, item 8)."""
+    _preset(page, "thesis-2006")
+    radius = page.locator("input[data-path='geometry.wheel_radius']").input_value()
+    fields = {"[data-run='initial.lean0']": "7", "[data-run='solver.t_end']": "2",
+              "[data-run='torques.steer']": "0.5*sin(t)", "#run-name": "to open again"}
+    for sel, value in fields.items():
+        page.fill(sel, value)
+    n = int(page.get_attribute("body", "data-plotted") or 0)
+    _run(page, n + 1)
+    run_id = page.locator("#runs li.active").get_attribute("data-id")
+    # something else in the form meanwhile
+    _preset(page, "robi-components")
+    for sel in list(fields)[:3]:
+        page.fill(sel, "0")
+    page.fill("[data-run='solver.t_end']", "10")
+    page.locator(f"#runs li[data-id='{run_id}'] .name").click()
+    page.wait_for_selector(f"body[data-opened='{run_id}']", timeout=20_000)
+    assert page.locator("[data-run='initial.lean0']").input_value() == "7"
+    assert page.locator("[data-run='solver.t_end']").input_value() == "2"
+    assert page.locator("[data-run='torques.steer']").input_value() == "0.5*sin(t)"
+    assert page.locator("input[data-path='geometry.wheel_radius']").input_value() == radius
+    assert page.evaluate("document.getElementById('preset').selectedOptions[0].text") == \
+        "run: to open again"
+    assert page.inner_text("#outcome").startswith("to open again: done.")
+    page.fill("[data-run='initial.lean0']", "0")
+    page.fill("[data-run='torques.steer']", "0")
+    page.fill("[data-run='solver.t_end']", "10")
+    page.fill("#run-name", "")
+    _preset(page, "robi-components")
+
+
+def test_a_reload_keeps_the_work_and_a_workspace_file_restores_it(page, server, tmp_path):
+    """A reload reset preset, model and fields; no workspace could be saved (issue 32, item 8)."""
+    context = page.context.browser.new_context(viewport={"width": 1500, "height": 1100},
+                                               accept_downloads=True)  # its own storage
+    try:
+        pg = context.new_page()
+        pg.errors = []
+        pg.on("pageerror", lambda e: pg.errors.append(str(e)))
+        pg.goto(server)
+        pg.wait_for_selector("body[data-ready='1']", timeout=60_000)
+        _preset(pg, "thesis-2006")
+        pg.select_option("#model", "whipple")
+        pg.fill("[data-run='initial.lean0']", "3")
+        pg.fill("input[data-path='geometry.wheel_radius']", "0.41")
+        pg.wait_for_timeout(600)  # kept 0.3 s after the last change
+        pg.reload()
+        pg.wait_for_selector("body[data-ready='1']", timeout=60_000)
+        assert pg.locator("#model").input_value() == "whipple"
+        assert pg.locator("[data-run='initial.lean0']").input_value() == "3"
+        assert pg.locator("input[data-path='geometry.wheel_radius']").input_value() == "0.41"
+        assert pg.locator("#preset").input_value() == "thesis-2006"
+        with pg.expect_download() as saved:
+            pg.click("#save-workspace")
+        path = tmp_path / "ws.json"
+        saved.value.save_as(path)
+        _preset(pg, "robi-components")
+        pg.select_option("#model", "robi")
+        pg.fill("[data-run='initial.lean0']", "0")
+        pg.set_input_files("#load-workspace", str(path))
+        pg.wait_for_function("document.querySelector(\"input[data-path='geometry.wheel_radius']\")"
+                             ".value === '0.41'", timeout=20_000)
+        assert pg.locator("#model").input_value() == "whipple"
+        assert pg.locator("[data-run='initial.lean0']").input_value() == "3"
+        bad = tmp_path / "bad.json"
+        bad.write_text('{"hello": 1}')
+        pg.set_input_files("#load-workspace", str(bad))
+        pg.wait_for_function("document.getElementById('bicycle-error').innerText"
+                             ".includes('not a ROBI workspace')", timeout=10_000)
+        assert not pg.errors
+    finally:
+        context.close()

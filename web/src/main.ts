@@ -3,7 +3,7 @@
 // holds what they share.
 import "./style.css";
 import { api, checkHealth, type ModelInfo } from "./api";
-import { loadPreset, propertiesSoon, setupBicycle, type Preset } from "./bicycle";
+import { propertiesSoon, setupBicycle, type Preset } from "./bicycle";
 import { setupController } from "./controller";
 import { SchemaForm } from "./form";
 import { showModels } from "./models";
@@ -14,6 +14,7 @@ import { computeStability, stabilitySoon } from "./stability";
 import { setupCourses } from "./courses";
 import { setupOptimal } from "./optimal";
 import { setupTurns } from "./turns";
+import { keep, setupWorkspace, startWith } from "./workspace";
 
 // the page's first questions go out before anything else is built (the answers come meanwhile)
 const starting = Promise.all([api<Preset[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle"), api<ModelInfo[]>("/api/models")]);
@@ -48,7 +49,9 @@ async function main(): Promise<void> {
   document.querySelectorAll("#controller-box input, #controller-box select, #model").forEach((el) => {
     el.addEventListener("change", stabilitySoon);
   });
-  await Promise.all([loadPreset(sel.value), refreshRuns()]);
+  setupWorkspace();
+  await Promise.all([startWith(sel.value), refreshRuns()]);
+  keep();  // from now on the page's work is kept in the browser as it changes
   document.body.dataset.readyMs = String(Math.round(performance.now()));  // since navigation
   document.body.dataset.ready = "1";
   markUsable();

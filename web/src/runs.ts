@@ -5,6 +5,7 @@ import { controllerSpec } from "./controller";
 import { cleanMessage, linkFields, markInvalid, parseValue } from "./form";
 import { $, page, plots, state, viewReady } from "./page";
 import { updateClock } from "./player";
+import { openRequest } from "./workspace";
 import { RUN_COLOURS, type PlotRun } from "./plots";
 
 /** Each run's colour while it is plotted beside others: given when it first shows and kept
@@ -162,6 +163,22 @@ async function showActive(clicked?: number): Promise<void> {
   }
 }
 
+/** Open a stored run: its outcome said, its bicycle and settings back in the form (as when it
+ * was run), its plots and 3D motion shown. */
+async function openRun(r: RunRow): Promise<void> {
+  const row = await api<RunRow>(`/api/runs/${r.id}`);
+  if (row.request) {
+    state.showingRun = false;  // the form's bicycle at rest until the run's motion comes
+    await openRequest(row.request as Record<string, any>, row.name);
+  }
+  showOutcome(row);
+  if (!["done", "cancelled"].includes(row.status)) return;
+  state.active = r.id;
+  await refreshRuns();
+  await showActive();
+  document.body.dataset.opened = r.id;  // the run is in the form and the plots (tests wait for this)
+}
+
 /** Mark each listed run with its colour in the plots while runs are overlaid. */
 function markColours(overlaid: boolean): void {
   document.querySelectorAll<HTMLElement>("#runs li").forEach((li) => {
@@ -189,7 +206,7 @@ export async function refreshRuns(): Promise<void> {
     name.className = "name";
     name.textContent = `${r.name} — ${r.model}, ${r.status}`;
     name.title = `${r.name}\n${r.model}, ${r.status}${r.message ? `: ${r.message}` : ""}`;  // whole, on hover
-    name.addEventListener("click", () => { if (box.disabled) return; state.active = r.id; refreshRuns(); showActive(); });
+    name.addEventListener("click", () => openRun(r));
     li.append(box, name);
     if (["done", "cancelled"].includes(r.status)) {
       for (const fmt of ["nc", "csv", "png"]) {
