@@ -11,7 +11,7 @@ SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 HOST   ?= 127.0.0.1
 PORT   ?= 8000
 
-.PHONY: setup run demo test check lint bench chromium clean dist docs
+.PHONY: setup warm run demo test check lint bench chromium clean dist docs
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -33,7 +33,11 @@ chromium:
 	  $(SUDO) apt-get update -qq && \
 	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
 
-run: setup
+# compile ROBI's numerical code for this machine now (once per version; quick when done)
+warm: setup
+	$(BIN)/robi warm
+
+run: setup warm
 	$(BIN)/robi serve --host $(HOST) --port $(PORT) --data-dir robi-data
 
 demo: setup
@@ -41,7 +45,7 @@ demo: setup
 
 # the whole suite, a process per core (pytest-xdist; a file's tests share one process and its
 # fixtures); the 25 slowest tests are listed at the end
-test: setup chromium lint docs
+test: setup chromium lint warm docs
 	$(BIN)/pytest -q -n auto --dist loadfile --durations=25
 
 # while you work: lint and the tests not marked slow (browser, studies, subprocess runs)

@@ -123,7 +123,9 @@ def _cli_page() -> None:
               "exists, the process has one thread and the machine more than one core.",
               "- `NUMBA_CACHE_DIR`: where the compiled code is kept (under `robi/` in it); "
               "without it `$XDG_CACHE_HOME/robi/numba`, else `~/.cache/robi/numba`. A fresh "
-              "folder means compiling again: minutes, on a first run.",
+              "folder means compiling again: minutes, on a first run; `robi warm` does it "
+              "ahead (`make run` and `make test` run it; `robi serve` compiles at its start, "
+              "saying so on the page, and a run's time limit starts after it).",
               "- `OPENBLAS_NUM_THREADS`: the commands set it to 1 unless it is set (ROBI's "
               "matrices are small and its parallel work is whole runs in processes).",
               "- Dask: `sweep`, `rider-study` and `serve` can use a cluster; the other "

@@ -1056,3 +1056,53 @@ def test_a_reload_keeps_the_work_and_a_workspace_file_restores_it(page, server, 
         assert not pg.errors
     finally:
         context.close()
+
+
+def test_a_fresh_install_says_it_compiles_and_its_first_run_is_not_cut_short(page, tmp_path):
+    """An empty compile cache: the first run showed "running 0 %" for 37 s with no word of
+    compiling, and the first Whipple run ended "cancelled … ran longer than the 60 s wall-time
+    limit" (the compilation counted against it). The server's limit is 5 s here, far less than
+    the compilation takes (issue 32, item 1)."""
+    import os
+    import socket
+    import subprocess
+    import sys
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    launch = ("from robi.interfaces.web import schemas\n"
+              "schemas.LIMITS['run_wall_s'] = 5.0\n"
+              "import uvicorn\n"
+              "from robi.interfaces.web.app import create_app\n"
+              f"uvicorn.run(create_app({str(tmp_path / 'data')!r}, warm_up=True), "
+              f"host='127.0.0.1', port={port}, log_level='warning')\n")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "empty-cache")}
+    server = subprocess.Popen([sys.executable, "-c", launch], env=env)
+    context = page.context.browser.new_context(viewport={"width": 1400, "height": 900})
+    try:
+        pg = context.new_page()
+        for _ in range(600):
+            try:
+                pg.goto(f"http://127.0.0.1:{port}/")
+                break
+            except Exception:  # noqa: BLE001 - not listening yet
+                time.sleep(0.1)
+        pg.wait_for_selector("body[data-ready='1']", timeout=120_000)
+        banner = pg.locator("#banner")
+        banner.wait_for(state="visible", timeout=30_000)
+        said = banner.inner_text()
+        assert "compiling ROBI's numerical code for this machine (once per version)" in said
+        assert " of 9" in said, said
+        pg.select_option("#model", "whipple")
+        pg.click("#run")
+        pg.wait_for_function("document.getElementById('run-status').innerText"
+                             ".startsWith('waiting: the server is compiling')", timeout=60_000)
+        pg.wait_for_selector("body[data-ended='1']", timeout=600_000)
+        outcome = pg.inner_text("#outcome")
+        assert ": done." in outcome and "wall-time" not in outcome, outcome
+        banner.wait_for(state="hidden", timeout=600_000)  # everything compiled
+    finally:
+        context.close()
+        server.terminate()
+        server.wait(30)

@@ -17,7 +17,14 @@ export class ApiError extends Error {
 }
 
 /** The server's state as the page last saw it: reachable or not, and the health's problem. */
-export const server = { lost: false, problem: null as string | null };
+export const server = { lost: false, problem: null as string | null, compiling: null as Compiling | null };
+/** What the server compiles ahead (`/api/health`'s compiling): cases done of total, and now. */
+export interface Compiling { done: number; total: number; what: string }
+
+/** The compilation in words, for the banner and the run's status. */
+export function compilingWords(c: Compiling): string {
+  return `compiling ROBI's numerical code for this machine (once per version): ${c.done + 1} of ${c.total}${c.what ? ` (${c.what})` : ""}`;
+}
 let watching: number | undefined;
 
 /** Show (or clear) the banner for a server that cannot be reached or says it has a problem. */
@@ -26,25 +33,28 @@ function showBanner(): void {
   if (!el) return;
   const text = server.lost
     ? "The ROBI server cannot be reached: it may have stopped. Start it again (make run, or robi serve in a terminal); this page keeps what you entered and goes on when the server is back."
-    : server.problem ? `The server says: ${server.problem}` : "";
+    : server.problem ? `The server says: ${server.problem}`
+      : server.compiling ? `The server is ${compilingWords(server.compiling)}; a run started meanwhile waits for it (its time limit starts after).` : "";
   el.textContent = text;
   el.hidden = !text;
   el.classList.toggle("lost", server.lost);
+  document.body.dataset.compiling = server.compiling ? `${server.compiling.done}/${server.compiling.total}` : "";
 }
 
 /** Ask the server's health now, then every few seconds while it is lost or has a problem. */
 export async function checkHealth(): Promise<void> {
   try {
     const res = await fetch("/api/health");
-    const body = res.ok ? await res.json() as { ok: boolean; problem: string | null } : null;
+    const body = res.ok ? await res.json() as { ok: boolean; problem: string | null; compiling?: Compiling | null } : null;
     server.lost = false;
     server.problem = body && !body.ok ? body.problem : null;
+    server.compiling = body?.compiling ?? null;
   } catch {
     server.lost = true;
   }
   showBanner();
   window.clearTimeout(watching);
-  watching = window.setTimeout(checkHealth, server.lost || server.problem ? 2000 : 15000);
+  watching = window.setTimeout(checkHealth, server.compiling ? 1000 : server.lost || server.problem ? 2000 : 15000);
 }
 
 /** fetch, where a lost server is said on the banner and thrown in words (not "Failed to fetch"). */

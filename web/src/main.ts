@@ -17,6 +17,7 @@ import { setupTurns } from "./turns";
 import { keep, setupWorkspace, startWith } from "./workspace";
 
 // the page's first questions go out before anything else is built (the answers come meanwhile)
+void checkHealth();  // a server compiling its code (a fresh install) says so at once
 const starting = Promise.all([api<Preset[]>("/api/presets"), api<Record<string, unknown>>("/api/schema/bicycle"), api<ModelInfo[]>("/api/models")]);
 (window as unknown as { robi: unknown }).robi = { state, get view() { return page.view; }, checkHealth };
 
@@ -55,7 +56,6 @@ async function main(): Promise<void> {
   document.body.dataset.readyMs = String(Math.round(performance.now()));  // since navigation
   document.body.dataset.ready = "1";
   markUsable();
-  void checkHealth();  // and every 15 s: a full disk or a lost server on the banner
 }
 
 main().catch((e) => { $("bicycle-error").textContent = `could not start: ${e}`; markUsable(); });

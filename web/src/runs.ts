@@ -1,5 +1,5 @@
 // The run panel and the run list: a run's request, its progress, plots, 3D motion and files.
-import { api, ApiError, runData as fetchRunData, type RunData, type RunRow, type SceneJson } from "./api";
+import { api, ApiError, compilingWords, server, runData as fetchRunData, type RunData, type RunRow, type SceneJson } from "./api";
 import { refuseInvalidBicycle } from "./bicycle";
 import { controllerSpec } from "./controller";
 import { cleanMessage, linkFields, markInvalid, parseValue } from "./form";
@@ -102,7 +102,9 @@ export async function startRun(): Promise<void> {
   for (;;) {
     row = await api<RunRow>(`/api/runs/${id}?wait=0.25`);  // long poll: answers when done
     progress.value = row.progress;
-    $("run-status").textContent = `${row.status} ${(100 * row.progress).toFixed(0)} %`;
+    $("run-status").textContent = row.progress === 0 && server.compiling && row.status === "running"
+      ? `waiting: the server is ${compilingWords(server.compiling)}`
+      : `${row.status} ${(100 * row.progress).toFixed(0)} %`;
     if (!["queued", "running"].includes(row.status)) break;
   }
   const tDone = performance.now();

@@ -16,7 +16,7 @@ __all__ = ["main"]
 
 #: the commands that make no Dask array (sweep, rider-study and serve can use a cluster)
 NO_DASK = frozenset({"simulate", "whipple-run", "study", "control", "hands-free", "stability",
-                     "compare", "demo", "whipple", "model"})
+                     "compare", "demo", "whipple", "model", "warm"})
 
 
 #: the commands that run compiled code (the first run of a version compiles it; the server

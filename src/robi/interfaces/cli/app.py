@@ -41,10 +41,10 @@ def _root(version: Annotated[bool, typer.Option(
 
 
 # the command groups, each a module of its own (their commands are merged into this app)
-from robi.interfaces.cli import analysis, optimal, run, serve, studies, turns  # noqa: E402
+from robi.interfaces.cli import analysis, optimal, run, serve, studies, turns, warm  # noqa: E402
 from robi.interfaces.cli.bicycle import bicycle_app  # noqa: E402
 
-for _module in (run, analysis, studies, turns, optimal, serve):
+for _module in (run, analysis, studies, turns, optimal, serve, warm):
     app.add_typer(_module.group)
 app.add_typer(bicycle_app, name="bicycle")
 

@@ -39,6 +39,9 @@ class _Job:
     progress: float = 0.0
     status: str = "queued"
     started: float = 0.0
+    # when its integration began (its first progress): the wall-time limit counts from here,
+    # so the compilation of a first run (or a design) never counts against it
+    clock: float | None = None
     created: float = 0.0
     name: str = ""
     # called once the run has ended and its row says so (the long polls waiting on it)
@@ -64,6 +67,8 @@ class Jobs:
         self._file_locks: dict[str, threading.RLock] = {}
         self._lock = threading.Lock()
         self.drawer = None  # the PNG figures' helper process, once warm_up has started it
+        #: what warm_up compiles now, {done, total, what}, or None (nothing being compiled)
+        self.warming: dict | None = None
 
     def file_lock(self, run_id: str) -> threading.RLock:
         """Give the lock held while a run's files are written, read or deleted (reentrant)."""
@@ -154,16 +159,26 @@ class Jobs:
         self.drawer = Drawer()
         self.drawer.start()
 
-        def warm() -> None:
-            from robi.arm.model import RobiModel
-            from robi.arm.simulate import simulate
-            from robi.bicycle import load
+        def said(done: int, total: int, what: str) -> None:
+            self.warming = {"done": done, "total": total, "what": what}
 
-            simulate(RobiModel(load("thesis-2006")), 0.05, 10.0, method="DOP853",
-                     progress=lambda t: True)
+        def warm() -> None:
+            from robi._cache import is_filled
+            from robi.study.warm import warm as compile_all
+
+            # said only when it compiles (a filled cache loads in a fraction of a second)
+            compile_all(None if is_filled() else said)
+            self.warming = None
             from robi.viz import plots  # noqa: F401 - matplotlib, for the drawings
 
-        self.pool.submit(warm)
+        def guarded() -> None:
+            try:
+                warm()
+            except Exception:  # noqa: BLE001 - a run compiles what it needs itself
+                log.exception("compiling ahead failed; each run compiles what it needs")
+                self.warming = None
+
+        self.pool.submit(guarded)
 
     def progress(self, run_id: str) -> tuple[str, float] | None:
         """(status, fraction done) of an active run, or None."""
@@ -246,8 +261,11 @@ class Jobs:
             return
 
         def progress(t: float) -> bool:
+            now = time.perf_counter()
+            if job.clock is None:
+                job.clock = now
             job.progress = t / req.solver.t_end
-            if time.perf_counter() - job.started > LIMITS["run_wall_s"]:
+            if now - job.clock > LIMITS["run_wall_s"]:
                 job.cancel.set()
             return not job.cancel.is_set()
 
@@ -255,7 +273,8 @@ class Jobs:
             data = self._simulate(req, progress)
             wall = time.perf_counter() - job.started
             status = data.attrs["status"]
-            timed_out = status == -2 and wall > LIMITS["run_wall_s"]
+            ran = time.perf_counter() - (job.clock or job.started)  # integrating, not compiling
+            timed_out = status == -2 and ran > LIMITS["run_wall_s"]
             message = (f"Stopped: ran longer than the {LIMITS['run_wall_s']:g} s wall-time "
                        "limit." if timed_out else data.attrs["message"])
             summary = _summary(data, wall)

@@ -84,7 +84,7 @@ async def health(store: StoreDep, jobs: JobsDep) -> dict:
     problem = store.disk_problem() or store.problem  # the disk as it is now
     return {"ok": problem is None, "problem": problem,
             "repairs": store.repairs, "runs": store.count(),
-            "cached_bytes": jobs.cached_bytes}
+            "cached_bytes": jobs.cached_bytes, "compiling": jobs.warming}
 
 
 @router.get("/api/runs/{run_id}", operation_id="getRun", response_model=RunRow,
