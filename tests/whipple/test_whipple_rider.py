@@ -119,7 +119,7 @@ def test_an_upper_body_of_no_mass_changes_nothing(benchmark):
 def test_energy_with_the_hinge_spring_is_conserved():
     """No damping, no torques: kinetic + gravitational + ½ k q9² drifts ≤ 1e-9 (relative to the
     kinetic energy) over 10 s, the upper body swinging on its spring."""
-    model = WhippleModel(rider=_upper(300.0))
+    model = WhippleModel(rider=_upper(300.0), hip_range=math.pi)  # free to swing past 35°
     run = simulate_whipple(model, t_end=10.0, speed=5.0, lean0=0.05, rider_lean0=0.08,
                            rtol=1e-12, atol=1e-12, output_dt=0.01)
     assert run.attrs["status"] == 0

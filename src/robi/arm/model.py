@@ -138,8 +138,6 @@ class RobiModel:
     #: the model interface (robi.protocol.BicycleModel)
     kind: ClassVar[str] = "robi"
     title: ClassVar[str] = "ROBI: the thesis' bicycle as a 3-link robot arm (no ground contact)"
-    #: the terminal events' coordinates, in :meth:`events`' order (their end in words)
-    event_words: ClassVar[tuple[str, ...]] = ("lean",)
     messages: ClassVar[dict[int, str]] = MESSAGES
     #: ROBI balances with lean and steer torque (its steer alone cannot move a ground contact
     #: under it) and a lean integral (a component bicycle's mass is off its mid-plane)
@@ -390,9 +388,21 @@ class RobiModel:
         return y
 
     def events(self, fall_angle: float) -> tuple[np.ndarray, np.ndarray]:
-        """Return the fall: |lean| reaching ``fall_angle`` (rad, in (0, π])."""
+        """Return the terminal events: the fall, and a leaning rider's hip range.
+
+        The fall is |lean| reaching ``fall_angle`` (rad, in (0, π]); a leaning rider's run also
+        ends when |rider_lean| reaches its hip's ``range_of_motion`` (rad).
+        """
         fall_angle = finite("fall_angle", fall_angle, 0.0, math.pi, lo_open=True, unit=" rad")
+        if self.n == 4:
+            return (np.array([fall_angle, self.bicycle.rider.hinge.range_of_motion]),
+                    np.array([0, 3], dtype=np.int64))
         return np.array([fall_angle]), rk.LEAN_EVENT
+
+    @property
+    def event_words(self) -> tuple[str, ...]:
+        """The terminal events' coordinates, in :meth:`events`' order (their end in words)."""
+        return ("lean", "rider_lean") if self.n == 4 else ("lean",)
 
     def input_view(self, Y: np.ndarray) -> np.ndarray:
         """Return the state itself: [q, q̇] (the torque programs read joint i at i, n + i)."""

@@ -29,6 +29,7 @@ handlebar's end of a component bicycle.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated
 
 import numpy as np
@@ -37,12 +38,16 @@ from pydantic import BaseModel, Field, model_validator
 from robi.bicycle.bodies import MassProperties, subtract
 from robi.bicycle.geometry import STRICT
 
-__all__ = ["HAT_FRACTION", "UPPER_SEGMENTS", "RiderArms", "RiderHinge", "UpperBody",
+__all__ = ["HAT_FRACTION", "HIP_RANGE", "UPPER_SEGMENTS", "RiderArms", "RiderHinge", "UpperBody",
            "lower_body", "physical_inertia_problem"]
 
 #: head, arms and trunk as a fraction of body mass (Winter, *Biomechanics and Motor Control of
 #: Human Movement*, 4th ed., 2009, table 4.1)
 HAT_FRACTION = 0.678
+#: the upper body's sideways lean on the hip, either way, at which a run ends (rad): a human
+#: trunk's lateral flexion, 35° (American Academy of Orthopaedic Surgeons, *Joint Motion:
+#: Method of Measuring and Recording*, 1965)
+HIP_RANGE = math.radians(35.0)
 #: Yeadon's segments that lean with the upper body
 UPPER_SEGMENTS = ("P", "T", "C", "A1", "A2", "B1", "B2")
 
@@ -133,6 +138,9 @@ class RiderHinge(BaseModel):
         A point of the hinge axis, design frame (m); default from the rider (module docstring).
     arms : RiderArms, optional
         Spring–dampers from the shoulders to the grips (module docstring).
+    range_of_motion : float
+        The upper body's lean on the hip, either way (rad, in (0, π]), at which a run ends
+        (as the fall angle ends it): default a human trunk's 35° (:data:`HIP_RANGE`).
     """
 
     model_config = STRICT
@@ -146,6 +154,10 @@ class RiderHinge(BaseModel):
         None, description="a point of the hinge axis, design frame (m)")
     arms: RiderArms | None = Field(
         None, description="spring–dampers from the shoulders to the handlebar grips")
+    range_of_motion: float = Field(
+        HIP_RANGE, gt=0.0, le=math.pi,
+        description="the upper body's lean on the hip, either way, at which a run ends (rad; "
+        "a human trunk's 35°)")
 
 
 def physical_inertia_problem(inertia: np.ndarray, tol: float = 1e-9) -> str | None:

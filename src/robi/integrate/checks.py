@@ -25,6 +25,8 @@ MAX_OUTPUT_POINTS = 2_000_000
 MESSAGES = {
     0: "The solver successfully reached the end of the integration interval.",
     1: "A termination event occurred: the bicycle fell (|lean| reached fall_angle).",
+    2: "A termination event occurred: a rider's |rider_lean| reached the hip's range of "
+       "motion.",
     -1: "Integration step failed.",
     -2: "Cancelled.",
 }

@@ -8,6 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from robi.bicycle import Bicycle, BicycleError
+from robi.bicycle.rider import HIP_RANGE
 from robi.inputs import ACTUATORS, InputProgram
 from robi.integrate.checks import MESSAGES, finite
 from robi.integrate.result import Run
@@ -21,7 +22,9 @@ __all__ = ["WHIPPLE_MESSAGES", "WhippleModel"]
 WHIPPLE_MESSAGES = {**MESSAGES,
                     1: "A termination event occurred: the bicycle fell (|lean| reached "
                        "fall_angle).",
-                    2: "A termination event occurred: |steer| reached steer_limit."}
+                    2: "A termination event occurred: |steer| reached steer_limit.",
+                    3: "A termination event occurred: |rider_lean| reached the hip's range "
+                       "of motion."}
 #: beyond this lean (rad) a knife-edge bicycle lies on the ground: fall angles are capped here
 MAX_FALL_ANGLE = 1.5
 
@@ -34,12 +37,12 @@ class WhippleModel(WhippleBicycle):
 
     ``steer_limit`` (rad, in (0, 1.5]) ends a run when |steer| reaches it: near 92° (benchmark
     bicycle) Moore's independent speeds stop being independent, and no fork turns that far.
+    ``hip_range`` (rad, in (0, π]) ends a leaning rider's run when its |rider_lean| reaches it
+    (default: the bicycle's ``rider.hinge.range_of_motion``, else a human's 35°).
     """
 
     kind: ClassVar[str] = "whipple"
     title: ClassVar[str] = "the nonlinear Whipple bicycle (rolling, knife-edge wheels)"
-    #: the terminal events' coordinates, in :meth:`events`' order (their end in words)
-    event_words: ClassVar[tuple[str, ...]] = ("lean", "steer")
     messages: ClassVar[dict[int, str]] = WHIPPLE_MESSAGES
     #: a rider balances a bicycle with steer torque alone
     lqr_defaults: ClassVar[dict] = {"actuators": ("steer",), "Q": (100.0, 10.0, 1.0, 1.0),
@@ -50,7 +53,8 @@ class WhippleModel(WhippleBicycle):
 
     def __init__(self, params: BenchmarkParameters | None = None,
                  bicycle: Bicycle | None = None, steer_limit: float = 1.4,
-                 rider: UpperBodyParameters | None = None) -> None:
+                 rider: UpperBodyParameters | None = None,
+                 hip_range: float | None = None) -> None:
         try:
             super().__init__(params, rider)
         except ValueError as exc:  # the rear body less the upper body is not a body
@@ -58,6 +62,8 @@ class WhippleModel(WhippleBicycle):
         self.bicycle = bicycle
         self.steer_limit = finite("steer_limit", steer_limit, 0.0, 1.5, lo_open=True,
                                   unit=" rad")
+        self._hip_range = None if hip_range is None else finite(
+            "hip_range", hip_range, 0.0, math.pi, lo_open=True, unit=" rad")
 
     @property
     def bicycle_toml(self) -> str | None:
@@ -128,14 +134,36 @@ class WhippleModel(WhippleBicycle):
         return np.concatenate([q[keep], u[[3, 5, 6, 8][: self.n - 5]]])
 
     def events(self, fall_angle: float) -> tuple[np.ndarray, np.ndarray]:
-        """Give the terminal events: the fall, and |steer| reaching ``steer_limit``.
+        """Give the terminal events: the fall, the steer limit and a leaning rider's hip range.
 
-        The fall is |roll| reaching ``fall_angle`` (rad, in (0, π]), capped at 1.5 rad where the
-        bicycle lies on the ground.
+        |steer| reaching ``steer_limit``, a leaning rider's |rider_lean| reaching
+        :attr:`hip_range`. The fall is |roll| reaching ``fall_angle`` (rad, in (0, π]),
+        capped at 1.5 rad where the bicycle lies on the ground.
         """
         fall_angle = finite("fall_angle", fall_angle, 0.0, math.pi, lo_open=True, unit=" rad")
-        return (np.array([min(fall_angle, MAX_FALL_ANGLE), self.steer_limit]),
-                np.array([3, 5], dtype=np.int64))
+        limits, indices = [min(fall_angle, MAX_FALL_ANGLE), self.steer_limit], [3, 5]
+        if self.n == 9:  # a leaning rider: its hip's range of motion too
+            limits.append(self.hip_range)
+            indices.append(self.state.index("rider_lean"))
+        return np.array(limits), np.array(indices, dtype=np.int64)
+
+    @property
+    def hip_range(self) -> float:
+        """Give a leaning rider's range of motion on the hip (rad).
+
+        As given, else its bicycle's, else a human's (:data:`robi.bicycle.rider.HIP_RANGE`).
+        """
+        if self._hip_range is not None:
+            return self._hip_range
+        bike = self.bicycle
+        if bike is not None and bike.has_rider_hinge:
+            return bike.rider.hinge.range_of_motion
+        return HIP_RANGE
+
+    @property
+    def event_words(self) -> tuple[str, ...]:
+        """The terminal events' coordinates, in :meth:`events`' order (their end in words)."""
+        return ("lean", "steer", "rider_lean") if self.n == 9 else ("lean", "steer")
 
     def input_view(self, Y: np.ndarray) -> np.ndarray:
         """(lean, steer, wheel[, rider_lean], rates) = (q4, q7, −q6[, q9], u4, u7, −u6[, u9])."""
@@ -191,4 +219,4 @@ class WhippleModel(WhippleBicycle):
         """Return the Whipple bicycle of another description."""
         conv = benchmark_from_bicycle(bicycle)
         return WhippleModel(conv.parameters, bicycle=bicycle, steer_limit=self.steer_limit,
-                            rider=conv.rider)
+                            rider=conv.rider, hip_range=self._hip_range)

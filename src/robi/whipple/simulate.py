@@ -124,7 +124,8 @@ def simulate_whipple(
     if not isinstance(model, WhippleModel) or steer_limit != model.steer_limit:
         model = WhippleModel(model.params, getattr(model, "bicycle", None),
                              steer_limit=finite("steer_limit", steer_limit, 0.0, 1.5,
-                                                lo_open=True, unit=" rad"), rider=model.rider)
+                                                lo_open=True, unit=" rad"), rider=model.rider,
+                             hip_range=getattr(model, "_hip_range", None))
     for word, value in old.items():
         if word not in ("roll0", "roll_rate0"):
             raise TypeError(f"simulate_whipple() got an unexpected keyword argument {word!r}")
