@@ -157,3 +157,20 @@ def test_every_model_says_how_a_run_ended_in_words_and_degrees(kind):
     assert abs(abs(float(fell.lean[-1])) - math.radians(30)) < 1e-6
     ended = simulate(model, t_end=0.5, speed=5.0)
     assert ended.attrs["message"] == "Reached the end of the run, t = 0.5 s."
+
+
+@pytest.mark.parametrize("kind", ["robi", "whipple"])
+def test_a_leaning_riders_run_ends_at_the_hips_range_of_motion(kind):
+    """The upper body turned −5.4 rad (300°) relative to the frame in a run that "worked"
+    (issue 32, item 3): a hip has a human's range, and a run ends when it is reached."""
+    import math
+
+    bike = robi.load("robi-components").with_rider(mass=70.0, hinge={"stiffness": 0.0})
+    for degrees in (35.0, 60.0):
+        if degrees != 35.0:
+            bike = bike.with_rider(mass=70.0, hinge={"stiffness": 0.0,
+                                                     "range_of_motion": math.radians(degrees)})
+        run = simulate(robi.model_of(bike, kind), t_end=5.0, speed=5.0, lean0=0.05)
+        assert abs(float(run.rider_lean[-1])) == pytest.approx(math.radians(degrees), abs=1e-6)
+        assert run.attrs["message"].endswith(f"the rider's lean on the hip reached "
+                                             f"{degrees:g}° (the hip's range of motion).")

@@ -544,3 +544,26 @@ def test_the_control_command_runs_its_cases_on_a_dask_cluster(tmp_path, bike):
             np.testing.assert_array_equal(there[name], here[name])
     refused = CliRunner().invoke(app, [*args[:-2], "--scheduler", "tcp:" + "/" * 600])
     assert refused.exit_code == 2 and "allowed: 'local' or a Dask scheduler" in refused.output
+
+
+@pytest.mark.parametrize("kind", ["robi", "whipple"])
+def test_the_sampled_loops_eigenvalues_say_what_the_nonlinear_run_does(kind):
+    """"Stable" was the continuous loop's claim, for a controller whose sampled loop falls
+    (issue 32, item 3): the sampled loop's eigenvalues (zero-order hold, the period, the delay)
+    tell recovering runs from falling ones."""
+    import robi
+    from robi.control import closed_loop_eigenvalues, make_controller, sampled_loop_eigenvalues
+    from robi.simulation import simulate
+
+    model = robi.model_of(robi.load("robi-components").with_rider(mass=70.0), kind)
+    tiny = make_controller("lqr", model, 5.0, period=1e-4)  # the continuous loop's limit
+    z = sampled_loop_eigenvalues(model, tiny, 5.0)
+    ev = closed_loop_eigenvalues(model, tiny, 5.0)
+    assert np.log(z[0]).real / 1e-4 == pytest.approx(ev.real.max(), rel=1e-3)
+    for period, delay in ((0.002, 0), (0.05, 0), (0.1, 0), (0.002, 20)):
+        ctrl = make_controller("lqr", model, 5.0, period=period, delay=delay)
+        assert np.all(closed_loop_eigenvalues(model, ctrl, 5.0).real < 0)  # always "stable"
+        top = abs(sampled_loop_eigenvalues(model, ctrl, 5.0)[0])
+        run = simulate(model, 8.0, 5.0, lean0=1e-4, controller=ctrl, fall_angle=1.0)
+        recovered = run.attrs["status"] == 0 and abs(float(run.lean[-1])) < 1e-8
+        assert recovered == (top < 1), (period, delay, top, run.attrs["message"])

@@ -260,7 +260,7 @@ def test_a_controller_keeps_the_whipple_bicycle_up(page):
     page.select_option("[data-ctrl='kind']", "lqr")
     page.click("#design")
     page.wait_for_selector("#design-out[data-stable='true']", timeout=20_000)
-    assert "closed-loop eigenvalues" in page.inner_text("#design-out")
+    assert "continuous closed loop λ" in page.inner_text("#design-out")
     n = int(page.get_attribute("body", "data-plotted"))
     _run(page, n + 1)
     lean = _trace(page, "lean")
@@ -425,7 +425,7 @@ def test_a_busy_server_is_waited_for_not_shown(page):
         page.click("#design")
         page.wait_for_selector("#design-out[data-stable]", timeout=20_000)
         assert page.evaluate("window.__busy") == 1
-        assert "K (" in page.inner_text("#design-out")
+        assert "gains K" in page.inner_text("#design-out")
     finally:
         page.select_option("[data-ctrl='kind']", "none")
 
@@ -1106,3 +1106,36 @@ def test_a_fresh_install_says_it_compiles_and_its_first_run_is_not_cut_short(pag
         context.close()
         server.terminate()
         server.wait(30)
+
+
+def test_the_design_says_what_a_run_does_not_what_the_continuous_loop_does(page):
+    """"Stable" for a loop that falls: the continuous loop's eigenvalues, for a controller
+    sampled too slowly or whose region of attraction is a fraction of a degree (issue 32,
+    item 3). The verdict is the sampled loop's and the nonlinear model's."""
+    _preset(page, "robi-components")
+    period = page.locator("[data-ctrl='period']")
+    try:
+        page.select_option("[data-ctrl='kind']", "lqr")
+        page.select_option("#model", "whipple")
+        page.fill("#start-value", "5")
+        period.fill("0.1")
+        page.evaluate("() => { const o = document.getElementById('design-out'); "
+                      "delete o.dataset.stable; o.textContent = ''; }")
+        page.click("#design")
+        page.wait_for_selector("#design-out[data-stable='false']", timeout=30_000)
+        said = page.inner_text("#design-out .verdict")
+        assert said.startswith("NOT stable as run: sampled every 100 ms")
+        assert "continuous loop's eigenvalues all have negative real parts" in said
+        assert page.locator("#design-out .verdict.bad").count() == 1
+        period.fill("0.002")
+        page.click("#design")
+        page.wait_for_selector("#design-out[data-stable='true']", timeout=30_000)
+        said = page.inner_text("#design-out .verdict")
+        assert said.startswith("Stable only for starts below ") and "° of lean" in said
+        width = page.evaluate("(e => [e.scrollWidth, e.clientWidth])"
+                              "(document.getElementById('design-out'))")
+        assert width[0] <= width[1] + 1  # nothing wider than its box (the K table scrolls)
+    finally:
+        period.fill("0.002")
+        page.select_option("[data-ctrl='kind']", "none")
+        page.select_option("#model", "robi")

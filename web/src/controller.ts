@@ -40,17 +40,32 @@ export function setupController(): void {
       const d = await api<DesignJson>("/api/control/design", { bicycle: page.form.value, model: ($("model") as HTMLSelectElement).value, controller: spec, speed });
       // a number the server could not make finite comes as null: shown as such, not thrown on
       const num = (v: number | null, digits = 3) => (v == null ? "non-finite" : v.toFixed(digits));
-      const fmt = (v: number | null) => num(v).padStart(9);
-      const axes = d.gains.length > 3
-        ? "rows lean, steer, wheel, hip torque; columns lean, steer, rates, ∫lean, rider lean, its rate"
-        : "rows lean, steer, wheel torque; columns lean, steer, rates, ∫lean";
+      const rows = d.gains.length > 3 ? ["lean", "steer", "wheel", "hip"] : ["lean", "steer", "wheel"];
+      const cols = d.gains.length > 3 ? ["lean", "steer", "lean rate", "steer rate", "∫lean", "rider lean", "its rate"] : ["lean", "steer", "lean rate", "steer rate", "∫lean"];
       const eig = (re: number | null, im: number | null) => `${num(re)}${im ? (im > 0 ? "+" : "") + num(im) + "i" : ""}`;
       const openReal = d.open_loop.real.filter((v): v is number => v != null);
-      out.textContent = `${d.name}\nK (${axes}):\n` +
-        d.gains.map((r) => r.map(fmt).join(" ")).join("\n") +
-        `\nclosed-loop eigenvalues / (1/s): ${d.closed_loop.real.map((r, i) => eig(r, d.closed_loop.imag[i])).join(", ")}` +
-        `\n${d.stable ? "stable" : "NOT stable"}; open-loop largest Re λ ${openReal.length ? Math.max(...openReal).toFixed(3) : "non-finite"} 1/s`;
-      out.dataset.stable = String(d.stable);
+      const modulus = d.sampled.real.map((r, i) => Math.hypot(r ?? NaN, d.sampled.imag[i] ?? 0));
+      const verdict = document.createElement("p");
+      verdict.className = `verdict ${d.sampled_stable && (d.attraction ?? 1) > 0.0175 ? "ok" : "bad"}`;
+      verdict.textContent = d.verdict;
+      const table = document.createElement("table");
+      table.className = "gains";
+      const caption = document.createElement("p");
+      caption.className = "eigen";
+      caption.textContent = `${d.name}: gains K / (N m per rad, rad/s, rad s); rows torques, columns states`;
+      table.innerHTML = `<tr><th></th>${cols.map((c) => `<th>${c}</th>`).join("")}</tr>` +
+        d.gains.map((r, i) => `<tr><th>${rows[i] ?? ""}</th>${r.map((v) => `<td>${num(v)}</td>`).join("")}</tr>`).join("");
+      const wrap = document.createElement("div");
+      wrap.className = "gains-wrap";
+      wrap.append(table);
+      const eigen = document.createElement("p");
+      eigen.className = "eigen";
+      eigen.textContent = `continuous closed loop λ / (1/s): ${d.closed_loop.real.map((r, i) => eig(r, d.closed_loop.imag[i])).join(", ")} — ${d.stable ? "all Re λ < 0" : "NOT all Re λ < 0"}. ` +
+        `Sampled (every ${d.period * 1e3} ms${d.delay ? `, delay ${d.delay} periods` : ""}) |z|: ${modulus.map((m) => m.toFixed(4)).join(", ")}. ` +
+        `Open loop, largest Re λ ${openReal.length ? Math.max(...openReal).toFixed(3) : "non-finite"} 1/s.`;
+      out.replaceChildren(verdict, caption, wrap, eigen);
+      out.dataset.stable = String(d.sampled_stable);
+      out.dataset.attraction = String(d.attraction ?? "");
     } catch (e) { out.textContent = e instanceof ApiError ? e.fields().map((f) => `${f.loc.join(".")}: ${f.msg}`).join("\n") || e.message : String(e); }
   });
 }

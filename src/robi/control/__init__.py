@@ -5,7 +5,14 @@ PID, LQR, gain scheduling and a speed hold, designed through the model interface
 """
 
 from robi.control.controller import STATE, Controller, pid
-from robi.control.design import KINDS, closed_loop_eigenvalues, gain_scheduled, lqr, make_controller
+from robi.control.design import (
+    KINDS,
+    closed_loop_eigenvalues,
+    gain_scheduled,
+    lqr,
+    make_controller,
+    sampled_loop_eigenvalues,
+)
 
 __all__ = ["KINDS", "STATE", "Controller", "closed_loop_eigenvalues", "gain_scheduled", "lqr",
-           "make_controller", "pid"]
+           "make_controller", "pid", "sampled_loop_eigenvalues"]

@@ -14,7 +14,8 @@ from robi.control.controller import Controller, pid
 from robi.protocol import BicycleModel
 
 __all__ = ["KINDS", "check_fits", "closed_loop_eigenvalues", "closed_loop_matrix",
-           "gain_scheduled", "lean_forecast", "lqr", "make_controller"]
+           "gain_scheduled", "lean_forecast", "lqr", "make_controller", "sampled_loop_matrix",
+           "sampled_loop_eigenvalues"]
 
 
 def _columns(n_angles: int) -> list[int]:
@@ -184,6 +185,54 @@ def closed_loop_matrix(model: BicycleModel, controller: Controller, speed: float
     Acl[:m, m] = -B @ K[:, 4]
     Acl[m, 0] = 1.0
     return Acl if np.any(K[:, 4]) else Acl[:m, :m]
+
+
+def sampled_loop_matrix(model: BicycleModel, controller: Controller,
+                        speed: float) -> np.ndarray:
+    """Give the linearised sampled loop's transition matrix over one period at ``speed`` (m/s).
+
+    What a run does near upright: the bicycle linearised (``model.linearise``) under the
+    controller's torques held over each ``period`` (zero-order hold), computed from what was
+    measured ``delay`` periods before, the lean integral summed once a period. Its state: the
+    model's now, then its ``delay`` earlier samples, then the lean integral (where the gains use
+    it). Saturation and rate limits are not in it (they hold only while the torques stay inside
+    them); nor are noise, a reference or a speed hold.
+    """
+    import scipy.linalg
+
+    check_fits(model, controller)
+    A, B = model.linearise(speed)
+    T, d = controller.period, int(controller.delay)
+    K = controller.gain_at(speed)
+    n, r = A.shape[0], B.shape[1]
+    Kx, Ki = K[:, _columns(n // 2)], K[:, 4]
+    M = np.zeros((n + r, n + r))
+    M[:n, :n], M[:n, n:] = A * T, B * T
+    E = scipy.linalg.expm(M)  # the hold: [[Ad, Bd], [0, I]]
+    Ad, Bd = E[:n, :n], E[:n, n:]
+    integral = bool(np.any(Ki))
+    size = n * (d + 1) + integral
+    P = np.zeros((size, size))
+    P[:n, :n] = Ad
+    P[:n, d * n:(d + 1) * n] -= Bd @ Kx  # the torques from the sample d periods back
+    for j in range(1, d + 1):  # the samples shift back
+        P[j * n:(j + 1) * n, (j - 1) * n:j * n] = np.eye(n)
+    if integral:
+        P[:n, -1] = -Bd @ Ki
+        P[-1, -1] = 1.0
+        P[-1, d * n] = T  # the delayed lean, summed after the torques are set
+    return P
+
+
+def sampled_loop_eigenvalues(model: BicycleModel, controller: Controller,
+                             speed: float) -> np.ndarray:
+    """Give the eigenvalues z of :func:`sampled_loop_matrix` (per period; stable: all |z| < 1).
+
+    ln(z)/period is the continuous rate (1/s) each stands for, and tends to the eigenvalues
+    of :func:`closed_loop_eigenvalues` as the period goes to zero without delay.
+    """
+    z = np.linalg.eigvals(sampled_loop_matrix(model, controller, speed))
+    return z[np.argsort(-np.abs(z), kind="stable")]
 
 
 #: the time step (s) of :func:`lean_forecast`'s rows, as the sampled loop reads them

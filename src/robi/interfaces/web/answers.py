@@ -135,6 +135,16 @@ class Design(_Answer):
     closed_loop: Eigenvalues
     open_loop: Eigenvalues
     stable: bool
+    sampled: Eigenvalues = Field(description="the sampled loop's eigenvalues z (per period; "
+                                 "stable: all |z| < 1)")
+    sampled_stable: bool
+    period: float = Field(description="s")
+    delay: int = Field(description="sampling periods")
+    attraction: float | None = Field(
+        None, description="region of attraction along lean on the nonlinear model (rad): the "
+        "largest start recovered (None: not asked, or the sampled loop is unstable)")
+    attraction_max: float = Field(description="the largest lean start tried (rad)")
+    verdict: str = Field(description="what a run does, in words")
 
 
 class Turn(_Answer):

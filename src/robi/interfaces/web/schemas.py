@@ -270,6 +270,8 @@ class DesignRequest(BaseModel):
     model: ModelKind = "robi"
     controller: ControllerSpec = ControllerSpec(kind="lqr")
     speed: float = Field(3.0, gt=0.0, le=50.0, description="m/s")
+    attraction: bool = Field(True, description="also find the region of attraction along lean "
+                             "on the nonlinear model (a few short runs)")
 
     @model_validator(mode="after")
     def _a_rider_to_lean(self) -> DesignRequest:

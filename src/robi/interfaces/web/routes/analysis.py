@@ -80,11 +80,13 @@ def _stability(body: StabilityRequest) -> dict:
 
 @router.post("/api/control/design", response_model=Design)
 def design(body: DesignRequest, busy: BusyDep) -> dict:
-    """A controller at a speed (m/s): its gains and eigenvalues.
+    """A controller at a speed (m/s): its gains, eigenvalues and what a run does.
 
     The gain matrix K (rows lean, steer, wheel torque; columns lean, steer, lean rate, steer
     rate, lean integral) and the closed-loop and open-loop eigenvalues (1/s) of the
-    linearised bicycle.
+    linearised bicycle; the sampled loop's eigenvalues z (the controller's period and delay,
+    its torques held: stable when every |z| < 1); and, with ``attraction``, the region of
+    attraction along lean on the nonlinear model (rad), said in ``verdict``.
     """
     with busy.slot("a controller design"):
         return _design(body)
@@ -100,13 +102,54 @@ def _design(body: DesignRequest) -> dict:
     if ctrl is None:
         raise unprocessable(["body", "controller", "kind"], "kind = 'none' has no gains; "
                             "allowed: lqr, scheduled, pid")
+    from robi.study.control import ControlOptions, region_of_attraction
+
     ev = control.closed_loop_eigenvalues(model, ctrl, body.speed)
     A, _ = model.linearise(body.speed)
     ol = np.linalg.eigvals(A)
+    z = control.sampled_loop_eigenvalues(model, ctrl, body.speed)
+    sampled_stable = bool(np.all(np.abs(z) < 1))
+    opt = ControlOptions(speeds=(body.speed,), design_speed=body.speed)
+    region = None
+    if body.attraction and sampled_stable:
+        region, _ = region_of_attraction(model, ctrl, body.speed, opt)
     return {"name": ctrl.name, "gains": finite_list(ctrl.gain_at(body.speed)),
             "closed_loop": {"real": finite_list(ev.real), "imag": finite_list(ev.imag)},
             "open_loop": {"real": finite_list(ol.real), "imag": finite_list(ol.imag)},
-            "stable": bool(np.all(ev.real < 0))}
+            "stable": bool(np.all(ev.real < 0)),
+            "sampled": {"real": finite_list(z.real), "imag": finite_list(z.imag)},
+            "sampled_stable": sampled_stable, "period": ctrl.period, "delay": int(ctrl.delay),
+            "attraction": region, "attraction_max": opt.lean_max,
+            "verdict": _verdict(ev, z, ctrl, region, opt)}
+
+
+def _verdict(ev, z, ctrl, region: float | None, opt) -> str:
+    """What a run with this controller does near upright, and from how far, in words."""
+    import math
+
+    held = (f"sampled every {ctrl.period * 1e3:g} ms"
+            + (f", acting on what was measured {ctrl.delay} periods before" if ctrl.delay else ""))
+    top = float(np.abs(z).max())
+    if top >= 1:
+        rate = math.log(top) / ctrl.period
+        cont = ("though the continuous loop's eigenvalues all have negative real parts"
+                if np.all(ev.real < 0) else "as the continuous loop is")
+        return (f"NOT stable as run: {held}, the loop has an eigenvalue of modulus "
+                f"{top:.4g} > 1 per period (a small lean grows as e^({rate:.3g} t)), {cont}.")
+    if region is None:
+        return f"Stable near upright as run ({held}: every |z| < 1, the largest {top:.4g})."
+    tol, by = math.degrees(opt.tolerance), opt.recover_time
+    if region <= 0.0:
+        return (f"Stable near upright as run ({held}: every |z| < 1), but on the nonlinear "
+                f"model no lean start of 0.06° or more recovers (within {tol:g}° by {by:g} s).")
+    if region >= opt.lean_max:
+        return (f"Stable as run ({held}), and on the nonlinear model it recovers from every "
+                f"lean start tried, up to {math.degrees(opt.lean_max):.3g}° (within {tol:g}° by "
+                f"{by:g} s).")
+    return (f"Stable only for starts below {math.degrees(region):.3g}° of lean: {held}, the "
+            f"linearised loop is stable (every |z| < 1), and on the nonlinear model a lean "
+            f"start (all else upright) up to {math.degrees(region):.3g}° recovers within "
+            f"{tol:g}° by {by:g} s; from more it does not.")
 
 
 @router.get("/api/limits")
