@@ -124,6 +124,9 @@ class ModelEntry:
         (``method``, ``rtol``, ``atol``).
     description : str
         A paragraph on what it models.
+    steer_limit : float or None
+        Its default steer limit (rad): a run ends when |steer| reaches it (the model's
+        ``steer_limit`` attribute, which a run may set); None: it has none.
     """
 
     kind: str
@@ -137,6 +140,7 @@ class ModelEntry:
     cost: float = 1.0
     run_defaults: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
+    steer_limit: float | None = None
 
     def __post_init__(self) -> None:
         """Check every field against what is allowed."""
@@ -153,6 +157,10 @@ class ModelEntry:
         if not (isinstance(self.cost, int | float) and math.isfinite(self.cost)
                 and self.cost > 0):
             raise ValueError(f"cost = {self.cost!r}: allowed: a number > 0")
+        if self.steer_limit is not None and not (
+                isinstance(self.steer_limit, int | float) and 0 < self.steer_limit <= math.pi):
+            raise ValueError(f"steer_limit = {self.steer_limit!r}: allowed: None or an angle in "
+                             "(0, π] rad")
         bad = set(self.run_defaults) - {"method", "rtol", "atol"}
         if bad:
             raise ValueError(f"run_defaults = {sorted(bad)}: allowed: method, rtol, atol")
@@ -175,7 +183,8 @@ class ModelEntry:
                 "start": {"name": self.start.name, "units": self.start.units,
                           "label": self.start.label, "default": self.start.default},
                 "capabilities": sorted(self.capabilities), "figure": self.figure,
-                "scene": self.scene is not None, "run_defaults": dict(self.run_defaults)}
+                "scene": self.scene is not None, "run_defaults": dict(self.run_defaults),
+                "steer_limit": self.steer_limit}
 
 
 def resolve(ref: Callable | str) -> Callable:
@@ -265,7 +274,7 @@ register_model(ModelEntry(
     "from_bicycle", start=SPEED,
     capabilities=frozenset({"rolls", "rider_lean", "turns", "optimal"}),
     figure="rolling", scene="robi.viz.scene:whipple_scene", arm_bodies=(4, 2), cost=4.0,
-    run_defaults={"method": "DOP853", "rtol": 1e-9, "atol": 1e-9},
+    run_defaults={"method": "DOP853", "rtol": 1e-9, "atol": 1e-9}, steer_limit=1.4,
     description="The nonlinear Whipple–Carvallo bicycle (Meijaard et al. 2007 parameters, "
                 "Moore's coordinates): four rigid bodies, knife-edge wheels rolling without "
                 "slip on flat ground."))

@@ -696,3 +696,22 @@ def test_a_controller_that_cannot_be_is_refused_at_validation(client, components
             assert answer.status_code == 422, (path, ctrl, answer.text)
             said = answer.json()["detail"][0]
             assert (loc in said["loc"]) if loc else "only where the rider leans" in said["msg"]
+
+
+def test_the_steer_limit_is_a_run_field_of_the_models_that_have_one(client, components):
+    """The Whipple bicycle's run stopped on a steer limit the GUI did not show (issue 32,
+    item 3): the registry says which models have one and its default; a run sets it."""
+    import math
+
+    models = {m["kind"]: m for m in client.get("/api/models").json()}
+    assert models["whipple"]["steer_limit"] == 1.4 and models["robi"]["steer_limit"] is None
+    r = client.post("/api/runs", json={"bicycle": components, "model": "whipple",
+                                       "initial": {"speed": 2.0, "lean0": 0.05},
+                                       "solver": {"t_end": 5.0, "steer_limit": 0.3}})
+    assert r.status_code == 202, r.text
+    row = _wait(client, r.json()["id"])
+    assert row["message"].startswith("It stopped at t = ")
+    assert f"the steer reached {math.degrees(0.3):.4g}° (the steer limit)" in row["message"]
+    refused = client.post("/api/runs", json={"bicycle": components, "model": "robi",
+                                             "solver": {"steer_limit": 0.3}})
+    assert refused.status_code == 422 and "has no steer limit" in refused.text

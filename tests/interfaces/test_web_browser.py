@@ -1139,3 +1139,25 @@ def test_the_design_says_what_a_run_does_not_what_the_continuous_loop_does(page)
         period.fill("0.002")
         page.select_option("[data-ctrl='kind']", "none")
         page.select_option("#model", "robi")
+
+
+def test_the_steer_limit_is_a_field_where_the_model_has_one(page):
+    """The Whipple run stopped on steer_limit, which the GUI did not show (issue 32, item 3)."""
+    field = page.locator("#steer-limit-field")
+    page.select_option("#model", "robi")
+    assert field.is_hidden()
+    page.select_option("#model", "whipple")
+    try:
+        assert field.is_visible()
+        assert float(field.locator("input").input_value()) == pytest.approx(80.2141, abs=1e-3)
+        field.locator("input").fill("20")
+        page.fill("#start-value", "2")
+        page.fill("[data-run='initial.lean0']", "3")
+        n = int(page.get_attribute("body", "data-plotted") or 0)
+        _run(page, n + 1)
+        assert "the steer reached 20° (the steer limit)" in page.inner_text("#outcome")
+    finally:
+        field.locator("input").fill("80.2141")
+        page.fill("[data-run='initial.lean0']", "0")
+        page.fill("#start-value", "5")
+        page.select_option("#model", "robi")

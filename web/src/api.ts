@@ -99,6 +99,7 @@ export interface ModelInfo {
   kind: string; title: string; description: string;
   start: { name: string; units: "m/s" | "rad/s"; label: string; default: number };
   capabilities: string[]; figure: string; scene: boolean; run_defaults: Record<string, unknown>;
+  steer_limit?: number | null;
 }
 /** A link's mass (kg), COM (m) and inertia (kg m²) (OpenAPI: Link). */
 export interface Link { name: string; mass: number; com: number[]; com_design: number[]; inertia: number[][] }

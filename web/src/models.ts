@@ -42,4 +42,10 @@ function showStart(): void {
   input.value = startValues[m.start.name] ?? String(m.start.default);
   $("start-label").textContent = `${m.start.label} / (${m.start.units})`;
   document.body.dataset.model = m.kind;
+  // the steer limit: a field of the models that have one (its default theirs), else none
+  const limit = $("steer-limit-field");
+  limit.hidden = m.steer_limit == null;
+  const field = limit.querySelector("input")!;
+  if (m.steer_limit != null && !field.dataset.typed) field.value = String(Number((m.steer_limit * 180 / Math.PI).toPrecision(6)));
+  field.oninput = () => { field.dataset.typed = "1"; };
 }

@@ -26,6 +26,7 @@ function runRequest(): Record<string, unknown> {
   const leaning = document.body.classList.contains("leaning");
   document.querySelectorAll<HTMLInputElement | HTMLSelectElement>("[data-run]").forEach((el) => {
     if (!leaning && el.closest(".rider-only")) return;
+    if ((el.closest("[hidden]") as HTMLElement | null)) return;  // a field of another model (the steer limit)
     const [group, key] = el.dataset.run!.split(".");
     req[group] ??= {};
     const value = group === "torques" || el instanceof HTMLSelectElement ? el.value : parseValue(el.value);

@@ -48,6 +48,8 @@ class ModelInfo(_Answer):
     figure: str
     scene: bool
     run_defaults: dict[str, Any]
+    steer_limit: float | None = Field(None, description="its default steer limit (rad); "
+                                      "None: none")
 
 
 class Link(_Answer):

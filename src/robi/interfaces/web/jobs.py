@@ -309,6 +309,8 @@ class Jobs:
 
         s, i = req.solver, req.initial
         model = model_of(req.bicycle, req.model)
+        if s.steer_limit is not None:  # validated: the model has one
+            model.steer_limit = s.steer_limit
         speed = _speed(req)
         controller = (build_controller(req.controller, model, speed)
                       if req.controller.kind != "none" else None)

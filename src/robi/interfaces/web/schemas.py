@@ -14,7 +14,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validat
 
 from robi.bicycle.description import Bicycle, _lists_to_tuples
 from robi.inputs import ACTUATORS, InputError, compile_inputs
-from robi.models import kinds
+from robi.models import entry, kinds
 
 __all__ = ["LIMITS", "BicycleBody", "ControllerSpec", "DesignRequest", "Initial", "RunRequest",
            "Solver", "StabilityRequest", "TomlBody", "Torques"]
@@ -146,6 +146,9 @@ class Solver(BaseModel):
     output_dt: float = Field(0.01, ge=1e-4, le=1.0, description="s")
     fall_angle: float = Field(math.pi / 2, gt=0.0, le=math.pi,
                               description="rad (Whipple: at most 1.5)")
+    steer_limit: float | None = Field(None, gt=0.0, le=1.5, description="rad: the run ends "
+                                      "when |steer| reaches it (models with a steer limit; "
+                                      "default the model's)")
 
     @model_validator(mode="after")
     def _points(self) -> Solver:
@@ -252,6 +255,9 @@ class RunRequest(BaseModel):
             raise ValueError("torques.rider_lean, initial.rider_lean0: allowed: 0 unless the "
                              "rider leans (a rider with rider.hinge)")
         _controller_fits(self.bicycle, self.controller)
+        if self.solver.steer_limit is not None and entry(self.model).steer_limit is None:
+            raise ValueError(f"solver.steer_limit: the {self.model} model has no steer limit; "
+                             "allowed: leave it out")
         return self
 
 
