@@ -1161,3 +1161,29 @@ def test_the_steer_limit_is_a_field_where_the_model_has_one(page):
         page.fill("[data-run='initial.lean0']", "0")
         page.fill("#start-value", "5")
         page.select_option("#model", "robi")
+
+
+def test_a_links_only_bicycle_says_its_masses_move_with_the_geometry(page):
+    """The wheelbase's tooltip said "no effect on the dynamics" while an edit moved the rear
+    COM of a links-only bicycle from 0.293 to 0.573 m; no trail or head angle was shown (issue
+    32, item 5). Decided: a link's mass stays in its own frame; the page says so."""
+    _preset(page, "Benchmark")
+    readout = page.locator("#geometry-readout")
+    said = readout.inner_text()
+    assert "trail c = 0.0800 m, head angle 72.00°" in said  # Meijaard et al. 2007: c, λ
+    assert "stay in the link's own frame" in said
+    tip = page.locator("input[data-path='geometry.wheelbase']").locator(
+        "xpath=preceding-sibling::span[1]").get_attribute("title")
+    assert "no effect" not in tip and "move with it" in tip
+    com = page.locator("#links tbody tr").first.locator("td").nth(2).inner_text()
+    wheelbase = page.locator("input[data-path='geometry.wheelbase']")
+    good = wheelbase.input_value()
+    try:
+        wheelbase.fill("1.3")
+        page.wait_for_function(f"document.querySelector('#links tbody tr td:nth-child(3)')"
+                               f".innerText !== {com!r}", timeout=20_000)
+        assert "trail c = 0.0800 m" in readout.inner_text()  # the trail is not the wheelbase's
+    finally:
+        wheelbase.fill(good)
+    _preset(page, "robi-components")
+    assert "stay in the link's own frame" not in readout.inner_text()

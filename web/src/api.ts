@@ -108,7 +108,7 @@ export interface ScenePart {
   radius?: number; length?: number; outer_radius?: number; inner_radius?: number; size?: number[]; radii?: number[];
 }
 /** A bicycle's links, parts and 3D scene at rest (OpenAPI: Properties). */
-export interface Properties { name: string; links: Link[]; parts: { name: string; link: number; mass: number; material: string }[]; total_mass: number; rider_mass: number | null; scene: ScenePart[]; ties: SceneTie[]; units: Record<string, string> }
+export interface Properties { name: string; links: Link[]; parts: { name: string; link: number; mass: number; material: string }[]; total_mass: number; rider_mass: number | null; scene: ScenePart[]; ties: SceneTie[]; trail: number; head_angle: number; links_only: boolean; units: Record<string, string> }
 /** A stored run; a list's rows have no request (OpenAPI: RunRow). */
 export interface RunRow { id: string; name: string; model: string; status: string; message: string; progress: number; created: number; summary: Record<string, unknown>; request?: Record<string, unknown> }
 /** An array as the server packs it (`encoding=base64`): little-endian float64, C order

@@ -24,6 +24,9 @@ export async function refreshProperties(): Promise<void> {
     const total = document.createElement("tr");
     total.innerHTML = `<td><b>total</b></td><td data-mass="total"><b>${p.total_mass.toFixed(3)}</b></td><td colspan="2">${p.rider_mass ? `rider ${p.rider_mass.toFixed(2)} kg included` : "no rider"}</td>`;
     body.appendChild(total);
+    // derived, read-only: what a rider reads off a geometry table
+    $("geometry-readout").textContent = `trail c = ${p.trail.toFixed(4)} m, head angle ${(p.head_angle * 180 / Math.PI).toFixed(2)}° (derived from R, α and e)` +
+      (p.links_only ? ". Given by its links: each link's mass, COM and inertia stay in the link's own frame, so a geometry edit moves them with it (the COMs above change)." : ".");
     if (!state.showingRun) {
       page.restParts = [p.scene, p.ties ?? []];
       page.view?.setParts(...page.restParts);

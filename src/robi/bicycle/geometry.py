@@ -37,13 +37,17 @@ class Geometry(BaseModel):
 
     wheel_radius: Length = Field(description="outer wheel radius R (m)")
     wheelbase: Length = Field(
-        description="distance between the wheel contact points (m); no effect on the dynamics"
+        description="distance between the wheel contact points (m). A bicycle built from "
+        "components places its parts from it; one given by its links keeps each link's mass, "
+        "centre of mass and inertia in the link's own frame, on the steer axis, so they move "
+        "with it (the rear part's too)"
     )
     steer_axis_tilt: float = Field(
         gt=-math.pi / 2,
         lt=math.pi / 2,
         description="steer-axis tilt α from the vertical (rad), in (−π/2, π/2); "
-        "the head angle is π/2 − α",
+        "the head angle is π/2 − α. A bicycle given by its links keeps each link's mass in "
+        "its own frame: a change turns them with the steer axis",
     )
     fork_offset: float = Field(
         0.0, ge=-0.5, le=0.5,

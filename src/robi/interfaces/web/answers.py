@@ -72,6 +72,10 @@ class Properties(_Answer):
     rider_mass: float | None
     scene: list[dict[str, Any]]
     ties: list[dict[str, Any]]
+    trail: float = Field(description="trail c (m), from the wheel radius, tilt and fork offset")
+    head_angle: float = Field(description="head angle π/2 − α (rad)")
+    links_only: bool = Field(description="given by its links (no components): a geometry edit "
+                             "moves each link's mass with its frame")
     units: dict[str, str]
 
 

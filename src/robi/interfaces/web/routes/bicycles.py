@@ -115,7 +115,10 @@ def bicycle_summary(bike) -> dict:
             "total_mass": sum(link["mass"] for link in links),
             "rider_mass": None if rider is None else rider.mass,
             "scene": scene_parts(bike), "ties": scene_ties(bike),
-            "units": {"mass": "kg", "com": "m (own DH frame)", "com_design": "m (design frame: "
+            "trail": bike.geometry.trail, "head_angle": bike.geometry.head_angle,
+            "links_only": bike.components is None,
+            "units": {"mass": "kg", "com": "m (own DH frame)", "trail": "m",
+                      "head_angle": "rad", "com_design": "m (design frame: "
                       "x forward, y left, z up)", "inertia": "kg m² about the COM, DH-frame axes"}}
 
 
