@@ -187,9 +187,9 @@ def _ops(text: str) -> list[int]:
 @pytest.mark.parametrize("text, message", [
     ("-" * 341 + "t", "nested 201 levels deep; allowed: at most 200"),  # was RecursionError
     ("-(" * 600 + "t" + ")" * 600, "syntax error: too many nested parentheses"),
-    ("9" * 309, "309 digits is too large"),                          # was OverflowError
-    ("t*" + "9" * 400, "400 digits is too large"),
-    ("1e999*t", "too large"),
+    ("9" * 309, "309 digits too large"),                             # was OverflowError
+    ("t*" + "9" * 400, "400 digits too large"),
+    ("1e999*t", "a number too large for a floating-point number"),  # not "inf digits"
 ])
 def test_short_inputs_that_crashed_the_parser_are_refused_in_words(text, message):
     with pytest.raises(InputError, match=message) as err:

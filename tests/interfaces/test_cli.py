@@ -85,7 +85,7 @@ def test_bad_bicycle_file_exits_2(tmp_path, bicycle):
      (["demo", "--omega0", "10,x"], "comma-separated"),
      # each gave a traceback (exit 1), an OOM kill or pydantic's raw text before
      (["simulate", "--steer-torque", "9" * 309], "torques.steer = inf: must be a finite number"),
-     (["simulate", "--steer-torque", "t*" + "9" * 309], "309 digits is too large"),
+     (["simulate", "--steer-torque", "t*" + "9" * 309], "309 digits too large"),
      (["simulate", "--lean-torque", "-" * 341 + "t"], "nested 201 levels deep"),
      (["simulate", "--t-end", "1e6", "--output-dt", "1e-6"], "allowed: at most 2000000"),
      (["simulate", "--rider-mass", "1e9"], "rider.mass = 1000000000.0: Input should be less "

@@ -1187,3 +1187,21 @@ def test_a_links_only_bicycle_says_its_masses_move_with_the_geometry(page):
         wheelbase.fill(good)
     _preset(page, "robi-components")
     assert "stay in the link's own frame" not in readout.inner_text()
+
+
+def test_mode_names_stand_beside_the_points_and_say_when_they_are_off_the_chart(page):
+    """The "weave" label overlapped ROBI's points; "castering" pointed at a branch off the
+    chart (issue 32, item 10)."""
+    import json
+
+    _preset(page, "Benchmark")
+    _stability_shown(page)
+    placed = json.loads(page.get_attribute("#sweep-plot [data-mode-labels]", "data-mode-labels"))
+    names = [p["name"] for p in placed]
+    assert {"weave", "capsize", "castering"} <= set(names)
+    assert all(p["x"] > p["right"] for p in placed)  # in the margin, right of every point
+    ys = [p["y"] for p in placed]
+    assert all(b - a >= 11.5 for a, b in zip(ys, ys[1:], strict=False))  # none on another
+    castering = next(p for p in placed if p["name"] == "castering")
+    assert castering["off"] == "below" and castering["text"].startswith("castering ↓ -")
+    _preset(page, "robi-components")

@@ -337,18 +337,35 @@ class StabilityView {
           ctx.beginPath(); ctx.moveTo(x, y0); ctx.lineTo(x, y0 + height); ctx.stroke();
           ctx.setLineDash([]);
         }
-        if (labels) {  // the named modes at the top speed, a leader to each, in their colour
-          ctx.textBaseline = "bottom";
-          ctx.textAlign = "right";
-          for (const m of modes) {
-            ctx.fillStyle = ctx.strokeStyle = m.colour;
-            const x = u.valToPos(s.speed[top], "x", true), y = u.valToPos(Math.min(Math.max(m.re, lo), hi), "y", true);
-            ctx.beginPath(); ctx.moveTo(x, y); ctx.lineTo(x - 26 * px, y - 11 * px); ctx.stroke();
-            ctx.fillText(m.name, x - 28 * px, y - 11 * px);
-          }
-        }
         ctx.restore();
         if (!labels) return;
+        // the named modes at the top speed, in the margin right of the points (over none of
+        // them), one below the other, a leader from each to its eigenvalue; a mode beyond the
+        // chart's range says so, with its value, its leader to the edge it is beyond
+        ctx.save();
+        ctx.font = `${10 * px}px sans-serif`;
+        ctx.textBaseline = "middle";
+        ctx.textAlign = "left";
+        const xr = left + width, gap = 12 * px;
+        const placed = modes.map((m) => {
+          const off = m.re < lo ? "below" : m.re > hi ? "above" : "";
+          const y = u.valToPos(Math.min(Math.max(m.re, lo), hi), "y", true);
+          const text = off ? `${m.name} ${off === "below" ? "↓" : "↑"} ${m.re.toFixed(1)}` : m.name;
+          return { ...m, y, ly: y, off, text };
+        }).sort((a, b) => a.y - b.y);
+        for (let k = 1; k < placed.length; k++) placed[k].ly = Math.max(placed[k].ly, placed[k - 1].ly + gap);
+        const over = placed.length ? placed[placed.length - 1].ly - (y0 + height) : 0;
+        if (over > 0) for (const p of placed) p.ly -= over;  // kept inside the panel's height
+        for (const p of placed) {
+          ctx.fillStyle = ctx.strokeStyle = p.colour;
+          ctx.lineWidth = px;
+          if (p.off) ctx.setLineDash([2 * px, 2 * px]);
+          ctx.beginPath(); ctx.moveTo(xr, p.y); ctx.lineTo(xr + 8 * px, p.ly); ctx.stroke();
+          ctx.setLineDash([]);
+          ctx.fillText(p.text, xr + 10 * px, p.ly);
+        }
+        u.root.dataset.modeLabels = JSON.stringify(placed.map((p) => ({ name: p.name, text: p.text, x: (xr + 10 * px) / px, y: p.ly / px, right: xr / px, off: p.off })));
+        ctx.restore();
         // the marked speeds named above the panel (off the points), on two lines, so that
         // they do not overlap on a narrow screen
         ctx.save();
@@ -370,7 +387,8 @@ class StabilityView {
       cols.forEach((g, k) => g.forEach(() => series.push({ label: groups[k].name, ...points(groups[k].colour) } as uPlot.Series)));
       const data = [s.speed, ...cols.flat()] as uPlot.AlignedData;
       const opts: uPlot.Options = {
-        width, height, legend: { show: false }, padding: [bottom ? 8 : 34, 10, 0, 0],
+        // the right margin holds the modes' names (both panels, so their speeds line up)
+        width, height, legend: { show: false }, padding: [bottom ? 8 : 34, 92, 0, 0],
         scales: { x: { time: false }, y: { range } },
         cursor: { sync: { key: "robi-speed" }, drag: { x: true, y: false }, points: { show: false } },
         axes: [

@@ -110,9 +110,10 @@ class Expression(Input):
             except OverflowError:  # an integer literal past the largest float
                 value = math.inf
             if not math.isfinite(value):
-                raise InputError(f"expression = {self._short()}: a number of "
-                                 f"{len(str(node.value)) if isinstance(node.value, int) else 'inf'}"
-                                 " digits is too large; allowed: numbers of magnitude below "
+                what = (f"a number of {len(str(node.value))} digits" if isinstance(
+                    node.value, int) else "a number")
+                raise InputError(f"expression = {self._short()}: {what} too large for a "
+                                 "floating-point number; allowed: numbers of magnitude below "
                                  "1.8e308")
             b.emit("const", value)
         elif isinstance(node, ast.Name):
