@@ -827,7 +827,11 @@ def test_a_deleted_run_is_drawn_no_more(page):
     page.fill("#run-name", "to delete")
     _run(page, n + 1)
     assert page.get_attribute("#plot-grid", "data-panels")
-    page.locator("#runs li.active button").click()
+    button = page.locator("#runs li.active button")
+    button.click()  # it asks first: nothing is deleted yet
+    assert button.inner_text() == "delete?" and page.locator("#runs li.active").count() == 1
+    assert page.get_attribute("body", "data-deleted") in (None, str(deleted))
+    button.click()
     page.wait_for_selector(f"body[data-deleted='{deleted + 1}']", timeout=20_000)
     assert page.get_attribute("#plot-grid", "data-panels") == ""
     assert page.inner_text("#outcome") == "to delete: deleted."
@@ -1169,6 +1173,8 @@ def test_a_links_only_bicycle_says_its_masses_move_with_the_geometry(page):
     32, item 5). Decided: a link's mass stays in its own frame; the page says so."""
     _preset(page, "Benchmark")
     readout = page.locator("#geometry-readout")
+    page.wait_for_function("document.getElementById('geometry-readout').innerText"
+                           ".includes('72.00°')", timeout=20_000)  # its properties are in
     said = readout.inner_text()
     assert "trail c = 0.0800 m, head angle 72.00°" in said  # Meijaard et al. 2007: c, λ
     assert "stay in the link's own frame" in said
@@ -1186,7 +1192,8 @@ def test_a_links_only_bicycle_says_its_masses_move_with_the_geometry(page):
     finally:
         wheelbase.fill(good)
     _preset(page, "robi-components")
-    assert "stay in the link's own frame" not in readout.inner_text()
+    page.wait_for_function("!document.getElementById('geometry-readout').innerText"
+                           ".includes('own frame')", timeout=20_000)
 
 
 def test_mode_names_stand_beside_the_points_and_say_when_they_are_off_the_chart(page):

@@ -222,8 +222,15 @@ export async function refreshRuns(): Promise<void> {
     }
     const del = document.createElement("button");
     del.textContent = "✕";
-    del.title = "delete this run";
+    del.title = "delete this run (click twice: it asks first)";
     del.addEventListener("click", async () => {
+      // the first click asks (the button says "delete?" for 4 s); the second deletes
+      if (!del.classList.contains("armed")) {
+        del.classList.add("armed");
+        del.textContent = "delete?";
+        window.setTimeout(() => { del.classList.remove("armed"); del.textContent = "✕"; }, 4000);
+        return;
+      }
       const plotted = state.active === r.id || state.overlay.has(r.id);
       const active = state.active === r.id;
       await api(`/api/runs/${r.id}`, undefined, "DELETE").catch(() => undefined);
