@@ -1212,3 +1212,25 @@ def test_mode_names_stand_beside_the_points_and_say_when_they_are_off_the_chart(
     castering = next(p for p in placed if p["name"] == "castering")
     assert castering["off"] == "below" and castering["text"].startswith("castering ↓ -")
     _preset(page, "robi-components")
+
+
+def test_on_a_phone_the_outcome_is_in_sight_after_run(page, server):
+    """On a phone the outcome line was 2,000 px below the sticky Run bar (issue 32, item 9):
+    the bar itself says how the run ended."""
+    context = page.context.browser.new_context(viewport={"width": 390, "height": 844})
+    try:
+        pg = context.new_page()
+        pg.goto(server)
+        pg.wait_for_selector("body[data-ready='1']", timeout=60_000)
+        pg.fill("[data-run='solver.t_end']", "1")
+        pg.locator("#run").scroll_into_view_if_needed()
+        pg.click("#run")
+        pg.wait_for_selector("body[data-ended='1']", timeout=120_000)
+        box = pg.evaluate("(r => [r.top, r.bottom])(document.getElementById('run-status')"
+                          ".getBoundingClientRect())")
+        assert 0 <= box[0] and box[1] <= 844, box  # in the viewport, in the sticky bar
+        assert pg.inner_text("#run-status").startswith("done: Reached the end of the run")
+        width = pg.evaluate("[document.documentElement.scrollWidth, innerWidth]")
+        assert width[0] <= width[1]  # nothing wider than the phone
+    finally:
+        context.close()
