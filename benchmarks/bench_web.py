@@ -16,11 +16,13 @@ No peer serves this (BicycleParameters' Dash app shows linear eigenvalues only),
 are printed against the issue's targets, beside this machine's speed at the time: the bare numpy +
 matplotlib PNG script of ``bench_cli.py`` (0.63-0.76 s when the targets were set; this 2-core
 machine has since measured from 0.6 s to 1.4 s for it on the same day).
-Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_web.py``.
+Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_web.py``; ``ROBI_SRC=/other/src``
+serves that tree (an older commit, its front end built there) to compare.
 """
 
 from __future__ import annotations
 
+import os
 import statistics
 import tempfile
 import time
@@ -154,7 +156,10 @@ def main() -> None:
     print(f"machine yardstick: bench_cli's bare numpy + matplotlib script {_yardstick():.2f} s "
           "(0.63-0.76 s when the targets were set)")
     data = tempfile.mkdtemp(prefix="robi-bench-web-")
-    proc, url = serve(data)
+    env = dict(os.environ)
+    if os.environ.get("ROBI_SRC"):  # serve another source tree (its front end built there)
+        env["PYTHONPATH"] = os.environ["ROBI_SRC"]
+    proc, url = serve(data, env)
     try:
         bike = httpx.get(url + "/api/presets/robi-components").json()
         _one(url, bike)  # warm-up: the compiled code loads from numba's cache
