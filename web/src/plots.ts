@@ -160,6 +160,8 @@ export class Plots {
       this.shape = shape;
     }
     this.div.dataset.panels = panels.map((p) => `${p.title} / ${shownUnit(p, this.degrees)}`).join("|");
+    const head = document.querySelector<HTMLElement>(".plots-head");
+    if (head) head.hidden = panels.length === 0;  // the unit toggle, once there are plots
     (this.div as unknown as { traces: Trace[] }).traces = traces;
     (this.div as unknown as { plots: uPlot[] }).plots = this.charts.map((c) => c.plot);  // for tests
     this.key.replaceChildren(...(overlay ? runs.map((run, r) => {
