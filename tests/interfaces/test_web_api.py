@@ -715,3 +715,23 @@ def test_the_steer_limit_is_a_run_field_of_the_models_that_have_one(client, comp
     refused = client.post("/api/runs", json={"bicycle": components, "model": "robi",
                                              "solver": {"steer_limit": 0.3}})
     assert refused.status_code == 422 and "has no steer limit" in refused.text
+
+
+def test_a_design_says_what_its_run_does_and_bounds_its_analysis(client, components):
+    """The design said "stable" from the continuous loop alone (issue 32, item 3); its sampled
+    analysis is bounded: a 1000-period delay is not a 12,000-state eigenproblem on the server."""
+    fast = client.post("/api/control/design", json={
+        "bicycle": components, "model": "whipple", "speed": 5.0,
+        "controller": {"kind": "lqr", "period": 0.1}}).json()
+    assert fast["stable"] and fast["sampled_stable"] is False
+    assert fast["verdict"].startswith("NOT stable as run: sampled every 100 ms")
+    ok = client.post("/api/control/design", json={
+        "bicycle": components, "model": "whipple", "speed": 5.0,
+        "controller": {"kind": "lqr"}}).json()
+    assert ok["sampled_stable"] and 0 < ok["attraction"] <= ok["attraction_max"]
+    assert ok["verdict"].startswith(("Stable only for starts below", "Stable as run"))
+    long = client.post("/api/control/design", json={
+        "bicycle": components, "model": "whipple", "speed": 5.0,
+        "controller": {"kind": "lqr", "delay": 1000}})
+    assert long.status_code == 200 and long.json()["sampled_stable"] is None
+    assert long.json()["verdict"].startswith("Not analysed as run")

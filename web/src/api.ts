@@ -171,7 +171,7 @@ export interface StabilityJson { speed: number[]; wheel_rate: number[]; models: 
 export interface Eigenvalues { real: (number | null)[]; imag: (number | null)[] }
 /** A controller's design (`POST /api/control/design`): its gains and eigenvalues (OpenAPI:
  * Design). */
-export interface DesignJson { name: string; gains: (number | null)[][]; closed_loop: Eigenvalues; open_loop: Eigenvalues; stable: boolean; sampled: Eigenvalues; sampled_stable: boolean; period: number; delay: number; attraction?: number | null; attraction_max: number; verdict: string }
+export interface DesignJson { name: string; gains: (number | null)[][]; closed_loop: Eigenvalues; open_loop: Eigenvalues; stable: boolean; sampled: Eigenvalues; sampled_stable: boolean | null; period: number; delay: number; attraction?: number | null; attraction_max: number; verdict: string }
 /** A steady turn (SI, rad) and its eigenvalues (`POST /api/turn`) (OpenAPI: Turn). */
 export interface TurnJson { speed: number; lean: number; steer: number; pitch: number; steer_torque: number; yaw_rate: number; radius: number | null; lateral_acceleration: number; rider_lean: number | null; hip_torque: number | null; wheel_acceleration: number; residual: number; eigenvalues: Eigenvalues; stable: boolean }
 /** The hands-free circles (`POST /api/turn/hands-free`): rad, m/s, m by point (OpenAPI:

@@ -143,7 +143,8 @@ class Design(_Answer):
     stable: bool
     sampled: Eigenvalues = Field(description="the sampled loop's eigenvalues z (per period; "
                                  "stable: all |z| < 1)")
-    sampled_stable: bool
+    sampled_stable: bool | None = Field(description="every |z| < 1 (None: not analysed, a "
+                                        "delay too long)")
     period: float = Field(description="s")
     delay: int = Field(description="sampling periods")
     attraction: float | None = Field(

@@ -107,10 +107,13 @@ def _design(body: DesignRequest) -> dict:
     ev = control.closed_loop_eigenvalues(model, ctrl, body.speed)
     A, _ = model.linearise(body.speed)
     ol = np.linalg.eigvals(A)
-    z = control.sampled_loop_eigenvalues(model, ctrl, body.speed)
-    sampled_stable = bool(np.all(np.abs(z) < 1))
     opt = ControlOptions(speeds=(body.speed,), design_speed=body.speed)
     region = None
+    if (ctrl.delay + 1) * A.shape[0] > MAX_SAMPLED_STATES:  # its matrix too large to ask here
+        z, sampled_stable = np.zeros(0), None
+    else:
+        z = control.sampled_loop_eigenvalues(model, ctrl, body.speed)
+        sampled_stable = bool(np.all(np.abs(z) < 1))
     if body.attraction and sampled_stable:
         region, _ = region_of_attraction(model, ctrl, body.speed, opt)
     return {"name": ctrl.name, "gains": finite_list(ctrl.gain_at(body.speed)),
@@ -123,12 +126,20 @@ def _design(body: DesignRequest) -> dict:
             "verdict": _verdict(ev, z, ctrl, region, opt)}
 
 
+#: the largest sampled loop analysed by a design (its state: the model's times delay + 1)
+MAX_SAMPLED_STATES = 1200
+
+
 def _verdict(ev, z, ctrl, region: float | None, opt) -> str:
     """What a run with this controller does near upright, and from how far, in words."""
     import math
 
     held = (f"sampled every {ctrl.period * 1e3:g} ms"
             + (f", acting on what was measured {ctrl.delay} periods before" if ctrl.delay else ""))
+    if not z.size:
+        return (f"Not analysed as run: {held}, its sampled loop has more than "
+                f"{MAX_SAMPLED_STATES} states (a delay this long is simulated, not analysed "
+                "here); the continuous loop's eigenvalues are no guide to it.")
     top = float(np.abs(z).max())
     if top >= 1:
         rate = math.log(top) / ctrl.period
