@@ -156,7 +156,7 @@ def test_every_model_says_how_a_run_ended_in_words_and_degrees(kind):
                                      "(the fall angle).")
     assert abs(abs(float(fell.lean[-1])) - math.radians(30)) < 1e-6
     ended = simulate(model, t_end=0.5, speed=5.0)
-    assert ended.attrs["message"] == "Reached the end of the run, t = 0.5 s."
+    assert ended.attrs["message"] == "The run reached the end, t = 0.5 s."
 
 
 @pytest.mark.parametrize("kind", ["robi", "whipple"])

@@ -1229,7 +1229,7 @@ def test_on_a_phone_the_outcome_is_in_sight_after_run(page, server):
         box = pg.evaluate("(r => [r.top, r.bottom])(document.getElementById('run-status')"
                           ".getBoundingClientRect())")
         assert 0 <= box[0] and box[1] <= 844, box  # in the viewport, in the sticky bar
-        assert pg.inner_text("#run-status").startswith("done: Reached the end of the run")
+        assert pg.inner_text("#run-status").startswith("done: The run reached the end")
         width = pg.evaluate("[document.documentElement.scrollWidth, innerWidth]")
         assert width[0] <= width[1]  # nothing wider than the phone
     finally:

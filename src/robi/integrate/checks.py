@@ -43,14 +43,14 @@ def end_message(model, status: int, t_event: float, limits: Sequence[float],
                 t_end: float) -> str:
     """Say how a run ended, in the field's words, angles in degrees.
 
-    "Reached the end of the run, t = 10 s."; "The bicycle fell at t = 3.97 s: its lean reached
+    "The run reached the end, t = 10 s."; "The bicycle fell at t = 3.97 s: its lean reached
     90° (the fall angle)." Event ``k`` (status ``k``) is named by the model's ``event_words[k - 1]``
     (lean, steer, rider_lean); a model without them, or another status, keeps its
     ``messages``.
     """
     words = getattr(model, "event_words", None)
     if status == 0:
-        return f"Reached the end of the run, t = {t_end:g} s."
+        return f"The run reached the end, t = {t_end:g} s."
     if status >= 1 and words is not None and status <= len(words) and \
             words[status - 1] in _LIMIT_WORDS:
         what, which, limit = _LIMIT_WORDS[words[status - 1]]
