@@ -730,6 +730,12 @@ def test_a_design_says_what_its_run_does_and_bounds_its_analysis(client, compone
         "controller": {"kind": "lqr"}}).json()
     assert ok["sampled_stable"] and 0 < ok["attraction"] <= ok["attraction_max"]
     assert ok["verdict"].startswith(("Stable only for starts below", "Stable as run"))
+    limited = client.post("/api/control/design", json={
+        "bicycle": components, "model": "whipple", "speed": 5.0,
+        "controller": {"kind": "lqr", "limits": [50.0, 5.0, 50.0]}}).json()
+    # the same eigenvalues, a smaller region: the runs saturate, the linear loop does not
+    assert limited["sampled"] == ok["sampled"] and limited["attraction"] < ok["attraction"]
+    assert "its torques saturating at their limits" in limited["verdict"]
     long = client.post("/api/control/design", json={
         "bicycle": components, "model": "whipple", "speed": 5.0,
         "controller": {"kind": "lqr", "delay": 1000}})

@@ -136,6 +136,9 @@ def _verdict(ev, z, ctrl, region: float | None, opt) -> str:
 
     held = (f"sampled every {ctrl.period * 1e3:g} ms"
             + (f", acting on what was measured {ctrl.delay} periods before" if ctrl.delay else ""))
+    limited = bool(np.any(np.isfinite(ctrl.limits)) or np.any(np.isfinite(ctrl.rate_limits)))
+    if limited and region is not None:  # the nonlinear runs hold the limits; eigenvalues do not
+        held += ", its torques saturating at their limits"
     if not z.size:
         return (f"Not analysed as run: {held}, its sampled loop has more than "
                 f"{MAX_SAMPLED_STATES} states (a delay this long is simulated, not analysed "
