@@ -599,3 +599,33 @@ def test_implausible_bicycles_are_refused_with_their_unit(thesis):
             bike = {**thesis, key: value}
             r = c.post("/api/bicycle/properties", json={"bicycle": bike})
             assert r.status_code == 422 and words in r.text, (key, r.text)
+
+
+def test_a_read_only_store_changes_nothing_in_its_folder(thesis, tmp_path):
+    """A server opened --read-only on a folder another owns: nothing repaired, marked, removed or
+    written; new runs and deletions refused in words (issue 33, item 5's option)."""
+    from robi._files import TMP_SUFFIX
+    from robi.interfaces.web.store import READ_ONLY_WORDS, RunStore, StoreUnavailable
+
+    with _client(tmp_path) as c:
+        done = _run(c, thesis)["id"]
+    store = RunStore(tmp_path)
+    store.add("0123456789abcdef", "going", "robi", {"bicycle": {}})
+    store.update("0123456789abcdef", status="running")
+    leftover = tmp_path / "runs" / f"x{TMP_SUFFIX}"
+    leftover.write_bytes(b"a writer's")
+    before = {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*") if p.is_file()}
+    viewer = RunStore(tmp_path, read_only=True)
+    assert viewer.get("0123456789abcdef")["status"] == "running"  # not marked interrupted
+    assert viewer.get(done)["status"] == "done" and leftover.exists()
+    for attempt in (lambda: viewer.add("fedcba9876543210", "new", "robi", {}),
+                    lambda: viewer.update(done, status="failed"),
+                    lambda: viewer.delete(done)):
+        with pytest.raises(StoreUnavailable, match="read-only"):
+            attempt()
+    assert viewer.disk_problem() == READ_ONLY_WORDS and store.path(done).exists()
+    viewer.close()
+    after = {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*") if p.is_file()}
+    assert {p: t for p, t in after.items() if p.suffix not in (".sqlite-shm",)} == \
+        {p: t for p, t in before.items() if p.suffix not in (".sqlite-shm",)}
+    store.close()

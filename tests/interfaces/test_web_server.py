@@ -152,11 +152,11 @@ def test_a_second_server_on_a_data_folder_refuses_naming_the_first(tmp_path):
     first, url = _serve(tmp_path)
     try:
         bike = httpx.get(f"{url}/api/presets/thesis-2006").json()
-        going = httpx.post(f"{url}/api/runs", json={
-            "bicycle": bike, "initial": {"omega0": 5.0, "lean0": 0.05},
-            "torques": {"lean": "-4000*lean - 400*lean_rate"},
-            "solver": {"t_end": 120, "rtol": 1e-13, "atol": 1e-14, "method": "RK23",
-                       "fall_angle": 3.14}}).json()["id"]
+        slow = {"bicycle": bike, "initial": {"omega0": 5.0, "lean0": 0.05},
+                "torques": {"lean": "-4000*lean - 400*lean_rate"},
+                "solver": {"t_end": 120, "rtol": 1e-13, "atol": 1e-14, "method": "RK23",
+                           "fall_angle": 3.14}}
+        going = httpx.post(f"{url}/api/runs", json=slow).json()["id"]
         time.sleep(0.3)
         with socket.socket() as s:
             s.bind(("127.0.0.1", 0))
@@ -171,7 +171,30 @@ def test_a_second_server_on_a_data_folder_refuses_naming_the_first(tmp_path):
         assert "in use by another ROBI server" in words and f"pid {first.pid}" in words
         assert url in words  # the first's address
         row = httpx.get(f"{url}/api/runs/{going}").json()
-        assert row["status"] in ("queued", "running"), row  # not marked interrupted
+        assert row["status"] != "interrupted", row  # going, or ended by itself: not marked
+        assert "--read-only" in words
+        # or it looks at the first's runs, read-only: served, nothing written or refused late
+        done = httpx.post(f"{url}/api/runs", json={"bicycle": bike, "name": "kept",
+                                                   "solver": {"t_end": 1.0}}).json()["id"]
+        assert _wait(url, done)["status"] == "done"
+        viewer, view = _serve(tmp_path, "--read-only")
+        try:
+            listed = {r["id"]: r for r in httpx.get(f"{view}/api/runs").json()}
+            assert listed[done]["status"] == "done" and going in listed
+            assert httpx.get(f"{view}/api/runs/{done}/data").json()["samples"] > 10
+            csv = httpx.get(f"{view}/api/runs/{done}/download/csv")
+            assert csv.status_code == 200 and csv.text.startswith("time")
+            assert not list((tmp_path / "runs").glob("*.csv"))  # made aside, not in the folder
+            health = httpx.get(f"{view}/api/health").json()
+            assert not health["ok"] and "read-only" in health["problem"]
+            refused = httpx.post(f"{view}/api/runs", json={"bicycle": bike})
+            assert refused.status_code == 409 and "read-only" in refused.text
+            assert httpx.delete(f"{view}/api/runs/{done}").status_code == 409
+        finally:
+            viewer.terminate()
+            viewer.wait(30)
+        going = httpx.post(f"{url}/api/runs", json=slow).json()["id"]  # going when killed
+        time.sleep(0.2)
     finally:
         first.send_signal(signal.SIGKILL)
         first.wait(30)

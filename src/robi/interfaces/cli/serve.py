@@ -31,6 +31,9 @@ def serve(
     allow_host: Annotated[list[str] | None, typer.Option(
         help="also answer requests for this host name (repeat; '*': any). Loopback names, "
         "and --host itself, are always answered")] = None,
+    read_only: Annotated[bool, typer.Option(
+        "--read-only", help="open the data folder to read only (another server may own it): "
+        "its runs are served, new runs and deletions refused")] = False,
 ) -> None:
     """The web GUI and its JSON API (OpenAPI at /docs), at http://HOST:PORT/.
 
@@ -54,14 +57,17 @@ def serve(
                              "or '*'"))
     from robi.interfaces.web.store import FolderInUse, FolderLock
 
-    try:  # first: a second server's start would mark the first's running runs interrupted
-        claim = FolderLock(data_dir, f"http://{host}:{port}/")
-    except FolderInUse as exc:
-        _fail(exc)
-    except OSError as exc:
-        _fail(ValueError(f"--data-dir = {str(data_dir)!r}: cannot be used: {exc}"))
+    claim = None
+    if not read_only:
+        try:  # first: a second server's start would mark the first's running runs interrupted
+            claim = FolderLock(data_dir, f"http://{host}:{port}/")
+        except FolderInUse as exc:
+            _fail(exc)
+        except OSError as exc:
+            _fail(ValueError(f"--data-dir = {str(data_dir)!r}: cannot be used: {exc}"))
     try:
-        app_ = create_app(data_dir, workers or None, warm_up=True, allowed_hosts=hosts)
+        app_ = create_app(data_dir, workers or None, warm_up=True, allowed_hosts=hosts,
+                          read_only=read_only)
     except (OSError, sqlite3.Error) as exc:
         _fail(ValueError(f"--data-dir = {str(data_dir)!r}: cannot be used: {exc}"))
     problem = app_.state.store.problem
@@ -77,4 +83,5 @@ def serve(
         uvicorn.run(app_, host=host, port=port, log_level="warning",
                     timeout_keep_alive=KEEP_ALIVE_S)
     finally:
-        claim.release()
+        if claim is not None:
+            claim.release()

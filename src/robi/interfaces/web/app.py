@@ -211,7 +211,8 @@ class _Compress(GZipMiddleware):
 
 
 def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool = False,
-               allowed_hosts: Sequence[str] = LOOPBACK_HOSTS) -> FastAPI:
+               allowed_hosts: Sequence[str] = LOOPBACK_HOSTS,
+               read_only: bool = False) -> FastAPI:
     """Make the app, keeping its runs in ``data_dir``.
 
     Parameters
@@ -225,8 +226,11 @@ def create_app(data_dir: str | Path, workers: int | None = None, warm_up: bool =
     allowed_hosts : sequence of str
         The ``Host`` names answered (any port); ``("*",)`` answers any. The default suits a
         server bound to loopback.
+    read_only : bool
+        Open the data folder to read only (:class:`~robi.interfaces.web.store.RunStore`):
+        its runs are served, new runs and deletions refused (409, in words).
     """
-    store = RunStore(data_dir)
+    store = RunStore(data_dir, read_only=read_only)
     jobs = Jobs(store, workers)
     busy = Busy(LIMITS["analyses_at_once"])
     serving = Serving(LIMITS["answers_at_once"], LIMITS["waiters"])

@@ -50,6 +50,12 @@ _COLUMNS = ("id", "created", "name", "model", "status", "message", "progress", "
             "summary")
 
 
+#: what a server that opened its data folder read-only says of new runs and deletions
+READ_ONLY_WORDS = ("this server opened the data folder read-only (robi serve --read-only; "
+                   "another server owns it): its runs can be read and downloaded, new runs "
+                   "and deletions are refused here")
+
+
 class StoreUnavailable(RuntimeError):
     """The index cannot be written now (a full disk, a read-only folder); said in words."""
 
@@ -61,6 +67,9 @@ class RunStore:
     ----------
     folder : str or Path
         The data folder; made if missing.
+    read_only : bool
+        Open it to read only (another server owns it): nothing repaired, marked or removed;
+        new runs and deletions refused (:class:`StoreUnavailable`, in words).
 
     Attributes
     ----------
@@ -70,12 +79,21 @@ class RunStore:
         What the start repaired, in words (a damaged index moved aside, runs re-indexed).
     """
 
-    def __init__(self, folder: str | Path) -> None:
+    def __init__(self, folder: str | Path, read_only: bool = False) -> None:
         self.folder = Path(folder)
-        (self.folder / "runs").mkdir(parents=True, exist_ok=True)
+        self.read_only = read_only
         self._lock = threading.Lock()
         self.problem: str | None = None
         self.repairs: list[str] = []
+        if read_only:
+            if not (self.folder / "runs.sqlite").is_file():
+                raise FileNotFoundError(f"{self.folder}: no run index (runs.sqlite) to read")
+            self.problem = READ_ONLY_WORDS
+            self._db = sqlite3.connect(f"file:{self.folder / 'runs.sqlite'}?mode=ro", uri=True,
+                                       check_same_thread=False, isolation_level=None)
+            self._db.execute("SELECT COUNT(*) FROM runs").fetchone()  # readable, or it raises
+            return
+        (self.folder / "runs").mkdir(parents=True, exist_ok=True)
         self._remove_leftovers()
         self._db = self._open()
         try:
@@ -182,6 +200,8 @@ class RunStore:
 
     def disk_problem(self) -> str | None:
         """Say, from the disk now, why new runs cannot be saved (too little free), or None."""
+        if self.read_only:
+            return READ_ONLY_WORDS
         try:
             free = shutil.disk_usage(self.folder).free
         except OSError as exc:
@@ -223,6 +243,8 @@ class RunStore:
                     (*fields.values(), run_id))
 
     def _write(self, sql: str, params: tuple) -> sqlite3.Cursor:
+        if self.read_only:
+            raise StoreUnavailable(READ_ONLY_WORDS)
         try:
             with self._lock:
                 cur = self._db.execute(sql, params)
@@ -268,6 +290,8 @@ class RunStore:
         """
         if self.get(run_id) is None:
             return False
+        if self.read_only:
+            raise StoreUnavailable(READ_ONLY_WORDS)
         for suffix in (".nc", ".csv", ".png"):
             try:
                 self.path(run_id).with_suffix(suffix).unlink(missing_ok=True)
@@ -279,6 +303,8 @@ class RunStore:
 
     def checkpoint(self) -> None:
         """Fold the write-ahead log into the index file (at shutdown; a failure is harmless)."""
+        if self.read_only:
+            return
         try:
             with self._lock:
                 self._db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
@@ -374,7 +400,8 @@ class FolderLock:
             raise FolderInUse(
                 f"the data folder {str(folder)!r} is in use by another ROBI server{owner}; "
                 "a second server on it would mark that one's running runs interrupted: stop it "
-                "first, or give this one another --data-dir") from None
+                "first, give this one another --data-dir, or look at its runs with "
+                "--read-only") from None
         except OSError:  # a file system without locks: served as before, unclaimed
             os.close(fd)
             self._fd = None

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Annotated, Literal
 
 import numpy as np
@@ -196,6 +197,14 @@ def download(run_id: RunId, fmt: Literal["nc", "csv", "png"], store: StoreDep, j
     path = store.path(run_id)
     stem = _safe_name(row["name"]) or run_id
     out = path.with_suffix(f".{fmt}")
+    scratch = None
+    if store.read_only and fmt != "nc" and not out.exists():
+        # a read-only server writes nothing in the folder: the file is made aside, served,
+        # and gone when the answer has been read
+        import tempfile
+
+        scratch = tempfile.TemporaryDirectory(prefix="robi-download-")
+        out = Path(scratch.name) / out.name
     # under the run's lock: its results are written (before "done") and deleted under it,
     # so a download sees the run whole or not at all, and leaves no file behind a delete
     with jobs.file_lock(run_id):
@@ -221,6 +230,8 @@ def download(run_id: RunId, fmt: Literal["nc", "csv", "png"], store: StoreDep, j
             raise HTTPException(409, f"the {fmt.upper()} file could not be made: "
                                 f"{exc.reason}") from None
         handle = out.open("rb")  # open now: a delete after this leaves the stream whole
+    if scratch is not None:
+        scratch.cleanup()  # the open handle keeps the bytes until it is read
     media = {"nc": "application/x-netcdf", "csv": "text/csv", "png": "image/png"}[fmt]
     size = os.fstat(handle.fileno()).st_size
     return StreamingResponse(_stream(handle), media_type=media, headers={
