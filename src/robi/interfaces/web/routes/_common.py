@@ -24,7 +24,7 @@ from robi.interfaces.web.store import RunStore
 
 __all__ = ["Busy", "BusyDep", "JobsDep", "RunId", "Serving", "ServingDep", "StoreDep",
            "accepts_gzip", "finite_list", "json_answer", "live", "packed", "row_of", "rundata",
-           "subsample", "unprocessable", "until"]
+           "scene_answer", "subsample", "unprocessable", "until"]
 
 RunId = Annotated[str, PathParam(pattern=r"^[0-9a-f]{16}$", description="run id")]
 
@@ -140,6 +140,21 @@ def subsample(n: int, m: int) -> np.ndarray:
     if n <= m:
         return np.arange(n)
     return np.unique(np.round(np.linspace(0, n - 1, m)).astype(int))
+
+
+def scene_answer(bicycle, model: str, run, max_frames: int) -> dict:
+    """A run's 3D motion as the page takes it (OpenAPI: Scene), at most ``max_frames`` frames.
+
+    The bicycle's parts (design frame at rest), its ties (a leaning rider's arms) and, per
+    frame, each body's 4×4 motion (m).
+    """
+    from robi.viz.scene import run_scene, scene_ties
+
+    idx = subsample(len(run.time), max_frames)
+    parts, motions = run_scene(bicycle, run, idx)
+    return {"time": np.asarray(run.time)[idx].tolist(), "parts": parts,
+            "ties": scene_ties(bicycle, model),
+            "motions": np.round(motions.reshape(len(idx), motions.shape[1], 16), 7).tolist()}
 
 
 def unprocessable(loc: list, msg: str) -> HTTPException:

@@ -14,7 +14,12 @@ from fastapi import Path as PathParam
 
 from robi.interfaces.web.answers import OptimalJob
 from robi.interfaces.web.optimisations import Optimisations, TooMany
-from robi.interfaces.web.routes._common import finite_list, subsample, unprocessable
+from robi.interfaces.web.routes._common import (
+    finite_list,
+    scene_answer,
+    subsample,
+    unprocessable,
+)
 from robi.interfaces.web.schemas import OptimalRequest
 
 __all__ = ["router"]
@@ -102,7 +107,6 @@ def _solve(body: OptimalRequest, model, course, progress) -> dict:
     """Solve, replay, and shape the result (in the optimisations' thread)."""
     from robi.optimal import course_manoeuvre, lane_change
     from robi.simulation import simulate
-    from robi.viz.scene import run_scene, scene_ties
 
     bound = {"max_iterations": MAX_ITERATIONS, "max_time": MAX_SECONDS, "progress": progress}
     controller = None
@@ -130,12 +134,7 @@ def _solve(body: OptimalRequest, model, course, progress) -> dict:
             run = simulate(model, t_end, body.speed, torques=solved.inputs(),
                            method="DOP853", rtol=1e-10, atol=1e-10,
                            output_dt=max(t_end / body.max_frames, 0.01), fall_angle=1.4)
-            idx = subsample(len(run.time), body.max_frames)
-            parts, motions = run_scene(body.bicycle, run, idx)
-            scene = {"time": np.asarray(run.time)[idx].tolist(), "parts": parts,
-                     "ties": scene_ties(body.bicycle, body.model),
-                     "motions": np.round(motions.reshape(len(idx), motions.shape[1], 16),
-                                         7).tolist()}
+            scene = scene_answer(body.bicycle, body.model, run, body.max_frames)
     path = course.path() if course is not None else None
     j = subsample(path.s.size, 2000) if path is not None else None
     c = subsample(len(controller.time), 2000) if controller is not None else None

@@ -27,6 +27,7 @@ from robi.interfaces.web.routes._common import (
     packed,
     row_of,
     rundata,
+    scene_answer,
     subsample,
     until,
 )
@@ -176,18 +177,10 @@ async def scene(run_id: RunId, request: Request, store: StoreDep, jobs: JobsDep,
 
 
 def _scene(store, jobs, run_id: str, max_frames: int, gzip: bool) -> Response:
-    from robi.viz.scene import run_scene, scene_ties
-
     row = row_of(store, run_id)
     bike = WebBicycle.model_validate(row["request"]["bicycle"])
     ds = rundata(store, jobs, run_id)
-    idx = subsample(ds.sizes["time"], max_frames)
-    t = ds["time"][idx]
-    parts, motions = run_scene(bike, ds, idx)
-    return json_answer({"time": t.tolist(), "parts": parts,
-                        "ties": scene_ties(bike, str(ds.attrs.get("model", ""))),
-                        "motions": np.round(motions.reshape(len(t), motions.shape[1], 16),
-                                            7).tolist()}, gzip)
+    return json_answer(scene_answer(bike, str(ds.attrs.get("model", "")), ds, max_frames), gzip)
 
 
 @router.get("/api/runs/{run_id}/download/{fmt}", operation_id="downloadRun")

@@ -12,7 +12,13 @@ import numpy as np
 from fastapi import APIRouter
 
 from robi.interfaces.web.answers import CourseInfo, CourseRide, HandsFree, Turn, TurnMap
-from robi.interfaces.web.routes._common import BusyDep, finite_list, subsample, unprocessable
+from robi.interfaces.web.routes._common import (
+    BusyDep,
+    finite_list,
+    scene_answer,
+    subsample,
+    unprocessable,
+)
 from robi.interfaces.web.schemas import (
     LIMITS,
     CourseRequest,
@@ -150,16 +156,8 @@ def course(body: CourseRequest, busy: BusyDep) -> dict:
             loc = "model" if "cannot ride" in str(exc) else field
             raise unprocessable(["body", loc], str(exc)) from None
     a = run.attrs
-    scene = None
-    if body.max_frames:
-        from robi.viz.scene import run_scene, scene_ties
-
-        idx = subsample(len(run.time), body.max_frames)
-        parts, motions = run_scene(body.bicycle, run, idx)
-        scene = {"time": np.asarray(run.time)[idx].tolist(), "parts": parts,
-                 "ties": scene_ties(body.bicycle, body.model),
-                 "motions": np.round(motions.reshape(len(idx), motions.shape[1], 16),
-                                     7).tolist()}
+    scene = (scene_answer(body.bicycle, body.model, run, body.max_frames)
+             if body.max_frames else None)
     k = subsample(len(run.time), body.max_points)
     j = subsample(path.s.size, 4000)
     return {"course": track.name, "course_x": path.x[j].tolist(), "course_y": path.y[j].tolist(),
