@@ -66,11 +66,9 @@ def optimal_study(bicycle, speeds: Sequence[float], course=None, riders: Sequenc
         :data:`RESULTS` over (rider, speed), with units; a case IPOPT did not solve is not
         feasible (its other results NaN).
     """
-    import xarray as xr
-
     from robi.models import model_of
     from robi.study._tasks import run_tasks
-    from robi.study.courses import RIDERS
+    from robi.study.courses import RIDERS, rider_speed_table
 
     speeds = [float(v) for v in speeds]
     if not speeds or len(speeds) > 50 or not all(0.5 <= v <= 30.0 for v in speeds):
@@ -106,20 +104,13 @@ def optimal_study(bicycle, speeds: Sequence[float], course=None, riders: Sequenc
         return task, row
 
     done = run_tasks(case, tasks, scheduler, progress=progress)
-    table = {k: np.full((len(riders), len(speeds)), np.nan) for k in RESULTS}
-    for (rider, v), row in done:
-        i, j = list(riders).index(rider), speeds.index(v)
-        for k in RESULTS:
-            table[k][i, j] = row[k]
     what = (f"course {course.name}" if course is not None else
             f"lane change {offset:g} m in {duration:g} s")
-    return xr.Dataset(
-        {k: (("rider", "speed"), table[k], {"units": u}) for k, u in RESULTS.items()},
-        coords={"rider": list(riders), "speed": ("speed", speeds, {"units": "m/s"})},
-        attrs={"manoeuvre": what, "course_toml": course.to_toml() if course else "",
-               "bicycle_name": bicycle.name, "rider_mass_kg": rider_mass,
-               "stiffness_n_m_per_rad": stiffness, "damping_n_m_s_per_rad": damping,
-               "solver": "IPOPT through CasADi, Hermite-Simpson collocation"})
+    return rider_speed_table(done, riders, speeds, RESULTS, {
+        "manoeuvre": what, "course_toml": course.to_toml() if course else "",
+        "bicycle_name": bicycle.name, "rider_mass_kg": rider_mass,
+        "stiffness_n_m_per_rad": stiffness, "damping_n_m_s_per_rad": damping,
+        "solver": "IPOPT through CasADi, Hermite-Simpson collocation"})
 
 
 def write_optimal_report(ds, folder) -> object:

@@ -35,7 +35,8 @@ from robi.models import entry
 from robi.protocol import BicycleModel
 
 __all__ = ["LIMITS", "RESULTS", "RIDERS", "CourseError", "PathController", "design_path_controller",
-           "ride", "rider_bicycles", "run_course_study", "write_course_report"]
+           "ride", "rider_bicycles", "rider_speed_table", "run_course_study",
+           "write_course_report"]
 
 #: what a rolling model's state names its ground position and heading
 _GROUND = ("x_rear", "y_rear", "yaw")
@@ -401,6 +402,26 @@ def rider_bicycles(bicycle, riders: Sequence[str], rider_mass: float, stiffness:
     return base, hinged
 
 
+def rider_speed_table(done, riders: Sequence[str], speeds: Sequence[float],
+                      results: dict[str, str], attrs: dict):
+    """Give a study's results over (rider, speed) as a Dataset, each with its unit.
+
+    ``done``: ((rider, speed), row) per case, in any order, each row a value per name of
+    ``results`` (name → unit); a case not done stays NaN.
+    """
+    import xarray as xr
+
+    table = {k: np.full((len(riders), len(speeds)), np.nan) for k in results}
+    for (rider, v), row in done:
+        i, j = list(riders).index(rider), list(speeds).index(v)
+        for k in results:
+            table[k][i, j] = row[k]
+    return xr.Dataset(
+        {k: (("rider", "speed"), table[k], {"units": u}) for k, u in results.items()},
+        coords={"rider": list(riders), "speed": ("speed", list(speeds), {"units": "m/s"})},
+        attrs=attrs)
+
+
 def run_course_study(bicycle, course: Course, speeds: Sequence[float],
                      riders: Sequence[str] = ("rigid",), model: str = "whipple",
                      rider_mass: float = 0.0, stiffness: float = 400.0,
@@ -421,8 +442,6 @@ def run_course_study(bicycle, course: Course, speeds: Sequence[float],
     xarray.Dataset
         :data:`RESULTS` over (rider, speed), with units; the course's file in ``attrs``.
     """
-    import xarray as xr
-
     from robi.models import model_of
     from robi.study._tasks import run_tasks
 
@@ -447,17 +466,10 @@ def run_course_study(bicycle, course: Course, speeds: Sequence[float],
                       "time": float(run.time[-1])}
 
     done = run_tasks(case, tasks, scheduler, progress=progress)
-    table = {k: np.full((len(riders), len(speeds)), np.nan) for k in RESULTS}
-    for (rider, v), row in done:
-        i, j = list(riders).index(rider), speeds.index(v)
-        for k in RESULTS:
-            table[k][i, j] = row[k]
-    return xr.Dataset(
-        {k: (("rider", "speed"), table[k], {"units": u}) for k, u in RESULTS.items()},
-        coords={"rider": list(riders), "speed": ("speed", speeds, {"units": "m/s"})},
-        attrs={"course": course.name, "course_toml": course.to_toml(), "model": model,
-               "bicycle_name": bicycle.name, "rider_mass_kg": rider_mass,
-               "stiffness_n_m_per_rad": stiffness, "damping_n_m_s_per_rad": damping})
+    return rider_speed_table(done, riders, speeds, RESULTS, {
+        "course": course.name, "course_toml": course.to_toml(), "model": model,
+        "bicycle_name": bicycle.name, "rider_mass_kg": rider_mass,
+        "stiffness_n_m_per_rad": stiffness, "damping_n_m_s_per_rad": damping})
 
 
 def write_course_report(ds, folder) -> object:
