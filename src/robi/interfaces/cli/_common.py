@@ -118,6 +118,15 @@ SchedulerOpt = Annotated[str | None, typer.Option(
     "host:port); default: here, a process per core", show_default=False)]
 
 #: a bicycle for any model: a preset, a TOML file or a measured bicycle of BicycleParameters
+#: the riders of a course or optimal study, and the leaning ones' mass and hip (each
+#: command its own defaults)
+RidersOpt = Annotated[str, typer.Option(help="rigid, passive, active (steer and hip) and "
+                                        "hands-free (hip alone), comma-separated")]
+StudyRiderMassOpt = Annotated[float, _num("the rider's mass (kg); 0: the bicycle as it is "
+                                          "(rigid only)")]
+HipStiffnessOpt = Annotated[float, _num("a leaning rider's hip stiffness (N m/rad)")]
+HipDampingOpt = Annotated[float, _num("a leaning rider's hip damping (N m s/rad)")]
+
 AnyBicycleOpt = Annotated[str, typer.Option(
     "--bicycle", "-b", help="preset name (see 'robi presets'), TOML path or a measured bicycle "
     "(see 'robi whipple --list')")]

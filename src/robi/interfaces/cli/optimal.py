@@ -12,7 +12,11 @@ import typer
 
 from robi.interfaces.cli._common import (
     AnyBicycleOpt,
+    HipDampingOpt,
+    HipStiffnessOpt,
+    RidersOpt,
     SchedulerOpt,
+    StudyRiderMassOpt,
     _fail,
     _load_bicycle,
     _num,
@@ -34,14 +38,10 @@ def optimal(
     offset: Annotated[float, _num("the lane change's lateral offset (m, positive right)")
                       ] = 3.0,
     duration: Annotated[float, _num("the lane change's duration (s)")] = 4.0,
-    riders: Annotated[str, typer.Option(help="rigid, passive, active (steer and hip) and "
-                                        "hands-free (hip alone), comma-separated")] = "rigid",
-    rider_mass: Annotated[float, _num("the rider's mass (kg); 0: the bicycle as it is (rigid "
-                                      "only)")] = 0.0,
-    rider_lean_stiffness: Annotated[float, _num("a leaning rider's hip stiffness (N m/rad)")
-                                    ] = 200.0,
-    rider_lean_damping: Annotated[float, _num("a leaning rider's hip damping (N m s/rad)")
-                                  ] = 20.0,
+    riders: RidersOpt = "rigid",
+    rider_mass: StudyRiderMassOpt = 0.0,
+    rider_lean_stiffness: HipStiffnessOpt = 200.0,
+    rider_lean_damping: HipDampingOpt = 20.0,
     nodes: Annotated[int | None, typer.Option(
         help="collocation nodes, 11 to 2001 (default: 101 for the lane change, one every "
         "0.2 s on a course)")] = None,

@@ -13,11 +13,15 @@ import typer
 
 from robi.interfaces.cli._common import (
     AnyBicycleOpt,
+    HipDampingOpt,
+    HipStiffnessOpt,
     LeanDampingOpt,
     LeanStiffnessOpt,
     ModelOpt,
     RiderOpt,
+    RidersOpt,
     SchedulerOpt,
+    StudyRiderMassOpt,
     _fail,
     _load_bicycle,
     _num,
@@ -155,14 +159,10 @@ def course(
     model_kind: ModelOpt = "whipple",
     bicycle: AnyBicycleOpt = "Benchmark",
     speeds: Annotated[str, typer.Option(help="speeds held (m/s), comma-separated")] = "3,5,7",
-    riders: Annotated[str, typer.Option(help="rigid, passive, active (steer and hip) and "
-                                        "hands-free (hip alone), comma-separated")] = "rigid",
-    rider_mass: Annotated[float, _num("the rider's mass (kg); 0: the bicycle as it is (rigid "
-                                      "only)")] = 0.0,
-    rider_lean_stiffness: Annotated[float, _num("a leaning rider's hip stiffness (N m/rad)")
-                                    ] = 400.0,
-    rider_lean_damping: Annotated[float, _num("a leaning rider's hip damping (N m s/rad)")
-                                  ] = 20.0,
+    riders: RidersOpt = "rigid",
+    rider_mass: StudyRiderMassOpt = 0.0,
+    rider_lean_stiffness: HipStiffnessOpt = 400.0,
+    rider_lean_damping: HipDampingOpt = 20.0,
     scheduler: SchedulerOpt = None,
     out: Annotated[Path, typer.Option("--out", "-o", help="output folder (course.html, "
                                       "course.nc)")] = Path("course"),
