@@ -17,6 +17,13 @@ from robi.viz.drawer import MAX_FAILURES, Drawer
 
 pytestmark = pytest.mark.slow  # the whole file: `make check` leaves it out
 
+#: a helper that says it is ready, then never answers
+HUNG = ("import pickle, struct, sys, time\n"
+        "m = pickle.dumps(('ready', None))\n"
+        "sys.stdout.buffer.write(struct.pack('>Q', len(m)) + m)\n"
+        "sys.stdout.buffer.flush()\n"
+        "time.sleep(600)\n")
+
 @pytest.fixture(scope="module")
 def runs():
     bike = robi.load("thesis-2006")
@@ -83,13 +90,7 @@ def test_a_stopped_helper_is_started_again(runs):
 
 
 def test_a_hung_helper_is_stopped_and_the_caller_draws(runs):
-    # a helper that says it is ready, then never answers
-    hang = ("import pickle, struct, sys, time\n"
-            "m = pickle.dumps(('ready', None))\n"
-            "sys.stdout.buffer.write(struct.pack('>Q', len(m)) + m)\n"
-            "sys.stdout.buffer.flush()\n"
-            "time.sleep(600)\n")
-    drawer = Drawer(timeout=0.5, command=[sys.executable, "-c", hang])
+    drawer = Drawer(timeout=0.5, command=[sys.executable, "-c", HUNG])
     try:
         for k in range(1, MAX_FAILURES + 1):
             end = time.monotonic() + 30
@@ -178,12 +179,7 @@ def test_close_does_not_wait_for_ever_on_a_drawing_thread(runs, monkeypatch):
     import robi.viz.drawer as drawer_module
 
     monkeypatch.setattr(drawer_module, "STALL", 0.2)
-    hang = ("import pickle, struct, sys, time\n"
-            "m = pickle.dumps(('ready', None))\n"
-            "sys.stdout.buffer.write(struct.pack('>Q', len(m)) + m)\n"
-            "sys.stdout.buffer.flush()\n"
-            "time.sleep(600)\n")
-    drawer = Drawer(timeout=0.5, command=[sys.executable, "-c", hang])
+    drawer = Drawer(timeout=0.5, command=[sys.executable, "-c", HUNG])
     drawer._lock.acquire()  # a drawing thread that holds the lock and never returns
     try:
         drawer._start()
