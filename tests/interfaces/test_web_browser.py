@@ -5,6 +5,7 @@ Chromium first."""
 from __future__ import annotations
 
 import io
+import json
 import math
 import threading
 import time
@@ -58,6 +59,13 @@ def _run(page, n: int) -> None:
     page.click("#run")
     page.wait_for_selector(f"body[data-plotted='{n}']", timeout=120_000)
     page.wait_for_selector(f"body[data-ended='{ended + 1}']", timeout=120_000)
+
+
+def _says(page, element: str, text: str, how: str = "startsWith",
+          timeout: float = 30_000) -> None:
+    """Wait until the element's text starts with (or, ``how="includes"``, holds) ``text``."""
+    page.wait_for_function(f"document.getElementById({json.dumps(element)}).innerText"
+                           f".{how}({json.dumps(text)})", timeout=timeout)
 
 
 def _trace(page, name: str) -> np.ndarray:
@@ -489,8 +497,7 @@ def test_eigenvalues_live_with_real_and_imaginary_parts_apart(page):
     page.select_option("[data-ctrl='kind']", "none")
     page.wait_for_selector("body[data-bicycle-ok='1']", timeout=20_000)
     _stability_shown(page)
-    page.wait_for_function("document.getElementById('sweep-status').innerText"
-                           ".startsWith('Whipple (rolling): self-stable')", timeout=30_000)
+    _says(page, "sweep-status", "Whipple (rolling): self-stable")
     view = page.evaluate("document.getElementById('sweep-plot').view")
     assert view["panels"][0].startswith("Re λ") and view["panels"][1].startswith("|Im λ|")
     assert view["linkedSpeed"] and view["legend"] == ["Whipple (rolling)", "ROBI (thesis)"]
@@ -570,8 +577,7 @@ def test_a_measured_bicycle_loads_and_gives_the_published_speeds(page):
         assert float(page.input_value("input[data-path='rear_wheel.radius']")) == 0.3
         assert float(page.input_value("input[data-path='geometry.wheel_radius']")) == 0.35
         page.fill("#sweep-vmax", "10")
-        page.wait_for_function("document.getElementById('sweep-status').innerText"
-                               ".includes('self-stable from 4.29')", timeout=30_000)
+        _says(page, "sweep-status", "self-stable from 4.29", "includes")
         status = page.inner_text("#sweep-status")
         assert "self-stable from 4.29" in status and "6.02" in status, status
         _preset(page, "Fisher")  # a measured bicycle runs
@@ -711,8 +717,7 @@ def test_the_steady_turn_panel_solves_a_turn_and_draws_the_hands_free_circles(pa
         assert page.get_attribute("#turn-out", "data-stable") == "true"
         page.fill("#turn-speed", "fast")
         page.click("#turn-solve")
-        page.wait_for_function("document.getElementById('turn-out').innerText"
-                               ".startsWith('speed')", timeout=30_000)
+        _says(page, "turn-out", "speed")
         page.fill("#turn-speed", "4")
         page.click("#turn-branch")
         page.wait_for_selector("body[data-branch]", timeout=30_000)
@@ -728,8 +733,7 @@ def test_the_steady_turn_panel_solves_a_turn_and_draws_the_hands_free_circles(pa
         assert page.locator("#map-plot .uplot").count() == 1
         page.fill("#map-leans", "3, steep")
         page.click("#map-draw")
-        page.wait_for_function("document.getElementById('map-out').innerText"
-                               ".startsWith('leans')", timeout=30_000)
+        _says(page, "map-out", "leans")
         assert not page.errors
     finally:
         page.fill("#map-leans", "3, 6, 11.5, 17")
@@ -780,8 +784,7 @@ def test_the_course_panel_rides_a_course_and_draws_its_track(page):
         assert page.evaluate("document.getElementById('course-plot').view.span") > 20.0
         page.fill("#course-speed", "slow")
         page.click("#course-ride")
-        page.wait_for_function("document.getElementById('course-out').innerText"
-                               ".startsWith('speed')", timeout=30_000)
+        _says(page, "course-out", "speed")
         # a bicycle loaded: the 3D view shows it at rest, no course
         _preset(page, "robi-components")
         page.wait_for_function("!document.getElementById('view3d').dataset.course")
@@ -811,8 +814,7 @@ def test_the_optimal_panel_solves_a_lane_change_and_plays_it(page):
         assert page.inner_text("#outcome").startswith("Optimal manoeuvre: solved")
         page.fill("#optimal-speed", "fast")
         page.click("#optimal-solve")
-        page.wait_for_function("document.getElementById('optimal-out').innerText"
-                               ".startsWith('speed')", timeout=30_000)
+        _says(page, "optimal-out", "speed")
         assert not page.errors
     finally:
         page.fill("#optimal-speed", "5")
@@ -860,8 +862,7 @@ def test_refused_run_fields_are_named_beside_run(page):
         start.fill("4O")
         t_end.fill("ten")
         page.click("#run")
-        page.wait_for_function("document.getElementById('run-error').innerText"
-                               ".startsWith('Not run: 2 fields')", timeout=20_000)
+        _says(page, "run-error", "Not run: 2 fields", timeout=20_000)
         said = page.inner_text("#run-error")
         assert "t_end / s" in said and "/ (" in said  # the labels, with their units
         page.click("#run-error a[data-field='solver.t_end']")
@@ -890,8 +891,6 @@ def test_a_lost_server_and_a_health_problem_are_said_on_a_banner(page):
         field.fill(good)
     banner.wait_for(state="hidden", timeout=10_000)  # the health check finds it back
     problem = "the server's disk has 1.0 MiB free (at least 2 MiB are needed to save runs)"
-    import json
-
     said = json.dumps({"ok": False, "problem": problem, "repairs": [], "runs": 0,
                        "cached_bytes": 0})
     page.route("**/api/health", lambda route: route.fulfill(
@@ -1173,8 +1172,7 @@ def test_a_links_only_bicycle_says_its_masses_move_with_the_geometry(page):
     32, item 5). Decided: a link's mass stays in its own frame; the page says so."""
     _preset(page, "Benchmark")
     readout = page.locator("#geometry-readout")
-    page.wait_for_function("document.getElementById('geometry-readout').innerText"
-                           ".includes('72.00°')", timeout=20_000)  # its properties are in
+    _says(page, "geometry-readout", "72.00°", "includes", timeout=20_000)  # its properties are in
     said = readout.inner_text()
     assert "trail c = 0.0800 m, head angle 72.00°" in said  # Meijaard et al. 2007: c, λ
     assert "stay in the link's own frame" in said
@@ -1199,8 +1197,6 @@ def test_a_links_only_bicycle_says_its_masses_move_with_the_geometry(page):
 def test_mode_names_stand_beside_the_points_and_say_when_they_are_off_the_chart(page):
     """The "weave" label overlapped ROBI's points; "castering" pointed at a branch off the
     chart (issue 32, item 10)."""
-    import json
-
     _preset(page, "Benchmark")
     _stability_shown(page)
     placed = json.loads(page.get_attribute("#sweep-plot [data-mode-labels]", "data-mode-labels"))
