@@ -11,6 +11,7 @@ folder (:mod:`robi.interfaces.web.store`).
 """
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Sequence
 from contextlib import asynccontextmanager
@@ -47,6 +48,8 @@ LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
 
 STATIC = Path(__file__).with_name("static")
 
+log = logging.getLogger("robi.web")
+
 
 class _Contain:
     """ASGI middleware: an error inside the app is a 500 answer, and the connection lives on.
@@ -77,10 +80,7 @@ class _Contain:
         except Exception:
             if started:
                 raise
-            import logging
-
-            logging.getLogger("robi.web").exception("%s %s failed", scope.get("method"),
-                                                    scope.get("path"))
+            log.exception("%s %s failed", scope.get("method"), scope.get("path"))
             answer = JSONResponse(status_code=500, content={
                 "detail": "the server failed on this request (a defect, logged on the "
                           "server's terminal); the server goes on"})

@@ -166,19 +166,15 @@ class Jobs:
             from robi._cache import is_filled
             from robi.study.warm import warm as compile_all
 
-            # said only when it compiles (a filled cache loads in a fraction of a second)
-            compile_all(None if is_filled() else said)
-            self.warming = None
-            from robi.viz import plots  # noqa: F401 - matplotlib, for the drawings
-
-        def guarded() -> None:
-            try:
-                warm()
+            try:  # said only when it compiles (a filled cache loads in a fraction of a second)
+                compile_all(None if is_filled() else said)
             except Exception:  # noqa: BLE001 - a run compiles what it needs itself
                 log.exception("compiling ahead failed; each run compiles what it needs")
+            finally:
                 self.warming = None
+            from robi.viz import plots  # noqa: F401 - matplotlib, for the drawings
 
-        self.pool.submit(guarded)
+        self.pool.submit(warm)
 
     def progress(self, run_id: str) -> tuple[str, float] | None:
         """(status, fraction done) of an active run, or None."""

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import shutil
 import sqlite3
 import threading
@@ -89,8 +90,7 @@ class RunStore:
             if not (self.folder / "runs.sqlite").is_file():
                 raise FileNotFoundError(f"{self.folder}: no run index (runs.sqlite) to read")
             self.problem = READ_ONLY_WORDS
-            self._db = sqlite3.connect(f"file:{self.folder / 'runs.sqlite'}?mode=ro", uri=True,
-                                       check_same_thread=False, isolation_level=None)
+            self._db = self._connect_read_only()
             self._db.execute("SELECT COUNT(*) FROM runs").fetchone()  # readable, or it raises
             return
         (self.folder / "runs").mkdir(parents=True, exist_ok=True)
@@ -141,9 +141,12 @@ class RunStore:
                 return self._replace_damaged(exc)
             # a full disk: read what there is, and say that nothing new can be saved
             self.problem = _full_disk_words()
-            db = sqlite3.connect(f"file:{self.folder / 'runs.sqlite'}?mode=ro", uri=True,
-                                 check_same_thread=False, isolation_level=None)
-            return db
+            return self._connect_read_only()
+
+    def _connect_read_only(self) -> sqlite3.Connection:
+        """Open the index to read only (a full disk, or a folder another server owns)."""
+        return sqlite3.connect(f"file:{self.folder / 'runs.sqlite'}?mode=ro", uri=True,
+                               check_same_thread=False, isolation_level=None)
 
     def _replace_damaged(self, exc: sqlite3.DatabaseError) -> sqlite3.Connection:
         """Move a damaged index aside (kept, for whoever wants to look) and start a new one."""
@@ -386,8 +389,7 @@ class FolderLock:
     """
 
     def __init__(self, folder: str | Path, address: str) -> None:
-        import fcntl
-        import os
+        import fcntl  # POSIX: imported where the lock is taken
 
         self.path = Path(folder) / LOCK_NAME
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -413,8 +415,6 @@ class FolderLock:
 
     def release(self) -> None:
         """Give the folder up (the process's end does too)."""
-        import os
-
         if self._fd is not None:
             os.close(self._fd)
             self._fd = None
@@ -422,8 +422,6 @@ class FolderLock:
 
 def _owner(fd: int) -> str:
     """Who holds the lock, from its file: " (pid 12, at http://127.0.0.1:8000/, since …)"."""
-    import os
-
     try:
         info = json.loads(os.pread(fd, 4096, 0) or b"{}")
         return (f" (pid {int(info['pid'])}, at {str(info['address'])[:200]}, since "
