@@ -26,7 +26,7 @@ function runRequest(): Record<string, unknown> {
   const leaning = document.body.classList.contains("leaning");
   document.querySelectorAll<HTMLInputElement | HTMLSelectElement>("[data-run]").forEach((el) => {
     if (!leaning && el.closest(".rider-only")) return;
-    if ((el.closest("[hidden]") as HTMLElement | null)) return;  // a field of another model (the steer limit)
+    if (el.closest("[hidden]")) return;  // a field of another model (the steer limit)
     const [group, key] = el.dataset.run!.split(".");
     req[group] ??= {};
     const value = group === "torques" || el instanceof HTMLSelectElement ? el.value : parseValue(el.value);
@@ -138,8 +138,7 @@ async function runData(id: string): Promise<RunData> {
 /** Plot the active run (and any ticked for comparison), then give the 3D view its motion.
  * `clicked`: when Run was pressed, for the click-to-plot time (`body[data-run-ms]`). */
 async function showActive(clicked?: number): Promise<void> {
-  const ids = [...state.overlay];
-  if (state.active && !ids.includes(state.active)) ids.unshift(state.active);
+  const ids = plottedIds();
   const names = ids.map((id) => state.runs.find((r) => r.id === id)?.name ?? id.slice(0, 6));
   const unique = names.map((n, i) => (names.indexOf(n) !== i || names.lastIndexOf(n) !== i ? `${n} #${ids[i].slice(0, 4)}` : n));
   for (const id of [...colours.keys()]) if (!ids.includes(id)) colours.delete(id);  // free again
@@ -180,6 +179,13 @@ async function openRun(r: RunRow): Promise<void> {
   await refreshRuns();
   await showActive();
   document.body.dataset.opened = r.id;  // the run is in the form and the plots (tests wait for this)
+}
+
+/** The runs plotted: the active one first, then those ticked for comparison. */
+function plottedIds(): string[] {
+  const ids = [...state.overlay];
+  if (state.active && !ids.includes(state.active)) ids.unshift(state.active);
+  return ids;
 }
 
 /** Mark each listed run with its colour in the plots while runs are overlaid. */
@@ -252,6 +258,6 @@ export async function refreshRuns(): Promise<void> {
     li.appendChild(del);
     return li;
   }));
-  markColours(state.overlay.size > 0 && [...state.overlay, state.active].filter(Boolean).length > 1);
+  markColours(plottedIds().length > 1);  // the active run ticked too is one run, not two
 }
 

@@ -105,7 +105,12 @@ export async function openRequest(req: Record<string, any>, name: string): Promi
     else if (d.ctrlList) value = req.controller?.[d.ctrlList]?.join(",");
     else if (d.ctrlLimit) { const lim = req.controller?.limits?.[Number(d.ctrlLimit)]; value = lim === undefined || lim >= 1e9 ? "" : lim; }
     else if (el.id === "ctrl-actuators") value = (req.controller?.actuators ?? []).join(",");
-    if (value === undefined || value === null) { if (d.ctrl || d.ctrlList || d.ctrlLimit) ws.fields[key] = d.ctrl === "kind" ? "none" : el instanceof HTMLSelectElement ? el.value : ""; continue; }
+    if (value === undefined || value === null) {
+      // a controller field the run left out is blank (its kind: none); a run field keeps its value
+      if (d.ctrl === "kind") ws.fields[key] = "none";
+      else if (d.ctrl || d.ctrlList || d.ctrlLimit) ws.fields[key] = el instanceof HTMLSelectElement ? el.value : "";
+      continue;
+    }
     ws.fields[key] = "deg" in d && typeof value === "number" ? String(Number((value * 180 / Math.PI).toPrecision(12))) : String(value);
   }
   await restore(ws);
