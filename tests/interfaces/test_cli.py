@@ -356,6 +356,8 @@ def test_controllers_from_the_command_line(tmp_path):
     out = _ok(["simulate", "--omega0", "20", "--lean0", "0.17", "--controller", "lqr",
                "--no-plot", "-o", str(tmp_path / "r.nc")])
     assert "reached the end" in out  # without a controller it falls within a second
+    # what the sampled loop does, said beside the run (the API and the GUI say it too)
+    assert "controller: Stable near upright as run (sampled every 2 ms: every |z| < 1" in out
     _refused(["simulate", "--controller", "magic"], "allowed: none, lqr, scheduled, pid")
     _refused(["whipple-run", "--controller", "pid", "--limits", "1,2"], "three torques > 0")
     out = _ok(["simulate", "-m", "whipple", "-b", "Benchmark", "--speed", "2", "--lean0",

@@ -35,7 +35,13 @@ import numpy as np
 
 from robi._parallel import fork_map
 from robi.bicycle import Bicycle
-from robi.control import closed_loop_eigenvalues, gain_scheduled, lqr, pid
+from robi.control import (
+    closed_loop_eigenvalues,
+    gain_scheduled,
+    lqr,
+    pid,
+    sampled_loop_eigenvalues,
+)
 from robi.control.design import lean_forecast
 from robi.integrate.result import save_dataset
 from robi.integrate.sampled import SETTLED
@@ -59,8 +65,8 @@ if TYPE_CHECKING:  # imported while the runs are computed (imports_for_reports)
     import xarray as xr
     from matplotlib.figure import Figure
 
-__all__ = ["CONTROLLERS", "ControlOptions", "controller_for", "region_of_attraction",
-           "run_control_study", "write_control_report"]
+__all__ = ["CONTROLLERS", "MAX_SAMPLED_STATES", "ControlOptions", "as_run", "controller_for",
+           "region_of_attraction", "run_control_study", "write_control_report"]
 
 CONTROLLERS = ("lqr", "scheduled", "pid")
 
@@ -202,6 +208,73 @@ def region_of_attraction(plant, ctrl, v, opt: ControlOptions, guess: int | None 
         mid = (lo + hi) // 2
         lo, hi = (mid, hi) if ok(mid) else (lo, mid)
     return 1e-3 + lo * width, lo
+
+
+#: the largest sampled loop :func:`as_run` analyses (its state: the model's times delay + 1)
+MAX_SAMPLED_STATES = 1200
+
+
+def as_run(plant, ctrl, speed: float, attraction: bool = True,
+           opt: ControlOptions | None = None) -> dict:
+    """Say what a run with ``ctrl`` does near upright at ``speed`` (m/s), and from how far.
+
+    The sampled loop's eigenvalues z (:func:`robi.control.sampled_loop_eigenvalues`: stable
+    when every |z| < 1; not analysed past :data:`MAX_SAMPLED_STATES` states, a long delay),
+    and, with ``attraction``, the region of attraction along lean on the nonlinear model
+    (:func:`region_of_attraction`, rad; ``opt`` its options, default the study's), in words.
+
+    Returns
+    -------
+    dict
+        ``closed_loop`` (the continuous loop's eigenvalues, 1/s), ``sampled`` (z, complex
+        array; empty if not analysed), ``sampled_stable`` (bool or None), ``attraction`` (rad,
+        or None), ``attraction_max`` (rad), ``verdict`` (str).
+    """
+    opt = opt or ControlOptions(speeds=(speed,), design_speed=speed)
+    n = plant.linearise(speed)[0].shape[0]
+    if (ctrl.delay + 1) * n > MAX_SAMPLED_STATES:  # its matrix too large to ask here
+        z, stable = np.zeros(0, complex), None
+    else:
+        z = sampled_loop_eigenvalues(plant, ctrl, speed)
+        stable = bool(np.all(np.abs(z) < 1))
+    region = region_of_attraction(plant, ctrl, speed, opt)[0] if attraction and stable else None
+    ev = closed_loop_eigenvalues(plant, ctrl, speed)
+    return {"closed_loop": ev, "sampled": z, "sampled_stable": stable, "attraction": region,
+            "attraction_max": opt.lean_max, "verdict": _verdict(ev, z, ctrl, region, opt)}
+
+
+def _verdict(ev, z, ctrl, region: float | None, opt: ControlOptions) -> str:
+    """Say what a run with this controller does near upright, and from how far, in words."""
+    held = (f"sampled every {ctrl.period * 1e3:g} ms"
+            + (f", acting on what was measured {ctrl.delay} periods before" if ctrl.delay else ""))
+    limited = bool(np.any(np.isfinite(ctrl.limits)) or np.any(np.isfinite(ctrl.rate_limits)))
+    if limited and region is not None:  # the nonlinear runs hold the limits; eigenvalues do not
+        held += ", its torques saturating at their limits"
+    if not z.size:
+        return (f"Not analysed as run: {held}, its sampled loop has more than "
+                f"{MAX_SAMPLED_STATES} states (a delay this long is simulated, not analysed "
+                "here); the continuous loop's eigenvalues are no guide to it.")
+    top = float(np.abs(z).max())
+    if top >= 1:
+        rate = math.log(top) / ctrl.period
+        cont = ("though the continuous loop's eigenvalues all have negative real parts"
+                if np.all(ev.real < 0) else "as the continuous loop is")
+        return (f"NOT stable as run: {held}, the loop has an eigenvalue of modulus "
+                f"{top:.4g} > 1 per period (a small lean grows as e^({rate:.3g} t)), {cont}.")
+    if region is None:
+        return f"Stable near upright as run ({held}: every |z| < 1, the largest {top:.4g})."
+    tol, by = math.degrees(opt.tolerance), opt.recover_time
+    if region <= 0.0:
+        return (f"Stable near upright as run ({held}: every |z| < 1), but on the nonlinear "
+                f"model no lean start of 0.06° or more recovers (within {tol:g}° by {by:g} s).")
+    if region >= opt.lean_max:
+        return (f"Stable as run ({held}), and on the nonlinear model it recovers from every "
+                f"lean start tried, up to {math.degrees(opt.lean_max):.3g}° (within {tol:g}° by "
+                f"{by:g} s).")
+    return (f"Stable only for starts below {math.degrees(region):.3g}° of lean: {held}, the "
+            f"linearised loop is stable (every |z| < 1), and on the nonlinear model a lean "
+            f"start (all else upright) up to {math.degrees(region):.3g}° recovers within "
+            f"{tol:g}° by {by:g} s; from more it does not.")
 
 
 def _next_guess(found: list[tuple[float, int]], v: float) -> tuple[int | None, int]:

@@ -162,6 +162,11 @@ def _simulate(kind, bicycle, rider_mass, rider_yeadon, stiffness, damping, arms,
                        start={"rider_lean": rider_lean0} if leaning else None, **settings)
         if omega0 is not None:
             ds.attrs["omega0"] = float(omega0)
+        verdict = None
+        if ctrl is not None:  # what the sampled loop does near upright (the API also finds
+            from robi.study.control import as_run  # its region of attraction)
+
+            verdict = as_run(model, ctrl, speed, attraction=False)["verdict"]
     except ValueError as exc:
         plotter.close()
         _fail(exc)
@@ -173,6 +178,8 @@ def _simulate(kind, bicycle, rider_mass, rider_yeadon, stiffness, damping, arms,
     typer.echo(f"{a['message']} ({len(time)} samples to t = {float(time[-1]):.4f} s{fell}; "
                f"final lean {float(ds['lean'][-1]):.4g} rad, speed "
                f"{float(ds['speed'][-1]):.4g} m/s)")
+    if verdict is not None:
+        typer.echo(f"controller: {verdict}")
     typer.echo("wrote " + ", ".join(str(p) for p in written))
 
 

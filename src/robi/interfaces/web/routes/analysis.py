@@ -93,77 +93,27 @@ def design(body: DesignRequest, busy: BusyDep) -> dict:
 
 
 def _design(body: DesignRequest) -> dict:
-    from robi import control
     from robi.interfaces.web.jobs import build_controller
     from robi.models import model_of
+    from robi.study.control import as_run
 
     model = model_of(body.bicycle, body.model)
     ctrl = build_controller(body.controller, model, body.speed)
     if ctrl is None:
         raise unprocessable(["body", "controller", "kind"], "kind = 'none' has no gains; "
                             "allowed: lqr, scheduled, pid")
-    from robi.study.control import ControlOptions, region_of_attraction
-
-    ev = control.closed_loop_eigenvalues(model, ctrl, body.speed)
+    run = as_run(model, ctrl, body.speed, attraction=body.attraction)
+    ev, z = run["closed_loop"], run["sampled"]
     A, _ = model.linearise(body.speed)
     ol = np.linalg.eigvals(A)
-    opt = ControlOptions(speeds=(body.speed,), design_speed=body.speed)
-    region = None
-    if (ctrl.delay + 1) * A.shape[0] > MAX_SAMPLED_STATES:  # its matrix too large to ask here
-        z, sampled_stable = np.zeros(0), None
-    else:
-        z = control.sampled_loop_eigenvalues(model, ctrl, body.speed)
-        sampled_stable = bool(np.all(np.abs(z) < 1))
-    if body.attraction and sampled_stable:
-        region, _ = region_of_attraction(model, ctrl, body.speed, opt)
     return {"name": ctrl.name, "gains": finite_list(ctrl.gain_at(body.speed)),
             "closed_loop": {"real": finite_list(ev.real), "imag": finite_list(ev.imag)},
             "open_loop": {"real": finite_list(ol.real), "imag": finite_list(ol.imag)},
             "stable": bool(np.all(ev.real < 0)),
             "sampled": {"real": finite_list(z.real), "imag": finite_list(z.imag)},
-            "sampled_stable": sampled_stable, "period": ctrl.period, "delay": int(ctrl.delay),
-            "attraction": region, "attraction_max": opt.lean_max,
-            "verdict": _verdict(ev, z, ctrl, region, opt)}
-
-
-#: the largest sampled loop analysed by a design (its state: the model's times delay + 1)
-MAX_SAMPLED_STATES = 1200
-
-
-def _verdict(ev, z, ctrl, region: float | None, opt) -> str:
-    """What a run with this controller does near upright, and from how far, in words."""
-    import math
-
-    held = (f"sampled every {ctrl.period * 1e3:g} ms"
-            + (f", acting on what was measured {ctrl.delay} periods before" if ctrl.delay else ""))
-    limited = bool(np.any(np.isfinite(ctrl.limits)) or np.any(np.isfinite(ctrl.rate_limits)))
-    if limited and region is not None:  # the nonlinear runs hold the limits; eigenvalues do not
-        held += ", its torques saturating at their limits"
-    if not z.size:
-        return (f"Not analysed as run: {held}, its sampled loop has more than "
-                f"{MAX_SAMPLED_STATES} states (a delay this long is simulated, not analysed "
-                "here); the continuous loop's eigenvalues are no guide to it.")
-    top = float(np.abs(z).max())
-    if top >= 1:
-        rate = math.log(top) / ctrl.period
-        cont = ("though the continuous loop's eigenvalues all have negative real parts"
-                if np.all(ev.real < 0) else "as the continuous loop is")
-        return (f"NOT stable as run: {held}, the loop has an eigenvalue of modulus "
-                f"{top:.4g} > 1 per period (a small lean grows as e^({rate:.3g} t)), {cont}.")
-    if region is None:
-        return f"Stable near upright as run ({held}: every |z| < 1, the largest {top:.4g})."
-    tol, by = math.degrees(opt.tolerance), opt.recover_time
-    if region <= 0.0:
-        return (f"Stable near upright as run ({held}: every |z| < 1), but on the nonlinear "
-                f"model no lean start of 0.06° or more recovers (within {tol:g}° by {by:g} s).")
-    if region >= opt.lean_max:
-        return (f"Stable as run ({held}), and on the nonlinear model it recovers from every "
-                f"lean start tried, up to {math.degrees(opt.lean_max):.3g}° (within {tol:g}° by "
-                f"{by:g} s).")
-    return (f"Stable only for starts below {math.degrees(region):.3g}° of lean: {held}, the "
-            f"linearised loop is stable (every |z| < 1), and on the nonlinear model a lean "
-            f"start (all else upright) up to {math.degrees(region):.3g}° recovers within "
-            f"{tol:g}° by {by:g} s; from more it does not.")
+            "sampled_stable": run["sampled_stable"], "period": ctrl.period,
+            "delay": int(ctrl.delay), "attraction": run["attraction"],
+            "attraction_max": run["attraction_max"], "verdict": run["verdict"]}
 
 
 @router.get("/api/limits")
